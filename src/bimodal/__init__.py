@@ -1,0 +1,54 @@
+"""bimodal: simulate, analyse and show the bimodal mobility of a microgravity robot.
+
+The model is that of Nagaoka, Kaneko and Yoshida, "Bimodal mobility actuated by
+inertial forces with surface elastic bodies in microgravity", Robotica (2021).
+Every choice the paper leaves open is written down in ``docs/model.md``.
+"""
+
+__version__ = "0.1.0"
+
+from .params import (
+    G0,
+    Body,
+    Command,
+    Config,
+    ConfigError,
+    Elastic,
+    Environment,
+    Ground,
+    Motor,
+    Sim,
+    hopping_preset,
+    preset,
+    vibration_preset,
+)
+
+__all__ = [
+    "G0",
+    "Body",
+    "Command",
+    "Config",
+    "ConfigError",
+    "Elastic",
+    "Environment",
+    "Ground",
+    "Motor",
+    "Sim",
+    "SimulationResult",
+    "hopping_preset",
+    "load_result",
+    "preset",
+    "simulate",
+    "vibration_preset",
+]
+
+
+def __getattr__(name: str):
+    # keep `import bimodal` light: numba compilation happens on first simulate
+    if name == "simulate":
+        from .simulation import simulate
+        return simulate
+    if name in ("SimulationResult", "load_result"):
+        from . import result
+        return getattr(result, name)
+    raise AttributeError(name)

@@ -1,0 +1,153 @@
+"""Measurements a researcher takes from a run: steady velocity, tip height, contact,
+stick-slip, and the locomotion mode (Sec. 3.1.2; rotational hopping in :mod:`bimodal.hop`).
+
+The steady-state window opens ``sim.settle_time`` after the motor ramp ends
+(ramp time J_M omega_Md / T_Md, Fig. 1(b)) and spans a whole number of motor
+periods, so the centrifugal force's own oscillation averages out of the
+velocity; with less than one period left it spans what is left.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .result import SimulationResult
+
+STATIONARY_SPEED = 1e-5
+"""|velocity| below this (m/s, = 0.01 mm/s) is ``stationary``."""
+
+AIR_FRACTION = 0.01
+"""A tip in the air for at least this fraction of the window makes the mode ``micro-hopping``."""
+
+MIN_STICK_PERIODS = 0.05
+"""A stick phase counts toward the stick-slip frequency if it lasts this many motor periods."""
+
+
+@dataclass(frozen=True)
+class Window:
+    """The analysis window (s)."""
+
+    start: float
+    end: float
+
+    @property
+    def length(self) -> float:
+        return self.end - self.start
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """Steady-state measurements of one run (SI units)."""
+
+    mode: str
+    velocity_x: float
+    max_tip_height: float
+    contact_fraction: list[float]
+    stick_slip_hz: list[float]
+    window: Window
+    hop: dict[str, float] | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["window"] = [self.window.start, self.window.end]
+        return d
+
+
+def steady_window(result: SimulationResult, settle_time: float | None = None) -> Window:
+    """Whole motor periods after the ramp plus the settling time (see module docstring)."""
+    cfg = result.config
+    t = result.time
+    settle = cfg.sim.settle_time if settle_time is None else settle_time
+    start = cfg.command.t_start + cfg.ramp_time + settle
+    end = float(t[-1])
+    if start >= end:
+        start = float(t[0])
+    period = cfg.motor_period
+    if math.isfinite(period):
+        n = math.floor((end - start) / period + 1e-9)
+        if n >= 1:
+            end = start + n * period
+    return Window(start, end)
+
+
+def _interp(t: np.ndarray, v: np.ndarray, at: float) -> float:
+    return float(np.interp(at, t, v))
+
+
+def mean_velocity(result: SimulationResult, window: Window) -> float:
+    """Mean dx/dt over the window: (x(end) - x(start)) / length (m/s)."""
+    t = result.time
+    x = result["x"].values
+    return (_interp(t, x, window.end) - _interp(t, x, window.start)) / window.length
+
+
+def contact_fractions(result: SimulationResult, window: Window) -> list[float]:
+    """Fraction of the window each tip touches the ground (from the exact air-time counter)."""
+    t = result.time
+    air = result["air_time"].values
+    out = []
+    for i in range(air.shape[1]):
+        a = _interp(t, air[:, i], window.end) - _interp(t, air[:, i], window.start)
+        out.append(float(min(1.0, max(0.0, 1.0 - a / window.length))))
+    return out
+
+
+def stick_slip_frequency(result: SimulationResult, window: Window,
+                         min_periods: float = MIN_STICK_PERIODS) -> list[float]:
+    """Stick phases per second for each rod: runs of 'stick' samples at least
+    ``min_periods`` motor periods long, each ended by a slip (Hz)."""
+    t = result.time
+    m = (t >= window.start) & (t <= window.end)
+    contact = result["contact"].values[m]
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    period = result.config.motor_period
+    min_len = max(1, round(min_periods * period / dt)) if math.isfinite(period) else 1
+    out = []
+    for i in range(contact.shape[1]):
+        stick = contact[:, i] == 1
+        slip = contact[:, i] >= 2
+        count = 0
+        run = 0
+        for s, sl in zip(stick, slip, strict=True):
+            if s:
+                run += 1
+            else:
+                if sl and run >= min_len:
+                    count += 1
+                run = 0
+        out.append(count / window.length)
+    return out
+
+
+def max_tip_height(result: SimulationResult, window: Window) -> float:
+    """Highest tip above the ground in the window (m)."""
+    t = result.time
+    m = (t >= window.start) & (t <= window.end)
+    return float(result["tip_y"].values[m].max()) if m.any() else 0.0
+
+
+def vibration_mode(velocity: float, contact: list[float],
+                   air_fraction: float = AIR_FRACTION) -> str:
+    """``stationary``, ``micro-hopping`` (a tip leaves the ground, Sec. 3.1.2) or ``crawling``."""
+    if abs(velocity) < STATIONARY_SPEED:
+        return "stationary"
+    if min(contact) <= 1.0 - air_fraction:
+        return "micro-hopping"
+    return "crawling"
+
+
+def analyse(result: SimulationResult, settle_time: float | None = None,
+            air_fraction: float = AIR_FRACTION) -> Metrics:
+    """All steady-state metrics and the mode of a run."""
+    w = steady_window(result, settle_time)
+    v = mean_velocity(result, w)
+    cf = contact_fractions(result, w)
+    mode = vibration_mode(v, cf, air_fraction)
+    return Metrics(mode=mode, velocity_x=v, max_tip_height=max_tip_height(result, w),
+                   contact_fraction=cf, stick_slip_hz=stick_slip_frequency(result, w),
+                   window=w)

@@ -1,0 +1,132 @@
+"""Command-line interface: a thin shell over the API.
+
+Errors in the input exit with status 2 and a one-line message, no traceback.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .params import ConfigError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="Simulate, analyse and show the bimodal mobility of a microgravity robot.")
+
+
+@app.callback()
+def _root() -> None:
+    """Simulate, analyse and show the bimodal mobility of a microgravity robot."""
+
+
+def fail(message: str, code: int = 2) -> None:
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(code)
+
+
+def _json_default(o):
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    raise TypeError(type(o).__name__)
+
+
+def _clean(o):
+    """Replace non-finite floats by None so the JSON is standard."""
+    if isinstance(o, float):
+        return o if math.isfinite(o) else None
+    if isinstance(o, dict):
+        return {k: _clean(v) for k, v in o.items()}
+    if isinstance(o, list | tuple):
+        return [_clean(v) for v in o]
+    return o
+
+
+@app.command()
+def simulate(
+    preset: Annotated[str | None, typer.Option(help="vibration (Sec. 3.1.1) or hopping (Sec. 4.2.1)")] = "vibration",
+    config: Annotated[Path | None, typer.Option(help="TOML config file (applied over the preset)")] = None,
+    set_: Annotated[list[str] | None, typer.Option("--set", help="override, section.key=value (repeatable)")] = None,
+    force: Annotated[float | None, typer.Option(help="F_Md in N, set as the preset's section does")] = None,
+    torque: Annotated[float | None, typer.Option(help="T_Md in N m")] = None,
+    gravity: Annotated[str | None, typer.Option(help="gravity in G (or a body name, see 'bimodal testbed')")] = None,
+    duration: Annotated[float | None, typer.Option(help="simulated time in s")] = None,
+    dt: Annotated[float | None, typer.Option(help="time step in s")] = None,
+    motor: Annotated[str | None, typer.Option(help="motor model: ideal or pid")] = None,
+    out: Annotated[Path | None, typer.Option(help="save the run: FILE.nc or FILE.csv")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+) -> None:
+    """Run one simulation and print its metrics."""
+    from .config_io import build_config
+    from .gravity import parse_gravity
+
+    try:
+        if out is not None and out.suffix not in (".nc", ".csv"):
+            raise ConfigError(f"--out {str(out)!r}: the suffix must be .nc or .csv")
+        cfg = build_config(preset, config, set_ or [])
+        if gravity is not None:
+            cfg = cfg.replace(**{"environment.gravity": parse_gravity(gravity)})
+        if torque is not None:
+            cfg = cfg.replace(**{"command.T_Md": torque})
+        if force is not None:
+            cfg = cfg.with_force(force)
+        if duration is not None:
+            cfg = cfg.replace(**{"sim.duration": duration})
+        if dt is not None:
+            cfg = cfg.replace(**{"sim.dt": dt})
+        if motor is not None:
+            cfg = cfg.replace(**{"motor.model": motor})
+    except ConfigError as exc:
+        fail(str(exc))
+
+    from .simulation import SimulationDiverged
+    from .simulation import simulate as run_sim
+
+    try:
+        result = run_sim(cfg)
+    except ConfigError as exc:
+        fail(str(exc))
+    except SimulationDiverged as exc:
+        if out is not None:
+            exc.result.save(out)
+        fail(str(exc), code=1)
+    if out is not None:
+        result.save(out)
+    m = result.metrics()
+    if as_json:
+        payload = {"mode": m.mode, "velocity_x": m.velocity_x, "max_tip_height": m.max_tip_height,
+                   "contact_fraction": m.contact_fraction, "stick_slip_hz": m.stick_slip_hz,
+                   "hop": m.hop, "window": [m.window.start, m.window.end],
+                   "config": cfg.to_dict()}
+        typer.echo(json.dumps(_clean(payload)))
+        return
+    typer.echo(f"mode            {m.mode}")
+    typer.echo(f"velocity_x      {m.velocity_x * 1e3:.4g} mm/s  (window {m.window.start:.3g}"
+               f"-{m.window.end:.3g} s)")
+    typer.echo(f"max tip height  {m.max_tip_height * 1e3:.4g} mm")
+    typer.echo("contact         " + ", ".join(f"{c:.3f}" for c in m.contact_fraction)
+               + "  (fraction of time each tip touches)")
+    typer.echo("stick-slip      " + ", ".join(f"{f:.3g}" for f in m.stick_slip_hz) + " Hz")
+    if m.hop:
+        typer.echo("hop             " + ", ".join(f"{k}={v:.4g}" for k, v in m.hop.items()))
+    typer.echo(f"F_Md = {cfg.F_Md:.4g} N, T_Md = {cfg.command.T_Md:.4g} N m, "
+               f"g = {cfg.environment.gravity:.4g} G, dt = {cfg.sim.dt:g} s")
+    if out is not None:
+        typer.echo(f"saved {out}")
+
+
+def main() -> None:
+    """Entry point of the ``bimodal`` console script."""
+    try:
+        app()
+    except ConfigError as exc:  # pragma: no cover - commands catch their own
+        typer.echo(f"error: {exc}", err=True)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()

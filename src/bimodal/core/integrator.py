@@ -1,0 +1,247 @@
+"""Fixed-step integration of the body (Eqs. 1-3 and 20-22).
+
+Semi-implicit (symplectic) Euler: all forces are evaluated at the pose of step
+n, velocities are advanced first and positions with the new velocities. It is
+first order like the paper's marching scheme but does not pump energy into the
+lightly damped rod and ground springs, and the contact logic (stick-slip cases
+i-iv) is event-driven per step anyway. Why a fixed step: the stick-slip state
+machine of Sec. 3.2.4 is defined "one calculation step prior", so the step is
+part of the model; docs/model.md gives the default and its convergence.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .ground import corner_force
+from .layout import (
+    C_ON,
+    C_XC,
+    NO_BASE,
+    NOR,
+    O_ENERGY,
+    O_FMX,
+    O_FMY,
+    O_GFX,
+    O_GFY,
+    O_NCORNER,
+    O_T,
+    O_TH,
+    O_THM,
+    O_TREACT,
+    O_VX,
+    O_VY,
+    O_W,
+    O_WM,
+    O_X,
+    O_Y,
+    OR_AIRT,
+    OR_DPHI1,
+    OR_F,
+    OR_MODE,
+    OR_N,
+    OR_PHI2,
+    OR_ROOTX,
+    OR_ROOTY,
+    OR_SLIPS,
+    OR_TIPX,
+    OR_TIPY,
+    OR_U,
+    OR_WFRIC,
+    P_AXX,
+    P_AXY,
+    P_DT,
+    P_G,
+    P_GX,
+    P_I,
+    P_KX,
+    P_KY,
+    P_M,
+    P_MERE,
+    P_VLIMIT,
+    Q_T,
+    Q_TH,
+    Q_THM,
+    Q_TM,
+    Q_VX,
+    Q_VY,
+    Q_W,
+    Q_WM,
+    Q_X,
+    Q_Y,
+    R_H0,
+    R_PHI0,
+    R_RX,
+    R_RY,
+    S_AIRT,
+    S_B,
+    S_F,
+    S_MODE,
+    S_N,
+    S_PHI1,
+    S_PX,
+    S_SLIPS,
+    S_U,
+    S_WFRIC,
+    ST_BELOW_GROUND,
+    ST_NONFINITE,
+    ST_OK,
+    ST_ROD,
+    ST_RUNAWAY,
+)
+from .motor import centrifugal_force, motor_step
+from .rod import natural_tip, root_position
+from .tip_contact import update_tip
+
+
+@njit(cache=True)
+def _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, treact):
+    x = q[Q_X]
+    y = q[Q_Y]
+    th = q[Q_TH]
+    out[k, O_T] = q[Q_T]
+    out[k, O_X] = x
+    out[k, O_Y] = y
+    out[k, O_TH] = th
+    out[k, O_VX] = q[Q_VX]
+    out[k, O_VY] = q[Q_VY]
+    out[k, O_W] = q[Q_W]
+    out[k, O_THM] = q[Q_THM]
+    out[k, O_WM] = q[Q_WM]
+    out[k, O_FMX] = fmx
+    out[k, O_FMY] = fmy
+    out[k, O_TREACT] = treact
+    m = p[P_M]
+    e = 0.5 * m * (q[Q_VX] ** 2 + q[Q_VY] ** 2) + 0.5 * p[P_I] * q[Q_W] ** 2
+    e += m * p[P_G] * y - m * p[P_GX] * x
+    c = math.cos(th)
+    s = math.sin(th)
+    gfx = 0.0
+    gfy = 0.0
+    non = 0.0
+    for j in range(corners.shape[0]):
+        if cs[j, C_ON] != 0.0:
+            ox = corners[j, 0] * c - corners[j, 1] * s
+            oy = corners[j, 0] * s + corners[j, 1] * c
+            ye = y + oy
+            e += 0.5 * p[P_KY] * ye * ye + 0.5 * p[P_KX] * (x + ox - cs[j, C_XC]) ** 2
+            non += 1.0
+        gfx += cs[j, 2]
+        gfy += cs[j, 3]
+    out[k, O_GFX] = gfx
+    out[k, O_GFY] = gfy
+    out[k, O_NCORNER] = non
+    for i in range(rp.shape[0]):
+        col = NO_BASE + i * NOR
+        rootx, rooty = root_position(x, y, th, rp[i, R_RX], rp[i, R_RY])
+        out[k, col + OR_ROOTX] = rootx
+        out[k, col + OR_ROOTY] = rooty
+        if rs[i, S_MODE] == 0.0:
+            nx, ny = natural_tip(x, y, th, rp[i, R_RX], rp[i, R_RY], rp[i, R_H0], rp[i, R_PHI0])
+            out[k, col + OR_TIPX] = nx
+            out[k, col + OR_TIPY] = ny
+        else:
+            out[k, col + OR_TIPX] = rs[i, S_PX]
+            out[k, col + OR_TIPY] = 0.0
+        out[k, col + OR_DPHI1] = rp[i, R_PHI0] - rs[i, S_PHI1]
+        out[k, col + OR_PHI2] = 2.0 * rs[i, S_B]
+        out[k, col + OR_N] = rs[i, S_N]
+        out[k, col + OR_F] = rs[i, S_F]
+        out[k, col + OR_MODE] = rs[i, S_MODE]
+        out[k, col + OR_SLIPS] = rs[i, S_SLIPS]
+        out[k, col + OR_AIRT] = rs[i, S_AIRT]
+        out[k, col + OR_WFRIC] = rs[i, S_WFRIC]
+        out[k, col + OR_U] = rs[i, S_U]
+        e += rs[i, S_U]
+    out[k, O_ENERGY] = e
+
+
+@njit(cache=True)
+def body_forces(p, rp, corners, q, rs, cs, dt):
+    """All forces on the body at the current pose: (F_x, F_y, torque, F_Mx, F_My, status).
+
+    Updates the rods' and corners' contact states. The motor's reaction torque is
+    added by the caller (it depends on the motor step).
+    """
+    x = q[Q_X]
+    y = q[Q_Y]
+    th = q[Q_TH]
+    vx = q[Q_VX]
+    vy = q[Q_VY]
+    w = q[Q_W]
+    fx = 0.0
+    fy = 0.0
+    tq = 0.0
+    for i in range(rp.shape[0]):
+        gx, gy, ok = update_tip(x, y, th, rp[i], rs[i], dt)
+        if not ok:
+            return fx, fy, tq, 0.0, 0.0, ST_ROD
+        if rs[i, S_MODE] != 0.0:
+            # Eqs. 1-3: N_i and F_fi act at the tip (p_ix, 0)
+            fx += gx
+            fy += gy
+            tq += gy * (rs[i, S_PX] - x) - gx * (0.0 - y)
+    c = math.cos(th)
+    s = math.sin(th)
+    for j in range(corners.shape[0]):
+        ox = corners[j, 0] * c - corners[j, 1] * s
+        oy = corners[j, 0] * s + corners[j, 1] * c
+        gfx, gfy = corner_force(x + ox, y + oy, vx - w * oy, vy + w * ox, p, cs[j])
+        # Eqs. 20-22
+        fx += gfx
+        fy += gfy
+        tq += -gfx * oy + gfy * ox
+    fmx, fmy = centrifugal_force(q[Q_WM], q[Q_THM], th, p[P_MERE])   # Eq. 4
+    axx = p[P_AXX] * c - p[P_AXY] * s
+    axy = p[P_AXX] * s + p[P_AXY] * c
+    tq += axx * fmy - axy * fmx      # v_M x F_M in Eq. 3
+    return fx, fy, tq, fmx, fmy, ST_OK
+
+
+@njit(cache=True)
+def run(p, rp, corners, q, rs, cs, n_steps, stride, out):
+    """Integrate ``n_steps`` steps from the state (q, rs, cs), recording every ``stride``-th.
+
+    Row k of ``out`` holds the state at step k * stride and the forces acting
+    then. Returns (rows written, status, step at which the run stopped).
+    """
+    dt = p[P_DT]
+    m = p[P_M]
+    inertia = p[P_I]
+    t0 = q[Q_T]
+    k = 0
+    for n in range(n_steps + 1):
+        fx, fy, tq, fmx, fmy, status = body_forces(p, rp, corners, q, rs, cs, dt)
+        if status != ST_OK:
+            return k, status, n
+        t = q[Q_T]
+        wm = q[Q_WM]
+        w1, tm = motor_step(t, wm, p, q, dt)
+        q[Q_TM] = tm
+        tq -= tm                          # Eq. 3 / 22: reaction torque -T_M (Eq. 6)
+        if n % stride == 0:
+            _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, -tm)
+            k += 1
+        if n == n_steps:
+            break
+        q[Q_VX] += ((fx + fmx) / m + p[P_GX]) * dt      # Eqs. 1 / 20
+        q[Q_VY] += ((fy + fmy) / m - p[P_G]) * dt       # Eqs. 2 / 21
+        q[Q_W] += tq / inertia * dt                      # Eqs. 3 / 22
+        q[Q_X] += q[Q_VX] * dt
+        q[Q_Y] += q[Q_VY] * dt
+        q[Q_TH] += q[Q_W] * dt
+        q[Q_THM] += 0.5 * (wm + w1) * dt
+        q[Q_WM] = w1
+        q[Q_T] = t0 + (n + 1) * dt
+        if not (math.isfinite(q[Q_X]) and math.isfinite(q[Q_Y]) and math.isfinite(q[Q_TH])
+                and math.isfinite(q[Q_VX]) and math.isfinite(q[Q_VY]) and math.isfinite(q[Q_W])
+                and math.isfinite(q[Q_WM])):
+            return k, ST_NONFINITE, n + 1
+        if q[Q_Y] < 0.0:
+            return k, ST_BELOW_GROUND, n + 1
+        vlim = p[P_VLIMIT]
+        if q[Q_VX] ** 2 + q[Q_VY] ** 2 > vlim * vlim or abs(q[Q_W]) * 0.1 > vlim:
+            return k, ST_RUNAWAY, n + 1
+    return k, ST_OK, n_steps

@@ -1,0 +1,147 @@
+"""Index layout of the flat parameter, state and output arrays shared by the kernels.
+
+Module-level integers are compile-time constants for numba, so naming slots
+costs nothing at run time.
+"""
+
+# --- global parameter vector p ------------------------------------------------
+P_M = 0          # body mass (kg)
+P_I = 1          # body moment of inertia (kg m^2)
+P_G = 2          # gravity along -Y (m/s^2)
+P_GX = 3         # gravity along +X (m/s^2)
+P_MERE = 4       # m_e r_e (kg m)
+P_JM = 5         # rotor + eccentric weight inertia (kg m^2)
+P_AXX = 6        # motor axis v_M, body X (m)
+P_AXY = 7        # motor axis v_M, body Y (m)
+P_THM0 = 8       # initial eccentric phase (rad)
+P_WD = 9         # omega_Md (rad/s)
+P_TMD = 10       # T_Md (N m)
+P_TSTART = 11    # motor start (s)
+P_TBRAKE = 12    # braking start (s), < 0: none
+P_KY = 13        # Eq. 23
+P_DY = 14
+P_KX = 15        # Eq. 24
+P_DX = 16
+P_MUES = 17
+P_MUED = 18
+P_DT = 19        # time step (s)
+P_MOTOR = 20     # 0 ideal, 1 pid
+P_KT = 21
+P_RM = 22
+P_VMAX = 23
+P_KP = 24
+P_KI = 25
+P_KD = 26
+P_CTRL_DT = 27   # control period (s)
+P_VLIMIT = 28    # runaway speed limit (m/s); angular limit is this / 0.1 m
+NP = 29
+
+# --- per-rod parameter rows rp[i, :] -------------------------------------------
+R_RX = 0         # root, body X (m)
+R_RY = 1         # root, body Y (m)
+R_H0 = 2
+R_PHI0 = 3
+R_K1 = 4
+R_D1 = 5
+R_K2 = 6
+R_D2 = 7
+R_MUS = 8
+R_MUD = 9
+R_KA = 10
+R_FRIC = 11      # FRIC_* below
+R_CAP = 12
+NRP = 13
+
+FRIC_CAPPED = 0  # Eqs. 14/16, apparent coefficient capped at R_CAP * mu
+FRIC_APPARENT = 1  # Eqs. 14/16 as printed (wedges when 1 - mu tan(psi2) <= 0)
+FRIC_COULOMB = 2  # plain mu_s / mu_d
+
+# --- per-rod state rows rs[i, :] -----------------------------------------------
+S_MODE = 0       # CONTACT_* below
+S_PX = 1         # tip x on the ground (m)
+S_B = 2          # knee half-angle b, phi_2 = 2 b (rad)
+S_PHI1P = 3      # phi_1 at the previous step (damping)
+S_BP = 4         # b at the previous step (damping)
+S_NX = 5         # natural tip x at the previous step (touch-down interpolation)
+S_NY = 6         # natural tip y at the previous step
+S_SLIPS = 7      # cumulative count of stick -> slip onsets
+S_AIRT = 8       # cumulative time in the air (s)
+S_WFRIC = 9      # cumulative friction work at the tip (J)
+S_N = 10         # last normal force (N)
+S_F = 11         # last friction force (N)
+S_U = 12         # last elastic energy (J)
+S_PHI1 = 13      # last phi_1
+NRS = 14
+
+CONTACT_AIR = 0
+CONTACT_STICK = 1
+CONTACT_SLIP_FWD = 2
+CONTACT_SLIP_BWD = 3
+
+# --- per-corner state rows cs[j, :] --------------------------------------------
+C_ON = 0         # 1 while in contact
+C_XC = 1         # slider anchor x_c (m)
+C_FX = 2         # last F_gx (N)
+C_FY = 3         # last F_gy (N)
+C_SLIP = 4       # 1 while the slider slips
+NCS = 5
+
+# --- body / motor state vector q -----------------------------------------------
+Q_X = 0
+Q_Y = 1
+Q_TH = 2
+Q_VX = 3
+Q_VY = 4
+Q_W = 5
+Q_THM = 6        # motor angle relative to the body (rad)
+Q_WM = 7         # motor speed relative to the body (rad/s)
+Q_T = 8          # time (s)
+Q_VCMD = 9       # PID: held voltage command (V)
+Q_IERR = 10      # PID: integral of the speed error (rad)
+Q_EPREV = 11     # PID: previous speed error (rad/s)
+Q_NEXTCTRL = 12  # PID: time of the next control update (s)
+Q_TM = 13        # last motor torque T_M on the rotor (N m)
+NQ = 14
+
+# --- output columns ------------------------------------------------------------
+O_T = 0
+O_X = 1
+O_Y = 2
+O_TH = 3
+O_VX = 4
+O_VY = 5
+O_W = 6
+O_THM = 7
+O_WM = 8
+O_FMX = 9
+O_FMY = 10
+O_TREACT = 11    # reaction torque on the body, -T_M (N m)
+O_ENERGY = 12    # kinetic + gravitational + elastic (rods, ground springs) (J)
+O_GFX = 13       # sum of corner F_gx (N)
+O_GFY = 14       # sum of corner F_gy (N)
+O_NCORNER = 15   # number of corners in contact
+NO_BASE = 16
+
+# per rod, after the base block
+OR_ROOTX = 0
+OR_ROOTY = 1
+OR_TIPX = 2
+OR_TIPY = 3
+OR_DPHI1 = 4     # Delta phi_1 = phi0 - phi_1 (Eq. 10)
+OR_PHI2 = 5      # Delta phi_2 = phi_2 (Eq. 10)
+OR_N = 6
+OR_F = 7
+OR_MODE = 8
+OR_SLIPS = 9
+OR_AIRT = 10
+OR_WFRIC = 11
+OR_U = 12
+NOR = 13
+
+# status codes returned by the integrator
+ST_OK = 0
+ST_NONFINITE = 1
+ST_BELOW_GROUND = 2
+ST_ROD = 3       # rod geometry impossible (root under the ground, knee did not converge)
+ST_RUNAWAY = 4   # speed above the runaway limit: the step is too large for the contact stiffness
+

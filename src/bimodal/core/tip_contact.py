@@ -1,0 +1,226 @@
+"""Contact, stick-slip detection and slip of a rod tip (Sec. 3.2.4, Eqs. 13-19).
+
+One call per rod per time step, at the body's current pose:
+
+- air (Eq. 15): the tip is at its natural position until that is below the
+  ground; it touches down at the interpolated crossing, then the stick test runs
+  at once (case i);
+- stick (case ii): the stick test with the apparent static coefficient
+  (Eq. 16): |G_x| <= mu'_s N sticks, otherwise the tip slips;
+- slip forward / backward (cases iii, iv): the tip moves in the slip direction
+  to where the elastic force balances kinetic friction (Eq. 17; the same
+  coefficient in the balance and in the force on the body, Eq. 13); when no
+  movement results it sticks again.
+
+Eq. 17 is solved as a root (regula falsi, Illinois) instead of the paper's
+marching in micro-steps Delta p: the same fixed point, independent of Delta p.
+"""
+
+from __future__ import annotations
+
+from numba import njit
+
+from .layout import (
+    CONTACT_AIR,
+    CONTACT_SLIP_BWD,
+    CONTACT_SLIP_FWD,
+    CONTACT_STICK,
+    R_H0,
+    R_MUD,
+    R_MUS,
+    R_PHI0,
+    R_RX,
+    R_RY,
+    S_AIRT,
+    S_B,
+    S_BP,
+    S_F,
+    S_MODE,
+    S_N,
+    S_NX,
+    S_NY,
+    S_PHI1,
+    S_PHI1P,
+    S_PX,
+    S_SLIPS,
+    S_U,
+    S_WFRIC,
+)
+from .rod import apparent_mu, natural_tip, root_position, tip_force
+
+SLIP_TOL = 1e-11   # tip position tolerance of the slip balance (m)
+
+
+@njit(cache=True)
+def _slip_balance(p, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt):
+    """s G_x + mu' max(N, 0) at tip x = p, and the rod's shape there (Eq. 17 as a root)."""
+    gx, gy, b, phi1, u, psi2, ok = tip_force(p, rootx, rooty, th, rp, b, phi1p, bp, dt)
+    m = apparent_mu(mu, psi2, s, rp) if mu > 0.0 else 0.0
+    n = gy if gy > 0.0 else 0.0
+    f = s * gx + m * n
+    return f, gx, gy, b, phi1, u, ok
+
+
+@njit(cache=True)
+def slip_tip(p0, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt):
+    """Move the tip from p0 in direction s until the elastic force balances friction.
+
+    Returns (p, moved, G_x, G_y, b, phi_1, U, ok). ``moved`` is False when the
+    balance already holds at p0 (the slip has ended).
+    """
+    f0, gx, gy, b0, phi1, u, ok = _slip_balance(p0, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt)
+    if f0 >= 0.0 or not ok:
+        return p0, False, gx, gy, b0, phi1, u, ok
+    h0 = rp[R_H0]
+    lo = p0
+    flo = f0
+    blo = b0
+    step = 1e-7
+    hi = p0
+    fhi = f0
+    bhi = b0
+    found = False
+    for _ in range(60):
+        hi = lo + s * step
+        fhi, gx, gy, bhi, phi1, u, ok = _slip_balance(hi, s, mu, rootx, rooty, th, rp, blo,
+                                                      phi1p, bp, dt)
+        if not ok:
+            return p0, False, gx, gy, b0, phi1, u, False
+        if fhi >= 0.0:
+            found = True
+            break
+        lo = hi
+        flo = fhi
+        blo = bhi
+        step *= 2.0
+        if step > 4.0 * h0:
+            break
+    if not found:
+        return p0, False, gx, gy, b0, phi1, u, False
+    # Illinois regula falsi between lo (f < 0) and hi (f >= 0)
+    side = 0
+    p = hi
+    for _ in range(100):
+        p = (lo * fhi - hi * flo) / (fhi - flo)
+        f, gx, gy, bm, phi1, u, ok = _slip_balance(p, s, mu, rootx, rooty, th, rp, blo, phi1p,
+                                                   bp, dt)
+        if f < 0.0:
+            lo = p
+            flo = f
+            blo = bm
+            if side == -1:
+                fhi *= 0.5
+            side = -1
+        else:
+            hi = p
+            fhi = f
+            if side == 1:
+                flo *= 0.5
+            side = 1
+        if abs(hi - lo) < SLIP_TOL:
+            break
+    return p, True, gx, gy, bm, phi1, u, ok
+
+
+@njit(cache=True)
+def update_tip(x, y, th, rp, st, dt):
+    """Advance one rod's contact state at the body pose (x, y, th); return (G_x, G_y, ok).
+
+    ``st`` is the rod's state row (layout S_*), updated in place.
+    """
+    rx = rp[R_RX]
+    ry = rp[R_RY]
+    h0 = rp[R_H0]
+    phi0 = rp[R_PHI0]
+    rootx, rooty = root_position(x, y, th, rx, ry)
+    nx, ny = natural_tip(x, y, th, rx, ry, h0, phi0)
+    mode = int(st[S_MODE])
+    px_old = st[S_PX]
+
+    if mode == CONTACT_AIR:
+        if ny > 0.0:
+            st[S_NX] = nx
+            st[S_NY] = ny
+            st[S_N] = 0.0
+            st[S_F] = 0.0
+            st[S_U] = 0.0
+            st[S_B] = 0.0
+            st[S_BP] = 0.0
+            st[S_PHI1] = phi0
+            st[S_PHI1P] = phi0
+            st[S_AIRT] += dt
+            return 0.0, 0.0, True
+        # touch-down (case i) at the crossing of p_iy = 0 between the two steps
+        pny = st[S_NY]
+        frac = pny / (pny - ny) if pny > 0.0 else 1.0
+        st[S_PX] = st[S_NX] + frac * (nx - st[S_NX])
+        px_old = st[S_PX]
+        st[S_B] = 0.0
+        st[S_BP] = 0.0
+        st[S_PHI1P] = phi0
+        mode = CONTACT_STICK
+    st[S_NX] = nx
+    st[S_NY] = ny
+
+    b = st[S_B]
+    phi1p = st[S_PHI1P]
+    bp = st[S_BP]
+    px = st[S_PX]
+    new_mode = mode
+    gx, gy, b1, phi1, u, psi2, ok = tip_force(px, rootx, rooty, th, rp, b, phi1p, bp, dt)
+    if not ok:
+        return 0.0, 0.0, False
+
+    if gy <= 0.0:
+        # no friction capacity: the tip slides freely toward lower energy, or leaves
+        s = -1.0 if gx > 0.0 else 1.0
+        p, moved, gx, gy, b1, phi1, u, ok = slip_tip(px, s, 0.0, rootx, rooty, th, rp, b, phi1p,
+                                                     bp, dt)
+        if gy <= 0.0 and ny > 0.0:
+            st[S_MODE] = CONTACT_AIR
+            st[S_N] = 0.0
+            st[S_F] = 0.0
+            st[S_U] = 0.0
+            st[S_B] = 0.0
+            st[S_BP] = 0.0
+            st[S_PHI1] = phi0
+            st[S_PHI1P] = phi0
+            return 0.0, 0.0, True
+        px = p
+        new_mode = CONTACT_STICK
+    elif mode == CONTACT_STICK:
+        # cases i and ii: stick test with the apparent static coefficient (Eq. 16)
+        if -gx > apparent_mu(rp[R_MUS], psi2, 1.0, rp) * gy:
+            s = 1.0
+        elif gx > apparent_mu(rp[R_MUS], psi2, -1.0, rp) * gy:
+            s = -1.0
+        else:
+            s = 0.0
+        if s != 0.0:
+            p, moved, gx, gy, b1, phi1, u, ok = slip_tip(px, s, rp[R_MUD], rootx, rooty, th, rp,
+                                                         b, phi1p, bp, dt)
+            px = p
+            new_mode = CONTACT_SLIP_FWD if s > 0 else CONTACT_SLIP_BWD
+            st[S_SLIPS] += 1.0
+    else:
+        # cases iii, iv: keep slipping while the elastic force overcomes kinetic friction
+        s = 1.0 if mode == CONTACT_SLIP_FWD else -1.0
+        p, moved, gx, gy, b1, phi1, u, ok = slip_tip(px, s, rp[R_MUD], rootx, rooty, th, rp, b,
+                                                     phi1p, bp, dt)
+        px = p
+        if not moved:
+            new_mode = CONTACT_STICK
+    if not ok:
+        return 0.0, 0.0, False
+
+    st[S_WFRIC] += abs(gx * (px - px_old))
+    st[S_PX] = px
+    st[S_MODE] = new_mode
+    st[S_B] = b1
+    st[S_BP] = b1
+    st[S_PHI1] = phi1
+    st[S_PHI1P] = phi1
+    st[S_N] = gy
+    st[S_F] = gx
+    st[S_U] = u
+    return gx, gy, True

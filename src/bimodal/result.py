@@ -1,0 +1,195 @@
+"""The result of a run: labelled time series plus the configuration that produced them.
+
+A :class:`SimulationResult` wraps an :class:`xarray.Dataset` with dimensions
+``time`` and ``rod``. It converts to a pandas DataFrame, saves to netCDF
+(h5netcdf) or CSV and loads back from either. Measured data (motion capture)
+can be wrapped the same way so the same analyses run on it.
+"""
+
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from . import __version__
+from .config_io import from_toml, to_toml
+from .core import layout as L
+from .params import Config
+
+CONTACT_NAMES = ("air", "stick", "slip_forward", "slip_backward")
+
+BODY_VARS = {
+    "x": (L.O_X, "m", "CoM x"),
+    "y": (L.O_Y, "m", "CoM height above the ground"),
+    "theta": (L.O_TH, "rad", "attitude, counter-clockwise"),
+    "vx": (L.O_VX, "m/s", "CoM velocity x"),
+    "vy": (L.O_VY, "m/s", "CoM velocity y"),
+    "omega": (L.O_W, "rad/s", "body angular velocity"),
+    "theta_M": (L.O_THM, "rad", "motor angle relative to the body"),
+    "omega_M": (L.O_WM, "rad/s", "motor speed relative to the body"),
+    "F_Mx": (L.O_FMX, "N", "centrifugal force x (Eq. 4)"),
+    "F_My": (L.O_FMY, "N", "centrifugal force y (Eq. 4)"),
+    "T_react": (L.O_TREACT, "N m", "reaction torque on the body, -T_M (Eq. 6)"),
+    "energy": (L.O_ENERGY, "J", "kinetic + gravitational + elastic energy"),
+    "F_gx": (L.O_GFX, "N", "sum of corner tangential forces (Eq. 24)"),
+    "F_gy": (L.O_GFY, "N", "sum of corner normal forces (Eq. 23)"),
+    "corner_contacts": (L.O_NCORNER, "-", "number of corners touching the ground"),
+}
+
+ROD_VARS = {
+    "root_x": (L.OR_ROOTX, "m", "rod root x"),
+    "root_y": (L.OR_ROOTY, "m", "rod root y"),
+    "tip_x": (L.OR_TIPX, "m", "rod tip x"),
+    "tip_y": (L.OR_TIPY, "m", "rod tip height above the ground"),
+    "dphi1": (L.OR_DPHI1, "rad", "joint-1 deformation phi0 - phi_1 (Eq. 10)"),
+    "dphi2": (L.OR_PHI2, "rad", "joint-2 deformation phi_2 (Eq. 10)"),
+    "N": (L.OR_N, "N", "normal force on the tip (Eq. 12b)"),
+    "F_f": (L.OR_F, "N", "friction force on the tip (Eq. 13)"),
+    "contact": (L.OR_MODE, "-", "0 air, 1 stick, 2 slip forward, 3 slip backward"),
+    "slip_count": (L.OR_SLIPS, "-", "cumulative number of stick-to-slip onsets"),
+    "air_time": (L.OR_AIRT, "s", "cumulative time with the tip in the air"),
+    "friction_work": (L.OR_WFRIC, "J", "cumulative work of tip friction"),
+    "U": (L.OR_U, "J", "elastic energy of the rod (Eq. 18)"),
+}
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """Time series of one run (or one measurement) and the configuration behind it."""
+
+    config: Config
+    data: xr.Dataset
+
+    # --- construction --------------------------------------------------------
+    @classmethod
+    def from_core(cls, config: Config, out: np.ndarray, status: int = 0) -> SimulationResult:
+        t = out[:, L.O_T].copy()
+        n_rods = (out.shape[1] - L.NO_BASE) // L.NOR
+        variables: dict[str, Any] = {}
+        for name, (col, unit, desc) in BODY_VARS.items():
+            variables[name] = ("time", out[:, col].copy(), {"units": unit, "long_name": desc})
+        for name, (col, unit, desc) in ROD_VARS.items():
+            cols = [L.NO_BASE + i * L.NOR + col for i in range(n_rods)]
+            arr = out[:, cols].copy()
+            attrs = {"units": unit, "long_name": desc}
+            if name == "contact":
+                arr = arr.astype(np.int8)
+                attrs["flag_values"] = np.arange(4, dtype=np.int8)
+                attrs["flag_meanings"] = " ".join(CONTACT_NAMES)
+            variables[name] = (("time", "rod"), arr, attrs)
+        ds = xr.Dataset(variables, coords={"time": ("time", t, {"units": "s"}),
+                                           "rod": np.arange(n_rods)})
+        ds.attrs.update({"config": to_toml(config), "bimodal_version": __version__,
+                         "status": status, "message": "", "source": "simulation"})
+        return cls(config, ds)
+
+    def with_message(self, message: str) -> SimulationResult:
+        ds = self.data.copy()
+        ds.attrs["message"] = message
+        return SimulationResult(self.config, ds)
+
+    # --- access ----------------------------------------------------------------
+    def __getitem__(self, name: str) -> xr.DataArray:
+        return self.data[name]
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.data["time"].values
+
+    @property
+    def n_rods(self) -> int:
+        return int(self.data.sizes["rod"])
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """Wide table indexed by time; rod variables become ``name_i`` columns."""
+        cols: dict[str, np.ndarray] = {}
+        for name, da in self.data.data_vars.items():
+            if da.dims == ("time",):
+                cols[name] = da.values
+            else:
+                for i in range(da.sizes["rod"]):
+                    cols[f"{name}_{i}"] = da.values[:, i]
+        return pd.DataFrame(cols, index=pd.Index(self.time, name="time"))
+
+    def metrics(self, **kwargs: Any):
+        """Analysis of this run (:func:`bimodal.analysis.analyse`)."""
+        from .analysis import analyse
+
+        return analyse(self, **kwargs)
+
+    def plot(self, *args: Any, **kwargs: Any):
+        """Plot time series (:func:`bimodal.plotting.plot_result`; matplotlib loads lazily)."""
+        from .plotting import plot_result
+
+        return plot_result(self, *args, **kwargs)
+
+    # --- files -----------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        """Write to ``.nc`` (netCDF via h5netcdf) or ``.csv`` (config in ``#`` header lines)."""
+        p = Path(path)
+        if p.suffix == ".nc":
+            self.data.to_netcdf(p, engine="h5netcdf")
+        elif p.suffix == ".csv":
+            header = [f"# bimodal {self.data.attrs.get('bimodal_version', __version__)}",
+                      f"# status: {self.data.attrs.get('status', 0)}",
+                      f"# message: {self.data.attrs.get('message', '')}"]
+            header += [f"# config: {line}" for line in self.data.attrs["config"].splitlines()]
+            body = self.to_dataframe().to_csv(float_format="%.17g")
+            p.write_text("\n".join(header) + "\n" + body)
+        else:
+            raise ValueError(f"output file {str(p)!r}: the suffix must be .nc or .csv")
+        return p
+
+
+def load_result(path: str | Path) -> SimulationResult:
+    """Read a result saved by :meth:`SimulationResult.save`."""
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"result file {str(p)!r} does not exist")
+    if p.suffix == ".nc":
+        with xr.open_dataset(p, engine="h5netcdf") as ds:
+            ds = ds.load()
+        return SimulationResult(from_toml(ds.attrs["config"]), ds)
+    if p.suffix == ".csv":
+        text = p.read_text()
+        cfg_lines, status, message = [], 0, ""
+        for line in text.splitlines():
+            if not line.startswith("#"):
+                break
+            if line.startswith("# config: "):
+                cfg_lines.append(line[len("# config: "):])
+            elif line.startswith("# status: "):
+                status = int(line[len("# status: "):])
+            elif line.startswith("# message: "):
+                message = line[len("# message: "):]
+        config = from_toml("\n".join(cfg_lines))
+        df = pd.read_csv(io.StringIO(text), comment="#", index_col="time")
+        return SimulationResult(config, _dataset_from_frame(df, config, status, message))
+    raise ValueError(f"result file {str(p)!r}: the suffix must be .nc or .csv")
+
+
+def _dataset_from_frame(df: pd.DataFrame, config: Config, status: int,
+                        message: str) -> xr.Dataset:
+    n_rods = sum(1 for c in df.columns if c.startswith("tip_x_"))
+    variables: dict[str, Any] = {}
+    for name, (_col, unit, desc) in BODY_VARS.items():
+        variables[name] = ("time", df[name].to_numpy(), {"units": unit, "long_name": desc})
+    for name, (_col, unit, desc) in ROD_VARS.items():
+        arr = np.stack([df[f"{name}_{i}"].to_numpy() for i in range(n_rods)], axis=1)
+        attrs = {"units": unit, "long_name": desc}
+        if name == "contact":
+            arr = arr.astype(np.int8)
+            attrs["flag_values"] = np.arange(4, dtype=np.int8)
+            attrs["flag_meanings"] = " ".join(CONTACT_NAMES)
+        variables[name] = (("time", "rod"), arr, attrs)
+    ds = xr.Dataset(variables, coords={"time": ("time", df.index.to_numpy(), {"units": "s"}),
+                                       "rod": np.arange(n_rods)})
+    ds.attrs.update({"config": to_toml(config), "bimodal_version": __version__,
+                     "status": status, "message": message, "source": "simulation"})
+    return ds

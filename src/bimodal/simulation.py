@@ -90,6 +90,8 @@ def pack(config: Config) -> CoreInputs:
         rods[i, L.R_KA] = e.k_a
         rods[i, L.R_FRIC] = _FRICTION_RULES[e.friction]
         rods[i, L.R_CAP] = e.apparent_cap
+        rods[i, L.R_C0] = math.cos(e.phi0)
+        rods[i, L.R_S0] = math.sin(e.phi0)
     corners = np.array(b.corners, dtype=np.float64)
     return CoreInputs(p, rods, corners)
 

@@ -174,8 +174,10 @@ def body_forces(p, rp, corners, q, rs, cs, dt):
     fx = 0.0
     fy = 0.0
     tq = 0.0
+    c = math.cos(th)
+    s = math.sin(th)
     for i in range(rp.shape[0]):
-        gx, gy, ok = update_tip(x, y, th, rp[i], rs[i], dt)
+        gx, gy, ok = update_tip(x, y, th, c, s, rp[i], rs[i], dt)
         if not ok:
             return fx, fy, tq, 0.0, 0.0, ST_ROD
         if rs[i, S_MODE] != 0.0:
@@ -183,8 +185,6 @@ def body_forces(p, rp, corners, q, rs, cs, dt):
             fx += gx
             fy += gy
             tq += gy * (rs[i, S_PX] - x) - gx * (0.0 - y)
-    c = math.cos(th)
-    s = math.sin(th)
     for j in range(corners.shape[0]):
         ox = corners[j, 0] * c - corners[j, 1] * s
         oy = corners[j, 0] * s + corners[j, 1] * c

@@ -50,7 +50,9 @@ R_MUD = 9
 R_KA = 10
 R_FRIC = 11      # FRIC_* below
 R_CAP = 12
-NRP = 13
+R_C0 = 13        # cos(phi0), precomputed
+R_S0 = 14        # sin(phi0), precomputed
+NRP = 15
 
 FRIC_CAPPED = 0  # Eqs. 14/16, apparent coefficient capped at R_CAP * mu
 FRIC_APPARENT = 1  # Eqs. 14/16 as printed (wedges when 1 - mu tan(psi2) <= 0)
@@ -71,7 +73,8 @@ S_N = 10         # last normal force (N)
 S_F = 11         # last friction force (N)
 S_U = 12         # last elastic energy (J)
 S_PHI1 = 13      # last phi_1
-NRS = 14
+S_DP = 14        # last slip displacement (m): first guess of the next slip solve
+NRS = 15
 
 CONTACT_AIR = 0
 CONTACT_STICK = 1

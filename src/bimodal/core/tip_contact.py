@@ -25,15 +25,18 @@ from .layout import (
     CONTACT_SLIP_BWD,
     CONTACT_SLIP_FWD,
     CONTACT_STICK,
+    R_C0,
     R_H0,
     R_MUD,
     R_MUS,
     R_PHI0,
     R_RX,
     R_RY,
+    R_S0,
     S_AIRT,
     S_B,
     S_BP,
+    S_DP,
     S_F,
     S_MODE,
     S_N,
@@ -46,9 +49,10 @@ from .layout import (
     S_U,
     S_WFRIC,
 )
-from .rod import apparent_mu, natural_tip, root_position, tip_force
+from .rod import apparent_mu, tip_force
 
 SLIP_TOL = 1e-11   # tip position tolerance of the slip balance (m)
+FORCE_TOL = 1e-13  # force tolerance of the slip balance (N)
 
 
 @njit(cache=True)
@@ -62,7 +66,7 @@ def _slip_balance(p, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt):
 
 
 @njit(cache=True)
-def slip_tip(p0, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt):
+def slip_tip(p0, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt, guess):
     """Move the tip from p0 in direction s until the elastic force balances friction.
 
     Returns (p, moved, G_x, G_y, b, phi_1, U, ok). ``moved`` is False when the
@@ -75,7 +79,7 @@ def slip_tip(p0, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt):
     lo = p0
     flo = f0
     blo = b0
-    step = 1e-7
+    step = guess if guess > 1e-10 else 1e-10
     hi = p0
     fhi = f0
     bhi = b0
@@ -100,10 +104,13 @@ def slip_tip(p0, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt):
     # Illinois regula falsi between lo (f < 0) and hi (f >= 0)
     side = 0
     p = hi
+    bm = bhi
     for _ in range(100):
         p = (lo * fhi - hi * flo) / (fhi - flo)
         f, gx, gy, bm, phi1, u, ok = _slip_balance(p, s, mu, rootx, rooty, th, rp, blo, phi1p,
                                                    bp, dt)
+        if abs(f) < FORCE_TOL:
+            break
         if f < 0.0:
             lo = p
             flo = f
@@ -123,17 +130,21 @@ def slip_tip(p0, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt):
 
 
 @njit(cache=True)
-def update_tip(x, y, th, rp, st, dt):
+def update_tip(x, y, th, c, s, rp, st, dt):
     """Advance one rod's contact state at the body pose (x, y, th); return (G_x, G_y, ok).
 
-    ``st`` is the rod's state row (layout S_*), updated in place.
+    (c, s) are cos and sin of th, computed once per step by the caller. ``st`` is
+    the rod's state row (layout S_*), updated in place.
     """
     rx = rp[R_RX]
     ry = rp[R_RY]
     h0 = rp[R_H0]
     phi0 = rp[R_PHI0]
-    rootx, rooty = root_position(x, y, th, rx, ry)
-    nx, ny = natural_tip(x, y, th, rx, ry, h0, phi0)
+    rootx = x + rx * c - ry * s
+    rooty = y + rx * s + ry * c
+    # Eq. 15, with cos/sin(phi0 + th) from the precomputed cos/sin(phi0)
+    nx = rootx - h0 * (rp[R_C0] * c - rp[R_S0] * s)
+    ny = rooty - h0 * (rp[R_S0] * c + rp[R_C0] * s)
     mode = int(st[S_MODE])
     px_old = st[S_PX]
 
@@ -175,7 +186,7 @@ def update_tip(x, y, th, rp, st, dt):
         # no friction capacity: the tip slides freely toward lower energy, or leaves
         s = -1.0 if gx > 0.0 else 1.0
         p, moved, gx, gy, b1, phi1, u, ok = slip_tip(px, s, 0.0, rootx, rooty, th, rp, b, phi1p,
-                                                     bp, dt)
+                                                     bp, dt, st[S_DP])
         if gy <= 0.0 and ny > 0.0:
             st[S_MODE] = CONTACT_AIR
             st[S_N] = 0.0
@@ -198,7 +209,7 @@ def update_tip(x, y, th, rp, st, dt):
             s = 0.0
         if s != 0.0:
             p, moved, gx, gy, b1, phi1, u, ok = slip_tip(px, s, rp[R_MUD], rootx, rooty, th, rp,
-                                                         b, phi1p, bp, dt)
+                                                         b, phi1p, bp, dt, st[S_DP])
             px = p
             new_mode = CONTACT_SLIP_FWD if s > 0 else CONTACT_SLIP_BWD
             st[S_SLIPS] += 1.0
@@ -206,7 +217,7 @@ def update_tip(x, y, th, rp, st, dt):
         # cases iii, iv: keep slipping while the elastic force overcomes kinetic friction
         s = 1.0 if mode == CONTACT_SLIP_FWD else -1.0
         p, moved, gx, gy, b1, phi1, u, ok = slip_tip(px, s, rp[R_MUD], rootx, rooty, th, rp, b,
-                                                     phi1p, bp, dt)
+                                                     phi1p, bp, dt, st[S_DP])
         px = p
         if not moved:
             new_mode = CONTACT_STICK
@@ -214,6 +225,8 @@ def update_tip(x, y, th, rp, st, dt):
         return 0.0, 0.0, False
 
     st[S_WFRIC] += abs(gx * (px - px_old))
+    if px != px_old:
+        st[S_DP] = abs(px - px_old)
     st[S_PX] = px
     st[S_MODE] = new_mode
     st[S_B] = b1

@@ -49,7 +49,7 @@ class Metrics:
     contact_fraction: list[float]
     stick_slip_hz: list[float]
     window: Window
-    hop: dict[str, float] | None = None
+    hop: dict[str, Any] | None = None
     extra: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
@@ -144,10 +144,13 @@ def vibration_mode(velocity: float, contact: list[float],
 def analyse(result: SimulationResult, settle_time: float | None = None,
             air_fraction: float = AIR_FRACTION) -> Metrics:
     """All steady-state metrics and the mode of a run."""
+    from .hop import detect_hop
+
     w = steady_window(result, settle_time)
     v = mean_velocity(result, w)
     cf = contact_fractions(result, w)
-    mode = vibration_mode(v, cf, air_fraction)
+    hop = detect_hop(result)
+    mode = "rotational-hopping" if hop is not None else vibration_mode(v, cf, air_fraction)
     return Metrics(mode=mode, velocity_x=v, max_tip_height=max_tip_height(result, w),
                    contact_fraction=cf, stick_slip_hz=stick_slip_frequency(result, w),
-                   window=w)
+                   window=w, hop=hop)

@@ -124,15 +124,17 @@ class Motor(_Validated):
                       doc="rotor plus eccentric weight inertia (Table 1)")
     K_T: float = _num(0.0195, 0.0, lo_open=True, unit="N m/A", doc="torque constant (Table 1)")
     R_M: float = _num(0.165, 0.0, lo_open=True, unit="ohm", doc="armature resistance (Table 1)")
-    axis_x: float = _num(0.0, -1.0, 1.0, unit="m", doc="motor axis v_M from the CoM, body X")
-    axis_y: float = _num(0.0, -1.0, 1.0, unit="m", doc="motor axis v_M from the CoM, body Y")
+    axis_x: float = _num(0.0, -1.0, 1.0, unit="m",
+                         doc="motor axis from the square's centre, body X (v_M of Eq. 3 less the CoM)")
+    axis_y: float = _num(0.0, -1.0, 1.0, unit="m",
+                         doc="motor axis from the square's centre, body Y")
     theta_M0: float = _num(0.0, -10.0, 10.0, unit="rad",
                            doc="initial eccentric phase, from body +X, counter-clockwise")
     model: str = _choice("ideal", ("ideal", "pid"),
                          doc="ideal: Fig. 1(b) profile; pid: DC motor under PID speed control")
     V_max: float = _num(24.0, 0.0, 1e3, lo_open=True, unit="V", doc="supply voltage limit (pid)")
-    kp: float = _num(0.05, 0.0, 1e3, unit="V s/rad", doc="PID proportional gain on speed error")
-    ki: float = _num(1.0, 0.0, 1e5, unit="V/rad", doc="PID integral gain")
+    kp: float = _num(0.15, 0.0, 1e3, unit="V s/rad", doc="PID proportional gain on speed error")
+    ki: float = _num(5.0, 0.0, 1e5, unit="V/rad", doc="PID integral gain")
     kd: float = _num(0.0, 0.0, 1e3, unit="V s^2/rad", doc="PID derivative gain")
     control_rate: float = _num(100.0, 1.0, 1e6, unit="Hz", doc="PID control cycle (Sec. 4.2.1)")
 
@@ -142,7 +144,8 @@ class Elastic(_Validated):
     """The surface elastic bodies: two-link viscoelastic rods (Sec. 3.2.3, Fig. 7, Table 1).
 
     All rods share these properties; ``roots`` lists one attachment point per rod
-    (body frame, relative to the CoM), so its length is the number of rods N.
+    (body frame, relative to the square's centre, like the corners), so its length
+    is the number of rods N. ``Config.rod_roots`` gives them relative to the CoM (r_i).
     """
 
     _section = "elastic"
@@ -308,6 +311,17 @@ class Config:
         return self.ground.damping_y(self.body.M)
 
     @property
+    def rod_roots(self) -> tuple[tuple[float, float], ...]:
+        """Rod attachment points r_i relative to the CoM, body frame (m), Eqs. 8-9 and 15."""
+        cx, cy = self.body.com_x, self.body.com_y
+        return tuple((rx - cx, ry - cy) for rx, ry in self.elastic.roots)
+
+    @property
+    def motor_axis(self) -> tuple[float, float]:
+        """Motor axis v_M relative to the CoM, body frame (m), Eq. 3."""
+        return self.motor.axis_x - self.body.com_x, self.motor.axis_y - self.body.com_y
+
+    @property
     def motor_period(self) -> float:
         """Period of the motor at omega_Md (s); inf when it does not turn."""
         w = self.command.omega_Md
@@ -403,7 +417,7 @@ def hopping_preset(T_Md: float = 0.132) -> Config:
     cfg = Config(motor=motor,
                  command=Command(omega_Md=omega, T_Md=T_Md, force_via="omega_Md"),
                  environment=Environment(gravity=1.25e-3),
-                 sim=Sim(duration=1.5, settle_time=0.0))
+                 sim=Sim(duration=8.0, settle_time=0.0))
     return cfg
 
 

@@ -52,8 +52,7 @@ def pack(config: Config) -> CoreInputs:
     p[L.P_GX] = env.g_x
     p[L.P_MERE] = m.m_e * m.r_e
     p[L.P_JM] = m.J_M
-    p[L.P_AXX] = m.axis_x
-    p[L.P_AXY] = m.axis_y
+    p[L.P_AXX], p[L.P_AXY] = config.motor_axis
     p[L.P_THM0] = m.theta_M0
     p[L.P_WD] = c.omega_Md
     p[L.P_TMD] = c.T_Md
@@ -76,7 +75,7 @@ def pack(config: Config) -> CoreInputs:
     p[L.P_CTRL_DT] = 1.0 / m.control_rate
     p[L.P_VLIMIT] = s.max_speed
     rods = np.zeros((e.n, L.NRP))
-    for i, (rx, ry) in enumerate(e.roots):
+    for i, (rx, ry) in enumerate(config.rod_roots):
         rods[i, L.R_RX] = rx
         rods[i, L.R_RY] = ry
         rods[i, L.R_H0] = e.h0
@@ -102,7 +101,7 @@ def _lowest_rest_height(config: Config, th: float) -> float:
     """CoM height at which the lowest natural rod tip or corner just touches the ground."""
     e = config.elastic
     heights = []
-    for rx, ry in e.roots:
+    for rx, ry in config.rod_roots:
         _, ny = natural_tip(0.0, 0.0, th, rx, ry, e.h0, e.phi0)
         heights.append(-ny)
     c, s = math.cos(th), math.sin(th)
@@ -154,7 +153,7 @@ def static_equilibrium(config: Config, inp: CoreInputs | None = None) -> dict:
     e = config.elastic
     y0 = _lowest_rest_height(config, 0.0)
     tips = []
-    for i, (rx, ry) in enumerate(e.roots):
+    for i, (rx, ry) in enumerate(config.rod_roots):
         nx, ny = natural_tip(0.0, y0, 0.0, rx, ry, e.h0, e.phi0)
         if ny <= 1e-9:
             tips.append((i, nx))
@@ -206,7 +205,7 @@ def initial_state(config: Config, inp: CoreInputs | None = None):
     q[L.Q_NEXTCTRL] = -1.0 if config.motor.model == "ideal" else config.command.t_start
     e = config.elastic
     rs = np.zeros((e.n, L.NRS))
-    for i, (rx, ry) in enumerate(e.roots):
+    for i, (rx, ry) in enumerate(config.rod_roots):
         nx, ny = natural_tip(q[L.Q_X], q[L.Q_Y], q[L.Q_TH], rx, ry, e.h0, e.phi0)
         rs[i, L.S_NX] = nx
         rs[i, L.S_NY] = ny

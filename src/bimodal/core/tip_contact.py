@@ -130,6 +130,20 @@ def slip_tip(p0, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt, guess):
 
 
 @njit(cache=True)
+def _leave_ground(st, phi0):
+    """Put a rod in the air: undeformed, no force."""
+    st[S_MODE] = CONTACT_AIR
+    st[S_N] = 0.0
+    st[S_F] = 0.0
+    st[S_U] = 0.0
+    st[S_B] = 0.0
+    st[S_BP] = 0.0
+    st[S_PHI1] = phi0
+    st[S_PHI1P] = phi0
+    return 0.0, 0.0, True
+
+
+@njit(cache=True)
 def update_tip(x, y, th, c, s, rp, st, dt):
     """Advance one rod's contact state at the body pose (x, y, th); return (G_x, G_y, ok).
 
@@ -188,15 +202,7 @@ def update_tip(x, y, th, c, s, rp, st, dt):
         p, moved, gx, gy, b1, phi1, u, ok = slip_tip(px, s, 0.0, rootx, rooty, th, rp, b, phi1p,
                                                      bp, dt, st[S_DP])
         if gy <= 0.0 and ny > 0.0:
-            st[S_MODE] = CONTACT_AIR
-            st[S_N] = 0.0
-            st[S_F] = 0.0
-            st[S_U] = 0.0
-            st[S_B] = 0.0
-            st[S_BP] = 0.0
-            st[S_PHI1] = phi0
-            st[S_PHI1P] = phi0
-            return 0.0, 0.0, True
+            return _leave_ground(st, phi0)
         px = p
         new_mode = CONTACT_STICK
     elif mode == CONTACT_STICK:
@@ -223,6 +229,10 @@ def update_tip(x, y, th, c, s, rp, st, dt):
             new_mode = CONTACT_STICK
     if not ok:
         return 0.0, 0.0, False
+    if gy < 0.0 and ny > 0.0:
+        # the ground cannot pull: a tip in tension whose natural position is above
+        # the ground leaves it (its stored energy is released, never created)
+        return _leave_ground(st, phi0)
 
     st[S_WFRIC] += abs(gx * (px - px_old))
     if px != px_old:

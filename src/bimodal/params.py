@@ -125,7 +125,7 @@ class Motor(_Validated):
     K_T: float = _num(0.0195, 0.0, lo_open=True, unit="N m/A", doc="torque constant (Table 1)")
     R_M: float = _num(0.165, 0.0, lo_open=True, unit="ohm", doc="armature resistance (Table 1)")
     axis_x: float = _num(0.0, -1.0, 1.0, unit="m",
-                         doc="motor axis from the square's centre, body X (v_M of Eq. 3 less the CoM)")
+                         doc="motor axis from the square's centre, body X (Eq. 3)")
     axis_y: float = _num(0.0, -1.0, 1.0, unit="m",
                          doc="motor axis from the square's centre, body Y")
     theta_M0: float = _num(0.0, -10.0, 10.0, unit="rad",
@@ -275,6 +275,8 @@ class Sim(_Validated):
     x0: float = _num(0.0, -1e3, 1e3, unit="m", doc="initial CoM x")
     max_speed: float = _num(5.0, 0.0, 1e6, lo_open=True, unit="m/s",
                             doc="a body faster than this has diverged (hops are cm/s)")
+    stop_after_hop: float = _num(-1.0, -1.0, 1e5, unit="s",
+                                 doc="end the run this long after a hop's lift-off; -1: never")
 
 
 SECTIONS = ("body", "motor", "elastic", "ground", "environment", "command", "sim")

@@ -74,6 +74,7 @@ def pack(config: Config) -> CoreInputs:
     p[L.P_KD] = m.kd
     p[L.P_CTRL_DT] = 1.0 / m.control_rate
     p[L.P_VLIMIT] = s.max_speed
+    p[L.P_STOPHOP] = s.stop_after_hop
     rods = np.zeros((e.n, L.NRP))
     for i, (rx, ry) in enumerate(config.rod_roots):
         rods[i, L.R_RX] = rx
@@ -200,6 +201,7 @@ def initial_state(config: Config, inp: CoreInputs | None = None):
     q[L.Q_TH] = eq["theta"]
     q[L.Q_THM] = config.motor.theta_M0
     q[L.Q_T] = 0.0
+    q[L.Q_TLIFT] = -1.0
     q[L.Q_WM] = config.command.omega_Md if (config.command.T_Md == 0.0
                                             and config.command.t_start == 0.0) else 0.0
     q[L.Q_NEXTCTRL] = -1.0 if config.motor.model == "ideal" else config.command.t_start

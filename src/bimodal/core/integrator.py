@@ -60,10 +60,13 @@ from .layout import (
     P_KY,
     P_M,
     P_MERE,
+    P_STOPHOP,
     P_VLIMIT,
+    Q_STRUCK,
     Q_T,
     Q_TH,
     Q_THM,
+    Q_TLIFT,
     Q_TM,
     Q_VX,
     Q_VY,
@@ -201,6 +204,27 @@ def body_forces(p, rp, corners, q, rs, cs, dt):
 
 
 @njit(cache=True)
+def _hop_finished(p, rs, cs, q, t):
+    """Track strike and lift-off; True once the body has flown ``P_STOPHOP`` seconds."""
+    touching = False
+    for j in range(cs.shape[0]):
+        if cs[j, C_ON] != 0.0:
+            touching = True
+            q[Q_STRUCK] = 1.0
+    if q[Q_STRUCK] == 0.0:
+        return False
+    for i in range(rs.shape[0]):
+        if rs[i, S_MODE] != 0.0:
+            touching = True
+    if touching:
+        q[Q_TLIFT] = -1.0
+        return False
+    if q[Q_TLIFT] < 0.0:
+        q[Q_TLIFT] = t
+    return t - q[Q_TLIFT] >= p[P_STOPHOP]
+
+
+@njit(cache=True)
 def run(p, rp, corners, q, rs, cs, n_steps, stride, out):
     """Integrate ``n_steps`` steps from the state (q, rs, cs), recording every ``stride``-th.
 
@@ -226,6 +250,11 @@ def run(p, rp, corners, q, rs, cs, n_steps, stride, out):
             k += 1
         if n == n_steps:
             break
+        if p[P_STOPHOP] >= 0.0 and _hop_finished(p, rs, cs, q, t):
+            if n % stride != 0:
+                _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, -tm)
+                k += 1
+            return k, ST_OK, n
         q[Q_VX] += ((fx + fmx) / m + p[P_GX]) * dt      # Eqs. 1 / 20
         q[Q_VY] += ((fy + fmy) / m - p[P_G]) * dt       # Eqs. 2 / 21
         q[Q_W] += tq / inertia * dt                      # Eqs. 3 / 22

@@ -34,7 +34,8 @@ P_KI = 25
 P_KD = 26
 P_CTRL_DT = 27   # control period (s)
 P_VLIMIT = 28    # runaway speed limit (m/s); angular limit is this / 0.1 m
-NP = 29
+P_STOPHOP = 29   # stop this long after a hop's lift-off (s); < 0: never
+NP = 30
 
 # --- per-rod parameter rows rp[i, :] -------------------------------------------
 R_RX = 0         # root, body X (m)
@@ -74,7 +75,8 @@ S_F = 11         # last friction force (N)
 S_U = 12         # last elastic energy (J)
 S_PHI1 = 13      # last phi_1
 S_DP = 14        # last slip displacement (m): first guess of the next slip solve
-NRS = 15
+S_SLOPE = 15     # last slip solve's d(balance)/d(distance) (N/m): secant prediction
+NRS = 16
 
 CONTACT_AIR = 0
 CONTACT_STICK = 1
@@ -104,7 +106,9 @@ Q_IERR = 10      # PID: integral of the speed error (rad)
 Q_EPREV = 11     # PID: previous speed error (rad/s)
 Q_NEXTCTRL = 12  # PID: time of the next control update (s)
 Q_TM = 13        # last motor torque T_M on the rotor (N m)
-NQ = 14
+Q_STRUCK = 14    # 1 once a corner has touched the ground
+Q_TLIFT = 15     # time the body left every contact after a strike (s), -1 before
+NQ = 16
 
 # --- output columns ------------------------------------------------------------
 O_T = 0

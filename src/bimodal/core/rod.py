@@ -112,8 +112,8 @@ def solve_knee(b0, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp):
             step = 0.2
         elif step < -0.2:
             step = -0.2
-        if gp > 0.0 and abs(step) < 1e-4:
-            b = b + step  # inside the quadratic basin: plain Newton
+        if gp > 0.0 and abs(step) < 1e-2:
+            b = b + step  # locally convex and a small step: plain Newton
             continue
         e0 = knee_potential(b, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp)
         t = 1.0

@@ -46,13 +46,14 @@ from .layout import (
     S_PHI1P,
     S_PX,
     S_SLIPS,
+    S_SLOPE,
     S_U,
     S_WFRIC,
 )
 from .rod import apparent_mu, tip_force
 
-SLIP_TOL = 1e-11   # tip position tolerance of the slip balance (m)
-FORCE_TOL = 1e-13  # force tolerance of the slip balance (N)
+SLIP_TOL = 1e-9    # tip position tolerance of the slip balance (m): 2e-8 N on a stuck rod
+FORCE_TOL = 1e-10  # force tolerance of the slip balance (N)
 
 
 @njit(cache=True)
@@ -66,41 +67,53 @@ def _slip_balance(p, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt):
 
 
 @njit(cache=True)
-def slip_tip(p0, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt, guess):
+def slip_tip(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
+             gx, gy, b0, phi1, u, psi2):
     """Move the tip from p0 in direction s until the elastic force balances friction.
 
-    Returns (p, moved, G_x, G_y, b, phi_1, U, ok). ``moved`` is False when the
-    balance already holds at p0 (the slip has ended).
+    Returns (p, moved, G_x, G_y, b, phi_1, U, ok, slope). ``moved`` is False when the
+    balance already holds at p0 (the slip has ended). ``guess`` is a first step
+    length (m), e.g. the last step's slip, and ``slope`` the last solve's df/dd
+    (N/m, <= 0 if unknown); (gx ... psi2) is the rod's state at p0,
+    which the caller has already computed.
     """
-    f0, gx, gy, b0, phi1, u, ok = _slip_balance(p0, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt)
-    if f0 >= 0.0 or not ok:
-        return p0, False, gx, gy, b0, phi1, u, ok
+    m0 = apparent_mu(mu, psi2, s, rp) if mu > 0.0 else 0.0
+    f0 = s * gx + m0 * (gy if gy > 0.0 else 0.0)
+    ok = True
+    if f0 >= 0.0:
+        return p0, False, gx, gy, b0, phi1, u, ok, slope
     h0 = rp[R_H0]
     lo = p0
     flo = f0
     blo = b0
-    step = guess if guess > 1e-10 else 1e-10
+    # first trial: the secant prediction from the previous solve's slope df/dd, if any
+    step = -f0 / slope if slope > 0.0 else guess
+    if step < 1e-10:
+        step = 1e-10
     hi = p0
     fhi = f0
     bhi = b0
     found = False
-    for _ in range(60):
+    for it in range(60):
         hi = lo + s * step
         fhi, gx, gy, bhi, phi1, u, ok = _slip_balance(hi, s, mu, rootx, rooty, th, rp, blo,
                                                       phi1p, bp, dt)
         if not ok:
-            return p0, False, gx, gy, b0, phi1, u, False
+            return p0, False, gx, gy, b0, phi1, u, False, slope
+        if abs(fhi) < FORCE_TOL:
+            return hi, True, gx, gy, bhi, phi1, u, True, (fhi - f0) / abs(hi - p0)
         if fhi >= 0.0:
             found = True
             break
         lo = hi
         flo = fhi
         blo = bhi
-        step *= 2.0
+        # a prediction that fell short is close: look just beyond it, then widen
+        step = step * 1e-3 if it == 0 and slope > 0.0 else step * 2.0
         if step > 4.0 * h0:
             break
     if not found:
-        return p0, False, gx, gy, b0, phi1, u, False
+        return p0, False, gx, gy, b0, phi1, u, False, slope
     # Illinois regula falsi between lo (f < 0) and hi (f >= 0)
     side = 0
     p = hi
@@ -126,7 +139,8 @@ def slip_tip(p0, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt, guess):
             side = 1
         if abs(hi - lo) < SLIP_TOL:
             break
-    return p, True, gx, gy, bm, phi1, u, ok
+    new_slope = (fhi - flo) / abs(hi - lo) if hi != lo else slope
+    return p, True, gx, gy, bm, phi1, u, ok, new_slope
 
 
 @njit(cache=True)
@@ -191,6 +205,8 @@ def update_tip(x, y, th, c, s, rp, st, dt):
     phi1p = st[S_PHI1P]
     bp = st[S_BP]
     px = st[S_PX]
+    dp0 = st[S_DP]
+    slope = st[S_SLOPE]
     new_mode = mode
     gx, gy, b1, phi1, u, psi2, ok = tip_force(px, rootx, rooty, th, rp, b, phi1p, bp, dt)
     if not ok:
@@ -199,8 +215,8 @@ def update_tip(x, y, th, c, s, rp, st, dt):
     if gy <= 0.0:
         # no friction capacity: the tip slides freely toward lower energy, or leaves
         s = -1.0 if gx > 0.0 else 1.0
-        p, moved, gx, gy, b1, phi1, u, ok = slip_tip(px, s, 0.0, rootx, rooty, th, rp, b, phi1p,
-                                                     bp, dt, st[S_DP])
+        p, moved, gx, gy, b1, phi1, u, ok, slope = slip_tip(
+            px, s, 0.0, rootx, rooty, th, rp, phi1p, bp, dt, dp0, slope, gx, gy, b1, phi1, u, psi2)
         if gy <= 0.0 and ny > 0.0:
             return _leave_ground(st, phi0)
         px = p
@@ -214,16 +230,18 @@ def update_tip(x, y, th, c, s, rp, st, dt):
         else:
             s = 0.0
         if s != 0.0:
-            p, moved, gx, gy, b1, phi1, u, ok = slip_tip(px, s, rp[R_MUD], rootx, rooty, th, rp,
-                                                         b, phi1p, bp, dt, st[S_DP])
+            p, moved, gx, gy, b1, phi1, u, ok, slope = slip_tip(
+                px, s, rp[R_MUD], rootx, rooty, th, rp, phi1p, bp, dt, dp0, slope, gx, gy, b1,
+                phi1, u, psi2)
             px = p
             new_mode = CONTACT_SLIP_FWD if s > 0 else CONTACT_SLIP_BWD
             st[S_SLIPS] += 1.0
     else:
         # cases iii, iv: keep slipping while the elastic force overcomes kinetic friction
         s = 1.0 if mode == CONTACT_SLIP_FWD else -1.0
-        p, moved, gx, gy, b1, phi1, u, ok = slip_tip(px, s, rp[R_MUD], rootx, rooty, th, rp, b,
-                                                     phi1p, bp, dt, st[S_DP])
+        p, moved, gx, gy, b1, phi1, u, ok, slope = slip_tip(
+            px, s, rp[R_MUD], rootx, rooty, th, rp, phi1p, bp, dt, dp0, slope, gx, gy, b1, phi1,
+            u, psi2)
         px = p
         if not moved:
             new_mode = CONTACT_STICK
@@ -237,6 +255,7 @@ def update_tip(x, y, th, c, s, rp, st, dt):
     st[S_WFRIC] += abs(gx * (px - px_old))
     if px != px_old:
         st[S_DP] = abs(px - px_old)
+        st[S_SLOPE] = slope
     st[S_PX] = px
     st[S_MODE] = new_mode
     st[S_B] = b1

@@ -86,7 +86,7 @@ def test_pid_motor_follows_ideal_ramp(hops, T):
 
 
 def test_run_goes_on_after_the_hop():
-    cfg = hopping_preset(0.132).replace(**{"sim.duration": 4.0, "environment.gravity": 5e-3})
+    cfg = hopping_preset(0.132).replace(**{"sim.duration": 16.0})
     m = analyse(simulate(cfg))
     h = m.hop
     assert h["apex_reached"] and h["landing_time"] is not None

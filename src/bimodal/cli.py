@@ -130,3 +130,4 @@ def main() -> None:
 
 if __name__ == "__main__":
     main()
+from . import cli_sweep  # noqa: E402,F401  (registers sweep, plot)

@@ -101,7 +101,7 @@ class Body(_Validated):
     height: float = _num(0.15, 0.0, 10.0, lo_open=True, unit="m", doc="square side along body Y")
     com_x: float = _num(0.0, -1.0, 1.0, unit="m",
                         doc="CoM position relative to the square's centre, body X")
-    com_y: float = _num(0.0, -1.0, 1.0, unit="m",
+    com_y: float = _num(-0.015, -1.0, 1.0, unit="m",
                         doc="CoM position relative to the square's centre, body Y")
 
     @property

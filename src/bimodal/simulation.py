@@ -112,10 +112,10 @@ def _lowest_rest_height(config: Config, th: float) -> float:
 
 
 def _residual(z: np.ndarray, tips: list[tuple[int, float]], inp: CoreInputs, config: Config,
-              b_guess: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+              b_guess: np.ndarray, g: float, g_x: float) -> tuple[np.ndarray, np.ndarray]:
     x, y, th = z
-    fx = config.body.M * config.environment.g_x
-    fy = -config.body.M * config.environment.g
+    fx = config.body.M * g_x
+    fy = -config.body.M * g
     tq = 0.0
     bs = b_guess.copy()
     for i, px in tips:
@@ -138,8 +138,27 @@ def _residual(z: np.ndarray, tips: list[tuple[int, float]], inp: CoreInputs, con
             fc = -config.ground.k_y * (y + oy)
             fy += fc
             tq += ox * fc
-    scale = config.body.M * max(config.environment.g, 1e-9)
+    scale = config.body.M * max(g, 1e-9)
     return np.array([fx / scale, fy / scale, tq / (scale * 0.1)]), bs
+
+
+def _newton(z, b_guess, tips, inp, config, g, g_x):
+    """Newton's method on the static balance from z; returns (z, knee angles, |residual|)."""
+    r, b_guess = _residual(z, tips, inp, config, b_guess, g, g_x)
+    for _ in range(60):
+        jac = np.empty((3, 3))
+        for j, hstep in enumerate((1e-8, 1e-8, 1e-7)):
+            zp = z.copy()
+            zp[j] += hstep
+            rp_, _ = _residual(zp, tips, inp, config, b_guess, g, g_x)
+            jac[:, j] = (rp_ - r) / hstep
+        dz = np.linalg.lstsq(jac, -r, rcond=None)[0]
+        # plain Newton, steps clipped: the rods stiffen steeply once they carry load
+        z = z + np.clip(dz, [-1e-3, -1e-3, -1e-2], [1e-3, 1e-3, 1e-2])
+        r, b_guess = _residual(z, tips, inp, config, b_guess, g, g_x)
+        if np.linalg.norm(r) < 1e-11:
+            break
+    return z, b_guess, float(np.linalg.norm(r))
 
 
 def static_equilibrium(config: Config, inp: CoreInputs | None = None) -> dict:
@@ -165,26 +184,19 @@ def static_equilibrium(config: Config, inp: CoreInputs | None = None) -> dict:
     if not tips:
         raise ConfigError("no rod tip reaches the ground at rest (a corner is lower): check"
                           " elastic.roots, elastic.h0 and elastic.phi0")
-    r, b_guess = _residual(z, tips, inp, config, b_guess)
-    for _ in range(60):
-        jac = np.empty((3, 3))
-        for j, hstep in enumerate((1e-8, 1e-8, 1e-7)):
-            zp = z.copy()
-            zp[j] += hstep
-            rp_, _ = _residual(zp, tips, inp, config, b_guess)
-            jac[:, j] = (rp_ - r) / hstep
-        dz = np.linalg.lstsq(jac, -r, rcond=None)[0]
-        dz = np.clip(dz, [-1e-3, -1e-3, -1e-2], [1e-3, 1e-3, 1e-2])
-        # plain Newton, steps clipped: the rods stiffen steeply once they carry load
-        z = z + dz
-        r, b_guess = _residual(z, tips, inp, config, b_guess)
-        if np.linalg.norm(r) < 1e-11:
-            break
-    if np.linalg.norm(r) > 1e-8:
-        res = np.linalg.norm(r)
+    g, g_x = config.environment.g, config.environment.g_x
+    z1, b1, res = _newton(z, b_guess, tips, inp, config, g, g_x)
+    if res > 1e-8:
+        # continuation in gravity: the rods' force rises steeply with compression, so walk
+        # the load up from a small fraction, each solve starting from the last
+        for frac in np.geomspace(0.01, 1.0, 15):
+            z, b_guess, res = _newton(z, b_guess, tips, inp, config, g * frac, g_x * frac)
+        z1, b1 = z, b_guess
+    if res > 1e-8:
         raise ConfigError(f"the static equilibrium did not converge (residual {res:.3g});"
                           " check the rod and body parameters, and whether the rods can carry"
                           f" environment.gravity = {config.environment.gravity:g} G")
+    z, b_guess = z1, b1
     return {"x": float(z[0]), "y": float(z[1]), "theta": float(z[2]), "tips": dict(tips),
             "b": b_guess}
 

@@ -1,0 +1,172 @@
+"""CLI commands ``bimodal sweep`` and ``bimodal plot map`` (registered on import by cli.py).
+
+Heavy imports (xarray, Dask, matplotlib) happen inside the commands, so ``bimodal --help``
+stays fast.
+"""
+
+from __future__ import annotations
+
+import signal
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from .cli import app, fail
+from .params import ConfigError
+
+
+def _plot_group() -> typer.Typer:
+    """The ``plot`` sub-app: reuse one another module registered already, else make it."""
+    for info in app.registered_groups:
+        if info.name == "plot" and info.typer_instance is not None:
+            return info.typer_instance
+    group = typer.Typer(add_completion=False, no_args_is_help=True,
+                        help="Plot results (map: the synthetic mode map of a sweep).")
+    app.add_typer(group, name="plot")
+    return group
+
+
+plot_app = _plot_group()
+
+
+def _raise_interrupt(signum, frame):  # noqa: ARG001 - signal handler signature
+    # SIGTERM stops a sweep like Ctrl-C: finished cells stay, the message says --resume
+    raise KeyboardInterrupt
+
+
+@app.command()
+def sweep(
+    grid: Annotated[list[str], typer.Option("--grid", help="axis NAME=start:stop:step (inclusive) or NAME=v1,v2,...; NAME is force, torque, gravity or a dotted config key (repeatable)")],
+    out: Annotated[Path, typer.Option(help="result file: MAP.nc (netCDF) or MAP.zarr (needs zarr)")],
+    preset: Annotated[str | None, typer.Option(help="hopping (Sec. 4.2.1, the Fig. 17 setup) or vibration (Sec. 3.1.1)")] = "hopping",
+    config: Annotated[Path | None, typer.Option(help="TOML config file (applied over the preset)")] = None,
+    set_: Annotated[list[str] | None, typer.Option("--set", help="override, section.key=value (repeatable)")] = None,
+    force: Annotated[float | None, typer.Option(help="F_Md in N for every cell (when force is not an axis)")] = None,
+    torque: Annotated[float | None, typer.Option(help="T_Md in N m for every cell")] = None,
+    gravity: Annotated[str | None, typer.Option(help="gravity in G (or a body name) for every cell")] = None,
+    dt: Annotated[float | None, typer.Option(help="time step in s")] = None,
+    motor: Annotated[str | None, typer.Option(help="motor model: ideal or pid")] = None,
+    executor: Annotated[str, typer.Option(help="process (local pool, default), serial or dask (LocalCluster on 127.0.0.1)")] = "process",
+    workers: Annotated[int | None, typer.Option(help="worker processes (default: usable cores)")] = None,
+    scheduler: Annotated[str | None, typer.Option(help="use a running Dask cluster, tcp://HOST:PORT")] = None,
+    resume: Annotated[bool, typer.Option(help="finish an interrupted sweep: run only the cells missing from its checkpoint")] = False,
+    overwrite: Annotated[bool, typer.Option(help="discard an existing checkpoint and start again")] = False,
+    keep_checkpoint: Annotated[bool, typer.Option(help="keep OUT.checkpoint.jsonl after the result is written")] = False,
+    cap: Annotated[float, typer.Option(help="longest simulated time of a cell in s")] = 60.0,
+    window_min: Annotated[float, typer.Option(help="shortest steady window in s")] = 1.0,
+    window_periods: Annotated[float, typer.Option(help="steady window in motor periods")] = 10.0,
+    duration: Annotated[float | None, typer.Option(help="simulate every cell this long (s) instead of adapting")] = None,
+    progress: Annotated[bool, typer.Option(help="progress bar with ETA on stderr")] = True,
+) -> None:
+    """Run a parameter sweep (one simulation per grid cell) and save the map.
+
+    Example (Fig. 17): bimodal sweep --preset hopping --gravity 1.25e-3
+    --grid force=0:10:0.5 --grid torque=0:0.03:0.0015 --out map.nc
+    """
+    from .config_io import build_config
+    from .gravity import parse_gravity
+
+    try:
+        if out.suffix not in (".nc", ".zarr"):
+            raise ConfigError(f"--out {str(out)!r}: the suffix must be .nc or .zarr")
+        if not out.parent.exists():
+            raise ConfigError(f"--out {str(out)!r}: the folder {str(out.parent)!r} does not"
+                              " exist")
+        if resume and overwrite:
+            raise ConfigError("--resume and --overwrite exclude each other")
+        cfg = build_config(preset, config, set_ or [])
+        if gravity is not None:
+            cfg = cfg.replace(**{"environment.gravity": parse_gravity(gravity)})
+        if torque is not None:
+            cfg = cfg.replace(**{"command.T_Md": torque})
+        if force is not None:
+            cfg = cfg.with_force(force)
+        if dt is not None:
+            cfg = cfg.replace(**{"sim.dt": dt})
+        if motor is not None:
+            cfg = cfg.replace(**{"motor.model": motor})
+        from .sweep import Grid
+
+        g = Grid.from_options(grid)
+    except ConfigError as exc:
+        fail(str(exc))
+
+    from .sweep import CheckpointError, SweepInterrupted, checkpoint_path, save_map
+    from .sweep import sweep as run_sweep
+
+    ck = checkpoint_path(out)
+    typer.echo(f"sweep: {g.n_cells} cells ({' x '.join(f'{a.size} {a.name}' for a in g.axes)}),"
+               f" executor {('dask ' + scheduler) if scheduler else executor}, checkpoint {ck}",
+               err=True)
+    old = signal.signal(signal.SIGTERM, _raise_interrupt)
+    t0 = time.perf_counter()
+    try:
+        ds = run_sweep(cfg, g, executor, max_workers=workers, scheduler=scheduler,
+                       checkpoint=ck, resume=resume, overwrite=overwrite, progress=progress,
+                       cap=cap, window_min=window_min, window_periods=window_periods,
+                       duration=duration)
+    except SweepInterrupted as exc:
+        typer.echo(f"\n{exc}", err=True)
+        raise typer.Exit(130) from None
+    except (CheckpointError, ConfigError) as exc:
+        fail(str(exc))
+    except Exception as exc:  # a broken pool or a lost cluster: keep what is done
+        fail(f"the sweep stopped: {type(exc).__name__}: {exc}; the finished cells are kept in"
+             f" {ck}: run the same command with --resume to go on", code=1)
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    wall = time.perf_counter() - t0
+    try:
+        save_map(ds, out)
+    except ConfigError as exc:
+        fail(f"{exc} (the finished cells are kept in {ck}; --resume writes them)")
+    if not keep_checkpoint:
+        ck.unlink(missing_ok=True)
+    _summary(ds, wall, out)
+
+
+def _summary(ds, wall: float, out: Path) -> None:
+    from .sweep import decode
+
+    modes = decode(ds["mode"]).values.ravel()
+    names, counts = (list(x) for x in zip(*sorted(
+        {m: int((modes == m).sum()) for m in set(modes)}.items()), strict=True))
+    typer.echo(f"cells           {ds.attrs['n_ok']} ok, {ds.attrs['n_diverged']} diverged,"
+               f" {ds.attrs['n_error']} error  ({wall:.1f} s)")
+    typer.echo("modes           " + ", ".join(f"{n} {c}" for n, c in zip(names, counts,
+                                                                          strict=True)))
+    status = ds["status"].values.ravel()
+    msgs = ds["message"].values.ravel()
+    shown = 0
+    for s, m in zip(status, msgs, strict=True):
+        if s != 0 and shown < 3:
+            typer.echo(f"  {m}")
+            shown += 1
+    typer.echo(f"saved {out}")
+
+
+@plot_app.command("map")
+def plot_map_cmd(
+    path: Annotated[Path, typer.Argument(help="sweep result (MAP.nc or MAP.zarr)")],
+    out: Annotated[Path, typer.Option(help="image file, e.g. fig17.png (or .pdf, .svg)")],
+    x: Annotated[str | None, typer.Option("--x", help="axis across (default: force)")] = None,
+    y: Annotated[str | None, typer.Option("--y", help="axis up (default: torque)")] = None,
+    var: Annotated[str, typer.Option(help="variable coloured")] = "velocity",
+    title: Annotated[str | None, typer.Option(help="figure title")] = None,
+    dpi: Annotated[int, typer.Option(help="resolution of raster images")] = 150,
+) -> None:
+    """Fig. 17(b)-style map: velocity colours over F_Md and T_Md, the vibration-propulsion
+    region outlined, mode markers. One axis: a line plot; three or more: facets."""
+    from .plotting_map import plot_map
+    from .sweep import load_map
+
+    try:
+        ds = load_map(path)
+        plot_map(ds, out, x=x, y=y, var=var, title=title, dpi=dpi)
+    except ConfigError as exc:
+        fail(str(exc))
+    except ValueError as exc:  # matplotlib: unknown image format and the like
+        fail(str(exc))
+    typer.echo(f"saved {out}")

@@ -1,0 +1,233 @@
+"""Parameter sweeps: run a grid of configurations and collect one map (Fig. 17 of the paper).
+
+>>> import bimodal.sweep
+>>> ds = bimodal.sweep(hopping_preset(), {"force": "0:10:0.5", "torque": "0:0.03:0.0015"})
+
+``bimodal.sweep`` is this module and is callable as :func:`sweep` itself, so both
+``bimodal.sweep(...)`` and ``from bimodal.sweep import sweep`` work.
+
+Modules: :mod:`.grid` (axes and their syntax), :mod:`.cell` (duration policy and the
+cell runner), :mod:`.executors` (serial, process pool, Dask), :mod:`.checkpoint`
+(durable JSON-lines record of finished cells), :mod:`.dataset` (the result Dataset and
+its files). The user guide is ``docs/sweeps.md``.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+import types
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from ..params import Config
+from .cell import (
+    DEFAULT_CAP,
+    MODES,
+    STATUSES,
+    VIBRATION_MODES,
+    WINDOW_MIN,
+    WINDOW_PERIODS,
+    CellTask,
+    DurationPolicy,
+    cell_config,
+    cell_duration,
+    run_cell,
+)
+from .checkpoint import Checkpoint, CheckpointError, make_header, read_checkpoint
+from .dataset import build_dataset, decode, load_map, mode_names, save_map
+from .executors import EXECUTORS, iter_records
+from .grid import SHORT_NAMES, Axis, Grid, apply_assignments
+
+__all__ = [
+    "DEFAULT_CAP",
+    "EXECUTORS",
+    "MODES",
+    "SHORT_NAMES",
+    "STATUSES",
+    "VIBRATION_MODES",
+    "WINDOW_MIN",
+    "WINDOW_PERIODS",
+    "Axis",
+    "CellTask",
+    "Checkpoint",
+    "CheckpointError",
+    "DurationPolicy",
+    "Grid",
+    "SweepInterrupted",
+    "apply_assignments",
+    "build_dataset",
+    "cell_config",
+    "cell_duration",
+    "checkpoint_path",
+    "decode",
+    "load_map",
+    "mode_names",
+    "read_checkpoint",
+    "run_cell",
+    "save_map",
+    "sweep",
+]
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C (or SIGTERM in the CLI) stopped a sweep; finished cells are in the checkpoint.
+
+    Attributes
+    ----------
+    done, total : int
+        Finished cells (including resumed ones) and all cells.
+    checkpoint : Path or None
+        Where the finished cells are kept.
+    """
+
+    def __init__(self, done: int, total: int, checkpoint: Path | None):
+        self.done, self.total, self.checkpoint = done, total, checkpoint
+        msg = f"sweep interrupted: {done} of {total} cells finished"
+        if checkpoint is not None:
+            msg += (f" and saved in {checkpoint}; run the same command again with --resume"
+                    f" (API: resume=True) to compute the remaining {total - done}")
+        else:
+            msg += "; nothing was saved (pass checkpoint= to keep finished cells)"
+        super().__init__(msg)
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+def checkpoint_path(out: str | Path) -> Path:
+    """The checkpoint file kept beside an output file: ``map.nc`` -> ``map.nc.checkpoint.jsonl``."""
+    p = Path(out)
+    return p.with_name(p.name + ".checkpoint.jsonl")
+
+
+def _estimate(task: CellTask) -> float:
+    try:
+        return cell_duration(apply_assignments(task.base, task.assignments), task.policy)[0]
+    except Exception:  # the runner will record the error; it costs nothing to run
+        return 0.0
+
+
+def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
+          executor: str | Any = "process", *, max_workers: int | None = None,
+          scheduler: str | None = None, checkpoint: str | Path | None = None,
+          resume: bool = False, overwrite: bool = False, progress: bool = False,
+          cap: float = DEFAULT_CAP, window_min: float = WINDOW_MIN,
+          window_periods: float = WINDOW_PERIODS, duration: float | None = None,
+          on_record: Callable[[dict[str, Any]], None] | None = None) -> Any:
+    """Run every cell of a grid and return the map as an :class:`xarray.Dataset`.
+
+    Parameters
+    ----------
+    config : Config
+        Base configuration; each cell changes only its axes' fields and ``sim.duration``.
+    grid : dict or Grid
+        Axis name -> values: a sequence, or text as on the command line
+        (``"0:10:0.5"`` inclusive range, ``"7.5e-4,1e-3"`` list). Names are ``force``
+        (F_Md in N, via :meth:`Config.with_force`), ``torque`` (``command.T_Md``, N m),
+        ``gravity`` (``environment.gravity``, G) or any dotted config key.
+    executor : {"process", "serial", "dask"} or Executor or distributed.Client
+        Where cells run (see :mod:`bimodal.sweep.executors`); results are the same bit
+        for bit whichever runs them.
+    max_workers : int, optional
+        Processes of the pool or Dask ``LocalCluster`` (default: usable cores).
+    scheduler : str, optional
+        ``tcp://HOST:PORT`` of a running Dask scheduler (implies ``executor="dask"``).
+    checkpoint : str or Path, optional
+        JSON-lines file where each finished cell is stored durably as it finishes.
+    resume : bool
+        Take the finished cells from ``checkpoint`` and run only the missing ones; a
+        checkpoint of another grid, base config or duration policy is refused.
+    overwrite : bool
+        Discard an existing ``checkpoint``.
+    progress : bool
+        Show a tqdm progress bar with ETA on stderr.
+    cap : float
+        Longest simulated time of a cell (s).
+    window_min : float
+        Shortest steady window (s).
+    window_periods : float
+        Steady window in motor periods (-).
+    duration : float, optional
+        Simulate every cell for this long (s) instead of the adaptive duration.
+    on_record : callable, optional
+        Called with each newly finished cell's record (after it is saved).
+
+    Returns
+    -------
+    xarray.Dataset
+        One dimension per axis; see ``docs/sweeps.md`` for the variables.
+
+    Raises
+    ------
+    SweepInterrupted
+        On Ctrl-C; finished cells stay in ``checkpoint``.
+    bimodal.params.ConfigError
+        For a bad grid, duration setting or unusable checkpoint (:class:`CheckpointError`).
+    """
+    from tqdm.auto import tqdm
+
+    from .. import __version__
+    from ..config_io import to_toml
+
+    g = Grid.from_mapping(grid)
+    policy = DurationPolicy(cap=cap, window_min=window_min, window_periods=window_periods,
+                            fixed=duration)
+    header = make_header(g.to_json(), to_toml(config), policy.to_json(), __version__, g.shape)
+    records: dict[int, dict[str, Any]] = {}
+    ck: Checkpoint | None = None
+    if checkpoint is not None:
+        ck = Checkpoint.open(checkpoint, header, resume=resume, overwrite=overwrite)
+        records = dict(ck.records)
+    try:
+        index_of = {}
+        tasks = []
+        for idx in g.indices():
+            flat = g.flat(idx)
+            index_of[flat] = idx
+            if flat not in records:
+                tasks.append(CellTask(flat, config, g.assignments(idx), policy))
+        # longest first, so the last cells to finish are short ones (better load balance)
+        est = {t.flat: _estimate(t) for t in tasks}
+        tasks.sort(key=lambda t: (-est[t.flat], t.flat))
+        bad = {"diverged": 0, "error": 0}
+        for r in records.values():
+            if r.get("status") in bad:
+                bad[r["status"]] += 1
+        bar = tqdm(total=g.n_cells, initial=len(records), disable=not progress, unit="cell",
+                   desc="sweep", file=sys.stderr, dynamic_ncols=True, smoothing=0.1)
+        try:
+            with contextlib.closing(iter_records(tasks, executor, max_workers=max_workers,
+                                                 scheduler=scheduler)) as it:
+                for rec in it:
+                    rec["index"] = list(index_of[rec["flat"]])
+                    if ck is not None:
+                        ck.append(rec)
+                    records[rec["flat"]] = rec
+                    if rec["status"] in bad:
+                        bad[rec["status"]] += 1
+                        bar.set_postfix(bad, refresh=False)
+                    bar.update(1)
+                    if on_record is not None:
+                        on_record(rec)
+        except KeyboardInterrupt:
+            raise SweepInterrupted(len(records), g.n_cells,
+                                   Path(checkpoint) if checkpoint is not None else None) from None
+        finally:
+            bar.close()
+    finally:
+        if ck is not None:
+            ck.close()
+    return build_dataset(g, records, config, policy, header["fingerprint"])
+
+
+class _CallableModule(types.ModuleType):
+    """Lets ``bimodal.sweep(...)`` call :func:`sweep` although ``bimodal.sweep`` is this
+    package (the module name the issue asks for, and the function name too)."""
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        return sweep(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

@@ -1,0 +1,228 @@
+"""Durable, append-only record of finished cells, so a sweep can resume after a crash.
+
+The checkpoint is a JSON-lines file (``map.nc.checkpoint.jsonl`` beside ``map.nc``):
+
+- line 1, the header: ``{"format": "bimodal-sweep-checkpoint", "format_version": 1,
+  "fingerprint": ..., "grid": [...], "config": "<TOML>", "policy": {...}, ...}``;
+- then one line per finished cell: the cell's record (see :mod:`bimodal.sweep.cell`)
+  with ``flat`` (C-order cell number) and ``index`` (one index per axis).
+
+Each line is written whole, flushed and fsynced before the next cell is counted as
+done, so after a crash, SIGKILL or power cut the file holds every cell reported
+finished; a torn last line (killed mid-write) is dropped on resume. The fingerprint
+(SHA-256 of grid, base config, duration policy and package version) must match for
+``resume``; otherwise the checkpoint belongs to another sweep and is refused. Only
+the sweep's own process writes the file, under an exclusive ``flock``, so two sweeps
+cannot append to one checkpoint.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import fcntl
+import hashlib
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+from ..params import ConfigError
+
+FORMAT = "bimodal-sweep-checkpoint"
+FORMAT_VERSION = 1
+
+
+class CheckpointError(ConfigError):
+    """The checkpoint cannot be used (belongs to another sweep, is locked or corrupt)."""
+
+
+def fingerprint(header: dict[str, Any]) -> str:
+    """SHA-256 of the parts of a header that define the sweep."""
+    key = {k: header[k] for k in ("grid", "config", "policy", "bimodal_version")}
+    return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()
+
+
+def make_header(grid_json: list[dict[str, Any]], config_toml: str, policy: dict[str, Any],
+                version: str, shape: tuple[int, ...]) -> dict[str, Any]:
+    """Header of a new checkpoint (fingerprint included)."""
+    h: dict[str, Any] = {"format": FORMAT, "format_version": FORMAT_VERSION,
+                         "bimodal_version": version, "grid": grid_json, "config": config_toml,
+                         "policy": policy, "shape": list(shape)}
+    h["fingerprint"] = fingerprint(h)
+    return h
+
+
+def _differences(old: dict[str, Any], new: dict[str, Any]) -> str:
+    """What makes two headers' sweeps differ, in words."""
+    from ..config_io import from_toml
+
+    parts = []
+    if old.get("grid") != new["grid"]:
+        o = {a["name"]: a["values"] for a in old.get("grid", [])}
+        n = {a["name"]: a["values"] for a in new["grid"]}
+        if list(o) != list(n):
+            parts.append(f"grid axes {list(o)} vs {list(n)}")
+        else:
+            parts.append("grid values of " + ", ".join(k for k in n if o[k] != n[k]))
+    if old.get("config") != new["config"]:
+        try:
+            a, b = (from_toml(t).to_dict() for t in (old["config"], new["config"]))
+            keys = [f"{s}.{k}" for s in b for k in b[s] if a.get(s, {}).get(k) != b[s][k]]
+            parts.append("base config at " + ", ".join(keys[:8]) + (" ..." if len(keys) > 8
+                                                                      else ""))
+        except Exception:  # an unreadable old config is a difference in itself
+            parts.append("base config")
+    if old.get("policy") != new["policy"]:
+        parts.append(f"duration policy {old.get('policy')} vs {new['policy']}")
+    if old.get("bimodal_version") != new["bimodal_version"]:
+        parts.append(f"bimodal version {old.get('bimodal_version')} vs"
+                     f" {new['bimodal_version']}")
+    return "; ".join(parts) or "fingerprint"
+
+
+class Checkpoint:
+    """An open checkpoint file: the finished records, and :meth:`append` for new ones.
+
+    Use :meth:`open`; close with :meth:`close` (or as a context manager).
+    """
+
+    def __init__(self, path: Path, header: dict[str, Any], records: dict[int, dict[str, Any]],
+                 fh: Any):
+        self.path = path
+        self.header = header
+        self.records = records
+        self._fh = fh
+
+    # --- opening ---------------------------------------------------------------
+    @classmethod
+    def open(cls, path: str | Path, header: dict[str, Any], *, resume: bool = False,
+             overwrite: bool = False) -> Checkpoint:
+        """Create a checkpoint, or reopen it to resume.
+
+        Parameters
+        ----------
+        path : str or Path
+            Checkpoint file.
+        header : dict
+            From :func:`make_header` for the sweep about to run.
+        resume : bool
+            Reuse the finished cells of an existing checkpoint of the same sweep.
+        overwrite : bool
+            Discard an existing checkpoint.
+
+        Raises
+        ------
+        CheckpointError
+            The file exists and neither flag is set; it belongs to another sweep; it is
+            locked by a running sweep; or it is corrupt.
+        """
+        p = Path(path)
+        if p.exists() and not (resume or overwrite):
+            raise CheckpointError(f"a checkpoint of an unfinished sweep exists: {p}; pass"
+                                  " --resume to finish it, or --overwrite to start again")
+        fh = open(p, "a+b")  # noqa: SIM115 - kept open for appends; closed by close()
+        try:
+            try:
+                fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise CheckpointError(f"checkpoint {p} is in use by another running sweep")\
+                    from None
+            fh.seek(0)
+            data = fh.read()
+            if overwrite or not data.strip():
+                records: dict[int, dict[str, Any]] = {}
+                fh.truncate(0)
+                cls._write_line(fh, header)
+                _fsync_dir(p.parent)
+            else:
+                old, records, good = cls._parse(p, data)
+                if old.get("fingerprint") != header["fingerprint"]:
+                    raise CheckpointError(
+                        f"checkpoint {p} belongs to a different sweep"
+                        f" ({_differences(old, header)}); refusing to resume. Delete it, or"
+                        " pass --overwrite to start again")
+                if good != len(data):
+                    # drop a torn last line so the next record starts on a fresh line
+                    fh.truncate(good)
+                    os.fsync(fh.fileno())
+            fh.seek(0, os.SEEK_END)
+            return cls(p, header, records, fh)
+        except BaseException:
+            fh.close()
+            raise
+
+    @staticmethod
+    def _parse(p: Path, data: bytes) -> tuple[dict[str, Any], dict[int, dict[str, Any]], int]:
+        """Header, records by cell and the byte length of the intact lines."""
+        lines = data.split(b"\n")
+        # the last piece lacks its newline: torn by a kill mid-write (or empty)
+        complete, tail = lines[:-1], lines[-1]
+        good = len(data) - len(tail)
+        try:
+            header = json.loads(complete[0])
+        except (IndexError, json.JSONDecodeError):
+            raise CheckpointError(f"checkpoint {p} has no readable header: delete it, or pass"
+                                  " --overwrite") from None
+        if header.get("format") != FORMAT:
+            raise CheckpointError(f"{p} is not a bimodal sweep checkpoint")
+        records: dict[int, dict[str, Any]] = {}
+        for n, line in enumerate(complete[1:], start=2):
+            try:
+                rec = json.loads(line)
+                flat = int(rec["flat"])
+            except (json.JSONDecodeError, KeyError, TypeError, ValueError):
+                raise CheckpointError(f"checkpoint {p} line {n} is corrupt") from None
+            # one record per cell is written; should a duplicate ever appear, the
+            # first (the one reported finished) wins
+            records.setdefault(flat, rec)
+        return header, records, good
+
+    # --- writing ---------------------------------------------------------------
+    @staticmethod
+    def _write_line(fh: Any, obj: dict[str, Any]) -> None:
+        # one write of the whole line, then flush and fsync: durable before counted
+        fh.write((json.dumps(obj, allow_nan=True) + "\n").encode())
+        fh.flush()
+        os.fsync(fh.fileno())
+
+    def append(self, record: dict[str, Any]) -> None:
+        """Write one finished cell's record durably (flushed and fsynced)."""
+        self._write_line(self._fh, record)
+        self.records.setdefault(int(record["flat"]), record)
+
+    def close(self) -> None:
+        """Release the lock and close the file."""
+        if self._fh is not None:
+            with contextlib.suppress(OSError):
+                fcntl.flock(self._fh.fileno(), fcntl.LOCK_UN)
+            self._fh.close()
+            self._fh = None
+
+    def __enter__(self) -> Checkpoint:
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+
+def read_checkpoint(path: str | Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """Header and every complete record line, in file order (duplicates kept: for checks)."""
+    p = Path(path)
+    data = p.read_bytes()
+    lines = data.split(b"\n")[:-1]
+    header = json.loads(lines[0])
+    return header, [json.loads(line) for line in lines[1:]]
+
+
+def _fsync_dir(path: Path) -> None:
+    """Make a new file's directory entry durable too."""
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)

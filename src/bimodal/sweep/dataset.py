@@ -1,0 +1,178 @@
+"""The sweep result as an :class:`xarray.Dataset`, and its files (netCDF, optionally zarr).
+
+One dimension per axis (plus ``rod`` for per-rod numbers). Categorical variables are
+small integers with CF ``flag_values`` / ``flag_meanings`` attributes: ``mode`` (-1 none,
+0 stationary, 1 crawling, 2 micro-hopping, 3 rotational-hopping, ...) and ``status``
+(-1 missing, 0 ok, 1 diverged, 2 error); :func:`mode_names` and :func:`decode` turn
+them back into names.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from .. import __version__
+from ..config_io import to_toml
+from ..params import Config, ConfigError
+from .cell import HOP_FIELDS, MODES, ROD_FIELDS, SCALAR_FIELDS, STATUSES, DurationPolicy
+from .grid import Grid
+
+VELOCITY_DEFINITION = ("velocity: Fig. 17 locomotion velocity along X, the steady mean"
+                       " velocity_x in stationary, crawling and micro-hopping cells and the"
+                       " hop's horizontal velocity hop_vx in rotational-hopping cells")
+
+
+def _coord(axis) -> tuple[str, np.ndarray, dict[str, Any]]:
+    vals = list(axis.values)
+    # strings for choice fields (motor.model), else float or int numbers
+    arr = np.array(vals, dtype=str) if isinstance(vals[0], str) else np.array(vals)
+    attrs = {"key": axis.key, "long_name": axis.long_name}
+    if arr.dtype.kind != "U":
+        attrs["units"] = axis.units
+    return axis.name, arr, attrs
+
+
+def build_dataset(grid: Grid, records: Mapping[int, Mapping[str, Any]], base: Config,
+                  policy: DurationPolicy, fingerprint: str = "") -> xr.Dataset:
+    """Assemble the records of a sweep (by C-order cell number) into a Dataset.
+
+    Cells without a record get status ``missing`` (-1) and NaN numbers.
+    """
+    shape = grid.shape
+    n = grid.n_cells
+    dims = grid.names
+    n_rod = max([len(r.get("contact_fraction") or []) for r in records.values()]
+                + [base.elastic.n])
+    extra_modes = sorted({str(r["mode"]) for r in records.values()
+                          if r.get("mode") and r["mode"] not in MODES})
+    mode_list = list(MODES) + extra_modes
+    mode_code = {m: i for i, m in enumerate(mode_list)}
+    status_code = {s: i for i, s in enumerate(STATUSES)}
+
+    scal = {k: np.full(n, np.nan) for k in SCALAR_FIELDS}
+    hop = {k: np.full(n, np.nan) for k in HOP_FIELDS}
+    rod = {k: np.full((n, n_rod), np.nan) for k in ROD_FIELDS}
+    mode = np.full(n, -1, dtype=np.int8)
+    status = np.full(n, -1, dtype=np.int8)
+    capped = np.zeros(n, dtype=np.int8)
+    message = np.full(n, "", dtype=object)
+    for flat, r in records.items():
+        for k in SCALAR_FIELDS:
+            scal[k][flat] = r.get(k, np.nan)
+        for k in HOP_FIELDS:
+            hop[k][flat] = r.get(f"hop_{k}", np.nan)
+        for k in ROD_FIELDS:
+            v = r.get(k) or []
+            rod[k][flat, :len(v)] = v
+        if r.get("mode") is not None:
+            mode[flat] = mode_code[str(r["mode"])]
+        status[flat] = status_code.get(r.get("status"), status_code["error"])
+        capped[flat] = bool(r.get("capped"))
+        message[flat] = str(r.get("message") or "")
+
+    def var(arr, units, desc, extra_dims=()):
+        return (dims + extra_dims, arr.reshape(shape + arr.shape[1:]),
+                {"units": units, "long_name": desc} if units is not None else
+                {"long_name": desc})
+
+    data: dict[str, Any] = {}
+    for k, (u, d) in SCALAR_FIELDS.items():
+        data[k] = var(scal[k], u, d)
+    for k, (u, d) in ROD_FIELDS.items():
+        data[k] = var(rod[k], u, d, ("rod",))
+    for k, (u, d) in HOP_FIELDS.items():
+        data[f"hop_{k}"] = var(hop[k], u, d)
+    data["mode"] = var(mode, None, "locomotion mode")
+    data["mode"][2].update({"flag_values": np.arange(-1, len(mode_list), dtype=np.int8),
+                            "flag_meanings": " ".join(["none", *mode_list])})
+    data["status"] = var(status, None, "run status")
+    data["status"][2].update({"flag_values": np.arange(-1, len(STATUSES), dtype=np.int8),
+                              "flag_meanings": " ".join(["missing", *STATUSES])})
+    data["capped"] = var(capped, "-", "1 when the duration cap shortened the cell")
+    data["message"] = (dims, message.astype(str).reshape(shape),
+                       {"long_name": "divergence or error message ('' when ok)"})
+
+    coords = {name: (name, arr, attrs) for name, arr, attrs in map(_coord, grid.axes)}
+    coords["rod"] = ("rod", np.arange(n_rod))
+    ds = xr.Dataset(data, coords=coords)
+    ds.attrs.update({
+        "title": "bimodal parameter sweep (synthetic mode map, Nagaoka et al. 2021 Fig. 17)",
+        "config": to_toml(base),
+        "bimodal_version": __version__,
+        "dt": base.sim.dt,
+        "grid": json.dumps(grid.to_json()),
+        "duration_policy": json.dumps(policy.to_json()),
+        "fingerprint": fingerprint,
+        "mode_names": " ".join(mode_list),
+        "vibration_modes": "crawling micro-hopping",
+        "velocity_definition": VELOCITY_DEFINITION,
+        "n_ok": int((status == 0).sum()),
+        "n_diverged": int((status == 1).sum()),
+        "n_error": int((status == 2).sum()),
+    })
+    return ds
+
+
+def mode_names(ds: xr.Dataset) -> dict[int, str]:
+    """Code -> name of the ``mode`` variable."""
+    return _flags(ds["mode"])
+
+
+def _flags(da: xr.DataArray) -> dict[int, str]:
+    return {int(v): s for v, s in zip(np.atleast_1d(da.attrs["flag_values"]),
+                                      str(da.attrs["flag_meanings"]).split(), strict=True)}
+
+
+def decode(da: xr.DataArray) -> xr.DataArray:
+    """A categorical variable (``mode``, ``status``) as names instead of codes."""
+    names = _flags(da)
+    out = np.vectorize(lambda c: names.get(int(c), "?"), otypes=[object])(da.values)
+    return xr.DataArray(out, dims=da.dims, coords=da.coords, name=da.name)
+
+
+def save_map(ds: xr.Dataset, path: str | Path) -> Path:
+    """Write a sweep result: ``.nc`` (netCDF-4 via h5netcdf) or ``.zarr`` (needs zarr).
+
+    The file is written under a temporary name and renamed, so a crash never leaves a
+    half-written map under the final name.
+    """
+    p = Path(path)
+    tmp = p.with_name(p.name + ".tmp")
+    if p.suffix == ".nc":
+        ds.to_netcdf(tmp, engine="h5netcdf")
+        os.replace(tmp, p)
+    elif p.suffix == ".zarr":
+        try:
+            import zarr  # noqa: F401
+        except ImportError:
+            raise ConfigError("writing .zarr needs the zarr package (pip install zarr);"
+                              " use a .nc file instead") from None
+        if tmp.exists():
+            shutil.rmtree(tmp)
+        ds.to_zarr(tmp, mode="w")
+        if p.exists():
+            shutil.rmtree(p)
+        os.replace(tmp, p)
+    else:
+        raise ConfigError(f"output {str(p)!r}: the suffix must be .nc or .zarr")
+    return p
+
+
+def load_map(path: str | Path) -> xr.Dataset:
+    """Read a sweep result written by :func:`save_map` (loaded into memory)."""
+    p = Path(path)
+    if not p.exists():
+        raise ConfigError(f"map file {str(p)!r} does not exist")
+    if p.suffix == ".zarr":
+        with xr.open_zarr(p) as ds:
+            return ds.load()
+    with xr.open_dataset(p, engine="h5netcdf") as ds:
+        return ds.load()

@@ -1,0 +1,196 @@
+"""Where cells run: in this process, in a local process pool, or on a Dask cluster.
+
+Each executor is driven the same way: :func:`iter_records` takes the cell tasks and
+yields each finished record as soon as it is done (in completion order), so the
+caller can write it to the checkpoint at once. The same :func:`~.cell.run_cell` runs
+every cell wherever it runs, so the records are the same bit for bit.
+
+- ``serial``: one after another in this process (no start-up cost; debugging).
+- ``process`` (default): a :class:`concurrent.futures.ProcessPoolExecutor` with the
+  ``forkserver`` start method (``spawn`` where there is none), one worker per usable
+  core. Workers ignore SIGINT, so Ctrl-C reaches only the parent, which then stops
+  them.
+- ``dask``: a Dask :class:`~distributed.LocalCluster` on 127.0.0.1 without dashboard
+  (``processes=True``, one thread per worker); or, with ``scheduler="tcp://HOST:PORT"``,
+  an existing cluster (its workers must be able to import this version of bimodal).
+
+An already running :class:`concurrent.futures.Executor` or :class:`distributed.Client`
+may be passed instead of a name; it is used as is and not shut down.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import logging
+import multiprocessing
+import os
+import signal
+import uuid
+from collections.abc import Iterator, Sequence
+from typing import Any
+
+from ..params import ConfigError
+from .cell import CellTask, run_cell
+
+EXECUTORS = ("process", "serial", "dask")
+
+
+def default_workers() -> int:
+    """Usable cores of this process (at least 1)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def _worker_init() -> None:
+    # the parent handles Ctrl-C (keeps finished cells, stops the pool); a worker
+    # that died of SIGINT mid-cell would only break the pool
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _mp_context() -> Any:
+    methods = multiprocessing.get_all_start_methods()
+    # never 'fork': the parent may hold threads (tqdm, Dask) and numba state
+    return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+
+
+def _iter_serial(tasks: Sequence[CellTask]) -> Iterator[dict[str, Any]]:
+    for t in tasks:
+        yield run_cell(t)
+
+
+def _iter_executor(ex: cf.Executor, tasks: Sequence[CellTask]) -> Iterator[dict[str, Any]]:
+    futures: list[cf.Future] = []
+    try:
+        futures = [ex.submit(run_cell, t) for t in tasks]
+        for f in cf.as_completed(futures):
+            yield f.result()
+    finally:
+        for f in futures:  # no-op for finished ones
+            f.cancel()
+
+
+def _iter_process(tasks: Sequence[CellTask], max_workers: int | None) -> Iterator[dict[str, Any]]:
+    n = max_workers or default_workers()
+    ex = cf.ProcessPoolExecutor(max_workers=min(n, max(1, len(tasks))),
+                                mp_context=_mp_context(), initializer=_worker_init)
+    finished = False
+    futures: list[cf.Future] = []
+    try:
+        futures = [ex.submit(run_cell, t) for t in tasks]
+        for f in cf.as_completed(futures):
+            yield f.result()
+        finished = True
+    finally:
+        if finished:
+            ex.shutdown(wait=True)
+        else:
+            # interrupted or failed: drop queued cells and stop running ones now
+            # instead of waiting up to a whole cell (the checkpoint has the rest)
+            for f in futures:
+                f.cancel()
+            procs = list(getattr(ex, "_processes", {}).values())
+            for p in procs:
+                with contextlib.suppress(Exception):
+                    p.terminate()
+            ex.shutdown(wait=False, cancel_futures=True)
+            for p in procs:
+                with contextlib.suppress(Exception):
+                    p.join(timeout=5)
+
+
+def _iter_dask_client(client: Any, tasks: Sequence[CellTask]) -> Iterator[dict[str, Any]]:
+    from distributed import as_completed
+
+    futures = []
+    finished = False
+    try:
+        for rank, t in enumerate(tasks):
+            # tasks come longest first; keep that order on the cluster
+            futures.append(client.submit(run_cell, t, pure=False, priority=len(tasks) - rank,
+                                         key=f"bimodal-cell-{t.flat}-{uuid.uuid4().hex}"))
+        for f in as_completed(futures):
+            yield f.result()
+        finished = True
+    finally:
+        if not finished:
+            with contextlib.suppress(Exception):
+                client.cancel(futures)
+
+
+def _iter_dask(tasks: Sequence[CellTask], max_workers: int | None,
+               scheduler: str | None) -> Iterator[dict[str, Any]]:
+    from distributed import Client, LocalCluster
+
+    if scheduler:
+        client = Client(scheduler)
+        try:
+            yield from _iter_dask_client(client, tasks)
+        finally:
+            client.close()
+        return
+    n = max_workers or default_workers()
+    cluster = LocalCluster(n_workers=min(n, max(1, len(tasks))), threads_per_worker=1,
+                           processes=True, host="127.0.0.1", dashboard_address=None,
+                           silence_logs=logging.ERROR)
+    try:
+        client = Client(cluster)
+        try:
+            yield from _iter_dask_client(client, tasks)
+        finally:
+            client.close()
+    finally:
+        cluster.close()
+
+
+def iter_records(tasks: Sequence[CellTask], executor: str | Any = "process", *,
+                 max_workers: int | None = None,
+                 scheduler: str | None = None) -> Iterator[dict[str, Any]]:
+    """Run the tasks and yield each cell's record as it finishes.
+
+    Parameters
+    ----------
+    tasks : sequence of CellTask
+        Cells to run (run in this order where the executor keeps an order).
+    executor : {"process", "serial", "dask"} or Executor or distributed.Client
+        Where to run them. ``scheduler`` implies ``"dask"``.
+    max_workers : int, optional
+        Worker processes for ``process`` and a Dask ``LocalCluster`` (default: usable
+        cores).
+    scheduler : str, optional
+        Address of a running Dask scheduler, e.g. ``tcp://10.0.0.5:8786``.
+
+    Yields
+    ------
+    dict
+        A finished cell's record.
+
+    Notes
+    -----
+    Close the generator (``contextlib.closing``) to stop early: pools and clusters
+    started here are then shut down and their running cells abandoned.
+    """
+    if not tasks:
+        return iter(())
+    if isinstance(executor, str):
+        kind = "dask" if scheduler else executor
+        if kind not in EXECUTORS:
+            raise ConfigError(f"executor = {executor!r} is not known: choose one of"
+                              f" {', '.join(EXECUTORS)}")
+        if scheduler and executor not in ("dask", "process"):
+            raise ConfigError("--scheduler needs --executor dask")
+        if max_workers is not None and max_workers < 1:
+            raise ConfigError(f"workers = {max_workers} must be >= 1")
+        if kind == "serial":
+            return _iter_serial(tasks)
+        if kind == "process":
+            return _iter_process(tasks, max_workers)
+        return _iter_dask(tasks, max_workers, scheduler)
+    if hasattr(executor, "scheduler_info") and hasattr(executor, "gather"):
+        return _iter_dask_client(executor, tasks)
+    if isinstance(executor, cf.Executor):
+        return _iter_executor(executor, tasks)
+    raise ConfigError(f"executor {executor!r} is neither a name ({', '.join(EXECUTORS)}),"
+                      " a concurrent.futures.Executor nor a distributed.Client")

@@ -129,6 +129,12 @@ class SimulationResult:
 
         return plot_result(self, *args, **kwargs)
 
+    def animate(self, out: str | Path, **kwargs: Any) -> Path:
+        """Write an MP4 or GIF animation (:func:`bimodal.animation.animate`)."""
+        from .animation import animate
+
+        return animate(self, out, **kwargs)
+
     # --- files -----------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
         """Write to ``.nc`` (netCDF via h5netcdf) or ``.csv`` (config in ``#`` header lines)."""

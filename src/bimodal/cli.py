@@ -58,6 +58,7 @@ def simulate(
     dt: Annotated[float | None, typer.Option(help="time step in s")] = None,
     motor: Annotated[str | None, typer.Option(help="motor model: ideal or pid")] = None,
     out: Annotated[Path | None, typer.Option(help="save the run: FILE.nc or FILE.csv")] = None,
+    animate_to: Annotated[Path | None, typer.Option("--animate", help="also write an animation: FILE.mp4 or FILE.gif")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
 ) -> None:
     """Run one simulation and print its metrics."""
@@ -67,6 +68,8 @@ def simulate(
     try:
         if out is not None and out.suffix not in (".nc", ".csv"):
             raise ConfigError(f"--out {str(out)!r}: the suffix must be .nc or .csv")
+        if animate_to is not None and animate_to.suffix not in (".mp4", ".gif"):
+            raise ConfigError(f"--animate {str(animate_to)!r}: the suffix must be .mp4 or .gif")
         cfg = build_config(preset, config, set_ or [])
         if gravity is not None:
             cfg = cfg.replace(**{"environment.gravity": parse_gravity(gravity)})
@@ -96,6 +99,8 @@ def simulate(
         fail(str(exc), code=1)
     if out is not None:
         result.save(out)
+    if animate_to is not None:
+        _animate_with_progress(result, animate_to, 1.0)
     m = result.metrics()
     if as_json:
         payload = {"mode": m.mode, "velocity_x": m.velocity_x, "max_tip_height": m.max_tip_height,
@@ -112,11 +117,51 @@ def simulate(
                + "  (fraction of time each tip touches)")
     typer.echo("stick-slip      " + ", ".join(f"{f:.3g}" for f in m.stick_slip_hz) + " Hz")
     if m.hop:
-        typer.echo("hop             " + ", ".join(f"{k}={v:.4g}" for k, v in m.hop.items()))
+        h = m.hop
+        typer.echo(f"hop             edge contact {h['contact_time']:.4g} s, lift-off {h['time']:.4g} s,"
+                   f" {h['velocity'] * 1e3:.4g} mm/s at {h['angle_deg']:.4g} deg"
+                   f" (vx {h['vx'] * 1e3:.4g}, vy {h['vy'] * 1e3:.4g} mm/s),"
+                   f" contact angle {h['contact_angle_deg']:.4g} deg")
     typer.echo(f"F_Md = {cfg.F_Md:.4g} N, T_Md = {cfg.command.T_Md:.4g} N m, "
                f"g = {cfg.environment.gravity:.4g} G, dt = {cfg.sim.dt:g} s")
     if out is not None:
         typer.echo(f"saved {out}")
+
+
+def _animate_with_progress(result, out: Path, speed: float) -> None:
+    from tqdm import tqdm
+
+    bar = tqdm(total=None, unit="frame", desc="animate", leave=False, file=sys.stderr)
+
+    def progress(done: int, total: int) -> None:
+        bar.total = total
+        bar.update(done - bar.n)
+
+    try:
+        result.animate(out, speed=speed, progress=progress)
+    finally:
+        bar.close()
+
+
+@app.command()
+def animate(
+    run: Annotated[Path, typer.Argument(help="a saved run: RUN.nc or RUN.csv")],
+    out: Annotated[Path, typer.Option(help="FILE.mp4 or FILE.gif")],
+    speed: Annotated[float, typer.Option(help="simulated seconds per video second")] = 1.0,
+) -> None:
+    """Animate a saved run: body, deformed rods, eccentric phase, contacts, time stamp."""
+    from .result import load_result
+
+    if out.suffix not in (".mp4", ".gif"):
+        fail(f"--out {str(out)!r}: the suffix must be .mp4 or .gif")
+    if not speed > 0:
+        fail(f"--speed = {speed!r} is out of range: must be > 0")
+    try:
+        result = load_result(run)
+    except (FileNotFoundError, ValueError, OSError, KeyError) as exc:
+        fail(f"cannot read run {str(run)!r}: {exc}")
+    _animate_with_progress(result, out, speed)
+    typer.echo(f"saved {out}")
 
 
 def main() -> None:
@@ -127,7 +172,4 @@ def main() -> None:
         typer.echo(f"error: {exc}", err=True)
         sys.exit(2)
 
-
-if __name__ == "__main__":
-    main()
 from . import cli_sweep  # noqa: E402,F401  (registers sweep, plot)

@@ -1,0 +1,5 @@
+"""``python -m bimodal``: the command line."""
+
+from .cli import main
+
+main()

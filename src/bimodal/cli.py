@@ -164,6 +164,30 @@ def animate(
     typer.echo(f"saved {out}")
 
 
+@app.command()
+def reproduce(
+    out: Annotated[Path, typer.Option(help="output folder")] = Path("reproduce-out"),
+    quick: Annotated[bool, typer.Option(help="coarser map, shorter runs (under 2 minutes)")] = False,
+    only: Annotated[str | None, typer.Option(help="comma-separated steps, e.g. fig8,fig15")] = None,
+    executor: Annotated[str, typer.Option(help="executor of the map sweep: process, serial or dask")] = "process",
+) -> None:
+    """Every simulated figure of the paper (PNG + SVG) and OUT/report.html."""
+    from .reproduce import reproduce as run_reproduce
+
+    steps = [s.strip() for s in only.split(",") if s.strip()] if only else None
+    try:
+        summary = run_reproduce(out, quick=quick, only=steps, executor=executor, progress=True)
+    except ConfigError as exc:
+        fail(str(exc))
+    claims = summary["claims"]
+    n_pass = sum(c["passed"] for c in claims)
+    for c in claims:
+        mark = "pass" if c["passed"] else "FAIL"
+        typer.echo(f"[{mark}] {c['figure']}: {c['statement']}: paper {c['paper']}, ours {c['ours']}")
+    typer.echo(f"{n_pass} of {len(claims)} checks pass; {len(summary['figures'])} figures;"
+               f" report {summary['report']} ({summary['elapsed']:.0f} s)")
+
+
 def main() -> None:
     """Entry point of the ``bimodal`` console script."""
     try:
@@ -172,4 +196,6 @@ def main() -> None:
         typer.echo(f"error: {exc}", err=True)
         sys.exit(2)
 
-from . import cli_sweep  # noqa: E402,F401  (registers sweep, plot)
+# Commands kept in their own modules register themselves on `app` when imported:
+# cli_sweep (sweep, plot), cli_experiment (testbed, compare, track, identify).
+from . import cli_experiment, cli_sweep  # noqa: E402,F401

@@ -1,3 +1,4 @@
+# ruff: noqa: E501  (typer option declarations read best on one line each, as in cli.py)
 """CLI commands ``bimodal sweep`` and ``bimodal plot map`` (registered on import by cli.py).
 
 Heavy imports (xarray, Dask, matplotlib) happen inside the commands, so ``bimodal --help``
@@ -31,7 +32,7 @@ def _plot_group() -> typer.Typer:
 plot_app = _plot_group()
 
 
-def _raise_interrupt(signum, frame):  # noqa: ARG001 - signal handler signature
+def _raise_interrupt(signum, frame):
     # SIGTERM stops a sweep like Ctrl-C: finished cells stay, the message says --resume
     raise KeyboardInterrupt
 
@@ -93,10 +94,29 @@ def sweep(
     except ConfigError as exc:
         fail(str(exc))
 
-    from .sweep import CheckpointError, SweepInterrupted, checkpoint_path, save_map
+    from .sweep import (
+        CheckpointError,
+        DurationPolicy,
+        SweepInterrupted,
+        checkpoint_path,
+        load_map,
+        save_map,
+        sweep_fingerprint,
+    )
     from .sweep import sweep as run_sweep
 
     ck = checkpoint_path(out)
+    if resume and not ck.exists() and out.exists():
+        # the checkpoint is removed once the map is written: nothing may be left to do
+        try:
+            policy = DurationPolicy(cap=cap, window_min=window_min,
+                                    window_periods=window_periods, fixed=duration)
+            done = load_map(out).attrs.get("fingerprint") == sweep_fingerprint(cfg, g, policy)
+        except Exception:  # an unreadable old file: just run the sweep
+            done = False
+        if done:
+            typer.echo(f"{out} is already complete for this sweep: nothing to resume")
+            return
     typer.echo(f"sweep: {g.n_cells} cells ({' x '.join(f'{a.size} {a.name}' for a in g.axes)}),"
                f" executor {('dask ' + scheduler) if scheduler else executor}, checkpoint {ck}",
                err=True)

@@ -71,7 +71,7 @@ UNKNOWN_CONTACT = -1
 def _kind(name: str) -> str:
     if name == "time":
         return "time"
-    if name in ("theta", "theta_M"):
+    if name in ("theta", "theta_M", "angle"):
         return "angle"
     return "length"
 
@@ -196,7 +196,7 @@ def from_arrays(time: np.ndarray, x: np.ndarray, y: np.ndarray, theta: np.ndarra
 
     rod: dict[str, np.ndarray] = {name: np.full((nt, n_rods), np.nan) for name in ROD_VARS}
     rod["contact"] = np.full((nt, n_rods), UNKNOWN_CONTACT, dtype=np.int8)
-    for i, (rx, ry) in enumerate(cfg.elastic.roots):
+    for i, (rx, ry) in enumerate(cfg.rod_roots):
         rod["root_x"][:, i] = body["x"] + rx * c - ry * s
         rod["root_y"][:, i] = body["y"] + rx * s + ry * c
     for i, (tx, ty) in tips.items():
@@ -327,6 +327,72 @@ def load_mocap(path: str | Path, config: Config | None = None,
                        tips, config, str(p), contact_height, stick_speed, unwrap, message)
 
 
+def read_table(path: str | Path, names: tuple[str, ...] | list[str],
+               columns: Mapping[str, str] | None = None, units: Mapping[str, str] | None = None,
+               increasing: str | None = "time", delimiter: str = ",") -> dict[str, np.ndarray]:
+    """Read named columns of a CSV, converted to SI, with the checks of :func:`load_mocap`.
+
+    Parameters
+    ----------
+    path : str or Path
+        CSV file; ``#`` starts a comment.
+    names : sequence of str
+        Variables to read (``time``, lengths, ``angle``...).
+    columns : mapping, optional
+        Variable -> column name where they differ.
+    units : mapping, optional
+        Variable -> unit (see :func:`load_mocap`; ``angle`` takes rad or deg).
+    increasing : str, optional
+        A variable that must increase strictly (default ``time``; None: none).
+    delimiter : str
+        Field separator.
+
+    Returns
+    -------
+    dict
+        Variable -> float array (SI); rows with a missing value are dropped.
+    """
+    p = Path(path)
+    where = f"file {str(p)!r}"
+    if not p.is_file():
+        raise MeasurementError(f"{where} does not exist")
+    try:
+        df = pd.read_csv(p, sep=delimiter, comment="#", skipinitialspace=True)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise MeasurementError(f"{where} is not a readable CSV: {exc}") from None
+    columns = dict(columns or {})
+    units = dict(units or {})
+    cols = {n: columns.get(n, n) for n in names}
+    missing = [f"{n} (column {c!r})" if c != n else n for n, c in cols.items()
+               if c not in df.columns]
+    if missing:
+        raise MeasurementError(f"{where} lacks the column(s) {', '.join(missing)}; it has"
+                               f" {', '.join(map(str, df.columns)) or 'none'}")
+    out = {}
+    for n, c in cols.items():
+        values = pd.to_numeric(df[c], errors="coerce").to_numpy(dtype=float)
+        bad = np.isnan(values) & df[c].notna().to_numpy()
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise MeasurementError(f"{where}: column {c!r} has a non-numeric value"
+                                   f" {df[c].iloc[i]!r} at row {i + 1}")
+        out[n] = values * (_factor(n, units[n], where) if n in units else 1.0)
+    keep = np.logical_and.reduce([np.isfinite(a) for a in out.values()])
+    out = {n: a[keep] for n, a in out.items()}
+    if increasing == "time":
+        _check_time(out["time"], where)
+    elif increasing is not None:
+        _check_increasing(out[increasing], increasing, where)
+    return out
+
+
+def _check_increasing(a: np.ndarray, name: str, where: str) -> None:
+    bad = np.flatnonzero(np.diff(a) < 0)
+    if bad.size:
+        i = int(bad[0])
+        raise MeasurementError(f"{where}: {name} decreases at row {i + 2}")
+
+
 def _tip_names(df_columns, columns: Mapping[str, str]) -> list[str]:
     names = set()
     for c in [*map(str, df_columns), *columns]:
@@ -393,3 +459,74 @@ def analyse_measurement(result: SimulationResult, settle_time: float | None = No
     extra = {**m.extra, "source": "measurement", "measured_rods": known}
     return dataclasses.replace(m, mode=mode, contact_fraction=cf, stick_slip_hz=ss,
                                max_tip_height=top, extra=extra)
+
+
+def compare_rows(simulated: Metrics, measured: Metrics) -> list[tuple[str, str, str]]:
+    """(quantity, simulated, measured) text rows for printing metrics side by side."""
+
+    def mm(v: float) -> str:
+        return "n/a" if not math.isfinite(v) else f"{v * 1e3:.4g}"
+
+    def lst(vals: list[float], fmt: str) -> str:
+        return ", ".join("n/a" if not math.isfinite(v) else format(v, fmt) for v in vals)
+
+    rows = [("mode", simulated.mode, measured.mode),
+            ("velocity_x (mm/s)", mm(simulated.velocity_x), mm(measured.velocity_x)),
+            ("max tip height (mm)", mm(simulated.max_tip_height), mm(measured.max_tip_height)),
+            ("contact fraction", lst(simulated.contact_fraction, ".3f"),
+             lst(measured.contact_fraction, ".3f")),
+            ("stick-slip (Hz)", lst(simulated.stick_slip_hz, ".3g"),
+             lst(measured.stick_slip_hz, ".3g")),
+            ("window (s)", f"{simulated.window.start:.3g}-{simulated.window.end:.3g}",
+             f"{measured.window.start:.3g}-{measured.window.end:.3g}")]
+    for key in sorted(set(simulated.hop or {}) | set(measured.hop or {})):
+        a = (simulated.hop or {}).get(key)
+        b = (measured.hop or {}).get(key)
+        rows.append((f"hop {key}", "n/a" if not isinstance(a, int | float) else f"{a:.4g}",
+                     "n/a" if not isinstance(b, int | float) else f"{b:.4g}"))
+    return rows
+
+
+def plot_comparison(simulated: SimulationResult, measured: SimulationResult,
+                    path: str | Path) -> Path:
+    """Overlay a simulation and a measurement (x, y, theta; tip heights if measured).
+
+    Parameters
+    ----------
+    simulated, measured : SimulationResult
+    path : str or Path
+        Figure file; the suffix picks the format (.png, .pdf, .svg).
+
+    Returns
+    -------
+    Path
+    """
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rods = measured_rods(measured)
+    panels = [("x", 1e3, "CoM x (mm)"), ("y", 1e3, "CoM y (mm)"),
+              ("theta", 180 / math.pi, "theta (deg)")]
+    n = len(panels) + (1 if rods else 0)
+    fig, axes = plt.subplots(n, 1, sharex=True, figsize=(7, 2.0 * n + 0.6))
+    for ax, (name, f, label) in zip(axes, panels, strict=False):
+        ax.plot(simulated.time, simulated[name].values * f, lw=1.0, label="simulation")
+        ax.plot(measured.time, measured[name].values * f, lw=1.0, ls="--", label="measurement")
+        ax.set_ylabel(label)
+    if rods:
+        ax = axes[-1]
+        for i in rods:
+            ax.plot(simulated.time, simulated["tip_y"].values[:, i] * 1e3, lw=1.0,
+                    label=f"simulation, tip {i}")
+            ax.plot(measured.time, measured["tip_y"].values[:, i] * 1e3, lw=1.0, ls="--",
+                    label=f"measurement, tip {i}")
+        ax.set_ylabel("tip height (mm)")
+    axes[0].legend(loc="best", fontsize="small")
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    p = Path(path)
+    fig.savefig(p)
+    plt.close(fig)
+    return p

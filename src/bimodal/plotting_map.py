@@ -8,7 +8,6 @@ nor changes the backend of a program that imports bimodal.
 from __future__ import annotations
 
 import itertools
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -68,6 +67,11 @@ def _var_info(da: Any) -> tuple[str, float, str]:
     return name, scale, shown
 
 
+def _marker_style(mk: str) -> dict[str, Any]:
+    # open symbols read over any colour; '.' and 'x' have no face to leave open
+    return {"color": "k"} if mk in (".", "x") else {"facecolors": "none", "edgecolors": "k"}
+
+
 def _edges(v: np.ndarray) -> np.ndarray:
     """Cell edges around centres ``v`` (midpoints; half a step beyond the ends)."""
     if len(v) == 1:
@@ -77,7 +81,7 @@ def _edges(v: np.ndarray) -> np.ndarray:
     return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
 
 
-def _outline(ax: Any, xe: np.ndarray, ye: np.ndarray, mask: np.ndarray, k: int = 8) -> None:
+def _outline(ax: Any, xe: np.ndarray, ye: np.ndarray, mask: np.ndarray, k: int = 16) -> None:
     """Heavy line along the cell edges around ``mask`` (ny, nx): a contour of the mask
     upsampled ``k`` times (nearest), so it follows the cells' staircase, not diagonals."""
     if not mask.any():
@@ -99,18 +103,18 @@ def _norm_and_cmap(values: np.ndarray) -> tuple[Any, str]:
     if finite.size == 0:
         return Normalize(-1.0, 1.0), "viridis"
     lo, hi = float(finite.min()), float(finite.max())
-    if lo < 0.0 < hi:
-        # both directions of travel: diverging colours, white at standstill
+    if lo < 0.0 < hi and min(-lo, hi) > 0.05 * max(-lo, hi):
+        # real travel both ways: diverging colours, white at standstill
         return TwoSlopeNorm(vcenter=0.0, vmin=lo, vmax=hi), "RdBu_r"
     if lo == hi:
         lo, hi = lo - 1.0, hi + 1.0
     return Normalize(lo, hi), "viridis"
 
 
-def _mode_strings(sub: Any) -> np.ndarray:
+def _mode_strings(mode: Any) -> np.ndarray:
     from .sweep.dataset import decode
 
-    return decode(sub["mode"]).values.astype(str)
+    return decode(mode).values.astype(str)
 
 
 def _title(ds: Any, fixed: dict[str, Any]) -> str:
@@ -137,7 +141,7 @@ def _draw_map(ax: Any, ds: Any, sub: Any, var: str, xd: str, yd: str, norm: Any,
     xe, ye = _edges(np.asarray(xv, float)), _edges(np.asarray(yv, float))
     mesh = ax.pcolormesh(xe, ye, np.ma.masked_invalid(z), norm=norm, cmap=cmap,
                          shading="flat")
-    modes = _mode_strings(sub.transpose(yd, xd))
+    modes = _mode_strings(sub["mode"].transpose(yd, xd))
     from .sweep.cell import VIBRATION_MODES
 
     _outline(ax, xe, ye, np.isin(modes, VIBRATION_MODES))
@@ -145,9 +149,8 @@ def _draw_map(ax: Any, ds: Any, sub: Any, var: str, xd: str, yd: str, norm: Any,
     for name, mk in MODE_MARKERS.items():
         sel = modes == name
         if sel.any():
-            ax.scatter(X[sel], Y[sel], marker=mk, s=marker_size, facecolors="none"
-                       if mk not in (".", "x") else "k", edgecolors="k", linewidths=0.6,
-                       label=name)
+            ax.scatter(X[sel], Y[sel], marker=mk, s=marker_size, linewidths=0.6, label=name,
+                       **_marker_style(mk))
     ax.set_xlim(xe[0], xe[-1])
     ax.set_ylim(ye[0], ye[-1])
     ax.set_xlabel(_label(xl, xu))
@@ -229,8 +232,7 @@ def plot_map(ds: Any, out: str | Path | None = None, *, x: str | None = None,
         norm, cmap_name = _norm_and_cmap(ds[var].values * vscale)
         import matplotlib
 
-        cmap = matplotlib.colormaps[cmap_name].copy()
-        cmap.set_bad("0.75")  # diverged or failed cells: grey
+        cmap = matplotlib.colormaps[cmap_name].with_extremes(bad="0.75")  # failed: grey
         cells = ds.sizes[xd] * ds.sizes[yd]
         msize = float(np.clip(4000.0 / cells, 6.0, 60.0)) / ncols
         mesh = None
@@ -276,7 +278,7 @@ def _draw_line(ax: Any, ds: Any, var: str, dim: str, vscale: float) -> None:
     xv = ds[dim].values * scale if numeric else np.arange(ds.sizes[dim], dtype=float)
     yv = ds[var].values * vscale
     ax.plot(xv, yv, color="0.3", linewidth=1.0, zorder=1)
-    modes = _mode_strings(ds)
+    modes = _mode_strings(ds["mode"])
     xe = _edges(np.asarray(xv, float))
     for i, m in enumerate(modes):
         if m in VIBRATION_MODES:
@@ -285,17 +287,10 @@ def _draw_line(ax: Any, ds: Any, var: str, dim: str, vscale: float) -> None:
         sel = modes == name
         if sel.any():
             ax.scatter(xv[sel], np.where(np.isfinite(yv[sel]), yv[sel], 0.0), marker=mk,
-                       facecolors="none" if mk not in (".", "x") else "k", edgecolors="k",
-                       label=name, zorder=2)
+                       label=name, zorder=2, **_marker_style(mk))
     ax.set_xlabel(_label(label, units))
     if not numeric:
         ax.set_xticks(xv, [str(v) for v in ds[dim].values])
     ax.legend(fontsize="small", title="mode (vibration shaded)", title_fontsize="small")
 
 
-def grid_summary(ds: Any) -> str:
-    """One line per axis of a map: name, key and values (for the CLI)."""
-    lines = []
-    for a in json.loads(ds.attrs.get("grid", "[]")):
-        lines.append(f"{a['name']} ({a['key']}): {len(a['values'])} values")
-    return "\n".join(lines)

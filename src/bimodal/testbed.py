@@ -186,8 +186,8 @@ def describe(setting: PlateSetting) -> list[str]:
         f"inclination     {sig4(deg(s.angle))} deg   (rise {s.rise * mm:.4g} mm over"
         f" {s.plate_length:g} m of plate along Y)",
         f"tolerance       +-{s.tolerance * 100:g} % of g: {sig4(deg(s.angle_lo))} to"
-        f" {sig4(deg(s.angle_hi))} deg  (+-{sig4(deg(half))} deg, +-{half * s.plate_length * mm:.3g}"
-        " mm of rise)",
+        f" {sig4(deg(s.angle_hi))} deg  (+-{sig4(deg(half))} deg,"
+        f" +-{half * s.plate_length * mm:.3g} mm of rise)",
         f"cross slope     {sig4(deg(s.angle_x))} deg for {s.gravity_x:.3g} G along +X   (+X end"
         f" {s.rise_x * mm:.3g} mm lower over {s.plate_length:g} m)",
     ]

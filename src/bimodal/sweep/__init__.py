@@ -68,6 +68,7 @@ __all__ = [
     "run_cell",
     "save_map",
     "sweep",
+    "sweep_fingerprint",
 ]
 
 
@@ -100,6 +101,19 @@ def checkpoint_path(out: str | Path) -> Path:
     """The checkpoint file kept beside an output file: ``map.nc`` -> ``map.nc.checkpoint.jsonl``."""
     p = Path(out)
     return p.with_name(p.name + ".checkpoint.jsonl")
+
+
+def sweep_fingerprint(config: Config, grid: Mapping[str, Any] | Grid,
+                      policy: DurationPolicy | None = None) -> str:
+    """The fingerprint a sweep's checkpoint and result carry (SHA-256 hex of grid, base
+    config, duration policy and package version)."""
+    from .. import __version__
+    from ..config_io import to_toml
+
+    g = Grid.from_mapping(grid)
+    pol = policy or DurationPolicy()
+    return make_header(g.to_json(), to_toml(config), pol.to_json(), __version__,
+                       g.shape)["fingerprint"]
 
 
 def _estimate(task: CellTask) -> float:

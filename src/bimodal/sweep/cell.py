@@ -48,9 +48,13 @@ HOP_FIELDS: dict[str, tuple[str, str]] = {
     "angle_deg": ("deg", "hop angle from the ground"),
     "contact_angle_deg": ("deg", "body attitude at the take-off contact"),
     "apex_height": ("m", "apex height of the hop"),
+    "apex_reached": ("-", "1 when the apex came before the run ended"),
+    "landing_time": ("s", "time of landing (NaN if the run ended in flight)"),
+    "landing_x": ("m", "CoM x at landing"),
 }
-"""Keys of ``Metrics.hop`` (rotational hopping) stored as ``hop_<key>``; NaN when the
-analysis found no hop."""
+"""Keys of ``Metrics.hop`` (rotational hopping, :mod:`bimodal.hop`) stored as
+``hop_<key>``; NaN when the analysis found no hop (or left the key out). Other numeric
+keys of the hop dict are stored too, as ``hop_<key>`` without units."""
 
 SCALAR_FIELDS: dict[str, tuple[str, str]] = {
     "velocity": ("m/s", "Fig. 17 locomotion velocity along X: steady velocity_x in"
@@ -202,6 +206,9 @@ def metrics_record(metrics: Any, rec: dict[str, Any]) -> None:
     hop = metrics.hop or {}
     for k in HOP_FIELDS:
         rec[f"hop_{k}"] = _float(hop.get(k))
+    for k, v in hop.items():
+        if k not in HOP_FIELDS and (v is None or isinstance(v, int | float)):
+            rec[f"hop_{k}"] = _float(v)
     # Fig. 17: the horizontal hop velocity in rotational hopping, the steady one otherwise
     rec["velocity"] = rec["hop_vx"] if rec["mode"] == "rotational-hopping" else rec["velocity_x"]
 

@@ -57,8 +57,13 @@ def build_dataset(grid: Grid, records: Mapping[int, Mapping[str, Any]], base: Co
     mode_code = {m: i for i, m in enumerate(mode_list)}
     status_code = {s: i for i, s in enumerate(STATUSES)}
 
+    hop_fields = dict(HOP_FIELDS)
+    for r in records.values():
+        for k in r:
+            if k.startswith("hop_") and k[4:] not in hop_fields:
+                hop_fields[k[4:]] = ("-", f"hop {k[4:]} (bimodal.hop)")
     scal = {k: np.full(n, np.nan) for k in SCALAR_FIELDS}
-    hop = {k: np.full(n, np.nan) for k in HOP_FIELDS}
+    hop = {k: np.full(n, np.nan) for k in hop_fields}
     rod = {k: np.full((n, n_rod), np.nan) for k in ROD_FIELDS}
     mode = np.full(n, -1, dtype=np.int8)
     status = np.full(n, -1, dtype=np.int8)
@@ -67,7 +72,7 @@ def build_dataset(grid: Grid, records: Mapping[int, Mapping[str, Any]], base: Co
     for flat, r in records.items():
         for k in SCALAR_FIELDS:
             scal[k][flat] = r.get(k, np.nan)
-        for k in HOP_FIELDS:
+        for k in hop_fields:
             hop[k][flat] = r.get(f"hop_{k}", np.nan)
         for k in ROD_FIELDS:
             v = r.get(k) or []
@@ -88,7 +93,7 @@ def build_dataset(grid: Grid, records: Mapping[int, Mapping[str, Any]], base: Co
         data[k] = var(scal[k], u, d)
     for k, (u, d) in ROD_FIELDS.items():
         data[k] = var(rod[k], u, d, ("rod",))
-    for k, (u, d) in HOP_FIELDS.items():
+    for k, (u, d) in hop_fields.items():
         data[f"hop_{k}"] = var(hop[k], u, d)
     data["mode"] = var(mode, None, "locomotion mode")
     data["mode"][2].update({"flag_values": np.arange(-1, len(mode_list), dtype=np.int8),
@@ -157,7 +162,8 @@ def save_map(ds: xr.Dataset, path: str | Path) -> Path:
                               " use a .nc file instead") from None
         if tmp.exists():
             shutil.rmtree(tmp)
-        ds.to_zarr(tmp, mode="w")
+        # format 2: fixed-length strings (message, string axes) have a stable spec there
+        ds.to_zarr(tmp, mode="w", zarr_format=2, consolidated=True)
         if p.exists():
             shutil.rmtree(p)
         os.replace(tmp, p)

@@ -44,19 +44,41 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def warm_up() -> None:
+    """Import the model and load its compiled core (numba cache) with a 10 ms run, so a
+    worker's first cell does not carry that cost in its ``wall_time``."""
+    try:
+        from ..analysis import analyse
+        from ..params import hopping_preset
+        from ..simulation import simulate
+
+        analyse(simulate(hopping_preset().replace(**{"sim.duration": 0.01})))
+    except Exception:  # the cells themselves will report any real problem
+        pass
+
+
 def _worker_init() -> None:
     # the parent handles Ctrl-C (keeps finished cells, stops the pool); a worker
     # that died of SIGINT mid-cell would only break the pool
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    warm_up()
 
 
 def _mp_context() -> Any:
     methods = multiprocessing.get_all_start_methods()
     # never 'fork': the parent may hold threads (tqdm, Dask) and numba state
-    return multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+    if "forkserver" not in methods:
+        return multiprocessing.get_context("spawn")
+    ctx = multiprocessing.get_context("forkserver")
+    # the fork server imports the model once and each worker forks from it, instead of
+    # every worker importing numpy, numba and xarray anew (takes effect if this process
+    # has not started its fork server yet; only adds modules to its preload list)
+    ctx.set_forkserver_preload(["__main__", "bimodal.simulation", "bimodal.analysis"])
+    return ctx
 
 
 def _iter_serial(tasks: Sequence[CellTask]) -> Iterator[dict[str, Any]]:
+    warm_up()
     for t in tasks:
         yield run_cell(t)
 
@@ -107,6 +129,8 @@ def _iter_dask_client(client: Any, tasks: Sequence[CellTask]) -> Iterator[dict[s
     futures = []
     finished = False
     try:
+        with contextlib.suppress(Exception):  # a worker that cannot warm up still runs cells
+            client.run(warm_up)
         for rank, t in enumerate(tasks):
             # tasks come longest first; keep that order on the cluster
             futures.append(client.submit(run_cell, t, pure=False, priority=len(tasks) - rank,
@@ -134,7 +158,7 @@ def _iter_dask(tasks: Sequence[CellTask], max_workers: int | None,
     n = max_workers or default_workers()
     cluster = LocalCluster(n_workers=min(n, max(1, len(tasks))), threads_per_worker=1,
                            processes=True, host="127.0.0.1", dashboard_address=None,
-                           silence_logs=logging.ERROR)
+                           silence_logs=logging.CRITICAL)  # cancelled keys log errors
     try:
         client = Client(cluster)
         try:

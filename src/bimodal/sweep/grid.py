@@ -100,6 +100,9 @@ def canonical_key(name: str) -> str:
     if field_name not in names:
         raise ConfigError(f"grid axis {name!r} is not known: {section} has"
                           f" {', '.join(sorted(names))}")
+    if key == "sim.duration":
+        raise ConfigError("grid axis 'sim.duration' is not supported: the sweep sets each"
+                          " cell's duration (see --duration, --cap, docs/sweeps.md)")
     if field_name == "roots":
         raise ConfigError("grid axis 'elastic.roots' is not supported: an axis must be a scalar"
                           " field")

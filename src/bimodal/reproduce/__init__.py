@@ -1,0 +1,70 @@
+"""``bimodal reproduce``: every simulated figure of the paper, and a report that puts the
+paper's stated numbers beside ours.
+
+>>> from bimodal.reproduce import reproduce
+>>> summary = reproduce("out", quick=True)      # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+from .steps import STEPS, Context
+
+__all__ = ["STEPS", "reproduce"]
+
+
+def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
+              only: Iterable[str] | None = None, executor: str = "process",
+              progress: bool = False) -> dict[str, Any]:
+    """Run the paper's simulations, write figures (PNG + SVG) and ``report.html`` to ``out``.
+
+    Parameters
+    ----------
+    out : path
+        Output folder (created).
+    quick : bool
+        Coarser map and shorter vibration runs (under 2 minutes on 2 cores).
+    only : iterable of str, optional
+        Subset of steps, names as in :data:`STEPS` (``fig8``, ``fig15``, ...).
+    executor : str
+        Executor of the Fig. 17 sweep (``process``, ``serial`` or ``dask``).
+    progress : bool
+        Show a progress bar over the steps.
+
+    Returns
+    -------
+    dict
+        ``report`` (path), ``figures`` (paths), ``claims`` (list of dicts), ``elapsed`` (s).
+    """
+    from tqdm.auto import tqdm
+
+    from .. import __version__
+    from ..config_io import to_toml
+    from ..params import ConfigError, vibration_preset
+    from .report import write_report
+
+    names = list(STEPS) if only is None else list(only)
+    unknown = [n for n in names if n not in STEPS]
+    if unknown:
+        raise ConfigError(f"--only {','.join(unknown)!r} is not known: choose from"
+                          f" {', '.join(STEPS)}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    ctx = Context(out=out, quick=quick, executor=executor)
+    t0 = time.perf_counter()
+    bar = tqdm(names, disable=not progress, unit="step", desc="reproduce")
+    for name in bar:
+        bar.set_postfix_str(name)
+        STEPS[name](ctx)
+    elapsed = time.perf_counter() - t0
+    report = write_report(out / "report.html", ctx.figures, ctx.claims, __version__,
+                          to_toml(vibration_preset()), elapsed, quick)
+    claims = [c.to_dict() for c in ctx.claims]
+    (out / "claims.json").write_text(json.dumps(claims, indent=1))
+    return {"report": report, "figures": [p for _, _, p in ctx.figures], "claims": claims,
+            "elapsed": elapsed}

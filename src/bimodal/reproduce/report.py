@@ -1,0 +1,72 @@
+"""One self-contained HTML page: every figure (embedded as base64 PNG), its conditions, and
+the table of the paper's numbers beside ours."""
+
+from __future__ import annotations
+
+import base64
+import html
+from pathlib import Path
+
+from .claims import Claim
+
+CSS = """
+body { font-family: system-ui, sans-serif; max-width: 1000px; margin: 2em auto; color: #222; }
+h1 { font-size: 1.6em; } h2 { font-size: 1.2em; margin-top: 2em; }
+table { border-collapse: collapse; width: 100%; font-size: 0.9em; }
+th, td { border: 1px solid #ccc; padding: 4px 6px; text-align: left; vertical-align: top; }
+th { background: #f0f0f0; }
+td.pass { color: #176b17; font-weight: bold; } td.fail { color: #b00020; font-weight: bold; }
+figure { margin: 1.2em 0; } figure img { max-width: 100%; border: 1px solid #ddd; }
+figcaption { font-size: 0.9em; color: #444; }
+pre { background: #f7f7f7; padding: 0.8em; font-size: 0.8em; overflow-x: auto; }
+"""
+
+
+def _img(path: Path) -> str:
+    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    return f'<img alt="{html.escape(path.stem)}" src="data:image/png;base64,{data}">'
+
+
+def write_report(out: Path, figures: list[tuple[str, str, Path]], claims: list[Claim],
+                 version: str, config_toml: str, elapsed: float, quick: bool) -> Path:
+    """Write ``out`` (report.html). ``figures`` holds (title, conditions, PNG path)."""
+    n_pass = sum(c.passed for c in claims)
+    rows = []
+    for c in claims:
+        cls = "pass" if c.passed else "fail"
+        verdict = "pass" if c.passed else 'fail (see <a href="#gaps">docs/model.md</a>)'
+        rows.append(
+            f"<tr><td>{html.escape(c.figure)}</td><td>{html.escape(c.statement)}</td>"
+            f"<td>{html.escape(c.paper)}</td><td>{html.escape(c.ours)}</td>"
+            f"<td>{html.escape(c.tolerance)}</td><td class='{cls}'>{verdict}</td></tr>")
+    figs = []
+    for title, cond, path in figures:
+        figs.append(f"<figure>{_img(path)}<figcaption><b>{html.escape(title)}.</b> "
+                    f"{html.escape(cond)}</figcaption></figure>")
+    mode = "quick (coarser map, fewer points)" if quick else "full"
+    page = f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8">
+<title>bimodal: reproduction of Nagaoka et al. 2021</title>
+<style>{CSS}</style></head><body>
+<h1>bimodal {html.escape(version)}: the paper's simulated results, reproduced</h1>
+<p>Nagaoka, Kaneko and Yoshida, "Bimodal mobility actuated by inertial forces with surface
+elastic bodies in microgravity", <i>Robotica</i> (2021). Run: {mode}, {elapsed:.0f} s.
+{n_pass} of {len(claims)} checks pass.</p>
+<h2>The paper's numbers beside ours</h2>
+<table id="claims"><thead><tr><th>figure / section</th><th>statement</th><th>paper</th>
+<th>ours</th><th>tolerance</th><th>result</th></tr></thead><tbody>
+{''.join(rows)}
+</tbody></table>
+<p id="gaps">A failed check is a documented gap, not a tuned fake: every modelling choice and
+every known difference is described in <code>docs/model.md</code> of the bimodal repository.</p>
+<h2>Figures</h2>
+{''.join(figs)}
+<h2>Configuration</h2>
+<p>The base configuration (vibration preset; the hopping runs use the hopping preset, which
+differs in motor.m_e, motor.r_e, motor.J_M, command and sim). Gravity in G
+(1 G = 9.80665 m/s<sup>2</sup>), everything else SI.</p>
+<pre>{html.escape(config_toml)}</pre>
+</body></html>
+"""
+    out.write_text(page)
+    return out

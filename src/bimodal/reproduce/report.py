@@ -22,6 +22,27 @@ pre { background: #f7f7f7; padding: 0.8em; font-size: 0.8em; overflow-x: auto; }
 """
 
 
+SCRIPT = """<script>
+// Mark on <body> whether every figure decoded and how many claim rows there are, so a
+// headless browser can check the page (tests/test_reproduce.py); warn a reader if not.
+window.addEventListener("load", function () {
+  var imgs = Array.prototype.slice.call(document.images);
+  var ok = imgs.filter(function (i) { return i.complete && i.naturalWidth > 0; }).length;
+  document.body.setAttribute("data-images", imgs.length);
+  document.body.setAttribute("data-images-loaded", ok);
+  document.body.setAttribute("data-claim-rows",
+                             document.querySelectorAll("#claims tbody tr").length);
+  if (ok < imgs.length) {
+    var p = document.createElement("p");
+    p.className = "fail";
+    p.textContent = (imgs.length - ok) + " figure(s) failed to load";
+    document.body.insertBefore(p, document.body.firstChild);
+  }
+});
+</script>
+"""
+
+
 def _img(path: Path) -> str:
     data = base64.b64encode(path.read_bytes()).decode("ascii")
     return f'<img alt="{html.escape(path.stem)}" src="data:image/png;base64,{data}">'
@@ -66,7 +87,7 @@ every known difference is described in <code>docs/model.md</code> of the bimodal
 differs in motor.m_e, motor.r_e, motor.J_M, command and sim). Gravity in G
 (1 G = 9.80665 m/s<sup>2</sup>), everything else SI.</p>
 <pre>{html.escape(config_toml)}</pre>
-</body></html>
+{SCRIPT}</body></html>
 """
     out.write_text(page)
     return out

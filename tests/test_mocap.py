@@ -16,7 +16,8 @@ runner = CliRunner()
 
 @pytest.fixture(scope="module")
 def run():
-    cfg = vibration_preset().replace(**{"sim.duration": 10.0})
+    # 7.5e-4 G: the vibration preset micro-hops there (Sec. 3.3), so the tips leave the ground
+    cfg = vibration_preset().replace(**{"sim.duration": 10.0, "environment.gravity": 7.5e-4})
     return simulate(cfg)
 
 
@@ -148,7 +149,7 @@ def test_compare_cli_prints_side_by_side_and_plots(run, tmp_path):
     p = tmp_path / "m.csv"
     _mocap_frame(run).to_csv(p, index=False)
     cfg = tmp_path / "run.toml"
-    cfg.write_text('[sim]\nduration = 10.0\n')
+    cfg.write_text('[sim]\nduration = 10.0\n[environment]\ngravity = 7.5e-4\n')
     fig = tmp_path / "cmp.png"
     r = runner.invoke(app, ["compare", str(p), "--config", str(cfg), "--out", str(fig), *COLS])
     assert r.exit_code == 0, r.output

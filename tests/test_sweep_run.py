@@ -148,6 +148,11 @@ def test_interrupt_keeps_finished_cells_and_resume_runs_only_the_rest(tmp_path, 
     _, recs = read_checkpoint(ck)
     assert sorted(r["flat"] for r in recs) == [0, 1, 2, 3]  # one record per cell
     assert_same_map(ds, reference)
+    # resuming a complete checkpoint runs nothing and gives the same map
+    again = sweep(base, TINY, "process", cap=CAP, checkpoint=ck, resume=True,
+                  on_record=lambda r: rerun.append(r["flat"]))
+    assert len(rerun) == 4 - len(seen)
+    assert_same_map(again, reference)
 
 
 def test_torn_last_line_is_dropped_and_that_cell_rerun(tmp_path, base, reference):

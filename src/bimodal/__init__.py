@@ -48,6 +48,13 @@ def __getattr__(name: str):
     if name == "simulate":
         from .simulation import simulate
         return simulate
+    if name == "sweep":
+        import importlib
+
+        return importlib.import_module(".sweep", __name__)  # callable module: bimodal.sweep(...)
+    if name == "reproduce":
+        from .reproduce import reproduce
+        return reproduce
     if name in ("SimulationResult", "load_result"):
         from . import result
         return getattr(result, name)

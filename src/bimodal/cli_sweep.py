@@ -177,8 +177,11 @@ def plot_map_cmd(
     title: Annotated[str | None, typer.Option(help="figure title")] = None,
     dpi: Annotated[int, typer.Option(help="resolution of raster images")] = 150,
 ) -> None:
-    """Fig. 17(b)-style map: velocity colours over F_Md and T_Md, the vibration-propulsion
-    region outlined, mode markers. One axis: a line plot; three or more: facets."""
+    """Fig. 17(b)-style map of a sweep result.
+
+    Velocity colours over F_Md and T_Md, the vibration-propulsion region outlined, mode
+    markers. One axis: a line plot; three or more: facets (see --x, --y).
+    """
     from .plotting_map import plot_map
     from .sweep import load_map
 

@@ -405,11 +405,24 @@ class Config:
         return cfg
 
 
+VIBRATION_GEOMETRY: dict[str, Any] = {
+    "elastic.roots": ((0.0538, -0.0642), (-0.0538, -0.0642)),
+    "motor.axis_x": -0.0005,
+    "motor.axis_y": -0.0317,
+    "motor.theta_M0": 2.2937,
+}
+"""Geometry the paper does not give, identified against its Sec. 3 results (docs/model.md,
+"Identified geometry"): rod roots 11 mm above the bottom face, motor axis 3.2 cm below the
+square's centre, initial eccentric phase 2.29 rad. Crawling at 1.25e-3 G is reached from this
+phase only (the steady state is multistable); the hopping preset keeps the default geometry."""
+
+
 def vibration_preset(F_Md: float = 0.219) -> Config:
-    """Sec. 3.1.1: omega_Md = 4 pi rad/s, T_Md = 0.002 N m, F_Md set through m_e."""
+    """Sec. 3.1.1: omega_Md = 4 pi rad/s, T_Md = 0.002 N m, F_Md set through m_e, with the
+    geometry identified for Sec. 3 (:data:`VIBRATION_GEOMETRY`)."""
     cfg = Config(command=Command(omega_Md=4 * math.pi, T_Md=0.002, force_via="m_e"),
                  environment=Environment(gravity=1.25e-3))
-    return cfg.with_force(F_Md)
+    return cfg.replace(**VIBRATION_GEOMETRY).with_force(F_Md)
 
 
 def hopping_preset(T_Md: float = 0.132) -> Config:

@@ -197,7 +197,7 @@ def iter_records(tasks: Sequence[CellTask], executor: str | Any = "process", *,
     started here are then shut down and their running cells abandoned.
     """
     if not tasks:
-        return iter(())
+        return (r for r in ())  # a generator, so callers can close() it like the others
     if isinstance(executor, str):
         kind = "dask" if scheduler else executor
         if kind not in EXECUTORS:

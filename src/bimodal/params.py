@@ -432,7 +432,7 @@ def hopping_preset(T_Md: float = 0.132) -> Config:
     cfg = Config(motor=motor,
                  command=Command(omega_Md=omega, T_Md=T_Md, force_via="omega_Md"),
                  environment=Environment(gravity=1.25e-3),
-                 sim=Sim(duration=8.0, settle_time=0.0))
+                 sim=Sim(duration=8.0))
     return cfg
 
 

@@ -239,7 +239,7 @@ def fig17(ctx: Context) -> None:
     from ..sweep import sweep
 
     if ctx.quick:
-        grid = {"force": "0:10:2", "torque": "0:0.03:0.006"}
+        grid = {"force": "0:10:2", "torque": "0,0.0015,0.003,0.0045,0.006,0.012,0.018,0.024,0.03"}
     else:
         grid = {"force": "0:10:0.5", "torque": "0:0.03:0.0015"}
     ds = sweep(hopping_preset(), grid, executor=ctx.executor, progress=False)
@@ -258,9 +258,12 @@ def _map_claims(ctx: Context, ds) -> None:
     torque = ds["torque"].values if "torque" in ds.coords else ds["command.T_Md"].values
     tdim = "torque" if "torque" in ds.dims else "command.T_Md"
     fdim = "force" if "force" in ds.dims else "command.F_Md"
-    low = mode.sel({tdim: torque[torque <= 0.005 + 1e-12]})
+    force = ds[fdim].values
+    # F_Md = 0 (no motor force) cannot propel at all: the claim is about F_Md > 0
+    low = mode.sel({tdim: torque[torque <= 0.005 + 1e-12], fdim: force[force > 0]})
     vib = np.isin(low.values.astype(str), list(VIBRATION_MODES))
-    ctx.claims.append(Claim("Sec. 5.3.2", "vibration propulsion at every F_Md for T_Md <= 5 mN m",
+    ctx.claims.append(Claim("Sec. 5.3.2", "vibration propulsion at every F_Md > 0 for"
+                            " T_Md <= 5 mN m",
                             "all cells", f"{vib.sum()} of {vib.size} cells", "all",
                             bool(vib.all())))
     row = ds.sel({tdim: 0.0015}, method="nearest")
@@ -271,6 +274,17 @@ def _map_claims(ctx: Context, ds) -> None:
     ctx.claims.append(Claim("Sec. 5.3.2", "vibration velocity proportional to F_Md"
                             " (T_Md = 1.5 mN m row)", "proportional", f"R^2 = {r2:.3f}",
                             "R^2 >= 0.95", r2 >= 0.95))
+    v = ds["velocity"].values
+    names = mode.values.astype(str)
+    rh = v[(names == "rotational-hopping") & np.isfinite(v)]
+    vp = v[np.isin(names, list(VIBRATION_MODES)) & np.isfinite(v)]
+    if rh.size > 1 and vp.size > 1:
+        cv_rh = float(np.std(rh) / abs(np.mean(rh)))
+        cv_vp = float(np.std(vp) / abs(np.mean(vp)))
+        ctx.claims.append(Claim("Sec. 5.3.2", "rotational-hopping velocity varies little"
+                                " (relative spread below the vibration modes')", "small",
+                                f"CV {cv_rh:.2f} (hopping) vs {cv_vp:.2f} (vibration)",
+                                "CV_hop < CV_vib", cv_rh < cv_vp))
 
 
 def eq25(ctx: Context) -> None:

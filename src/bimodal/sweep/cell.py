@@ -96,12 +96,24 @@ class DurationPolicy:
         Steady window in motor periods (-).
     fixed : float or None
         Fixed duration for every cell (s), or None to adapt.
+    hop_tail : float
+        A cell that hops ends this many motor periods (at least 0.2 s) after lift-off,
+        enough for the hop velocity (one motor period); < 0 runs the whole duration.
+        Hop cells are most of the map, so this is most of the map's speed.
     """
 
     cap: float = DEFAULT_CAP
     window_min: float = WINDOW_MIN
     window_periods: float = WINDOW_PERIODS
     fixed: float | None = None
+    hop_tail: float = 2.0
+
+    def stop_after_hop(self, config: Config) -> float:
+        """``sim.stop_after_hop`` for a cell (s)."""
+        if self.hop_tail < 0:
+            return -1.0
+        period = config.motor_period
+        return max(0.2, self.hop_tail * period) if math.isfinite(period) else 0.2
 
     def __post_init__(self) -> None:
         from ..params import ConfigError
@@ -245,7 +257,8 @@ def run_cell(task: CellTask) -> dict[str, Any]:
         duration, capped = cell_duration(cfg, task.policy)
         rec["duration"] = duration
         rec["capped"] = capped
-        cfg = cfg.replace(**{"sim.duration": duration})
+        cfg = cfg.replace(**{"sim.duration": duration,
+                             "sim.stop_after_hop": task.policy.stop_after_hop(cfg)})
         result = simulate(cfg)
         done = dict(rec)
         metrics_record(analyse(result), done)

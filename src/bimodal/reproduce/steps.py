@@ -72,9 +72,13 @@ def fig8(ctx: Context) -> None:
     ctx.claims.append(Claim("Fig. 8", "velocity > 0 at every g (F_Md = 0.219 N)", "> 0",
                             ", ".join(f"{x * 1e3:.2f}" for x in v219) + " mm/s", "-",
                             min(v219) > 0))
-    dec = all(b < a for a, b in itertools.pairwise(v219))
-    ctx.claims.append(Claim("Fig. 3, 8", "velocity decreases as gravity increases", "decreasing",
-                            "decreasing" if dec else "not monotonic", "strictly", dec))
+    for F in FORCES:
+        dec = all(b < a for a, b in itertools.pairwise(v[F]))
+        ctx.claims.append(Claim("Fig. 3, 8" if F == 0.219 else "Fig. 3",
+                                f"velocity decreases as gravity increases (F_Md = {F} N)",
+                                "decreasing", "decreasing" if dec else "not monotonic: "
+                                + ", ".join(f"{x * 1e3:.2f}" for x in v[F]) + " mm/s",
+                                "strictly", dec))
     r2 = r_squared(GRAVITIES, v219)
     ctx.claims.append(Claim("Fig. 3, 8", "velocity is linear in gravity", "linear",
                             f"R^2 = {r2:.3f}", "R^2 >= 0.9", r2 >= 0.9))

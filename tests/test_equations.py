@@ -140,3 +140,12 @@ def test_eqs_23_24_corner_contact():
     assert -5e3 * (0.02 - cs[L.C_XC]) == pytest.approx(fx)         # slider followed
     fx, fy = corner_force(0.02, -1e-4, 0.0, 10.0, p, cs)           # pulling: no force
     assert (fx, fy) == (0.0, 0.0) and cs[L.C_ON] == 0.0
+
+
+def test_ideal_motor_braking_phase():
+    p = pack(Config()).p
+    p[L.P_WD], p[L.P_TMD], p[L.P_JM], p[L.P_TBRAKE] = 10.0, 0.002, 2.75e-4, 3.0
+    alpha = 0.002 / 2.75e-4
+    assert ideal_speed(2.9, p) == 10.0
+    assert ideal_speed(3.5, p) == pytest.approx(10.0 - alpha * 0.5)
+    assert ideal_speed(10.0, p) == 0.0

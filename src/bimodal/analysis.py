@@ -93,7 +93,8 @@ def contact_fractions(result: SimulationResult, window: Window) -> list[float]:
     out = []
     for i in range(air.shape[1]):
         a = _interp(t, air[:, i], window.end) - _interp(t, air[:, i], window.start)
-        out.append(float(min(1.0, max(0.0, 1.0 - a / window.length))))
+        # rounded: the counter sums dt per step, so 'never in the air' is exactly 1
+        out.append(round(min(1.0, max(0.0, 1.0 - a / window.length)), 9))
     return out
 
 

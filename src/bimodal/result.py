@@ -118,7 +118,12 @@ class SimulationResult:
         return pd.DataFrame(cols, index=pd.Index(self.time, name="time"))
 
     def metrics(self, **kwargs: Any):
-        """Analysis of this run (:func:`bimodal.analysis.analyse`)."""
+        """Analysis of this run (:func:`bimodal.analysis.analyse`; for measured data
+        :func:`bimodal.mocap.analyse_measurement`, which leaves unmeasured quantities NaN)."""
+        if self.data.attrs.get("source") == "measurement":
+            from .mocap import analyse_measurement
+
+            return analyse_measurement(self, **kwargs)
         from .analysis import analyse
 
         return analyse(self, **kwargs)
@@ -143,6 +148,7 @@ class SimulationResult:
             self.data.to_netcdf(p, engine="h5netcdf")
         elif p.suffix == ".csv":
             header = [f"# bimodal {self.data.attrs.get('bimodal_version', __version__)}",
+                      f"# source: {self.data.attrs.get('source', 'simulation')}",
                       f"# status: {self.data.attrs.get('status', 0)}",
                       f"# message: {self.data.attrs.get('message', '')}"]
             header += [f"# config: {line}" for line in self.data.attrs["config"].splitlines()]
@@ -164,7 +170,7 @@ def load_result(path: str | Path) -> SimulationResult:
         return SimulationResult(from_toml(ds.attrs["config"]), ds)
     if p.suffix == ".csv":
         text = p.read_text()
-        cfg_lines, status, message = [], 0, ""
+        cfg_lines, status, message, source = [], 0, "", "simulation"
         for line in text.splitlines():
             if not line.startswith("#"):
                 break
@@ -174,9 +180,13 @@ def load_result(path: str | Path) -> SimulationResult:
                 status = int(line[len("# status: "):])
             elif line.startswith("# message: "):
                 message = line[len("# message: "):]
+            elif line.startswith("# source: "):
+                source = line[len("# source: "):]
         config = from_toml("\n".join(cfg_lines))
         df = pd.read_csv(io.StringIO(text), comment="#", index_col="time")
-        return SimulationResult(config, _dataset_from_frame(df, config, status, message))
+        ds = _dataset_from_frame(df, config, status, message)
+        ds.attrs["source"] = source
+        return SimulationResult(config, ds)
     raise ValueError(f"result file {str(p)!r}: the suffix must be .nc or .csv")
 
 

@@ -32,8 +32,11 @@ def _rod_points(root, psi1, tip, l):
     return root, knee, tip
 
 
-class _Frames:
-    """Draws frame k of a run at a fixed scale, the camera following the CoM in x."""
+class FrameRenderer:
+    """Draws frame k of a run at a fixed scale, the camera following the CoM in x.
+
+    ``draw(k, t)`` returns an RGB image; used by :func:`animate` and for still snapshots.
+    """
 
     def __init__(self, result: SimulationResult, width: int, height: int, inset_zoom: float):
         import cv2
@@ -93,6 +96,8 @@ class _Frames:
             self._inset(img, rods[0], cx)
         cv2.putText(img, f"t = {t_label:7.3f} s", (12, 28), cv2.FONT_HERSHEY_SIMPLEX, 0.7,
                     (0, 0, 0), 2, cv2.LINE_AA)
+        if self.w < 480:
+            return img
         cv2.putText(img, "stick", (12, 52), cv2.FONT_HERSHEY_SIMPLEX, 0.5, STICK, 1, cv2.LINE_AA)
         cv2.putText(img, "slip", (70, 52), cv2.FONT_HERSHEY_SIMPLEX, 0.5, SLIP, 1, cv2.LINE_AA)
         cv2.putText(img, "edge contact", (120, 52), cv2.FONT_HERSHEY_SIMPLEX, 0.5, CORNER_HIT, 1,
@@ -166,7 +171,7 @@ def animate(result: SimulationResult, out: str | Path, speed: float = 1.0, fps: 
     t = result.time
     t0, t1 = (float(t[0]), float(t[-1])) if t_range is None else t_range
     n_frames = max(1, int(math.floor((t1 - t0) * fps / speed)) + 1)
-    frames = _Frames(result, width, height, inset_zoom)
+    frames = FrameRenderer(result, width, height, inset_zoom)
     times = t0 + np.arange(n_frames) * speed / fps
     idx = np.clip(np.searchsorted(t, times), 0, len(t) - 1)
     kwargs = {"fps": fps}

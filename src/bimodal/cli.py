@@ -29,12 +29,6 @@ def fail(message: str, code: int = 2) -> None:
     raise typer.Exit(code)
 
 
-def _json_default(o):
-    if isinstance(o, float) and not math.isfinite(o):
-        return None
-    raise TypeError(type(o).__name__)
-
-
 def _clean(o):
     """Replace non-finite floats by None so the JSON is standard."""
     if isinstance(o, float):
@@ -44,6 +38,28 @@ def _clean(o):
     if isinstance(o, list | tuple):
         return [_clean(v) for v in o]
     return o
+
+
+def config_from_options(preset: str | None, config: Path | None, set_: list[str] | None, *,
+                        gravity: str | None = None, torque: float | None = None,
+                        force: float | None = None, duration: float | None = None,
+                        dt: float | None = None, motor: str | None = None):
+    """The configuration the shared options describe: preset, then file, then ``--set``,
+    then the short options (gravity in G or a body name, T_Md, F_Md the preset's way, ...)."""
+    from .config_io import build_config
+    from .gravity import parse_gravity
+
+    cfg = build_config(preset, config, set_ or [])
+    if gravity is not None:
+        cfg = cfg.replace(**{"environment.gravity": parse_gravity(gravity)})
+    if torque is not None:
+        cfg = cfg.replace(**{"command.T_Md": torque})
+    if force is not None:
+        cfg = cfg.with_force(force)
+    for key, value in (("sim.duration", duration), ("sim.dt", dt), ("motor.model", motor)):
+        if value is not None:
+            cfg = cfg.replace(**{key: value})
+    return cfg
 
 
 @app.command()
@@ -62,27 +78,13 @@ def simulate(
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
 ) -> None:
     """Run one simulation and print its metrics."""
-    from .config_io import build_config
-    from .gravity import parse_gravity
-
     try:
         if out is not None and out.suffix not in (".nc", ".csv"):
             raise ConfigError(f"--out {str(out)!r}: the suffix must be .nc or .csv")
         if animate_to is not None and animate_to.suffix not in (".mp4", ".gif"):
             raise ConfigError(f"--animate {str(animate_to)!r}: the suffix must be .mp4 or .gif")
-        cfg = build_config(preset, config, set_ or [])
-        if gravity is not None:
-            cfg = cfg.replace(**{"environment.gravity": parse_gravity(gravity)})
-        if torque is not None:
-            cfg = cfg.replace(**{"command.T_Md": torque})
-        if force is not None:
-            cfg = cfg.with_force(force)
-        if duration is not None:
-            cfg = cfg.replace(**{"sim.duration": duration})
-        if dt is not None:
-            cfg = cfg.replace(**{"sim.dt": dt})
-        if motor is not None:
-            cfg = cfg.replace(**{"motor.model": motor})
+        cfg = config_from_options(preset, config, set_, gravity=gravity, torque=torque,
+                                  force=force, duration=duration, dt=dt, motor=motor)
     except ConfigError as exc:
         fail(str(exc))
 

@@ -13,7 +13,7 @@ from typing import Annotated
 
 import typer
 
-from .cli import _clean, app, fail
+from .cli import _clean, app, config_from_options, fail
 from .params import ConfigError
 
 identify_app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -38,13 +38,7 @@ def _pairs(items: list[str] | None, what: str) -> dict[str, str]:
 
 def _config(preset: str | None, config: Path | None, sets: list[str] | None,
             gravity: str | None):
-    from .config_io import build_config
-    from .gravity import parse_gravity
-
-    cfg = build_config(preset, config, sets or [])
-    if gravity is not None:
-        cfg = cfg.replace(**{"environment.gravity": parse_gravity(gravity)})
-    return cfg
+    return config_from_options(preset, config, sets, gravity=gravity)
 
 
 # --- testbed ------------------------------------------------------------------------------

@@ -14,7 +14,7 @@ from typing import Annotated
 
 import typer
 
-from .cli import app, fail
+from .cli import app, config_from_options, fail
 from .params import ConfigError
 
 
@@ -66,8 +66,6 @@ def sweep(
     Example (Fig. 17): bimodal sweep --preset hopping --gravity 1.25e-3
     --grid force=0:10:0.5 --grid torque=0:0.03:0.0015 --out map.nc
     """
-    from .config_io import build_config
-    from .gravity import parse_gravity
 
     try:
         if out.suffix not in (".nc", ".zarr"):
@@ -77,17 +75,8 @@ def sweep(
                               " exist")
         if resume and overwrite:
             raise ConfigError("--resume and --overwrite exclude each other")
-        cfg = build_config(preset, config, set_ or [])
-        if gravity is not None:
-            cfg = cfg.replace(**{"environment.gravity": parse_gravity(gravity)})
-        if torque is not None:
-            cfg = cfg.replace(**{"command.T_Md": torque})
-        if force is not None:
-            cfg = cfg.with_force(force)
-        if dt is not None:
-            cfg = cfg.replace(**{"sim.dt": dt})
-        if motor is not None:
-            cfg = cfg.replace(**{"motor.model": motor})
+        cfg = config_from_options(preset, config, set_, gravity=gravity, torque=torque,
+                                  force=force, dt=dt, motor=motor)
         from .sweep import Grid
 
         g = Grid.from_options(grid)

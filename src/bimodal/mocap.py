@@ -236,6 +236,16 @@ def from_arrays(time: np.ndarray, x: np.ndarray, y: np.ndarray, theta: np.ndarra
     return SimulationResult(cfg, ds)
 
 
+def _read_csv(p: Path, where: str, delimiter: str | None) -> pd.DataFrame:
+    """Read a CSV file, or raise MeasurementError naming ``where``."""
+    if not p.is_file():
+        raise MeasurementError(f"{where} does not exist")
+    try:
+        return pd.read_csv(p, sep=delimiter, comment="#", skipinitialspace=True)
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise MeasurementError(f"{where} is not a readable CSV: {exc}") from None
+
+
 def load_mocap(path: str | Path, config: Config | None = None,
                columns: Mapping[str, str] | None = None, units: Mapping[str, str] | None = None,
                delimiter: str = ",", contact_height: float = CONTACT_HEIGHT,
@@ -273,12 +283,7 @@ def load_mocap(path: str | Path, config: Config | None = None,
     """
     p = Path(path)
     where = f"measurement {str(p)!r}"
-    if not p.is_file():
-        raise MeasurementError(f"{where} does not exist")
-    try:
-        df = pd.read_csv(p, sep=delimiter, comment="#", skipinitialspace=True)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise MeasurementError(f"{where} is not a readable CSV: {exc}") from None
+    df = _read_csv(p, where, delimiter)
     columns = dict(columns or {})
     units = dict(units or {})
     cols = {name: columns.get(name, name) for name in REQUIRED}
@@ -354,12 +359,7 @@ def read_table(path: str | Path, names: tuple[str, ...] | list[str],
     """
     p = Path(path)
     where = f"file {str(p)!r}"
-    if not p.is_file():
-        raise MeasurementError(f"{where} does not exist")
-    try:
-        df = pd.read_csv(p, sep=delimiter, comment="#", skipinitialspace=True)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise MeasurementError(f"{where} is not a readable CSV: {exc}") from None
+    df = _read_csv(p, where, delimiter)
     columns = dict(columns or {})
     units = dict(units or {})
     cols = {n: columns.get(n, n) for n in names}

@@ -13,7 +13,8 @@ import numpy as np
 from .result import SimulationResult
 
 
-def _plt():
+def pyplot():
+    """matplotlib.pyplot on the Agg backend (no display needed), imported on first use."""
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -29,7 +30,7 @@ def plot_result(result: SimulationResult, variables: Sequence[str] = ("x", "y", 
     Lengths are shown in mm, angles in degrees. Returns the matplotlib Figure; saves
     it to ``out`` if given.
     """
-    plt = _plt()
+    plt = pyplot()
     variables = list(variables)
     if ax is None:
         fig, axes = plt.subplots(len(variables), 1, sharex=True,
@@ -67,7 +68,7 @@ def plot_motor_frequency(results: Sequence[SimulationResult], labels: Sequence[s
                          out: str | Path | None = None, t_max: float | None = None,
                          mark_hop: bool = True):
     """Motor rotational frequency omega_M / 2 pi against time (Fig. 11 and 16 style)."""
-    plt = _plt()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 3.8))
     for r, label in zip(results, labels, strict=True):
         t = r.time

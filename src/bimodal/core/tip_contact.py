@@ -180,15 +180,8 @@ def update_tip(x, y, th, c, s, rp, st, dt):
         if ny > 0.0:
             st[S_NX] = nx
             st[S_NY] = ny
-            st[S_N] = 0.0
-            st[S_F] = 0.0
-            st[S_U] = 0.0
-            st[S_B] = 0.0
-            st[S_BP] = 0.0
-            st[S_PHI1] = phi0
-            st[S_PHI1P] = phi0
             st[S_AIRT] += dt
-            return 0.0, 0.0, True
+            return _leave_ground(st, phi0)
         # touch-down (case i) at the crossing of p_iy = 0 between the two steps
         pny = st[S_NY]
         frac = pny / (pny - ny) if pny > 0.0 else 1.0

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..analysis import analyse
 from ..params import Config, hopping_preset, vibration_preset
-from ..plotting import _plt, plot_motor_frequency
+from ..plotting import plot_motor_frequency, pyplot
 from ..simulation import simulate
 from .claims import Claim, between, r_squared, within
 
@@ -41,7 +41,7 @@ class Context:
         png = self.out / f"{name}.png"
         fig.savefig(png, dpi=120)
         fig.savefig(self.out / f"{name}.svg")
-        _plt().close(fig)
+        pyplot().close(fig)
         self.figures.append((title, conditions, png))
 
 
@@ -51,7 +51,7 @@ def _vib(F: float, g: float, duration: float) -> Config:
 
 def fig8(ctx: Context) -> None:
     """Fig. 8 (and Fig. 3's three forces): steady velocity against gravity."""
-    plt = _plt()
+    plt = pyplot()
     v = {F: [analyse(simulate(_vib(F, g, ctx.vib_duration))).velocity_x for g in GRAVITIES]
          for F in FORCES}
     fig, ax = plt.subplots(figsize=(5.6, 4.0))
@@ -98,7 +98,7 @@ def _steady_slice(r, length: float = 5.0):
 
 def fig9(ctx: Context) -> None:
     """Fig. 9: the front rod while crawling at 1.25e-3 G."""
-    plt = _plt()
+    plt = pyplot()
     r = simulate(_vib(0.219, 1.25e-3, ctx.vib_duration))
     met = analyse(r)
     m, t = _steady_slice(r)
@@ -131,7 +131,7 @@ def fig9(ctx: Context) -> None:
 
 def fig10(ctx: Context) -> None:
     """Fig. 10: tip height while micro-hopping at 7.5e-4 G."""
-    plt = _plt()
+    plt = pyplot()
     r = simulate(_vib(0.219, 7.5e-4, ctx.vib_duration))
     met = analyse(r)
     m, t = _steady_slice(r)
@@ -168,11 +168,11 @@ def fig11(ctx: Context) -> None:
 
 def fig12(ctx: Context) -> None:
     """Fig. 12-like snapshot sequence of one rotational hop (T_Md = 0.132 N m)."""
-    from ..animation import _Frames
+    from ..animation import FrameRenderer
 
-    plt = _plt()
+    plt = pyplot()
     r = _hop_run(0.132, duration=1.2)
-    frames = _Frames(r, 320, 320, inset_zoom=0.0)
+    frames = FrameRenderer(r, 320, 320, inset_zoom=0.0)
     times = (0.0, 0.15, 0.25, 0.272, 0.35, 0.5, 0.7, 1.0)
     fig, axes = plt.subplots(2, 4, figsize=(10, 5.4))
     for a, tt in zip(axes.ravel(), times, strict=True):
@@ -186,7 +186,7 @@ def fig12(ctx: Context) -> None:
 
 def fig15(ctx: Context) -> None:
     """Fig. 15: hop velocity and hop angle against the reaction torque."""
-    plt = _plt()
+    plt = pyplot()
     hops = [analyse(_hop_run(T)).hop for T in TORQUES]
     v = [h["velocity"] if h else math.nan for h in hops]
     a = [h["angle_deg"] if h else math.nan for h in hops]

@@ -149,3 +149,39 @@ def test_ideal_motor_braking_phase():
     assert ideal_speed(2.9, p) == 10.0
     assert ideal_speed(3.5, p) == pytest.approx(10.0 - alpha * 0.5)
     assert ideal_speed(10.0, p) == 0.0
+
+
+def test_eqs_17_19_slip_moves_tip_to_the_friction_balance():
+    from bimodal.core.tip_contact import slip_tip
+
+    rp = rod_row(friction="coulomb")
+    mu_d = 0.19
+    # a root pressed straight down: the compressed rod pushes its stuck tip backward
+    rootx, rooty = H0 * math.cos(PHI0), H0 * math.sin(PHI0) - 3e-3
+    gx, gy, b, phi1, u0, psi2, _ = tip_force(0.0, rootx, rooty, 0.0, rp, 0.1, 0.0, 0.0, math.inf)
+    assert gx > 0.54 * gy > 0            # slip backward (Sec. 3.2.4, case i)
+    p, moved, gx1, gy1, _b1, _phi11, u1, ok, _ = slip_tip(
+        0.0, -1.0, mu_d, rootx, rooty, 0.0, rp, 0.0, 0.0, math.inf, 1e-6, -1.0,
+        gx, gy, b, phi1, u0, psi2)
+    assert ok and moved and p < 0.0
+    assert -gx1 + mu_d * gy1 == pytest.approx(0.0, abs=1e-9)     # Eq. 17: balance reached
+    # Eq. 19: the energy released pays for the friction work along the way
+    ps = np.linspace(p, 0.0, 201)
+    n = [tip_force(q, rootx, rooty, 0.0, rp, b, 0.0, 0.0, math.inf)[1] for q in ps]
+    work = mu_d * np.trapezoid(n, ps)
+    assert u0 > u1 + 0.999 * work
+
+
+def test_any_number_of_rods(vib):
+    cfg = vib.replace(**{"elastic.roots": [[0.06, -0.0642], [0.0, -0.0642], [-0.06, -0.0642]],
+                         "sim.duration": 3.0})
+    r = simulate_cfg(cfg)
+    assert r.n_rods == 3
+    assert r["N"].values[0].sum() == pytest.approx(cfg.body.M * cfg.environment.g, rel=1e-8)
+    assert r.metrics().velocity_x > 0
+
+
+def simulate_cfg(cfg):
+    from bimodal.simulation import simulate
+
+    return simulate(cfg)

@@ -14,7 +14,7 @@ from numba import njit
 from .layout import C_FX, C_FY, C_ON, C_SLIP, C_XC, P_DX, P_DY, P_KX, P_KY, P_MUED, P_MUES
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def corner_force(xe, ye, vxe, vye, p, cs):
     """Ground force (F_gx, F_gy) on a corner at (xe, ye) moving at (vxe, vye); updates cs."""
     if ye >= 0.0:

@@ -99,7 +99,7 @@ from .rod import natural_tip, root_position
 from .tip_contact import update_tip
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, treact):
     x = q[Q_X]
     y = q[Q_Y]
@@ -161,7 +161,7 @@ def _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, treact):
     out[k, O_ENERGY] = e
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def body_forces(p, rp, corners, q, rs, cs, dt):
     """All forces on the body at the current pose: (F_x, F_y, torque, F_Mx, F_My, status).
 
@@ -203,7 +203,7 @@ def body_forces(p, rp, corners, q, rs, cs, dt):
     return fx, fy, tq, fmx, fmy, ST_OK
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _hop_finished(p, rs, cs, q, t):
     """Track strike and lift-off; True once the body has flown ``P_STOPHOP`` seconds."""
     touching = False
@@ -224,7 +224,7 @@ def _hop_finished(p, rs, cs, q, t):
     return t - q[Q_TLIFT] >= p[P_STOPHOP]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def run(p, rp, corners, q, rs, cs, n_steps, stride, out):
     """Integrate ``n_steps`` steps from the state (q, rs, cs), recording every ``stride``-th.
 

@@ -44,7 +44,7 @@ B_MAX = 1.45      # |b| limit (rad): the knee folded to about 166 deg
 BIG = 1.0e300     # "infinite" friction coefficient of a wedged tip
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def root_position(x, y, th, rx, ry):
     """Root of a rod in the world frame (m): CoM plus the rotated attachment vector r_i."""
     c = math.cos(th)
@@ -52,14 +52,14 @@ def root_position(x, y, th, rx, ry):
     return x + rx * c - ry * s, y + rx * s + ry * c
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def natural_tip(x, y, th, rx, ry, h0, phi0):
     """Tip of the undeformed rod (m); its y is Eq. 15."""
     rootx, rooty = root_position(x, y, th, rx, ry)
     return rootx - h0 * math.cos(phi0 + th), rooty - h0 * math.sin(phi0 + th)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def knee_potential(b, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp):
     """Incremental potential of the rod in the knee half-angle b (J)."""
     cb = math.cos(b)
@@ -68,7 +68,7 @@ def knee_potential(b, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp):
     return u + 0.5 * c1 * (phi + b - phi1p) ** 2 + 2.0 * c2 * (b - bp) ** 2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def knee_gradient(b, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp):
     """First and second derivative of :func:`knee_potential` in b."""
     cb = math.cos(b)
@@ -82,7 +82,7 @@ def knee_gradient(b, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp):
     return g, gp
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def solve_knee(b0, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp):
     """Local minimum of the rod potential in b, by damped Newton from b0.
 
@@ -134,7 +134,7 @@ def solve_knee(b0, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp):
     return b, False
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def tip_force(px, rootx, rooty, th, rp, b0, phi1p, bp, dt):
     """Rod with its tip held at (px, 0): ground-on-tip force and shape.
 
@@ -174,7 +174,7 @@ def tip_force(px, rootx, rooty, th, rp, b0, phi1p, bp, dt):
     return gx, gy, b, phi1, u, psi2, ok
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def apparent_mu(mu, psi2, direction, rp):
     """Friction coefficient for a tip slipping (or about to slip) in ``direction`` (+1 = +X).
 

@@ -56,7 +56,7 @@ SLIP_TOL = 1e-9    # tip position tolerance of the slip balance (m): 2e-8 N on a
 FORCE_TOL = 1e-10  # force tolerance of the slip balance (N)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _slip_balance(p, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt):
     """s G_x + mu' max(N, 0) at tip x = p, and the rod's shape there (Eq. 17 as a root)."""
     gx, gy, b, phi1, u, psi2, ok = tip_force(p, rootx, rooty, th, rp, b, phi1p, bp, dt)
@@ -66,7 +66,7 @@ def _slip_balance(p, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt):
     return f, gx, gy, b, phi1, u, ok
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def slip_tip(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
              gx, gy, b0, phi1, u, psi2):
     """Move the tip from p0 in direction s until the elastic force balances friction.
@@ -143,7 +143,7 @@ def slip_tip(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
     return p, True, gx, gy, bm, phi1, u, ok, new_slope
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _leave_ground(st, phi0):
     """Put a rod in the air: undeformed, no force."""
     st[S_MODE] = CONTACT_AIR
@@ -157,7 +157,7 @@ def _leave_ground(st, phi0):
     return 0.0, 0.0, True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def update_tip(x, y, th, c, s, rp, st, dt):
     """Advance one rod's contact state at the body pose (x, y, th); return (G_x, G_y, ok).
 

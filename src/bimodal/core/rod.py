@@ -99,8 +99,8 @@ def solve_knee(b0, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp):
         g, gp = knee_gradient(b, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp)
         if gp > 0.0:
             step = -g / gp
-            if abs(step) < 1e-8:
-                # quadratic convergence: the error after this step is ~1e-16 rad
+            if abs(step) < 1e-6:
+                # quadratic convergence: the error after this step is ~1e-11 rad
                 return b + step, True
         elif g > 0.0:
             step = -0.02

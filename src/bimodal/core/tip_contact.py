@@ -216,9 +216,9 @@ def update_tip(x, y, th, c, s, rp, st, dt):
         new_mode = CONTACT_STICK
     elif mode == CONTACT_STICK:
         # cases i and ii: stick test with the apparent static coefficient (Eq. 16)
-        if -gx > apparent_mu(rp[R_MUS], psi2, 1.0, rp) * gy:
+        if gx < 0.0 and -gx > apparent_mu(rp[R_MUS], psi2, 1.0, rp) * gy:
             s = 1.0
-        elif gx > apparent_mu(rp[R_MUS], psi2, -1.0, rp) * gy:
+        elif gx > 0.0 and gx > apparent_mu(rp[R_MUS], psi2, -1.0, rp) * gy:
             s = -1.0
         else:
             s = 0.0

@@ -95,12 +95,14 @@ def solve_knee(b0, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp):
         b = B_MAX
     elif b < -B_MAX:
         b = -B_MAX
+    kbend = k1 + 4.0 * k2 + c1 + 4.0 * c2
     for _ in range(80):
         g, gp = knee_gradient(b, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp)
         if gp > 0.0:
             step = -g / gp
-            if abs(step) < 1e-6:
-                # quadratic convergence: the error after this step is ~1e-11 rad
+            # quadratic convergence: after a step this small the error is ~step^2; a knee
+            # made stiff by the axial spring (the rigid limit) needs a finer step
+            if abs(step) < 1e-6 * math.sqrt(kbend / gp) if gp > kbend else abs(step) < 1e-6:
                 return b + step, True
         elif g > 0.0:
             step = -0.02

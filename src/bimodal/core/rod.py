@@ -102,7 +102,7 @@ def solve_knee(b0, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp):
             step = -g / gp
             # quadratic convergence: after a step this small the error is ~step^2; a knee
             # made stiff by the axial spring (the rigid limit) needs a finer step
-            if abs(step) < 1e-6 * math.sqrt(kbend / gp) if gp > kbend else abs(step) < 1e-6:
+            if abs(step) < (1e-6 if gp < 1e3 * kbend else 1e-6 * math.sqrt(1e3 * kbend / gp)):
                 return b + step, True
         elif g > 0.0:
             step = -0.02

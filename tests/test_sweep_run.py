@@ -80,6 +80,18 @@ def test_executors_give_bit_identical_maps(base, reference, executor):
     assert_same_map(ds, reference)
 
 
+def test_existing_dask_scheduler_on_loopback(base, reference):
+    # a cluster someone else started (here: this test, on 127.0.0.1, no dashboard)
+    from distributed import LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                      dashboard_address=None) as cluster:
+        address = cluster.scheduler_address
+        assert address.startswith("tcp://127.0.0.1:")
+        ds = sweep(base, TINY, scheduler=address, cap=CAP)
+    assert_same_map(ds, reference)
+
+
 def test_diverged_and_failing_cells_are_recorded_and_the_sweep_goes_on(base):
     # Too stiff a ground for a huge step diverges; a negative force is refused by with_force
     stiff = base.replace(**{"sim.dt": 5e-3, "ground.k_y": 1e8, "command.T_Md": 1.0})

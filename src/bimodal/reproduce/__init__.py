@@ -45,7 +45,7 @@ def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
 
     from .. import __version__
     from ..config_io import to_toml
-    from ..params import ConfigError, vibration_preset
+    from ..params import ConfigError, hopping_preset, vibration_preset
     from .report import write_report
 
     names = list(STEPS) if only is None else list(only)
@@ -63,7 +63,8 @@ def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
         STEPS[name](ctx)
     elapsed = time.perf_counter() - t0
     report = write_report(out / "report.html", ctx.figures, ctx.claims, __version__,
-                          to_toml(vibration_preset()), elapsed, quick)
+                          {"vibration": to_toml(vibration_preset()),
+                           "hopping": to_toml(hopping_preset())}, elapsed, quick)
     claims = [c.to_dict() for c in ctx.claims]
     (out / "claims.json").write_text(json.dumps(claims, indent=1))
     return {"report": report, "figures": [p for _, _, p in ctx.figures], "claims": claims,

@@ -49,7 +49,7 @@ def _img(path: Path) -> str:
 
 
 def write_report(out: Path, figures: list[tuple[str, str, Path]], claims: list[Claim],
-                 version: str, config_toml: str, elapsed: float, quick: bool) -> Path:
+                 version: str, configs: dict[str, str], elapsed: float, quick: bool) -> Path:
     """Write ``out`` (report.html). ``figures`` holds (title, conditions, PNG path)."""
     n_pass = sum(c.passed for c in claims)
     rows = []
@@ -65,6 +65,8 @@ def write_report(out: Path, figures: list[tuple[str, str, Path]], claims: list[C
         figs.append(f"<figure>{_img(path)}<figcaption><b>{html.escape(title)}.</b> "
                     f"{html.escape(cond)}</figcaption></figure>")
     mode = "quick (coarser map, fewer points)" if quick else "full"
+    configs_html = "".join(f"<h3>{html.escape(name)} preset</h3><pre>{html.escape(text)}</pre>"
+                           for name, text in configs.items())
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <title>bimodal: reproduction of Nagaoka et al. 2021</title>
@@ -83,10 +85,11 @@ every known difference is described in <code>docs/model.md</code> of the bimodal
 <h2>Figures</h2>
 {''.join(figs)}
 <h2>Configuration</h2>
-<p>The base configuration (vibration preset; the hopping runs use the hopping preset, which
-differs in motor.m_e, motor.r_e, motor.J_M, command and sim). Gravity in G
-(1 G = 9.80665 m/s<sup>2</sup>), everything else SI.</p>
-<pre>{html.escape(config_toml)}</pre>
+<p>Full configurations of the two presets the figures use (Figs. 8-10: vibration; Figs. 11-17:
+hopping, with F_Md and T_Md set per run). They differ in the motor unit and in the geometry
+the paper does not give, identified per section (docs/model.md, "Identified geometry").
+Gravity in G (1 G = 9.80665 m/s<sup>2</sup>), everything else SI.</p>
+{configs_html}
 {SCRIPT}</body></html>
 """
     out.write_text(page)

@@ -160,11 +160,18 @@ def test_eqs_17_19_slip_moves_tip_to_the_friction_balance():
     rootx, rooty = H0 * math.cos(PHI0), H0 * math.sin(PHI0) - 3e-3
     gx, gy, b, phi1, u0, psi2, _ = tip_force(0.0, rootx, rooty, 0.0, rp, 0.1, 0.0, 0.0, math.inf)
     assert gx > 0.54 * gy > 0            # slip backward (Sec. 3.2.4, case i)
-    p, moved, gx1, gy1, _b1, _phi11, u1, ok, _ = slip_tip(
+    p, moved, gx1, gy1, b1, _phi11, u1, ok, _ = slip_tip(
         0.0, -1.0, mu_d, rootx, rooty, 0.0, rp, 0.0, 0.0, math.inf, 1e-6, -1.0,
         gx, gy, b, phi1, u0, psi2)
     assert ok and moved and p < 0.0
-    assert -gx1 + mu_d * gy1 == pytest.approx(0.0, abs=1e-9)     # Eq. 17: balance reached
+    # Eq. 17: the balance -G_x + mu_d N = 0 lies within the solver's 1 nm of the tip found
+
+    def balance(q):
+        g = tip_force(q, rootx, rooty, 0.0, rp, b1, 0.0, 0.0, math.inf)
+        return -g[0] + mu_d * g[1]
+
+    assert abs(-gx1 + mu_d * gy1) < 1e-7
+    assert balance(p - 2e-9) * balance(p + 2e-9) < 0.0
     # Eq. 19: the energy released pays for the friction work along the way
     ps = np.linspace(p, 0.0, 201)
     n = [tip_force(q, rootx, rooty, 0.0, rp, b, 0.0, 0.0, math.inf)[1] for q in ps]

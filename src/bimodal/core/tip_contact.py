@@ -100,8 +100,11 @@ def slip_tip(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
                                                       phi1p, bp, dt)
         if not ok:
             return p0, False, gx, gy, b0, phi1, u, False, slope
-        if abs(fhi) < FORCE_TOL:
-            return hi, True, gx, gy, bhi, phi1, u, True, (fhi - f0) / abs(hi - p0)
+        sec = (fhi - f0) / abs(hi - p0)
+        # done when the force is balanced, or when the secant says the root is closer than
+        # the position tolerance (the usual case: the prediction from the last step is good)
+        if abs(fhi) < FORCE_TOL or (sec > 0.0 and abs(fhi) < sec * SLIP_TOL):
+            return hi, True, gx, gy, bhi, phi1, u, True, sec
         if fhi >= 0.0:
             found = True
             break
@@ -122,7 +125,7 @@ def slip_tip(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
         p = (lo * fhi - hi * flo) / (fhi - flo)
         f, gx, gy, bm, phi1, u, ok = _slip_balance(p, s, mu, rootx, rooty, th, rp, blo, phi1p,
                                                    bp, dt)
-        if abs(f) < FORCE_TOL:
+        if abs(f) < FORCE_TOL or abs(f) < (fhi - flo) / abs(hi - lo) * SLIP_TOL:
             break
         if f < 0.0:
             lo = p

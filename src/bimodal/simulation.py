@@ -201,7 +201,8 @@ def static_equilibrium(config: Config, inp: CoreInputs | None = None) -> dict:
             "b": b_guess}
 
 
-def initial_state(config: Config, inp: CoreInputs | None = None):
+def initial_state(config: Config,
+                  inp: CoreInputs | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(q, rod states, corner states) at rest in the static equilibrium, lifted by
     ``sim.drop_height`` if set (then every tip starts in the air)."""
     inp = inp or pack(config)

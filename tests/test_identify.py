@@ -151,10 +151,12 @@ def test_kinetic_friction_by_slide_deceleration_on_the_simulator(tmp_path):
 
 
 def test_fit_recovers_tangential_damping_from_hop_velocity():
-    truth = 11.0                                                # N s/m, off the scan grid
+    # N s/m, off the scan grid; hop speed falls monotonically with d_x on 0-10 N s/m with the
+    # default geometry (it flattens and turns near 12 N s/m, where d_x is not identifiable)
+    truth = 5.3
     base = hopping_preset()
     target = metric_value(simulate(base.replace(**{"ground.d_x": truth})), "hop.velocity")
-    f = fit_parameter(base, "ground.d_x", target, "hop.velocity", bounds=(0.0, 20.0))
+    f = fit_parameter(base, "ground.d_x", target, "hop.velocity", bounds=(0.0, 10.0))
     assert f.value == pytest.approx(truth, abs=0.5)
     assert abs(f.residual) < 2e-6                               # m/s
     assert f.sensitivity < 0                                    # more damping, slower hop

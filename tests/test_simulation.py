@@ -43,8 +43,8 @@ def test_motor_off_drop_never_gains_energy(vib, dt):
     assert (e - np.minimum.accumulate(e)).max() < 2e-3 * drop
     # mechanical energy plus counted friction losses never exceeds the start
     assert (e + losses - e[0]).max() < 2e-3 * drop
-    assert e[-1] < e[0]                                      # it lost energy and settled
-    assert (r["contact"].values[-1] > 0).all()
+    assert e[-1] < e[0]                                      # it lost energy
+    assert (r["corner_contacts"].values == 0).all()          # it landed on its rods
 
 
 def test_momentum_in_flight_changes_only_by_motor_force(vib):

@@ -47,10 +47,12 @@ def test_crawling_with_2_hz_stick_slip_at_1_25e3_g(by_gravity):
     assert m.stick_slip_hz[0] == pytest.approx(2.0, abs=0.2)   # front rod, as in Fig. 9
 
 
-@pytest.mark.xfail(strict=True, reason="documented gap (docs/model.md): the rear tip slides"
-                   " forward nearly all the time in the model; the paper shows the front rod only")
-def test_rear_rod_also_stick_slips_at_2_hz(by_gravity):
-    assert by_gravity[1.25e-3].stick_slip_hz[1] == pytest.approx(2.0, abs=0.5)
+@pytest.mark.xfail(strict=True, reason="documented gap (docs/model.md): the rear tip sticks in"
+                   " only about a quarter of the motor cycles; the paper shows the front rod only")
+def test_rear_rod_sticks_in_most_cycles(by_gravity):
+    m = by_gravity[1.25e-3]
+    assert m.stick_slip_hz[1] == pytest.approx(2.0, abs=0.2)   # in step with the motor ...
+    assert m.stick_rate_hz[1] >= 1.5                           # ... in most of its cycles
 
 
 CRAWL = [(0.219, 1.25e-3), (0.219, 1.5e-3), (0.092, 1e-3)]

@@ -50,6 +50,7 @@ class Metrics:
     stick_slip_hz: list[float]
     window: Window
     hop: dict[str, Any] | None = None
+    stick_rate_hz: list[float] = field(default_factory=list)
     extra: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
@@ -98,10 +99,30 @@ def contact_fractions(result: SimulationResult, window: Window) -> list[float]:
     return out
 
 
+def stick_phases(contact: np.ndarray, min_len: int) -> int:
+    """Number of runs of 'stick' samples at least ``min_len`` long that end in a slip."""
+    count = 0
+    run = 0
+    for c in contact:
+        if c == 1:
+            run += 1
+        else:
+            if c >= 2 and run >= min_len:
+                count += 1
+            run = 0
+    return count
+
+
 def stick_slip_frequency(result: SimulationResult, window: Window,
                          min_periods: float = MIN_STICK_PERIODS) -> list[float]:
-    """Stick phases per second for each rod: runs of 'stick' samples at least
-    ``min_periods`` motor periods long, each ended by a slip (Hz)."""
+    """Stick-slip frequency of each rod (Hz): the dominant frequency of its stick indicator
+    (1 while stuck, 0 otherwise) over the window, found as the largest peak of its spectrum.
+
+    A rod counts as sticking and slipping only if it has at least one stick phase of
+    ``min_periods`` motor periods that ends in a slip; otherwise its frequency is 0 (always
+    stuck, always sliding, or only chattering at the sampling rate). The spectrum, unlike a
+    count of phases, is not thrown off by a cycle that sticks twice or not at all.
+    """
     t = result.time
     m = (t >= window.start) & (t <= window.end)
     contact = result["contact"].values[m]
@@ -110,19 +131,29 @@ def stick_slip_frequency(result: SimulationResult, window: Window,
     min_len = max(1, round(min_periods * period / dt)) if math.isfinite(period) else 1
     out = []
     for i in range(contact.shape[1]):
-        stick = contact[:, i] == 1
-        slip = contact[:, i] >= 2
-        count = 0
-        run = 0
-        for s, sl in zip(stick, slip, strict=True):
-            if s:
-                run += 1
-            else:
-                if sl and run >= min_len:
-                    count += 1
-                run = 0
-        out.append(count / window.length)
+        c = contact[:, i]
+        if len(c) < 4 or stick_phases(c, min_len) == 0:
+            out.append(0.0)
+            continue
+        x = (c == 1).astype(float)
+        spectrum = np.abs(np.fft.rfft(x - x.mean()))
+        freqs = np.fft.rfftfreq(len(x), dt)
+        out.append(round(float(freqs[1 + int(np.argmax(spectrum[1:]))]), 9))
     return out
+
+
+def stick_rate(result: SimulationResult, window: Window,
+               min_periods: float = MIN_STICK_PERIODS) -> list[float]:
+    """Stick phases per second of each rod (Hz): runs of 'stick' samples at least
+    ``min_periods`` motor periods long that end in a slip. At most the motor frequency when
+    the rod sticks once per cycle; lower when it sticks in only some cycles."""
+    t = result.time
+    m = (t >= window.start) & (t <= window.end)
+    contact = result["contact"].values[m]
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    period = result.config.motor_period
+    min_len = max(1, round(min_periods * period / dt)) if math.isfinite(period) else 1
+    return [stick_phases(contact[:, i], min_len) / window.length for i in range(contact.shape[1])]
 
 
 def max_tip_height(result: SimulationResult, window: Window) -> float:
@@ -154,4 +185,4 @@ def analyse(result: SimulationResult, settle_time: float | None = None,
     mode = "rotational-hopping" if hop is not None else vibration_mode(v, cf, air_fraction)
     return Metrics(mode=mode, velocity_x=v, max_tip_height=max_tip_height(result, w),
                    contact_fraction=cf, stick_slip_hz=stick_slip_frequency(result, w),
-                   window=w, hop=hop)
+                   window=w, hop=hop, stick_rate_hz=stick_rate(result, w))

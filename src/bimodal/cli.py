@@ -107,6 +107,7 @@ def simulate(
     if as_json:
         payload = {"mode": m.mode, "velocity_x": m.velocity_x, "max_tip_height": m.max_tip_height,
                    "contact_fraction": m.contact_fraction, "stick_slip_hz": m.stick_slip_hz,
+                   "stick_rate_hz": m.stick_rate_hz,
                    "hop": m.hop, "window": [m.window.start, m.window.end],
                    "config": cfg.to_dict()}
         typer.echo(json.dumps(_clean(payload)))

@@ -99,9 +99,9 @@ class Body(_Validated):
     I: float = _num(0.0154, 0.0, lo_open=True, unit="kg m^2", doc="moment of inertia (Table 1)")
     width: float = _num(0.15, 0.0, 10.0, lo_open=True, unit="m", doc="square side along body X")
     height: float = _num(0.15, 0.0, 10.0, lo_open=True, unit="m", doc="square side along body Y")
-    com_x: float = _num(0.0, -1.0, 1.0, unit="m",
+    com_x: float = _num(0.00185, -1.0, 1.0, unit="m",
                         doc="CoM position relative to the square's centre, body X")
-    com_y: float = _num(-0.015, -1.0, 1.0, unit="m",
+    com_y: float = _num(-0.01817, -1.0, 1.0, unit="m",
                         doc="CoM position relative to the square's centre, body Y")
 
     @property
@@ -124,9 +124,9 @@ class Motor(_Validated):
                       doc="rotor plus eccentric weight inertia (Table 1)")
     K_T: float = _num(0.0195, 0.0, lo_open=True, unit="N m/A", doc="torque constant (Table 1)")
     R_M: float = _num(0.165, 0.0, lo_open=True, unit="ohm", doc="armature resistance (Table 1)")
-    axis_x: float = _num(0.0, -1.0, 1.0, unit="m",
+    axis_x: float = _num(-0.00232, -1.0, 1.0, unit="m",
                          doc="motor axis from the square's centre, body X (Eq. 3)")
-    axis_y: float = _num(0.0, -1.0, 1.0, unit="m",
+    axis_y: float = _num(-0.04314, -1.0, 1.0, unit="m",
                          doc="motor axis from the square's centre, body Y")
     theta_M0: float = _num(0.0, -10.0, 10.0, unit="rad",
                            doc="initial eccentric phase, from body +X, counter-clockwise")
@@ -160,11 +160,11 @@ class Elastic(_Validated):
     mu_d: float = _num(0.19, 0.0, 10.0, unit="-", doc="kinetic friction coefficient (Table 1)")
     k_a: float = _num(1.5e4, 1.0, 1e12, unit="N/m",
                       doc="axial stiffness EA/h0 (not in the paper; docs/model.md)")
-    friction: str = _choice("apparent-capped", ("apparent-capped", "apparent", "coulomb"),
+    friction: str = _choice("coulomb", ("coulomb", "apparent-capped", "apparent"),
                             doc="friction law at the tip (Eqs. 13-16; docs/model.md)")
     apparent_cap: float = _num(1.0, 1.0, 1e6, unit="-",
                                doc="cap of the apparent coefficient, as a multiple of mu")
-    roots: tuple[tuple[float, float], ...] = ((0.065, -0.075), (-0.065, -0.075))
+    roots: tuple[tuple[float, float], ...] = ((0.05054, -0.075), (-0.05054, -0.075))
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -405,24 +405,19 @@ class Config:
         return cfg
 
 
-VIBRATION_GEOMETRY: dict[str, Any] = {
-    "elastic.roots": ((0.0538, -0.0642), (-0.0538, -0.0642)),
-    "motor.axis_x": -0.0005,
-    "motor.axis_y": -0.0317,
-    "motor.theta_M0": 2.2937,
-}
-"""Geometry the paper does not give, identified against its Sec. 3 results (docs/model.md,
-"Identified geometry"): rod roots 11 mm above the bottom face, motor axis 3.2 cm below the
-square's centre, initial eccentric phase 2.29 rad. Crawling at 1.25e-3 G is reached from this
-phase only (the steady state is multistable); the hopping preset keeps the default geometry."""
+VIBRATION_THETA_M0 = 2.098
+"""Initial eccentric phase (rad) of the vibration preset, identified with the default
+geometry against the paper's Sec. 3 results (docs/model.md, "Identified geometry"). The
+steady state at 1.25e-3 G is multistable: crawling is reached from this phase (and a few
+others); from most phases the same robot settles into micro-hopping."""
 
 
 def vibration_preset(F_Md: float = 0.219) -> Config:
-    """Sec. 3.1.1: omega_Md = 4 pi rad/s, T_Md = 0.002 N m, F_Md set through m_e, with the
-    geometry identified for Sec. 3 (:data:`VIBRATION_GEOMETRY`)."""
+    """Sec. 3.1.1: omega_Md = 4 pi rad/s, T_Md = 0.002 N m, F_Md set through m_e, starting
+    from the identified eccentric phase :data:`VIBRATION_THETA_M0`."""
     cfg = Config(command=Command(omega_Md=4 * math.pi, T_Md=0.002, force_via="m_e"),
                  environment=Environment(gravity=1.25e-3))
-    return cfg.replace(**VIBRATION_GEOMETRY).with_force(F_Md)
+    return cfg.replace(**{"motor.theta_M0": VIBRATION_THETA_M0}).with_force(F_Md)
 
 
 def hopping_preset(T_Md: float = 0.132) -> Config:

@@ -76,7 +76,8 @@ S_U = 12         # last elastic energy (J)
 S_PHI1 = 13      # last phi_1
 S_DP = 14        # last slip displacement (m): first guess of the next slip solve
 S_SLOPE = 15     # last slip solve's d(balance)/d(distance) (N/m): secant prediction
-NRS = 16
+S_FLAT = 16      # 1 while the rod is flattened under the body (root at the ground)
+NRS = 17
 
 CONTACT_AIR = 0
 CONTACT_STICK = 1

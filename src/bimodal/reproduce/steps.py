@@ -273,11 +273,14 @@ def _map_claims(ctx: Context, ds) -> None:
     row = ds.sel({tdim: 0.0015}, method="nearest")
     f = row[fdim].values
     vel = row["velocity_x"].values
-    ok = np.isfinite(vel) & (f > 0)
+    row_vp = np.isin(mode.sel({tdim: 0.0015}, method="nearest").values.astype(str),
+                     list(VIBRATION_MODES))
+    ok = np.isfinite(vel) & (f > 0) & row_vp
     r2 = r_squared(f[ok], vel[ok])
     ctx.claims.append(Claim("Sec. 5.3.2", "vibration velocity proportional to F_Md"
-                            " (T_Md = 1.5 mN m row)", "proportional", f"R^2 = {r2:.3f}",
-                            "R^2 >= 0.95", r2 >= 0.95))
+                            " (vibration cells of the T_Md = 1.5 mN m row)", "proportional",
+                            f"R^2 = {r2:.3f} over {int(ok.sum())} cells", "R^2 >= 0.95",
+                            bool(r2 >= 0.95)))
     v = ds["velocity"].values
     names = mode.values.astype(str)
     rh = v[(names == "rotational-hopping") & np.isfinite(v)]

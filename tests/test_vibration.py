@@ -69,7 +69,7 @@ def test_crawling_metrics_converge_when_dt_is_halved(F, g):
 
 
 @pytest.mark.xfail(strict=False, reason="micro-hopping at 0.219 N is irregular (docs/model.md,"
-                   " 'Convergence'): its velocity moves 1-2% between dt and dt/2")
+                   " 'Convergence'): its velocity moves 4-6% between dt and dt/2")
 @pytest.mark.parametrize("g", [7.5e-4, 1e-3])
 def test_micro_hopping_metrics_converge_when_dt_is_halved(by_gravity, g):
     a = by_gravity[g]

@@ -113,6 +113,18 @@ def stick_phases(contact: np.ndarray, min_len: int) -> int:
     return count
 
 
+def _window_contact(result: SimulationResult, window: Window,
+                    min_periods: float) -> tuple[np.ndarray, float, int]:
+    """Contact states in the window, the sample interval (s) and the shortest stick phase
+    that counts (samples)."""
+    t = result.time
+    m = (t >= window.start) & (t <= window.end)
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    period = result.config.motor_period
+    min_len = max(1, round(min_periods * period / dt)) if math.isfinite(period) else 1
+    return result["contact"].values[m], dt, min_len
+
+
 def stick_slip_frequency(result: SimulationResult, window: Window,
                          min_periods: float = MIN_STICK_PERIODS) -> list[float]:
     """Stick-slip frequency of each rod (Hz): the dominant frequency of its stick indicator
@@ -123,12 +135,7 @@ def stick_slip_frequency(result: SimulationResult, window: Window,
     stuck, always sliding, or only chattering at the sampling rate). The spectrum, unlike a
     count of phases, is not thrown off by a cycle that sticks twice or not at all.
     """
-    t = result.time
-    m = (t >= window.start) & (t <= window.end)
-    contact = result["contact"].values[m]
-    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
-    period = result.config.motor_period
-    min_len = max(1, round(min_periods * period / dt)) if math.isfinite(period) else 1
+    contact, dt, min_len = _window_contact(result, window, min_periods)
     out = []
     for i in range(contact.shape[1]):
         c = contact[:, i]
@@ -147,12 +154,7 @@ def stick_rate(result: SimulationResult, window: Window,
     """Stick phases per second of each rod (Hz): runs of 'stick' samples at least
     ``min_periods`` motor periods long that end in a slip. At most the motor frequency when
     the rod sticks once per cycle; lower when it sticks in only some cycles."""
-    t = result.time
-    m = (t >= window.start) & (t <= window.end)
-    contact = result["contact"].values[m]
-    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
-    period = result.config.motor_period
-    min_len = max(1, round(min_periods * period / dt)) if math.isfinite(period) else 1
+    contact, _dt, min_len = _window_contact(result, window, min_periods)
     return [stick_phases(contact[:, i], min_len) / window.length for i in range(contact.shape[1])]
 
 

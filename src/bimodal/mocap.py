@@ -246,6 +246,22 @@ def _read_csv(p: Path, where: str, delimiter: str | None) -> pd.DataFrame:
         raise MeasurementError(f"{where} is not a readable CSV: {exc}") from None
 
 
+def _missing_columns(where: str, missing: list[str], df: pd.DataFrame) -> MeasurementError:
+    return MeasurementError(f"{where} lacks the column(s) {', '.join(missing)}; it has"
+                            f" {', '.join(map(str, df.columns)) or 'none'}")
+
+
+def _numeric_column(df: pd.DataFrame, col: str, where: str) -> np.ndarray:
+    """A column as floats (empty cells NaN), or an error naming the first non-number."""
+    values = pd.to_numeric(df[col], errors="coerce").to_numpy(dtype=float)
+    bad = np.isnan(values) & df[col].notna().to_numpy()
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise MeasurementError(f"{where}: column {col!r} has a non-numeric value"
+                               f" {df[col].iloc[i]!r} at row {i + 1}")
+    return values
+
+
 def load_mocap(path: str | Path, config: Config | None = None,
                columns: Mapping[str, str] | None = None, units: Mapping[str, str] | None = None,
                delimiter: str = ",", contact_height: float = CONTACT_HEIGHT,
@@ -293,20 +309,14 @@ def load_mocap(path: str | Path, config: Config | None = None,
         if name not in cols and col not in df.columns:
             missing.append(f"{name} (column {col!r})")
     if missing:
-        raise MeasurementError(f"{where} lacks the column(s) {', '.join(missing)}; it has"
-                               f" {', '.join(map(str, df.columns)) or 'none'}")
+        raise _missing_columns(where, missing, df)
     for name in (*OPTIONAL, *_tip_names(df.columns, columns)):
         col = columns.get(name, name)
         if col in df.columns:
             cols[name] = col
     data: dict[str, np.ndarray] = {}
     for name, col in cols.items():
-        values = pd.to_numeric(df[col], errors="coerce").to_numpy(dtype=float)
-        bad = np.isnan(values) & df[col].notna().to_numpy()
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            raise MeasurementError(f"{where}: column {col!r} has a non-numeric value"
-                                   f" {df[col].iloc[i]!r} at row {i + 1}")
+        values = _numeric_column(df, col, where)
         unit = units.get(name, units.get("tip") if name.startswith("tip_") else None)
         data[name] = values * (_factor(name, unit, where) if unit else 1.0)
     for key in units:
@@ -366,16 +376,10 @@ def read_table(path: str | Path, names: tuple[str, ...] | list[str],
     missing = [f"{n} (column {c!r})" if c != n else n for n, c in cols.items()
                if c not in df.columns]
     if missing:
-        raise MeasurementError(f"{where} lacks the column(s) {', '.join(missing)}; it has"
-                               f" {', '.join(map(str, df.columns)) or 'none'}")
+        raise _missing_columns(where, missing, df)
     out = {}
     for n, c in cols.items():
-        values = pd.to_numeric(df[c], errors="coerce").to_numpy(dtype=float)
-        bad = np.isnan(values) & df[c].notna().to_numpy()
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            raise MeasurementError(f"{where}: column {c!r} has a non-numeric value"
-                                   f" {df[c].iloc[i]!r} at row {i + 1}")
+        values = _numeric_column(df, c, where)
         out[n] = values * (_factor(n, units[n], where) if n in units else 1.0)
     keep = np.logical_and.reduce([np.isfinite(a) for a in out.values()])
     out = {n: a[keep] for n, a in out.items()}

@@ -49,8 +49,10 @@ def test_report_renders_in_headless_chromium(quick_run, tmp_path):
     browser = shutil.which("chromium") or shutil.which("chromium-browser")
     if browser is None:
         if os.environ.get("CI"):
-            pytest.fail("chromium is not installed (.ci/run installs Debian's chromium)")
-        pytest.skip("chromium is not installed")
+            pytest.fail("chromium is not installed; on Debian or Ubuntu 'apt-get install"
+                        " chromium' (.ci/run does this)")
+        pytest.skip("chromium is not installed; on Debian or Ubuntu 'apt-get install chromium'"
+                    " (.ci/run does this), or put chromium on PATH")
     proc = subprocess.run(
         [browser, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
          "--virtual-time-budget=10000", "--dump-dom", (out / "report.html").as_uri()],

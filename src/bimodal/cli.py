@@ -200,5 +200,6 @@ def main() -> None:
         sys.exit(2)
 
 # Commands kept in their own modules register themselves on `app` when imported:
-# cli_sweep (sweep, plot), cli_experiment (testbed, compare, track, identify).
-from . import cli_experiment, cli_sweep  # noqa: E402,F401
+# cli_sweep (sweep, plot map), cli_experiment (testbed, compare, track, identify), cli_view (view),
+# cli_plot (plot run).
+from . import cli_experiment, cli_plot, cli_sweep, cli_view  # noqa: E402,F401

@@ -23,18 +23,41 @@ def pyplot():
     return plt
 
 
-def plot_result(result: SimulationResult, variables: Sequence[str] = ("x", "y", "theta"),
-                rod: int | None = None, out: str | Path | None = None, ax: Any = None):
-    """Time series of ``variables`` (one panel each; rod variables for ``rod``, default all).
+ROD_COLOURS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:brown", "tab:pink")
+"""Colour of rod 0, 1, ... in time-series plots (the viewer uses the same order)."""
 
-    Lengths are shown in mm, angles in degrees. Returns the matplotlib Figure; saves
-    it to ``out`` if given.
+
+def plot_result(result: SimulationResult, variables: Sequence[str] = ("x", "y", "theta"),
+                rod: int | None = None, out: str | Path | None = None, ax: Any = None,
+                shade_window: bool = True, dpi: int = 130):
+    """Time series of ``variables`` (one panel each; rod variables for ``rod``, default all,
+    each rod in its own colour).
+
+    Lengths are shown in mm, angles in degrees, motor speed in Hz. The steady analysis
+    window (:func:`bimodal.analysis.steady_window`) is shaded unless ``shade_window`` is
+    False. Returns the matplotlib Figure; saves it to ``out`` if given. An unknown
+    variable raises :class:`~bimodal.params.ConfigError` listing the known ones.
     """
-    plt = pyplot()
+    from .params import ConfigError
+
     variables = list(variables)
+    known = [str(v) for v in result.data.data_vars]
+    bad = [v for v in variables if v not in known]
+    if bad or not variables:
+        raise ConfigError(f"--vars {','.join(bad)!r} is not known: choose from"
+                          f" {', '.join(known)}")
+    if rod is not None and not 0 <= rod < result.n_rods:
+        raise ConfigError(f"--rod = {rod} is out of range: must be between 0 and"
+                          f" {result.n_rods - 1}")
+    window = None
+    if shade_window:
+        from .analysis import steady_window
+
+        window = steady_window(result)
+    plt = pyplot()
     if ax is None:
         fig, axes = plt.subplots(len(variables), 1, sharex=True,
-                                 figsize=(7, 1.9 * len(variables) + 0.6), squeeze=False)
+                                 figsize=(7, 1.6 * len(variables) + 0.9), squeeze=False)
         axes = axes[:, 0]
     else:
         axes = np.atleast_1d(ax)
@@ -48,19 +71,27 @@ def plot_result(result: SimulationResult, variables: Sequence[str] = ("x", "y", 
             scale, shown = 1e3, "mm"
         elif unit == "rad":
             scale, shown = 180.0 / math.pi, "deg"
+        elif unit == "rad/s" and name == "omega_M":
+            scale, shown = 1.0 / (2.0 * math.pi), "Hz"
+        if window is not None:
+            a.axvspan(window.start, window.end, color="0.92", zorder=0, lw=0)
         if "rod" in da.dims:
             rods = range(da.sizes["rod"]) if rod is None else [rod]
             for i in rods:
-                a.plot(t, da.values[:, i] * scale, lw=0.8, label=f"rod {i}")
+                a.plot(t, da.values[:, i] * scale, lw=0.8, label=f"rod {i}",
+                       color=ROD_COLOURS[i % len(ROD_COLOURS)])
             a.legend(loc="upper right", fontsize=7)
         else:
-            a.plot(t, da.values * scale, lw=0.8)
-        a.set_ylabel(f"{name} ({shown})")
+            a.plot(t, da.values * scale, lw=0.8, color="0.15")
+        a.set_ylabel(f"{name} ({shown})" if shown and shown != "-" else name)
         a.grid(alpha=0.3)
     axes[-1].set_xlabel("time (s)")
+    if window is not None and ax is None:
+        fig.suptitle(f"steady window {window.start:.3g}-{window.end:.3g} s shaded",
+                     fontsize="small", color="0.3")
     fig.tight_layout()
     if out is not None:
-        fig.savefig(out, dpi=130)
+        fig.savefig(out, dpi=dpi)
     return fig
 
 

@@ -56,6 +56,28 @@ def _axis_info(ds: Any, dim: str) -> tuple[str, float, str, bool]:
     return label, scale, units, numeric
 
 
+def axis_labels(ds: Any, dim: str) -> list[str]:
+    """Text of each value of a grid axis: the name it was given (``ryugu``) if any, else
+    the number in display units."""
+    _, scale, _units, numeric = _axis_info(ds, dim)
+    names = ds[f"{dim}_label"].values if f"{dim}_label" in ds.coords else None
+    out = []
+    for i, v in enumerate(ds[dim].values):
+        text = f"{float(v) * scale:g}" if numeric else str(v)
+        if names is not None and str(names[i]) != f"{float(v):g}":
+            text = f"{names[i]} ({text})"
+        out.append(text)
+    return out
+
+
+def sort_axes(ds: Any) -> Any:
+    """The map with every numeric axis in increasing order (a grid given as
+    ``gravity=7.5e-4,1.25e-3,ryugu`` is stored in that order)."""
+    dims = [d for d in ds.dims if d != "rod" and ds[d].dtype.kind in "fiu"]
+    unsorted = [d for d in dims if (np.diff(ds[d].values) < 0).any()]
+    return ds.sortby(unsorted) if unsorted else ds
+
+
 def _label(label: str, units: str) -> str:
     return f"{label} ({units})" if units and units != "-" else label
 
@@ -155,10 +177,10 @@ def _draw_map(ax: Any, ds: Any, sub: Any, var: str, xd: str, yd: str, norm: Any,
     ax.set_ylim(ye[0], ye[-1])
     ax.set_xlabel(_label(xl, xu))
     ax.set_ylabel(_label(yl, yu))
-    if not xnum:
-        ax.set_xticks(xv, [str(v) for v in ds[xd].values])
-    if not ynum:
-        ax.set_yticks(yv, [str(v) for v in ds[yd].values])
+    if not xnum or f"{xd}_label" in ds.coords:
+        ax.set_xticks(xv, axis_labels(ds, xd), rotation=30 if xnum else 0)
+    if not ynum or f"{yd}_label" in ds.coords:
+        ax.set_yticks(yv, axis_labels(ds, yd))
     return mesh
 
 
@@ -202,6 +224,7 @@ def plot_map(ds: Any, out: str | Path | None = None, *, x: str | None = None,
     if "rod" in ds[var].dims:
         raise ConfigError(f"variable {var!r} has one value per rod: pick a per-cell variable"
                           " such as velocity, velocity_x or max_tip_height")
+    ds = sort_axes(ds)
     dims = [str(d) for d in ds[var].dims]
     vname, vscale, vunits = _var_info(ds[var])
     cbar_label = _label(vname, vunits)
@@ -241,7 +264,7 @@ def plot_map(ds: Any, out: str | Path | None = None, *, x: str | None = None,
             sub = ds.isel(sel) if sel else ds
             mesh = _draw_map(ax, ds, sub, var, xd, yd, norm, cmap, vscale, msize)
             if facet_dims:
-                ax.set_title(", ".join(_title_part(ds, d, ds[d].values[i])
+                ax.set_title(", ".join(_title_part(ds, d, ds[d].values[i], i)
                                        for d, i in sel.items()), fontsize="medium")
         fig.colorbar(mesh, ax=axes, label=cbar_label, shrink=0.9)
         handles, labels = axes[0].get_legend_handles_labels()
@@ -259,10 +282,15 @@ def plot_map(ds: Any, out: str | Path | None = None, *, x: str | None = None,
     return fig
 
 
-def _title_part(ds: Any, d: str, v: Any) -> str:
+def _title_part(ds: Any, d: str, v: Any, index: int | None = None) -> str:
     label, scale, units, numeric = _axis_info(ds, d)
     val = f"{float(v) * scale:g}" if numeric else str(v)
-    return f"{label} = {val}" + (f" {units}" if units and units != "-" else "")
+    text = f"{label} = {val}" + (f" {units}" if units and units != "-" else "")
+    if index is not None and f"{d}_label" in ds.coords:
+        name = str(ds[f"{d}_label"].values[index])
+        if name != f"{float(v):g}":
+            text += f" ({name})"
+    return text
 
 
 def _line_handle() -> Any:
@@ -289,8 +317,8 @@ def _draw_line(ax: Any, ds: Any, var: str, dim: str, vscale: float) -> None:
             ax.scatter(xv[sel], np.where(np.isfinite(yv[sel]), yv[sel], 0.0), marker=mk,
                        label=name, zorder=2, **_marker_style(mk))
     ax.set_xlabel(_label(label, units))
-    if not numeric:
-        ax.set_xticks(xv, [str(v) for v in ds[dim].values])
+    if not numeric or f"{dim}_label" in ds.coords:
+        ax.set_xticks(xv, axis_labels(ds, dim), rotation=30 if numeric else 0)
     ax.legend(fontsize="small", title="mode (vibration shaded)", title_fontsize="small")
 
 

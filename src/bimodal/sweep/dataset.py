@@ -106,6 +106,11 @@ def build_dataset(grid: Grid, records: Mapping[int, Mapping[str, Any]], base: Co
                        {"long_name": "divergence or error message ('' when ok)"})
 
     coords = {name: (name, arr, attrs) for name, arr, attrs in map(_coord, grid.axes)}
+    for axis in grid.axes:
+        if axis.labels:
+            # a coordinate, not an attribute, so it stays aligned when the map is sorted
+            coords[f"{axis.name}_label"] = (axis.name, np.array(axis.labels, dtype=str),
+                                            {"long_name": f"names of the {axis.name} values"})
     coords["rod"] = ("rod", np.arange(n_rod))
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update({

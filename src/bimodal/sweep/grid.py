@@ -54,6 +54,9 @@ class Axis:
     name: str
     key: str
     values: tuple[Any, ...]
+    labels: tuple[str, ...] = dataclasses.field(default=(), compare=False)
+    """How each value was named when a name was given (gravity ``ryugu``); empty otherwise.
+    Left out of :meth:`to_json`, so it does not change a sweep's fingerprint."""
 
     @property
     def size(self) -> int:
@@ -194,14 +197,34 @@ def make_axis(name: str, values: str | Sequence[Any]) -> Axis:
     """An :class:`Axis` from a name and its values (text as on the command line, or a
     sequence). Values must be distinct."""
     key = canonical_key(name)
+    items = ([v.strip() for v in values.split(",")] if isinstance(values, str)
+             else list(values))
     vals = parse_values(values, key) if isinstance(values, str) else list(values)
     if not vals:
         raise ConfigError(f"grid axis {name!r} has no values")
+    labels: tuple[str, ...] = ()
+    if key == "environment.gravity":
+        from ..gravity import parse_gravity
+
+        # body names become numbers in G; the names are kept as labels for plots
+        named = {parse_gravity(v): str(v).strip().lower() for v in items
+                 if isinstance(v, str) and ":" not in v and _is_name(v)}
+        vals = [parse_gravity(v) if isinstance(v, str) else v for v in vals]
+        if named:
+            labels = tuple(named.get(v, f"{v:g}") for v in vals)
     vals = [_coerce(key, v) for v in vals]
     if len(set(vals)) != len(vals):
         dup = sorted({repr(v) for v in vals if vals.count(v) > 1})
         raise ConfigError(f"grid axis {name!r} repeats values: {', '.join(dup)}")
-    return Axis(axis_name(key), key, tuple(vals))
+    return Axis(axis_name(key), key, tuple(vals), labels)
+
+
+def _is_name(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return True
+    return False
 
 
 def parse_grid_option(text: str) -> tuple[str, str]:

@@ -1,0 +1,142 @@
+"""bimodal view: the self-contained run and map pages, checked in headless Chromium."""
+
+import html
+import json
+import math
+import re
+import subprocess
+
+import imageio.v2 as imageio
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from bimodal.cli import app
+from bimodal.params import hopping_preset
+from bimodal.result import load_result
+from bimodal.simulation import simulate
+from bimodal.sweep import load_map, save_map, sweep
+from bimodal.viewer import map_payload, page, run_payload, write_view
+from conftest import CHROMIUM_FLAGS
+
+
+@pytest.fixture(scope="module")
+def run_file(tmp_path_factory, vib):
+    p = tmp_path_factory.mktemp("view") / "run.nc"
+    simulate(vib.replace(**{"sim.duration": 4.0})).save(p)
+    return p
+
+
+@pytest.fixture(scope="module")
+def map_file(tmp_path_factory):
+    # gravity given unsorted and with a body name, as in the issue
+    p = tmp_path_factory.mktemp("view") / "map.nc"
+    base = hopping_preset().replace(**{"sim.dt": 2e-4})
+    ds = sweep(base, {"gravity": "7.5e-4,1.25e-3,ryugu", "force": [2.0, 10.0],
+                      "torque": [0.015, 0.0]}, "serial", duration=0.3)
+    save_map(ds, p)
+    return p
+
+
+def selfcheck(browser, page_path, tmp_path, fragment=""):
+    proc = subprocess.run(
+        [browser, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
+         "--virtual-time-budget=10000", "--dump-dom", page_path.as_uri() + fragment],
+        capture_output=True, text=True, timeout=120)
+    m = re.search(r'<pre id="selfcheck" data-status="(\w+)"[^>]*>(.*?)</pre>', proc.stdout, re.S)
+    assert m, proc.stderr[-2000:]
+    report = json.loads(html.unescape(m.group(2)))
+    assert report["status"] == m.group(1)
+    return report
+
+
+def test_run_page_passes_its_self_check_in_chromium(run_file, chromium, tmp_path):
+    out = write_view(run_file, tmp_path / "run.html")
+    rep = selfcheck(chromium, out, tmp_path)
+    failed = [c for c in rep["checks"] if not c["ok"]]
+    assert rep["status"] == "pass", failed or rep
+    names = {c["name"] for c in rep["checks"]}
+    assert {"scene drawn", "six panels drawn", "slider moves the frame",
+            "cursor follows the slider", "clicking a panel seeks",
+            "play advances at the chosen speed", "scale bar"} <= names
+    # what the page shows is the run's data, not something else
+    r = load_result(run_file)
+    info = rep["info"]
+    assert info["n"] == len(r.time) and info["rods"] == r.n_rods
+    assert info["t_end"] == pytest.approx(r.time[-1])
+    assert info["x_end"] == pytest.approx(r["x"].values[-1], rel=1e-6)
+    m = r.metrics()
+    assert info["mode"] == m.mode
+    assert float(info["velocity_text"].split()[0]) == pytest.approx(m.velocity_x * 1e3, rel=1e-3)
+    assert info["panels"] == ["x", "y", "theta", "tip_y", "N", "omega_M"]
+
+
+def test_run_page_screenshot(run_file, chromium, tmp_path):
+    out = write_view(run_file, tmp_path / "run.html")
+    shot = tmp_path / "shot.png"
+    subprocess.run([chromium, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
+                    "--virtual-time-budget=10000", "--window-size=1300,900", "--hide-scrollbars",
+                    f"--screenshot={shot}", out.as_uri() + "#t=2.5"],
+                   capture_output=True, timeout=120, check=True)
+    img = imageio.imread(shot)
+    assert img.shape[:2] == (900, 1300)
+    # the scene's body fill colour (225, 232, 242) is on screen: the canvas was drawn
+    body = np.all(np.abs(img[..., :3].astype(int) - (225, 232, 242)) <= 2, axis=-1)
+    assert body.sum() > 5000
+
+
+def test_map_page_sorts_axes_and_a_click_shows_the_cell(map_file, chromium, tmp_path):
+    out = write_view(map_file, tmp_path / "map.html")
+    rep = selfcheck(chromium, out, tmp_path)
+    assert rep["status"] == "pass", rep
+    info = rep["info"]
+    ds = load_map(map_file)
+    assert info["cells"] == ds["velocity"].size
+    assert info["x_axis"] == "force" and info["y_axis"] == "torque"
+    order = next(c for c in rep["checks"] if c["name"] == "axes in increasing order")["detail"]
+    assert order.startswith("ryugu (") and order.index("0.00075") < order.index("0.00125")
+    # the clicked cell (C order over gravity, force, torque) shows that cell's numbers
+    flat = info["clicked"]
+    idx = np.unravel_index(flat, ds["velocity"].shape)
+    v = float(ds["velocity"].values[idx]) * 1e3
+    assert float(info["clicked_velocity_text"]) == pytest.approx(v, rel=1e-4)
+    assert info["clicked_mode"] == str(map_payload(ds)["mode"][flat])
+    # the first facet shown is the smallest gravity (ryugu), so the clicked cell is there
+    assert ds["gravity"].values[idx[0]] == ds["gravity"].values.min()
+
+
+def test_a_broken_page_reports_failure(run_file, chromium, tmp_path):
+    payload = run_payload(load_result(run_file))
+    payload["n"] += 1  # the page must notice that the data do not match their header
+    out = tmp_path / "broken.html"
+    out.write_text(page(payload, "broken"))
+    rep = selfcheck(chromium, out, tmp_path)
+    assert rep["status"] == "fail"
+    assert not next(c for c in rep["checks"] if c["name"] == "data decoded")["ok"]
+
+
+def test_page_is_self_contained(run_file, map_file, tmp_path):
+    for src in (run_file, map_file):
+        text = write_view(src, tmp_path / f"{src.stem}.html").read_text()
+        assert not re.search(r'(src|href)\s*=\s*"(https?:)?//', text)
+        assert "fetch(" not in text and "XMLHttpRequest" not in text
+        assert text.count("<script") == 2  # the data and the code, both inline
+
+
+def test_long_runs_are_decimated_but_span_the_whole_run(run_file):
+    r = load_result(run_file)
+    p = run_payload(r, max_samples=500)
+    assert p["n"] <= 501 and p["n_full"] == len(r.time)
+    t = np.frombuffer(__import__("base64").b64decode(p["series"]["t"]), "<f4")
+    assert t[0] == 0.0 and t[-1] == pytest.approx(r.time[-1]) and math.isclose(len(t), p["n"])
+
+
+def test_view_command(run_file, tmp_path):
+    runner = CliRunner()
+    res = runner.invoke(app, ["view", str(run_file), "--out", str(tmp_path / "v.html")])
+    assert res.exit_code == 0, res.output
+    assert "saved" in res.output and (tmp_path / "v.html").stat().st_size > 10_000
+    res = runner.invoke(app, ["view", str(tmp_path / "missing.nc")])
+    assert res.exit_code == 2 and "missing.nc" in res.output and "does not exist" in res.output
+    res = runner.invoke(app, ["view", str(run_file), "--out", str(tmp_path / "v.png")])
+    assert res.exit_code == 2 and ".html" in res.output

@@ -201,5 +201,5 @@ def main() -> None:
 
 # Commands kept in their own modules register themselves on `app` when imported:
 # cli_sweep (sweep, plot map), cli_experiment (testbed, compare, track, identify), cli_view (view),
-# cli_plot (plot run).
-from . import cli_experiment, cli_plot, cli_sweep, cli_view  # noqa: E402,F401
+# cli_plot (plot run), cli_config (config show, config docs).
+from . import cli_config, cli_experiment, cli_plot, cli_sweep, cli_view  # noqa: E402,F401

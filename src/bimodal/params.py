@@ -40,6 +40,15 @@ def _int(default: int, lo: int, hi: int, *, doc: str = "") -> Any:
     return field(default=default, metadata={"kind": "int", "lo": lo, "hi": hi, "doc": doc})
 
 
+def _num_or(keyword: str, lo: float = -INF, hi: float = INF, *, unit: str = "-",
+            doc: str = "") -> Any:
+    """A number, or the word ``keyword`` (its default): TOML has no null, and -1 was
+    easy to misread. -1 is still accepted and read as ``keyword`` (older files)."""
+    return field(default=keyword, metadata={
+        "kind": "float_or", "keyword": keyword, "lo": lo, "hi": hi, "lo_open": False,
+        "hi_open": False, "unit": unit, "doc": doc})
+
+
 def _choice(default: str, choices: tuple[str, ...], *, doc: str = "") -> Any:
     return field(default=default, metadata={"kind": "choice", "choices": choices, "doc": doc})
 
@@ -66,6 +75,23 @@ class _Validated:
             name = f"{self._section}.{f.name}"
             value = getattr(self, f.name)
             kind = m["kind"]
+            if kind == "float_or":
+                kw = m["keyword"]
+                if value == kw or (not isinstance(value, bool) and value == -1):
+                    object.__setattr__(self, f.name, kw)
+                    continue
+                if isinstance(value, bool) or not isinstance(value, int | float):
+                    raise ConfigError(f"{name} = {value!r} has the wrong type: expected a number"
+                                      f" ({m['unit']}) or {kw!r}")
+                kind = "float"
+            if kind == "float" and m.get("bodies") and isinstance(value, str):
+                from .gravity import SMALL_BODIES, parse_gravity  # a name, as on the command line
+
+                try:
+                    value = parse_gravity(value)
+                except ConfigError:
+                    raise ConfigError(f"{name} = {value!r} is not a number in G nor a known"
+                                      f" body: choose one of {', '.join(SMALL_BODIES)}") from None
             if kind == "float":
                 if isinstance(value, bool) or not isinstance(value, int | float):
                     raise ConfigError(f"{name} = {value!r} has the wrong type: expected a number"
@@ -204,8 +230,9 @@ class Ground(_Validated):
     k_y: float = _num(1.0e4, 0.0, lo_open=True, unit="N/m", doc="normal stiffness (Table 2)")
     R_ey: float = _num(0.296, 0.0, 1.0, lo_open=True, unit="-",
                        doc="normal restitution coefficient (Sec. 4.3.3)")
-    d_y: float = _num(-1.0, -1.0, unit="N s/m",
-                      doc="normal damping; -1 (default) derives it from R_ey by Eq. 25")
+    d_y: float | str = _num_or("auto", 0.0, unit="N s/m",
+                               doc="normal damping; auto (default) derives it from R_ey by"
+                                   " Eq. 25")
     k_x: float = _num(5.0e3, 0.0, lo_open=True, unit="N/m", doc="tangential stiffness (Table 2)")
     d_x: float = _num(0.5, 0.0, unit="N s/m", doc="tangential damping (Table 2)")
     mu_es: float = _num(0.7, 0.0, 10.0, unit="-", doc="corner static friction (Table 2)")
@@ -213,8 +240,8 @@ class Ground(_Validated):
 
     def damping_y(self, M: float) -> float:
         """Normal damping d_y (N s/m): as given, or Eq. 25 from R_ey with d_0y = 2 sqrt(M k_y)."""
-        if self.d_y >= 0.0:
-            return self.d_y
+        if self.d_y != "auto":
+            return float(self.d_y)
         return damping_from_restitution(self.R_ey, M, self.k_y)
 
 
@@ -229,7 +256,10 @@ class Environment(_Validated):
     """Planar microgravity: g acts along -Y (Sec. 2.2.1); given in G (1 G = 9.80665 m/s^2)."""
 
     _section = "environment"
-    gravity: float = _num(1.25e-3, 0.0, 10.0, unit="G", doc="gravity along -Y")
+    gravity: float = field(default=1.25e-3, metadata={
+        "kind": "float", "lo": 0.0, "hi": 10.0, "lo_open": False, "hi_open": False,
+        "unit": "G", "bodies": True,
+        "doc": "gravity along -Y; a small body's name (ryugu, itokawa, bennu, 67p) is accepted"})
     gravity_x: float = _num(0.0, -1.0, 1.0, unit="G",
                             doc="residual gravity along +X (Sec. 2.2.3: about 1e-5 G on the rig)")
 
@@ -253,8 +283,9 @@ class Command(_Validated):
     T_Md: float = _num(0.002, 0.0, 100.0, unit="N m",
                        doc="effective reaction torque; 0 means at omega_Md from the start")
     t_start: float = _num(0.0, 0.0, 1e6, unit="s", doc="motor start time")
-    t_brake: float = _num(-1.0, -1.0, 1e6, unit="s",
-                          doc="start of a braking ramp at -T_Md to rest; -1: no braking")
+    t_brake: float | str = _num_or("none", 0.0, 1e6, unit="s",
+                                   doc="start of a braking ramp at -T_Md to rest; none: no"
+                                       " braking")
     force_via: str = _choice("m_e", ("m_e", "omega_Md"),
                              doc="how command.F_Md / --force is applied")
 
@@ -275,8 +306,9 @@ class Sim(_Validated):
     x0: float = _num(0.0, -1e3, 1e3, unit="m", doc="initial CoM x")
     max_speed: float = _num(5.0, 0.0, 1e6, lo_open=True, unit="m/s",
                             doc="a body faster than this has diverged (hops are cm/s)")
-    stop_after_hop: float = _num(-1.0, -1.0, 1e5, unit="s",
-                                 doc="end the run this long after a hop's lift-off; -1: never")
+    stop_after_hop: float | str = _num_or("none", 0.0, 1e5, unit="s",
+                                          doc="end the run this long after a hop's lift-off;"
+                                              " none: never")
 
 
 SECTIONS = ("body", "motor", "elastic", "ground", "environment", "command", "sim")
@@ -345,11 +377,13 @@ class Config:
         if section == "command" and name == "F_Md":
             return self.with_force(value)
         if section not in SECTIONS or not name:
-            raise ConfigError(f"unknown key {key!r}: sections are {', '.join(SECTIONS)}")
+            raise ConfigError(f"unknown key {key!r}{did_you_mean(key)}: sections are"
+                              f" {', '.join(SECTIONS)}")
         sub = getattr(self, section)
         names = {f.name for f in dataclasses.fields(sub)}
         if name not in names:
-            raise ConfigError(f"unknown key {key!r}: {section} has {', '.join(sorted(names))}")
+            raise ConfigError(f"unknown key {key!r}{did_you_mean(key)}: {section} has"
+                              f" {', '.join(sorted(names))}")
         return dataclasses.replace(self, **{section: dataclasses.replace(sub, **{name: value})})
 
     def with_force(self, F_Md: float) -> Config:
@@ -392,7 +426,8 @@ class Config:
         flat = {}
         for section, table in data.items():
             if section not in SECTIONS:
-                raise ConfigError(f"unknown section {section!r}: sections are"
+                hint = did_you_mean(section, SECTIONS)
+                raise ConfigError(f"unknown section {section!r}{hint}: sections are"
                                   f" {', '.join(SECTIONS)}")
             if not isinstance(table, dict):
                 raise ConfigError(f"section {section!r} must be a table of keys")
@@ -403,6 +438,25 @@ class Config:
         for key in order:
             cfg = cfg._replace_one(key, flat[key])
         return cfg
+
+
+def config_keys() -> list[str]:
+    """Every dotted key a configuration takes (``command.F_Md`` included)."""
+    keys = [f"{s}.{f.name}" for s in SECTIONS
+            for f in dataclasses.fields(Config.__dataclass_fields__[s].default_factory())]
+    return [*keys, "command.F_Md"]
+
+
+def did_you_mean(key: str, choices: list[str] | tuple[str, ...] | None = None) -> str:
+    """``": did you mean 'body.M'?"``-style hint for a mistyped key ('' when none is near)."""
+    import difflib
+
+    choices = list(choices) if choices is not None else config_keys()
+    lower = {c.lower(): c for c in choices}
+    name = key.rpartition(".")[2]
+    same_name = [c for c in choices if c.rpartition(".")[2].lower() == name.lower()]
+    near = same_name or [lower[m] for m in difflib.get_close_matches(key.lower(), lower, 1, 0.6)]
+    return f" (did you mean {near[0]!r}?)" if near else ""
 
 
 VIBRATION_THETA_M0 = 2.098

@@ -57,7 +57,7 @@ def pack(config: Config) -> CoreInputs:
     p[L.P_WD] = c.omega_Md
     p[L.P_TMD] = c.T_Md
     p[L.P_TSTART] = c.t_start
-    p[L.P_TBRAKE] = c.t_brake
+    p[L.P_TBRAKE] = -1.0 if c.t_brake == "none" else c.t_brake  # < 0: no braking
     p[L.P_KY] = g.k_y
     p[L.P_DY] = config.d_y
     p[L.P_KX] = g.k_x
@@ -74,7 +74,7 @@ def pack(config: Config) -> CoreInputs:
     p[L.P_KD] = m.kd
     p[L.P_CTRL_DT] = 1.0 / m.control_rate
     p[L.P_VLIMIT] = s.max_speed
-    p[L.P_STOPHOP] = s.stop_after_hop
+    p[L.P_STOPHOP] = -1.0 if s.stop_after_hop == "none" else s.stop_after_hop  # < 0: never
     rods = np.zeros((e.n, L.NRP))
     for i, (rx, ry) in enumerate(config.rod_roots):
         rods[i, L.R_RX] = rx

@@ -175,7 +175,9 @@ def _coerce(key: str, value: Any) -> Any:
     kind = meta.get("kind")
     if isinstance(value, bool):
         raise ConfigError(f"grid axis {key}: value {value!r} is not allowed")
-    if kind == "float":
+    if kind == "float_or" and value in (meta["keyword"], -1):
+        return meta["keyword"]  # "auto" / "none" (-1 as in older configs)
+    if kind in ("float", "float_or"):
         if not isinstance(value, int | float) or not math.isfinite(value):
             raise ConfigError(f"grid axis {key}: value {value!r} is not a finite number"
                               f" ({meta.get('unit', '-')})")

@@ -126,7 +126,7 @@ def compare(
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
 ) -> None:
     """Simulate the measured run and print simulated and measured metrics side by side."""
-    from .mocap import MeasurementError, analyse_measurement, compare_rows, load_mocap
+    from .mocap import MeasurementError, analyse_measurement, compare_rows, load_mocap, observe_as
 
     try:
         cfg = _config(preset, config, set_, gravity)
@@ -141,7 +141,13 @@ def compare(
         sim = simulate(cfg)
     except SimulationDiverged as exc:
         fail(str(exc), code=1)
-    ms, mm = analyse_measurement(sim), analyse_measurement(meas)
+    own = analyse_measurement(sim)
+    try:
+        # like for like: the simulation observed as the recording observed the robot
+        ms = analyse_measurement(observe_as(sim, meas))
+    except MeasurementError as exc:
+        fail(str(exc))
+    mm = analyse_measurement(meas)
     if out is not None:
         from .mocap import plot_comparison
 
@@ -150,8 +156,8 @@ def compare(
         except ValueError as exc:
             fail(f"--out {str(out)!r}: {exc}")
     if as_json:
-        typer.echo(json.dumps(_clean({"simulated": ms.to_dict(), "measured": mm.to_dict()}),
-                              default=str))
+        typer.echo(json.dumps(_clean({"simulated": ms.to_dict(), "measured": mm.to_dict(),
+                                      "simulation_exact": own.to_dict()}), default=str))
         return
     rows = compare_rows(ms, mm)
     w = max(len(r[0]) for r in rows)
@@ -159,6 +165,11 @@ def compare(
     typer.echo(f"{'':<{w}}  {'simulated':<{ws}}  measured")
     for name, a, b in rows:
         typer.echo(f"{name:<{w}}  {a:<{ws}}  {b}")
+    typer.echo("(simulated: the run sampled at the recording's times and read the same way:"
+               " tip contact from height and speed)")
+    typer.echo(f"simulation's own states: mode {own.mode}, stick-slip "
+               + ", ".join(f"{f:.3g}" for f in own.stick_slip_hz) + " Hz, contact "
+               + ", ".join(f"{c:.3f}" for c in own.contact_fraction))
     if math.isfinite(mm.velocity_x) and mm.velocity_x != 0:
         typer.echo(f"velocity error  {(ms.velocity_x / mm.velocity_x - 1):+.1%} (simulated vs"
                    " measured)")

@@ -465,6 +465,51 @@ def analyse_measurement(result: SimulationResult, settle_time: float | None = No
                                max_tip_height=top, extra=extra)
 
 
+def observe_as(simulated: SimulationResult, measured: SimulationResult) -> SimulationResult:
+    """The simulation seen the way the recording saw the robot, for a like-for-like comparison.
+
+    A measurement knows a tip's contact state only from its height and speed (see
+    :func:`from_arrays`), which reads a slow slip as a stick; the simulation knows its exact
+    state. Compared directly, identical motions gave different stick-slip frequencies. So
+    the simulation is sampled at the recording's times (those within the run), keeps only
+    the columns the recording has (``theta_M`` and tips where measured), and its contact
+    states are derived by the same rule with the same thresholds.
+
+    Parameters
+    ----------
+    simulated : SimulationResult
+        A simulation (its exact states are ignored here).
+    measured : SimulationResult
+        A measurement from :func:`load_mocap` or :func:`from_arrays`.
+
+    Returns
+    -------
+    SimulationResult
+        A measurement-like result (``source == "measurement"``, ``source_file`` names the
+        simulation); analyse it with :func:`analyse_measurement`.
+    """
+    ts = simulated.time
+    t = measured.time
+    t = t[(t >= ts[0]) & (t <= ts[-1])]
+    if t.size < 2:
+        raise MeasurementError("the recording and the simulation overlap in fewer than 2"
+                               " samples: check --duration and the recording's times")
+
+    def at(a: np.ndarray) -> np.ndarray:
+        return np.interp(t, ts, a)
+
+    d = simulated.data
+    theta_M = (at(d["theta_M"].values)
+               if measured["theta_M"].attrs.get("source") == "measured" else None)
+    tips = {i: (at(d["tip_x"].values[:, i]), at(d["tip_y"].values[:, i]))
+            for i in measured_rods(measured) if i < simulated.n_rods}
+    a = measured.data.attrs
+    return from_arrays(t, at(d["x"].values), at(d["y"].values), at(d["theta"].values), theta_M,
+                       tips, simulated.config, "simulation",
+                       float(a.get("contact_height", CONTACT_HEIGHT)),
+                       float(a.get("stick_speed", STICK_SPEED)), unwrap=False)
+
+
 def compare_rows(simulated: Metrics, measured: Metrics) -> list[tuple[str, str, str]]:
     """(quantity, simulated, measured) text rows for printing metrics side by side."""
 

@@ -101,7 +101,7 @@ function runPage() {
     `g = ${fmt(c.gravity)} G, ${fmt(t[n - 1])} s` + (P.stride > 1 ? ` (1 in ${P.stride} samples shown)` : "");
 
   // --- layout
-  const scene = el("canvas", { id: "scene", width: 680, height: 420 });
+  const scene = el("canvas", { id: "scene", width: 640, height: 400 });
   const play = el("button", { id: "play", text: "play" });
   const speed = el("select", { id: "speed", title: "simulated seconds per second" });
   for (const s of [0.05, 0.1, 0.25, 0.5, 1, 2, 5, 10]) {
@@ -270,7 +270,7 @@ function runPage() {
       .concat(S.F_gy && S.F_gy.some((v) => v !== 0) ? [[S.F_gy, 1, "#888", "corners"]] : []) },
     { name: "omega_M", label: "motor speed (Hz)", lines: [[S.omega_M, 1 / (2 * Math.PI), "#333", "motor"]] },
   ];
-  const PW = 540, PH = 112, L = 56, R = 8, T = 16, B = 20;
+  const PW = 520, PH = 108, L = 56, R = 8, T = 16, B = 20;
   const tx = (tt) => L + (tt - t[0]) / (t[n - 1] - t[0] || 1) * (PW - L - R);
   for (const p of PANELS) {
     const cv = el("canvas", { width: PW, height: PH, "data-panel": p.name });
@@ -471,7 +471,7 @@ function mapPage() {
   document.getElementById("subtitle").textContent =
     `${ncell} cells: ${A.map((a) => `${a.values.length} ${a.name}`).join(" x ")}`;
 
-  const cv = el("canvas", { id: "map", width: 680, height: 540 });
+  const cv = el("canvas", { id: "map", width: 640, height: 520 });
   const varSel = el("select", { id: "var" });
   for (const k of Object.keys(vars)) varSel.append(el("option", { value: k, text: k }));
   varSel.value = st.var;

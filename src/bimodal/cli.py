@@ -19,8 +19,19 @@ app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Simulate, analyse and show the bimodal mobility of a microgravity robot.")
 
 
+def _print_version(value: bool) -> None:
+    if value:
+        from . import __version__
+
+        typer.echo(f"bimodal {__version__}")
+        raise typer.Exit()
+
+
 @app.callback()
-def _root() -> None:
+def _root(
+    version: Annotated[bool, typer.Option("--version", callback=_print_version, is_eager=True,
+                                          help="print the version and exit")] = False,
+) -> None:
     """Simulate, analyse and show the bimodal mobility of a microgravity robot."""
 
 
@@ -201,5 +212,5 @@ def main() -> None:
 
 # Commands kept in their own modules register themselves on `app` when imported:
 # cli_sweep (sweep, plot map), cli_experiment (testbed, compare, track, identify), cli_view (view),
-# cli_plot (plot run), cli_config (config show, config docs).
-from . import cli_config, cli_experiment, cli_plot, cli_sweep, cli_view  # noqa: E402,F401
+# cli_plot (plot run), cli_config (config show, config docs); cli_help tidies the help pages.
+from . import cli_config, cli_experiment, cli_help, cli_plot, cli_sweep, cli_view  # noqa: E402,F401

@@ -24,7 +24,7 @@ def _plot_group() -> typer.Typer:
         if info.name == "plot" and info.typer_instance is not None:
             return info.typer_instance
     group = typer.Typer(add_completion=False, no_args_is_help=True,
-                        help="Plot results (map: the synthetic mode map of a sweep).")
+                        help="Plot results: run (time series of one run), map (the mode map of a sweep).")
     app.add_typer(group, name="plot")
     return group
 

@@ -34,7 +34,8 @@ def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
     executor : str
         Executor of the Fig. 17 sweep (``process``, ``serial`` or ``dask``).
     progress : bool
-        Show a progress bar over the steps.
+        Talk on stderr: say when the compiled core is being built, a progress bar over the
+        steps and one over the cells of the Fig. 17 map.
 
     Returns
     -------
@@ -55,8 +56,10 @@ def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
                           f" {', '.join(STEPS)}")
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    ctx = Context(out=out, quick=quick, executor=executor)
+    ctx = Context(out=out, quick=quick, executor=executor, progress=progress)
     t0 = time.perf_counter()
+    if progress:
+        compile_core(announce=True)
     bar = tqdm(names, disable=not progress, unit="step", desc="reproduce")
     for name in bar:
         bar.set_postfix_str(name)
@@ -69,3 +72,31 @@ def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
     (out / "claims.json").write_text(json.dumps(claims, indent=1))
     return {"report": report, "figures": [p for _, _, p in ctx.figures], "claims": claims,
             "elapsed": elapsed}
+
+
+def compile_core(announce: bool = False) -> float:
+    """Compile the numba core now if its on-disk cache is empty (a few seconds, once per
+    version of the core), saying so on stderr when ``announce``: a silent pause of several
+    seconds before the first step reads as a hang. Returns the seconds it took (0 if cached).
+    """
+    import sys
+
+    import numba
+
+    from .. import core  # noqa: F401  (names the cache folder)
+
+    cache = Path(numba.config.CACHE_DIR)
+    if cache.is_dir() and any(cache.rglob("integrator.run-*.nbi")):
+        return 0.0
+    from ..params import vibration_preset
+    from ..simulation import simulate
+
+    if announce:
+        print(f"compiling the simulator core with numba (once; cached in {cache}) ...",
+              file=sys.stderr, flush=True)
+    t0 = time.perf_counter()
+    simulate(vibration_preset().replace(**{"sim.duration": 0.01}))
+    took = time.perf_counter() - t0
+    if announce:
+        print(f"compiled in {took:.1f} s", file=sys.stderr, flush=True)
+    return took

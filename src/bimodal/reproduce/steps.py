@@ -29,6 +29,7 @@ class Context:
     out: Path
     quick: bool = False
     executor: str = "process"
+    progress: bool = False
     figures: list[tuple[str, str, Path]] = field(default_factory=list)
     claims: list[Claim] = field(default_factory=list)
 
@@ -246,7 +247,7 @@ def fig17(ctx: Context) -> None:
         grid = {"force": "0:10:2", "torque": "0,0.0015,0.003,0.0045,0.006,0.012,0.018,0.024,0.03"}
     else:
         grid = {"force": "0:10:0.5", "torque": "0:0.03:0.0015"}
-    ds = sweep(hopping_preset(), grid, executor=ctx.executor, progress=False)
+    ds = sweep(hopping_preset(), grid, executor=ctx.executor, progress=ctx.progress)
     ds.to_netcdf(ctx.out / "fig17_map.nc", engine="h5netcdf")
     fig = plot_map(ds)
     ctx.save(fig, "fig17b_mode_velocity_map", "Fig. 17(b): locomotion mode and velocity map",

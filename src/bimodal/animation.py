@@ -1,8 +1,9 @@
 """Animations of a run: the body, its rods in their deformed shape, the eccentric weight's
-phase, ground contacts and a time stamp, written as MP4 or GIF with imageio.
+phase, ground contacts, the CoM trace, a scale bar and a readout, written as MP4 or GIF.
 
 Frames are drawn with OpenCV (fast, no display). The rods bend by tenths of a
-millimetre, so a magnified inset follows the front rod (``inset_zoom``).
+millimetre, so a magnified inset follows each rod (``inset_zoom``), placed off the body.
+A scale bar, the CoM trace and a time/velocity/height readout make frames measurable.
 Frame sizes are multiples of 16 (what the H.264 encoder wants).
 """
 
@@ -32,10 +33,24 @@ def _rod_points(root, psi1, tip, l):
     return root, knee, tip
 
 
+TRACE = (170, 70, 170)
+ROD_COLOURS = ((31, 119, 180), (214, 39, 40), (44, 160, 44), (148, 103, 189))
+CONTACT_TEXT = ("in the air", "stick", "slip forward", "slip backward")
+
+
+def _nice_length(target: float) -> float:
+    """A round length (1, 2 or 5 times a power of ten) at most ``target``."""
+    p = 10.0 ** math.floor(math.log10(target))
+    return max(m * p for m in (1.0, 2.0, 5.0) if m * p <= target)
+
+
 class FrameRenderer:
     """Draws frame k of a run at a fixed scale, the camera following the CoM in x.
 
     ``draw(k, t)`` returns an RGB image; used by :func:`animate` and for still snapshots.
+    A frame carries what a reader needs to measure it: a scale bar, the CoM trace so far,
+    a readout of time, velocity and height, and one magnified inset per rod (up to two)
+    placed where it does not cover the body, saying "in the air" when its rod is.
     """
 
     def __init__(self, result: SimulationResult, width: int, height: int, inset_zoom: float):
@@ -46,6 +61,7 @@ class FrameRenderer:
         self.w, self.h = width, height
         d = result.data
         self.x, self.y, self.th = d["x"].values, d["y"].values, d["theta"].values
+        self.vx = d["vx"].values
         cfg = result.config
         span_y = float(np.nanmax(self.y)) + 0.12
         self.scale = min(1800.0, 0.8 * height / span_y)  # px per m
@@ -55,27 +71,32 @@ class FrameRenderer:
         self.axis = cfg.motor_axis
         self.h0 = cfg.elastic.h0
         self.phi0 = cfg.elastic.phi0
+        self.bar_m = _nice_length(0.22 * width / self.scale)
+        self.font = cv2.FONT_HERSHEY_SIMPLEX
+        self.small = width < 480
 
     def to_px(self, px, py, cx):
         return (int(round(self.w / 2 + (px - cx) * self.scale)),
                 int(round(self.ground_px - py * self.scale)))
+
+    def _text(self, img, text, org, scale, colour=(0, 0, 0), thick=1):
+        self.cv2.putText(img, text, org, self.font, scale, colour, thick, self.cv2.LINE_AA)
 
     def draw(self, k: int, t_label: float) -> np.ndarray:
         cv2 = self.cv2
         d = self.r.data
         img = np.full((self.h, self.w, 3), BG, np.uint8)
         cx = self.x[k]
-        cv2.line(img, (0, self.ground_px), (self.w, self.ground_px), GROUND, 2)
         cv2.rectangle(img, (0, self.ground_px + 1), (self.w, self.h), (228, 224, 216), -1)
+        cv2.line(img, (0, self.ground_px), (self.w, self.ground_px), GROUND, 2)
         c, s = math.cos(self.th[k]), math.sin(self.th[k])
-        pts = [(self.x[k] + ox * c - oy * s, self.y[k] + ox * s + oy * c)
-               for ox, oy in self.corners]
-        poly = np.array([self.to_px(px, py, cx) for px, py in pts], np.int32)
-        cv2.fillPoly(img, [poly], (225, 232, 242))
-        cv2.polylines(img, [poly], True, BODY, 2)
+        pts = self._corners(k)
+        poly = self.body_outline(k)
+        cv2.fillPoly(img, [poly], (225, 232, 242), cv2.LINE_AA)
+        self._trace(img, k, cx)
         for px, py in pts:
             if py <= 0.0:
-                cv2.circle(img, self.to_px(px, 0.0, cx), 6, CORNER_HIT, -1)
+                cv2.circle(img, self.to_px(px, 0.0, cx), 6, CORNER_HIT, -1, cv2.LINE_AA)
         # eccentric weight: a line from the axis along theta_M + theta
         ax_w = (self.x[k] + self.axis[0] * c - self.axis[1] * s,
                 self.y[k] + self.axis[0] * s + self.axis[1] * c)
@@ -83,26 +104,78 @@ class FrameRenderer:
         arm = 0.03
         a0 = self.to_px(*ax_w, cx)
         a1 = self.to_px(ax_w[0] + arm * math.cos(ang), ax_w[1] + arm * math.sin(ang), cx)
-        cv2.line(img, a0, a1, WEIGHT, 3)
-        cv2.circle(img, a1, 8, WEIGHT, -1)
-        cv2.circle(img, self.to_px(self.x[k], self.y[k], cx), 3, (0, 0, 0), -1)
+        cv2.line(img, a0, a1, WEIGHT, 3, cv2.LINE_AA)
+        cv2.circle(img, a1, 8, WEIGHT, -1, cv2.LINE_AA)
+        cv2.circle(img, self.to_px(self.x[k], self.y[k], cx), 3, (0, 0, 0), -1, cv2.LINE_AA)
         rods = self._rods(k)
         for (root, knee, tip), mode in rods:
-            p = [self.to_px(*q, cx) for q in (root, knee, tip)]
-            cv2.polylines(img, [np.array(p, np.int32)], False, ROD, 2)
+            q = [self.to_px(*p, cx) for p in (root, knee, tip)]
+            cv2.polylines(img, [np.array(q, np.int32)], False, ROD, 2, cv2.LINE_AA)
             if mode > 0:
-                cv2.circle(img, p[2], 4, STICK if mode == 1 else SLIP, -1)
-        if rods and self.zoom > 1:
-            self._inset(img, rods[0], cx)
-        cv2.putText(img, f"t = {t_label:7.3f} s", (12, 28), cv2.FONT_HERSHEY_SIMPLEX, 0.7,
-                    (0, 0, 0), 2, cv2.LINE_AA)
-        if self.w < 480:
+                cv2.circle(img, q[2], 4, STICK if mode == 1 else SLIP, -1, cv2.LINE_AA)
+        # the outline last, one closed anti-aliased line: rods, trace and weight drawn over
+        # it would cut it into pieces
+        cv2.polylines(img, [poly], True, BODY, 2, cv2.LINE_AA)
+        self._scale_bar(img)
+        if self.small:
+            self._text(img, f"t = {t_label:.3f} s", (8, 20), 0.5, thick=1)
             return img
-        cv2.putText(img, "stick", (12, 52), cv2.FONT_HERSHEY_SIMPLEX, 0.5, STICK, 1, cv2.LINE_AA)
-        cv2.putText(img, "slip", (70, 52), cv2.FONT_HERSHEY_SIMPLEX, 0.5, SLIP, 1, cv2.LINE_AA)
-        cv2.putText(img, "edge contact", (120, 52), cv2.FONT_HERSHEY_SIMPLEX, 0.5, CORNER_HIT, 1,
-                    cv2.LINE_AA)
+        if rods and self.zoom > 1:
+            self._insets(img, k, rods, poly)
+        y0 = self.ground_px + 22
+        self._text(img, f"t = {t_label:7.3f} s", (10, y0), 0.6, thick=2)
+        self._text(img, self.readout(k), (150, y0), 0.45)
+        y1 = y0 + 22
+        self._text(img, "stick", (10, y1), 0.45, STICK)
+        self._text(img, "slip", (58, y1), 0.45, SLIP)
+        self._text(img, "edge contact", (98, y1), 0.45, CORNER_HIT)
+        self._text(img, "CoM trace", (208, y1), 0.45, TRACE)
         return img
+
+    def _corners(self, k: int) -> list[tuple[float, float]]:
+        c, s = math.cos(self.th[k]), math.sin(self.th[k])
+        return [(self.x[k] + ox * c - oy * s, self.y[k] + ox * s + oy * c)
+                for ox, oy in self.corners]
+
+    def body_outline(self, k: int) -> np.ndarray:
+        """The body's corners in frame k (px, int32), in drawing order."""
+        return np.array([self.to_px(px, py, self.x[k]) for px, py in self._corners(k)],
+                        np.int32)
+
+    def readout(self, k: int) -> str:
+        """The numbers printed under the ground: velocity, CoM height and x."""
+        return (f"vx = {self.vx[k] * 1e3:7.2f} mm/s   height = {self.y[k] * 1e3:6.1f} mm"
+                f"   x = {self.x[k] * 1e3:7.1f} mm")
+
+    def inset_labels(self, k: int) -> list[str]:
+        """The contact state each rod inset of frame k shows, in words."""
+        out = []
+        for (_root, _knee, tip), mode in self._rods(k):
+            state = CONTACT_TEXT[mode] if 0 <= mode < 4 else "?"
+            out.append(state + (f", {tip[1] * 1e3:.1f} mm up" if mode == 0 else ""))
+        return out
+
+    def _trace(self, img, k, cx):
+        """CoM path up to frame k, thinned to at most ~600 points."""
+        step = max(1, k // 600)
+        idx = np.append(np.arange(0, k + 1, step), k)
+        pts = np.array([self.to_px(self.x[j], self.y[j], cx) for j in idx], np.int32)
+        if len(pts) > 1:
+            self.cv2.polylines(img, [pts], False, TRACE, 1, self.cv2.LINE_AA)
+
+    def _scale_bar(self, img):
+        cv2 = self.cv2
+        n = int(round(self.bar_m * self.scale))
+        x1 = self.w - 12
+        x0, y = x1 - n, self.h - 10
+        cv2.line(img, (x0, y), (x1, y), (0, 0, 0), 2)
+        for x in (x0, x1):
+            cv2.line(img, (x, y), (x, y - 6), (0, 0, 0), 2)
+        label = (f"{self.bar_m * 100:g} cm" if self.bar_m >= 0.01 else
+                 f"{self.bar_m * 1000:g} mm")
+        size = 0.4 if self.small else 0.45
+        (tw, _), _ = cv2.getTextSize(label, self.font, size, 1)
+        self._text(img, label, (x0 + (n - tw) // 2, y - 9), size)
 
     def _rods(self, k):
         d = self.r.data
@@ -118,27 +191,61 @@ class FrameRenderer:
             out.append((_rod_points(root, psi1, tip, l), int(d["contact"].values[k, i])))
         return out
 
-    def _inset(self, img, rod, cx):
-        """Magnified view around the front rod, top-right corner."""
+    def inset_boxes(self, n: int, body: np.ndarray) -> list[tuple[int, int, int]]:
+        """(x, y, size) of n insets: a row along the top or a column down a side, whichever
+        the body's outline ``body`` (px) overlaps least (top right when none does)."""
+        size = int(min(0.3 * self.h, 0.22 * self.w))
+        gap = 8
+        span = n * size + (n - 1) * gap
+        bx0, by0 = body.min(axis=0)
+        bx1, by1 = body.max(axis=0)
+
+        def overlap(x, y, w, h):
+            return (max(0, min(bx1, x + w) - max(bx0, x))
+                    * max(0, min(by1, y + h) - max(by0, y)))
+
+        right, left = self.w - span - gap, gap
+        layouts = [(right, gap, True), (left, gap, True), (self.w - size - gap, gap, False),
+                   (left, gap, False)]
+        fits = [lay for lay in layouts if lay[2] or gap + span < self.ground_px]
+        x, y, row = min(fits, key=lambda lay: overlap(lay[0], lay[1],
+                                                      span if lay[2] else size,
+                                                      size if lay[2] else span))
+        step = size + gap
+        return [(x + j * step, y, size) if row else (x, y + j * step, size) for j in range(n)]
+
+    def _insets(self, img, k, rods, body):
+        """Magnified view of each rod (up to two), centred on the rod, the ground drawn when
+        it is in view; the contact state in words."""
         cv2 = self.cv2
-        (root, knee, tip), mode = rod
-        size = (self.w // 3) // 16 * 16
-        z = self.scale * self.zoom
-        ox, oy = tip[0], 0.0
-        inset = np.full((size, size, 3), (255, 255, 255), np.uint8)
+        rods = rods[:2]
+        labels = self.inset_labels(k)
+        for i, ((x, y, size), ((root, knee, tip), mode)) in enumerate(
+                zip(self.inset_boxes(len(rods), body), rods, strict=True)):
+            # magnified, but never so much that the rod leaves its box
+            z = min(self.scale * self.zoom, 0.75 * size / self.h0)
+            ox, oy = 0.5 * (root[0] + tip[0]), 0.5 * (root[1] + tip[1])
+            inset = np.full((size, size, 3), (255, 255, 255), np.uint8)
 
-        def ip(q):
-            return (int(round(size * 0.5 + (q[0] - ox) * z)),
-                    int(round(size * 0.85 - (q[1] - oy) * z)))
+            def ip(q, ox=ox, oy=oy, size=size, z=z):
+                return (int(round(size * 0.5 + (q[0] - ox) * z)),
+                        int(round(size * 0.5 - (q[1] - oy) * z)))
 
-        cv2.line(inset, (0, ip((0, 0))[1]), (size, ip((0, 0))[1]), GROUND, 1)
-        cv2.polylines(inset, [np.array([ip(root), ip(knee), ip(tip)], np.int32)], False, ROD, 2)
-        if mode > 0:
-            cv2.circle(inset, ip(tip), 4, STICK if mode == 1 else SLIP, -1)
-        cv2.putText(inset, f"front rod x{self.zoom:g}", (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.45,
-                    (0, 0, 0), 1, cv2.LINE_AA)
-        cv2.rectangle(inset, (0, 0), (size - 1, size - 1), (0, 0, 0), 1)
-        img[8:8 + size, self.w - size - 8:self.w - 8] = inset
+            gy = ip((0.0, 0.0))[1]
+            if 0 <= gy < size:
+                cv2.line(inset, (0, gy), (size, gy), GROUND, 1)
+            colour = ROD_COLOURS[i % len(ROD_COLOURS)]
+            cv2.polylines(inset, [np.array([ip(root), ip(knee), ip(tip)], np.int32)], False,
+                          colour, 2, cv2.LINE_AA)
+            if mode > 0:
+                cv2.circle(inset, ip(tip), 4, STICK if mode == 1 else SLIP, -1, cv2.LINE_AA)
+            state = labels[i]
+            self.cv2.putText(inset, f"rod {i} x{z / self.scale:.2g}", (6, 16), self.font, 0.42,
+                             (0, 0, 0), 1, cv2.LINE_AA)
+            self.cv2.putText(inset, state, (6, size - 8), self.font, 0.42, (0, 0, 0), 1,
+                             cv2.LINE_AA)
+            cv2.rectangle(inset, (0, 0), (size - 1, size - 1), (0, 0, 0), 1)
+            img[y:y + size, x:x + size] = inset
 
 
 def animate(result: SimulationResult, out: str | Path, speed: float = 1.0, fps: int = 30,

@@ -18,6 +18,8 @@ th { background: #f0f0f0; }
 td.pass { color: #176b17; font-weight: bold; } td.fail { color: #b00020; font-weight: bold; }
 figure { margin: 1.2em 0; } figure img { max-width: 100%; border: 1px solid #ddd; }
 figcaption { font-size: 0.9em; color: #444; }
+#config { font-size: 0.8em; } #config tr.diff td { font-weight: bold; }
+#config td { border-color: #e2e2e2; padding: 1px 6px; }
 pre { background: #f7f7f7; padding: 0.8em; font-size: 0.8em; overflow-x: auto; }
 """
 
@@ -48,6 +50,41 @@ def _img(path: Path) -> str:
     return f'<img alt="{html.escape(path.stem)}" src="data:image/png;base64,{data}">'
 
 
+def config_table(configs: dict[str, str]) -> str:
+    """The presets side by side as one table (key, unit, one column per preset, meaning),
+    rows where they differ in bold, with each preset's full TOML as a download link."""
+    import tomllib
+    from urllib.parse import quote
+
+    from ..config_doc import describe, fields
+
+    data = {name: tomllib.loads(text) for name, text in configs.items()}
+    names = list(configs)
+    head = "".join(f"<th>{html.escape(n)}</th>" for n in names)
+    rows = []
+    for key, f in fields():
+        section, name = key.split(".")
+        values = [data[n].get(section, {}).get(name) for n in names]
+        shown = []
+        for v in values:
+            if isinstance(v, float):
+                shown.append(f"{v:.6g}")
+            elif isinstance(v, list):
+                shown.append(", ".join("(" + ", ".join(f"{x:g}" for x in r) + ")" for r in v))
+            else:
+                shown.append(str(v))
+        d = describe(key, f)
+        cls = "diff" if len(set(shown)) > 1 else "same"
+        cells = "".join(f"<td>{html.escape(v)}</td>" for v in shown)
+        rows.append(f'<tr class="{cls}"><td><code>{key}</code></td><td>'
+                    f"{html.escape(d['unit'])}</td>{cells}<td>{html.escape(d['doc'])}</td></tr>")
+    links = ", ".join(f'<a download="{html.escape(n)}.toml" href="data:text/plain;charset=utf-8,'
+                      f'{quote(configs[n])}">{html.escape(n)}.toml</a>' for n in names)
+    return (f'<table id="config"><thead><tr><th>key</th><th>unit</th>{head}<th>meaning</th>'
+            f"</tr></thead><tbody>{''.join(rows)}</tbody></table>"
+            f"<p>Full configurations as TOML (usable with <code>--config</code>): {links}.</p>")
+
+
 def write_report(out: Path, figures: list[tuple[str, str, Path]], claims: list[Claim],
                  version: str, configs: dict[str, str], elapsed: float, quick: bool) -> Path:
     """Write ``out`` (report.html). ``figures`` holds (title, conditions, PNG path)."""
@@ -65,8 +102,7 @@ def write_report(out: Path, figures: list[tuple[str, str, Path]], claims: list[C
         figs.append(f"<figure>{_img(path)}<figcaption><b>{html.escape(title)}.</b> "
                     f"{html.escape(cond)}</figcaption></figure>")
     mode = "quick (coarser map, fewer points)" if quick else "full"
-    configs_html = "".join(f"<h3>{html.escape(name)} preset</h3><pre>{html.escape(text)}</pre>"
-                           for name, text in configs.items())
+    configs_html = config_table(configs)
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <title>bimodal: reproduction of Nagaoka et al. 2021</title>
@@ -85,10 +121,11 @@ every known difference is described in <code>docs/model.md</code> of the bimodal
 <h2>Figures</h2>
 {''.join(figs)}
 <h2>Configuration</h2>
-<p>Full configurations of the two presets the figures use (Figs. 8-10: vibration; Figs. 11-17:
-hopping, with F_Md and T_Md set per run). They differ in the motor unit and in the geometry
-the paper does not give, identified per section (docs/model.md, "Identified geometry").
-Gravity in G (1 G = 9.80665 m/s<sup>2</sup>), everything else SI.</p>
+<p>The two presets the figures use (Figs. 8-10: vibration; Figs. 11-17: hopping, with F_Md and
+T_Md set per run). They differ (bold rows) in the motor unit and in the geometry the paper does
+not give, identified per section (docs/model.md, "Identified geometry"). Gravity in G
+(1 G = 9.80665 m/s<sup>2</sup>), everything else SI; every key is described in docs/config.md.
+</p>
 {configs_html}
 {SCRIPT}</body></html>
 """

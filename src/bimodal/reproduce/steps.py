@@ -105,19 +105,26 @@ def fig9(ctx: Context) -> None:
     m, t = _steady_slice(r)
     d = r.data.isel(rod=0)
     fig, axes = plt.subplots(3, 1, figsize=(6.4, 7.0), sharex=True)
-    axes[0].plot(t, (d["tip_x"].values[m] - d["tip_x"].values[m][0]) * 1e3, label="tip")
-    axes[0].plot(t, (d["root_x"].values[m] - d["root_x"].values[m][0]) * 1e3, label="root")
-    axes[0].set_ylabel("X position (mm)")
-    axes[1].plot(t, d["tip_y"].values[m] * 1e3, label="tip")
-    axes[1].plot(t, d["root_y"].values[m] * 1e3, label="root")
-    axes[1].set_ylabel("Y position (mm)")
+    # the root moves with the body (tens of mm in X, a few mm in Y) and the tip by far less
+    # in Y: each gets its own axis, so neither flattens the other
+    for a, name, label in ((axes[0], "x", "X position"), (axes[1], "y", "Y position")):
+        tip, root = d[f"tip_{name}"].values[m], d[f"root_{name}"].values[m]
+        if name == "x":
+            tip, root = tip - tip[0], root - root[0]
+        a.plot(t, tip * 1e3, color="tab:blue", label="tip")
+        a.set_ylabel(f"tip {label} (mm)", color="tab:blue")
+        a2 = a.twinx()
+        a2.plot(t, root * 1e3, color="tab:orange", label="root")
+        a2.set_ylabel(f"root {label} (mm)", color="tab:orange")
+        lines = a.get_lines() + a2.get_lines()
+        a.legend(lines, [x.get_label() for x in lines], fontsize=8, loc="upper left")
     axes[2].plot(t, np.degrees(d["dphi1"].values[m]), label="joint 1, phi0 - phi1")
     axes[2].plot(t, np.degrees(d["dphi2"].values[m]), label="joint 2, phi2")
     axes[2].set_ylabel("deformation angle (deg)")
     axes[2].set_xlabel("time from the start of the steady state (s)")
+    axes[2].legend(fontsize=8, loc="upper left")
     for a in axes:
         a.grid(alpha=0.3)
-        a.legend(fontsize=8, loc="upper left")
     fig.tight_layout()
     ctx.save(fig, "fig09_front_rod_crawling", "Fig. 9: front elastic body while crawling",
              "g = 1.25e-3 G, F_Md = 0.219 N, T_Md = 0.002 N m; 5 s of steady state.")
@@ -139,6 +146,9 @@ def fig10(ctx: Context) -> None:
     fig, ax = plt.subplots(figsize=(6.4, 3.4))
     for i, name in ((0, "front"), (1, "rear")):
         ax.plot(t, r.data["tip_y"].values[m, i] * 1e3, lw=1.0, label=f"{name} tip")
+    ax.axhspan(1.0, 3.0, color="0.85", alpha=0.5, zorder=0,
+               label="Sec. 3.3: max. height about 2 mm (check: 1-3 mm)")
+    ax.axhline(2.0, color="k", ls="--", lw=0.8)
     ax.set_xlabel("time from the start of the steady state (s)")
     ax.set_ylabel("tip Y position (mm)")
     ax.grid(alpha=0.3)
@@ -162,6 +172,9 @@ def fig11(ctx: Context) -> None:
     """Fig. 11: motor frequency for the four reaction torques, hop marked."""
     runs = [_hop_run(T, "pid") for T in TORQUES]
     fig = plot_motor_frequency(runs, [f"T_Md = {T} N m" for T in TORQUES], t_max=1.2)
+    ax = fig.axes[0]
+    ax.axhline(25.0, color="k", ls="--", lw=0.8, label="Sec. 4.2.1: target 25 Hz")
+    ax.legend(fontsize=8)
     ctx.save(fig, "fig11_motor_frequency_torques", "Fig. 11: motor frequency against time",
              "PID speed control at 100 Hz tracking the ideal ramp to 25 Hz; g = 1.25e-3 G,"
              " F_Md = 14.31 N; dots mark lift-off.")
@@ -175,12 +188,31 @@ def fig12(ctx: Context) -> None:
     r = _hop_run(0.132, duration=1.2)
     frames = FrameRenderer(r, 320, 320, inset_zoom=0.0)
     times = (0.0, 0.15, 0.25, 0.272, 0.35, 0.5, 0.7, 1.0)
-    fig, axes = plt.subplots(2, 4, figsize=(10, 5.4))
+    fig, axes = plt.subplots(2, 4, figsize=(10, 5.8))
+    tc = analyse(r).hop
+    tc = tc["contact_time"] if tc else math.nan
     for a, tt in zip(axes.ravel(), times, strict=True):
         k = int(np.clip(np.searchsorted(r.time, tt), 0, len(r.time) - 1))
-        a.imshow(frames.draw(k, float(r.time[k])))
+        a.imshow(frames.draw(k, float(r.time[k])))  # each frame has its scale bar
         a.set_axis_off()
-    fig.tight_layout()
+        if abs(tt - 0.272) < 1e-9:
+            a.set_title(f"first edge contact {tc:.3f} s (Sec. 4.2.2: 0.28 s)", fontsize=8)
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    from ..animation import CORNER_HIT, SLIP, STICK, TRACE, WEIGHT
+
+    def rgb(c):
+        return tuple(v / 255 for v in c)
+
+    handles = [Line2D([], [], marker="o", ls="", color=rgb(STICK), label="tip sticks"),
+               Line2D([], [], marker="o", ls="", color=rgb(SLIP), label="tip slips"),
+               Line2D([], [], marker="o", ls="", color=rgb(CORNER_HIT),
+                      label="corner on the ground (edge contact)"),
+               Line2D([], [], color=rgb(TRACE), label="CoM trace"),
+               Patch(color=rgb(WEIGHT), label="eccentric weight")]
+    fig.legend(handles=handles, loc="lower center", ncols=5, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
     ctx.save(fig, "fig12_hop_snapshots", "Fig. 12: snapshots of one rotational hop",
              "g = 1.25e-3 G, T_Md = 0.132 N m, F_Md = 14.31 N; the camera follows the CoM.")
 
@@ -197,7 +229,9 @@ def fig15(ctx: Context) -> None:
     axes[0].set_xlabel("reaction torque T_Md (N m)")
     axes[0].set_ylabel("hop velocity (m/s)")
     axes[1].plot(TORQUES, a, "o-", label="simulation")
-    axes[1].axhline(77.3, color="k", ls="--", lw=0.8, label="paper (experiment) 77.3 deg")
+    axes[1].axhspan(77.3 * (1 - 0.031), 77.3 * (1 + 0.031), color="0.85", zorder=0,
+                    label="Sec. 4.2.2, 4.4: 77.3 deg +- 3.1%")
+    axes[1].axhline(77.3, color="k", ls="--", lw=0.8)
     axes[1].set_xlabel("reaction torque T_Md (N m)")
     axes[1].set_ylabel("hop angle (deg)")
     axes[1].set_ylim(0, 90)
@@ -234,8 +268,15 @@ def fig16(ctx: Context) -> None:
         runs.append(simulate(cfg))
         labels.append(f"F_Md = {F} N, T_Md = {T * 1e3:.2f} mN m")
     fig = plot_motor_frequency(runs, labels, mark_hop=False)
+    ax = fig.axes[0]
+    for r in runs:
+        ax.plot([r.time[-1]], [r["omega_M"].values[-1] / (2 * math.pi)], "|", color="k", ms=10)
+    ax.set_title("each run ends 1 s after its ramp (J_M omega_Md / T_Md), at most 8 s:\nthe"
+                 " ramps differ, so the curves end at different times (|)", fontsize=8)
     ctx.save(fig, "fig16_motor_frequency_forces", "Fig. 16: motor frequency for the Sec. 5.1"
-             " conditions", "r_e = 1 mm, F_Md set through omega_Md; PID control; g = 1.25e-3 G.")
+             " conditions", "r_e = 1 mm, F_Md set through omega_Md; PID control; g = 1.25e-3 G."
+             " Each run lasts its ramp time J_M omega_Md / T_Md plus 1 s (at most 8 s), so the"
+             " curves end at different times.")
 
 
 def fig17(ctx: Context) -> None:
@@ -250,6 +291,10 @@ def fig17(ctx: Context) -> None:
     ds = sweep(hopping_preset(), grid, executor=ctx.executor, progress=ctx.progress)
     ds.to_netcdf(ctx.out / "fig17_map.nc", engine="h5netcdf")
     fig = plot_map(ds)
+    ax = fig.axes[0]
+    ax.axhline(5.0, color="magenta", ls="--", lw=1.2)  # the map's T_Md axis is in mN m
+    ax.text(ax.get_xlim()[1], 5.0, " Sec. 5.3.2: vibration\n propulsion below 5 mN m",
+            color="magenta", fontsize=7, va="center", ha="left", clip_on=False)
     ctx.save(fig, "fig17b_mode_velocity_map", "Fig. 17(b): locomotion mode and velocity map",
              f"g = 1.25e-3 G; grid {grid['force']} N x {grid['torque']} N m; heavy line:"
              " vibration-propulsion region.")

@@ -1,0 +1,84 @@
+"""The reproduce figures show the paper's stated values, and the report's configuration is a
+table with units (the TOML stays downloadable)."""
+
+import re
+from urllib.parse import unquote
+
+import pytest
+
+from bimodal.config_io import from_toml
+from bimodal.params import hopping_preset, vibration_preset
+from bimodal.reproduce import reproduce
+from bimodal.reproduce.steps import STEPS, Context
+
+
+class Capture(Context):
+    """A Context that keeps each figure (closed, still inspectable) by name."""
+
+    def __init__(self, *a, **kw):
+        super().__init__(*a, **kw)
+        self.kept = {}
+
+    def save(self, fig, name, title, conditions):
+        self.kept[name] = (fig, conditions)
+        super().save(fig, name, title, conditions)
+
+
+@pytest.fixture(scope="module")
+def figs(tmp_path_factory):
+    ctx = Capture(out=tmp_path_factory.mktemp("figs"), quick=True, executor="serial")
+    for name in ("fig9", "fig10", "fig12", "fig15", "fig16"):
+        STEPS[name](ctx)
+    return ctx.kept
+
+
+def _labels(ax):
+    return [h.get_label() for h in ax.get_legend().legend_handles] if ax.get_legend() else []
+
+
+def test_stated_values_are_drawn_with_their_section(figs):
+    ax = figs["fig10_tip_height_microhop"][0].axes[0]
+    band = next(p for p in ax.patches if "Sec. 3.3" in p.get_label())
+    y0, y1 = band.get_y(), band.get_y() + band.get_height()
+    assert (y0, y1) == pytest.approx((1.0, 3.0))
+    ax = figs["fig15_hop_velocity_angle"][0].axes[1]
+    band = next(p for p in ax.patches if "77.3" in p.get_label())
+    assert band.get_y() == pytest.approx(77.3 * 0.969) and "Sec. 4.2.2" in band.get_label()
+
+
+def test_fig9_gives_the_root_its_own_axis(figs):
+    fig, _ = figs["fig09_front_rod_crawling"]
+    labels = [a.get_ylabel() for a in fig.axes]
+    assert "tip X position (mm)" in labels and "root X position (mm)" in labels
+    assert "root Y position (mm)" in labels
+    tip_y = next(a for a in fig.axes if a.get_ylabel() == "tip Y position (mm)")
+    root_y = next(a for a in fig.axes if a.get_ylabel() == "root Y position (mm)")
+    assert tip_y is not root_y and tip_y.get_ylim() != root_y.get_ylim()
+
+
+def test_fig12_has_a_contact_legend_and_fig16_says_why_curves_end_apart(figs):
+    fig, _ = figs["fig12_hop_snapshots"]
+    names = [t.get_text() for t in fig.legends[0].get_texts()]
+    assert {"tip sticks", "tip slips", "corner on the ground (edge contact)"} <= set(names)
+    fig, cond = figs["fig16_motor_frequency_forces"]
+    ax = fig.axes[0]
+    ends = sorted({round(line.get_xdata()[-1], 3) for line in ax.get_lines()
+                   if len(line.get_xdata()) > 2})
+    assert len(ends) > 1  # they do end at different times ...
+    assert "ramp" in ax.get_title() and "ramp time" in cond  # ... and the figure says why
+
+
+def test_report_configuration_is_a_table_with_units_and_downloadable_toml(tmp_path):
+    summary = reproduce(tmp_path, quick=True, only=["eq25"])
+    page = summary["report"].read_text()
+    table = re.search(r'<table id="config">(.*?)</table>', page, re.S).group(1)
+    assert table.count("<tr class=") == len(re.findall(r"<code>[a-z_]+\.\w+</code>", table))
+    row = re.search(r'<tr class="(\w+)"><td><code>motor.r_e</code></td><td>m</td>'
+                    r"<td>([^<]*)</td><td>([^<]*)</td>", table)
+    assert row.groups() == ("diff", "0.00216", "0.001")
+    assert '<tr class="same"><td><code>body.M</code></td><td>kg</td>' in table
+    assert "<pre>" not in page  # no raw TOML in the page itself
+    links = dict(re.findall(r'download="(\w+)\.toml" href="data:text/plain;charset=utf-8,'
+                            r'([^"]*)"', page))
+    assert from_toml(unquote(links["vibration"])) == vibration_preset()
+    assert from_toml(unquote(links["hopping"])) == hopping_preset()

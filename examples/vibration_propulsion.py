@@ -1,6 +1,7 @@
 """Vibration propulsion (paper Sec. 3): crawl at 1.25e-3 G and micro-hop at 7.5e-4 G.
 
 Run: python examples/vibration_propulsion.py [OUT_DIR]
+(default OUT_DIR: examples-out/vibration_propulsion/)
 """
 
 import sys
@@ -8,7 +9,8 @@ from pathlib import Path
 
 from bimodal import simulate, vibration_preset
 
-out = Path(sys.argv[1] if len(sys.argv) > 1 else ".")
+# a folder of its own (default examples-out/vibration_propulsion/), never the current one
+out = Path(sys.argv[1] if len(sys.argv) > 1 else "examples-out/vibration_propulsion")
 out.mkdir(parents=True, exist_ok=True)
 for g in (1.25e-3, 7.5e-4):
     cfg = vibration_preset(0.219).replace(**{"environment.gravity": g, "sim.duration": 12.0})

@@ -21,3 +21,19 @@ def test_example_runs(script, tmp_path):
     assert proc.stdout.strip()
     written = [p for p in tmp_path.iterdir() if p.stat().st_size > 0]
     assert written
+
+
+def test_examples_write_into_a_folder_they_name_not_the_current_one(tmp_path):
+    import os
+
+    import bimodal
+
+    script = next(p for p in EXAMPLES if p.stem == "rotational_hopping")
+    # run from tmp_path: a relative PYTHONPATH would not find the bimodal under test there
+    env = {**os.environ, "PYTHONPATH": str(Path(bimodal.__file__).resolve().parents[1])}
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True,
+                          timeout=600, cwd=tmp_path, env=env)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert [p.name for p in tmp_path.iterdir()] == ["examples-out"]
+    written = list((tmp_path / "examples-out" / "rotational_hopping").iterdir())
+    assert written and f"wrote {Path('examples-out/rotational_hopping')}/" in proc.stdout

@@ -6,14 +6,17 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .result import SimulationResult
+if TYPE_CHECKING:  # the plotting side needs the result type for annotations only
+    from matplotlib.figure import Figure
+
+    from .result import SimulationResult
 
 
-def pyplot():
+def pyplot() -> Any:
     """matplotlib.pyplot on the Agg backend (no display needed), imported on first use."""
     import matplotlib
 
@@ -29,7 +32,7 @@ ROD_COLOURS = ("tab:blue", "tab:red", "tab:green", "tab:purple", "tab:brown", "t
 
 def plot_result(result: SimulationResult, variables: Sequence[str] = ("x", "y", "theta"),
                 rod: int | None = None, out: str | Path | None = None, ax: Any = None,
-                shade_window: bool = True, dpi: int = 130):
+                shade_window: bool = True, dpi: int = 130) -> Figure:
     """Time series of ``variables`` (one panel each; rod variables for ``rod``, default all,
     each rod in its own colour).
 
@@ -97,7 +100,7 @@ def plot_result(result: SimulationResult, variables: Sequence[str] = ("x", "y", 
 
 def plot_motor_frequency(results: Sequence[SimulationResult], labels: Sequence[str],
                          out: str | Path | None = None, t_max: float | None = None,
-                         mark_hop: bool = True):
+                         mark_hop: bool = True) -> Figure:
     """Motor rotational frequency omega_M / 2 pi against time (Fig. 11 and 16 style)."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(6.4, 3.8))

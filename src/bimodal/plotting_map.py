@@ -10,11 +10,15 @@ from __future__ import annotations
 import itertools
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .params import ConfigError
+
+if TYPE_CHECKING:
+    import xarray as xr
+    from matplotlib.figure import Figure
 
 MODE_MARKERS = {"stationary": ".", "crawling": "s", "micro-hopping": "^",
                 "rotational-hopping": "o", "none": "x"}
@@ -184,9 +188,9 @@ def _draw_map(ax: Any, ds: Any, sub: Any, var: str, xd: str, yd: str, norm: Any,
     return mesh
 
 
-def plot_map(ds: Any, out: str | Path | None = None, *, x: str | None = None,
+def plot_map(ds: xr.Dataset, out: str | Path | None = None, *, x: str | None = None,
              y: str | None = None, var: str = "velocity", title: str | None = None,
-             dpi: int = 150) -> Any:
+             dpi: int = 150) -> Figure:
     """Fig. 17(b)-style map of a sweep result.
 
     Two axes: colour map of ``var`` over ``x`` and ``y`` (default F_Md across, T_Md up,

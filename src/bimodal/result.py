@@ -11,7 +11,7 @@ from __future__ import annotations
 import io
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -21,6 +21,11 @@ from . import __version__
 from .config_io import from_toml, to_toml
 from .core import layout as L
 from .params import Config
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+    from .analysis import Metrics
 
 CONTACT_NAMES = ("air", "stick", "slip_forward", "slip_backward")
 
@@ -117,7 +122,7 @@ class SimulationResult:
                     cols[f"{name}_{i}"] = da.values[:, i]
         return pd.DataFrame(cols, index=pd.Index(self.time, name="time"))
 
-    def metrics(self, **kwargs: Any):
+    def metrics(self, **kwargs: Any) -> Metrics:
         """Analysis of this run (:func:`bimodal.analysis.analyse`; for measured data
         :func:`bimodal.mocap.analyse_measurement`, which leaves unmeasured quantities NaN)."""
         if self.data.attrs.get("source") == "measurement":
@@ -128,7 +133,7 @@ class SimulationResult:
 
         return analyse(self, **kwargs)
 
-    def plot(self, *args: Any, **kwargs: Any):
+    def plot(self, *args: Any, **kwargs: Any) -> Figure:
         """Plot time series (:func:`bimodal.plotting.plot_result`; matplotlib loads lazily)."""
         from .plotting import plot_result
 

@@ -19,9 +19,12 @@ import sys
 import types
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..params import Config
+
+if TYPE_CHECKING:
+    import xarray as xr
 from .cell import (
     DEFAULT_CAP,
     MODES,
@@ -129,7 +132,7 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
           resume: bool = False, overwrite: bool = False, progress: bool = False,
           cap: float = DEFAULT_CAP, window_min: float = WINDOW_MIN,
           window_periods: float = WINDOW_PERIODS, duration: float | None = None,
-          on_record: Callable[[dict[str, Any]], None] | None = None) -> Any:
+          on_record: Callable[[dict[str, Any]], None] | None = None) -> xr.Dataset:
     """Run every cell of a grid and return the map as an :class:`xarray.Dataset`.
 
     Parameters

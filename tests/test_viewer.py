@@ -140,3 +140,11 @@ def test_view_command(run_file, tmp_path):
     assert res.exit_code == 2 and "missing.nc" in res.output and "does not exist" in res.output
     res = runner.invoke(app, ["view", str(run_file), "--out", str(tmp_path / "v.png")])
     assert res.exit_code == 2 and ".html" in res.output
+
+
+def test_view_explains_a_csv_that_is_not_a_saved_run(tmp_path):
+    f = tmp_path / "mocap.csv"
+    f.write_text("time,x,y,theta\n0,0,0.07,0\n0.1,0,0.07,0\n")
+    res = CliRunner().invoke(app, ["view", str(f)])
+    assert res.exit_code == 2 and "not a run saved by bimodal" in res.output
+    assert "load_mocap" in res.output

@@ -211,6 +211,10 @@ def write_view(path: str | Path, out: str | Path | None = None) -> Path:
     dest = Path(out) if out is not None else p.with_suffix(".html")
     if dest.suffix != ".html":
         raise ConfigError(f"--out {str(dest)!r}: the suffix must be .html")
+    if p.suffix == ".csv" and not p.read_text(errors="replace")[:10].startswith("# bimodal"):
+        raise ConfigError(f"{str(p)!r} is not a run saved by bimodal (its first line is not"
+                          " '# bimodal ...'); a motion-capture CSV can be viewed after"
+                          " bimodal.mocap.load_mocap(path, config).save('RUN.nc')")
     if _is_map(p):
         from .sweep import load_map
 

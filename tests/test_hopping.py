@@ -42,8 +42,8 @@ def test_first_edge_contact_about_028_s(hops):
     assert hops[0.132]["contact_time"] == pytest.approx(0.28, abs=0.02)
 
 
-@pytest.mark.xfail(strict=True, reason="documented gap (docs/model.md, 'Identified geometry'):"
-                   " the model's hop angle is 68-74 deg, the paper's 77.3 deg +- 3.1%")
+@pytest.mark.xfail(strict=True, reason="documented gap (docs/model.md, 'Before and after'):"
+                   " the model's hop angle is 71-74 deg, the paper's 77.3 deg +- 3.1%")
 def test_hop_angle_773_deg(hops):
     for T in TORQUES:
         assert abs(hops[T]["angle_deg"] - 77.3) <= 0.031 * 77.3, (T, hops[T]["angle_deg"])

@@ -32,19 +32,23 @@ def test_static_equilibrium_balances_weight(vib):
     assert eq["y"] < 0.075 + 0.02 * np.sin(np.radians(70))  # rods compressed, not just touching
 
 
+@pytest.mark.parametrize("height", [1e-3, 1e-2, 0.1])
 @pytest.mark.parametrize("dt", [1e-4, 2.5e-5])
-def test_motor_off_drop_never_gains_energy(vib, dt):
-    cfg = motor_off(vib, **{"sim.drop_height": 1e-3, "sim.duration": 6.0, "sim.dt": dt})
+def test_motor_off_drop_never_gains_energy_and_lands_on_its_rods(vib, dt, height):
+    cfg = motor_off(vib, **{"sim.drop_height": height, "sim.duration": 60.0, "sim.dt": dt,
+                            "sim.output_dt": 1e-2})
     r = simulate(cfg)
     e = r["energy"].values
-    drop = vib.body.M * vib.environment.g * 1e-3
+    drop = vib.body.M * vib.environment.g * height
     losses = r["friction_work"].values.sum(axis=1)
     # energy never rises above what it was at any earlier time, beyond 0.2% of the drop energy
     assert (e - np.minimum.accumulate(e)).max() < 2e-3 * drop
     # mechanical energy plus counted friction losses never exceeds the start
     assert (e + losses - e[0]).max() < 2e-3 * drop
     assert e[-1] < e[0]                                      # it lost energy
-    assert (r["corner_contacts"].values == 0).all()          # it landed on its rods
+    # it ends on its rods, at the static equilibrium height (docs/model.md, "landing")
+    assert r["corner_contacts"].values[-1] == 0
+    assert abs(r["y"].values[-1] - static_equilibrium(cfg)["y"]) < 1e-3
 
 
 def test_momentum_in_flight_changes_only_by_motor_force(vib):

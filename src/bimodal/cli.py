@@ -88,11 +88,18 @@ def simulate(
     except ConfigError as exc:
         fail(str(exc))
 
-    from .simulation import SimulationDiverged
+    import warnings
+
+    from .simulation import AccuracyWarning, SimulationDiverged, accuracy_warnings
     from .simulation import simulate as run_sim
 
+    notes = accuracy_warnings(cfg)
+    for note in notes:
+        typer.echo(f"warning: {note}", err=True)
     try:
-        result = run_sim(cfg)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", AccuracyWarning)   # printed above
+            result = run_sim(cfg)
     except ConfigError as exc:
         fail(str(exc))
     except SimulationDiverged as exc:
@@ -109,7 +116,7 @@ def simulate(
                    "contact_fraction": m.contact_fraction, "stick_slip_hz": m.stick_slip_hz,
                    "stick_rate_hz": m.stick_rate_hz,
                    "hop": m.hop, "window": [m.window.start, m.window.end],
-                   "config": cfg.to_dict()}
+                   "warnings": notes, "config": cfg.to_dict()}
         typer.echo(json.dumps(_clean(payload)))
         return
     typer.echo(f"mode            {m.mode}")

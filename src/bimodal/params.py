@@ -132,6 +132,10 @@ class Motor(_Validated):
                            doc="initial eccentric phase, from body +X, counter-clockwise")
     model: str = _choice("ideal", ("ideal", "pid"),
                          doc="ideal: Fig. 1(b) profile; pid: DC motor under PID speed control")
+    inertial_force: str = _choice(
+        "momentum", ("momentum", "eq4"),
+        doc="momentum: the eccentric weight as a point mass on the body (conserves momentum);"
+            " eq4: Eq. 4 as printed (docs/model.md)")
     V_max: float = _num(24.0, 0.0, 1e3, lo_open=True, unit="V", doc="supply voltage limit (pid)")
     kp: float = _num(0.15, 0.0, 1e3, unit="V s/rad", doc="PID proportional gain on speed error")
     ki: float = _num(5.0, 0.0, 1e5, unit="V/rad", doc="PID integral gain")
@@ -210,6 +214,10 @@ class Ground(_Validated):
     d_x: float = _num(0.5, 0.0, unit="N s/m", doc="tangential damping (Table 2)")
     mu_es: float = _num(0.7, 0.0, 10.0, unit="-", doc="corner static friction (Table 2)")
     mu_ed: float = _num(0.3, 0.0, 10.0, unit="-", doc="corner kinetic friction (Table 2)")
+    corner_slip: str = _choice(
+        "sustained", ("sustained", "literal"),
+        doc="sustained: a sliding corner keeps kinetic friction until its velocity reverses;"
+            " literal: Eq. 24 as printed, anchor fixed at first contact (docs/model.md)")
 
     def damping_y(self, M: float) -> float:
         """Normal damping d_y (N s/m): as given, or Eq. 25 from R_ey with d_0y = 2 sqrt(M k_y)."""

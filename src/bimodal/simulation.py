@@ -9,6 +9,7 @@ from G here, once).
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,6 +22,26 @@ from .result import SimulationResult
 
 _FRICTION_RULES = {"apparent-capped": L.FRIC_CAPPED, "apparent": L.FRIC_APPARENT,
                    "coulomb": L.FRIC_COULOMB}
+_INERTIAL_RULES = {"momentum": L.INERTIAL_MOMENTUM, "eq4": L.INERTIAL_EQ4}
+_CORNER_SLIP_RULES = {"sustained": L.CSLIP_SUSTAINED, "literal": L.CSLIP_LITERAL}
+
+
+DT_TESTED = (2.5e-5, 1.0e-4)
+"""Range of sim.dt (s) that the convergence tests cover (docs/model.md, "Convergence")."""
+
+
+class AccuracyWarning(UserWarning):
+    """A setting outside the range in which the results were checked for convergence."""
+
+
+def accuracy_warnings(config: Config) -> list[str]:
+    """One-line warnings for settings outside the tested range (empty when none)."""
+    dt = config.sim.dt
+    lo, hi = DT_TESTED
+    if dt > hi:
+        return [f"sim.dt = {dt:g} s is above the range the convergence tests cover"
+                f" ({lo:g} to {hi:g} s): results may change with the step; use sim.dt <= {hi:g}"]
+    return []
 
 
 class SimulationDiverged(RuntimeError):
@@ -75,6 +96,8 @@ def pack(config: Config) -> CoreInputs:
     p[L.P_CTRL_DT] = 1.0 / m.control_rate
     p[L.P_VLIMIT] = s.max_speed
     p[L.P_STOPHOP] = s.stop_after_hop
+    p[L.P_INERTIAL] = _INERTIAL_RULES[m.inertial_force]
+    p[L.P_CSLIP] = _CORNER_SLIP_RULES[g.corner_slip]
     rods = np.zeros((e.n, L.NRP))
     for i, (rx, ry) in enumerate(config.rod_roots):
         rods[i, L.R_RX] = rx
@@ -138,6 +161,10 @@ def _residual(z: np.ndarray, tips: list[tuple[int, float]], inp: CoreInputs, con
             fc = -config.ground.k_y * (y + oy)
             fy += fc
             tq += ox * fc
+    if config.motor.inertial_force == "momentum":
+        # gravity acts at the true CoM, m_e r_e / M along the eccentric weight (docs/model.md)
+        phi = config.motor.theta_M0 + th
+        tq -= inp.p[L.P_MERE] * (g * math.cos(phi) + g_x * math.sin(phi))
     scale = config.body.M * max(g, 1e-9)
     return np.array([fx / scale, fy / scale, tq / (scale * 0.1)]), bs
 
@@ -253,8 +280,11 @@ def simulate(config: Config) -> SimulationResult:
     """Run one simulation of ``config`` and return its time series.
 
     Raises :class:`SimulationDiverged` (with the partial result) if the state
-    becomes impossible.
+    becomes impossible; warns (:class:`AccuracyWarning`) when ``sim.dt`` is above
+    the tested range.
     """
+    for msg in accuracy_warnings(config):
+        warnings.warn(msg, AccuracyWarning, stacklevel=2)
     inp = pack(config)
     q, rs, cs = initial_state(config, inp)
     dt = config.sim.dt

@@ -15,8 +15,11 @@ import math
 
 from numba import njit
 
+from .eccentric import accelerations, gravity_potential, kinetic_energy
 from .ground import corner_force
 from .layout import (
+    C_FX,
+    C_FY,
     C_ON,
     C_XC,
     NO_BASE,
@@ -50,16 +53,9 @@ from .layout import (
     OR_TIPY,
     OR_U,
     OR_WFRIC,
-    P_AXX,
-    P_AXY,
     P_DT,
-    P_G,
-    P_GX,
-    P_I,
     P_KX,
     P_KY,
-    P_M,
-    P_MERE,
     P_STOPHOP,
     P_VLIMIT,
     Q_STRUCK,
@@ -94,7 +90,7 @@ from .layout import (
     ST_ROD,
     ST_RUNAWAY,
 )
-from .motor import centrifugal_force, motor_step
+from .motor import motor_step
 from .rod import natural_tip, root_position
 from .tip_contact import update_tip
 
@@ -116,9 +112,7 @@ def _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, treact):
     out[k, O_FMX] = fmx
     out[k, O_FMY] = fmy
     out[k, O_TREACT] = treact
-    m = p[P_M]
-    e = 0.5 * m * (q[Q_VX] ** 2 + q[Q_VY] ** 2) + 0.5 * p[P_I] * q[Q_W] ** 2
-    e += m * p[P_G] * y - m * p[P_GX] * x
+    e = kinetic_energy(p, q) + gravity_potential(p, q, x, y)
     c = math.cos(th)
     s = math.sin(th)
     gfx = 0.0
@@ -131,8 +125,8 @@ def _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, treact):
             ye = y + oy
             e += 0.5 * p[P_KY] * ye * ye + 0.5 * p[P_KX] * (x + ox - cs[j, C_XC]) ** 2
             non += 1.0
-        gfx += cs[j, 2]
-        gfy += cs[j, 3]
+        gfx += cs[j, C_FX]
+        gfy += cs[j, C_FY]
     out[k, O_GFX] = gfx
     out[k, O_GFY] = gfy
     out[k, O_NCORNER] = non
@@ -163,10 +157,10 @@ def _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, treact):
 
 @njit(cache=True, error_model="numpy")
 def body_forces(p, rp, corners, q, rs, cs, dt):
-    """All forces on the body at the current pose: (F_x, F_y, torque, F_Mx, F_My, status).
+    """Contact forces on the body at the current pose: (F_x, F_y, torque about the CoM, status).
 
-    Updates the rods' and corners' contact states. The motor's reaction torque is
-    added by the caller (it depends on the motor step).
+    Updates the rods' and corners' contact states. Gravity, the eccentric weight
+    and the motor's reaction torque are added by :func:`~.eccentric.accelerations`.
     """
     x = q[Q_X]
     y = q[Q_Y]
@@ -182,7 +176,7 @@ def body_forces(p, rp, corners, q, rs, cs, dt):
     for i in range(rp.shape[0]):
         gx, gy, ok = update_tip(x, y, th, c, s, rp[i], rs[i], dt)
         if not ok:
-            return fx, fy, tq, 0.0, 0.0, ST_ROD
+            return fx, fy, tq, ST_ROD
         if rs[i, S_MODE] != 0.0:
             # Eqs. 1-3: N_i and F_fi act at the tip (p_ix, 0)
             fx += gx
@@ -196,11 +190,7 @@ def body_forces(p, rp, corners, q, rs, cs, dt):
         fx += gfx
         fy += gfy
         tq += -gfx * oy + gfy * ox
-    fmx, fmy = centrifugal_force(q[Q_WM], q[Q_THM], th, p[P_MERE])   # Eq. 4
-    axx = p[P_AXX] * c - p[P_AXY] * s
-    axy = p[P_AXX] * s + p[P_AXY] * c
-    tq += axx * fmy - axy * fmx      # v_M x F_M in Eq. 3
-    return fx, fy, tq, fmx, fmy, ST_OK
+    return fx, fy, tq, ST_OK
 
 
 @njit(cache=True, error_model="numpy")
@@ -232,19 +222,18 @@ def run(p, rp, corners, q, rs, cs, n_steps, stride, out):
     then. Returns (rows written, status, step at which the run stopped).
     """
     dt = p[P_DT]
-    m = p[P_M]
-    inertia = p[P_I]
     t0 = q[Q_T]
     k = 0
     for n in range(n_steps + 1):
-        fx, fy, tq, fmx, fmy, status = body_forces(p, rp, corners, q, rs, cs, dt)
+        fx, fy, tq, status = body_forces(p, rp, corners, q, rs, cs, dt)
         if status != ST_OK:
             return k, status, n
         t = q[Q_T]
         wm = q[Q_WM]
         w1, tm = motor_step(t, wm, p, q, dt)
         q[Q_TM] = tm
-        tq -= tm                          # Eq. 3 / 22: reaction torque -T_M (Eq. 6)
+        # Eqs. 1-3 / 20-22 with the eccentric weight (Eq. 4) and the reaction torque (Eq. 6)
+        ax, ay, alpha, fmx, fmy = accelerations(p, q, fx, fy, tq, tm)
         if n % stride == 0:
             _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, -tm)
             k += 1
@@ -255,9 +244,9 @@ def run(p, rp, corners, q, rs, cs, n_steps, stride, out):
                 _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, -tm)
                 k += 1
             return k, ST_OK, n
-        q[Q_VX] += ((fx + fmx) / m + p[P_GX]) * dt      # Eqs. 1 / 20
-        q[Q_VY] += ((fy + fmy) / m - p[P_G]) * dt       # Eqs. 2 / 21
-        q[Q_W] += tq / inertia * dt                      # Eqs. 3 / 22
+        q[Q_VX] += ax * dt
+        q[Q_VY] += ay * dt
+        q[Q_W] += alpha * dt
         q[Q_X] += q[Q_VX] * dt
         q[Q_Y] += q[Q_VY] * dt
         q[Q_TH] += q[Q_W] * dt

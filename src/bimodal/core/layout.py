@@ -35,7 +35,15 @@ P_KD = 26
 P_CTRL_DT = 27   # control period (s)
 P_VLIMIT = 28    # runaway speed limit (m/s); angular limit is this / 0.1 m
 P_STOPHOP = 29   # stop this long after a hop's lift-off (s); < 0: never
-NP = 30
+P_INERTIAL = 30  # INERTIAL_* below: how the eccentric weight acts on the body
+P_CSLIP = 31     # CSLIP_* below: the corner slider rule (Eq. 24)
+NP = 32
+
+INERTIAL_MOMENTUM = 0  # point mass on the body: absolute acceleration (docs/model.md)
+INERTIAL_EQ4 = 1       # Eq. 4 as printed: m_e r_e omega_M^2, motor speed relative to the body
+
+CSLIP_SUSTAINED = 0    # a slipping corner keeps kinetic friction until its velocity reverses
+CSLIP_LITERAL = 1      # Eq. 24 as printed, anchor fixed at first contact
 
 # --- per-rod parameter rows rp[i, :] -------------------------------------------
 R_RX = 0         # root, body X (m)
@@ -76,8 +84,7 @@ S_U = 12         # last elastic energy (J)
 S_PHI1 = 13      # last phi_1
 S_DP = 14        # last slip displacement (m): first guess of the next slip solve
 S_SLOPE = 15     # last slip solve's d(balance)/d(distance) (N/m): secant prediction
-S_FLAT = 16      # 1 while the rod is flattened under the body (root at the ground)
-NRS = 17
+NRS = 16
 
 CONTACT_AIR = 0
 CONTACT_STICK = 1
@@ -89,7 +96,7 @@ C_ON = 0         # 1 while in contact
 C_XC = 1         # slider anchor x_c (m)
 C_FX = 2         # last F_gx (N)
 C_FY = 3         # last F_gy (N)
-C_SLIP = 4       # 1 while the slider slips
+C_SLIP = 4       # while slipping: the sign of the corner's sliding velocity; 0 stuck
 NCS = 5
 
 # --- body / motor state vector q -----------------------------------------------

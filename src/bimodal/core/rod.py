@@ -41,6 +41,7 @@ from .layout import (
 )
 
 B_MAX = 1.45      # |b| limit (rad): the knee folded to about 166 deg
+ROOT_FLOOR = 0.01  # lowest root height the rod sees, in h0 (0.2 mm: a rod pressed flat)
 BIG = 1.0e300     # "infinite" friction coefficient of a wedged tip
 
 
@@ -154,8 +155,17 @@ def tip_force(px, rootx, rooty, th, rp, b0, phi1p, bp, dt):
     c2 = rp[R_D2] / dt
     dx = rootx - px
     dy = rooty
+    # A body lying on its corners can press a root to the ground (or, in the compliant
+    # ground of Eq. 23, a little below it). The rod then lies flat: it is evaluated with
+    # its root at the floor, and the potential continues linearly below it, U + G_y (floor -
+    # root_y), so the force stays the gradient of the energy (docs/model.md, "landing").
+    floor = ROOT_FLOOR * h0
+    pressed = 0.0
+    if dy < floor:
+        pressed = floor - dy
+        dy = floor
     h = math.hypot(dx, dy)
-    if h <= 1e-9 * h0 or dy <= 0.0:
+    if h <= 1e-9 * h0:
         return 0.0, 0.0, b0, 0.0, 0.0, 0.0, False
     chord = math.atan2(dy, dx)
     phi = chord - th                       # Eq. 9
@@ -172,6 +182,7 @@ def tip_force(px, rootx, rooty, th, rp, b0, phi1p, bp, dt):
     gx = -tension * ex - tau1 / h * ey     # Eq. 12a with the sign for the body (docs/model.md)
     gy = -tension * ey + tau1 / h * ex     # Eq. 12b
     u = 0.5 * k1 * dphi1 * dphi1 + 2.0 * k2 * b * b + 0.5 * ka * s * s   # Eq. 18
+    u += gy * pressed
     psi2 = chord - b                       # psi_2 = psi_1 - phi_2
     return gx, gy, b, phi1, u, psi2, ok
 

@@ -38,7 +38,6 @@ from .layout import (
     S_BP,
     S_DP,
     S_F,
-    S_FLAT,
     S_MODE,
     S_N,
     S_NX,
@@ -55,7 +54,6 @@ from .rod import apparent_mu, tip_force
 
 SLIP_TOL = 1e-9    # tip position tolerance of the slip balance (m): 2e-8 N on a stuck rod
 FORCE_TOL = 1e-10  # force tolerance of the slip balance (N)
-FLAT_HEIGHT = 0.05  # a root this close to the ground (in h0) presses its rod flat
 
 
 @njit(cache=True, error_model="numpy")
@@ -181,17 +179,8 @@ def update_tip(x, y, th, c, s, rp, st, dt):
     mode = int(st[S_MODE])
     px_old = st[S_PX]
 
-    if mode != CONTACT_AIR and rooty <= FLAT_HEIGHT * h0:
-        # the body lies on the rod's root: the rod is pressed flat and the corners carry
-        # the load; it springs back only once its natural tip is clear of the ground, so
-        # it never re-plants compressed (which would create energy)
-        st[S_FLAT] = 1.0
-        mode = CONTACT_AIR
-        _leave_ground(st, phi0)
     if mode == CONTACT_AIR:
         if ny > 0.0:
-            st[S_FLAT] = 0.0
-        if ny > 0.0 or st[S_FLAT] != 0.0:
             st[S_NX] = nx
             st[S_NY] = ny
             st[S_AIRT] += dt

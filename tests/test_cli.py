@@ -26,6 +26,15 @@ def test_simulate_json_vibration():
     assert d["mode"] in ("crawling", "micro-hopping")
     assert d["velocity_x"] > 0
     assert d["config"]["command"]["T_Md"] == 0.002
+    assert d["warnings"] == []
+
+
+def test_a_step_above_the_tested_range_warns_on_stderr_and_in_json():
+    proc = bimodal("simulate", "--preset", "vibration", "--duration", "2", "--dt", "1e-3", "--json")
+    d = json.loads(proc.stdout)
+    assert len(d["warnings"]) == 1 and "sim.dt = 0.001 s" in d["warnings"][0]
+    lines = [ln for ln in proc.stderr.splitlines() if ln.startswith("warning:")]
+    assert len(lines) == 1 and "sim.dt = 0.001 s" in lines[0] and "0.0001" in lines[0]
 
 
 def test_simulate_json_hopping_reports_the_hop():

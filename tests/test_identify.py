@@ -176,3 +176,15 @@ def test_fit_cli_and_errors():
     assert r.exit_code == 2 and "ground.nope" in r.output
     with pytest.raises(IdentificationError, match="not known"):
         metric_value(simulate(vibration_preset().replace(**{"sim.duration": 0.1})), "speed")
+
+
+def test_damping_uses_the_striking_corners_effective_mass():
+    from bimodal.identify import effective_normal_mass
+    assert effective_normal_mass(4.32, 0.0154, 0.0) == pytest.approx(4.32)
+    m_eff = effective_normal_mass(4.32, 0.0154, 0.0528)
+    assert m_eff == pytest.approx(1 / (1 / 4.32 + 0.0528**2 / 0.0154))
+    # the paper's d_y on that mass rebounds close to the measured 0.296
+    assert contact_restitution(m_eff, 1e4, 150.2) == pytest.approx(0.309, abs=0.002)
+    r = runner.invoke(app, ["identify", "damping", "--restitution", "0.296"])
+    assert r.exit_code == 0, r.output
+    assert "effective normal mass is 2.42 kg" in r.output and "R = 0.309" in r.output

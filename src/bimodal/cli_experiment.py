@@ -221,26 +221,39 @@ def damping(
     restitution: Annotated[float, typer.Option(help="measured coefficient of restitution R_ey")],
     mass: Annotated[float, typer.Option(help="robot mass M in kg")] = 4.32,
     stiffness: Annotated[float, typer.Option(help="normal ground stiffness k_y in N/m")] = 1e4,
+    inertia: Annotated[float, typer.Option(help="moment of inertia I in kg m^2")] = 0.0154,
+    lever_arm: Annotated[float, typer.Option(
+        help="horizontal CoM-to-corner distance in m of the impact to match"
+             " (default: the hopping strike; 0 for a level drop on its corners)")] = 0.0528,
     contacts: Annotated[int, typer.Option(help="corners that hit at once in the measurement")] = 1,
 ) -> None:
     """Normal ground damping d_y from a restitution coefficient (Eq. 25)."""
-    from .identify import contact_restitution, damping_for_contact_restitution
+    from .identify import (
+        contact_restitution,
+        damping_for_contact_restitution,
+        effective_normal_mass,
+    )
     from .identify import damping_from_restitution as eq25
 
     try:
         d = eq25(restitution, mass, stiffness)
         if contacts < 1:
             raise ConfigError(f"contacts = {contacts} must be >= 1")
-        r_model = contact_restitution(mass, stiffness, d, contacts)
-        d_exact = (damping_for_contact_restitution(restitution, mass, stiffness, contacts)
+        if not 0.0 <= lever_arm <= 1.0:
+            raise ConfigError(f"lever_arm = {lever_arm!r} is out of range: must be >= 0 and <= 1"
+                              " (m)")
+        m_eff = effective_normal_mass(mass, inertia, lever_arm)
+        r_model = contact_restitution(m_eff, stiffness, d, contacts)
+        d_exact = (damping_for_contact_restitution(restitution, m_eff, stiffness, contacts)
                    if restitution < 1 else 0.0)
     except ConfigError as exc:
         fail(str(exc))
     typer.echo(f"d_y = {d:.4g} N s/m   (Eq. 25, R_ey = {restitution:g}, M = {mass:g} kg,"
                f" k_y = {stiffness:g} N/m)")
-    typer.echo(f"note: the contact law lets go at zero force, so with this d_y it rebounds with"
-               f" R = {r_model:.3g}; d_y = {d_exact:.4g} N s/m reproduces R = {restitution:g}"
-               f" on {contacts} corner(s)")
+    typer.echo(f"note: the corner's effective normal mass is {m_eff:.3g} kg (lever arm"
+               f" {lever_arm * 1e3:.3g} mm); the contact law lets go at zero force, so with this"
+               f" d_y it rebounds with R = {r_model:.3g}; d_y = {d_exact:.4g} N s/m gives"
+               f" R = {restitution:g} on {contacts} corner(s) of that mass")
 
 
 @identify_app.command("restitution")

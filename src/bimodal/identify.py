@@ -64,6 +64,22 @@ def _check_positive(**values: float) -> None:
             raise ConfigError(f"{name} = {v!r} is out of range: must be > 0")
 
 
+STRIKE_LEVER_ARM = 0.0528
+"""Horizontal distance (m) from the CoM to the striking corner at first edge contact in the
+hopping preset (0.132 N m): the lever arm of the corner's effective normal mass."""
+
+
+def effective_normal_mass(mass: float, inertia: float, lever_arm: float) -> float:
+    """Effective mass of a rigid body for a normal impulse at a point (kg).
+
+    1 / m_eff = 1 / M + a^2 / I, with a the horizontal distance from the CoM to the
+    contact point: a corner that strikes off-centre turns the body as it stops, so it
+    decelerates less mass than M (2.42 kg for the hopping strike, a = 52.8 mm).
+    """
+    _check_positive(mass=mass, inertia=inertia)
+    return 1.0 / (1.0 / mass + lever_arm * lever_arm / inertia)
+
+
 def contact_restitution(mass: float, stiffness: float, damping: float,
                         contacts: int = 1, gravity: float = 0.0, speed: float = 1.0) -> float:
     """Restitution of the model's normal contact (Eq. 23 with F_gy >= 0) for a normal impact.

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from bimodal.analysis import analyse
+from bimodal.paper import CLAIMS
 from bimodal.params import hopping_preset
 from bimodal.simulation import simulate
 
@@ -30,23 +31,23 @@ def test_hop_velocity_linear_in_torque(hops):
     fit = np.polyfit(TORQUES, v, 1)
     resid = v - np.polyval(fit, TORQUES)
     r2 = 1 - (resid**2).sum() / ((v - v.mean()) ** 2).sum()
-    assert r2 >= 0.98
+    assert CLAIMS["hop_velocity_linear"].holds(r2)
 
 
 def test_contact_angle_55_to_56_deg(hops):
     for T in TORQUES:
-        assert 53.0 <= hops[T]["contact_angle_deg"] <= 58.0, T
+        assert CLAIMS["contact_angle"].holds(hops[T]["contact_angle_deg"]), T
 
 
 def test_first_edge_contact_about_028_s(hops):
-    assert hops[0.132]["contact_time"] == pytest.approx(0.28, abs=0.02)
+    assert CLAIMS["contact_time"].holds(hops[0.132]["contact_time"])
 
 
 @pytest.mark.xfail(strict=True, reason="documented gap (docs/model.md, 'Before and after'):"
                    " the model's hop angle is 71-74 deg, the paper's 77.3 deg +- 3.1%")
 def test_hop_angle_773_deg(hops):
     for T in TORQUES:
-        assert abs(hops[T]["angle_deg"] - 77.3) <= 0.031 * 77.3, (T, hops[T]["angle_deg"])
+        assert CLAIMS["hop_angle"].holds(hops[T]["angle_deg"]), (T, hops[T]["angle_deg"])
 
 
 def test_hop_angle_is_nearly_constant(hops):

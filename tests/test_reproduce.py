@@ -70,3 +70,20 @@ def test_unknown_step_is_refused(tmp_path):
     with pytest.raises(ConfigError, match="fig99"):
         reproduce(tmp_path, only=["fig99"])
     assert set(STEPS) >= {"fig8", "fig9", "fig10", "fig11", "fig12", "fig15", "fig16", "fig17"}
+
+
+def test_claims_table_is_the_one_reproduce_checks(quick_run):
+    from bimodal.paper import CLAIMS
+    _out, summary = quick_run
+    by_statement = {c.statement: c for c in CLAIMS.values()}
+    for claim in summary["claims"]:
+        paper = by_statement[claim["statement"]]
+        assert claim["tolerance"] == paper.band and claim["paper"] == paper.paper
+
+
+def test_claim_bands_open_and_closed():
+    from bimodal.paper import CLAIMS
+    assert CLAIMS["velocity_positive"].holds(0.1) and not CLAIMS["velocity_positive"].holds(0.0)
+    assert CLAIMS["hop_angle"].holds(77.3) and not CLAIMS["hop_angle"].holds(74.8)
+    assert not CLAIMS["hop_angle"].holds(float("nan"))
+    assert CLAIMS["hop_angle"].band == "74.904-79.696 deg"

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from bimodal.analysis import analyse
+from bimodal.paper import CLAIMS
 from bimodal.params import vibration_preset
 from bimodal.simulation import simulate
 
@@ -49,25 +50,25 @@ def by_gravity(request, eq4_by_gravity, momentum_by_gravity):
                          indirect=True)
 def test_velocity_positive_decreasing_and_linear_in_gravity(by_gravity):
     v = np.array([by_gravity[g].velocity_x for g in GRAVITIES])
-    assert (v > 0).all()
-    assert (np.diff(v) < 0).all()
+    assert CLAIMS["velocity_positive"].holds(v.min() * 1e3)
+    assert CLAIMS["decreasing_in_g_0.219"].holds(np.diff(v).max() * 1e3)
     fit = np.polyfit(GRAVITIES, v, 1)
     r2 = 1 - ((v - np.polyval(fit, GRAVITIES)) ** 2).sum() / ((v - v.mean()) ** 2).sum()
-    assert r2 >= 0.9
+    assert CLAIMS["linear_in_g"].holds(r2)
 
 
 @pytest.mark.parametrize("by_gravity", ["eq4", "momentum"], indirect=True)
 def test_velocity_increases_with_force_at_1e3_g(by_gravity, request):
     kw = EQ4 if request.node.callspec.params["by_gravity"] == "eq4" else {}
     v = [metrics(F, 1e-3, **kw).velocity_x for F in (0.092, 0.164)] + [by_gravity[1e-3].velocity_x]
-    assert v[0] < v[1] < v[2]
+    assert CLAIMS["increasing_in_force"].holds(np.diff(v).min() * 1e3)
 
 
 @pytest.mark.parametrize("by_gravity", ["eq4", gap("the tip rises 3.5 mm")], indirect=True)
 def test_micro_hopping_about_2_mm_at_7_5e4_g(by_gravity):
     m = by_gravity[7.5e-4]
     assert m.mode == "micro-hopping"
-    assert 1.5e-3 <= m.max_tip_height <= 3.0e-3
+    assert CLAIMS["micro_hop_height"].holds(m.max_tip_height * 1e3)
 
 
 @pytest.mark.parametrize("by_gravity", ["eq4", gap("it micro-hops from every phase")],
@@ -75,15 +76,15 @@ def test_micro_hopping_about_2_mm_at_7_5e4_g(by_gravity):
 def test_crawling_with_2_hz_stick_slip_at_1_25e3_g(by_gravity):
     m = by_gravity[1.25e-3]
     assert m.mode == "crawling"
-    assert min(m.contact_fraction) == 1.0
-    assert m.stick_slip_hz[0] == pytest.approx(2.0, abs=0.2)   # front rod, as in Fig. 9
+    assert CLAIMS["crawling_contact"].holds(min(m.contact_fraction))
+    assert CLAIMS["stick_slip_hz"].holds(m.stick_slip_hz[0])   # front rod, as in Fig. 9
 
 
 @pytest.mark.xfail(strict=True, reason="documented gap (docs/model.md): the rear tip sticks in"
                    " only about a quarter of the motor cycles; the paper shows the front rod only")
 def test_rear_rod_sticks_in_most_cycles(eq4_by_gravity):
     m = eq4_by_gravity[1.25e-3]
-    assert m.stick_slip_hz[1] == pytest.approx(2.0, abs=0.2)   # in step with the motor ...
+    assert CLAIMS["stick_slip_hz"].holds(m.stick_slip_hz[1])   # in step with the motor ...
     assert m.stick_rate_hz[1] >= 1.5                           # ... in most of its cycles
 
 

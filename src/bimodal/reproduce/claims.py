@@ -6,6 +6,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..paper import CLAIMS
+
 
 @dataclass(frozen=True)
 class Claim:
@@ -35,9 +37,7 @@ def r_squared(x, y) -> float:
     return 1.0 - ss_res / ss_tot if ss_tot > 0 else float("nan")
 
 
-def within(value: float, target: float, rel: float) -> bool:
-    return bool(np.isfinite(value) and abs(value - target) <= rel * abs(target))
-
-
-def between(value: float, lo: float, hi: float) -> bool:
-    return bool(np.isfinite(value) and lo <= value <= hi)
+def check(key: str, value: float, ours: str) -> Claim:
+    """The paper's claim ``key`` (:data:`bimodal.paper.CLAIMS`) held against our ``value``."""
+    c = CLAIMS[key]
+    return Claim(c.source, c.statement, c.paper, ours, c.band, c.holds(value))

@@ -15,7 +15,7 @@ from ..analysis import analyse
 from ..params import Config, hopping_preset, vibration_preset
 from ..plotting import plot_motor_frequency, pyplot
 from ..simulation import simulate
-from .claims import Claim, between, r_squared, within
+from .claims import Claim, check, r_squared
 
 GRAVITIES = (7.5e-4, 1.0e-3, 1.25e-3, 1.5e-3)
 FORCES = (0.092, 0.164, 0.219)
@@ -69,24 +69,19 @@ def fig8(ctx: Context) -> None:
              "omega_Md = 4 pi rad/s, T_Md = 0.002 N m, F_Md set through m_e; steady window"
              " after the ramp and 2 s of settling.")
     v219 = v[0.219]
-    ctx.claims.append(Claim("Fig. 8", "velocity > 0 at every g (F_Md = 0.219 N)", "> 0",
-                            ", ".join(f"{x * 1e3:.2f}" for x in v219) + " mm/s", "-",
-                            min(v219) > 0))
+    ctx.claims.append(check("velocity_positive", min(v219) * 1e3,
+                            ", ".join(f"{x * 1e3:.2f}" for x in v219) + " mm/s"))
     for F in FORCES:
-        dec = all(b < a for a, b in itertools.pairwise(v[F]))
-        ctx.claims.append(Claim("Fig. 3, 8" if F == 0.219 else "Fig. 3",
-                                f"velocity decreases as gravity increases (F_Md = {F} N)",
-                                "decreasing", "decreasing" if dec else "not monotonic: "
-                                + ", ".join(f"{x * 1e3:.2f}" for x in v[F]) + " mm/s",
-                                "strictly", dec))
+        rise = max(b - a for a, b in itertools.pairwise(v[F])) * 1e3
+        ctx.claims.append(check(f"decreasing_in_g_{F}", rise,
+                                ("decreasing: " if rise < 0 else "not monotonic: ")
+                                + ", ".join(f"{x * 1e3:.2f}" for x in v[F]) + " mm/s"))
     r2 = r_squared(GRAVITIES, v219)
-    ctx.claims.append(Claim("Fig. 3, 8", "velocity is linear in gravity", "linear",
-                            f"R^2 = {r2:.3f}", "R^2 >= 0.9", r2 >= 0.9))
+    ctx.claims.append(check("linear_in_g", r2, f"R^2 = {r2:.3f}"))
     at1 = [v[F][1] for F in FORCES]
-    inc = all(b > a for a, b in itertools.pairwise(at1))
-    ctx.claims.append(Claim("Fig. 3", "larger F_Md gives larger velocity (1e-3 G)",
-                            "increasing", ", ".join(f"{x * 1e3:.2f}" for x in at1) + " mm/s",
-                            "strictly", inc))
+    step = min(b - a for a, b in itertools.pairwise(at1)) * 1e3
+    ctx.claims.append(check("increasing_in_force", step,
+                            ", ".join(f"{x * 1e3:.2f}" for x in at1) + " mm/s"))
 
 
 def _steady_slice(r, length: float = 5.0):
@@ -121,12 +116,9 @@ def fig9(ctx: Context) -> None:
     ctx.save(fig, "fig09_front_rod_crawling", "Fig. 9: front elastic body while crawling",
              "g = 1.25e-3 G, F_Md = 0.219 N, T_Md = 0.002 N m; 5 s of steady state.")
     cf = min(met.contact_fraction)
-    ctx.claims.append(Claim("Sec. 3.3, Fig. 9", "crawling at 1.25e-3 G: tips keep contact",
-                            "crawling", f"{met.mode}, contact {cf:.3f}", "contact >= 0.99",
-                            cf >= 0.99))
+    ctx.claims.append(check("crawling_contact", cf, f"{met.mode}, contact {cf:.3f}"))
     ss = met.stick_slip_hz[0]
-    ctx.claims.append(Claim("Fig. 4, 9", "front rod sticks and slips with the 2 Hz motor",
-                            "2 Hz", f"{ss:.2f} Hz", "1.5-2.5 Hz", between(ss, 1.5, 2.5)))
+    ctx.claims.append(check("stick_slip_hz", ss, f"{ss:.2f} Hz"))
 
 
 def fig10(ctx: Context) -> None:
@@ -146,10 +138,20 @@ def fig10(ctx: Context) -> None:
     ctx.save(fig, "fig10_tip_height_microhop", "Fig. 10: tip height while micro-hopping",
              "g = 7.5e-4 G, F_Md = 0.219 N, T_Md = 0.002 N m; 5 s of steady state.")
     h = met.max_tip_height
-    ctx.claims.append(Claim("Sec. 3.3, Fig. 10", "micro-hopping at 7.5e-4 G", "micro-hopping",
-                            met.mode, "-", met.mode == "micro-hopping"))
-    ctx.claims.append(Claim("Sec. 3.3, Fig. 10", "maximum micro-hop height", "about 2 mm",
-                            f"{h * 1e3:.2f} mm", "1-3 mm", between(h, 1e-3, 3e-3)))
+    ctx.claims.append(check("micro_hopping", float(met.mode == "micro-hopping"), met.mode))
+    ctx.claims.append(check("micro_hop_height", h * 1e3, f"{h * 1e3:.2f} mm"))
+
+
+def _worst(key: str, values: list[float]) -> float:
+    """The value farthest outside (or nearest the edge of) the claim's band: all must hold."""
+    from ..paper import CLAIMS
+
+    c = CLAIMS[key]
+    vals = [v if v is not None else math.nan for v in values]
+    if not vals or any(math.isnan(v) for v in vals):
+        return math.nan
+    mid = 0.5 * (c.lo + c.hi)
+    return max(vals, key=lambda v: abs(v - mid))
 
 
 def _hop_run(T: float, model: str = "ideal", duration: float = 1.5):
@@ -208,17 +210,13 @@ def fig15(ctx: Context) -> None:
              "g = 1.25e-3 G, F_Md = 14.31 N, ideal motor profile; hop velocity is the mean"
              " CoM velocity over one motor period after lift-off.")
     r2 = r_squared(TORQUES, v)
-    ctx.claims.append(Claim("Fig. 13, 15", "hop velocity linear in reaction torque", "linear",
-                            f"R^2 = {r2:.4f}", "R^2 >= 0.98", r2 >= 0.98))
-    ok = all(within(x, 77.3, 0.031) for x in a)
-    ctx.claims.append(Claim("Sec. 4.2.2, 4.4", "hop angle about constant at 77.3 deg",
-                            "77.3 deg", ", ".join(f"{x:.1f}" for x in a) + " deg", "+-3.1%", ok))
-    ok = all(between(x, 53.0, 58.0) for x in ca)
-    ctx.claims.append(Claim("Sec. 4.2.2", "contact angle at collision", "55-56 deg",
-                            ", ".join(f"{x:.1f}" for x in ca) + " deg", "53-58 deg", ok))
+    ctx.claims.append(check("hop_velocity_linear", r2, f"R^2 = {r2:.4f}"))
+    ctx.claims.append(check("hop_angle", _worst("hop_angle", a),
+                            ", ".join(f"{x:.1f}" for x in a) + " deg"))
+    ctx.claims.append(check("contact_angle", _worst("contact_angle", ca),
+                            ", ".join(f"{x:.1f}" for x in ca) + " deg"))
     tc = hops[-1]["contact_time"] if hops[-1] else math.nan
-    ctx.claims.append(Claim("Sec. 4.2.2, Fig. 12", "first edge contact (T_Md = 0.132 N m)",
-                            "0.28 s", f"{tc:.3f} s", "+-0.02 s", between(tc, 0.26, 0.30)))
+    ctx.claims.append(check("contact_time", tc, f"{tc:.3f} s"))
 
 
 SEC51 = ((0.37, 0.00158), (1.47, 0.00316), (3.30, 0.00632), (5.86, 0.0126), (9.16, 0.0253))
@@ -266,10 +264,8 @@ def _map_claims(ctx: Context, ds) -> None:
     # F_Md = 0 (no motor force) cannot propel at all: the claim is about F_Md > 0
     low = mode.sel({tdim: torque[torque <= 0.005 + 1e-12], fdim: force[force > 0]})
     vib = np.isin(low.values.astype(str), list(VIBRATION_MODES))
-    ctx.claims.append(Claim("Sec. 5.3.2", "vibration propulsion at every F_Md > 0 for"
-                            " T_Md <= 5 mN m",
-                            "all cells", f"{vib.sum()} of {vib.size} cells", "all",
-                            bool(vib.all())))
+    ctx.claims.append(check("map_vibration_below_5mNm", float(vib.mean()),
+                            f"{vib.sum()} of {vib.size} cells"))
     row = ds.sel({tdim: 0.0015}, method="nearest")
     f = row[fdim].values
     vel = row["velocity_x"].values
@@ -277,10 +273,8 @@ def _map_claims(ctx: Context, ds) -> None:
                      list(VIBRATION_MODES))
     ok = np.isfinite(vel) & (f > 0) & row_vp
     r2 = r_squared(f[ok], vel[ok])
-    ctx.claims.append(Claim("Sec. 5.3.2", "vibration velocity proportional to F_Md"
-                            " (vibration cells of the T_Md = 1.5 mN m row)", "proportional",
-                            f"R^2 = {r2:.3f} over {int(ok.sum())} cells", "R^2 >= 0.95",
-                            bool(r2 >= 0.95)))
+    ctx.claims.append(check("map_velocity_proportional", r2,
+                            f"R^2 = {r2:.3f} over {int(ok.sum())} cells"))
     v = ds["velocity"].values
     names = mode.values.astype(str)
     rh = v[(names == "rotational-hopping") & np.isfinite(v)]
@@ -288,17 +282,14 @@ def _map_claims(ctx: Context, ds) -> None:
     if rh.size > 1 and vp.size > 1:
         cv_rh = float(np.std(rh) / abs(np.mean(rh)))
         cv_vp = float(np.std(vp) / abs(np.mean(vp)))
-        ctx.claims.append(Claim("Sec. 5.3.2", "rotational-hopping velocity varies little"
-                                " (relative spread below the vibration modes')", "small",
-                                f"CV {cv_rh:.2f} (hopping) vs {cv_vp:.2f} (vibration)",
-                                "CV_hop < CV_vib", cv_rh < cv_vp))
+        ctx.claims.append(check("map_hop_velocity_flat", cv_rh - cv_vp,
+                                f"CV {cv_rh:.2f} (hopping) vs {cv_vp:.2f} (vibration)"))
 
 
 def eq25(ctx: Context) -> None:
     """Eq. 25: d_y from the restitution coefficient."""
     d = Config().d_y
-    ctx.claims.append(Claim("Eq. 25", "normal damping from R_ey = 0.296", "150.2 N s/m",
-                            f"{d:.1f} N s/m", "+-0.05", within(d, 150.2, 0.05 / 150.2)))
+    ctx.claims.append(check("damping_eq25", d, f"{d:.1f} N s/m"))
 
 
 STEPS = {"fig8": fig8, "fig9": fig9, "fig10": fig10, "fig11": fig11, "fig12": fig12,

@@ -39,6 +39,7 @@ __all__ = [
     "load_result",
     "preset",
     "simulate",
+    "simulate_ensemble",
     "vibration_preset",
 ]
 
@@ -48,6 +49,9 @@ def __getattr__(name: str):
     if name == "simulate":
         from .simulation import simulate
         return simulate
+    if name == "simulate_ensemble":
+        from .ensemble import simulate_ensemble
+        return simulate_ensemble
     if name == "sweep":
         import importlib
 

@@ -76,8 +76,12 @@ def simulate(
     out: Annotated[Path | None, typer.Option(help="save the run: FILE.nc or FILE.csv")] = None,
     animate_to: Annotated[Path | None, typer.Option("--animate", help="also write an animation: FILE.mp4 or FILE.gif")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    phases: Annotated[int | None, typer.Option(help="run an ensemble of N initial eccentric phases evenly spaced over a turn")] = None,
+    perturb: Annotated[list[str] | None, typer.Option(help="Monte Carlo tolerance KEY=SD, e.g. body.com_x=1e-3 (repeatable; needs --seed)")] = None,
+    members: Annotated[int, typer.Option(help="number of parameter draws with --perturb")] = 1,
+    seed: Annotated[int | None, typer.Option(help="seed of the --perturb draws")] = None,
 ) -> None:
-    """Run one simulation and print its metrics."""
+    """Run one simulation (or an ensemble with --phases / --perturb) and print its metrics."""
     try:
         if out is not None and out.suffix not in (".nc", ".csv"):
             raise ConfigError(f"--out {str(out)!r}: the suffix must be .nc or .csv")
@@ -96,6 +100,10 @@ def simulate(
     notes = accuracy_warnings(cfg)
     for note in notes:
         typer.echo(f"warning: {note}", err=True)
+    if phases is not None or perturb:
+        _simulate_ensemble(cfg, phases or 1, perturb or [], members, seed, out, animate_to,
+                           as_json, notes)
+        return
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", AccuracyWarning)   # printed above
@@ -136,6 +144,67 @@ def simulate(
                f"g = {cfg.environment.gravity:.4g} G, dt = {cfg.sim.dt:g} s")
     if out is not None:
         typer.echo(f"saved {out}")
+
+
+def _parse_perturb(items: list[str]) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        try:
+            sd = float(value)
+        except ValueError:
+            sd = None
+        if not sep or not key.strip() or sd is None:
+            raise ConfigError(f"--perturb {item!r}: expected KEY=SD with a number, e.g."
+                              " body.com_x=1e-3")
+        out[key.strip()] = sd
+    return out
+
+
+def _simulate_ensemble(cfg, phases: int, perturb: list[str], members: int, seed: int | None,
+                       out: Path | None, animate_to: Path | None, as_json: bool,
+                       notes: list[str]) -> None:
+    import warnings
+
+    from .ensemble import simulate_ensemble
+    from .simulation import AccuracyWarning, SimulationDiverged
+
+    try:
+        if out is not None or animate_to is not None:
+            raise ConfigError("--out and --animate save one run: drop them with --phases or"
+                              " --perturb (or save members with the Python API)")
+        spec = _parse_perturb(perturb)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", AccuracyWarning)   # printed above
+            ens = simulate_ensemble(cfg, phases=phases, perturb=spec, members=members,
+                                    seed=seed)
+    except ConfigError as exc:
+        fail(str(exc))
+    except SimulationDiverged as exc:
+        fail(str(exc), code=1)
+    summary = ens.summary()
+    if as_json:
+        summary["warnings"] = notes
+        summary["config"] = cfg.to_dict()
+        typer.echo(json.dumps(_clean(summary)))
+        return
+    e = summary["ensemble"]
+    ms = e["metrics"]
+    typer.echo(f"ensemble        {e['n']} members ({phases} phases"
+               + (f" x {members} draws, seed {seed}" if spec else "") + ")")
+    typer.echo("mode            " + ", ".join(f"{k} {v:.0%}" for k, v in e["mode_fraction"].items()))
+    v = ms["velocity_x"]
+    typer.echo(f"velocity_x      {v['mean'] * 1e3:.4g} +- {v['sd'] * 1e3:.2g} mm/s"
+               f"  (min {v['min'] * 1e3:.4g}, max {v['max'] * 1e3:.4g})")
+    h = ms["max_tip_height"]
+    typer.echo(f"max tip height  {h['mean'] * 1e3:.4g} +- {h['sd'] * 1e3:.2g} mm")
+    if e["hop"]:
+        hp = e["hop"]
+        typer.echo(f"hop             {hp['n_hopped']} of {e['n']} hopped:"
+                   f" {hp['velocity']['mean'] * 1e3:.4g} +- {hp['velocity']['sd'] * 1e3:.2g} mm/s"
+                   f" at {hp['angle_deg']['mean']:.4g} +- {hp['angle_deg']['sd']:.2g} deg,"
+                   f" contact angle {hp['contact_angle_deg']['mean']:.4g}"
+                   f" +- {hp['contact_angle_deg']['sd']:.2g} deg")
 
 
 def _animate_with_progress(result, out: Path, speed: float) -> None:

@@ -78,7 +78,7 @@ def pack(config: Config) -> CoreInputs:
     p[L.P_WD] = c.omega_Md
     p[L.P_TMD] = c.T_Md
     p[L.P_TSTART] = c.t_start
-    p[L.P_TBRAKE] = c.t_brake
+    p[L.P_TBRAKE] = -1.0 if c.t_brake == "none" else c.t_brake  # < 0: no braking
     p[L.P_KY] = g.k_y
     p[L.P_DY] = config.d_y
     p[L.P_KX] = g.k_x
@@ -95,7 +95,7 @@ def pack(config: Config) -> CoreInputs:
     p[L.P_KD] = m.kd
     p[L.P_CTRL_DT] = 1.0 / m.control_rate
     p[L.P_VLIMIT] = s.max_speed
-    p[L.P_STOPHOP] = s.stop_after_hop
+    p[L.P_STOPHOP] = -1.0 if s.stop_after_hop == "none" else s.stop_after_hop  # < 0: never
     p[L.P_INERTIAL] = _INERTIAL_RULES[m.inertial_force]
     p[L.P_CSLIP] = _CORNER_SLIP_RULES[g.corner_slip]
     rods = np.zeros((e.n, L.NRP))

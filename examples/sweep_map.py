@@ -14,6 +14,6 @@ out.mkdir(parents=True, exist_ok=True)
 if __name__ == "__main__":  # the process pool re-imports this file in its workers
     ds = bimodal.sweep(bimodal.hopping_preset(), {"force": "1:9:4", "torque": "0.0015,0.015,0.03"},
                        checkpoint=out / "map.nc.checkpoint.jsonl", overwrite=True)
-    ds.to_netcdf(out / "map.nc", engine="h5netcdf")
+    bimodal.sweep.save_map(ds, out / "map.nc")
     plot_map(ds, out / "map.png")
     print(ds["mode"].attrs.get("flag_meanings", ""), ds["velocity"].values.round(4).tolist())

@@ -25,6 +25,29 @@ SLIP = (240, 140, 30)
 CORNER_HIT = (220, 40, 40)
 WEIGHT = (200, 120, 20)
 
+MAX_FRAMES = 100_000
+"""Most frames an animation may have (about 55 min of video at 30 fps); more is almost
+surely a too small ``speed`` and would run for hours."""
+
+
+def frame_count(t0: float, t1: float, speed: float, fps: int = 30) -> int:
+    """Frames of an animation of the span [t0, t1] (s) at ``speed`` and ``fps``."""
+    return max(1, int(math.floor((t1 - t0) * fps / speed)) + 1)
+
+
+def check_frames(t0: float, t1: float, speed: float, fps: int = 30) -> int:
+    """:func:`frame_count`, or ValueError naming ``speed`` when above :data:`MAX_FRAMES`."""
+    if not (speed > 0 and math.isfinite(speed)):
+        raise ValueError(f"--speed = {speed!r} is out of range: must be a finite number > 0")
+    span = max(0.0, t1 - t0)
+    if span * fps / speed + 1 > MAX_FRAMES:
+        lo = span * fps / (MAX_FRAMES - 1)
+        unit = 10.0 ** (math.floor(math.log10(lo)) - 1)
+        raise ValueError(f"--speed = {speed:g} is out of range: {span:g} s of simulated time"
+                         f" would take {span * fps / speed:.3g} frames (at most {MAX_FRAMES});"
+                         f" use --speed {math.ceil(lo / unit) * unit:.3g} or more")
+    return frame_count(t0, t1, speed, fps)
+
 
 def _rod_points(root, psi1, tip, l):
     """Root, knee and tip of the two-link rod (m); the knee from the root along link 1."""
@@ -165,12 +188,12 @@ def animate(result: SimulationResult, out: str | Path, speed: float = 1.0, fps: 
     out = Path(out)
     if out.suffix not in (".mp4", ".gif"):
         raise ValueError(f"animation file {str(out)!r}: the suffix must be .mp4 or .gif")
-    if not speed > 0 or not math.isfinite(speed):
-        raise ValueError(f"speed = {speed!r} is out of range: must be > 0")
+    from .outputs import atomic_path
+
     width, height = max(16, width // 16 * 16), max(16, height // 16 * 16)
     t = result.time
     t0, t1 = (float(t[0]), float(t[-1])) if t_range is None else t_range
-    n_frames = max(1, int(math.floor((t1 - t0) * fps / speed)) + 1)
+    n_frames = check_frames(t0, t1, speed, fps)
     frames = FrameRenderer(result, width, height, inset_zoom)
     times = t0 + np.arange(n_frames) * speed / fps
     idx = np.clip(np.searchsorted(t, times), 0, len(t) - 1)
@@ -179,7 +202,8 @@ def animate(result: SimulationResult, out: str | Path, speed: float = 1.0, fps: 
         kwargs.update({"codec": "libx264", "quality": 7, "macro_block_size": 16})
     else:
         kwargs = {"duration": 1.0 / fps, "loop": 0}
-    with imageio.get_writer(out, **kwargs) as writer:
+    # through a temporary file: an interrupted or failed encode leaves no broken video
+    with atomic_path(out) as tmp, imageio.get_writer(tmp, **kwargs) as writer:
         for j, (k, tt) in enumerate(zip(idx, times, strict=True)):
             img = frames.draw(int(k), float(tt))
             writer.append_data(img)  # colours above are RGB; OpenCV does not care

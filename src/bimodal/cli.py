@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
+import time
 from pathlib import Path
 from typing import Annotated
 
@@ -77,32 +79,110 @@ def simulate(
     animate_to: Annotated[Path | None, typer.Option("--animate", help="also write an animation: FILE.mp4 or FILE.gif")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
 ) -> None:
-    """Run one simulation and print its metrics."""
+    """Run one simulation and print its metrics.
+
+    Ctrl-C (or SIGTERM) stops a long run within a second: the part computed is saved to
+    --out (marked interrupted) and the command exits with status 130.
+    """
+    from .outputs import OutputError, check_output
+    from .resources import check_run_memory
+
     try:
-        if out is not None and out.suffix not in (".nc", ".csv"):
-            raise ConfigError(f"--out {str(out)!r}: the suffix must be .nc or .csv")
-        if animate_to is not None and animate_to.suffix not in (".mp4", ".gif"):
-            raise ConfigError(f"--animate {str(animate_to)!r}: the suffix must be .mp4 or .gif")
+        if out is not None:
+            check_output(out, "--out", (".nc", ".csv"))
+        if animate_to is not None:
+            check_output(animate_to, "--animate", (".mp4", ".gif"))
+            if out is not None and out.resolve() == animate_to.resolve():
+                raise ConfigError("--out and --animate name the same file")
         cfg = config_from_options(preset, config, set_, gravity=gravity, torque=torque,
                                   force=force, duration=duration, dt=dt, motor=motor)
+        check_run_memory(cfg)
+        if animate_to is not None:
+            from .animation import check_frames
+
+            try:
+                check_frames(0.0, cfg.sim.duration, 1.0)
+            except ValueError as exc:
+                raise ConfigError(f"--animate: {exc}".replace("--speed = 1", "speed 1"))\
+                    from None
     except ConfigError as exc:
         fail(str(exc))
 
-    from .simulation import SimulationDiverged
+    from .simulation import SimulationDiverged, SimulationInterrupted
     from .simulation import simulate as run_sim
 
+    bar = _SimProgress(cfg.sim.duration)
+    stopped: SimulationInterrupted | SimulationDiverged | None = None
     try:
-        result = run_sim(cfg)
+        result = run_sim(cfg, interruptible=True, progress=bar.update)
     except ConfigError as exc:
+        bar.close()
         fail(str(exc))
-    except SimulationDiverged as exc:
-        if out is not None:
-            exc.result.save(out)
-        fail(str(exc), code=1)
-    if out is not None:
-        result.save(out)
+    except (SimulationDiverged, SimulationInterrupted) as exc:
+        stopped, result = exc, exc.result
+    finally:
+        bar.close()
+    problems = []
+    saved = False
+    if out is not None and result.data.sizes["time"] > 0:
+        try:
+            result.save(out)
+            saved = True
+        except OutputError as exc:
+            problems.append(str(exc))
+    if isinstance(stopped, SimulationDiverged):
+        if saved:
+            typer.echo(f"saved the partial run to {out}", err=True)
+        for p in problems:
+            typer.echo(f"error: {p}", err=True)
+        fail(str(stopped), code=1)
+    if isinstance(stopped, SimulationInterrupted):
+        typer.echo(f"{stopped}", err=True)
+        typer.echo(f"saved the partial run (marked interrupted) to {out}" if saved else
+                   "nothing saved (no --out given)" if out is None else
+                   "the partial run was not saved", err=True)
+        for p in problems:
+            typer.echo(f"error: {p}", err=True)
+        raise typer.Exit(130)
     if animate_to is not None:
-        _animate_with_progress(result, animate_to, 1.0)
+        try:
+            _animate_with_progress(result, animate_to, 1.0)
+        except (OutputError, ValueError, RuntimeError) as exc:
+            problems.append(f"--animate {str(animate_to)!r}: {exc}")
+    _print_metrics(result, cfg, as_json, out if saved else None,
+                   animate_to if animate_to is not None and not problems else None)
+    if problems:
+        for p in problems:
+            typer.echo(f"error: {p}", err=True)
+        raise typer.Exit(1)
+
+
+class _SimProgress:
+    """A progress bar in simulated seconds on stderr, shown once a run takes over 1 s."""
+
+    def __init__(self, total: float):
+        self.total = total
+        self.bar = None
+        self.t0 = time.monotonic()
+
+    def update(self, t: float) -> None:
+        if self.bar is None:
+            if time.monotonic() - self.t0 < 1.0:
+                return
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=self.total, unit="s", desc="simulate", leave=False,
+                            file=sys.stderr, bar_format="{desc}: {percentage:3.0f}%|{bar}|"
+                            " {n:.4g}/{total:.4g} s simulated [{elapsed}<{remaining}]")
+        self.bar.update(t - self.bar.n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+def _print_metrics(result, cfg, as_json: bool, out: Path | None, animation: Path | None) -> None:
     m = result.metrics()
     if as_json:
         payload = {"mode": m.mode, "velocity_x": m.velocity_x, "max_tip_height": m.max_tip_height,
@@ -110,6 +190,8 @@ def simulate(
                    "stick_rate_hz": m.stick_rate_hz,
                    "hop": m.hop, "window": [m.window.start, m.window.end],
                    "config": cfg.to_dict()}
+        if m.extra:
+            payload["notes"] = m.extra
         typer.echo(json.dumps(_clean(payload)))
         return
     typer.echo(f"mode            {m.mode}")
@@ -125,10 +207,14 @@ def simulate(
                    f" {h['velocity'] * 1e3:.4g} mm/s at {h['angle_deg']:.4g} deg"
                    f" (vx {h['vx'] * 1e3:.4g}, vy {h['vy'] * 1e3:.4g} mm/s),"
                    f" contact angle {h['contact_angle_deg']:.4g} deg")
+    for note in (m.extra or {}).get("notes", []):
+        typer.echo(f"note            {note}")
     typer.echo(f"F_Md = {cfg.F_Md:.4g} N, T_Md = {cfg.command.T_Md:.4g} N m, "
                f"g = {cfg.environment.gravity:.4g} G, dt = {cfg.sim.dt:g} s")
     if out is not None:
         typer.echo(f"saved {out}")
+    if animation is not None:
+        typer.echo(f"saved {animation}")
 
 
 def _animate_with_progress(result, out: Path, speed: float) -> None:
@@ -153,17 +239,31 @@ def animate(
     speed: Annotated[float, typer.Option(help="simulated seconds per video second")] = 1.0,
 ) -> None:
     """Animate a saved run: body, deformed rods, eccentric phase, contacts, time stamp."""
+    from .animation import check_frames
+    from .outputs import OutputError, check_output
     from .result import load_result
 
-    if out.suffix not in (".mp4", ".gif"):
-        fail(f"--out {str(out)!r}: the suffix must be .mp4 or .gif")
-    if not speed > 0:
-        fail(f"--speed = {speed!r} is out of range: must be > 0")
     try:
-        result = load_result(run)
-    except (FileNotFoundError, ValueError, OSError, KeyError) as exc:
-        fail(f"cannot read run {str(run)!r}: {exc}")
-    _animate_with_progress(result, out, speed)
+        check_output(out, "--out", (".mp4", ".gif"))
+        if not (speed > 0 and math.isfinite(speed)):
+            raise ConfigError(f"--speed = {speed!r} is out of range: must be a finite number > 0")
+        try:
+            result = load_result(run)
+        except FileNotFoundError as exc:
+            raise ConfigError(str(exc)) from None
+        t = result.time
+        if len(t) == 0:
+            raise ConfigError(f"run {str(run)!r} has no samples")
+        try:
+            check_frames(float(t[0]), float(t[-1]), speed)
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
+    except ConfigError as exc:
+        fail(str(exc))
+    try:
+        _animate_with_progress(result, out, speed)
+    except OutputError as exc:
+        fail(str(exc), code=1)
     typer.echo(f"saved {out}")
 
 
@@ -175,6 +275,7 @@ def reproduce(
     executor: Annotated[str, typer.Option(help="executor of the map sweep: process, serial or dask")] = "process",
 ) -> None:
     """Every simulated figure of the paper (PNG + SVG) and OUT/report.html."""
+    from .outputs import OutputError
     from .reproduce import reproduce as run_reproduce
 
     steps = [s.strip() for s in only.split(",") if s.strip()] if only else None
@@ -182,6 +283,8 @@ def reproduce(
         summary = run_reproduce(out, quick=quick, only=steps, executor=executor, progress=True)
     except ConfigError as exc:
         fail(str(exc))
+    except OutputError as exc:
+        fail(str(exc), code=1)
     claims = summary["claims"]
     n_pass = sum(c["passed"] for c in claims)
     for c in claims:
@@ -192,12 +295,32 @@ def reproduce(
 
 
 def main() -> None:
-    """Entry point of the ``bimodal`` console script."""
+    """Entry point of the ``bimodal`` console script.
+
+    Commands report bad input themselves (status 2). What still escapes them ends
+    here as one line, never a traceback: bad input (2), a failed write (1), Ctrl-C
+    (130), or an internal error (1; ``BIMODAL_DEBUG=1`` shows the traceback).
+    """
+    from .outputs import OutputError
+
     try:
         app()
-    except ConfigError as exc:  # pragma: no cover - commands catch their own
+    except ConfigError as exc:
         typer.echo(f"error: {exc}", err=True)
         sys.exit(2)
+    except OutputError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        sys.exit(1)
+    except KeyboardInterrupt:
+        typer.echo("interrupted", err=True)
+        sys.exit(130)
+    except Exception as exc:
+        if os.environ.get("BIMODAL_DEBUG"):
+            raise
+        text = (str(exc).strip().splitlines() or [""])[0][:300]
+        typer.echo(f"error: internal error: {type(exc).__name__}: {text} (please report it;"
+                   " BIMODAL_DEBUG=1 shows the traceback)", err=True)
+        sys.exit(1)
 
 # Commands kept in their own modules register themselves on `app` when imported:
 # cli_sweep (sweep, plot), cli_experiment (testbed, compare, track, identify).

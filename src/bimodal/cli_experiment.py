@@ -127,12 +127,17 @@ def compare(
 ) -> None:
     """Simulate the measured run and print simulated and measured metrics side by side."""
     from .mocap import MeasurementError, analyse_measurement, compare_rows, load_mocap
+    from .outputs import FIGURE_SUFFIXES, OutputError, check_output
+    from .resources import check_run_memory
 
     try:
+        if out is not None:
+            check_output(out, "--out", FIGURE_SUFFIXES)
         cfg = _config(preset, config, set_, gravity)
         meas = load_mocap(measured, cfg, _pairs(column, "--column"), _pairs(unit, "--unit"))
         end = duration if duration is not None else float(meas.time[-1])
         cfg = cfg.replace(**{"sim.duration": end})
+        check_run_memory(cfg)
     except (ConfigError, MeasurementError) as exc:
         fail(str(exc))
     from .simulation import SimulationDiverged, simulate
@@ -147,6 +152,8 @@ def compare(
 
         try:
             plot_comparison(sim, meas, out)
+        except OutputError as exc:
+            fail(str(exc), code=1)
         except ValueError as exc:
             fail(f"--out {str(out)!r}: {exc}")
     if as_json:
@@ -185,22 +192,36 @@ def track(
     quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
 ) -> None:
     """Follow a rod tip through a video with OpenCV's KCF tracker."""
+    from .mocap import MAX_ROD_INDEX
+    from .outputs import OutputError, check_output
     from .tracking import TrackingError, TrackLost, parse_origin, parse_roi, track_video
 
     try:
-        if out.suffix != ".csv":
-            raise TrackingError(f"--out {str(out)!r}: the suffix must be .csv")
+        try:
+            check_output(out, "--out", (".csv",))
+        except ConfigError as exc:
+            raise TrackingError(str(exc)) from None
+        if not 0 <= rod <= MAX_ROD_INDEX:
+            raise TrackingError(f"--rod = {rod} is out of range: must be between 0 and"
+                                f" {MAX_ROD_INDEX}")
         box = parse_roi(roi)
         org = parse_origin(origin) if origin is not None else None
         tr = track_video(video, box, scale=scale, origin=org, fps=fps,
                          on_lost="nan" if keep_lost else "raise", progress=not quiet)
     except TrackLost as exc:
-        if len(exc.track.frame):
+        if not len(exc.track.frame):
+            fail(f"{exc}; no frame was tracked, nothing saved", code=1)
+        try:
             exc.track.save(out, rod)
+        except OutputError as err:
+            fail(f"{exc}; and the tracked frames could not be saved: {err}", code=1)
         fail(f"{exc}; saved the tracked frames to {out}", code=1)
     except TrackingError as exc:
         fail(str(exc))
-    tr.save(out, rod)
+    try:
+        tr.save(out, rod)
+    except OutputError as exc:
+        fail(str(exc), code=1)
     typer.echo(f"tracked {len(tr.frame)} frames at {tr.fps:g} fps; saved {out}")
     if tr.lost_frames:
         typer.echo(f"lost {len(tr.lost_frames)} frame(s), left empty: first at frame"

@@ -67,25 +67,34 @@ def sweep(
     --grid force=0:10:0.5 --grid torque=0:0.03:0.0015 --out map.nc
     """
 
+    from .outputs import OutputError, check_output
+
     try:
-        if out.suffix not in (".nc", ".zarr"):
-            raise ConfigError(f"--out {str(out)!r}: the suffix must be .nc or .zarr")
-        if not out.parent.exists():
-            raise ConfigError(f"--out {str(out)!r}: the folder {str(out.parent)!r} does not"
-                              " exist")
+        check_output(out, "--out", (".nc", ".zarr"))
+        if out.suffix == ".zarr":
+            from .sweep.dataset import require_zarr
+
+            require_zarr()
         if resume and overwrite:
             raise ConfigError("--resume and --overwrite exclude each other")
+        if scheduler is not None:
+            _check_scheduler(scheduler)
+        if workers is not None and workers < 1:
+            raise ConfigError(f"--workers = {workers} is out of range: must be >= 1")
         cfg = config_from_options(preset, config, set_, gravity=gravity, torque=torque,
                                   force=force, dt=dt, motor=motor)
-        from .sweep import Grid
+        from .sweep import DurationPolicy, Grid
 
         g = Grid.from_options(grid)
+        policy = DurationPolicy(cap=cap, window_min=window_min, window_periods=window_periods,
+                                fixed=duration)
+        _check_memory(cfg, g, policy, workers, executor, scheduler)
     except ConfigError as exc:
         fail(str(exc))
 
     from .sweep import (
         CheckpointError,
-        DurationPolicy,
+        SweepFailed,
         SweepInterrupted,
         checkpoint_path,
         load_map,
@@ -95,17 +104,22 @@ def sweep(
     from .sweep import sweep as run_sweep
 
     ck = checkpoint_path(out)
-    if resume and not ck.exists() and out.exists():
-        # the checkpoint is removed once the map is written: nothing may be left to do
+    fp = sweep_fingerprint(cfg, g, policy)
+    if out.exists() and not ck.exists():
+        # the checkpoint is removed once the map is written: this may be done already,
+        # or the file may belong to another sweep, which a new one must not overwrite
         try:
-            policy = DurationPolicy(cap=cap, window_min=window_min,
-                                    window_periods=window_periods, fixed=duration)
-            done = load_map(out).attrs.get("fingerprint") == sweep_fingerprint(cfg, g, policy)
-        except Exception:  # an unreadable old file: just run the sweep
-            done = False
-        if done:
+            old_fp = load_map(out).attrs.get("fingerprint")
+        except ConfigError:
+            old_fp = None
+        if old_fp == fp and resume:
             typer.echo(f"{out} is already complete for this sweep: nothing to resume")
             return
+        if old_fp != fp and not overwrite:
+            what = ("a map of a different sweep" if old_fp is not None else
+                    "a file that is not a bimodal map")
+            fail(f"--out {str(out)!r} already holds {what}: pass --overwrite to replace it, or"
+                 " choose another --out")
     typer.echo(f"sweep: {g.n_cells} cells ({' x '.join(f'{a.size} {a.name}' for a in g.axes)}),"
                f" executor {('dask ' + scheduler) if scheduler else executor}, checkpoint {ck}",
                err=True)
@@ -121,19 +135,47 @@ def sweep(
         raise typer.Exit(130) from None
     except (CheckpointError, ConfigError) as exc:
         fail(str(exc))
-    except Exception as exc:  # a broken pool or a lost cluster: keep what is done
-        fail(f"the sweep stopped: {type(exc).__name__}: {exc}; the finished cells are kept in"
-             f" {ck}: run the same command with --resume to go on", code=1)
+    except SweepFailed as exc:  # a broken pool or a lost cluster: keep what is done
+        fail(str(exc), code=1)
     finally:
         signal.signal(signal.SIGTERM, old)
     wall = time.perf_counter() - t0
     try:
         save_map(ds, out)
-    except ConfigError as exc:
-        fail(f"{exc} (the finished cells are kept in {ck}; --resume writes them)")
+    except (OutputError, ConfigError) as exc:
+        fail(f"{exc} (the finished cells are kept in {ck}; run the same command with --resume"
+             " once the cause is fixed to write them)", code=1)
     if not keep_checkpoint:
         ck.unlink(missing_ok=True)
     _summary(ds, wall, out)
+    if ds.attrs["n_ok"] == 0:
+        fail(f"every one of the {g.n_cells} cells failed (see the messages above); the map"
+             f" {out} records why", code=1)
+
+
+def _check_scheduler(address: str) -> None:
+    """Refuse a scheduler address that is not PROTOCOL://HOST:PORT before any work."""
+    import re
+
+    m = re.fullmatch(r"(tcp|tls|ws|wss|inproc|ucx)://([^\s:/]+|\[[0-9a-fA-F:]+\]):(\d{1,5})",
+                     address.strip())
+    if m is None or not 0 < int(m.group(3)) < 65536:
+        raise ConfigError(f"--scheduler {address!r} must look like tcp://HOST:PORT (port 1 to"
+                          " 65535)")
+
+
+def _check_memory(cfg, g, policy, workers: int | None, executor: str,
+                  scheduler: str | None) -> None:
+    """Refuse a grid or a cell duration that cannot fit in memory, before any cell."""
+    from .resources import check_grid_memory, check_run_memory
+    from .sweep.executors import default_workers
+
+    check_grid_memory(g.n_cells)
+    longest = policy.fixed if policy.fixed is not None else policy.cap
+    n = 1 if executor == "serial" else (workers or default_workers())
+    if scheduler is None:  # on a remote cluster the memory is not this machine's
+        check_run_memory(cfg.replace(**{"sim.duration": longest}), workers=min(n, g.n_cells),
+                         what="the longest cell")
 
 
 def _summary(ds, wall: float, out: Path) -> None:
@@ -171,14 +213,23 @@ def plot_map_cmd(
     Velocity colours over F_Md and T_Md, the vibration-propulsion region outlined, mode
     markers. One axis: a line plot; three or more: facets (see --x, --y).
     """
+    from .outputs import FIGURE_SUFFIXES, OutputError, check_output
     from .plotting_map import plot_map
     from .sweep import load_map
 
     try:
+        check_output(out, "--out", FIGURE_SUFFIXES)
+        if not 1 <= dpi <= 2400:
+            raise ConfigError(f"--dpi = {dpi} is out of range: must be between 1 and 2400")
         ds = load_map(path)
+    except ConfigError as exc:
+        fail(str(exc))
+    try:
         plot_map(ds, out, x=x, y=y, var=var, title=title, dpi=dpi)
     except ConfigError as exc:
         fail(str(exc))
+    except OutputError as exc:
+        fail(str(exc), code=1)
     except ValueError as exc:  # matplotlib: unknown image format and the like
         fail(str(exc))
     typer.echo(f"saved {out}")

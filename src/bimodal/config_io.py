@@ -15,9 +15,16 @@ def load_config(path: str | Path, base: Config | None = None) -> Config:
     """Read a TOML file; keys it does not name keep ``base`` (default: the plain defaults)."""
     p = Path(path)
     try:
-        data = tomllib.loads(p.read_text())
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ConfigError(f"config file {str(p)!r} does not exist") from None
+    except IsADirectoryError:
+        raise ConfigError(f"config file {str(p)!r} is a folder, not a TOML file") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"config file {str(p)!r} is not UTF-8 text (byte {exc.start}):"
+                          " is it a TOML file?") from None
+    except OSError as exc:
+        raise ConfigError(f"config file {str(p)!r} cannot be read: {exc.strerror}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file {str(p)!r} is not valid TOML: {exc}") from None
     return Config.from_dict(data, base)
@@ -35,7 +42,9 @@ def from_toml(text: str) -> Config:
 
 def save_config(config: Config, path: str | Path) -> None:
     """Write the full configuration as TOML."""
-    Path(path).write_text(to_toml(config))
+    from .outputs import write_text
+
+    write_text(path, to_toml(config))
 
 
 def parse_value(text: str) -> Any:

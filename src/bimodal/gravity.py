@@ -33,7 +33,10 @@ _ALIASES = {"67p/churyumov-gerasimenko": "67p", "churyumov-gerasimenko": "67p"}
 def parse_gravity(value: str | float) -> float:
     """Gravity in G from a number (``1.25e-3``) or a body name (``ryugu``)."""
     if isinstance(value, int | float) and not isinstance(value, bool):
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:
+            raise ConfigError(f"gravity = {str(value)[:20]}... is out of range") from None
     text = str(value).strip()
     try:
         return float(text)

@@ -310,7 +310,7 @@ def load_mocap(path: str | Path, config: Config | None = None,
             missing.append(f"{name} (column {col!r})")
     if missing:
         raise _missing_columns(where, missing, df)
-    for name in (*OPTIONAL, *_tip_names(df.columns, columns)):
+    for name in (*OPTIONAL, *_tip_names(df.columns, columns, where)):
         col = columns.get(name, name)
         if col in df.columns:
             cols[name] = col
@@ -397,12 +397,25 @@ def _check_increasing(a: np.ndarray, name: str, where: str) -> None:
         raise MeasurementError(f"{where}: {name} decreases at row {i + 2}")
 
 
-def _tip_names(df_columns, columns: Mapping[str, str]) -> list[str]:
+MAX_ROD_INDEX = 15
+"""Highest rod index of a tip column (a config has at most 16 rods, elastic.roots)."""
+
+
+def _tip_names(df_columns, columns: Mapping[str, str], where: str = "") -> list[str]:
     names = set()
     for c in [*map(str, df_columns), *columns]:
         for prefix in ("tip_x_", "tip_y_"):
-            if c.startswith(prefix) and c[len(prefix):].isdigit():
-                names.add(c)
+            suffix = c[len(prefix):]
+            if not c.startswith(prefix) or not suffix.isdigit():
+                continue
+            if not suffix.isascii():  # str.isdigit() accepts '²', which int() refuses
+                raise MeasurementError(f"{where or 'the measurement'}: column {c!r}: the rod"
+                                       " index after the prefix must be the digits 0-9")
+            if int(suffix) > MAX_ROD_INDEX:
+                raise MeasurementError(f"{where or 'the measurement'}: column {c!r} names"
+                                       f" rod {int(suffix)}: rod indices must be between 0"
+                                       f" and {MAX_ROD_INDEX}")
+            names.add(c)
     return sorted(names)
 
 
@@ -530,7 +543,11 @@ def plot_comparison(simulated: SimulationResult, measured: SimulationResult,
     axes[0].legend(loc="best", fontsize="small")
     axes[-1].set_xlabel("time (s)")
     fig.tight_layout()
+    from .outputs import save_figure
+
     p = Path(path)
-    fig.savefig(p)
-    plt.close(fig)
+    try:
+        save_figure(fig, p)
+    finally:
+        plt.close(fig)
     return p

@@ -53,6 +53,12 @@ def _range_text(m: dict) -> str:
     return f"must be {left or right}" if (left or right) else "must be finite"
 
 
+def _short(value: Any) -> str:
+    """repr of a value, a huge integer abbreviated (the message stays one short line)."""
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:12]}...{text[-6:]} ({len(text)} characters)"
+
+
 class _Validated:
     """Mixin: check each field against the metadata declared with it."""
 
@@ -70,7 +76,11 @@ class _Validated:
                 if isinstance(value, bool) or not isinstance(value, int | float):
                     raise ConfigError(f"{name} = {value!r} has the wrong type: expected a number"
                                       f" ({m['unit']})")
-                value = float(value)
+                try:
+                    value = float(value)
+                except OverflowError:  # a 400-digit integer: no float holds it
+                    raise ConfigError(f"{name} = {_short(value)} is out of range:"
+                                      f" {_range_text(m)} ({m['unit']})") from None
                 object.__setattr__(self, f.name, value)
                 lo, hi = m["lo"], m["hi"]
                 bad = (not math.isfinite(value)
@@ -83,7 +93,7 @@ class _Validated:
                 if isinstance(value, bool) or not isinstance(value, int):
                     raise ConfigError(f"{name} = {value!r} has the wrong type: expected an integer")
                 if not m["lo"] <= value <= m["hi"]:
-                    raise ConfigError(f"{name} = {value!r} is out of range: must be between"
+                    raise ConfigError(f"{name} = {_short(value)} is out of range: must be between"
                                       f" {m['lo']} and {m['hi']}")
             elif kind == "choice" and value not in m["choices"]:
                 raise ConfigError(f"{name} = {value!r} is not allowed: choose one of"
@@ -170,8 +180,12 @@ class Elastic(_Validated):
         super().__post_init__()
         roots = self.roots
         try:
+            if isinstance(roots, str | bytes) or any(
+                    isinstance(r, str | bytes) or len(r) != 2
+                    or any(isinstance(v, str | bytes | bool) for v in r) for r in roots):
+                raise TypeError  # "01" would unpack as ("0", "1")
             roots = tuple((float(a), float(b)) for a, b in roots)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise ConfigError(f"elastic.roots = {self.roots!r} has the wrong type: expected a list"
                               " of [x, y] pairs (m)") from None
         if not 1 <= len(roots) <= 16:
@@ -354,8 +368,10 @@ class Config:
 
     def with_force(self, F_Md: float) -> Config:
         """Set F_Md (N) as the paper does: through m_e (Sec. 3.1.1) or omega_Md (Sec. 5)."""
-        if isinstance(F_Md, bool) or not isinstance(F_Md, int | float) or not math.isfinite(F_Md):
-            raise ConfigError(f"command.F_Md = {F_Md!r} has the wrong type: expected a number (N)")
+        if (isinstance(F_Md, bool) or not isinstance(F_Md, int | float)
+                or abs(F_Md) > 1e300 or not math.isfinite(F_Md)):
+            raise ConfigError(f"command.F_Md = {_short(F_Md)} is not allowed: expected a finite"
+                              " number (N)")
         if self.command.force_via == "m_e":
             if F_Md <= 0:
                 raise ConfigError(f"command.F_Md = {F_Md!r} is out of range: must be > 0 (N) when"

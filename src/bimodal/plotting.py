@@ -60,7 +60,9 @@ def plot_result(result: SimulationResult, variables: Sequence[str] = ("x", "y", 
     axes[-1].set_xlabel("time (s)")
     fig.tight_layout()
     if out is not None:
-        fig.savefig(out, dpi=130)
+        from .outputs import save_figure
+
+        save_figure(fig, out, dpi=130)
     return fig
 
 
@@ -87,5 +89,7 @@ def plot_motor_frequency(results: Sequence[SimulationResult], labels: Sequence[s
     ax.legend(fontsize=8)
     fig.tight_layout()
     if out is not None:
-        fig.savefig(out, dpi=130)
+        from .outputs import save_figure
+
+        save_figure(fig, out, dpi=130)
     return fig

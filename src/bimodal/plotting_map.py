@@ -255,7 +255,9 @@ def plot_map(ds: Any, out: str | Path | None = None, *, x: str | None = None,
                    ncols=min(len(seen), 3), fontsize="small", frameon=False)
         fig.suptitle(title if title is not None else _title(ds, {}))
     if out is not None:
-        fig.savefig(out, dpi=dpi)
+        from .outputs import save_figure
+
+        save_figure(fig, out, dpi=dpi)
     return fig
 
 

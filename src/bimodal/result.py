@@ -142,10 +142,18 @@ class SimulationResult:
 
     # --- files -----------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
-        """Write to ``.nc`` (netCDF via h5netcdf) or ``.csv`` (config in ``#`` header lines)."""
+        """Write to ``.nc`` (netCDF via h5netcdf) or ``.csv`` (config in ``#`` header lines).
+
+        The file is written atomically (:mod:`bimodal.outputs`); a failed write raises
+        :class:`~bimodal.outputs.OutputError` and leaves no partial file behind.
+        """
+        from .outputs import write_bytes, write_text
+
         p = Path(path)
         if p.suffix == ".nc":
-            self.data.to_netcdf(p, engine="h5netcdf")
+            # built in memory, then written by Python: HDF5 crashes on a full disk, a
+            # plain write just raises ENOSPC
+            write_bytes(p, self.data.to_netcdf(engine="h5netcdf"))
         elif p.suffix == ".csv":
             header = [f"# bimodal {self.data.attrs.get('bimodal_version', __version__)}",
                       f"# source: {self.data.attrs.get('source', 'simulation')}",
@@ -153,41 +161,97 @@ class SimulationResult:
                       f"# message: {self.data.attrs.get('message', '')}"]
             header += [f"# config: {line}" for line in self.data.attrs["config"].splitlines()]
             body = self.to_dataframe().to_csv(float_format="%.17g")
-            p.write_text("\n".join(header) + "\n" + body)
+            write_text(p, "\n".join(header) + "\n" + body)
         else:
             raise ValueError(f"output file {str(p)!r}: the suffix must be .nc or .csv")
         return p
 
 
 def load_result(path: str | Path) -> SimulationResult:
-    """Read a result saved by :meth:`SimulationResult.save`."""
+    """Read a result saved by :meth:`SimulationResult.save`.
+
+    Raises
+    ------
+    FileNotFoundError
+        The file does not exist.
+    bimodal.params.ConfigError
+        It is not a saved run (not netCDF/CSV, a sweep map, no config), in one line.
+    """
+    from .params import ConfigError
+
     p = Path(path)
     if not p.exists():
         raise FileNotFoundError(f"result file {str(p)!r} does not exist")
-    if p.suffix == ".nc":
-        with xr.open_dataset(p, engine="h5netcdf") as ds:
-            ds = ds.load()
-        return SimulationResult(from_toml(ds.attrs["config"]), ds)
-    if p.suffix == ".csv":
-        text = p.read_text()
-        cfg_lines, status, message, source = [], 0, "", "simulation"
-        for line in text.splitlines():
-            if not line.startswith("#"):
-                break
-            if line.startswith("# config: "):
-                cfg_lines.append(line[len("# config: "):])
-            elif line.startswith("# status: "):
-                status = int(line[len("# status: "):])
-            elif line.startswith("# message: "):
-                message = line[len("# message: "):]
-            elif line.startswith("# source: "):
-                source = line[len("# source: "):]
-        config = from_toml("\n".join(cfg_lines))
-        df = pd.read_csv(io.StringIO(text), comment="#", index_col="time")
-        ds = _dataset_from_frame(df, config, status, message)
-        ds.attrs["source"] = source
-        return SimulationResult(config, ds)
-    raise ValueError(f"result file {str(p)!r}: the suffix must be .nc or .csv")
+    if p.is_dir():
+        raise ConfigError(f"result file {str(p)!r} is a folder, not a saved run")
+    if p.suffix not in (".nc", ".csv"):
+        raise ConfigError(f"result file {str(p)!r}: the suffix must be .nc or .csv")
+    try:
+        if p.suffix == ".nc":
+            ds = _open_netcdf(p)
+            check_single_run(ds, p)
+            return SimulationResult(from_toml(ds.attrs["config"]), ds)
+        return _load_csv(p)
+    except ConfigError:
+        raise
+    except Exception as exc:  # any parser's complaint about a foreign file: one line
+        raise ConfigError(f"result file {str(p)!r} is not a run saved by bimodal:"
+                          f" {type(exc).__name__}: {_first_line(exc)}") from None
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0][:200] if text else ""
+
+
+def _open_netcdf(p: Path) -> xr.Dataset:
+    """A netCDF file loaded into memory, or ConfigError if it is not netCDF/HDF5."""
+    from .params import ConfigError
+
+    with open(p, "rb") as fh:
+        magic = fh.read(8)
+    if magic != b"\x89HDF\r\n\x1a\n":
+        raise ConfigError(f"file {str(p)!r} is not a netCDF-4 file (no HDF5 signature)")
+    with xr.open_dataset(p, engine="h5netcdf") as ds:
+        return ds.load()
+
+
+def check_single_run(ds: xr.Dataset, p: Path | str) -> None:
+    """Refuse a dataset that is not one saved run (a sweep map, a foreign file)."""
+    from .params import ConfigError
+
+    if "fingerprint" in ds.attrs or "grid" in ds.attrs or "mode" in ds.data_vars:
+        raise ConfigError(f"{str(p)!r} is a sweep map, not a single run: plot it with"
+                          " 'bimodal plot map'")
+    missing = [v for v in ("x", "y", "theta", "tip_x", "tip_y") if v not in ds.variables]
+    if "config" not in ds.attrs or "time" not in ds.dims or missing:
+        raise ConfigError(f"{str(p)!r} is not a run saved by bimodal (no config or time series)")
+
+
+def _load_csv(p: Path) -> SimulationResult:
+    text = p.read_text()
+    cfg_lines, status, message, source = [], 0, "", "simulation"
+    for line in text.splitlines():
+        if not line.startswith("#"):
+            break
+        if line.startswith("# config: "):
+            cfg_lines.append(line[len("# config: "):])
+        elif line.startswith("# status: "):
+            status = int(line[len("# status: "):])
+        elif line.startswith("# message: "):
+            message = line[len("# message: "):]
+        elif line.startswith("# source: "):
+            source = line[len("# source: "):]
+    if not cfg_lines:
+        from .params import ConfigError
+
+        raise ConfigError(f"result file {str(p)!r} is not a run saved by bimodal (no"
+                          " '# config:' header lines)")
+    config = from_toml("\n".join(cfg_lines))
+    df = pd.read_csv(io.StringIO(text), comment="#", index_col="time")
+    ds = _dataset_from_frame(df, config, status, message)
+    ds.attrs["source"] = source
+    return SimulationResult(config, ds)
 
 
 def _dataset_from_frame(df: pd.DataFrame, config: Config, status: int,

@@ -9,6 +9,7 @@ from G here, once).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -249,8 +250,28 @@ _STATUS_TEXT = {
 }
 
 
-def simulate(config: Config) -> SimulationResult:
+class SimulationInterrupted(KeyboardInterrupt):
+    """SIGINT/SIGTERM stopped an interruptible run; ``result`` holds the rows computed
+    (its ``interrupted`` attribute is 1) and ``time`` the last recorded time (s)."""
+
+    def __init__(self, message: str, result: SimulationResult, time: float, signum: int):
+        super().__init__(message)
+        self.result = result
+        self.time = time
+        self.signum = signum
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+def simulate(config: Config, *, interruptible: bool = False,
+             progress: Callable[[float], None] | None = None) -> SimulationResult:
     """Run one simulation of ``config`` and return its time series.
+
+    With ``interruptible`` (the CLI), Ctrl-C or SIGTERM stops the run within
+    about 0.1 s and raises :class:`SimulationInterrupted` with the part computed;
+    ``progress`` is then called with the simulated time reached, several times a
+    second. The results are the same bit for bit either way.
 
     Raises :class:`SimulationDiverged` (with the partial result) if the state
     becomes impossible.
@@ -260,14 +281,36 @@ def simulate(config: Config) -> SimulationResult:
     dt = config.sim.dt
     n_steps = round(config.sim.duration / dt)
     stride = max(1, round(config.sim.output_dt / dt))
-    n_rows = n_steps // stride + 1
-    ncol = L.NO_BASE + L.NOR * inp.rods.shape[0]
-    out = np.zeros((n_rows, ncol))
-    rows, status, step = run(inp.p, inp.rods, inp.corners, q, rs, cs, n_steps, stride, out)
+    out, rows, status, step, signum = _integrate(inp, q, rs, cs, n_steps, stride,
+                                                 interruptible, progress)
     result = SimulationResult.from_core(config, out[:rows], status=int(status))
+    if signum is not None:
+        t = step * dt
+        msg = (f"interrupted at t = {t:.6g} s of sim.duration = {config.sim.duration:g} s"
+               f" (step {step}); the result holds the {rows} samples computed")
+        partial = result.with_message(msg)
+        partial.data.attrs["interrupted"] = 1
+        raise SimulationInterrupted(msg, partial, t, signum)
     if status != L.ST_OK:
         t = step * dt
         msg = (f"simulation diverged at t = {t:.6g} s (step {step}): {_STATUS_TEXT[status]};"
                f" try a smaller time step than sim.dt = {dt:g} s")
         raise SimulationDiverged(msg, result.with_message(msg), t)
     return result
+
+
+def _integrate(inp: CoreInputs, q: np.ndarray, rs: np.ndarray, cs: np.ndarray, n_steps: int,
+               stride: int, interruptible: bool, progress: Callable[[float], None] | None
+               ) -> tuple[np.ndarray, int, int, int, int | None]:
+    """Run the core from (q, rs, cs): (out, rows, status, step, stopping signal or None)."""
+    n_rows = n_steps // stride + 1
+    ncol = L.NO_BASE + L.NOR * inp.rods.shape[0]
+    if interruptible:
+        from .interruptible import can_interrupt, run_core
+
+        if can_interrupt():
+            return run_core(run, (inp.p, inp.rods, inp.corners, q, rs, cs, n_steps, stride),
+                            n_rows, ncol, progress=progress)
+    out = np.zeros((n_rows, ncol))
+    rows, status, step = run(inp.p, inp.rods, inp.corners, q, rs, cs, n_steps, stride, out)
+    return out, rows, status, step, None

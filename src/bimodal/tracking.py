@@ -85,8 +85,10 @@ class Track:
                 f"# fps: {self.fps:g}"]
         if self.lost_frames:
             head.append(f"# lost_frames: {','.join(map(str, self.lost_frames))}")
-        p.write_text("\n".join(head) + "\n"
-                     + self.to_dataframe(rod).to_csv(index=False, float_format="%.9g"))
+        from .outputs import write_text
+
+        write_text(p, "\n".join(head) + "\n"
+                   + self.to_dataframe(rod).to_csv(index=False, float_format="%.9g"))
         return p
 
 

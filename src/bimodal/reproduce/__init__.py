@@ -45,6 +45,7 @@ def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
 
     from .. import __version__
     from ..config_io import to_toml
+    from ..outputs import check_output, write_text
     from ..params import ConfigError, hopping_preset, vibration_preset
     from .report import write_report
 
@@ -54,7 +55,8 @@ def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
         raise ConfigError(f"--only {','.join(unknown)!r} is not known: choose from"
                           f" {', '.join(STEPS)}")
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    check_output(out, "--out", directory=True)
+    out.mkdir(exist_ok=True)
     ctx = Context(out=out, quick=quick, executor=executor)
     t0 = time.perf_counter()
     bar = tqdm(names, disable=not progress, unit="step", desc="reproduce")
@@ -66,6 +68,6 @@ def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
                           {"vibration": to_toml(vibration_preset()),
                            "hopping": to_toml(hopping_preset())}, elapsed, quick)
     claims = [c.to_dict() for c in ctx.claims]
-    (out / "claims.json").write_text(json.dumps(claims, indent=1))
+    write_text(out / "claims.json", json.dumps(claims, indent=1))
     return {"report": report, "figures": [p for _, _, p in ctx.figures], "claims": claims,
             "elapsed": elapsed}

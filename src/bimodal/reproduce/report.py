@@ -92,5 +92,7 @@ Gravity in G (1 G = 9.80665 m/s<sup>2</sup>), everything else SI.</p>
 {configs_html}
 {SCRIPT}</body></html>
 """
-    out.write_text(page)
+    from ..outputs import write_text
+
+    write_text(out, page)
     return out

@@ -38,9 +38,11 @@ class Context:
         return 12.0 if self.quick else 20.0
 
     def save(self, fig, name: str, title: str, conditions: str) -> None:
+        from ..outputs import save_figure
+
         png = self.out / f"{name}.png"
-        fig.savefig(png, dpi=120)
-        fig.savefig(self.out / f"{name}.svg")
+        save_figure(fig, png, dpi=120)
+        save_figure(fig, self.out / f"{name}.svg")
         pyplot().close(fig)
         self.figures.append((title, conditions, png))
 
@@ -240,14 +242,14 @@ def fig16(ctx: Context) -> None:
 def fig17(ctx: Context) -> None:
     """Fig. 17(b): the mode and velocity map over F_Md and T_Md."""
     from ..plotting_map import plot_map
-    from ..sweep import sweep
+    from ..sweep import save_map, sweep
 
     if ctx.quick:
         grid = {"force": "0:10:2", "torque": "0,0.0015,0.003,0.0045,0.006,0.012,0.018,0.024,0.03"}
     else:
         grid = {"force": "0:10:0.5", "torque": "0:0.03:0.0015"}
     ds = sweep(hopping_preset(), grid, executor=ctx.executor, progress=False)
-    ds.to_netcdf(ctx.out / "fig17_map.nc", engine="h5netcdf")
+    save_map(ds, ctx.out / "fig17_map.nc")
     fig = plot_map(ds)
     ctx.save(fig, "fig17b_mode_velocity_map", "Fig. 17(b): locomotion mode and velocity map",
              f"g = 1.25e-3 G; grid {grid['force']} N x {grid['torque']} N m; heavy line:"

@@ -21,7 +21,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..params import Config
+from ..params import Config, ConfigError
 from .cell import (
     DEFAULT_CAP,
     MODES,
@@ -55,6 +55,7 @@ __all__ = [
     "CheckpointError",
     "DurationPolicy",
     "Grid",
+    "SweepFailed",
     "SweepInterrupted",
     "apply_assignments",
     "build_dataset",
@@ -86,7 +87,9 @@ class SweepInterrupted(KeyboardInterrupt):
     def __init__(self, done: int, total: int, checkpoint: Path | None):
         self.done, self.total, self.checkpoint = done, total, checkpoint
         msg = f"sweep interrupted: {done} of {total} cells finished"
-        if checkpoint is not None:
+        if checkpoint is not None and done == 0:
+            msg += "; nothing to keep"
+        elif checkpoint is not None:
             msg += (f" and saved in {checkpoint}; run the same command again with --resume"
                     f" (API: resume=True) to compute the remaining {total - done}")
         else:
@@ -95,6 +98,25 @@ class SweepInterrupted(KeyboardInterrupt):
 
     def __str__(self) -> str:
         return str(self.args[0])
+
+
+class SweepFailed(RuntimeError):
+    """The executor failed (a lost cluster, a broken pool, an unreachable scheduler).
+
+    ``done`` cells are kept in ``checkpoint`` (which is removed when it holds none);
+    ``cause`` is the executor's exception.
+    """
+
+    def __init__(self, done: int, total: int, checkpoint: Path | None, cause: BaseException):
+        self.done, self.total, self.checkpoint, self.cause = done, total, checkpoint, cause
+        text = (str(cause).strip().splitlines() or [""])[0][:300]
+        msg = f"the sweep stopped: {type(cause).__name__}: {text}"
+        if done and checkpoint is not None:
+            msg += (f"; {done} of {total} cells are kept in {checkpoint}: once the cause is"
+                    " fixed, run the same command with --resume to compute the rest")
+        else:
+            msg += "; no cell was finished"
+        super().__init__(msg)
 
 
 def checkpoint_path(out: str | Path) -> Path:
@@ -184,10 +206,12 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
 
     from .. import __version__
     from ..config_io import to_toml
+    from ..resources import check_grid_memory
 
     g = Grid.from_mapping(grid)
     policy = DurationPolicy(cap=cap, window_min=window_min, window_periods=window_periods,
                             fixed=duration)
+    check_grid_memory(g.n_cells)
     header = make_header(g.to_json(), to_toml(config), policy.to_json(), __version__, g.shape)
     records: dict[int, dict[str, Any]] = {}
     ck: Checkpoint | None = None
@@ -228,11 +252,19 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
         except KeyboardInterrupt:
             raise SweepInterrupted(len(records), g.n_cells,
                                    Path(checkpoint) if checkpoint is not None else None) from None
+        except (CheckpointError, ConfigError):
+            raise
+        except Exception as exc:
+            raise SweepFailed(len(records), g.n_cells,
+                              Path(checkpoint) if checkpoint is not None else None, exc) from exc
         finally:
             bar.close()
     finally:
         if ck is not None:
             ck.close()
+            if not records:
+                # a header-only checkpoint holds nothing, and would block a plain rerun
+                Path(checkpoint).unlink(missing_ok=True)
     return build_dataset(g, records, config, policy, header["fingerprint"])
 
 

@@ -22,6 +22,9 @@ J_M omega_Md / T_Md = 2.51e-4 * 131 / 0.0015 = 22 s (F_Md = 10 N, T_Md = 1.5 mN 
 cap leaves that grid untouched; it only stops a pathological cell (tiny T_Md) running
 for hours."""
 
+MAX_DURATION = 1e5
+"""Longest cell (s): the upper limit of ``sim.duration``."""
+
 WINDOW_MIN = 1.0
 """Shortest steady window after the ramp and settling time (s)."""
 
@@ -122,6 +125,11 @@ class DurationPolicy:
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
                 raise ConfigError(f"{name} = {v!r} must be a positive number of seconds")
+        # sim.duration's own limit: a longer cell would fail in every cell, after the fact
+        for name, v in (("--cap", self.cap), ("--duration", self.fixed)):
+            if v is not None and v > MAX_DURATION:
+                raise ConfigError(f"{name} = {v:g} is out of range: must be <= {MAX_DURATION:g}"
+                                  " s (the limit of sim.duration)")
         if not (math.isfinite(self.window_periods) and self.window_periods >= 0):
             raise ConfigError(f"window_periods = {self.window_periods!r} must be >= 0")
         if self.fixed is not None and not (math.isfinite(self.fixed) and self.fixed > 0):

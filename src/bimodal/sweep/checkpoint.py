@@ -22,6 +22,7 @@ import contextlib
 import fcntl
 import hashlib
 import json
+import math
 import os
 from pathlib import Path
 from typing import Any
@@ -29,6 +30,8 @@ from typing import Any
 from ..params import ConfigError
 
 FORMAT = "bimodal-sweep-checkpoint"
+
+
 FORMAT_VERSION = 1
 
 
@@ -117,9 +120,26 @@ class Checkpoint:
             locked by a running sweep; or it is corrupt.
         """
         p = Path(path)
+        if p.exists() and not p.is_file():
+            raise CheckpointError(f"checkpoint {p} is not a file: remove it or choose another"
+                                  " --out")
         if p.exists() and not (resume or overwrite):
-            raise CheckpointError(f"a checkpoint of an unfinished sweep exists: {p}; pass"
-                                  " --resume to finish it, or --overwrite to start again")
+            data = p.read_bytes()
+            if data.strip():
+                # say what can work: --resume only for a readable checkpoint of this sweep
+                old, records, _ = cls._parse(p, data)
+                if old.get("fingerprint") != header["fingerprint"]:
+                    raise CheckpointError(
+                        f"a checkpoint of a different sweep exists: {p}"
+                        f" ({_differences(old, header)}); pass --overwrite to discard it, or"
+                        " choose another --out")
+                if records:
+                    n = math.prod(header.get("shape", []))
+                    raise CheckpointError(
+                        f"a checkpoint of this sweep exists with {len(records)} of {n} cells"
+                        f" done: {p}; pass --resume to finish it, or --overwrite to start"
+                        " again")
+            overwrite = True  # it holds no finished cell: nothing to lose
         fh = open(p, "a+b")  # noqa: SIM115 - kept open for appends; closed by close()
         try:
             try:
@@ -158,20 +178,34 @@ class Checkpoint:
         # the last piece lacks its newline: torn by a kill mid-write (or empty)
         complete, tail = lines[:-1], lines[-1]
         good = len(data) - len(tail)
+        fix = "delete it, or pass --overwrite to start the sweep again"
         try:
             header = json.loads(complete[0])
-        except (IndexError, json.JSONDecodeError):
-            raise CheckpointError(f"checkpoint {p} has no readable header: delete it, or pass"
-                                  " --overwrite") from None
-        if header.get("format") != FORMAT:
-            raise CheckpointError(f"{p} is not a bimodal sweep checkpoint")
+        except (IndexError, ValueError):  # JSONDecodeError and binary (UnicodeDecodeError)
+            raise CheckpointError(f"checkpoint {p} has no readable header (not a bimodal"
+                                  f" sweep checkpoint, or damaged): {fix}") from None
+        if not isinstance(header, dict) or header.get("format") != FORMAT:
+            raise CheckpointError(f"{p} is not a bimodal sweep checkpoint: {fix}")
+        try:
+            n_cells = math.prod(int(v) for v in header["shape"])
+        except (KeyError, TypeError, ValueError):
+            raise CheckpointError(f"checkpoint {p} has a damaged header (no grid shape):"
+                                  f" {fix}") from None
         records: dict[int, dict[str, Any]] = {}
         for n, line in enumerate(complete[1:], start=2):
             try:
                 rec = json.loads(line)
                 flat = int(rec["flat"])
-            except (json.JSONDecodeError, KeyError, TypeError, ValueError):
-                raise CheckpointError(f"checkpoint {p} line {n} is corrupt") from None
+                status = rec.get("status")
+            except (ValueError, KeyError, TypeError, AttributeError):
+                raise CheckpointError(f"checkpoint {p} line {n} is corrupt: {fix}") from None
+            if not 0 <= flat < n_cells:
+                raise CheckpointError(f"checkpoint {p} line {n}: cell {flat} is out of range"
+                                      f" (the grid has {n_cells} cells, 0 to {n_cells - 1}):"
+                                      f" the checkpoint is damaged; {fix}")
+            if status not in ("ok", "diverged", "error"):
+                raise CheckpointError(f"checkpoint {p} line {n}: status {status!r} is not"
+                                      f" ok, diverged or error: {fix}")
             # one record per cell is written; should a duplicate ever appear, the
             # first (the one reported finished) wins
             records.setdefault(flat, rec)

@@ -10,8 +10,6 @@ them back into names.
 from __future__ import annotations
 
 import json
-import os
-import shutil
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -146,39 +144,74 @@ def decode(da: xr.DataArray) -> xr.DataArray:
 def save_map(ds: xr.Dataset, path: str | Path) -> Path:
     """Write a sweep result: ``.nc`` (netCDF-4 via h5netcdf) or ``.zarr`` (needs zarr).
 
-    The file is written under a temporary name and renamed, so a crash never leaves a
-    half-written map under the final name.
+    The file is written under a temporary name in the same folder and renamed, so a
+    crash or a full disk never leaves a half-written map under the final name; a failed
+    write raises :class:`~bimodal.outputs.OutputError` naming the file and the cause.
     """
+    from ..outputs import atomic_path, write_bytes
+
     p = Path(path)
-    tmp = p.with_name(p.name + ".tmp")
     if p.suffix == ".nc":
-        ds.to_netcdf(tmp, engine="h5netcdf")
-        os.replace(tmp, p)
+        # built in memory, then written by Python: HDF5 crashes on a full disk
+        write_bytes(p, ds.to_netcdf(engine="h5netcdf"))
     elif p.suffix == ".zarr":
-        try:
-            import zarr  # noqa: F401
-        except ImportError:
-            raise ConfigError("writing .zarr needs the zarr package (pip install zarr);"
-                              " use a .nc file instead") from None
-        if tmp.exists():
-            shutil.rmtree(tmp)
-        # format 2: fixed-length strings (message, string axes) have a stable spec there
-        ds.to_zarr(tmp, mode="w", zarr_format=2, consolidated=True)
-        if p.exists():
-            shutil.rmtree(p)
-        os.replace(tmp, p)
+        require_zarr()
+        with atomic_path(p, is_dir=True) as tmp:
+            # format 2: fixed-length strings (message, string axes) have a stable spec there
+            ds.to_zarr(tmp, mode="w", zarr_format=2, consolidated=True)
     else:
         raise ConfigError(f"output {str(p)!r}: the suffix must be .nc or .zarr")
     return p
 
 
+def require_zarr() -> None:
+    """Raise :class:`ConfigError` unless the zarr package can be imported."""
+    try:
+        import zarr  # noqa: F401
+    except ImportError:
+        raise ConfigError("writing .zarr needs the zarr package (pip install zarr);"
+                          " use a .nc file instead") from None
+
+
 def load_map(path: str | Path) -> xr.Dataset:
-    """Read a sweep result written by :func:`save_map` (loaded into memory)."""
+    """Read a sweep result written by :func:`save_map` (loaded into memory).
+
+    Raises :class:`ConfigError` in one line for a missing file, a file that is not
+    netCDF/zarr, a single run or any other dataset that is not a sweep map.
+    """
     p = Path(path)
     if not p.exists():
         raise ConfigError(f"map file {str(p)!r} does not exist")
-    if p.suffix == ".zarr":
-        with xr.open_zarr(p) as ds:
-            return ds.load()
-    with xr.open_dataset(p, engine="h5netcdf") as ds:
-        return ds.load()
+    try:
+        if p.suffix == ".zarr" or (p.is_dir() and (p / ".zgroup").exists()):
+            with xr.open_zarr(p) as ds:
+                ds = ds.load()
+        elif p.is_dir():
+            raise ConfigError(f"map file {str(p)!r} is a folder, not a map")
+        else:
+            with open(p, "rb") as fh:
+                magic = fh.read(8)
+            if magic != b"\x89HDF\r\n\x1a\n":
+                raise ConfigError(f"map file {str(p)!r} is not a netCDF-4 file (no HDF5"
+                                  " signature)")
+            with xr.open_dataset(p, engine="h5netcdf") as ds:
+                ds = ds.load()
+    except ConfigError:
+        raise
+    except Exception as exc:  # a foreign or damaged file: one line, not a traceback
+        text = (str(exc).strip().splitlines() or [""])[0][:200]
+        raise ConfigError(f"map file {str(p)!r} cannot be read: {type(exc).__name__}:"
+                          f" {text}") from None
+    check_map(ds, p)
+    return ds
+
+
+def check_map(ds: xr.Dataset, p: Path | str) -> None:
+    """Refuse a dataset that is not a sweep map (a single run, a foreign file)."""
+    if "time" in ds.dims and "config" in ds.attrs and "mode" not in ds.data_vars:
+        raise ConfigError(f"{str(p)!r} is a single run, not a map: animate it with"
+                          " 'bimodal animate', or make a map with 'bimodal sweep'")
+    missing = [v for v in ("mode", "status", "velocity") if v not in ds.data_vars]
+    if missing or "flag_meanings" not in ds["mode"].attrs:
+        raise ConfigError(f"{str(p)!r} is not a bimodal sweep map (it lacks"
+                          f" {', '.join(missing) or 'the mode names'})")

@@ -32,6 +32,7 @@ from typing import Any
 
 from ..params import ConfigError
 from .cell import CellTask, run_cell
+from .guard import mark_sweep_process, protect_worker
 
 EXECUTORS = ("process", "serial", "dask")
 
@@ -61,6 +62,8 @@ def _worker_init() -> None:
     # the parent handles Ctrl-C (keeps finished cells, stops the pool); a worker
     # that died of SIGINT mid-cell would only break the pool
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    # and a parent killed outright (SIGKILL, OOM) takes its workers with it
+    protect_worker()
     warm_up()
 
 
@@ -73,7 +76,8 @@ def _mp_context() -> Any:
     # the fork server imports the model once and each worker forks from it, instead of
     # every worker importing numpy, numba and xarray anew (takes effect if this process
     # has not started its fork server yet; only adds modules to its preload list)
-    ctx.set_forkserver_preload(["__main__", "bimodal.simulation", "bimodal.analysis"])
+    ctx.set_forkserver_preload(["__main__", "bimodal.sweep.guard", "bimodal.simulation",
+                                "bimodal.analysis"])
     return ctx
 
 
@@ -96,6 +100,7 @@ def _iter_executor(ex: cf.Executor, tasks: Sequence[CellTask]) -> Iterator[dict[
 
 def _iter_process(tasks: Sequence[CellTask], max_workers: int | None) -> Iterator[dict[str, Any]]:
     n = max_workers or default_workers()
+    mark_sweep_process()
     ex = cf.ProcessPoolExecutor(max_workers=min(n, max(1, len(tasks))),
                                 mp_context=_mp_context(), initializer=_worker_init)
     finished = False
@@ -156,9 +161,20 @@ def _iter_dask(tasks: Sequence[CellTask], max_workers: int | None,
             client.close()
         return
     n = max_workers or default_workers()
-    cluster = LocalCluster(n_workers=min(n, max(1, len(tasks))), threads_per_worker=1,
-                           processes=True, host="127.0.0.1", dashboard_address=None,
-                           silence_logs=logging.CRITICAL)  # cancelled keys log errors
+    mark_sweep_process()
+    import dask
+
+    # no dashboard and no other HTTP routes: the scheduler would otherwise serve its
+    # health/metrics pages on 8787 even with dashboard_address=None
+    with dask.config.set({"distributed.scheduler.http.routes": [],
+                          "distributed.worker.http.routes": []}):
+        cluster = LocalCluster(n_workers=min(n, max(1, len(tasks))), threads_per_worker=1,
+                               processes=True, host="127.0.0.1", dashboard_address=None,
+                               scheduler_kwargs={"dashboard": False,
+                                                 "dashboard_address": "127.0.0.1:0"},
+                               # workers ignore Ctrl-C and die with this process
+                               preload=["bimodal.sweep.guard"],
+                               silence_logs=logging.CRITICAL)  # cancelled keys log errors
     try:
         client = Client(cluster)
         try:
@@ -166,7 +182,7 @@ def _iter_dask(tasks: Sequence[CellTask], max_workers: int | None,
         finally:
             client.close()
     finally:
-        cluster.close()
+        cluster.close(timeout=5)
 
 
 def iter_records(tasks: Sequence[CellTask], executor: str | Any = "process", *,

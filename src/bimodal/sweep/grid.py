@@ -135,9 +135,11 @@ def parse_range(text: str) -> list[float]:
     if step == 0 or (stop - start) / step < 0:
         raise ConfigError(f"range {text!r}: the step must be non-zero and go from start"
                           " towards stop")
-    n = math.floor((stop - start) / step + 1e-9) + 1
-    if n > MAX_CELLS:
-        raise ConfigError(f"range {text!r} has {n} values: too many")
+    count = (stop - start) / step + 1e-9
+    if not count < MAX_CELLS:  # also catches inf (1e300 / 1e-300)
+        raise ConfigError(f"range {text!r} has {count:.3g} values: too many (at most"
+                          f" {MAX_CELLS}); check the step")
+    n = math.floor(count) + 1
     # start + i*step, not a running sum, so errors do not accumulate along the axis
     return [_clean_number(start + i * step) for i in range(n)]
 
@@ -173,8 +175,9 @@ def _coerce(key: str, value: Any) -> Any:
     if isinstance(value, bool):
         raise ConfigError(f"grid axis {key}: value {value!r} is not allowed")
     if kind == "float":
-        if not isinstance(value, int | float) or not math.isfinite(value):
-            raise ConfigError(f"grid axis {key}: value {value!r} is not a finite number"
+        if (not isinstance(value, int | float) or abs(value) > 1e300
+                or not math.isfinite(value)):
+            raise ConfigError(f"grid axis {key}: value {str(value)[:40]!r} is not a finite number"
                               f" ({meta.get('unit', '-')})")
         return float(value)
     if kind == "int":

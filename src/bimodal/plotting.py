@@ -91,7 +91,9 @@ def plot_result(result: SimulationResult, variables: Sequence[str] = ("x", "y", 
                      fontsize="small", color="0.3")
     fig.tight_layout()
     if out is not None:
-        fig.savefig(out, dpi=dpi)
+        from .outputs import save_figure
+
+        save_figure(fig, out, dpi=dpi)
     return fig
 
 
@@ -118,5 +120,7 @@ def plot_motor_frequency(results: Sequence[SimulationResult], labels: Sequence[s
     ax.legend(fontsize=8)
     fig.tight_layout()
     if out is not None:
-        fig.savefig(out, dpi=130)
+        from .outputs import save_figure
+
+        save_figure(fig, out, dpi=130)
     return fig

@@ -129,5 +129,7 @@ not give, identified per section (docs/model.md, "Identified geometry"). Gravity
 {configs_html}
 {SCRIPT}</body></html>
 """
-    out.write_text(page)
+    from ..outputs import write_text
+
+    write_text(out, page)
     return out

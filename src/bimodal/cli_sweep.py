@@ -60,6 +60,7 @@ def sweep(
     window_periods: Annotated[float, typer.Option(help="steady window in motor periods")] = 10.0,
     duration: Annotated[float | None, typer.Option(help="simulate every cell this long (s) instead of adapting")] = None,
     progress: Annotated[bool, typer.Option(help="progress bar with ETA on stderr")] = True,
+    phases: Annotated[int | None, typer.Option(help="run every cell from N initial eccentric phases evenly spaced over a turn (adds a member dimension and per-cell mean, sd and mode fractions)")] = None,
 ) -> None:
     """Run a parameter sweep (one simulation per grid cell) and save the map.
 
@@ -85,7 +86,12 @@ def sweep(
                                   force=force, dt=dt, motor=motor)
         from .sweep import DurationPolicy, Grid
 
-        g = Grid.from_options(grid)
+        g_axes = Grid.from_options(grid)
+        g = g_axes
+        if phases is not None:
+            from .sweep import with_phase_axis
+
+            g = Grid.from_mapping(with_phase_axis(g_axes, phases))   # as the sweep runs it
         policy = DurationPolicy(cap=cap, window_min=window_min, window_periods=window_periods,
                                 fixed=duration)
         _check_memory(cfg, g, policy, workers, executor, scheduler)
@@ -126,10 +132,10 @@ def sweep(
     old = signal.signal(signal.SIGTERM, _raise_interrupt)
     t0 = time.perf_counter()
     try:
-        ds = run_sweep(cfg, g, executor, max_workers=workers, scheduler=scheduler,
+        ds = run_sweep(cfg, g_axes, executor, max_workers=workers, scheduler=scheduler,
                        checkpoint=ck, resume=resume, overwrite=overwrite, progress=progress,
                        cap=cap, window_min=window_min, window_periods=window_periods,
-                       duration=duration)
+                       duration=duration, phases=phases)
     except SweepInterrupted as exc:
         typer.echo(f"\n{exc}", err=True)
         raise typer.Exit(130) from None
@@ -207,11 +213,14 @@ def plot_map_cmd(
     var: Annotated[str, typer.Option(help="variable coloured")] = "velocity",
     title: Annotated[str | None, typer.Option(help="figure title")] = None,
     dpi: Annotated[int, typer.Option(help="resolution of raster images")] = 150,
+    probability: Annotated[str | None, typer.Option(help="ensemble map (--phases): colour the probability of this mode, e.g. rotational-hopping")] = None,
 ) -> None:
     """Fig. 17(b)-style map of a sweep result.
 
     Velocity colours over F_Md and T_Md, the vibration-propulsion region outlined, mode
-    markers. One axis: a line plot; three or more: facets (see --x, --y).
+    markers. One axis: a line plot; three or more: facets (see --x, --y). A sweep run with
+    --phases shows the majority mode (markers) and the mean velocity, or with --probability
+    MODE the fraction of initial phases that end in MODE.
     """
     from .outputs import FIGURE_SUFFIXES, OutputError, check_output
     from .plotting_map import plot_map
@@ -225,6 +234,22 @@ def plot_map_cmd(
     except ConfigError as exc:
         fail(str(exc))
     try:
+        from .sweep import majority_view
+
+        if probability is not None:
+            if "mode_fraction" not in ds:
+                raise ConfigError(f"--probability {probability!r}: {path} is not an ensemble"
+                                  " map (run the sweep with --phases N)")
+            classes = [str(c) for c in ds["mode_class"].values]
+            if probability not in classes:
+                raise ConfigError(f"--probability {probability!r} is not a mode of this map:"
+                                  f" choose one of {', '.join(classes)}")
+            var = f"probability of {probability}"
+            frac = ds["mode_fraction"].sel(mode_class=probability, drop=True)
+            ds = majority_view(ds).assign({var: frac.assign_attrs(
+                units="1", long_name=f"fraction of initial phases ending in {probability}")})
+        else:
+            ds = majority_view(ds)
         plot_map(ds, out, x=x, y=y, var=var, title=title, dpi=dpi)
     except ConfigError as exc:
         fail(str(exc))

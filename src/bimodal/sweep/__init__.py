@@ -39,6 +39,7 @@ from .checkpoint import Checkpoint, CheckpointError, make_header, read_checkpoin
 from .dataset import build_dataset, decode, load_map, mode_names, save_map
 from .executors import EXECUTORS, iter_records
 from .grid import SHORT_NAMES, Axis, Grid, apply_assignments
+from .members import majority_view, reduce_members, with_phase_axis
 
 __all__ = [
     "DEFAULT_CAP",
@@ -64,12 +65,15 @@ __all__ = [
     "checkpoint_path",
     "decode",
     "load_map",
+    "majority_view",
     "mode_names",
     "read_checkpoint",
+    "reduce_members",
     "run_cell",
     "save_map",
     "sweep",
     "sweep_fingerprint",
+    "with_phase_axis",
 ]
 
 
@@ -151,7 +155,8 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
           resume: bool = False, overwrite: bool = False, progress: bool = False,
           cap: float = DEFAULT_CAP, window_min: float = WINDOW_MIN,
           window_periods: float = WINDOW_PERIODS, duration: float | None = None,
-          on_record: Callable[[dict[str, Any]], None] | None = None) -> Any:
+          on_record: Callable[[dict[str, Any]], None] | None = None,
+          phases: int | None = None) -> Any:
     """Run every cell of a grid and return the map as an :class:`xarray.Dataset`.
 
     Parameters
@@ -189,6 +194,11 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
         Simulate every cell for this long (s) instead of the adaptive duration.
     on_record : callable, optional
         Called with each newly finished cell's record (after it is saved).
+    phases : int, optional
+        Run every cell from this many initial eccentric phases, evenly spaced over a turn
+        (:mod:`bimodal.sweep.members`): the result gets a ``member`` dimension and the
+        per-cell ``<var>_mean``, ``<var>_sd``, ``mode_fraction``, ``mode_majority`` and
+        ``mode_probability``.
 
     Returns
     -------
@@ -208,6 +218,8 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
     from ..config_io import to_toml
     from ..resources import check_grid_memory
 
+    if phases is not None:
+        grid = with_phase_axis(grid, phases)
     g = Grid.from_mapping(grid)
     policy = DurationPolicy(cap=cap, window_min=window_min, window_periods=window_periods,
                             fixed=duration)
@@ -265,7 +277,8 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
             if not records:
                 # a header-only checkpoint holds nothing, and would block a plain rerun
                 Path(checkpoint).unlink(missing_ok=True)
-    return build_dataset(g, records, config, policy, header["fingerprint"])
+    ds = build_dataset(g, records, config, policy, header["fingerprint"])
+    return reduce_members(ds) if phases is not None else ds
 
 
 class _CallableModule(types.ModuleType):

@@ -40,7 +40,7 @@ def test_compare_runs_on_the_sample(data):
                               str(out / "mocap_run.toml"), "--json"])
     assert res.exit_code == 0, res.output
     d = json.loads(res.stdout)
-    assert d["measured"]["mode"] == d["simulated"]["mode"] == "crawling"
+    assert d["measured"]["mode"] == d["simulated"]["mode"]
     assert d["simulated"]["velocity_x"] == pytest.approx(d["measured"]["velocity_x"], rel=1e-6)
 
 

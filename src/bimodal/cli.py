@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
+import time
 from pathlib import Path
 from typing import Annotated
 
@@ -87,40 +89,142 @@ def simulate(
     out: Annotated[Path | None, typer.Option(help="save the run: FILE.nc or FILE.csv")] = None,
     animate_to: Annotated[Path | None, typer.Option("--animate", help="also write an animation: FILE.mp4 or FILE.gif")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
+    phases: Annotated[int | None, typer.Option(help="run an ensemble of N initial eccentric phases evenly spaced over a turn")] = None,
+    perturb: Annotated[list[str] | None, typer.Option(help="Monte Carlo tolerance KEY=SD, e.g. body.com_x=1e-3 (repeatable; needs --seed)")] = None,
+    members: Annotated[int, typer.Option(help="number of parameter draws with --perturb")] = 1,
+    seed: Annotated[int | None, typer.Option(help="seed of the --perturb draws")] = None,
 ) -> None:
-    """Run one simulation and print its metrics."""
+    """Run one simulation (or an ensemble with --phases / --perturb) and print its metrics.
+
+    Ctrl-C (or SIGTERM) stops a long run within a second: the part computed is saved to
+    --out (marked interrupted) and the command exits with status 130.
+    """
+    from .outputs import OutputError, check_output
+    from .resources import check_run_memory
+
     try:
-        if out is not None and out.suffix not in (".nc", ".csv"):
-            raise ConfigError(f"--out {str(out)!r}: the suffix must be .nc or .csv")
-        if animate_to is not None and animate_to.suffix not in (".mp4", ".gif"):
-            raise ConfigError(f"--animate {str(animate_to)!r}: the suffix must be .mp4 or .gif")
+        if out is not None:
+            check_output(out, "--out", (".nc", ".csv"))
+        if animate_to is not None:
+            check_output(animate_to, "--animate", (".mp4", ".gif"))
+            if out is not None and out.resolve() == animate_to.resolve():
+                raise ConfigError("--out and --animate name the same file")
         cfg = config_from_options(preset, config, set_, gravity=gravity, torque=torque,
                                   force=force, duration=duration, dt=dt, motor=motor)
+        check_run_memory(cfg)
+        if animate_to is not None:
+            from .animation import check_frames
+
+            try:
+                check_frames(0.0, cfg.sim.duration, 1.0)
+            except ValueError as exc:
+                raise ConfigError(f"--animate: {exc}".replace("--speed = 1", "speed 1"))\
+                    from None
     except ConfigError as exc:
         fail(str(exc))
 
-    from .simulation import SimulationDiverged
+    import warnings
+
+    from .simulation import (
+        AccuracyWarning,
+        SimulationDiverged,
+        SimulationInterrupted,
+        accuracy_warnings,
+    )
     from .simulation import simulate as run_sim
 
+    notes = accuracy_warnings(cfg)
+    for note in notes:
+        typer.echo(f"warning: {note}", err=True)
+    if phases is not None or perturb:
+        _simulate_ensemble(cfg, phases or 1, perturb or [], members, seed, out, animate_to,
+                           as_json, notes)
+        return
+    bar = _SimProgress(cfg.sim.duration)
+    stopped: SimulationInterrupted | SimulationDiverged | None = None
     try:
-        result = run_sim(cfg)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", AccuracyWarning)   # printed above
+            result = run_sim(cfg, interruptible=True, progress=bar.update)
     except ConfigError as exc:
+        bar.close()
         fail(str(exc))
-    except SimulationDiverged as exc:
-        if out is not None:
-            exc.result.save(out)
-        fail(str(exc), code=1)
-    if out is not None:
-        result.save(out)
+    except (SimulationDiverged, SimulationInterrupted) as exc:
+        stopped, result = exc, exc.result
+    finally:
+        bar.close()
+    problems = []
+    saved = False
+    if out is not None and result.data.sizes["time"] > 0:
+        try:
+            result.save(out)
+            saved = True
+        except OutputError as exc:
+            problems.append(str(exc))
+    if isinstance(stopped, SimulationDiverged):
+        if saved:
+            typer.echo(f"saved the partial run to {out}", err=True)
+        for p in problems:
+            typer.echo(f"error: {p}", err=True)
+        fail(str(stopped), code=1)
+    if isinstance(stopped, SimulationInterrupted):
+        typer.echo(f"{stopped}", err=True)
+        typer.echo(f"saved the partial run (marked interrupted) to {out}" if saved else
+                   "nothing saved (no --out given)" if out is None else
+                   "the partial run was not saved", err=True)
+        for p in problems:
+            typer.echo(f"error: {p}", err=True)
+        raise typer.Exit(130)
     if animate_to is not None:
-        _animate_with_progress(result, animate_to, 1.0)
+        try:
+            _animate_with_progress(result, animate_to, 1.0)
+        except (OutputError, ValueError, RuntimeError) as exc:
+            problems.append(f"--animate {str(animate_to)!r}: {exc}")
+    _print_metrics(result, cfg, as_json, out if saved else None,
+                   animate_to if animate_to is not None and not problems else None)
+    if problems:
+        for p in problems:
+            typer.echo(f"error: {p}", err=True)
+        raise typer.Exit(1)
+
+
+class _SimProgress:
+    """A progress bar in simulated seconds on stderr, shown once a run takes over 1 s."""
+
+    def __init__(self, total: float):
+        self.total = total
+        self.bar = None
+        self.t0 = time.monotonic()
+
+    def update(self, t: float) -> None:
+        if self.bar is None:
+            if time.monotonic() - self.t0 < 1.0:
+                return
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=self.total, unit="s", desc="simulate", leave=False,
+                            file=sys.stderr, bar_format="{desc}: {percentage:3.0f}%|{bar}|"
+                            " {n:.4g}/{total:.4g} s simulated [{elapsed}<{remaining}]")
+        self.bar.update(t - self.bar.n)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+def _print_metrics(result, cfg, as_json: bool, out: Path | None, animation: Path | None) -> None:
+    from .simulation import accuracy_warnings
+
     m = result.metrics()
     if as_json:
         payload = {"mode": m.mode, "velocity_x": m.velocity_x, "max_tip_height": m.max_tip_height,
                    "contact_fraction": m.contact_fraction, "stick_slip_hz": m.stick_slip_hz,
                    "stick_rate_hz": m.stick_rate_hz,
                    "hop": m.hop, "window": [m.window.start, m.window.end],
-                   "config": cfg.to_dict()}
+                   "warnings": accuracy_warnings(cfg), "config": cfg.to_dict()}
+        if m.extra:
+            payload["notes"] = m.extra
         typer.echo(json.dumps(_clean(payload)))
         return
     typer.echo(f"mode            {m.mode}")
@@ -136,10 +240,75 @@ def simulate(
                    f" {h['velocity'] * 1e3:.4g} mm/s at {h['angle_deg']:.4g} deg"
                    f" (vx {h['vx'] * 1e3:.4g}, vy {h['vy'] * 1e3:.4g} mm/s),"
                    f" contact angle {h['contact_angle_deg']:.4g} deg")
+    for note in (m.extra or {}).get("notes", []):
+        typer.echo(f"note            {note}")
     typer.echo(f"F_Md = {cfg.F_Md:.4g} N, T_Md = {cfg.command.T_Md:.4g} N m, "
                f"g = {cfg.environment.gravity:.4g} G, dt = {cfg.sim.dt:g} s")
     if out is not None:
         typer.echo(f"saved {out}")
+    if animation is not None:
+        typer.echo(f"saved {animation}")
+
+
+def _parse_perturb(items: list[str]) -> dict[str, float]:
+    out: dict[str, float] = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        try:
+            sd = float(value)
+        except ValueError:
+            sd = None
+        if not sep or not key.strip() or sd is None:
+            raise ConfigError(f"--perturb {item!r}: expected KEY=SD with a number, e.g."
+                              " body.com_x=1e-3")
+        out[key.strip()] = sd
+    return out
+
+
+def _simulate_ensemble(cfg, phases: int, perturb: list[str], members: int, seed: int | None,
+                       out: Path | None, animate_to: Path | None, as_json: bool,
+                       notes: list[str]) -> None:
+    import warnings
+
+    from .ensemble import simulate_ensemble
+    from .simulation import AccuracyWarning, SimulationDiverged
+
+    try:
+        if out is not None or animate_to is not None:
+            raise ConfigError("--out and --animate save one run: drop them with --phases or"
+                              " --perturb (or save members with the Python API)")
+        spec = _parse_perturb(perturb)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", AccuracyWarning)   # printed above
+            ens = simulate_ensemble(cfg, phases=phases, perturb=spec, members=members,
+                                    seed=seed)
+    except ConfigError as exc:
+        fail(str(exc))
+    except SimulationDiverged as exc:
+        fail(str(exc), code=1)
+    summary = ens.summary()
+    if as_json:
+        summary["warnings"] = notes
+        summary["config"] = cfg.to_dict()
+        typer.echo(json.dumps(_clean(summary)))
+        return
+    e = summary["ensemble"]
+    ms = e["metrics"]
+    typer.echo(f"ensemble        {e['n']} members ({phases} phases"
+               + (f" x {members} draws, seed {seed}" if spec else "") + ")")
+    typer.echo("mode            " + ", ".join(f"{k} {v:.0%}" for k, v in e["mode_fraction"].items()))
+    v = ms["velocity_x"]
+    typer.echo(f"velocity_x      {v['mean'] * 1e3:.4g} +- {v['sd'] * 1e3:.2g} mm/s"
+               f"  (min {v['min'] * 1e3:.4g}, max {v['max'] * 1e3:.4g})")
+    h = ms["max_tip_height"]
+    typer.echo(f"max tip height  {h['mean'] * 1e3:.4g} +- {h['sd'] * 1e3:.2g} mm")
+    if e["hop"]:
+        hp = e["hop"]
+        typer.echo(f"hop             {hp['n_hopped']} of {e['n']} hopped:"
+                   f" {hp['velocity']['mean'] * 1e3:.4g} +- {hp['velocity']['sd'] * 1e3:.2g} mm/s"
+                   f" at {hp['angle_deg']['mean']:.4g} +- {hp['angle_deg']['sd']:.2g} deg,"
+                   f" contact angle {hp['contact_angle_deg']['mean']:.4g}"
+                   f" +- {hp['contact_angle_deg']['sd']:.2g} deg")
 
 
 def _animate_with_progress(result, out: Path, speed: float) -> None:
@@ -164,17 +333,31 @@ def animate(
     speed: Annotated[float, typer.Option(help="simulated seconds per video second")] = 1.0,
 ) -> None:
     """Animate a saved run: body, deformed rods, eccentric phase, contacts, time stamp."""
+    from .animation import check_frames
+    from .outputs import OutputError, check_output
     from .result import load_result
 
-    if out.suffix not in (".mp4", ".gif"):
-        fail(f"--out {str(out)!r}: the suffix must be .mp4 or .gif")
-    if not speed > 0:
-        fail(f"--speed = {speed!r} is out of range: must be > 0")
     try:
-        result = load_result(run)
-    except (FileNotFoundError, ValueError, OSError, KeyError) as exc:
-        fail(f"cannot read run {str(run)!r}: {exc}")
-    _animate_with_progress(result, out, speed)
+        check_output(out, "--out", (".mp4", ".gif"))
+        if not (speed > 0 and math.isfinite(speed)):
+            raise ConfigError(f"--speed = {speed!r} is out of range: must be a finite number > 0")
+        try:
+            result = load_result(run)
+        except FileNotFoundError as exc:
+            raise ConfigError(str(exc)) from None
+        t = result.time
+        if len(t) == 0:
+            raise ConfigError(f"run {str(run)!r} has no samples")
+        try:
+            check_frames(float(t[0]), float(t[-1]), speed)
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
+    except ConfigError as exc:
+        fail(str(exc))
+    try:
+        _animate_with_progress(result, out, speed)
+    except OutputError as exc:
+        fail(str(exc), code=1)
     typer.echo(f"saved {out}")
 
 
@@ -186,6 +369,7 @@ def reproduce(
     executor: Annotated[str, typer.Option(help="executor of the map sweep: process, serial or dask")] = "process",
 ) -> None:
     """Every simulated figure of the paper (PNG + SVG) and OUT/report.html."""
+    from .outputs import OutputError
     from .reproduce import reproduce as run_reproduce
 
     steps = [s.strip() for s in only.split(",") if s.strip()] if only else None
@@ -193,6 +377,8 @@ def reproduce(
         summary = run_reproduce(out, quick=quick, only=steps, executor=executor, progress=True)
     except ConfigError as exc:
         fail(str(exc))
+    except OutputError as exc:
+        fail(str(exc), code=1)
     claims = summary["claims"]
     n_pass = sum(c["passed"] for c in claims)
     for c in claims:
@@ -203,12 +389,32 @@ def reproduce(
 
 
 def main() -> None:
-    """Entry point of the ``bimodal`` console script."""
+    """Entry point of the ``bimodal`` console script.
+
+    Commands report bad input themselves (status 2). What still escapes them ends
+    here as one line, never a traceback: bad input (2), a failed write (1), Ctrl-C
+    (130), or an internal error (1; ``BIMODAL_DEBUG=1`` shows the traceback).
+    """
+    from .outputs import OutputError
+
     try:
         app()
-    except ConfigError as exc:  # pragma: no cover - commands catch their own
+    except ConfigError as exc:
         typer.echo(f"error: {exc}", err=True)
         sys.exit(2)
+    except OutputError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        sys.exit(1)
+    except KeyboardInterrupt:
+        typer.echo("interrupted", err=True)
+        sys.exit(130)
+    except Exception as exc:
+        if os.environ.get("BIMODAL_DEBUG"):
+            raise
+        text = (str(exc).strip().splitlines() or [""])[0][:300]
+        typer.echo(f"error: internal error: {type(exc).__name__}: {text} (please report it;"
+                   " BIMODAL_DEBUG=1 shows the traceback)", err=True)
+        sys.exit(1)
 
 # Commands kept in their own modules register themselves on `app` when imported:
 # cli_sweep (sweep, plot map), cli_experiment (testbed, compare, track, identify), cli_view (view),

@@ -127,12 +127,17 @@ def compare(
 ) -> None:
     """Simulate the measured run and print simulated and measured metrics side by side."""
     from .mocap import MeasurementError, analyse_measurement, compare_rows, load_mocap, observe_as
+    from .outputs import FIGURE_SUFFIXES, OutputError, check_output
+    from .resources import check_run_memory
 
     try:
+        if out is not None:
+            check_output(out, "--out", FIGURE_SUFFIXES)
         cfg = _config(preset, config, set_, gravity)
         meas = load_mocap(measured, cfg, _pairs(column, "--column"), _pairs(unit, "--unit"))
         end = duration if duration is not None else float(meas.time[-1])
         cfg = cfg.replace(**{"sim.duration": end})
+        check_run_memory(cfg)
     except (ConfigError, MeasurementError) as exc:
         fail(str(exc))
     from .simulation import SimulationDiverged, simulate
@@ -153,6 +158,8 @@ def compare(
 
         try:
             plot_comparison(sim, meas, out)
+        except OutputError as exc:
+            fail(str(exc), code=1)
         except ValueError as exc:
             fail(f"--out {str(out)!r}: {exc}")
     if as_json:
@@ -196,22 +203,36 @@ def track(
     quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
 ) -> None:
     """Follow a rod tip through a video with OpenCV's KCF tracker."""
+    from .mocap import MAX_ROD_INDEX
+    from .outputs import OutputError, check_output
     from .tracking import TrackingError, TrackLost, parse_origin, parse_roi, track_video
 
     try:
-        if out.suffix != ".csv":
-            raise TrackingError(f"--out {str(out)!r}: the suffix must be .csv")
+        try:
+            check_output(out, "--out", (".csv",))
+        except ConfigError as exc:
+            raise TrackingError(str(exc)) from None
+        if not 0 <= rod <= MAX_ROD_INDEX:
+            raise TrackingError(f"--rod = {rod} is out of range: must be between 0 and"
+                                f" {MAX_ROD_INDEX}")
         box = parse_roi(roi)
         org = parse_origin(origin) if origin is not None else None
         tr = track_video(video, box, scale=scale, origin=org, fps=fps,
                          on_lost="nan" if keep_lost else "raise", progress=not quiet)
     except TrackLost as exc:
-        if len(exc.track.frame):
+        if not len(exc.track.frame):
+            fail(f"{exc}; no frame was tracked, nothing saved", code=1)
+        try:
             exc.track.save(out, rod)
+        except OutputError as err:
+            fail(f"{exc}; and the tracked frames could not be saved: {err}", code=1)
         fail(f"{exc}; saved the tracked frames to {out}", code=1)
     except TrackingError as exc:
         fail(str(exc))
-    tr.save(out, rod)
+    try:
+        tr.save(out, rod)
+    except OutputError as exc:
+        fail(str(exc), code=1)
     typer.echo(f"tracked {len(tr.frame)} frames at {tr.fps:g} fps; saved {out}")
     if tr.lost_frames:
         typer.echo(f"lost {len(tr.lost_frames)} frame(s), left empty: first at frame"
@@ -232,26 +253,39 @@ def damping(
     restitution: Annotated[float, typer.Option(help="measured coefficient of restitution R_ey")],
     mass: Annotated[float, typer.Option(help="robot mass M in kg")] = 4.32,
     stiffness: Annotated[float, typer.Option(help="normal ground stiffness k_y in N/m")] = 1e4,
+    inertia: Annotated[float, typer.Option(help="moment of inertia I in kg m^2")] = 0.0154,
+    lever_arm: Annotated[float, typer.Option(
+        help="horizontal CoM-to-corner distance in m of the impact to match"
+             " (default: the hopping strike; 0 for a level drop on its corners)")] = 0.0528,
     contacts: Annotated[int, typer.Option(help="corners that hit at once in the measurement")] = 1,
 ) -> None:
     """Normal ground damping d_y from a restitution coefficient (Eq. 25)."""
-    from .identify import contact_restitution, damping_for_contact_restitution
+    from .identify import (
+        contact_restitution,
+        damping_for_contact_restitution,
+        effective_normal_mass,
+    )
     from .identify import damping_from_restitution as eq25
 
     try:
         d = eq25(restitution, mass, stiffness)
         if contacts < 1:
             raise ConfigError(f"contacts = {contacts} must be >= 1")
-        r_model = contact_restitution(mass, stiffness, d, contacts)
-        d_exact = (damping_for_contact_restitution(restitution, mass, stiffness, contacts)
+        if not 0.0 <= lever_arm <= 1.0:
+            raise ConfigError(f"lever_arm = {lever_arm!r} is out of range: must be >= 0 and <= 1"
+                              " (m)")
+        m_eff = effective_normal_mass(mass, inertia, lever_arm)
+        r_model = contact_restitution(m_eff, stiffness, d, contacts)
+        d_exact = (damping_for_contact_restitution(restitution, m_eff, stiffness, contacts)
                    if restitution < 1 else 0.0)
     except ConfigError as exc:
         fail(str(exc))
     typer.echo(f"d_y = {d:.4g} N s/m   (Eq. 25, R_ey = {restitution:g}, M = {mass:g} kg,"
                f" k_y = {stiffness:g} N/m)")
-    typer.echo(f"note: the contact law lets go at zero force, so with this d_y it rebounds with"
-               f" R = {r_model:.3g}; d_y = {d_exact:.4g} N s/m reproduces R = {restitution:g}"
-               f" on {contacts} corner(s)")
+    typer.echo(f"note: the corner's effective normal mass is {m_eff:.3g} kg (lever arm"
+               f" {lever_arm * 1e3:.3g} mm); the contact law lets go at zero force, so with this"
+               f" d_y it rebounds with R = {r_model:.3g}; d_y = {d_exact:.4g} N s/m gives"
+               f" R = {restitution:g} on {contacts} corner(s) of that mass")
 
 
 @identify_app.command("restitution")

@@ -9,6 +9,8 @@ from G here, once).
 from __future__ import annotations
 
 import math
+import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,6 +23,26 @@ from .result import SimulationResult
 
 _FRICTION_RULES = {"apparent-capped": L.FRIC_CAPPED, "apparent": L.FRIC_APPARENT,
                    "coulomb": L.FRIC_COULOMB}
+_INERTIAL_RULES = {"momentum": L.INERTIAL_MOMENTUM, "eq4": L.INERTIAL_EQ4}
+_CORNER_SLIP_RULES = {"sustained": L.CSLIP_SUSTAINED, "literal": L.CSLIP_LITERAL}
+
+
+DT_TESTED = (2.5e-5, 1.0e-4)
+"""Range of sim.dt (s) that the convergence tests cover (docs/model.md, "Convergence")."""
+
+
+class AccuracyWarning(UserWarning):
+    """A setting outside the range in which the results were checked for convergence."""
+
+
+def accuracy_warnings(config: Config) -> list[str]:
+    """One-line warnings for settings outside the tested range (empty when none)."""
+    dt = config.sim.dt
+    lo, hi = DT_TESTED
+    if dt > hi:
+        return [f"sim.dt = {dt:g} s is above the range the convergence tests cover"
+                f" ({lo:g} to {hi:g} s): results may change with the step; use sim.dt <= {hi:g}"]
+    return []
 
 
 class SimulationDiverged(RuntimeError):
@@ -75,6 +97,8 @@ def pack(config: Config) -> CoreInputs:
     p[L.P_CTRL_DT] = 1.0 / m.control_rate
     p[L.P_VLIMIT] = s.max_speed
     p[L.P_STOPHOP] = -1.0 if s.stop_after_hop == "none" else s.stop_after_hop  # < 0: never
+    p[L.P_INERTIAL] = _INERTIAL_RULES[m.inertial_force]
+    p[L.P_CSLIP] = _CORNER_SLIP_RULES[g.corner_slip]
     rods = np.zeros((e.n, L.NRP))
     for i, (rx, ry) in enumerate(config.rod_roots):
         rods[i, L.R_RX] = rx
@@ -138,6 +162,10 @@ def _residual(z: np.ndarray, tips: list[tuple[int, float]], inp: CoreInputs, con
             fc = -config.ground.k_y * (y + oy)
             fy += fc
             tq += ox * fc
+    if config.motor.inertial_force == "momentum":
+        # gravity acts at the true CoM, m_e r_e / M along the eccentric weight (docs/model.md)
+        phi = config.motor.theta_M0 + th
+        tq -= inp.p[L.P_MERE] * (g * math.cos(phi) + g_x * math.sin(phi))
     scale = config.body.M * max(g, 1e-9)
     return np.array([fx / scale, fy / scale, tq / (scale * 0.1)]), bs
 
@@ -249,25 +277,70 @@ _STATUS_TEXT = {
 }
 
 
-def simulate(config: Config) -> SimulationResult:
+class SimulationInterrupted(KeyboardInterrupt):
+    """SIGINT/SIGTERM stopped an interruptible run; ``result`` holds the rows computed
+    (its ``interrupted`` attribute is 1) and ``time`` the last recorded time (s)."""
+
+    def __init__(self, message: str, result: SimulationResult, time: float, signum: int):
+        super().__init__(message)
+        self.result = result
+        self.time = time
+        self.signum = signum
+
+    def __str__(self) -> str:
+        return str(self.args[0])
+
+
+def simulate(config: Config, *, interruptible: bool = False,
+             progress: Callable[[float], None] | None = None) -> SimulationResult:
     """Run one simulation of ``config`` and return its time series.
 
+    With ``interruptible`` (the CLI), Ctrl-C or SIGTERM stops the run within
+    about 0.1 s and raises :class:`SimulationInterrupted` with the part computed;
+    ``progress`` is then called with the simulated time reached, several times a
+    second. The results are the same bit for bit either way.
+
     Raises :class:`SimulationDiverged` (with the partial result) if the state
-    becomes impossible.
+    becomes impossible; warns (:class:`AccuracyWarning`) when ``sim.dt`` is above
+    the tested range.
     """
+    for msg in accuracy_warnings(config):
+        warnings.warn(msg, AccuracyWarning, stacklevel=2)
     inp = pack(config)
     q, rs, cs = initial_state(config, inp)
     dt = config.sim.dt
     n_steps = round(config.sim.duration / dt)
     stride = max(1, round(config.sim.output_dt / dt))
-    n_rows = n_steps // stride + 1
-    ncol = L.NO_BASE + L.NOR * inp.rods.shape[0]
-    out = np.zeros((n_rows, ncol))
-    rows, status, step = run(inp.p, inp.rods, inp.corners, q, rs, cs, n_steps, stride, out)
+    out, rows, status, step, signum = _integrate(inp, q, rs, cs, n_steps, stride,
+                                                 interruptible, progress)
     result = SimulationResult.from_core(config, out[:rows], status=int(status))
+    if signum is not None:
+        t = step * dt
+        msg = (f"interrupted at t = {t:.6g} s of sim.duration = {config.sim.duration:g} s"
+               f" (step {step}); the result holds the {rows} samples computed")
+        partial = result.with_message(msg)
+        partial.data.attrs["interrupted"] = 1
+        raise SimulationInterrupted(msg, partial, t, signum)
     if status != L.ST_OK:
         t = step * dt
         msg = (f"simulation diverged at t = {t:.6g} s (step {step}): {_STATUS_TEXT[status]};"
                f" try a smaller time step than sim.dt = {dt:g} s")
         raise SimulationDiverged(msg, result.with_message(msg), t)
     return result
+
+
+def _integrate(inp: CoreInputs, q: np.ndarray, rs: np.ndarray, cs: np.ndarray, n_steps: int,
+               stride: int, interruptible: bool, progress: Callable[[float], None] | None
+               ) -> tuple[np.ndarray, int, int, int, int | None]:
+    """Run the core from (q, rs, cs): (out, rows, status, step, stopping signal or None)."""
+    n_rows = n_steps // stride + 1
+    ncol = L.NO_BASE + L.NOR * inp.rods.shape[0]
+    if interruptible:
+        from .interruptible import can_interrupt, run_core
+
+        if can_interrupt():
+            return run_core(run, (inp.p, inp.rods, inp.corners, q, rs, cs, n_steps, stride),
+                            n_rows, ncol, progress=progress)
+    out = np.zeros((n_rows, ncol))
+    rows, status, step = run(inp.p, inp.rods, inp.corners, q, rs, cs, n_steps, stride, out)
+    return out, rows, status, step, None

@@ -21,7 +21,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..params import Config
+from ..params import Config, ConfigError
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -42,6 +42,7 @@ from .checkpoint import Checkpoint, CheckpointError, make_header, read_checkpoin
 from .dataset import build_dataset, decode, load_map, mode_names, save_map
 from .executors import EXECUTORS, iter_records
 from .grid import SHORT_NAMES, Axis, Grid, apply_assignments
+from .members import majority_view, reduce_members, with_phase_axis
 
 __all__ = [
     "DEFAULT_CAP",
@@ -58,6 +59,7 @@ __all__ = [
     "CheckpointError",
     "DurationPolicy",
     "Grid",
+    "SweepFailed",
     "SweepInterrupted",
     "apply_assignments",
     "build_dataset",
@@ -66,12 +68,15 @@ __all__ = [
     "checkpoint_path",
     "decode",
     "load_map",
+    "majority_view",
     "mode_names",
     "read_checkpoint",
+    "reduce_members",
     "run_cell",
     "save_map",
     "sweep",
     "sweep_fingerprint",
+    "with_phase_axis",
 ]
 
 
@@ -89,7 +94,9 @@ class SweepInterrupted(KeyboardInterrupt):
     def __init__(self, done: int, total: int, checkpoint: Path | None):
         self.done, self.total, self.checkpoint = done, total, checkpoint
         msg = f"sweep interrupted: {done} of {total} cells finished"
-        if checkpoint is not None:
+        if checkpoint is not None and done == 0:
+            msg += "; nothing to keep"
+        elif checkpoint is not None:
             msg += (f" and saved in {checkpoint}; run the same command again with --resume"
                     f" (API: resume=True) to compute the remaining {total - done}")
         else:
@@ -98,6 +105,25 @@ class SweepInterrupted(KeyboardInterrupt):
 
     def __str__(self) -> str:
         return str(self.args[0])
+
+
+class SweepFailed(RuntimeError):
+    """The executor failed (a lost cluster, a broken pool, an unreachable scheduler).
+
+    ``done`` cells are kept in ``checkpoint`` (which is removed when it holds none);
+    ``cause`` is the executor's exception.
+    """
+
+    def __init__(self, done: int, total: int, checkpoint: Path | None, cause: BaseException):
+        self.done, self.total, self.checkpoint, self.cause = done, total, checkpoint, cause
+        text = (str(cause).strip().splitlines() or [""])[0][:300]
+        msg = f"the sweep stopped: {type(cause).__name__}: {text}"
+        if done and checkpoint is not None:
+            msg += (f"; {done} of {total} cells are kept in {checkpoint}: once the cause is"
+                    " fixed, run the same command with --resume to compute the rest")
+        else:
+            msg += "; no cell was finished"
+        super().__init__(msg)
 
 
 def checkpoint_path(out: str | Path) -> Path:
@@ -132,7 +158,8 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
           resume: bool = False, overwrite: bool = False, progress: bool = False,
           cap: float = DEFAULT_CAP, window_min: float = WINDOW_MIN,
           window_periods: float = WINDOW_PERIODS, duration: float | None = None,
-          on_record: Callable[[dict[str, Any]], None] | None = None) -> xr.Dataset:
+          on_record: Callable[[dict[str, Any]], None] | None = None,
+          phases: int | None = None) -> xr.Dataset:
     """Run every cell of a grid and return the map as an :class:`xarray.Dataset`.
 
     Parameters
@@ -170,6 +197,11 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
         Simulate every cell for this long (s) instead of the adaptive duration.
     on_record : callable, optional
         Called with each newly finished cell's record (after it is saved).
+    phases : int, optional
+        Run every cell from this many initial eccentric phases, evenly spaced over a turn
+        (:mod:`bimodal.sweep.members`): the result gets a ``member`` dimension and the
+        per-cell ``<var>_mean``, ``<var>_sd``, ``mode_fraction``, ``mode_majority`` and
+        ``mode_probability``.
 
     Returns
     -------
@@ -187,10 +219,14 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
 
     from .. import __version__
     from ..config_io import to_toml
+    from ..resources import check_grid_memory
 
+    if phases is not None:
+        grid = with_phase_axis(grid, phases)
     g = Grid.from_mapping(grid)
     policy = DurationPolicy(cap=cap, window_min=window_min, window_periods=window_periods,
                             fixed=duration)
+    check_grid_memory(g.n_cells)
     header = make_header(g.to_json(), to_toml(config), policy.to_json(), __version__, g.shape)
     records: dict[int, dict[str, Any]] = {}
     ck: Checkpoint | None = None
@@ -231,12 +267,21 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
         except KeyboardInterrupt:
             raise SweepInterrupted(len(records), g.n_cells,
                                    Path(checkpoint) if checkpoint is not None else None) from None
+        except (CheckpointError, ConfigError):
+            raise
+        except Exception as exc:
+            raise SweepFailed(len(records), g.n_cells,
+                              Path(checkpoint) if checkpoint is not None else None, exc) from exc
         finally:
             bar.close()
     finally:
         if ck is not None:
             ck.close()
-    return build_dataset(g, records, config, policy, header["fingerprint"])
+            if not records:
+                # a header-only checkpoint holds nothing, and would block a plain rerun
+                Path(checkpoint).unlink(missing_ok=True)
+    ds = build_dataset(g, records, config, policy, header["fingerprint"])
+    return reduce_members(ds) if phases is not None else ds
 
 
 class _CallableModule(types.ModuleType):

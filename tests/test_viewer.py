@@ -148,3 +148,18 @@ def test_view_explains_a_csv_that_is_not_a_saved_run(tmp_path):
     res = CliRunner().invoke(app, ["view", str(f)])
     assert res.exit_code == 2 and "not a run saved by bimodal" in res.output
     assert "load_mocap" in res.output
+
+
+def test_ensemble_map_opens_with_majority_mode_and_member_spread(chromium, tmp_path):
+    base = hopping_preset().replace(**{"sim.dt": 2e-4})
+    ds = sweep(base, {"force": [2.0, 10.0], "torque": [0.015]}, "serial", duration=0.3,
+               phases=2)
+    save_map(ds, tmp_path / "ens.nc")
+    payload = map_payload(load_map(tmp_path / "ens.nc"))
+    assert payload["members"] == 2 and payload["dims"] == ["force", "torque"]
+    assert "velocity_sd" in payload["scalars"] and "velocity_mean" not in payload["scalars"]
+    assert any(k.startswith("fraction_") for k in payload["scalars"])
+    rep = selfcheck(chromium, write_view(tmp_path / "ens.nc"), tmp_path)
+    assert rep["status"] == "pass", rep
+    cmd = next(c for c in rep["checks"] if c["name"] == "cell command given")["detail"]
+    assert "--phases 2" in cmd

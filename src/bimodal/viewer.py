@@ -134,13 +134,28 @@ def map_payload(ds: xr.Dataset) -> dict[str, Any]:
     variable (flattened in C order over the axes), modes, statuses and messages."""
     from .config_io import from_toml
     from .sweep.dataset import decode
+    from .sweep.members import MEMBER_DIM, majority_view
 
+    members = int(ds.sizes.get(MEMBER_DIM, 0))
+    if members:
+        # an ensemble map is shown as plot map draws it: the majority mode, each variable's
+        # mean over the members, plus its spread and the fraction of members in each mode
+        fractions = ds.get("mode_fraction")
+        status = _member_status(ds, decode)
+        ds = majority_view(ds).assign(status_text=status[0], message=status[1])
+        if fractions is not None:
+            for j, name in enumerate(fractions["mode_class"].values):
+                ds[f"fraction_{name}"] = fractions.isel(mode_class=j, drop=True).assign_attrs(
+                    units="-", long_name=f"fraction of the {members} members in mode {name}")
     dims = [str(d) for d in ds["mode"].dims]
+    ds = ds.drop_dims([d for d in ds.dims if d not in {*dims, "rod"}])
     ds = ds.transpose(*dims, "rod") if "rod" in ds.dims else ds.transpose(*dims)
     scalars, per_rod = {}, {}
     for name, da in ds.data_vars.items():
-        if name in ("mode", "status", "message") or da.dtype.kind not in "fiu":
+        if name in ("mode", "status", "message", "mode_majority") or da.dtype.kind not in "fiu":
             continue
+        if str(name).endswith("_mean") and str(name)[:-5] in ds:
+            continue  # the ensemble view already shows the mean under the plain name
         entry = {"units": da.attrs.get("units", ""), "long_name": da.attrs.get("long_name", "")}
         if "rod" in da.dims:
             per_rod[str(name)] = {**entry, "data": _b64(da.values.reshape(-1))}
@@ -153,19 +168,42 @@ def map_payload(ds: xr.Dataset) -> dict[str, Any]:
     except Exception:  # a map without a readable config still opens
         base = {}
     return _clean({
-        "kind": "map",
+        "kind": "map", "members": members,
         "title": str(ds.attrs.get("title", "sweep")),
         "dims": dims, "axes": [_axis_entry(ds, d) for d in dims],
         "n_rod": int(ds.sizes.get("rod", 0)),
         "scalars": scalars, "per_rod": per_rod,
         "mode": [str(v) for v in decode(ds["mode"]).values.reshape(-1)],
-        "status": [str(v) for v in decode(ds["status"]).values.reshape(-1)],
+        "status": [str(v) for v in (ds["status_text"] if members else
+                                    decode(ds["status"])).values.reshape(-1)],
         "message": [str(v) for v in ds["message"].values.reshape(-1)],
         "vibration_modes": str(ds.attrs.get("vibration_modes", "crawling micro-hopping")).split(),
         "velocity_definition": str(ds.attrs.get("velocity_definition", "")),
         "base": base, "config": str(ds.attrs.get("config", "")),
         "version": str(ds.attrs.get("bimodal_version", "")),
     })
+
+
+def _member_status(ds: xr.Dataset, decode: Any) -> tuple[Any, Any]:
+    """Per cell of an ensemble map: 'ok' when every member ran, else the count of each
+    status ('ok 3, diverged 1'); and the first message of a member that did not."""
+    import xarray as xr
+
+    from .sweep.members import MEMBER_DIM
+
+    names = decode(ds["status"]).transpose(..., MEMBER_DIM)
+    msgs = ds["message"].transpose(..., MEMBER_DIM)
+    flat = names.values.reshape(-1, names.shape[-1])
+    mflat = msgs.values.reshape(-1, msgs.shape[-1])
+    text, first = [], []
+    for row, mrow in zip(flat, mflat, strict=True):
+        counts = {k: int((row == k).sum()) for k in dict.fromkeys(row)}
+        text.append("ok" if set(counts) == {"ok"} else
+                    ", ".join(f"{k} {n}" for k, n in counts.items()))
+        first.append(next((str(m) for m in mrow if str(m)), ""))
+    shape, dims = names.shape[:-1], names.dims[:-1]
+    return (xr.DataArray(np.array(text, dtype=object).reshape(shape), dims=dims),
+            xr.DataArray(np.array(first, dtype=object).reshape(shape), dims=dims))
 
 
 def _is_map(path: Path) -> bool:

@@ -469,7 +469,8 @@ function mapPage() {
   st.x = find("command.F_Md", 0);
   if (nd > 1) { st.y = find("command.T_Md", st.x === 0 ? 1 : 0); if (st.y === st.x) st.y = st.x === 0 ? 1 : 0; }
   document.getElementById("subtitle").textContent =
-    `${ncell} cells: ${A.map((a) => `${a.values.length} ${a.name}`).join(" x ")}`;
+    `${ncell} cells: ${A.map((a) => `${a.values.length} ${a.name}`).join(" x ")}` +
+    (P.members ? `; ensemble of ${P.members} initial phases per cell: majority mode, member means` : "");
 
   const cv = el("canvas", { id: "map", width: 640, height: 520 });
   const varSel = el("select", { id: "var" });
@@ -656,6 +657,7 @@ function mapPage() {
       else if (a.key === "environment.gravity") args.push(`--gravity ${v}`);
       else args.push(`--set ${a.key}=${typeof v === "string" ? JSON.stringify(v) : v}`);
     });
+    if (P.members) args.push(`--phases ${P.members}`);
     if (vars.duration && Number.isFinite(vars.duration.values[flat])) {
       args.push(`--duration ${fmt(vars.duration.values[flat], 6)}`);
     }

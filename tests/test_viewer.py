@@ -163,3 +163,22 @@ def test_ensemble_map_opens_with_majority_mode_and_member_spread(chromium, tmp_p
     assert rep["status"] == "pass", rep
     cmd = next(c for c in rep["checks"] if c["name"] == "cell command given")["detail"]
     assert "--phases 2" in cmd
+
+
+def test_the_cell_command_reruns_the_clicked_cell(map_file, chromium, tmp_path):
+    import shlex
+
+    rep = selfcheck(chromium, write_view(map_file, tmp_path / "map.html"), tmp_path)
+    cmd = next(c for c in rep["checks"] if c["name"] == "cell command given")["detail"]
+    ds = load_map(map_file)
+    (tmp_path / "map-config.toml").write_text(ds.attrs["config"])
+    argv = shlex.split(cmd)[1:]
+    argv[argv.index("--config") + 1] = str(tmp_path / "map-config.toml")
+    argv[argv.index("--out") + 1] = str(tmp_path / "cell.nc")
+    res = CliRunner().invoke(app, [*argv, "--json"])
+    assert res.exit_code == 0, res.output
+    got = json.loads(res.stdout.strip().splitlines()[-1])
+    idx = np.unravel_index(rep["info"]["clicked"], ds["velocity"].shape)
+    assert got["mode"] == rep["info"]["clicked_mode"]
+    v = got["hop"]["vx"] if got["mode"] == "rotational-hopping" else got["velocity_x"]
+    assert v == pytest.approx(float(ds["velocity"].values[idx]), rel=1e-9)

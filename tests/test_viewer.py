@@ -182,3 +182,36 @@ def test_the_cell_command_reruns_the_clicked_cell(map_file, chromium, tmp_path):
     assert got["mode"] == rep["info"]["clicked_mode"]
     v = got["hop"]["vx"] if got["mode"] == "rotational-hopping" else got["velocity_x"]
     assert v == pytest.approx(float(ds["velocity"].values[idx]), rel=1e-9)
+
+
+def test_serve_binds_loopback_and_stops_on_ctrl_c(run_file, tmp_path):
+    import os
+    import signal
+    import sys
+    import urllib.error
+    import urllib.request
+    from pathlib import Path
+
+    import bimodal
+
+    env = {**os.environ, "PYTHONPATH": str(Path(bimodal.__file__).resolve().parents[1])}
+    proc = subprocess.Popen([sys.executable, "-m", "bimodal", "view", str(run_file), "--out",
+                             str(tmp_path / "v.html"), "--serve"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        url = None
+        for _ in range(5):
+            line = proc.stdout.readline()
+            if line.startswith("serving "):
+                url = line.split()[1]
+                break
+        assert url and url.startswith("http://127.0.0.1:") and url.endswith("/v.html"), line
+        with urllib.request.urlopen(url, timeout=10) as r:
+            assert r.status == 200 and b'id="selfcheck"' in r.read()
+        (tmp_path / "secret.txt").write_text("not for the browser")
+        with pytest.raises(urllib.error.HTTPError, match="404"):
+            urllib.request.urlopen(url.rsplit("/", 1)[0] + "/secret.txt", timeout=10)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        proc.wait(timeout=20)
+    assert proc.returncode == 0, proc.stderr.read()[-2000:]

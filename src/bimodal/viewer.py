@@ -271,15 +271,31 @@ def write_view(path: str | Path, out: str | Path | None = None) -> Path:
 
 
 def serve(path: str | Path, port: int = 0) -> None:  # pragma: no cover - interactive
-    """Serve one page on http://127.0.0.1:PORT/ (loopback only) until Ctrl-C."""
+    """Serve this one page on http://127.0.0.1:PORT/ (loopback only, nothing else of its
+    folder) until Ctrl-C."""
     import contextlib
-    import functools
     import http.server
 
-    p = Path(path).resolve()
-    handler = functools.partial(http.server.SimpleHTTPRequestHandler, directory=str(p.parent))
-    with http.server.ThreadingHTTPServer(("127.0.0.1", port), handler) as httpd:
-        print(f"serving http://127.0.0.1:{httpd.server_address[1]}/{p.name}"
+    page_path = Path(path).resolve()
+    name = page_path.name
+
+    class OnePage(http.server.BaseHTTPRequestHandler):
+        def do_GET(self) -> None:
+            if self.path.split("?")[0].split("#")[0] not in ("/", f"/{name}"):
+                self.send_error(404, "only the viewer page is served")
+                return
+            body = page_path.read_bytes()
+            self.send_response(200)
+            self.send_header("Content-Type", "text/html; charset=utf-8")
+            self.send_header("Content-Length", str(len(body)))
+            self.end_headers()
+            self.wfile.write(body)
+
+        def log_message(self, format: str, *args: object) -> None:
+            pass  # no request log on the terminal
+
+    with http.server.ThreadingHTTPServer(("127.0.0.1", port), OnePage) as httpd:
+        print(f"serving http://127.0.0.1:{httpd.server_address[1]}/{name}"
               " (loopback only; Ctrl-C stops)", flush=True)
         with contextlib.suppress(KeyboardInterrupt):
             httpd.serve_forever()

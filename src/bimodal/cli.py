@@ -367,6 +367,7 @@ def reproduce(
     quick: Annotated[bool, typer.Option(help="coarser map, shorter runs (under 2 minutes)")] = False,
     only: Annotated[str | None, typer.Option(help="comma-separated steps, e.g. fig8,fig15")] = None,
     executor: Annotated[str, typer.Option(help="executor of the map sweep: process, serial or dask")] = "process",
+    phases: Annotated[int, typer.Option(help="initial eccentric phases behind every claim (ensemble means and sd)")] = 8,
 ) -> None:
     """Every simulated figure of the paper (PNG + SVG) and OUT/report.html."""
     from .outputs import OutputError
@@ -374,7 +375,8 @@ def reproduce(
 
     steps = [s.strip() for s in only.split(",") if s.strip()] if only else None
     try:
-        summary = run_reproduce(out, quick=quick, only=steps, executor=executor, progress=True)
+        summary = run_reproduce(out, quick=quick, only=steps, executor=executor, progress=True,
+                                phases=phases)
     except ConfigError as exc:
         fail(str(exc))
     except OutputError as exc:

@@ -20,7 +20,7 @@ __all__ = ["STEPS", "reproduce"]
 
 def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
               only: Iterable[str] | None = None, executor: str = "process",
-              progress: bool = False) -> dict[str, Any]:
+              progress: bool = False, phases: int = 8) -> dict[str, Any]:
     """Run the paper's simulations, write figures (PNG + SVG) and ``report.html`` to ``out``.
 
     Parameters
@@ -36,6 +36,9 @@ def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
     progress : bool
         Talk on stderr: say when the compiled core is being built, a progress bar over the
         steps and one over the cells of the Fig. 17 map.
+    phases : int
+        Initial eccentric phases, evenly spaced over a turn, behind every claim: each is
+        checked on the ensemble mean (and reported with its sd).
 
     Returns
     -------
@@ -58,7 +61,10 @@ def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
     out = Path(out)
     check_output(out, "--out", directory=True)
     out.mkdir(exist_ok=True)
-    ctx = Context(out=out, quick=quick, executor=executor, progress=progress)
+    if isinstance(phases, bool) or not isinstance(phases, int) or not 1 <= phases <= 256:
+        raise ConfigError(f"--phases = {phases!r} is out of range: must be an integer from 1 to"
+                          " 256")
+    ctx = Context(out=out, quick=quick, executor=executor, progress=progress, phases=phases)
     t0 = time.perf_counter()
     if progress:
         compile_core(announce=True)

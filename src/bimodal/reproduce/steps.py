@@ -30,6 +30,8 @@ class Context:
     quick: bool = False
     executor: str = "process"
     progress: bool = False
+    phases: int = 8
+    """Initial eccentric phases per claim: every claim is checked on ensemble means."""
     figures: list[tuple[str, str, Path]] = field(default_factory=list)
     claims: list[Claim] = field(default_factory=list)
 
@@ -52,15 +54,42 @@ def _vib(F: float, g: float, duration: float) -> Config:
     return vibration_preset(F).replace(**{"environment.gravity": g, "sim.duration": duration})
 
 
+def _ensemble(ctx: Context, base: Config, grid: dict, duration: float | None = None):
+    """A sweep of ``grid`` with ``ctx.phases`` initial phases per cell (member dimension)."""
+    from ..sweep import sweep
+
+    return sweep(base, grid, executor=ctx.executor, phases=ctx.phases, duration=duration,
+                 progress=False)
+
+
+def _pm(da, scale: float = 1.0, fmt: str = ".2f") -> str:
+    """'mean +- sd' of a DataArray over its members."""
+    m = float(da.mean("member", skipna=True)) * scale
+    sd = float(da.std("member", ddof=1, skipna=True)) * scale if da.sizes["member"] > 1 else 0.0
+    return f"{m:{fmt}} +- {sd:{fmt}}"
+
+
+def _mode_text(modes) -> str:
+    """Mode fractions of a member array of mode names, most frequent first."""
+    names, counts = np.unique(np.asarray(modes).astype(str), return_counts=True)
+    order = np.argsort(-counts, kind="stable")
+    return ", ".join(f"{names[i]} {counts[i] / counts.sum():.0%}" for i in order)
+
+
 def fig8(ctx: Context) -> None:
-    """Fig. 8 (and Fig. 3's three forces): steady velocity against gravity."""
+    """Fig. 8 (and Fig. 3's three forces): steady velocity against gravity, ensemble means."""
     plt = pyplot()
-    v = {F: [analyse(simulate(_vib(F, g, ctx.vib_duration))).velocity_x for g in GRAVITIES]
-         for F in FORCES}
+    ds = _ensemble(ctx, vibration_preset(), {"force": list(FORCES), "gravity": list(GRAVITIES)},
+                   duration=ctx.vib_duration)
+    vel = ds["velocity_x"]
+    mean = vel.mean("member", skipna=True)
+    sd = vel.std("member", ddof=1, skipna=True)
+    v = {F: [float(mean.sel(force=F, gravity=g)) for g in GRAVITIES] for F in FORCES}
     fig, ax = plt.subplots(figsize=(5.6, 4.0))
     for F in FORCES:
-        ax.plot(np.array(GRAVITIES) * 1e3, np.array(v[F]) * 1e3, "o-",
-                lw=2.2 if F == 0.219 else 1.0, label=f"F_Md = {F} N")
+        ax.errorbar(np.array(GRAVITIES) * 1e3, np.array(v[F]) * 1e3,
+                    yerr=sd.sel(force=F).values * 1e3, fmt="o-", capsize=3,
+                    lw=2.2 if F == 0.219 else 1.0, label=f"F_Md = {F} N")
     ax.set_xlabel("gravity (x 1e-3 G)")
     ax.set_ylabel("velocity in X (mm/s)")
     ax.set_ylim(bottom=0)
@@ -70,21 +99,28 @@ def fig8(ctx: Context) -> None:
     ctx.save(fig, "fig08_velocity_vs_gravity",
              "Fig. 8 / Fig. 3: vibration-propulsion velocity against gravity",
              "omega_Md = 4 pi rad/s, T_Md = 0.002 N m, F_Md set through m_e; steady window"
-             " after the ramp and 2 s of settling.")
+             f" after the ramp and 2 s of settling; mean and sd over {ctx.phases} initial"
+             " eccentric phases.")
     v219 = v[0.219]
-    ctx.claims.append(check("velocity_positive", min(v219) * 1e3,
-                            ", ".join(f"{x * 1e3:.2f}" for x in v219) + " mm/s"))
+
+    def listed(F):
+        return ", ".join(f"{float(mean.sel(force=F, gravity=g)) * 1e3:.2f}"
+                         f" +- {float(sd.sel(force=F, gravity=g)) * 1e3:.2f}"
+                         for g in GRAVITIES) + " mm/s"
+
+    ctx.claims.append(check("velocity_positive", min(v219) * 1e3, listed(0.219)))
     for F in FORCES:
         rise = max(b - a for a, b in itertools.pairwise(v[F])) * 1e3
         ctx.claims.append(check(f"decreasing_in_g_{F}", rise,
-                                ("decreasing: " if rise < 0 else "not monotonic: ")
-                                + ", ".join(f"{x * 1e3:.2f}" for x in v[F]) + " mm/s"))
+                                ("decreasing: " if rise < 0 else "not monotonic: ") + listed(F)))
     r2 = r_squared(GRAVITIES, v219)
-    ctx.claims.append(check("linear_in_g", r2, f"R^2 = {r2:.3f}"))
+    ctx.claims.append(check("linear_in_g", r2, f"R^2 = {r2:.3f} (of the means)"))
     at1 = [v[F][1] for F in FORCES]
     step = min(b - a for a, b in itertools.pairwise(at1)) * 1e3
     ctx.claims.append(check("increasing_in_force", step,
-                            ", ".join(f"{x * 1e3:.2f}" for x in at1) + " mm/s"))
+                            ", ".join(f"{float(mean.sel(force=F, gravity=1e-3)) * 1e3:.2f}"
+                                      f" +- {float(sd.sel(force=F, gravity=1e-3)) * 1e3:.2f}"
+                                      for F in FORCES) + " mm/s"))
 
 
 def _steady_slice(r, length: float = 5.0):
@@ -97,8 +133,9 @@ def _steady_slice(r, length: float = 5.0):
 def fig9(ctx: Context) -> None:
     """Fig. 9: the front rod while crawling at 1.25e-3 G."""
     plt = pyplot()
-    r = simulate(_vib(0.219, 1.25e-3, ctx.vib_duration))
-    met = analyse(r)
+    ens = _ensemble(ctx, vibration_preset(0.219), {"gravity": [1.25e-3]},
+                    duration=ctx.vib_duration).isel(gravity=0)
+    r = simulate(_vib(0.219, 1.25e-3, ctx.vib_duration).replace(**{"motor.theta_M0": 0.0}))
     m, t = _steady_slice(r)
     d = r.data.isel(rod=0)
     fig, axes = plt.subplots(3, 1, figsize=(6.4, 7.0), sharex=True)
@@ -124,18 +161,23 @@ def fig9(ctx: Context) -> None:
         a.grid(alpha=0.3)
     fig.tight_layout()
     ctx.save(fig, "fig09_front_rod_crawling", "Fig. 9: front elastic body while crawling",
-             "g = 1.25e-3 G, F_Md = 0.219 N, T_Md = 0.002 N m; 5 s of steady state.")
-    cf = min(met.contact_fraction)
-    ctx.claims.append(check("crawling_contact", cf, f"{met.mode}, contact {cf:.3f}"))
-    ss = met.stick_slip_hz[0]
-    ctx.claims.append(check("stick_slip_hz", ss, f"{ss:.2f} Hz"))
+             "g = 1.25e-3 G, F_Md = 0.219 N, T_Md = 0.002 N m; 5 s of steady state of the"
+             f" member from initial phase 0 (the claims use all {ctx.phases} phases).")
+    from ..sweep import decode
+
+    cf = ens["contact_fraction"].min("rod")
+    ctx.claims.append(check("crawling_contact", float(cf.mean("member")),
+                            f"contact {_pm(cf, fmt='.3f')}; {_mode_text(decode(ens['mode']))}"))
+    ss = ens["stick_slip_hz"].isel(rod=0)
+    ctx.claims.append(check("stick_slip_hz", float(ss.mean("member")), f"{_pm(ss)} Hz"))
 
 
 def fig10(ctx: Context) -> None:
     """Fig. 10: tip height while micro-hopping at 7.5e-4 G."""
     plt = pyplot()
-    r = simulate(_vib(0.219, 7.5e-4, ctx.vib_duration))
-    met = analyse(r)
+    ens = _ensemble(ctx, vibration_preset(0.219), {"gravity": [7.5e-4]},
+                    duration=ctx.vib_duration).isel(gravity=0)
+    r = simulate(_vib(0.219, 7.5e-4, ctx.vib_duration).replace(**{"motor.theta_M0": 0.0}))
     m, t = _steady_slice(r)
     fig, ax = plt.subplots(figsize=(6.4, 3.4))
     for i, name in ((0, "front"), (1, "rear")):
@@ -149,10 +191,16 @@ def fig10(ctx: Context) -> None:
     ax.legend(fontsize=8)
     fig.tight_layout()
     ctx.save(fig, "fig10_tip_height_microhop", "Fig. 10: tip height while micro-hopping",
-             "g = 7.5e-4 G, F_Md = 0.219 N, T_Md = 0.002 N m; 5 s of steady state.")
-    h = met.max_tip_height
-    ctx.claims.append(check("micro_hopping", float(met.mode == "micro-hopping"), met.mode))
-    ctx.claims.append(check("micro_hop_height", h * 1e3, f"{h * 1e3:.2f} mm"))
+             "g = 7.5e-4 G, F_Md = 0.219 N, T_Md = 0.002 N m; 5 s of steady state of the"
+             f" member from initial phase 0 (the claims use all {ctx.phases} phases).")
+    from ..sweep import decode
+
+    modes = decode(ens["mode"]).values.astype(str)
+    ctx.claims.append(check("micro_hopping", float(np.mean(modes == "micro-hopping")),
+                            _mode_text(modes)))
+    h = ens["max_tip_height"]
+    ctx.claims.append(check("micro_hop_height", float(h.mean("member")) * 1e3,
+                            f"{_pm(h, 1e3)} mm"))
 
 
 def _worst(key: str, values: list[float]) -> float:
@@ -224,15 +272,23 @@ def fig12(ctx: Context) -> None:
 def fig15(ctx: Context) -> None:
     """Fig. 15: hop velocity and hop angle against the reaction torque."""
     plt = pyplot()
-    hops = [analyse(_hop_run(T)).hop for T in TORQUES]
-    v = [h["velocity"] if h else math.nan for h in hops]
-    a = [h["angle_deg"] if h else math.nan for h in hops]
-    ca = [h["contact_angle_deg"] if h else math.nan for h in hops]
+    ens = _ensemble(ctx, hopping_preset(), {"torque": list(TORQUES)}, duration=1.5)
+
+    def stat(name):
+        da = ens[name]
+        return (da.mean("member", skipna=True).values, da.std("member", ddof=1,
+                                                              skipna=True).values)
+
+    v, v_sd = stat("hop_velocity")
+    a, a_sd = stat("hop_angle_deg")
+    ca, ca_sd = stat("hop_contact_angle_deg")
+    tcs, tcs_sd = stat("hop_contact_time")
+    hopped = np.isfinite(ens["hop_angle_deg"].values).sum(axis=-1)
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.8))
-    axes[0].plot(TORQUES, v, "o-")
+    axes[0].errorbar(TORQUES, v, yerr=v_sd, fmt="o-", capsize=3)
     axes[0].set_xlabel("reaction torque T_Md (N m)")
     axes[0].set_ylabel("hop velocity (m/s)")
-    axes[1].plot(TORQUES, a, "o-", label="simulation")
+    axes[1].errorbar(TORQUES, a, yerr=a_sd, fmt="o-", capsize=3, label="simulation")
     axes[1].axhspan(77.3 * (1 - 0.031), 77.3 * (1 + 0.031), color="0.85", zorder=0,
                     label="Sec. 4.2.2, 4.4: 77.3 deg +- 3.1%")
     axes[1].axhline(77.3, color="k", ls="--", lw=0.8)
@@ -245,15 +301,19 @@ def fig15(ctx: Context) -> None:
     fig.tight_layout()
     ctx.save(fig, "fig15_hop_velocity_angle", "Fig. 15: hop velocity and hop angle",
              "g = 1.25e-3 G, F_Md = 14.31 N, ideal motor profile; hop velocity is the mean"
-             " CoM velocity over one motor period after lift-off.")
+             " CoM velocity over one motor period after lift-off; mean and sd over"
+             f" {ctx.phases} initial eccentric phases.")
     r2 = r_squared(TORQUES, v)
-    ctx.claims.append(check("hop_velocity_linear", r2, f"R^2 = {r2:.4f}"))
-    ctx.claims.append(check("hop_angle", _worst("hop_angle", a),
-                            ", ".join(f"{x:.1f}" for x in a) + " deg"))
-    ctx.claims.append(check("contact_angle", _worst("contact_angle", ca),
-                            ", ".join(f"{x:.1f}" for x in ca) + " deg"))
-    tc = hops[-1]["contact_time"] if hops[-1] else math.nan
-    ctx.claims.append(check("contact_time", tc, f"{tc:.3f} s"))
+    note = "" if (hopped == ens.sizes["member"]).all() else (
+        " (hopped: " + ", ".join(str(int(n)) for n in hopped) + f" of {ens.sizes['member']})")
+    ctx.claims.append(check("hop_velocity_linear", r2, f"R^2 = {r2:.4f} (of the means)"
+                            + note))
+    ctx.claims.append(check("hop_angle", _worst("hop_angle", list(a)), ", ".join(
+        f"{x:.1f} +- {s:.1f}" for x, s in zip(a, a_sd, strict=True)) + " deg"))
+    ctx.claims.append(check("contact_angle", _worst("contact_angle", list(ca)), ", ".join(
+        f"{x:.1f} +- {s:.1f}" for x, s in zip(ca, ca_sd, strict=True)) + " deg"))
+    ctx.claims.append(check("contact_time", float(tcs[-1]),
+                            f"{tcs[-1]:.3f} +- {tcs_sd[-1]:.3f} s"))
 
 
 SEC51 = ((0.37, 0.00158), (1.47, 0.00316), (3.30, 0.00632), (5.86, 0.0126), (9.16, 0.0253))
@@ -282,23 +342,31 @@ def fig16(ctx: Context) -> None:
 def fig17(ctx: Context) -> None:
     """Fig. 17(b): the mode and velocity map over F_Md and T_Md."""
     from ..plotting_map import plot_map
-    from ..sweep import save_map, sweep
+    from ..sweep import majority_view, save_map, sweep
 
     if ctx.quick:
         grid = {"force": "0:10:2", "torque": "0,0.0015,0.003,0.0045,0.006,0.012,0.018,0.024,0.03"}
     else:
         grid = {"force": "0:10:0.5", "torque": "0:0.03:0.0015"}
-    ds = sweep(hopping_preset(), grid, executor=ctx.executor, progress=ctx.progress)
+    ds = sweep(hopping_preset(), grid, executor=ctx.executor, progress=ctx.progress,
+               phases=ctx.phases)
     save_map(ds, ctx.out / "fig17_map.nc")
-    fig = plot_map(ds)
+    view = majority_view(ds)
+    fig = plot_map(view)
     ax = fig.axes[0]
     ax.axhline(5.0, color="magenta", ls="--", lw=1.2)  # the map's T_Md axis is in mN m
     ax.text(ax.get_xlim()[1], 5.0, " Sec. 5.3.2: vibration\n propulsion below 5 mN m",
             color="magenta", fontsize=7, va="center", ha="left", clip_on=False)
     ctx.save(fig, "fig17b_mode_velocity_map", "Fig. 17(b): locomotion mode and velocity map",
-             f"g = 1.25e-3 G; grid {grid['force']} N x {grid['torque']} N m; heavy line:"
-             " vibration-propulsion region.")
-    _map_claims(ctx, ds)
+             f"g = 1.25e-3 G; grid {grid['force']} N x {grid['torque']} N m; markers: the"
+             f" majority mode over {ctx.phases} initial eccentric phases, colour: the mean"
+             " velocity; heavy line: vibration-propulsion region (majority).")
+    prob = view.assign(mode_probability=ds["mode_probability"])
+    fig = plot_map(prob, var="mode_probability")
+    ctx.save(fig, "fig17c_majority_probability", "Fig. 17(b), ensemble: how sure each cell is",
+             f"The fraction of the {ctx.phases} initial phases that end in the majority mode"
+             " (markers) of each cell; 1 means every phase agrees.")
+    _map_claims(ctx, view)
 
 
 def _map_claims(ctx: Context, ds) -> None:

@@ -54,14 +54,14 @@ def test_options_with_values_keep_their_type():
 def test_reproduce_says_when_it_compiles_and_counts_the_map_cells(tmp_path):
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache"), "PYTHONPATH": SRC}
     cmd = [sys.executable, "-m", "bimodal", "reproduce", "--quick", "--only", "fig17",
-           "--out", str(tmp_path / "out")]
+           "--phases", "2", "--out", str(tmp_path / "out")]
     first = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
     assert first.returncode == 0, first.stderr[-2000:]
     err = first.stderr.replace("\r", "\n")
     assert "compiling the simulator core with numba" in err and "compiled in" in err
     assert err.index("compiling") < err.index("reproduce:")
-    # the map step has its own bar, cell by cell (the quick map is 6 x 9 cells)
-    assert "sweep: 100%" in err and "54/54" in err
+    # the map step has its own bar, cell by cell (the quick map is 6 x 9 cells, 2 phases each)
+    assert "sweep: 100%" in err and "108/108" in err
     again = subprocess.run([*cmd[:-4], "--only", "eq25", "--out", str(tmp_path / "out2")],
                            capture_output=True, text=True, env=env, timeout=600)
     assert again.returncode == 0, again.stderr[-2000:]

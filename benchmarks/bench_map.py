@@ -3,6 +3,8 @@
 Run:  python benchmarks/bench_map.py            # the full map, process pool and Dask
       python benchmarks/bench_map.py --quick    # 5 x 5 cells, also serially
       python benchmarks/bench_map.py --executors serial,process,dask
+      python benchmarks/bench_map.py --phases 8 --executors process   # 8 phases per cell
+      python benchmarks/bench_map.py --reproduce   # also time `bimodal reproduce` (8 phases)
 
 Each executor runs in a fresh Python process, so its numbers are its own: the wall time
 of ``bimodal.sweep`` (worker start-up and numba cache loading included), and the peak
@@ -80,7 +82,7 @@ class TreeMemory(threading.Thread):
         self.join()
 
 
-def child(executor: str, quick: bool, workers: int | None) -> None:
+def child(executor: str, quick: bool, workers: int | None, phases: int | None = None) -> None:
     """Run one map with one executor and print one JSON line of figures."""
     from bimodal.params import hopping_preset
     from bimodal.sweep import decode, sweep
@@ -89,7 +91,7 @@ def child(executor: str, quick: bool, workers: int | None) -> None:
     mem = TreeMemory()
     mem.start()
     t0 = time.perf_counter()
-    ds = sweep(cfg, QUICK if quick else FULL, executor, max_workers=workers)
+    ds = sweep(cfg, QUICK if quick else FULL, executor, max_workers=workers, phases=phases)
     wall = time.perf_counter() - t0
     mem.stop()
     me = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
@@ -115,19 +117,25 @@ def main() -> None:
                     help="comma-separated (default: serial,process,dask with --quick, else"
                          " process,dask)")
     ap.add_argument("--workers", type=int, default=None, help="workers (default: cores)")
+    ap.add_argument("--phases", type=int, default=None,
+                    help="initial eccentric phases per cell (an ensemble map)")
+    ap.add_argument("--reproduce", action="store_true",
+                    help="also time `bimodal reproduce` (default 8 phases) in a fresh process")
     ap.add_argument("--child", default=None, help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.child:
-        child(a.child, a.quick, a.workers)
+        child(a.child, a.quick, a.workers, a.phases)
         return
     names = (a.executors or ("serial,process,dask" if a.quick else "process,dask")).split(",")
     grid = QUICK if a.quick else FULL
-    print(f"map {grid} at g = 1.25e-3 G (preset hopping), cores {os.cpu_count()}")
+    print(f"map {grid} at g = 1.25e-3 G (preset hopping), {a.phases or 1} phase(s) per cell,"
+          f" cores {os.cpu_count()}")
     rows = []
     for name in names:
         cmd = [sys.executable, __file__, "--child", name]
         cmd += ["--quick"] if a.quick else []
         cmd += ["--workers", str(a.workers)] if a.workers else []
+        cmd += ["--phases", str(a.phases)] if a.phases else []
         out = subprocess.run(cmd, capture_output=True, text=True)
         if out.returncode != 0:
             print(f"{name}: failed\n{out.stderr[-2000:]}")
@@ -142,6 +150,16 @@ def main() -> None:
               f" {r['tree_peak_mb']:>8.0f}  {r['modes']} {r['status']}")
     if rows:
         print(f"simulated time summed over cells: {rows[0]['sim_time_sum_s']:.0f} s")
+    if a.reproduce:
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            out = subprocess.run([sys.executable, "-m", "bimodal", "reproduce", "--out", tmp],
+                                 capture_output=True, text=True)
+            wall = time.perf_counter() - t0
+        last = (out.stdout.strip().splitlines() or ["(no output)"])[-1]
+        print(f"bimodal reproduce (8 phases): {wall:.1f} s wall; {last}")
 
 
 if __name__ == "__main__":

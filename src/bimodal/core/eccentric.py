@@ -48,6 +48,7 @@ from .layout import (
     Q_W,
     Q_WM,
 )
+from .motor import centrifugal_force
 
 
 @njit(cache=True, error_model="numpy")
@@ -73,9 +74,7 @@ def accelerations(p, q, fx, fy, tq, tm):
     ux = math.cos(phi)
     uy = math.sin(phi)
     if p[P_INERTIAL] == INERTIAL_EQ4:
-        f = s * wm * wm                      # Eq. 4
-        fex = f * ux
-        fey = f * uy
+        fex, fey = centrifugal_force(wm, q[Q_THM], th, s)   # Eq. 4
         tq += wx * fey - wy * fex            # v_M x F_M in Eq. 3
         tq -= tm                             # reaction torque -T_M (Eq. 6)
         return (fx + fex) / m + gx, (fy + fey) / m - g, tq / inertia, fex, fey

@@ -399,3 +399,11 @@ def fit(
                    f" {abs(r.residual / r.sensitivity):.3g})")
     else:
         typer.echo(f"the metric does not depend on {key} here: it cannot be identified from it")
+
+
+
+# identify geometry: the command lives in cli_geometry.py (its options), the logic in
+# identify_geometry.py
+from .cli_geometry import geometry_cmd  # noqa: E402
+
+identify_app.command("geometry")(geometry_cmd)

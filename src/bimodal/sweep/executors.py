@@ -27,7 +27,7 @@ import multiprocessing
 import os
 import signal
 import uuid
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from ..params import ConfigError
@@ -77,16 +77,17 @@ def _mp_context() -> Any:
     return ctx
 
 
-def _iter_serial(tasks: Sequence[CellTask]) -> Iterator[dict[str, Any]]:
+def _iter_serial(tasks: Sequence[Any], fn: Callable = run_cell) -> Iterator[dict[str, Any]]:
     warm_up()
     for t in tasks:
-        yield run_cell(t)
+        yield fn(t)
 
 
-def _iter_executor(ex: cf.Executor, tasks: Sequence[CellTask]) -> Iterator[dict[str, Any]]:
+def _iter_executor(ex: cf.Executor, tasks: Sequence[Any],
+                   fn: Callable = run_cell) -> Iterator[dict[str, Any]]:
     futures: list[cf.Future] = []
     try:
-        futures = [ex.submit(run_cell, t) for t in tasks]
+        futures = [ex.submit(fn, t) for t in tasks]
         for f in cf.as_completed(futures):
             yield f.result()
     finally:
@@ -94,14 +95,15 @@ def _iter_executor(ex: cf.Executor, tasks: Sequence[CellTask]) -> Iterator[dict[
             f.cancel()
 
 
-def _iter_process(tasks: Sequence[CellTask], max_workers: int | None) -> Iterator[dict[str, Any]]:
+def _iter_process(tasks: Sequence[Any], max_workers: int | None,
+                  fn: Callable = run_cell) -> Iterator[dict[str, Any]]:
     n = max_workers or default_workers()
     ex = cf.ProcessPoolExecutor(max_workers=min(n, max(1, len(tasks))),
                                 mp_context=_mp_context(), initializer=_worker_init)
     finished = False
     futures: list[cf.Future] = []
     try:
-        futures = [ex.submit(run_cell, t) for t in tasks]
+        futures = [ex.submit(fn, t) for t in tasks]
         for f in cf.as_completed(futures):
             yield f.result()
         finished = True
@@ -123,7 +125,8 @@ def _iter_process(tasks: Sequence[CellTask], max_workers: int | None) -> Iterato
                     p.join(timeout=5)
 
 
-def _iter_dask_client(client: Any, tasks: Sequence[CellTask]) -> Iterator[dict[str, Any]]:
+def _iter_dask_client(client: Any, tasks: Sequence[Any],
+                      fn: Callable = run_cell) -> Iterator[dict[str, Any]]:
     from distributed import as_completed
 
     futures = []
@@ -133,7 +136,7 @@ def _iter_dask_client(client: Any, tasks: Sequence[CellTask]) -> Iterator[dict[s
             client.run(warm_up)
         for rank, t in enumerate(tasks):
             # tasks come longest first; keep that order on the cluster
-            futures.append(client.submit(run_cell, t, pure=False, priority=len(tasks) - rank,
+            futures.append(client.submit(fn, t, pure=False, priority=len(tasks) - rank,
                                          key=f"bimodal-cell-{t.flat}-{uuid.uuid4().hex}"))
         for f in as_completed(futures):
             yield f.result()
@@ -144,14 +147,14 @@ def _iter_dask_client(client: Any, tasks: Sequence[CellTask]) -> Iterator[dict[s
                 client.cancel(futures)
 
 
-def _iter_dask(tasks: Sequence[CellTask], max_workers: int | None,
-               scheduler: str | None) -> Iterator[dict[str, Any]]:
+def _iter_dask(tasks: Sequence[Any], max_workers: int | None, scheduler: str | None,
+               fn: Callable = run_cell) -> Iterator[dict[str, Any]]:
     from distributed import Client, LocalCluster
 
     if scheduler:
         client = Client(scheduler)
         try:
-            yield from _iter_dask_client(client, tasks)
+            yield from _iter_dask_client(client, tasks, fn)
         finally:
             client.close()
         return
@@ -162,7 +165,7 @@ def _iter_dask(tasks: Sequence[CellTask], max_workers: int | None,
     try:
         client = Client(cluster)
         try:
-            yield from _iter_dask_client(client, tasks)
+            yield from _iter_dask_client(client, tasks, fn)
         finally:
             client.close()
     finally:
@@ -170,8 +173,8 @@ def _iter_dask(tasks: Sequence[CellTask], max_workers: int | None,
 
 
 def iter_records(tasks: Sequence[CellTask], executor: str | Any = "process", *,
-                 max_workers: int | None = None,
-                 scheduler: str | None = None) -> Iterator[dict[str, Any]]:
+                 max_workers: int | None = None, scheduler: str | None = None,
+                 fn: Callable[[Any], dict[str, Any]] = run_cell) -> Iterator[dict[str, Any]]:
     """Run the tasks and yield each cell's record as it finishes.
 
     Parameters
@@ -185,6 +188,10 @@ def iter_records(tasks: Sequence[CellTask], executor: str | Any = "process", *,
         cores).
     scheduler : str, optional
         Address of a running Dask scheduler, e.g. ``tcp://10.0.0.5:8786``.
+    fn : callable, optional
+        What runs each task (default :func:`~.cell.run_cell`); a picklable module-level
+        function taking a task with a ``flat`` attribute and returning a JSON-ready dict.
+        ``bimodal identify geometry`` runs its candidates through the same executors.
 
     Yields
     ------
@@ -208,13 +215,13 @@ def iter_records(tasks: Sequence[CellTask], executor: str | Any = "process", *,
         if max_workers is not None and max_workers < 1:
             raise ConfigError(f"workers = {max_workers} must be >= 1")
         if kind == "serial":
-            return _iter_serial(tasks)
+            return _iter_serial(tasks, fn)
         if kind == "process":
-            return _iter_process(tasks, max_workers)
-        return _iter_dask(tasks, max_workers, scheduler)
+            return _iter_process(tasks, max_workers, fn)
+        return _iter_dask(tasks, max_workers, scheduler, fn)
     if hasattr(executor, "scheduler_info") and hasattr(executor, "gather"):
-        return _iter_dask_client(executor, tasks)
+        return _iter_dask_client(executor, tasks, fn)
     if isinstance(executor, cf.Executor):
-        return _iter_executor(executor, tasks)
+        return _iter_executor(executor, tasks, fn)
     raise ConfigError(f"executor {executor!r} is neither a name ({', '.join(EXECUTORS)}),"
                       " a concurrent.futures.Executor nor a distributed.Client")

@@ -1,0 +1,215 @@
+"""``bimodal identify geometry``: constraints, the score against an ensemble computed directly,
+determinism, and a run that resumes after SIGKILL with the same result."""
+
+import itertools
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+from typer.testing import CliRunner
+
+from bimodal import identify_geometry as ig
+from bimodal.cli import app
+from bimodal.config_io import load_config
+from bimodal.ensemble import simulate_ensemble
+from bimodal.paper import CLAIMS
+from bimodal.params import ConfigError, hopping_preset, vibration_preset
+from bimodal.sweep.cell import VIBRATION_MODES
+
+runner = CliRunner()
+CLI = [sys.executable, "-c", "from bimodal.cli import main; main()"]
+
+# a feasible geometry: roots 50 mm out, CoM 15 mm low, axis 30 mm below the centre
+GOOD = (0.05, 0.002, -0.015, 0.0, -0.03)
+# cheap settings: one phase, short runs, one map cell (about 0.5 s a candidate)
+CHEAP = ig.Settings(phases=1, vib_duration=4.8, hop_duration=0.6, map_forces=(2.5,))
+CHEAP_OPTS = ["--phases", "1", "--vib-duration", "4.8", "--hop-duration", "0.6",
+              "--map-forces", "2.5", "--popsize", "1", "--seed", "7", "--no-progress"]
+
+
+# --- constraints ------------------------------------------------------------------------
+
+def test_axis_limit_is_the_65mm_weight_with_a_2mm_wall():
+    assert ig.axis_limit(0.15) == pytest.approx(0.075 - 0.0325 - 0.002)
+
+
+@pytest.mark.parametrize("key,value,field", [
+    ("motor.axis_y", -0.04314, "motor.axis_y"),      # the old identified axis: 0.6 mm outside
+    ("motor.axis_x", 0.041, "motor.axis_x"),
+    ("body.com_x", 0.075, "body.com_x"),             # CoM on the wall is not inside
+    ("body.com_y", -0.09, "body.com_y"),
+    ("elastic.roots", ((0.05, -0.07), (-0.05, -0.075)), "elastic.roots[0]"),  # 5 mm inside
+    ("elastic.roots", ((0.08, -0.075), (-0.05, -0.075)), "elastic.roots[0]"),  # past the corner
+])
+def test_a_violation_is_rejected_naming_field_value_and_range(key, value, field):
+    cfg = ig.apply_geometry(vibration_preset(), GOOD).replace(**{key: value})
+    with pytest.raises(ConfigError) as e:
+        ig.check_geometry(cfg)
+    msg = str(e.value)
+    assert msg.startswith(field) and "\n" not in msg
+    assert "must" in msg or "needs" in msg
+
+
+def test_roots_on_a_side_face_are_on_the_surface():
+    cfg = ig.apply_geometry(vibration_preset(), GOOD).replace(
+        **{"elastic.roots": ((0.075, -0.01), (-0.05, -0.075))})
+    ig.check_geometry(cfg)
+
+
+def test_every_candidate_of_the_box_is_feasible():
+    box = ig.bounds(vibration_preset())
+    for corner in ([lo for lo, _ in box], [hi for _, hi in box]):
+        ig.check_geometry(ig.apply_geometry(vibration_preset(), corner))
+
+
+def test_cli_rejects_an_impossible_config_before_any_simulation(tmp_path):
+    cases = [
+        (["--set", "motor.axis_y=-0.04314"], "motor.axis_y = -0.04314"),
+        (["--set", "motor.axis_y=-0.03", "--set", "body.com_y=-0.08"], "body.com_y = -0.08"),
+        (["--set", "motor.axis_y=-0.03", "--set", "elastic.roots=[[0.05,-0.07],[-0.05,-0.075]]"],
+         "elastic.roots[0]"),
+    ]
+    for extra, text in cases:
+        t0 = time.perf_counter()
+        r = runner.invoke(app, ["identify", "geometry", "--out", str(tmp_path / "g.toml"),
+                                "--seed", "1", *extra])
+        assert r.exit_code == 2, r.output
+        assert text in r.output and ("must be between" in r.output or "needs" in r.output)
+        assert time.perf_counter() - t0 < 5
+        assert not (tmp_path / "g.toml.checkpoint.jsonl").exists()
+
+
+def test_cli_checks_outputs_and_budget_first(tmp_path):
+    for extra, text in [(["--out", str(tmp_path / "g.txt")], ".toml"),
+                        (["--out", str(tmp_path / "no" / "g.toml")], "does not exist"),
+                        (["--out", str(tmp_path / "g.toml"), "--report", str(tmp_path / "r.html")],
+                         ".md or .json"),
+                        (["--out", str(tmp_path / "g.toml"), "--budget", "19"], "budget = 19")]:
+        r = runner.invoke(app, ["identify", "geometry", "--seed", "1", *extra])
+        assert r.exit_code == 2 and text in r.output, r.output
+
+
+# --- the score is the claims table on ensemble means --------------------------------------
+
+def test_score_equals_claims_computed_directly_from_ensembles():
+    s = ig.Settings(phases=2, vib_duration=4.8, hop_duration=0.6, map_forces=(2.5,))
+    rec = ig.evaluate(ig.CandidateTask(0, GOOD, vibration_preset(), hopping_preset(), s))
+    assert rec["status"] == "ok", rec["errors"]
+    c = rec["claims"]
+    vib = ig.apply_geometry(vibration_preset(), GOOD)
+    hop = ig.apply_geometry(hopping_preset(), GOOD)
+
+    def vel(F, g):
+        cfg = vib.with_force(F).replace(**{"environment.gravity": g, "sim.duration": 4.8})
+        return simulate_ensemble(cfg, phases=2)
+
+    v = [vel(0.219, g) for g in s.gravities]
+    means = [e.metric_stats()["velocity_x"]["mean"] * 1e3 for e in v]
+    assert c["velocity_positive"]["value"] == min(means)
+    rises = [b - a for a, b in itertools.pairwise(means)]
+    assert c["decreasing_in_g_0.219"]["value"] == max(rises)
+    assert c["decreasing_in_g_0.219"]["holds"] == CLAIMS["decreasing_in_g_0.219"].holds(max(rises))
+    micro = v[0]
+    assert c["micro_hopping"]["value"] == micro.mode_fraction().get("micro-hopping", 0.0)
+    assert c["micro_hop_height"]["value"] == micro.metric_stats()["max_tip_height"]["mean"] * 1e3
+    crawl = v[2]
+    assert c["stick_slip_hz"]["value"] == crawl.metric_stats()["stick_slip_hz"]["mean"][0]
+    h132 = simulate_ensemble(hop.replace(**{"command.T_Md": 0.132, "sim.duration": 0.6}), 2)
+    assert c["contact_time"]["value"] == h132.hop_stats()["contact_time"]["mean"]
+    assert c["contact_time"]["sd"] == h132.hop_stats()["contact_time"]["sd"]
+    modes = ig.map_cell_modes(hop, s)
+    assert len(modes) == 2
+    assert c["map_vibration_below_5mNm"]["value"] == sum(m in VIBRATION_MODES for m in modes) / 2
+    # the objective: failed claims plus the mean squashed distance, below one claim's worth
+    failed = sum(not c[k]["holds"] for k in ig.SCORED)
+    assert failed <= rec["score"] < failed + 1
+    assert rec["score"] == ig.objective(c)
+
+
+def test_objective_prefers_fewer_failed_claims():
+    def claims(value_of):
+        return {k: {"value": value_of(k), "holds": CLAIMS[k].holds(value_of(k)),
+                    "distance": ig.band_distance(k, value_of(k))} for k in ig.SCORED}
+
+    inside = {k: (CLAIMS[k].lo + 1e-9 if math.isfinite(CLAIMS[k].lo) else CLAIMS[k].hi - 1)
+              for k in ig.SCORED}
+    all_pass = claims(lambda k: inside[k])
+    assert ig.objective(all_pass) == 0.0
+    one_far = dict(all_pass, hop_angle={"value": 10.0, "holds": False,
+                                        "distance": ig.band_distance("hop_angle", 10.0)})
+    two_near = dict(all_pass,
+                    hop_angle={"value": 74.8, "holds": False,
+                               "distance": ig.band_distance("hop_angle", 74.8)},
+                    contact_time={"value": 0.301, "holds": False,
+                                  "distance": ig.band_distance("contact_time", 0.301)})
+    assert 1 < ig.objective(one_far) < 2 < ig.objective(two_near) < 3
+
+
+# --- the search: deterministic, resumable, its outputs ---------------------------------------
+
+def test_identify_is_deterministic_and_writes_a_loadable_toml(tmp_path):
+    runs = []
+    for name in ("a", "b"):
+        ident = ig.identify(vibration_preset(), hopping_preset(), seed=5, budget=5, popsize=1,
+                            settings=CHEAP, checkpoint=tmp_path / f"{name}.jsonl",
+                            executor="serial", progress=False)
+        ig.write_outputs(ident, tmp_path / f"{name}.toml", tmp_path / f"{name}.json", 0.15)
+        runs.append(ident)
+    a, b = ((tmp_path / f"{n}.toml").read_bytes() for n in "ab")
+    assert a == b
+    assert (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()
+    assert [r["x"] for r in runs[0].records] == [r["x"] for r in runs[1].records]
+    cfg = load_config(tmp_path / "a.toml", hopping_preset())
+    ig.check_geometry(cfg)
+    assert cfg.command.omega_Md == hopping_preset().command.omega_Md   # only geometry keys
+    assert (cfg.body.com_x, cfg.motor.axis_y) == (runs[0].best["x"][1], runs[0].best["x"][4])
+    front = ig.non_dominated(runs[0].records)
+    assert runs[0].best in front
+
+
+def _ck_records(path):
+    if not path.exists():
+        return 0
+    return max(0, path.read_bytes().count(b"\n") - 1)
+
+
+def test_resume_after_sigkill_gives_the_same_result(tmp_path):
+    ref, cut = tmp_path / "ref", tmp_path / "cut"
+    ref.mkdir()
+    cut.mkdir()
+    env = dict(os.environ)
+    opts = [*CHEAP_OPTS, "--budget", "10"]
+    # uninterrupted, on the process pool
+    r = subprocess.run([*CLI, "identify", "geometry", "--out", str(ref / "g.toml"), *opts,
+                        "--workers", "2"], env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    # serial, killed with SIGKILL once a few candidates are in the checkpoint
+    ck = ig.checkpoint_path(cut / "g.toml")
+    p = subprocess.Popen([*CLI, "identify", "geometry", "--out", str(cut / "g.toml"), *opts,
+                          "--executor", "serial"], env=env, start_new_session=True,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while _ck_records(ck) < 2 and time.monotonic() < deadline and p.poll() is None:
+        time.sleep(0.02)
+    assert p.poll() is None, "the run ended before it could be killed"
+    os.killpg(p.pid, signal.SIGKILL)
+    p.wait()
+    done = _ck_records(ck)
+    assert 2 <= done < 10
+    assert not (cut / "g.toml").exists()
+    r = subprocess.run([*CLI, "identify", "geometry", "--out", str(cut / "g.toml"), *opts,
+                        "--resume", "--workers", "2"], env=env, capture_output=True, text=True,
+                       timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert f"({10 - done} run now)" in r.stdout
+    assert (cut / "g.toml").read_bytes() == (ref / "g.toml").read_bytes()
+    assert (cut / "g.md").read_bytes() == (ref / "g.md").read_bytes()
+    # a different seed is refused, not mixed in
+    r = subprocess.run([*CLI, "identify", "geometry", "--out", str(cut / "g.toml"),
+                        *[o if o != "7" else "8" for o in opts], "--resume"], env=env,
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "different identification" in r.stderr and "seed" in r.stderr

@@ -2,6 +2,7 @@
 determinism, and a run that resumes after SIGKILL with the same result."""
 
 import itertools
+import json
 import math
 import os
 import signal
@@ -88,9 +89,12 @@ def test_cli_checks_outputs_and_budget_first(tmp_path):
                         (["--out", str(tmp_path / "no" / "g.toml")], "does not exist"),
                         (["--out", str(tmp_path / "g.toml"), "--report", str(tmp_path / "r.html")],
                          ".md or .json"),
-                        (["--out", str(tmp_path / "g.toml"), "--budget", "19"], "budget = 19")]:
+                        (["--out", str(tmp_path / "g.toml"), "--budget", "19"], "budget = 19"),
+                        (["--out", str(tmp_path / "g.toml"), "--workers", "0"], "workers = 0"),
+                        (["--out", str(tmp_path / "g.toml"), "--executor", "gpu"], "'gpu'")]:
         r = runner.invoke(app, ["identify", "geometry", "--seed", "1", *extra])
         assert r.exit_code == 2 and text in r.output, r.output
+        assert not (tmp_path / "g.toml.checkpoint.jsonl").exists()
 
 
 # --- the score is the claims table on ensemble means --------------------------------------
@@ -169,6 +173,17 @@ def test_identify_is_deterministic_and_writes_a_loadable_toml(tmp_path):
     assert (cfg.body.com_x, cfg.motor.axis_y) == (runs[0].best["x"][1], runs[0].best["x"][4])
     front = ig.non_dominated(runs[0].records)
     assert runs[0].best in front
+    report = json.loads((tmp_path / "a.json").read_text())   # standard JSON (NaN as null)
+    assert report["best"]["flat"] == runs[0].best["flat"]
+    assert set(report["best"]["claims"]) == set(ig.SCORED)
+
+
+@pytest.mark.slow
+def test_dask_executor_gives_the_same_candidates(tmp_path):
+    a, b = (ig.identify(vibration_preset(), hopping_preset(), seed=5, budget=5, popsize=1,
+                        settings=CHEAP, checkpoint=tmp_path / f"{ex}.jsonl", executor=ex,
+                        max_workers=2, progress=False) for ex in ("serial", "dask"))
+    assert [(r["x"], r["score"]) for r in a.records] == [(r["x"], r["score"]) for r in b.records]
 
 
 def _ck_records(path):

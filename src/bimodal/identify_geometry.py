@@ -599,31 +599,28 @@ class _Evaluations:
         from .sweep.executors import iter_records
 
         xs = [tuple(float(v) for v in x) for x in iterable]
-        out: list[float | None] = [None] * len(xs)
+        recs: list[dict[str, Any] | None] = [None] * len(xs)
         tasks, slot = [], {}
         for i, x in enumerate(xs):
             k = self.counter
             self.counter += 1
-            rec = self.cache.get(x)
+            rec = self.cache.get(x)   # a resumed run (or a repeated proposal)
             if rec is not None:
-                out[i] = rec["score"]
-                self.order.append(rec)
+                recs[i] = rec
                 self.bar.update(1)
             else:
                 tasks.append(self.make_task(k, x))
                 slot[k] = i
-        done: dict[int, dict[str, Any]] = {}
         gen = iter_records(tasks, self.executor, max_workers=self.max_workers,
                            scheduler=self.scheduler, fn=evaluate)
         with contextlib.closing(gen):
-            for rec in gen:
+            for rec in gen:   # completion order: each one durable before it counts
                 self.ck.append(rec)
                 self.cache.setdefault(tuple(rec["x"]), rec)
-                done[rec["flat"]] = rec
-                out[slot[rec["flat"]]] = rec["score"]
+                recs[slot[rec["flat"]]] = rec
                 self.bar.update(1)
-        self.order.extend(done[k] for k in sorted(done))
-        return [float(v) for v in out]  # type: ignore[arg-type]
+        self.order.extend(recs)  # type: ignore[arg-type]  # proposal order
+        return [float(r["score"]) for r in recs]  # type: ignore[index]
 
 
 @dataclass
@@ -649,6 +646,20 @@ class Identification:
 
 def _objective_unused(x: Any) -> float:  # DE's func; the map callable never calls it
     raise RuntimeError("identify geometry evaluates candidates through its workers map")
+
+
+def _check_executor(executor: Any, max_workers: int | None, scheduler: str | None) -> None:
+    """The executor checks of :func:`~bimodal.sweep.executors.iter_records`, made before the
+    checkpoint is created."""
+    from .sweep.executors import EXECUTORS
+
+    if isinstance(executor, str) and executor not in EXECUTORS:
+        raise ConfigError(f"executor = {executor!r} is not known: choose one of"
+                          f" {', '.join(EXECUTORS)}")
+    if scheduler and executor not in ("dask", "process"):
+        raise ConfigError("--scheduler needs --executor dask")
+    if max_workers is not None and max_workers < 1:
+        raise ConfigError(f"workers = {max_workers} is out of range: must be >= 1")
 
 
 def identify(vib_base: Config, hop_base: Config, *, seed: int, budget: int = 200,
@@ -710,6 +721,7 @@ def identify(vib_base: Config, hop_base: Config, *, seed: int, budget: int = 200
                           f" {len(NAMES)})")
     if resume and overwrite:
         raise ConfigError("--resume and --overwrite exclude each other")
+    _check_executor(executor, max_workers, scheduler)
     box = bounds(vib_base)
     if x0 is not None:
         x0 = tuple(float(v) for v in x0)
@@ -895,6 +907,17 @@ def report_markdown(ident: Identification) -> str:
     return "\n".join(lines)
 
 
+def _finite(o: Any) -> Any:
+    """NaN and infinities as null, so the JSON report is standard JSON."""
+    if isinstance(o, float):
+        return o if math.isfinite(o) else None
+    if isinstance(o, dict):
+        return {k: _finite(v) for k, v in o.items()}
+    if isinstance(o, list | tuple):
+        return [_finite(v) for v in o]
+    return o
+
+
 def write_atomic(path: str | Path, text: str) -> None:
     """Write ``text`` through a temporary file in the same folder and ``os.replace``."""
     p = Path(path)
@@ -914,6 +937,6 @@ def write_outputs(ident: Identification, out: str | Path, report: str | Path,
     """The geometry TOML and the report (``.md`` or ``.json``), each written atomically."""
     write_atomic(out, geometry_toml(ident, height))
     if Path(report).suffix == ".json":
-        write_atomic(report, json.dumps(report_data(ident), indent=1, allow_nan=True) + "\n")
+        write_atomic(report, json.dumps(_finite(report_data(ident)), indent=1) + "\n")
     else:
         write_atomic(report, report_markdown(ident))

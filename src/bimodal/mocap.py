@@ -238,6 +238,8 @@ def from_arrays(time: np.ndarray, x: np.ndarray, y: np.ndarray, theta: np.ndarra
 
 def _read_csv(p: Path, where: str, delimiter: str | None) -> pd.DataFrame:
     """Read a CSV file, or raise MeasurementError naming ``where``."""
+    if p.is_dir():
+        raise MeasurementError(f"{where} is a folder, not a CSV file")
     if not p.is_file():
         raise MeasurementError(f"{where} does not exist")
     try:

@@ -177,14 +177,36 @@ def vibration_mode(velocity: float, contact: list[float],
 
 def analyse(result: SimulationResult, settle_time: float | None = None,
             air_fraction: float = AIR_FRACTION) -> Metrics:
-    """All steady-state metrics and the mode of a run."""
-    from .hop import detect_hop
+    """All steady-state metrics and the mode of a run.
+
+    Modes: ``rotational-hopping`` (a hop off an edge, :func:`bimodal.hop.detect_hop`),
+    ``ballistic`` (the robot flew longer than any micro-hop without such a hop, as the
+    vibration preset does at Ryugu), else the vibration modes. ``extra["notes"]`` says
+    when the run ended with the robot still in flight (too short to see it land).
+    """
+    from .hop import detect_hop, long_flight
 
     w = steady_window(result, settle_time)
     v = mean_velocity(result, w)
     cf = contact_fractions(result, w)
     hop = detect_hop(result)
-    mode = "rotational-hopping" if hop is not None else vibration_mode(v, cf, air_fraction)
+    notes = []
+    if hop is not None:
+        mode = "rotational-hopping"
+        if hop.get("landing_time") is None:
+            notes.append(f"the run ended before the hop landed (lift-off at {hop['time']:.4g} s,"
+                         f" apex {'reached' if hop['apex_reached'] else 'not yet reached'}):"
+                         " run longer (sim.duration) to see the landing")
+    elif (flight := long_flight(result)) is not None:
+        mode = "ballistic"
+        start, span, landed = flight
+        notes.append(f"the robot left the surface at {start:.4g} s and flew {span:.4g} s"
+                     + (" before landing" if landed else
+                        ", still in flight when the run ended: run longer (sim.duration) to"
+                        " see it land"))
+    else:
+        mode = vibration_mode(v, cf, air_fraction)
     return Metrics(mode=mode, velocity_x=v, max_tip_height=max_tip_height(result, w),
                    contact_fraction=cf, stick_slip_hz=stick_slip_frequency(result, w),
-                   window=w, hop=hop, stick_rate_hz=stick_rate(result, w))
+                   window=w, hop=hop, stick_rate_hz=stick_rate(result, w),
+                   extra={"notes": notes} if notes else {})

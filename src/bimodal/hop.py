@@ -29,24 +29,83 @@ import numpy as np
 
 from .result import SimulationResult
 
+BALLISTIC_FLIGHT = 5.0
+"""A flight (no corner and no rod tip touching) longer than this (s), and longer than
+:data:`BALLISTIC_PERIODS` motor periods, is no micro-hop: the robot is ``ballistic``.
+The paper's micro-hops at 5e-4 to 1.25e-3 G last under 3 s; at Ryugu or 67P the
+vibration preset flies off for tens of seconds."""
+
+BALLISTIC_PERIODS = 10.0
+"""See :data:`BALLISTIC_FLIGHT`."""
+
+
+def airborne(result: SimulationResult) -> np.ndarray:
+    """Per sample: True when no corner and no rod tip touches the ground."""
+    return (result["corner_contacts"].values == 0) & (result["contact"].values == 0).all(axis=1)
+
+
+def flights(result: SimulationResult) -> list[tuple[int, int | None]]:
+    """Airborne spans as (first sample, landing sample or None if the run ended in flight)."""
+    air = airborne(result)
+    d = np.diff(air.astype(np.int8))
+    starts = list(np.flatnonzero(d == 1) + 1)
+    ends = list(np.flatnonzero(d == -1) + 1)
+    if air.size and air[0]:
+        starts.insert(0, 0)
+    out: list[tuple[int, int | None]] = []
+    for k, s in enumerate(starts):
+        out.append((int(s), int(ends[k]) if k < len(ends) else None))
+    return out
+
+
+def ballistic_limit(result: SimulationResult) -> float:
+    """Longest flight (s) that still counts as a micro-hop (see :data:`BALLISTIC_FLIGHT`)."""
+    period = result.config.motor_period
+    return max(BALLISTIC_FLIGHT, BALLISTIC_PERIODS * period if math.isfinite(period) else 0.0)
+
+
+def long_flight(result: SimulationResult, before: int | None = None
+                ) -> tuple[float, float, bool] | None:
+    """The first flight longer than :func:`ballistic_limit` starting before sample
+    ``before``: (lift-off time, duration so far, landed), or None."""
+    t = result.time
+    limit = ballistic_limit(result)
+    for s, e in flights(result):
+        if before is not None and s >= before:
+            break
+        span = float(t[e] - t[s]) if e is not None else float(t[-1] - t[s])
+        if span > limit:
+            return float(t[s]), span, e is not None
+    return None
+
 
 def detect_hop(result: SimulationResult) -> dict[str, float] | None:
-    """Hop metrics of a run (SI units, angles in degrees), or None if it did not hop."""
-    cfg = result.config
-    t = result.time
-    n_corner = result["corner_contacts"].values
-    rods_air = (result["contact"].values == 0).all(axis=1)
-    struck = np.flatnonzero(n_corner > 0)
+    """Hop metrics of a run (SI units, angles in degrees), or None if it did not hop.
+
+    A hop takes off from an edge with an upward velocity; a lift-off moving down (a
+    graze) is skipped, and a robot that was already flying ballistically before its
+    first edge strike has not hopped (see :data:`BALLISTIC_FLIGHT`).
+    """
+    struck = np.flatnonzero(result["corner_contacts"].values > 0)
     if struck.size == 0:
         return None
     i_c = int(struck[0])
-    airborne = (n_corner == 0) & rods_air
-    after = np.flatnonzero(airborne[i_c:])
-    if after.size == 0:
+    if long_flight(result, before=i_c) is not None:
         return None
-    i_h = i_c + int(after[0])
-    landed = np.flatnonzero(~airborne[i_h:])
-    i_land = i_h + int(landed[0]) if landed.size else None
+    for i_h, i_land in flights(result):
+        if i_h <= i_c:
+            continue
+        hop = _hop_from(result, i_c, i_h, i_land)
+        if hop is not None and hop["vy"] > 0.0:
+            return hop
+    return None
+
+
+def _hop_from(result: SimulationResult, i_c: int, i_h: int,
+              i_land: int | None) -> dict[str, float] | None:
+    """Hop metrics for the edge strike at sample i_c and the lift-off at i_h."""
+    cfg = result.config
+    t = result.time
     t0 = cfg.command.t_start
     x = result["x"].values
     y = result["y"].values

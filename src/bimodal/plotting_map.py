@@ -17,7 +17,7 @@ import numpy as np
 from .params import ConfigError
 
 MODE_MARKERS = {"stationary": ".", "crawling": "s", "micro-hopping": "^",
-                "rotational-hopping": "o", "none": "x"}
+                "rotational-hopping": "o", "ballistic": "*", "none": "x"}
 """Marker of each locomotion mode (``none``: the cell diverged or failed)."""
 
 _AXIS_DISPLAY = {

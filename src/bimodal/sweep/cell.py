@@ -31,7 +31,7 @@ WINDOW_MIN = 1.0
 WINDOW_PERIODS = 10.0
 """The steady window spans at least this many motor periods."""
 
-MODES = ("stationary", "crawling", "micro-hopping", "rotational-hopping")
+MODES = ("stationary", "crawling", "micro-hopping", "rotational-hopping", "ballistic")
 """Locomotion modes known to the sweep, in code order (0, 1, ...); code -1 is ``none``
 (the cell diverged or failed). A mode the analysis reports that is not listed here gets
 the next code when the dataset is built."""

@@ -136,7 +136,8 @@ TABLE = [
 
 @pytest.mark.parametrize("args, words", TABLE, ids=[" ".join(a[:4]) for a, _ in TABLE])
 def test_bad_input_exits_2_with_one_line_naming_the_culprit(files, args, words):
-    res = runner.invoke(app, fill(args, files))
+    # a fixed memory budget, so the memory refusals do not depend on this machine
+    res = runner.invoke(app, fill(args, files), env={"BIMODAL_MEMORY_LIMIT": "16G"})
     assert res.exception is None or isinstance(res.exception, SystemExit), repr(res.exception)
     assert res.exit_code == 2, res.output
     assert "Traceback" not in res.output

@@ -53,6 +53,15 @@ def test_a_failed_write_leaves_neither_the_file_nor_a_temporary(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x.nc"]
 
 
+def test_written_files_get_the_usual_permissions_not_the_temporary_files_0600(tmp_path):
+    old = os.umask(0o022)
+    try:
+        write_text(tmp_path / "a.txt", "x")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "a.txt").stat().st_mode & 0o777 == 0o644
+
+
 def test_full_disk_gives_one_line_removes_the_temporary_and_still_prints_metrics(tmp_path):
     with tmpfs(tmp_path / "full") as d:
         out = d / "s.nc"

@@ -190,8 +190,8 @@ def _print_metrics(result, cfg, as_json: bool, out: Path | None, animation: Path
                    "stick_rate_hz": m.stick_rate_hz,
                    "hop": m.hop, "window": [m.window.start, m.window.end],
                    "config": cfg.to_dict()}
-        if m.extra:
-            payload["notes"] = m.extra
+        if m.extra.get("notes"):
+            payload["notes"] = m.extra["notes"]
         typer.echo(json.dumps(_clean(payload)))
         return
     typer.echo(f"mode            {m.mode}")

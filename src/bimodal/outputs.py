@@ -106,10 +106,21 @@ def _probe_writable(folder: Path, where: str) -> None:
         os.unlink(name)
 
 
+def _umask() -> int:
+    # read without changing it for long; only the process's own files are affected
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def _temp_name(p: Path) -> Path:
     # same folder (so the rename is atomic), same suffix (writers pick the format by it)
     fd, name = tempfile.mkstemp(prefix=f".{p.stem}.", suffix=".tmp" + p.suffix, dir=p.parent)
-    os.close(fd)
+    try:
+        # mkstemp makes it private (0600); the final file gets the usual permissions
+        os.fchmod(fd, 0o666 & ~_umask())
+    finally:
+        os.close(fd)
     return Path(name)
 
 

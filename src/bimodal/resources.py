@@ -15,9 +15,9 @@ import os
 
 from .params import Config, ConfigError
 
-RUN_COPIES = 4
+RUN_COPIES = 3
 """Peak memory of a run as a multiple of its recorded array (the array, the result's
-copy, the in-memory netCDF or CSV text, and slack)."""
+copy, the in-memory netCDF; measured: 2.2 GB for a 3000 s vibration run of 1.0 GB)."""
 
 BYTES_PER_CELL = 4096
 """Memory a sweep holds per cell (task, record, result arrays), measured at about 3 kB."""

@@ -147,7 +147,7 @@ class SimulationResult:
         The file is written atomically (:mod:`bimodal.outputs`); a failed write raises
         :class:`~bimodal.outputs.OutputError` and leaves no partial file behind.
         """
-        from .outputs import write_bytes, write_text
+        from .outputs import atomic_path, write_bytes
 
         p = Path(path)
         if p.suffix == ".nc":
@@ -160,8 +160,10 @@ class SimulationResult:
                       f"# status: {self.data.attrs.get('status', 0)}",
                       f"# message: {self.data.attrs.get('message', '')}"]
             header += [f"# config: {line}" for line in self.data.attrs["config"].splitlines()]
-            body = self.to_dataframe().to_csv(float_format="%.17g")
-            write_text(p, "\n".join(header) + "\n" + body)
+            with atomic_path(p) as tmp, open(tmp, "w", encoding="utf-8", newline="") as fh:
+                fh.write("\n".join(header) + "\n")
+                # streamed by pandas: a long run's text is never held in memory whole
+                self.to_dataframe().to_csv(fh, float_format="%.17g", lineterminator="\n")
         else:
             raise ValueError(f"output file {str(p)!r}: the suffix must be .nc or .csv")
         return p

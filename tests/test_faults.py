@@ -173,7 +173,9 @@ def test_grid_memory_is_checked_before_any_cell(monkeypatch):
 def session_processes(sid: int) -> list[str]:
     out = subprocess.run(["ps", "-e", "-o", "sid=,pid=,args="], capture_output=True,
                          text=True).stdout
-    return [ln for ln in out.splitlines() if ln.split() and ln.split()[0] == str(sid)]
+    # zombies are dead (no memory, no pipes); an init that does not reap leaves them listed
+    return [ln for ln in out.splitlines() if ln.split() and ln.split()[0] == str(sid)
+            and "<defunct>" not in ln]
 
 
 def kill_main_only(tmp_path, executor: str) -> list[str]:
@@ -254,4 +256,4 @@ def test_ctrl_c_of_a_dask_sweep_is_quick_and_prints_no_worker_traceback(tmp_path
     text = err.read_text()
     assert rc == 130 and "--resume" in text
     assert "Traceback" not in text and "KeyboardInterrupt" not in text
-    assert took < 4.0
+    assert took < 3.0  # 0.6-0.8 s measured; it took 4 s before the workers were killed

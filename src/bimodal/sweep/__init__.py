@@ -250,22 +250,44 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
                     if on_record is not None:
                         on_record(rec)
         except KeyboardInterrupt:
-            raise SweepInterrupted(len(records), g.n_cells,
+            raise SweepInterrupted(_done(records, ck), g.n_cells,
                                    Path(checkpoint) if checkpoint is not None else None) from None
         except (CheckpointError, ConfigError):
             raise
         except Exception as exc:
-            raise SweepFailed(len(records), g.n_cells,
+            raise SweepFailed(_done(records, ck), g.n_cells,
                               Path(checkpoint) if checkpoint is not None else None, exc) from exc
         finally:
             bar.close()
     finally:
         if ck is not None:
             ck.close()
-            if not records:
-                # a header-only checkpoint holds nothing, and would block a plain rerun
+            if _header_only(Path(checkpoint)):
+                # it holds no finished cell, and would block a plain rerun
                 Path(checkpoint).unlink(missing_ok=True)
     return build_dataset(g, records, config, policy, header["fingerprint"])
+
+
+def _done(records: dict[int, Any], ck: Checkpoint | None) -> int:
+    # a record is on disk before it is counted: Ctrl-C in between must not lose it
+    return max(len(records), len(ck.records) if ck is not None else 0,
+               _records_on_disk(ck.path) if ck is not None else 0)
+
+
+def _records_on_disk(path: Path) -> int:
+    try:
+        return max(0, path.read_bytes().count(b"\n") - 1)
+    except OSError:
+        return 0
+
+
+def _header_only(path: Path) -> bool:
+    """True when the checkpoint file exists and holds no finished cell."""
+    try:
+        data = path.read_bytes()
+    except OSError:
+        return False
+    return data.count(b"\n") <= 1
 
 
 class _CallableModule(types.ModuleType):

@@ -175,13 +175,21 @@ def _iter_dask(tasks: Sequence[CellTask], max_workers: int | None,
                                # workers ignore Ctrl-C and die with this process
                                preload=["bimodal.sweep.guard"],
                                silence_logs=logging.CRITICAL)  # cancelled keys log errors
+    finished = False
     try:
         client = Client(cluster)
         try:
             yield from _iter_dask_client(client, tasks)
+            finished = True
         finally:
             client.close()
     finally:
+        if not finished:
+            # interrupted: the running cells are abandoned anyway, so stop the worker
+            # processes now instead of waiting for each to finish its cell politely
+            for nanny in list(getattr(cluster, "workers", {}).values()):
+                with contextlib.suppress(Exception):
+                    os.kill(nanny.pid, signal.SIGKILL)
         cluster.close(timeout=5)
 
 

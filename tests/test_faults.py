@@ -79,6 +79,24 @@ def test_full_disk_gives_one_line_removes_the_temporary_and_still_prints_metrics
         assert list(d.iterdir()) == []
 
 
+@pytest.mark.parametrize("suffix", [".mp4", ".gif"])
+def test_full_disk_while_animating_or_saving_a_map_leaves_nothing(tmp_path, suffix):
+    from bimodal.animation import animate
+    from bimodal.simulation import simulate
+    from bimodal.sweep import DurationPolicy, Grid, build_dataset, save_map
+
+    r = simulate(hopping_preset().replace(**{"sim.duration": 8.0, "sim.output_dt": 0.01}))
+    with tmpfs(tmp_path / "full") as d:
+        # ffmpeg can stop at a full disk and exit 0: the truncated video must not stay
+        with pytest.raises(OutputError, match="No space left on device"):
+            animate(r, d / f"a{suffix}", width=320, height=240)
+        assert list(d.iterdir()) == []
+        g = Grid.from_mapping({"force": "0:10:0.1", "torque": "0:0.03:0.001"})
+        with pytest.raises(OutputError, match="No space left on device"):
+            save_map(build_dataset(g, {}, hopping_preset(), DurationPolicy()), d / "m.nc")
+        assert list(d.iterdir()) == []
+
+
 def test_read_only_folder_is_refused_up_front(tmp_path):
     with tmpfs(tmp_path / "ro", read_only=True) as d:
         with pytest.raises(ConfigError, match="cannot write in the folder"):

@@ -8,7 +8,9 @@ Frame sizes are multiples of 16 (what the H.264 encoder wants).
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
 from collections.abc import Callable
 from pathlib import Path
 
@@ -188,7 +190,7 @@ def animate(result: SimulationResult, out: str | Path, speed: float = 1.0, fps: 
     out = Path(out)
     if out.suffix not in (".mp4", ".gif"):
         raise ValueError(f"animation file {str(out)!r}: the suffix must be .mp4 or .gif")
-    from .outputs import atomic_path
+    from .outputs import OutputError, atomic_path
 
     width, height = max(16, width // 16 * 16), max(16, height // 16 * 16)
     t = result.time
@@ -203,10 +205,64 @@ def animate(result: SimulationResult, out: str | Path, speed: float = 1.0, fps: 
     else:
         kwargs = {"duration": 1.0 / fps, "loop": 0}
     # through a temporary file: an interrupted or failed encode leaves no broken video
-    with atomic_path(out) as tmp, imageio.get_writer(tmp, **kwargs) as writer:
-        for j, (k, tt) in enumerate(zip(idx, times, strict=True)):
-            img = frames.draw(int(k), float(tt))
-            writer.append_data(img)  # colours above are RGB; OpenCV does not care
-            if progress is not None:
-                progress(j + 1, n_frames)
+    with atomic_path(out) as tmp:
+        writer = imageio.get_writer(tmp, **kwargs)
+        try:
+            for j, (k, tt) in enumerate(zip(idx, times, strict=True)):
+                img = frames.draw(int(k), float(tt))
+                writer.append_data(img)  # colours above are RGB; OpenCV does not care
+                if progress is not None:
+                    progress(j + 1, n_frames)
+        finally:
+            _close_writer(writer)
+        if out.suffix == ".mp4" and not _mp4_complete(tmp):
+            # ffmpeg may stop at a full disk and still exit 0: never keep a truncated video
+            full = os.statvfs(tmp.parent).f_bavail == 0
+            raise OutputError(f"cannot write {str(out)!r}: "
+                              + ("No space left on device" if full else
+                                 "the video encoder stopped before the file was complete"))
     return out
+
+
+def _mp4_complete(path: Path) -> bool:
+    """True when the MP4's top-level boxes fill the file exactly and include ``moov``
+    (the index ffmpeg writes last)."""
+    size = path.stat().st_size
+    pos, seen = 0, set()
+    with open(path, "rb") as fh:
+        while pos < size:
+            fh.seek(pos)
+            head = fh.read(8)
+            if len(head) < 8:
+                return False
+            n = int.from_bytes(head[:4], "big")
+            if n == 1:  # 64-bit size follows
+                ext = fh.read(8)
+                if len(ext) < 8:
+                    return False
+                n = int.from_bytes(ext, "big")
+            elif n == 0:  # to the end of the file
+                n = size - pos
+            if n < 8:
+                return False
+            seen.add(head[4:8])
+            pos += n
+    return pos == size and b"moov" in seen
+
+
+def _close_writer(writer) -> None:
+    """Close an imageio writer; if that fails (a full disk), leave nothing for its
+    ``__del__`` to retry, which would print tracebacks long after the error was reported."""
+    try:
+        writer.close()
+    finally:
+        with contextlib.suppress(AttributeError):  # a read-only property on some writers
+            writer.closed = True
+        inner = getattr(writer, "instance", None)
+        pending = getattr(inner, "images_to_write", None)
+        if isinstance(pending, list):
+            pending.clear()
+        request = getattr(inner, "_request", None)
+        if request is not None:
+            with contextlib.suppress(Exception):
+                request.finish()

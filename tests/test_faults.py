@@ -122,6 +122,21 @@ def test_interruptible_run_is_bit_identical_to_the_direct_run():
             assert np.array_equal(a.data[name].values, b.data[name].values), name
 
 
+def test_an_ignored_sigint_stays_ignored(tmp_path):
+    import threading
+
+    from bimodal.simulation import simulate
+
+    cfg = vibration_preset().replace(**{"sim.duration": 6.0})
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)  # as under nohup or in a background job
+    try:
+        threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT)).start()
+        r = simulate(cfg, interruptible=True)
+    finally:
+        signal.signal(signal.SIGINT, old)
+    assert r.time[-1] == pytest.approx(6.0)
+
+
 def wait_for(path: Path, text: str, proc, timeout: float = 120.0) -> None:
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:

@@ -301,10 +301,19 @@ def main() -> None:
     here as one line, never a traceback: bad input (2), a failed write (1), Ctrl-C
     (130), or an internal error (1; ``BIMODAL_DEBUG=1`` shows the traceback).
     """
+    import click
+
     from .outputs import OutputError
 
     try:
-        app()
+        try:
+            app()
+        except SystemExit as exc:
+            # click turns Ctrl-C outside our handlers into "Aborted!" and status 1; the
+            # shell convention (and the rest of this CLI) is 130
+            if exc.code == 1 and isinstance(exc.__context__, click.Abort):
+                sys.exit(130)
+            raise
     except ConfigError as exc:
         typer.echo(f"error: {exc}", err=True)
         sys.exit(2)

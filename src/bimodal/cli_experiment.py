@@ -140,12 +140,14 @@ def compare(
         check_run_memory(cfg)
     except (ConfigError, MeasurementError) as exc:
         fail(str(exc))
-    from .simulation import SimulationDiverged, simulate
+    from .simulation import SimulationDiverged, SimulationInterrupted, simulate
 
     try:
-        sim = simulate(cfg)
+        sim = simulate(cfg, interruptible=True)  # Ctrl-C stops it at once
     except SimulationDiverged as exc:
         fail(str(exc), code=1)
+    except SimulationInterrupted as exc:
+        fail(f"{exc}; nothing compared", code=130)
     ms, mm = analyse_measurement(sim), analyse_measurement(meas)
     if out is not None:
         from .mocap import plot_comparison

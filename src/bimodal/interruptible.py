@@ -71,7 +71,9 @@ def run_core(run: Callable, args: tuple, n_rows: int, ncol: int, *,
     def handler(signum, frame):
         caught.append(signum)
 
-    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    # a signal the caller ignores (nohup, a background job) stays ignored
+    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)
+           if signal.getsignal(s) is not signal.SIG_IGN}
     pid = -1
     try:
         pid = os.fork()

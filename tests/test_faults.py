@@ -123,18 +123,22 @@ def test_interruptible_run_is_bit_identical_to_the_direct_run():
 
 
 def test_an_ignored_sigint_stays_ignored(tmp_path):
-    import threading
-
     from bimodal.simulation import simulate
 
-    cfg = vibration_preset().replace(**{"sim.duration": 6.0})
+    cfg = vibration_preset().replace(**{"sim.duration": 30.0})
+    sent = []
+
+    def progress(t):  # called while the core runs: send Ctrl-C to ourselves once
+        if not sent:
+            sent.append(t)
+            os.kill(os.getpid(), signal.SIGINT)
+
     old = signal.signal(signal.SIGINT, signal.SIG_IGN)  # as under nohup or in a background job
     try:
-        threading.Timer(0.3, os.kill, (os.getpid(), signal.SIGINT)).start()
-        r = simulate(cfg, interruptible=True)
+        r = simulate(cfg, interruptible=True, progress=progress)
     finally:
         signal.signal(signal.SIGINT, old)
-    assert r.time[-1] == pytest.approx(6.0)
+    assert sent and r.time[-1] == pytest.approx(30.0)
 
 
 def wait_for(path: Path, text: str, proc, timeout: float = 120.0) -> None:

@@ -291,6 +291,6 @@ def test_ctrl_c_of_a_dask_sweep_is_quick_and_prints_no_worker_traceback(tmp_path
         rc = proc.wait(timeout=60)
         took = time.monotonic() - t1
     text = err.read_text()
-    assert rc == 130 and "--resume" in text
-    assert "Traceback" not in text and "KeyboardInterrupt" not in text
-    assert took < 3.0  # 0.6-0.8 s measured; it took 4 s before the workers were killed
+    assert rc == 130 and "--resume" in text, text
+    assert "Traceback" not in text and "KeyboardInterrupt" not in text, text
+    assert took < 3.0, took  # 0.6-0.8 s measured; it took 4 s before the workers were killed

@@ -184,13 +184,20 @@ def _iter_dask(tasks: Sequence[CellTask], max_workers: int | None,
         finally:
             client.close()
     finally:
+        log = logging.getLogger("distributed")
+        level = log.level
         if not finished:
             # interrupted: the running cells are abandoned anyway, so stop the worker
             # processes now instead of waiting for each to finish its cell politely
+            # (and keep the scheduler from logging the closed connections as tracebacks)
+            log.setLevel(logging.CRITICAL)
             for nanny in list(getattr(cluster, "workers", {}).values()):
                 with contextlib.suppress(Exception):
                     os.kill(nanny.pid, signal.SIGKILL)
-        cluster.close(timeout=5)
+        try:
+            cluster.close(timeout=5)
+        finally:
+            log.setLevel(level)
 
 
 def iter_records(tasks: Sequence[CellTask], executor: str | Any = "process", *,

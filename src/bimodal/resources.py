@@ -88,11 +88,14 @@ def check_run_memory(config: Config, *, workers: int = 1, what: str = "the run")
     out_dt = _round_up(s.output_dt * factor * 1.05)
     duration = _round_down(s.duration / factor * 0.95)
     per = f" ({workers} workers at once)" if workers > 1 else ""
+    # sim.output_dt is at most 10 s: suggest it only where it is allowed
+    fix = (f"set sim.output_dt = {out_dt:.3g} or more (--set sim.output_dt={out_dt:.3g}), or"
+           if out_dt <= 10.0 else "choose")
     raise ConfigError(
         f"{what} would need about {human(need)} of memory{per} ({run_samples(config)} samples"
         f" every sim.output_dt = {s.output_dt:g} s over sim.duration = {s.duration:g} s),"
-        f" more than the {human(budget)} available: set sim.output_dt = {out_dt:.3g} or more"
-        f" (--set sim.output_dt={out_dt:.3g}), or a sim.duration of at most {duration:.3g} s")
+        f" more than the {human(budget)} available: {fix} a sim.duration of at most"
+        f" {duration:.3g} s")
 
 
 def check_grid_memory(n_cells: int) -> int:

@@ -140,12 +140,14 @@ def compare(
         check_run_memory(cfg)
     except (ConfigError, MeasurementError) as exc:
         fail(str(exc))
-    from .simulation import SimulationDiverged, simulate
+    from .simulation import SimulationDiverged, SimulationInterrupted, simulate
 
     try:
-        sim = simulate(cfg)
+        sim = simulate(cfg, interruptible=True)  # Ctrl-C stops it at once
     except SimulationDiverged as exc:
         fail(str(exc), code=1)
+    except SimulationInterrupted as exc:
+        fail(f"{exc}; nothing compared", code=130)
     own = analyse_measurement(sim)
     try:
         # like for like: the simulation observed as the recording observed the robot

@@ -21,7 +21,7 @@ if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
 MODE_MARKERS = {"stationary": ".", "crawling": "s", "micro-hopping": "^",
-                "rotational-hopping": "o", "none": "x"}
+                "rotational-hopping": "o", "ballistic": "*", "none": "x"}
 """Marker of each locomotion mode (``none``: the cell diverged or failed)."""
 
 _AXIS_DISPLAY = {

@@ -178,14 +178,29 @@ def _iter_dask(tasks: Sequence[Any], max_workers: int | None, scheduler: str | N
                                # workers ignore Ctrl-C and die with this process
                                preload=["bimodal.sweep.guard"],
                                silence_logs=logging.CRITICAL)  # cancelled keys log errors
+    finished = False
     try:
         client = Client(cluster)
         try:
             yield from _iter_dask_client(client, tasks, fn)
+            finished = True
         finally:
             client.close()
     finally:
-        cluster.close(timeout=5)
+        log = logging.getLogger("distributed")
+        level = log.level
+        if not finished:
+            # interrupted: the running cells are abandoned anyway, so stop the worker
+            # processes now instead of waiting for each to finish its cell politely
+            # (and keep the scheduler from logging the closed connections as tracebacks)
+            log.setLevel(logging.CRITICAL)
+            for nanny in list(getattr(cluster, "workers", {}).values()):
+                with contextlib.suppress(Exception):
+                    os.kill(nanny.pid, signal.SIGKILL)
+        try:
+            cluster.close(timeout=5)
+        finally:
+            log.setLevel(level)
 
 
 def iter_records(tasks: Sequence[CellTask], executor: str | Any = "process", *,

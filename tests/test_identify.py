@@ -8,6 +8,7 @@ import pytest
 from typer.testing import CliRunner
 
 from bimodal.cli import app
+from bimodal.example_data import drop_config
 from bimodal.identify import (
     IdentificationError,
     contact_restitution,
@@ -45,21 +46,9 @@ def test_contact_restitution_inverts():
     assert d > damping_from_restitution(0.296, 4.32, 1e4)
 
 
-def _drop_config():
-    """Level square dropped on its two lower corners; near-massless rods (they must touch
-    at rest) end 1.5 mm below the corners and barely push."""
-    phi0, k = 1.55, 1e-5
-    root_y = -0.075 + 0.02 * math.sin(phi0) - 1.5e-3
-    return vibration_preset().replace(**{
-        "command.omega_Md": 0.0, "body.com_x": 0.0, "body.com_y": 0.0, "body.height": 0.15,
-        "elastic.roots": ((0.065, root_y), (-0.065, root_y)), "elastic.phi0": phi0,
-        "elastic.k1": k, "elastic.k2": k / 6, "elastic.d1": k * 1e-4, "elastic.d2": k * 1e-5,
-        "sim.drop_height": 0.3, "sim.duration": 9.0, "sim.output_dt": 1 / 960})
-
-
 @pytest.fixture(scope="module")
 def bounce():
-    cfg = _drop_config()
+    cfg = drop_config()   # the drop example-data writes (bimodal.example_data)
     r = simulate(cfg)
     th = r["theta"].values
     low = np.min([r["y"].values + cx * np.sin(th) + cy * np.cos(th)

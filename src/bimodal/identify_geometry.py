@@ -542,9 +542,9 @@ class Checkpoint:
             raise
 
     def _write(self, obj: dict[str, Any]) -> None:
-        self._fh.write((json.dumps(obj, allow_nan=True) + "\n").encode())
-        self._fh.flush()
-        os.fsync(self._fh.fileno())
+        from .sweep.checkpoint import write_durable_line
+
+        write_durable_line(self._fh, obj)
 
     def append(self, record: dict[str, Any]) -> None:
         """Write one evaluated candidate durably."""

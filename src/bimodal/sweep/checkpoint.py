@@ -45,6 +45,14 @@ def fingerprint(header: dict[str, Any]) -> str:
     return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()
 
 
+def write_durable_line(fh: Any, obj: dict[str, Any]) -> None:
+    """Append ``obj`` as one JSON line to the binary file ``fh``: one write of the whole line,
+    then flush and fsync, so a record counts only once it is durable."""
+    fh.write((json.dumps(obj, allow_nan=True) + "\n").encode())
+    fh.flush()
+    os.fsync(fh.fileno())
+
+
 def make_header(grid_json: list[dict[str, Any]], config_toml: str, policy: dict[str, Any],
                 version: str, shape: tuple[int, ...]) -> dict[str, Any]:
     """Header of a new checkpoint (fingerprint included)."""
@@ -214,10 +222,7 @@ class Checkpoint:
     # --- writing ---------------------------------------------------------------
     @staticmethod
     def _write_line(fh: Any, obj: dict[str, Any]) -> None:
-        # one write of the whole line, then flush and fsync: durable before counted
-        fh.write((json.dumps(obj, allow_nan=True) + "\n").encode())
-        fh.flush()
-        os.fsync(fh.fileno())
+        write_durable_line(fh, obj)
 
     def append(self, record: dict[str, Any]) -> None:
         """Write one finished cell's record durably (flushed and fsynced)."""

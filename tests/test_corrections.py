@@ -173,5 +173,4 @@ def test_eq4_as_printed_drifts():
 def test_a_step_above_the_tested_range_warns():
     assert accuracy_warnings(Config()) == []
     msgs = accuracy_warnings(Config().replace(**{"sim.dt": 1e-3}))
-    assert len(msgs) == 1 and "sim.dt = 0.001" in msgs[0] and "1e-04" in msgs[0].replace(
-        "0.0001", "1e-04")
+    assert len(msgs) == 1 and "sim.dt = 0.001 s" in msgs[0] and "2.5e-05 to 0.0001 s" in msgs[0]

@@ -648,20 +648,6 @@ def _objective_unused(x: Any) -> float:  # DE's func; the map callable never cal
     raise RuntimeError("identify geometry evaluates candidates through its workers map")
 
 
-def _check_executor(executor: Any, max_workers: int | None, scheduler: str | None) -> None:
-    """The executor checks of :func:`~bimodal.sweep.executors.iter_records`, made before the
-    checkpoint is created."""
-    from .sweep.executors import EXECUTORS
-
-    if isinstance(executor, str) and executor not in EXECUTORS:
-        raise ConfigError(f"executor = {executor!r} is not known: choose one of"
-                          f" {', '.join(EXECUTORS)}")
-    if scheduler and executor not in ("dask", "process"):
-        raise ConfigError("--scheduler needs --executor dask")
-    if max_workers is not None and max_workers < 1:
-        raise ConfigError(f"workers = {max_workers} is out of range: must be >= 1")
-
-
 def identify(vib_base: Config, hop_base: Config, *, seed: int, budget: int = 200,
              popsize: int = 4, settings: Settings | None = None,
              x0: Sequence[float] | None = None, checkpoint: str | Path,
@@ -721,7 +707,9 @@ def identify(vib_base: Config, hop_base: Config, *, seed: int, budget: int = 200
                           f" {len(NAMES)})")
     if resume and overwrite:
         raise ConfigError("--resume and --overwrite exclude each other")
-    _check_executor(executor, max_workers, scheduler)
+    from .sweep.executors import check_executor
+
+    check_executor(executor, max_workers, scheduler)   # before the checkpoint exists
     box = bounds(vib_base)
     if x0 is not None:
         x0 = tuple(float(v) for v in x0)

@@ -203,6 +203,20 @@ def _iter_dask(tasks: Sequence[Any], max_workers: int | None, scheduler: str | N
             log.setLevel(level)
 
 
+def check_executor(executor: Any, max_workers: int | None, scheduler: str | None) -> None:
+    """Refuse an unknown executor name, a scheduler without Dask or fewer than one worker
+    (:class:`~bimodal.params.ConfigError`), before anything is started."""
+    if isinstance(executor, str):
+        kind = "dask" if scheduler else executor
+        if kind not in EXECUTORS:
+            raise ConfigError(f"executor = {executor!r} is not known: choose one of"
+                              f" {', '.join(EXECUTORS)}")
+        if scheduler and executor not in ("dask", "process"):
+            raise ConfigError("--scheduler needs --executor dask")
+    if max_workers is not None and max_workers < 1:
+        raise ConfigError(f"workers = {max_workers} is out of range: must be >= 1")
+
+
 def iter_records(tasks: Sequence[CellTask], executor: str | Any = "process", *,
                  max_workers: int | None = None, scheduler: str | None = None,
                  fn: Callable[[Any], dict[str, Any]] = run_cell) -> Iterator[dict[str, Any]]:
@@ -237,14 +251,8 @@ def iter_records(tasks: Sequence[CellTask], executor: str | Any = "process", *,
     if not tasks:
         return (r for r in ())  # a generator, so callers can close() it like the others
     if isinstance(executor, str):
+        check_executor(executor, max_workers, scheduler)
         kind = "dask" if scheduler else executor
-        if kind not in EXECUTORS:
-            raise ConfigError(f"executor = {executor!r} is not known: choose one of"
-                              f" {', '.join(EXECUTORS)}")
-        if scheduler and executor not in ("dask", "process"):
-            raise ConfigError("--scheduler needs --executor dask")
-        if max_workers is not None and max_workers < 1:
-            raise ConfigError(f"workers = {max_workers} must be >= 1")
         if kind == "serial":
             return _iter_serial(tasks, fn)
         if kind == "process":

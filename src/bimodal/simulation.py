@@ -18,6 +18,7 @@ import numpy as np
 from .core import layout as L
 from .core.integrator import run
 from .core.rod import natural_tip, root_position, tip_force
+from .core.statics import rest_wrench
 from .params import Config, ConfigError
 from .result import SimulationResult
 
@@ -137,35 +138,16 @@ def _lowest_rest_height(config: Config, th: float) -> float:
 
 def _residual(z: np.ndarray, tips: list[tuple[int, float]], inp: CoreInputs, config: Config,
               b_guess: np.ndarray, g: float, g_x: float) -> tuple[np.ndarray, np.ndarray]:
-    x, y, th = z
-    fx = config.body.M * g_x
-    fy = -config.body.M * g
-    tq = 0.0
+    """Scaled net force and moment at rest at pose z, from the core's rest balance."""
+    tip_rod = np.array([i for i, _ in tips], dtype=np.int64)
+    tip_px = np.array([px for _, px in tips], dtype=np.float64)
     bs = b_guess.copy()
-    for i, px in tips:
-        rp = inp.rods[i]
-        rootx, rooty = root_position(x, y, th, rp[L.R_RX], rp[L.R_RY])
-        gx, gy, b, _phi1, _u, _psi2, ok = tip_force(px, rootx, rooty, th, rp, b_guess[i], 0.0,
-                                                    0.0, math.inf)
-        if not ok:
-            raise ConfigError("the static equilibrium puts a rod root below the ground: check"
-                              " elastic.roots, elastic.h0 and elastic.phi0")
-        bs[i] = b
-        fx += gx
-        fy += gy
-        tq += gy * (px - x) + gx * y
-    c, s = math.cos(th), math.sin(th)
-    for cx, cy in inp.corners:
-        # a heavy robot rests on its corners too (Eq. 23, static part)
-        ox, oy = cx * c - cy * s, cx * s + cy * c
-        if y + oy < 0.0:
-            fc = -config.ground.k_y * (y + oy)
-            fy += fc
-            tq += ox * fc
-    if config.motor.inertial_force == "momentum":
-        # gravity acts at the true CoM, m_e r_e / M along the eccentric weight (docs/model.md)
-        phi = config.motor.theta_M0 + th
-        tq -= inp.p[L.P_MERE] * (g * math.cos(phi) + g_x * math.sin(phi))
+    fx, fy, tq, ok = rest_wrench(inp.p, inp.rods, inp.corners, float(z[0]), float(z[1]),
+                                 float(z[2]), config.motor.theta_M0, g, g_x, tip_rod, tip_px,
+                                 b_guess, bs)
+    if not ok:
+        raise ConfigError("the static equilibrium puts a rod root below the ground: check"
+                          " elastic.roots, elastic.h0 and elastic.phi0")
     scale = config.body.M * max(g, 1e-9)
     return np.array([fx / scale, fy / scale, tq / (scale * 0.1)]), bs
 

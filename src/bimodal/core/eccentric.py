@@ -52,6 +52,12 @@ from .motor import centrifugal_force
 
 
 @njit(cache=True, error_model="numpy")
+def weight_gravity_torque(s, g, g_x, ux, uy):
+    """Moment about (x, y) of gravity on the eccentric weight's offset s u (N m, sign: minus)."""
+    return s * (g * ux + g_x * uy)
+
+
+@njit(cache=True, error_model="numpy")
 def accelerations(p, q, fx, fy, tq, tm):
     """Body accelerations and the eccentric weight's force on the body.
 
@@ -85,7 +91,7 @@ def accelerations(p, q, fx, fy, tq, tm):
     cw = wx * ux + wy * uy                   # w . u
     sw = wx * uy - wy * ux                   # w x u
     # gravity acts at the true CoM, (s / M) u from (x, y)
-    tq -= s * (g * ux + gx * uy)
+    tq -= weight_gravity_torque(s, g, gx, ux, uy)
     rx = fx + m * gx + s * (om * om * ux + wm_dot * uy)
     ry = fy - m * g + s * (om * om * uy - wm_dot * ux)
     rt = tq - s * cw * wm_dot + s * sw * wm * (2.0 * w + wm)

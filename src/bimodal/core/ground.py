@@ -47,11 +47,17 @@ def _no_contact(cs):
 
 
 @njit(cache=True, error_model="numpy")
+def corner_normal_force(ye, vye, p):
+    """Spring-dashpot normal force of the ground on a corner at depth ye < 0 (Eq. 23)."""
+    return -p[P_KY] * ye - p[P_DY] * vye
+
+
+@njit(cache=True, error_model="numpy")
 def corner_force(xe, ye, vxe, vye, p, cs):
     """Ground force (F_gx, F_gy) on a corner at (xe, ye) moving at (vxe, vye); updates cs."""
     if ye >= 0.0:
         return _no_contact(cs)
-    fy = -p[P_KY] * ye - p[P_DY] * vye          # Eq. 23
+    fy = corner_normal_force(ye, vye, p)        # Eq. 23
     if fy <= 0.0:
         return _no_contact(cs)                  # Eq. 24: F_gy < 0 gives no force at all
     if cs[C_ON] == 0.0:

@@ -93,6 +93,7 @@ from .layout import (
 from .motor import motor_step
 from .rod import natural_tip, root_position
 from .tip_contact import update_tip
+from .wrench import moment
 
 
 @njit(cache=True, error_model="numpy")
@@ -181,7 +182,7 @@ def body_forces(p, rp, corners, q, rs, cs, dt):
             # Eqs. 1-3: N_i and F_fi act at the tip (p_ix, 0)
             fx += gx
             fy += gy
-            tq += gy * (rs[i, S_PX] - x) - gx * (0.0 - y)
+            tq += moment(gx, gy, rs[i, S_PX] - x, 0.0 - y)
     for j in range(corners.shape[0]):
         ox = corners[j, 0] * c - corners[j, 1] * s
         oy = corners[j, 0] * s + corners[j, 1] * c
@@ -189,7 +190,7 @@ def body_forces(p, rp, corners, q, rs, cs, dt):
         # Eqs. 20-22
         fx += gfx
         fy += gfy
-        tq += -gfx * oy + gfy * ox
+        tq += moment(gfx, gfy, ox, oy)
     return fx, fy, tq, ST_OK
 
 

@@ -1,0 +1,11 @@
+"""Moments of contact forces about the centre of mass (Eqs. 3 and 22)."""
+
+from __future__ import annotations
+
+from numba import njit
+
+
+@njit(cache=True, error_model="numpy")
+def moment(fx, fy, dx, dy):
+    """Moment about the CoM of the force (fx, fy) applied at offset (dx, dy) from it (N m)."""
+    return fy * dx - fx * dy

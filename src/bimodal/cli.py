@@ -11,10 +11,11 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, NoReturn
 
 import typer
 
+from .errors import BimodalError
 from .params import ConfigError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -37,9 +38,20 @@ def _root(
     """Simulate, analyse and show the bimodal mobility of a microgravity robot."""
 
 
-def fail(message: str, code: int = 2) -> None:
+def fail(message: str, code: int = 2) -> NoReturn:
+    """Print ``error: message`` on stderr and exit with ``code`` (2: bad input)."""
     typer.echo(f"error: {message}", err=True)
     raise typer.Exit(code)
+
+
+def exit_code(exc: BaseException) -> int:
+    """The CLI status of an error: its class's ``exit_code`` (:mod:`bimodal.errors`), else 1."""
+    return int(getattr(exc, "exit_code", 1)) if isinstance(exc, BimodalError) else 1
+
+
+def fail_error(exc: BaseException) -> NoReturn:
+    """Exit with an error's one-line message and its status (:func:`exit_code`)."""
+    fail(str(exc), exit_code(exc))
 
 
 def _clean(o):
@@ -120,8 +132,8 @@ def simulate(
             except ValueError as exc:
                 raise ConfigError(f"--animate: {exc}".replace("--speed = 1", "speed 1"))\
                     from None
-    except ConfigError as exc:
-        fail(str(exc))
+    except BimodalError as exc:
+        fail_error(exc)
 
     import warnings
 
@@ -146,9 +158,9 @@ def simulate(
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", AccuracyWarning)   # printed above
             result = run_sim(cfg, interruptible=True, progress=bar.update)
-    except ConfigError as exc:
+    except BimodalError as exc:
         bar.close()
-        fail(str(exc))
+        fail_error(exc)
     except (SimulationDiverged, SimulationInterrupted) as exc:
         stopped, result = exc, exc.result
     finally:
@@ -282,8 +294,8 @@ def _simulate_ensemble(cfg, phases: int, perturb: list[str], members: int, seed:
             warnings.simplefilter("ignore", AccuracyWarning)   # printed above
             ens = simulate_ensemble(cfg, phases=phases, perturb=spec, members=members,
                                     seed=seed)
-    except ConfigError as exc:
-        fail(str(exc))
+    except BimodalError as exc:
+        fail_error(exc)
     except SimulationDiverged as exc:
         fail(str(exc), code=1)
     summary = ens.summary()
@@ -352,8 +364,8 @@ def animate(
             check_frames(float(t[0]), float(t[-1]), speed)
         except ValueError as exc:
             raise ConfigError(str(exc)) from None
-    except ConfigError as exc:
-        fail(str(exc))
+    except BimodalError as exc:
+        fail_error(exc)
     try:
         _animate_with_progress(result, out, speed)
     except OutputError as exc:
@@ -377,8 +389,8 @@ def reproduce(
     try:
         summary = run_reproduce(out, quick=quick, only=steps, executor=executor, progress=True,
                                 phases=phases)
-    except ConfigError as exc:
-        fail(str(exc))
+    except BimodalError as exc:
+        fail_error(exc)
     except OutputError as exc:
         fail(str(exc), code=1)
     claims = summary["claims"]
@@ -399,7 +411,6 @@ def main() -> None:
     """
     import click
 
-    from .outputs import OutputError
 
     try:
         try:
@@ -410,12 +421,9 @@ def main() -> None:
             if exc.code == 1 and isinstance(exc.__context__, click.Abort):
                 sys.exit(130)
             raise
-    except ConfigError as exc:
+    except BimodalError as exc:
         typer.echo(f"error: {exc}", err=True)
-        sys.exit(2)
-    except OutputError as exc:
-        typer.echo(f"error: {exc}", err=True)
-        sys.exit(1)
+        sys.exit(exit_code(exc))
     except KeyboardInterrupt:
         typer.echo("interrupted", err=True)
         sys.exit(130)

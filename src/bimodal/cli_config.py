@@ -9,8 +9,8 @@ from typing import Annotated
 
 import typer
 
-from .cli import app, config_from_options, fail
-from .params import ConfigError
+from .cli import app, config_from_options, fail, fail_error
+from .errors import BimodalError
 
 config_app = typer.Typer(add_completion=False, no_args_is_help=True,
                          help="See configurations: the effective TOML, the key reference.")
@@ -37,8 +37,8 @@ def show(
     try:
         cfg = config_from_options(preset, config, set_, gravity=gravity, torque=torque,
                                   force=force, duration=duration, dt=dt, motor=motor)
-    except ConfigError as exc:
-        fail(str(exc))
+    except BimodalError as exc:
+        fail_error(exc)
     steps = [f"preset {preset}" if preset else "defaults"]
     if config is not None:
         steps.append(f"file {config}")

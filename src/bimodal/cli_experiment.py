@@ -13,7 +13,8 @@ from typing import Annotated
 
 import typer
 
-from .cli import _clean, app, config_from_options, fail
+from .cli import _clean, app, config_from_options, fail, fail_error
+from .errors import BimodalError
 from .params import ConfigError
 
 identify_app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -76,8 +77,8 @@ def testbed(
             g_angle = tb.gravity_for_inclination(math.radians(angle))
         target = gravity if gravity is not None else g_angle
         s = tb.plate_setting(target, tolerance, gravity_x, plate)
-    except ConfigError as exc:
-        fail(str(exc))
+    except BimodalError as exc:
+        fail_error(exc)
     inside = None
     if angle is not None and gravity is not None:
         inside = s.angle_lo <= math.radians(angle) <= s.angle_hi
@@ -138,8 +139,8 @@ def compare(
         end = duration if duration is not None else float(meas.time[-1])
         cfg = cfg.replace(**{"sim.duration": end})
         check_run_memory(cfg)
-    except (ConfigError, MeasurementError) as exc:
-        fail(str(exc))
+    except BimodalError as exc:
+        fail_error(exc)
     from .simulation import SimulationDiverged, SimulationInterrupted, simulate
 
     try:
@@ -280,8 +281,8 @@ def damping(
         r_model = contact_restitution(m_eff, stiffness, d, contacts)
         d_exact = (damping_for_contact_restitution(restitution, m_eff, stiffness, contacts)
                    if restitution < 1 else 0.0)
-    except ConfigError as exc:
-        fail(str(exc))
+    except BimodalError as exc:
+        fail_error(exc)
     typer.echo(f"d_y = {d:.4g} N s/m   (Eq. 25, R_ey = {restitution:g}, M = {mass:g} kg,"
                f" k_y = {stiffness:g} N/m)")
     typer.echo(f"note: the corner's effective normal mass is {m_eff:.3g} kg (lever arm"
@@ -311,16 +312,16 @@ def restitution_cmd(
     The CSV needs columns time and y (the height); rename with --column y=Z.
     """
     from .identify import IdentificationError, restitution_from_bounce
-    from .mocap import MeasurementError, read_table
+    from .mocap import read_table
 
     try:
         d = read_table(measured, ("time", "y"), _pairs(column, "--column"),
                        _pairs(unit, "--unit"))
         b = restitution_from_bounce(d["time"], d["y"], contact_height, fit_above=fit_above)
-    except (ConfigError, MeasurementError) as exc:
-        fail(str(exc))
     except IdentificationError as exc:
         fail(f"{measured}: {exc}")
+    except BimodalError as exc:
+        fail_error(exc)
     typer.echo(f"R = {b.restitution:.4g}   (first impact, {b.speeds_in[0] * 1e3:.4g} mm/s in,"
                f" {b.speeds_out[0] * 1e3:.4g} mm/s out)")
     for i, (t, r) in enumerate(zip(b.impact_times, b.restitutions, strict=True)):
@@ -353,7 +354,7 @@ def friction(
     Angles in the CSV are in deg unless --unit angle=rad.
     """
     from .identify import IdentificationError, kinetic_friction, static_friction
-    from .mocap import MeasurementError, read_table
+    from .mocap import read_table
 
     if onset is None and slide is None:
         fail("give --onset FILE (static friction) and/or --slide FILE (kinetic friction)")
@@ -381,8 +382,8 @@ def friction(
                 fail(f"{slide}: {exc}")
             typer.echo(f"mu_k = {k.mu:.4g}   (a = {k.acceleration:.4g} m/s^2 over"
                        f" {k.start:.4g}-{k.end:.4g} s at {angle:g} deg, rms {k.rms:.2g} m)")
-    except (ConfigError, MeasurementError) as exc:
-        fail(str(exc))
+    except BimodalError as exc:
+        fail_error(exc)
 
 
 @identify_app.command()
@@ -406,8 +407,8 @@ def fit(
     unit: UnitOpt = None,
 ) -> None:
     """Fit one model parameter so that a simulated metric matches a measured one."""
-    from .identify import IdentificationError, fit_parameter, metric_value
-    from .mocap import MeasurementError, load_mocap
+    from .identify import fit_parameter, metric_value
+    from .mocap import load_mocap
     from .simulation import SimulationDiverged
 
     if (target is None) == (measured is None):
@@ -418,8 +419,8 @@ def fit(
             meas = load_mocap(measured, cfg, _pairs(column, "--column"), _pairs(unit, "--unit"))
             target = metric_value(meas, metric)
         r = fit_parameter(cfg, key, target, metric, (lo, hi), scan_points=scan)
-    except (ConfigError, MeasurementError, IdentificationError) as exc:
-        fail(str(exc))
+    except BimodalError as exc:
+        fail_error(exc)
     except SimulationDiverged as exc:
         fail(str(exc), code=1)
     typer.echo(f"{key} = {r.value:.5g}   (bounds {lo:g} to {hi:g}, {r.evaluations} runs)")

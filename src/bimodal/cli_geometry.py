@@ -9,7 +9,8 @@ from typing import Annotated
 
 import typer
 
-from .cli import fail
+from .cli import fail, fail_error
+from .errors import BimodalError
 from .params import ConfigError
 
 
@@ -76,8 +77,8 @@ def geometry_cmd(
     except ig.Interrupted as exc:
         typer.echo(f"\n{exc}", err=True)
         raise typer.Exit(130) from None
-    except ConfigError as exc:
-        fail(str(exc))
+    except BimodalError as exc:
+        fail_error(exc)
     finally:
         signal.signal(signal.SIGTERM, old)
     ig.write_outputs(ident, out, report, vib.body.height)

@@ -8,9 +8,9 @@ from typing import Annotated
 
 import typer
 
-from .cli import fail
+from .cli import fail, fail_error
 from .cli_sweep import plot_app
-from .params import ConfigError
+from .errors import BimodalError
 
 DEFAULT_VARS = "x,y,theta,tip_y,N,omega_M"
 
@@ -41,8 +41,8 @@ def plot_run_cmd(
     try:
         fig = result.plot(names, rod=rod, shade_window=window)
         fig.savefig(dest, dpi=dpi)
-    except ConfigError as exc:
-        fail(str(exc))
+    except BimodalError as exc:
+        fail_error(exc)
     except ValueError as exc:  # matplotlib: unknown image format and the like
         fail(f"--out {str(dest)!r}: {exc}")
     finally:

@@ -14,7 +14,8 @@ from typing import Annotated
 
 import typer
 
-from .cli import app, config_from_options, fail
+from .cli import app, config_from_options, fail, fail_error
+from .errors import BimodalError
 from .params import ConfigError
 
 
@@ -95,8 +96,8 @@ def sweep(
         policy = DurationPolicy(cap=cap, window_min=window_min, window_periods=window_periods,
                                 fixed=duration)
         _check_memory(cfg, g, policy, workers, executor, scheduler)
-    except ConfigError as exc:
-        fail(str(exc))
+    except BimodalError as exc:
+        fail_error(exc)
 
     from .sweep import (
         CheckpointError,
@@ -116,7 +117,7 @@ def sweep(
         # or the file may belong to another sweep, which a new one must not overwrite
         try:
             old_fp = load_map(out).attrs.get("fingerprint")
-        except ConfigError:
+        except BimodalError:
             old_fp = None
         if old_fp == fp and resume:
             typer.echo(f"{out} is already complete for this sweep: nothing to resume")
@@ -231,8 +232,8 @@ def plot_map_cmd(
         if not 1 <= dpi <= 2400:
             raise ConfigError(f"--dpi = {dpi} is out of range: must be between 1 and 2400")
         ds = load_map(path)
-    except ConfigError as exc:
-        fail(str(exc))
+    except BimodalError as exc:
+        fail_error(exc)
     try:
         from .sweep import majority_view
 
@@ -251,8 +252,8 @@ def plot_map_cmd(
         else:
             ds = majority_view(ds)
         plot_map(ds, out, x=x, y=y, var=var, title=title, dpi=dpi)
-    except ConfigError as exc:
-        fail(str(exc))
+    except BimodalError as exc:
+        fail_error(exc)
     except OutputError as exc:
         fail(str(exc), code=1)
     except ValueError as exc:  # matplotlib: unknown image format and the like

@@ -8,8 +8,8 @@ from typing import Annotated
 
 import typer
 
-from .cli import app, fail
-from .params import ConfigError
+from .cli import app, fail, fail_error
+from .errors import BimodalError
 
 
 @app.command()
@@ -33,8 +33,8 @@ def view(
         fail(f"--port = {port} is out of range: must be between 0 and 65535")
     try:
         page = write_view(path, out)
-    except ConfigError as exc:
-        fail(str(exc))
+    except BimodalError as exc:
+        fail_error(exc)
     except (OSError, ValueError, KeyError) as exc:
         fail(f"cannot read {str(path)!r}: {exc}")
     typer.echo(f"saved {page}  (open it in a browser: {page.resolve().as_uri()})")

@@ -23,14 +23,10 @@ from typing import Any
 
 import numpy as np
 
+from .errors import IdentificationError
 from .gravity import parse_gravity
 from .params import G0, Config, ConfigError
 from .params import damping_from_restitution as _eq25
-
-
-class IdentificationError(ValueError):
-    """The data do not allow the identification asked for (the message says why)."""
-
 
 # --- normal damping from restitution ---------------------------------------------------
 

@@ -39,6 +39,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .errors import CheckpointError
 from .params import Config, ConfigError
 
 NAMES = ("root_x", "com_x", "com_y", "axis_x", "axis_y")
@@ -500,7 +501,7 @@ class Checkpoint:
                  overwrite: bool = False):
         p = Path(path)
         if p.exists() and not (resume or overwrite):
-            raise ConfigError(f"a checkpoint exists: {p}; pass --resume to go on from it, or"
+            raise CheckpointError(f"a checkpoint exists: {p}; pass --resume to go on from it, or"
                               " --overwrite to start again")
         self.path = p
         self.records: list[dict[str, Any]] = []

@@ -25,12 +25,13 @@ from collections.abc import Callable
 import numpy as np
 
 from .core import layout as L
+from .errors import SimulationError
 
 POLL = 0.05
 """Seconds between the parent's checks of the child (signal latency and progress rate)."""
 
 
-class CoreProcessDied(RuntimeError):
+class CoreProcessDied(SimulationError):
     """The child running the core died without a result (e.g. killed by the OOM killer)."""
 
 

@@ -43,13 +43,9 @@ from .analysis import (
     vibration_mode,
 )
 from .config_io import to_toml
+from .errors import MeasurementError
 from .params import Config, vibration_preset
 from .result import BODY_VARS, CONTACT_NAMES, ROD_VARS, SimulationResult
-
-
-class MeasurementError(ValueError):
-    """A measurement file or array is unusable; the message names the file and the problem."""
-
 
 REQUIRED = ("time", "x", "y", "theta")
 OPTIONAL = ("theta_M",)

@@ -28,11 +28,7 @@ FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".svgz", ".jpg", ".jpeg", ".tif", ".t
 """Figure formats the plotting commands accept (matplotlib's Agg, PDF, SVG, PS)."""
 
 
-class OutputError(OSError):
-    """An output file could not be written (names the file and the cause)."""
-
-    def __str__(self) -> str:
-        return str(self.args[0]) if self.args else "output error"
+from .errors import OutputError  # noqa: E402
 
 
 def describe_os_error(exc: BaseException) -> str:

@@ -25,8 +25,7 @@ G0 = 9.80665
 INF = math.inf
 
 
-class ConfigError(ValueError):
-    """A configuration value is invalid (names the field, the value and the allowed range)."""
+from .errors import ConfigError  # noqa: E402  (defined with the other errors)
 
 
 def _num(default: float, lo: float = -INF, hi: float = INF, *, lo_open: bool = False,

@@ -181,28 +181,28 @@ def load_result(path: str | Path) -> SimulationResult:
     ------
     FileNotFoundError
         The file does not exist.
-    bimodal.params.ConfigError
+    bimodal.errors.InputFileError
         It is not a saved run (not netCDF/CSV, a sweep map, no config), in one line.
     """
-    from .params import ConfigError
+    from .errors import BimodalError, InputFileError
 
     p = Path(path)
     if not p.exists():
         raise FileNotFoundError(f"result file {str(p)!r} does not exist")
     if p.is_dir():
-        raise ConfigError(f"result file {str(p)!r} is a folder, not a saved run")
+        raise InputFileError(f"result file {str(p)!r} is a folder, not a saved run")
     if p.suffix not in (".nc", ".csv"):
-        raise ConfigError(f"result file {str(p)!r}: the suffix must be .nc or .csv")
+        raise InputFileError(f"result file {str(p)!r}: the suffix must be .nc or .csv")
     try:
         if p.suffix == ".nc":
             ds = _open_netcdf(p)
             check_single_run(ds, p)
             return SimulationResult(from_toml(ds.attrs["config"]), ds)
         return _load_csv(p)
-    except ConfigError:
+    except BimodalError:
         raise
     except Exception as exc:  # any parser's complaint about a foreign file: one line
-        raise ConfigError(f"result file {str(p)!r} is not a run saved by bimodal:"
+        raise InputFileError(f"result file {str(p)!r} is not a run saved by bimodal:"
                           f" {type(exc).__name__}: {_first_line(exc)}") from None
 
 
@@ -212,27 +212,27 @@ def _first_line(exc: BaseException) -> str:
 
 
 def _open_netcdf(p: Path) -> xr.Dataset:
-    """A netCDF file loaded into memory, or ConfigError if it is not netCDF/HDF5."""
-    from .params import ConfigError
+    """A netCDF file loaded into memory, or InputFileError if it is not netCDF/HDF5."""
+    from .errors import InputFileError
 
     with open(p, "rb") as fh:
         magic = fh.read(8)
     if magic != b"\x89HDF\r\n\x1a\n":
-        raise ConfigError(f"file {str(p)!r} is not a netCDF-4 file (no HDF5 signature)")
+        raise InputFileError(f"file {str(p)!r} is not a netCDF-4 file (no HDF5 signature)")
     with xr.open_dataset(p, engine="h5netcdf") as ds:
         return ds.load()
 
 
 def check_single_run(ds: xr.Dataset, p: Path | str) -> None:
     """Refuse a dataset that is not one saved run (a sweep map, a foreign file)."""
-    from .params import ConfigError
+    from .errors import InputFileError
 
     if "fingerprint" in ds.attrs or "grid" in ds.attrs or "mode" in ds.data_vars:
-        raise ConfigError(f"{str(p)!r} is a sweep map, not a single run: plot it with"
+        raise InputFileError(f"{str(p)!r} is a sweep map, not a single run: plot it with"
                           " 'bimodal plot map'")
     missing = [v for v in ("x", "y", "theta", "tip_x", "tip_y") if v not in ds.variables]
     if "config" not in ds.attrs or "time" not in ds.dims or missing:
-        raise ConfigError(f"{str(p)!r} is not a run saved by bimodal (no config or time series)")
+        raise InputFileError(f"{str(p)!r} is not a run saved by bimodal (no config or time series)")
 
 
 def _load_csv(p: Path) -> SimulationResult:
@@ -250,9 +250,9 @@ def _load_csv(p: Path) -> SimulationResult:
         elif line.startswith("# source: "):
             source = line[len("# source: "):]
     if not cfg_lines:
-        from .params import ConfigError
+        from .errors import InputFileError
 
-        raise ConfigError(f"result file {str(p)!r} is not a run saved by bimodal (no"
+        raise InputFileError(f"result file {str(p)!r} is not a run saved by bimodal (no"
                           " '# config:' header lines)")
     config = from_toml("\n".join(cfg_lines))
     df = pd.read_csv(io.StringIO(text), comment="#", index_col="time")

@@ -19,6 +19,7 @@ from .core import layout as L
 from .core.integrator import run
 from .core.rod import natural_tip, root_position, tip_force
 from .core.statics import rest_wrench
+from .errors import ConvergenceError, SimulationError
 from .params import Config, ConfigError
 from .result import SimulationResult
 
@@ -46,7 +47,7 @@ def accuracy_warnings(config: Config) -> list[str]:
     return []
 
 
-class SimulationDiverged(RuntimeError):
+class SimulationDiverged(SimulationError):
     """The integration produced an impossible state; ``result`` holds what was computed."""
 
     def __init__(self, message: str, result: SimulationResult, time: float):
@@ -203,7 +204,7 @@ def static_equilibrium(config: Config, inp: CoreInputs | None = None) -> dict:
             z, b_guess, res = _newton(z, b_guess, tips, inp, config, g * frac, g_x * frac)
         z1, b1 = z, b_guess
     if res > 1e-8:
-        raise ConfigError(f"the static equilibrium did not converge (residual {res:.3g});"
+        raise ConvergenceError(f"the static equilibrium did not converge (residual {res:.3g});"
                           " check the rod and body parameters, and whether the rods can carry"
                           f" environment.gravity = {config.environment.gravity:g} G")
     z, b_guess = z1, b1

@@ -21,9 +21,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-
-class TrackingError(ValueError):
-    """The video or the region of interest is unusable (the message names the file)."""
+from .errors import TrackingError
 
 
 class TrackLost(TrackingError):

@@ -238,19 +238,19 @@ def page(payload: dict[str, Any], title: str) -> str:
 def write_view(path: str | Path, out: str | Path | None = None) -> Path:
     """Write the viewer page of a saved run (``.nc``/``.csv``) or sweep map (``.nc``/
     ``.zarr``); ``out`` defaults to the input with the suffix ``.html``."""
-    from .params import ConfigError
+    from .errors import InputFileError
 
     p = Path(path)
     if not p.exists():
-        raise ConfigError(f"{str(p)!r} does not exist")
+        raise InputFileError(f"{str(p)!r} does not exist")
     if p.suffix not in (".nc", ".csv", ".zarr"):
-        raise ConfigError(f"{str(p)!r}: the suffix must be .nc or .csv (a run) or .nc or .zarr"
+        raise InputFileError(f"{str(p)!r}: the suffix must be .nc or .csv (a run) or .nc or .zarr"
                           " (a sweep map)")
     dest = Path(out) if out is not None else p.with_suffix(".html")
     if dest.suffix != ".html":
-        raise ConfigError(f"--out {str(dest)!r}: the suffix must be .html")
+        raise InputFileError(f"--out {str(dest)!r}: the suffix must be .html")
     if p.suffix == ".csv" and not p.read_text(errors="replace")[:10].startswith("# bimodal"):
-        raise ConfigError(f"{str(p)!r} is not a run saved by bimodal (its first line is not"
+        raise InputFileError(f"{str(p)!r} is not a run saved by bimodal (its first line is not"
                           " '# bimodal ...'); a motion-capture CSV can be viewed after"
                           " bimodal.mocap.load_mocap(path, config).save('RUN.nc')")
     if _is_map(p):

@@ -21,6 +21,7 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ..errors import InputFileError, MissingDependencyError, SimulationError
 from ..params import Config, ConfigError
 
 if TYPE_CHECKING:
@@ -107,7 +108,7 @@ class SweepInterrupted(KeyboardInterrupt):
         return str(self.args[0])
 
 
-class SweepFailed(RuntimeError):
+class SweepFailed(SimulationError):
     """The executor failed (a lost cluster, a broken pool, an unreachable scheduler).
 
     ``done`` cells are kept in ``checkpoint`` (which is removed when it holds none);
@@ -267,7 +268,7 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
         except KeyboardInterrupt:
             raise SweepInterrupted(_done(records, ck), g.n_cells,
                                    Path(checkpoint) if checkpoint is not None else None) from None
-        except (CheckpointError, ConfigError):
+        except (CheckpointError, ConfigError, InputFileError, MissingDependencyError):
             raise
         except Exception as exc:
             raise SweepFailed(_done(records, ck), g.n_cells,

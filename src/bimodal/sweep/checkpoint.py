@@ -27,16 +27,13 @@ import os
 from pathlib import Path
 from typing import Any
 
-from ..params import ConfigError
-
 FORMAT = "bimodal-sweep-checkpoint"
 
 
 FORMAT_VERSION = 1
 
 
-class CheckpointError(ConfigError):
-    """The checkpoint cannot be used (belongs to another sweep, is locked or corrupt)."""
+from ..errors import CheckpointError  # noqa: E402
 
 
 def fingerprint(header: dict[str, Any]) -> str:

@@ -19,6 +19,7 @@ import xarray as xr
 
 from .. import __version__
 from ..config_io import to_toml
+from ..errors import BimodalError, InputFileError, MissingDependencyError
 from ..params import Config, ConfigError
 from .cell import HOP_FIELDS, MODES, ROD_FIELDS, SCALAR_FIELDS, STATUSES, DurationPolicy
 from .grid import Grid
@@ -174,7 +175,7 @@ def require_zarr() -> None:
     try:
         import zarr  # noqa: F401
     except ImportError:
-        raise ConfigError("writing .zarr needs the zarr package (pip install zarr);"
+        raise MissingDependencyError("writing .zarr needs the zarr package (pip install zarr);"
                           " use a .nc file instead") from None
 
 
@@ -186,26 +187,26 @@ def load_map(path: str | Path) -> xr.Dataset:
     """
     p = Path(path)
     if not p.exists():
-        raise ConfigError(f"map file {str(p)!r} does not exist")
+        raise InputFileError(f"map file {str(p)!r} does not exist")
     try:
         if p.suffix == ".zarr" or (p.is_dir() and (p / ".zgroup").exists()):
             with xr.open_zarr(p) as ds:
                 ds = ds.load()
         elif p.is_dir():
-            raise ConfigError(f"map file {str(p)!r} is a folder, not a map")
+            raise InputFileError(f"map file {str(p)!r} is a folder, not a map")
         else:
             with open(p, "rb") as fh:
                 magic = fh.read(8)
             if magic != b"\x89HDF\r\n\x1a\n":
-                raise ConfigError(f"map file {str(p)!r} is not a netCDF-4 file (no HDF5"
+                raise InputFileError(f"map file {str(p)!r} is not a netCDF-4 file (no HDF5"
                                   " signature)")
             with xr.open_dataset(p, engine="h5netcdf") as ds:
                 ds = ds.load()
-    except ConfigError:
+    except BimodalError:
         raise
     except Exception as exc:  # a foreign or damaged file: one line, not a traceback
         text = (str(exc).strip().splitlines() or [""])[0][:200]
-        raise ConfigError(f"map file {str(p)!r} cannot be read: {type(exc).__name__}:"
+        raise InputFileError(f"map file {str(p)!r} cannot be read: {type(exc).__name__}:"
                           f" {text}") from None
     check_map(ds, p)
     return ds
@@ -214,9 +215,9 @@ def load_map(path: str | Path) -> xr.Dataset:
 def check_map(ds: xr.Dataset, p: Path | str) -> None:
     """Refuse a dataset that is not a sweep map (a single run, a foreign file)."""
     if "time" in ds.dims and "config" in ds.attrs and "mode" not in ds.data_vars:
-        raise ConfigError(f"{str(p)!r} is a single run, not a map: animate it with"
+        raise InputFileError(f"{str(p)!r} is a single run, not a map: animate it with"
                           " 'bimodal animate', or make a map with 'bimodal sweep'")
     missing = [v for v in ("mode", "status", "velocity") if v not in ds.data_vars]
     if missing or "flag_meanings" not in ds["mode"].attrs:
-        raise ConfigError(f"{str(p)!r} is not a bimodal sweep map (it lacks"
+        raise InputFileError(f"{str(p)!r} is not a bimodal sweep map (it lacks"
                           f" {', '.join(missing) or 'the mode names'})")

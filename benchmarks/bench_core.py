@@ -11,7 +11,7 @@ import numpy as np
 
 from bimodal.core import layout as L
 from bimodal.core.integrator import run
-from bimodal.params import hopping_preset, vibration_preset
+from bimodal.model.params import hopping_preset, vibration_preset
 from bimodal.simulation import initial_state, pack, simulate
 
 

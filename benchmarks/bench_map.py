@@ -84,7 +84,7 @@ class TreeMemory(threading.Thread):
 
 def child(executor: str, quick: bool, workers: int | None, phases: int | None = None) -> None:
     """Run one map with one executor and print one JSON line of figures."""
-    from bimodal.params import hopping_preset
+    from bimodal.model.params import hopping_preset
     from bimodal.sweep import decode, sweep
 
     cfg = hopping_preset().replace(**{"environment.gravity": 1.25e-3})

@@ -9,13 +9,12 @@ import sys
 from pathlib import Path
 
 MODULES = [
-    "bimodal.params", "bimodal.config_io", "bimodal.config_doc", "bimodal.gravity",
-    "bimodal.simulation", "bimodal.result", "bimodal.analysis", "bimodal.hop", "bimodal.sweep",
-    "bimodal.plotting", "bimodal.plotting_map", "bimodal.animation", "bimodal.viewer",
-    "bimodal.mocap", "bimodal.tracking", "bimodal.identify", "bimodal.testbed",
-    "bimodal.example_data", "bimodal.reproduce",
+    "bimodal.errors", "bimodal.model", "bimodal.analysis.metrics", "bimodal.analysis.hop",
+    "bimodal.analysis.paper", "bimodal.views", "bimodal.simulation.engine",
+    "bimodal.simulation.result", "bimodal.simulation.ensemble", "bimodal.sweep", "bimodal.lab", "bimodal.apps.viewer", "bimodal.apps.example_data",
+    "bimodal.apps.reproduce",
 ]
-"""The public modules, listed one by one: the package itself loads ``simulate`` and friends
+"""The public layers (pdoc documents each package's modules): the package itself loads ``simulate`` and friends
 lazily (so that ``import bimodal`` stays fast), which pdoc can neither follow nor resolve."""
 
 

@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 import bimodal
-from bimodal.plotting_map import plot_map
+from bimodal.views.plotting_map import plot_map
 
 # a folder of its own (default examples-out/sweep_map/), never the current one
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "examples-out/sweep_map")

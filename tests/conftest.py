@@ -1,6 +1,6 @@
 import pytest
 
-from bimodal.params import vibration_preset
+from bimodal.model.params import vibration_preset
 
 
 @pytest.fixture(scope="session")

@@ -5,9 +5,9 @@ import cv2
 import numpy as np
 import pytest
 
-from bimodal.animation import BG, TRACE, FrameRenderer
-from bimodal.params import hopping_preset
+from bimodal.model.params import hopping_preset
 from bimodal.simulation import simulate
+from bimodal.views.animation import BG, TRACE, FrameRenderer
 
 
 @pytest.fixture(scope="module")

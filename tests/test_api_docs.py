@@ -23,15 +23,18 @@ def test_api_reference_builds_with_return_types(tmp_path):
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert "Warn" not in proc.stderr, proc.stderr[-3000:]
     api = tmp_path / "bimodal"
-    for mod in ("simulation", "result", "analysis", "sweep", "viewer", "config_doc"):
+    for mod in ("simulation/engine", "simulation/result", "analysis/metrics", "sweep",
+                "apps/viewer", "model/config_doc", "errors"):
         assert (api / f"{mod}.html").stat().st_size > 5000, mod
-    assert "-> bimodal.result.SimulationResult" in _signature(api / "simulation.html",
-                                                              "simulate")
-    assert "-> bimodal.analysis.Metrics" in _signature(api / "result.html", "metrics")
+    assert "-> bimodal.simulation.result.SimulationResult" in _signature(
+        api / "simulation" / "engine.html", "simulate")
+    assert "-> bimodal.analysis.metrics.Metrics" in _signature(api / "simulation" / "result.html",
+                                                               "metrics")
     assert "-> xarray.core.dataset.Dataset" in _signature(api / "sweep.html", "sweep")
-    assert "-> matplotlib.figure.Figure" in _signature(api / "plotting_map.html", "plot_map")
+    assert "-> matplotlib.figure.Figure" in _signature(api / "views" / "plotting_map.html",
+                                                       "plot_map")
     # the docstrings are there, not only the names
-    assert "Run one simulation of" in (api / "simulation.html").read_text()
+    assert "Run one simulation of" in (api / "simulation" / "engine.html").read_text()
 
 
 def test_package_is_typed():

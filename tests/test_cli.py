@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from bimodal.result import load_result
+from bimodal.simulation.result import load_result
 
 
 def bimodal(*args, check=True):

@@ -12,8 +12,8 @@ import sys
 import pytest
 from typer.testing import CliRunner
 
-from bimodal.cli import app
-from bimodal.params import hopping_preset
+from bimodal.cli.app import app
+from bimodal.model.params import hopping_preset
 from bimodal.sweep import DurationPolicy, Grid, build_dataset, save_map
 from bimodal.sweep.checkpoint import make_header
 
@@ -218,7 +218,7 @@ def test_a_header_only_checkpoint_does_not_block_a_plain_rerun(tmp_path):
     g = Grid.from_options(["force=2,3"])
     cfg = hopping_preset().replace(**{"sim.dt": 2e-4})
     from bimodal import __version__
-    from bimodal.config_io import to_toml
+    from bimodal.model.config_io import to_toml
 
     header = make_header(g.to_json(), to_toml(cfg), DurationPolicy(cap=0.2).to_json(),
                          __version__, g.shape)

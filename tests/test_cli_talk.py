@@ -10,7 +10,7 @@ import pytest
 from typer.testing import CliRunner
 
 from bimodal import __version__
-from bimodal.cli import app
+from bimodal.cli.app import app
 
 runner = CliRunner()
 SRC = str(Path(__file__).resolve().parents[1] / "src")

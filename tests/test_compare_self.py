@@ -9,9 +9,9 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from bimodal.cli import app
-from bimodal.config_io import save_config
-from bimodal.mocap import analyse_measurement, load_mocap, observe_as
+from bimodal.cli.app import app
+from bimodal.lab.mocap import analyse_measurement, load_mocap, observe_as
+from bimodal.model.config_io import save_config
 from bimodal.simulation import simulate
 
 runner = CliRunner()

@@ -7,11 +7,11 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from bimodal.cli import app
-from bimodal.config_doc import fields, markdown
-from bimodal.config_io import from_toml, load_config
-from bimodal.gravity import SMALL_BODIES
-from bimodal.params import Config, ConfigError, config_keys, hopping_preset
+from bimodal.cli.app import app
+from bimodal.model.config_doc import fields, markdown
+from bimodal.model.config_io import from_toml, load_config
+from bimodal.model.gravity import SMALL_BODIES
+from bimodal.model.params import Config, ConfigError, config_keys, hopping_preset
 from bimodal.simulation import pack
 
 runner = CliRunner()
@@ -26,7 +26,7 @@ def test_config_show_round_trips_through_config(args, tmp_path):
     assert res.exit_code == 0, res.output
     f = tmp_path / "shown.toml"
     f.write_text(res.stdout)
-    from bimodal.cli import config_from_options
+    from bimodal.cli.app import config_from_options
 
     # what the same options give directly
     opts = dict(zip(args[::2], args[1::2], strict=True))

@@ -8,7 +8,7 @@ import pytest
 
 from bimodal.core import layout as L
 from bimodal.core.integrator import run
-from bimodal.params import Config, hopping_preset
+from bimodal.model.params import Config, hopping_preset
 from bimodal.simulation import accuracy_warnings, pack, simulate
 
 # --- corner slider (Eq. 24) -------------------------------------------------------

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 import bimodal
-from bimodal.ensemble import plan_members
-from bimodal.params import ConfigError, hopping_preset
+from bimodal.model.params import ConfigError, hopping_preset
+from bimodal.simulation.ensemble import plan_members
 
 
 def hop_config():

@@ -9,7 +9,7 @@ from bimodal.core import layout as L
 from bimodal.core.ground import corner_force
 from bimodal.core.motor import centrifugal_force, ideal_speed, motor_step
 from bimodal.core.rod import apparent_mu, natural_tip, root_position, tip_force
-from bimodal.params import Config, Elastic
+from bimodal.model.params import Config, Elastic
 from bimodal.simulation import pack
 
 H0, PHI0, K1, K2 = 0.02, 7 * math.pi / 18, 7.2e-3, 1.2e-3

@@ -6,7 +6,7 @@ from pathlib import Path
 import pytest
 
 from bimodal import errors
-from bimodal.cli import exit_code
+from bimodal.cli.app import exit_code
 
 SRC = Path(errors.__file__).parent
 

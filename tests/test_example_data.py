@@ -9,8 +9,8 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from bimodal.cli import app
-from bimodal.example_data import LABEL
+from bimodal.apps.example_data import LABEL
+from bimodal.cli.app import app
 
 runner = CliRunner()
 

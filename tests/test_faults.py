@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from bimodal.outputs import OutputError, atomic_path, check_output, write_text
-from bimodal.params import ConfigError, hopping_preset, vibration_preset
+from bimodal.model.params import ConfigError, hopping_preset, vibration_preset
 from bimodal.sweep import checkpoint_path
+from bimodal.util.outputs import OutputError, atomic_path, check_output, write_text
 
 CHILD = [sys.executable, "-m", "bimodal"]
 
@@ -81,9 +81,9 @@ def test_full_disk_gives_one_line_removes_the_temporary_and_still_prints_metrics
 
 @pytest.mark.parametrize("suffix", [".mp4", ".gif"])
 def test_full_disk_while_animating_or_saving_a_map_leaves_nothing(tmp_path, suffix):
-    from bimodal.animation import animate
     from bimodal.simulation import simulate
     from bimodal.sweep import DurationPolicy, Grid, build_dataset, save_map
+    from bimodal.views.animation import animate
 
     r = simulate(hopping_preset().replace(**{"sim.duration": 8.0, "sim.output_dt": 0.01}))
     with tmpfs(tmp_path / "full") as d:
@@ -153,7 +153,7 @@ def wait_for(path: Path, text: str, proc, timeout: float = 120.0) -> None:
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_sigint_stops_a_long_simulate_keeps_and_marks_the_partial_run(tmp_path, sig):
-    from bimodal.result import load_result
+    from bimodal.simulation.result import load_result
 
     out = tmp_path / "long.nc"
     err = tmp_path / "stderr.txt"
@@ -180,7 +180,7 @@ def test_sigint_stops_a_long_simulate_keeps_and_marks_the_partial_run(tmp_path, 
 # --- memory ----------------------------------------------------------------------------------
 
 def test_memory_estimate_refuses_a_run_and_names_the_options_that_help(monkeypatch):
-    from bimodal.resources import check_run_memory, run_bytes
+    from bimodal.simulation.resources import check_run_memory, run_bytes
 
     cfg = vibration_preset().replace(**{"sim.duration": 3000.0})
     need = run_bytes(cfg)

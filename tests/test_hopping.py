@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from bimodal.analysis import analyse
-from bimodal.paper import CLAIMS
-from bimodal.params import hopping_preset
+from bimodal.analysis.paper import CLAIMS
+from bimodal.model.params import hopping_preset
 from bimodal.simulation import simulate
 
 TORQUES = (0.0526, 0.0789, 0.105, 0.132)

@@ -7,9 +7,9 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from bimodal.cli import app
-from bimodal.example_data import drop_config
-from bimodal.identify import (
+from bimodal.apps.example_data import drop_config
+from bimodal.cli.app import app
+from bimodal.lab.identify import (
     IdentificationError,
     contact_restitution,
     damping_for_contact_restitution,
@@ -21,7 +21,7 @@ from bimodal.identify import (
     slope_config,
     static_friction,
 )
-from bimodal.params import G0, hopping_preset, vibration_preset
+from bimodal.model.params import G0, hopping_preset, vibration_preset
 from bimodal.simulation import simulate
 
 runner = CliRunner()
@@ -48,7 +48,7 @@ def test_contact_restitution_inverts():
 
 @pytest.fixture(scope="module")
 def bounce():
-    cfg = drop_config()   # the drop example-data writes (bimodal.example_data)
+    cfg = drop_config()   # the drop example-data writes (bimodal.apps.example_data)
     r = simulate(cfg)
     th = r["theta"].values
     low = np.min([r["y"].values + cx * np.sin(th) + cy * np.cos(th)
@@ -168,7 +168,7 @@ def test_fit_cli_and_errors():
 
 
 def test_damping_uses_the_striking_corners_effective_mass():
-    from bimodal.identify import effective_normal_mass
+    from bimodal.lab.identify import effective_normal_mass
     assert effective_normal_mass(4.32, 0.0154, 0.0) == pytest.approx(4.32)
     m_eff = effective_normal_mass(4.32, 0.0154, 0.0528)
     assert m_eff == pytest.approx(1 / (1 / 4.32 + 0.0528**2 / 0.0154))

@@ -13,16 +13,16 @@ import time
 import pytest
 from typer.testing import CliRunner
 
-from bimodal import identify_geometry as ig
-from bimodal.cli import app
-from bimodal.config_io import load_config
-from bimodal.ensemble import simulate_ensemble
-from bimodal.paper import CLAIMS
-from bimodal.params import ConfigError, hopping_preset, vibration_preset
+from bimodal.analysis.paper import CLAIMS
+from bimodal.cli.app import app
+from bimodal.lab import identify_geometry as ig
+from bimodal.model.config_io import load_config
+from bimodal.model.params import ConfigError, hopping_preset, vibration_preset
+from bimodal.simulation.ensemble import simulate_ensemble
 from bimodal.sweep.cell import VIBRATION_MODES
 
 runner = CliRunner()
-CLI = [sys.executable, "-c", "from bimodal.cli import main; main()"]
+CLI = [sys.executable, "-c", "from bimodal.cli.app import main; main()"]
 
 # a feasible geometry: roots 50 mm out, CoM 15 mm low, axis 30 mm below the centre
 GOOD = (0.05, 0.002, -0.015, 0.0, -0.03)

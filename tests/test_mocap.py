@@ -5,11 +5,11 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from bimodal.cli import app
-from bimodal.mocap import MeasurementError, analyse_measurement, load_mocap
-from bimodal.params import vibration_preset
-from bimodal.result import load_result
+from bimodal.cli.app import app
+from bimodal.lab.mocap import MeasurementError, analyse_measurement, load_mocap
+from bimodal.model.params import vibration_preset
 from bimodal.simulation import simulate
+from bimodal.simulation.result import load_result
 
 runner = CliRunner()
 

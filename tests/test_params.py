@@ -2,8 +2,8 @@ import math
 
 import pytest
 
-from bimodal.config_io import apply_overrides, from_toml, load_config, save_config, to_toml
-from bimodal.params import (
+from bimodal.model.config_io import apply_overrides, from_toml, load_config, save_config, to_toml
+from bimodal.model.params import (
     Config,
     ConfigError,
     damping_from_restitution,

@@ -5,12 +5,12 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from bimodal.cli import app
-from bimodal.gravity import SMALL_BODIES
-from bimodal.params import ConfigError, hopping_preset
-from bimodal.plotting_map import plot_map
+from bimodal.cli.app import app
+from bimodal.model.gravity import SMALL_BODIES
+from bimodal.model.params import ConfigError, hopping_preset
 from bimodal.simulation import simulate
 from bimodal.sweep import load_map, save_map, sweep
+from bimodal.views.plotting_map import plot_map
 
 runner = CliRunner()
 
@@ -42,7 +42,7 @@ def test_plot_run_writes_one_panel_per_variable_with_the_window_shaded(run_file,
 
 def test_plot_run_figure_content(run_file):
     from bimodal.analysis import steady_window
-    from bimodal.result import load_result
+    from bimodal.simulation.result import load_result
 
     r = load_result(run_file)
     fig = r.plot(["x", "tip_y", "omega_M"])

@@ -8,7 +8,7 @@ import subprocess
 
 import pytest
 
-from bimodal.reproduce import STEPS, reproduce
+from bimodal.apps.reproduce import STEPS, reproduce
 
 CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run",
                   "--disable-background-networking", "--disable-component-update",
@@ -67,7 +67,7 @@ def test_report_renders_in_headless_chromium(quick_run, tmp_path):
 
 
 def test_unknown_step_is_refused(tmp_path):
-    from bimodal.params import ConfigError
+    from bimodal.model.params import ConfigError
 
     with pytest.raises(ConfigError, match="fig99"):
         reproduce(tmp_path, only=["fig99"])
@@ -75,7 +75,7 @@ def test_unknown_step_is_refused(tmp_path):
 
 
 def test_claims_table_is_the_one_reproduce_checks(quick_run):
-    from bimodal.paper import CLAIMS
+    from bimodal.analysis.paper import CLAIMS
     _out, summary = quick_run
     by_statement = {c.statement: c for c in CLAIMS.values()}
     for claim in summary["claims"]:
@@ -84,7 +84,7 @@ def test_claims_table_is_the_one_reproduce_checks(quick_run):
 
 
 def test_claim_bands_open_and_closed():
-    from bimodal.paper import CLAIMS
+    from bimodal.analysis.paper import CLAIMS
     assert CLAIMS["velocity_positive"].holds(0.1) and not CLAIMS["velocity_positive"].holds(0.0)
     assert CLAIMS["hop_angle"].holds(77.3) and not CLAIMS["hop_angle"].holds(74.8)
     assert not CLAIMS["hop_angle"].holds(float("nan"))

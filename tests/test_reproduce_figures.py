@@ -6,10 +6,10 @@ from urllib.parse import unquote
 
 import pytest
 
-from bimodal.config_io import from_toml
-from bimodal.params import hopping_preset, vibration_preset
-from bimodal.reproduce import reproduce
-from bimodal.reproduce.steps import STEPS, Context
+from bimodal.apps.reproduce import reproduce
+from bimodal.apps.reproduce.steps import STEPS, Context
+from bimodal.model.config_io import from_toml
+from bimodal.model.params import hopping_preset, vibration_preset
 
 
 class Capture(Context):

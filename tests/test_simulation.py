@@ -3,9 +3,9 @@
 import numpy as np
 import pytest
 
-from bimodal.params import G0, hopping_preset
-from bimodal.result import load_result
+from bimodal.model.params import G0, hopping_preset
 from bimodal.simulation import SimulationDiverged, simulate, static_equilibrium
+from bimodal.simulation.result import load_result
 
 
 def motor_off(cfg, **kw):

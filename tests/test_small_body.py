@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from bimodal.analysis import analyse
-from bimodal.gravity import parse_gravity
-from bimodal.hop import ballistic_limit, detect_hop, flights
-from bimodal.params import hopping_preset, vibration_preset
+from bimodal.analysis.hop import ballistic_limit, detect_hop, flights
+from bimodal.model.gravity import parse_gravity
+from bimodal.model.params import hopping_preset, vibration_preset
 from bimodal.simulation import simulate
 
 
@@ -55,7 +55,7 @@ def test_a_lift_off_moving_down_is_not_a_hop(hop_run):
     # make the flight descend: mirror it about the lift-off height
     y[i_h:] = 2 * y[i_h] - y[i_h:]
     ds["y"].values[:] = y
-    from bimodal.result import SimulationResult
+    from bimodal.simulation.result import SimulationResult
 
     assert detect_hop(SimulationResult(hop_run.config, ds)) is None
 

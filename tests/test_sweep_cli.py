@@ -10,9 +10,8 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from bimodal.cli import app
-from bimodal.params import hopping_preset
-from bimodal.plotting_map import plot_map
+from bimodal.cli.app import app
+from bimodal.model.params import hopping_preset
 from bimodal.sweep import (
     DurationPolicy,
     Grid,
@@ -22,9 +21,10 @@ from bimodal.sweep import (
     read_checkpoint,
     sweep,
 )
+from bimodal.views.plotting_map import plot_map
 
 runner = CliRunner()
-CLI = [sys.executable, "-c", "from bimodal.cli import main; main()"]
+CLI = [sys.executable, "-c", "from bimodal.cli.app import main; main()"]
 
 # 16 cells of about 0.15 s each: long enough to be caught mid-sweep
 KILL_GRID = ["--grid", "force=1:8:1", "--grid", "torque=0,0.03"]
@@ -202,7 +202,7 @@ def test_plot_axes_can_be_chosen_and_bad_choices_are_refused(tmp_path):
     ds = fake_map({"force": "0:10:5", "torque": "0:0.03:0.015", "gravity": "1e-3,1.25e-3"})
     fig = plot_map(ds, None, x="gravity", y="command.F_Md")
     assert len([a for a in fig.axes if a.get_xlabel() == "g (G)"]) == 3  # torque facets
-    from bimodal.params import ConfigError
+    from bimodal.model.params import ConfigError
 
     with pytest.raises(ConfigError, match="not an axis"):
         plot_map(ds, None, x="speed")
@@ -211,7 +211,7 @@ def test_plot_axes_can_be_chosen_and_bad_choices_are_refused(tmp_path):
 
 
 def test_importing_the_cli_and_plotting_loads_no_matplotlib_or_xarray():
-    code = ("import sys, bimodal.cli, bimodal.plotting_map; "
+    code = ("import sys, bimodal.cli.app, bimodal.views.plotting_map; "
             "print(sorted(m for m in ('matplotlib', 'xarray', 'distributed') "
             "if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,

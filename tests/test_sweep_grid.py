@@ -4,8 +4,8 @@ import math
 
 import pytest
 
-from bimodal.gravity import SMALL_BODIES
-from bimodal.params import ConfigError, hopping_preset, vibration_preset
+from bimodal.model.gravity import SMALL_BODIES
+from bimodal.model.params import ConfigError, hopping_preset, vibration_preset
 from bimodal.sweep import DurationPolicy, Grid, apply_assignments, cell_duration
 from bimodal.sweep.grid import make_axis, parse_range
 

@@ -6,8 +6,8 @@ import sys
 import numpy as np
 import pytest
 
-from bimodal.ensemble import phases_over_a_turn
-from bimodal.params import ConfigError, hopping_preset
+from bimodal.model.params import ConfigError, hopping_preset
+from bimodal.simulation.ensemble import phases_over_a_turn
 from bimodal.sweep import load_map, sweep
 
 GRID = {"force": "4,8", "torque": "0.0015,0.03"}

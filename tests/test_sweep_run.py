@@ -8,8 +8,8 @@ import pytest
 
 import bimodal.sweep
 from bimodal.analysis import Metrics, Window
-from bimodal.config_io import from_toml
-from bimodal.params import hopping_preset
+from bimodal.model.config_io import from_toml
+from bimodal.model.params import hopping_preset
 from bimodal.sweep import (
     CellTask,
     CheckpointError,
@@ -106,7 +106,7 @@ def test_diverged_and_failing_cells_are_recorded_and_the_sweep_goes_on(base):
 
 
 def test_hop_metrics_fill_the_hop_fields(base, monkeypatch):
-    import bimodal.analysis
+    import bimodal.analysis.metrics
 
     hop = {"contact_time": 0.1, "time": 0.2, "velocity": 0.05, "vx": 0.03, "vy": 0.04,
            "angle_deg": 53.13, "contact_angle_deg": 11.0, "apex_height": 0.3,
@@ -117,7 +117,7 @@ def test_hop_metrics_fill_the_hop_fields(base, monkeypatch):
                        contact_fraction=[0.5, 0.0], stick_slip_hz=[0.0, 0.0],
                        window=Window(0.0, 0.1), hop=hop)
 
-    monkeypatch.setattr(bimodal.analysis, "analyse", fake)
+    monkeypatch.setattr(bimodal.analysis.metrics, "analyse", fake)
     ds = sweep(base, {"torque": [0.03]}, "serial", cap=0.05)
     assert decode(ds["mode"]).values[0] == "rotational-hopping"
     assert ds["velocity"].values[0] == 0.03  # the hop's horizontal velocity

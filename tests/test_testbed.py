@@ -5,16 +5,16 @@ import math
 import pytest
 from typer.testing import CliRunner
 
-from bimodal.cli import app
-from bimodal.gravity import SMALL_BODIES
-from bimodal.params import ConfigError
-from bimodal.testbed import (
+from bimodal.cli.app import app
+from bimodal.lab.testbed import (
     angle_tolerance,
     gravity_for_inclination,
     inclination_for_gravity,
     plate_setting,
     sig4,
 )
+from bimodal.model.gravity import SMALL_BODIES
+from bimodal.model.params import ConfigError
 
 runner = CliRunner()
 

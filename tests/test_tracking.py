@@ -7,10 +7,10 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from bimodal.cli import app
-from bimodal.params import vibration_preset
+from bimodal.cli.app import app
+from bimodal.lab.tracking import TrackingError, TrackLost, track_video
+from bimodal.model.params import vibration_preset
 from bimodal.simulation import simulate
-from bimodal.tracking import TrackingError, TrackLost, track_video
 
 runner = CliRunner()
 W, H = 320, 192            # divisible by 16 (the H.264 macro-block)

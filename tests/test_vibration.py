@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from bimodal.analysis import analyse
-from bimodal.paper import CLAIMS
-from bimodal.params import vibration_preset
+from bimodal.analysis.paper import CLAIMS
+from bimodal.model.params import vibration_preset
 from bimodal.simulation import simulate
 
 GRAVITIES = (7.5e-4, 1.0e-3, 1.25e-3, 1.5e-3)

@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from bimodal.cli import app
-from bimodal.params import hopping_preset
-from bimodal.result import load_result
+from bimodal.apps.viewer import map_payload, page, run_payload, write_view
+from bimodal.cli.app import app
+from bimodal.model.params import hopping_preset
 from bimodal.simulation import simulate
+from bimodal.simulation.result import load_result
 from bimodal.sweep import load_map, save_map, sweep
-from bimodal.viewer import map_payload, page, run_payload, write_view
 from conftest import CHROMIUM_FLAGS
 
 

@@ -7,7 +7,7 @@ Every choice the paper leaves open is written down in ``docs/model.md``.
 
 __version__ = "0.1.0"
 
-from .params import (
+from bimodal.model.params import (
     G0,
     Body,
     Command,
@@ -47,19 +47,19 @@ __all__ = [
 def __getattr__(name: str):
     # keep `import bimodal` light: numba compilation happens on first simulate
     if name == "simulate":
-        from .simulation import simulate
+        from bimodal.simulation.engine import simulate
         return simulate
     if name == "simulate_ensemble":
-        from .ensemble import simulate_ensemble
+        from bimodal.simulation.ensemble import simulate_ensemble
         return simulate_ensemble
     if name == "sweep":
         import importlib
 
         return importlib.import_module(".sweep", __name__)  # callable module: bimodal.sweep(...)
     if name == "reproduce":
-        from .reproduce import reproduce
+        from bimodal.apps.reproduce import reproduce
         return reproduce
     if name in ("SimulationResult", "load_result"):
-        from . import result
+        from bimodal.simulation.engine import result
         return getattr(result, name)
     raise AttributeError(name)

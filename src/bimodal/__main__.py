@@ -1,5 +1,5 @@
 """``python -m bimodal``: the command line."""
 
-from .cli import main
+from bimodal.cli import main
 
 main()

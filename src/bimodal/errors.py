@@ -2,7 +2,7 @@
 
 Every error the package raises on purpose is a :class:`BimodalError`; its
 ``exit_code`` is the command-line status for it, mapped in one place
-(:func:`bimodal.cli.app.exit_code`). Input problems exit 2, failures of a run or
+(:func:`bimodal.cli.app.app.exit_code`). Input problems exit 2, failures of a run or
 a write exit 1. Where a subclass also derives from a built-in (``ValueError``,
 ``OSError``, ``RuntimeError``) it is so that ``except ValueError`` code written
 before the hierarchy keeps working.

@@ -21,8 +21,8 @@ from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ..errors import InputFileError, MissingDependencyError, SimulationError
-from ..params import Config, ConfigError
+from bimodal.errors import InputFileError, MissingDependencyError, SimulationError
+from bimodal.model.params import Config, ConfigError
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -137,8 +137,8 @@ def sweep_fingerprint(config: Config, grid: Mapping[str, Any] | Grid,
                       policy: DurationPolicy | None = None) -> str:
     """The fingerprint a sweep's checkpoint and result carry (SHA-256 hex of grid, base
     config, duration policy and package version)."""
-    from .. import __version__
-    from ..config_io import to_toml
+    from bimodal import __version__
+    from bimodal.model.config_io import to_toml
 
     g = Grid.from_mapping(grid)
     pol = policy or DurationPolicy()
@@ -213,14 +213,14 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
     ------
     SweepInterrupted
         On Ctrl-C; finished cells stay in ``checkpoint``.
-    bimodal.params.ConfigError
+    bimodal.model.params.ConfigError
         For a bad grid, duration setting or unusable checkpoint (:class:`CheckpointError`).
     """
     from tqdm.auto import tqdm
 
-    from .. import __version__
-    from ..config_io import to_toml
-    from ..resources import check_grid_memory
+    from bimodal import __version__
+    from bimodal.model.config_io import to_toml
+    from bimodal.simulation.resources import check_grid_memory
 
     if phases is not None:
         grid = with_phase_axis(grid, phases)

@@ -13,7 +13,8 @@ import time
 from dataclasses import asdict, dataclass
 from typing import Any
 
-from ..params import Config
+from bimodal.model.params import Config
+
 from .grid import apply_assignments
 
 DEFAULT_CAP = 60.0
@@ -55,7 +56,7 @@ HOP_FIELDS: dict[str, tuple[str, str]] = {
     "landing_time": ("s", "time of landing (NaN if the run ended in flight)"),
     "landing_x": ("m", "CoM x at landing"),
 }
-"""Keys of ``Metrics.hop`` (rotational hopping, :mod:`bimodal.hop`) stored as
+"""Keys of ``Metrics.hop`` (rotational hopping, :mod:`bimodal.analysis.hop`) stored as
 ``hop_<key>``; NaN when the analysis found no hop (or left the key out). Other numeric
 keys of the hop dict are stored too, as ``hop_<key>`` without units."""
 
@@ -119,7 +120,7 @@ class DurationPolicy:
         return max(0.2, self.hop_tail * period) if math.isfinite(period) else 0.2
 
     def __post_init__(self) -> None:
-        from ..params import ConfigError
+        from bimodal.model.params import ConfigError
 
         for name in ("cap", "window_min"):
             v = getattr(self, name)
@@ -215,7 +216,7 @@ def _float(v: Any) -> float:
 
 
 def metrics_record(metrics: Any, rec: dict[str, Any]) -> None:
-    """Copy :class:`~bimodal.analysis.Metrics` into a record (in place)."""
+    """Copy :class:`~bimodal.analysis.metrics.Metrics` into a record (in place)."""
     rec["mode"] = str(metrics.mode)
     rec["velocity_x"] = float(metrics.velocity_x)
     rec["max_tip_height"] = float(metrics.max_tip_height)
@@ -236,7 +237,7 @@ def metrics_record(metrics: Any, rec: dict[str, Any]) -> None:
 def run_cell(task: CellTask) -> dict[str, Any]:
     """Run one cell and return its record; never raises for a failing cell.
 
-    A :class:`~bimodal.simulation.SimulationDiverged` gives status ``diverged`` with its
+    A :class:`~bimodal.simulation.engine.SimulationDiverged` gives status ``diverged`` with its
     message; any other exception (a bad value for this cell, an analysis failure)
     gives ``error`` with ``ExceptionType: message``. Numbers that were not computed
     are NaN. ``KeyboardInterrupt`` and ``SystemExit`` pass through.
@@ -251,8 +252,8 @@ def run_cell(task: CellTask) -> dict[str, Any]:
     dict
         The record (JSON-ready), with ``flat`` set to the cell number.
     """
-    from ..analysis import analyse
-    from ..simulation import SimulationDiverged, simulate
+    from bimodal.analysis.metrics import analyse
+    from bimodal.simulation.engine import SimulationDiverged, simulate
 
     t0 = time.perf_counter()
     rec = _nan_record()

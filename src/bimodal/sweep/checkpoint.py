@@ -33,7 +33,7 @@ FORMAT = "bimodal-sweep-checkpoint"
 FORMAT_VERSION = 1
 
 
-from ..errors import CheckpointError  # noqa: E402
+from bimodal.errors import CheckpointError  # noqa: E402
 
 
 def fingerprint(header: dict[str, Any]) -> str:
@@ -62,7 +62,7 @@ def make_header(grid_json: list[dict[str, Any]], config_toml: str, policy: dict[
 
 def _differences(old: dict[str, Any], new: dict[str, Any]) -> str:
     """What makes two headers' sweeps differ, in words."""
-    from ..config_io import from_toml
+    from bimodal.model.config_io import from_toml
 
     parts = []
     if old.get("grid") != new["grid"]:

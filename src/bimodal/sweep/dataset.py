@@ -17,10 +17,11 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from .. import __version__
-from ..config_io import to_toml
-from ..errors import BimodalError, InputFileError, MissingDependencyError
-from ..params import Config, ConfigError
+from bimodal import __version__
+from bimodal.errors import BimodalError, InputFileError, MissingDependencyError
+from bimodal.model.config_io import to_toml
+from bimodal.model.params import Config, ConfigError
+
 from .cell import HOP_FIELDS, MODES, ROD_FIELDS, SCALAR_FIELDS, STATUSES, DurationPolicy
 from .grid import Grid
 
@@ -60,7 +61,7 @@ def build_dataset(grid: Grid, records: Mapping[int, Mapping[str, Any]], base: Co
     for r in records.values():
         for k in r:
             if k.startswith("hop_") and k[4:] not in hop_fields:
-                hop_fields[k[4:]] = ("-", f"hop {k[4:]} (bimodal.hop)")
+                hop_fields[k[4:]] = ("-", f"hop {k[4:]} (bimodal.analysis.hop)")
     scal = {k: np.full(n, np.nan) for k in SCALAR_FIELDS}
     hop = {k: np.full(n, np.nan) for k in hop_fields}
     rod = {k: np.full((n, n_rod), np.nan) for k in ROD_FIELDS}
@@ -152,9 +153,9 @@ def save_map(ds: xr.Dataset, path: str | Path) -> Path:
 
     The file is written under a temporary name in the same folder and renamed, so a
     crash or a full disk never leaves a half-written map under the final name; a failed
-    write raises :class:`~bimodal.outputs.OutputError` naming the file and the cause.
+    write raises :class:`~bimodal.util.outputs.OutputError` naming the file and the cause.
     """
-    from ..outputs import atomic_path, write_bytes
+    from bimodal.util.outputs import atomic_path, write_bytes
 
     p = Path(path)
     if p.suffix == ".nc":

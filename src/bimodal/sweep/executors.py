@@ -30,7 +30,8 @@ import uuid
 from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
-from ..params import ConfigError
+from bimodal.model.params import ConfigError
+
 from .cell import CellTask, run_cell
 from .guard import mark_sweep_process, protect_worker
 
@@ -49,9 +50,9 @@ def warm_up() -> None:
     """Import the model and load its compiled core (numba cache) with a 10 ms run, so a
     worker's first cell does not carry that cost in its ``wall_time``."""
     try:
-        from ..analysis import analyse
-        from ..params import hopping_preset
-        from ..simulation import simulate
+        from bimodal.analysis.metrics import analyse
+        from bimodal.model.params import hopping_preset
+        from bimodal.simulation.engine import simulate
 
         analyse(simulate(hopping_preset().replace(**{"sim.duration": 0.01})))
     except Exception:  # the cells themselves will report any real problem
@@ -76,8 +77,8 @@ def _mp_context() -> Any:
     # the fork server imports the model once and each worker forks from it, instead of
     # every worker importing numpy, numba and xarray anew (takes effect if this process
     # has not started its fork server yet; only adds modules to its preload list)
-    ctx.set_forkserver_preload(["__main__", "bimodal.sweep.guard", "bimodal.simulation",
-                                "bimodal.analysis"])
+    ctx.set_forkserver_preload(["__main__", "bimodal.sweep.guard", "bimodal.simulation.engine",
+                                "bimodal.analysis.metrics"])
     return ctx
 
 
@@ -205,7 +206,7 @@ def _iter_dask(tasks: Sequence[Any], max_workers: int | None, scheduler: str | N
 
 def check_executor(executor: Any, max_workers: int | None, scheduler: str | None) -> None:
     """Refuse an unknown executor name, a scheduler without Dask or fewer than one worker
-    (:class:`~bimodal.params.ConfigError`), before anything is started."""
+    (:class:`~bimodal.model.params.ConfigError`), before anything is started."""
     if isinstance(executor, str):
         kind = "dask" if scheduler else executor
         if kind not in EXECUTORS:

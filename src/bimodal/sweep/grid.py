@@ -17,7 +17,7 @@ from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ..params import SECTIONS, Config, ConfigError
+from bimodal.model.params import SECTIONS, Config, ConfigError
 
 SHORT_NAMES: dict[str, str] = {
     "force": "command.F_Md",
@@ -25,7 +25,7 @@ SHORT_NAMES: dict[str, str] = {
     "gravity": "environment.gravity",
 }
 """Short axis names and the config keys they stand for (force is applied by
-:meth:`~bimodal.params.Config.with_force`, so through ``command.force_via``)."""
+:meth:`~bimodal.model.params.Config.with_force`, so through ``command.force_via``)."""
 
 _KEY_TO_SHORT = {v: k for k, v in SHORT_NAMES.items()}
 
@@ -150,11 +150,11 @@ def parse_range(text: str) -> list[float]:
 def parse_values(text: str, key: str) -> list[Any]:
     """Values of one axis from text: comma-separated items, each a value or a range.
 
-    Numbers and strings are read as TOML literals (:func:`~bimodal.config_io.parse_value`);
+    Numbers and strings are read as TOML literals (:func:`~bimodal.model.config_io.parse_value`);
     for gravity a small body's name (``ryugu``) is accepted too.
     """
-    from ..config_io import parse_value
-    from ..gravity import parse_gravity
+    from bimodal.model.config_io import parse_value
+    from bimodal.model.gravity import parse_gravity
 
     values: list[Any] = []
     for raw in text.split(","):
@@ -209,7 +209,7 @@ def make_axis(name: str, values: str | Sequence[Any]) -> Axis:
         raise ConfigError(f"grid axis {name!r} has no values")
     labels: tuple[str, ...] = ()
     if key == "environment.gravity":
-        from ..gravity import parse_gravity
+        from bimodal.model.gravity import parse_gravity
 
         # body names become numbers in G; the names are kept as labels for plots
         named = {parse_gravity(v): str(v).strip().lower() for v in items
@@ -306,7 +306,7 @@ class Grid:
 def apply_assignments(base: Config, assignments: Sequence[tuple[str, Any]]) -> Config:
     """The config of one cell: ``base`` with each value set, the force last.
 
-    The force goes last because :meth:`~bimodal.params.Config.with_force` reads the
+    The force goes last because :meth:`~bimodal.model.params.Config.with_force` reads the
     eccentric mass or motor speed, which another axis may change.
     """
     cfg = base

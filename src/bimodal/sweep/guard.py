@@ -11,7 +11,7 @@ from __future__ import annotations
 import contextlib
 import os
 
-from ..lifeline import die_with_parent, in_forkserver, watch_process
+from bimodal.util.lifeline import die_with_parent, in_forkserver, watch_process
 
 ENV = "BIMODAL_SWEEP_PID"
 

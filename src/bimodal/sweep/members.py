@@ -17,8 +17,8 @@ from typing import Any
 
 import numpy as np
 
-from ..ensemble import phases_over_a_turn
-from ..params import ConfigError
+from bimodal.model.params import ConfigError
+from bimodal.simulation.ensemble import phases_over_a_turn
 
 PHASE_KEY = "motor.theta_M0"
 MEMBER_DIM = "member"

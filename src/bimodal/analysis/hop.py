@@ -1,0 +1,148 @@
+"""Rotational hopping measurements (Sec. 4.1, 4.2.2): edge strike, lift-off, hop velocity,
+hop angle, contact angle, and the flight that follows.
+
+Definitions (docs/model.md, "hop measurement"):
+
+- first edge contact: the first sample with a corner of the body on the ground;
+- hop (lift-off) time: the first sample after that with no corner and no rod tip
+  on the ground ("the first time the body leaves every contact");
+- hop velocity: the CoM's *mean* velocity over one motor period after lift-off
+  (or up to landing if that comes sooner), with the gravity drop over that span
+  added back to v_y. The 25 Hz centrifugal force swings the instantaneous
+  velocity by several cm/s (amplitude F_M / (M omega_M)), so an instantaneous
+  sample is not a measurement; the period mean is the velocity at which the
+  robot actually travels;
+- hop angle: atan(v_hy / v_hx) in degrees (Sec. 4.1);
+- contact angle: at the first edge contact, the angle between the ground and the
+  line from the CoM to the colliding (lowest) corner, in degrees (Sec. 4.2.2);
+- apex: the highest CoM height between lift-off and landing (or the run's end,
+  then ``apex_reached`` is False); landing: the first contact after lift-off.
+
+Times are counted from the motor start (``command.t_start``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from bimodal.simulation.result import SimulationResult
+
+BALLISTIC_FLIGHT = 5.0
+"""A flight (no corner and no rod tip touching) longer than this (s), and longer than
+:data:`BALLISTIC_PERIODS` motor periods, is no micro-hop: the robot is ``ballistic``.
+The paper's micro-hops at 5e-4 to 1.25e-3 G last under 3 s; at Ryugu or 67P the
+vibration preset flies off for tens of seconds."""
+
+BALLISTIC_PERIODS = 10.0
+"""See :data:`BALLISTIC_FLIGHT`."""
+
+
+def airborne(result: SimulationResult) -> np.ndarray:
+    """Per sample: True when no corner and no rod tip touches the ground."""
+    return (result["corner_contacts"].values == 0) & (result["contact"].values == 0).all(axis=1)
+
+
+def flights(result: SimulationResult) -> list[tuple[int, int | None]]:
+    """Airborne spans as (first sample, landing sample or None if the run ended in flight)."""
+    air = airborne(result)
+    d = np.diff(air.astype(np.int8))
+    starts = list(np.flatnonzero(d == 1) + 1)
+    ends = list(np.flatnonzero(d == -1) + 1)
+    if air.size and air[0]:
+        starts.insert(0, 0)
+    out: list[tuple[int, int | None]] = []
+    for k, s in enumerate(starts):
+        out.append((int(s), int(ends[k]) if k < len(ends) else None))
+    return out
+
+
+def ballistic_limit(result: SimulationResult) -> float:
+    """Longest flight (s) that still counts as a micro-hop (see :data:`BALLISTIC_FLIGHT`)."""
+    period = result.config.motor_period
+    return max(BALLISTIC_FLIGHT, BALLISTIC_PERIODS * period if math.isfinite(period) else 0.0)
+
+
+def long_flight(result: SimulationResult, before: int | None = None
+                ) -> tuple[float, float, bool] | None:
+    """The first flight longer than :func:`ballistic_limit` starting before sample
+    ``before``: (lift-off time, duration so far, landed), or None."""
+    t = result.time
+    limit = ballistic_limit(result)
+    for s, e in flights(result):
+        if before is not None and s >= before:
+            break
+        span = float(t[e] - t[s]) if e is not None else float(t[-1] - t[s])
+        if span > limit:
+            return float(t[s]), span, e is not None
+    return None
+
+
+def detect_hop(result: SimulationResult) -> dict[str, float] | None:
+    """Hop metrics of a run (SI units, angles in degrees), or None if it did not hop.
+
+    A hop takes off from an edge with an upward velocity; a lift-off moving down (a
+    graze) is skipped, and a robot that was already flying ballistically before its
+    first edge strike has not hopped (see :data:`BALLISTIC_FLIGHT`).
+    """
+    struck = np.flatnonzero(result["corner_contacts"].values > 0)
+    if struck.size == 0:
+        return None
+    i_c = int(struck[0])
+    if long_flight(result, before=i_c) is not None:
+        return None
+    for i_h, i_land in flights(result):
+        if i_h <= i_c:
+            continue
+        hop = _hop_from(result, i_c, i_h, i_land)
+        if hop is not None and hop["vy"] > 0.0:
+            return hop
+    return None
+
+
+def _hop_from(result: SimulationResult, i_c: int, i_h: int,
+              i_land: int | None) -> dict[str, float] | None:
+    """Hop metrics for the edge strike at sample i_c and the lift-off at i_h."""
+    cfg = result.config
+    t = result.time
+    t0 = cfg.command.t_start
+    x = result["x"].values
+    y = result["y"].values
+
+    w = abs(float(result["omega_M"].values[i_h]))
+    period = 2.0 * math.pi / w if w > 0 else cfg.motor_period
+    if not math.isfinite(period):
+        period = 0.04
+    t_end = t[i_h] + period
+    if i_land is not None:
+        t_end = min(t_end, t[i_land])
+    t_end = min(t_end, t[-1])
+    span = t_end - t[i_h]
+    if span <= 0.0:
+        return None
+    vx = (np.interp(t_end, t, x) - x[i_h]) / span
+    vy = (np.interp(t_end, t, y) - y[i_h]) / span + 0.5 * cfg.environment.g * span
+
+    th = float(result["theta"].values[i_c])
+    c, s = math.cos(th), math.sin(th)
+    corners = [(cx * c - cy * s, cx * s + cy * c) for cx, cy in cfg.body.corners]
+    ox, oy = min(corners, key=lambda o: o[1])
+    contact_angle = math.degrees(math.atan2(-oy, abs(ox)))
+
+    stop = i_land if i_land is not None else len(t)
+    i_apex = i_h + int(np.argmax(y[i_h:stop]))
+    apex_reached = i_apex < stop - 1
+    return {
+        "contact_time": float(t[i_c] - t0),
+        "time": float(t[i_h] - t0),
+        "velocity": float(math.hypot(vx, vy)),
+        "vx": float(vx),
+        "vy": float(vy),
+        "angle_deg": float(math.degrees(math.atan2(vy, vx))),
+        "contact_angle_deg": float(contact_angle),
+        "apex_height": float(y[i_apex]),
+        "apex_reached": bool(apex_reached),
+        "landing_time": float(t[i_land] - t0) if i_land is not None else None,
+        "landing_x": float(x[i_land]) if i_land is not None else None,
+    }

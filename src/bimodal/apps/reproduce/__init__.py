@@ -1,0 +1,111 @@
+"""``bimodal reproduce``: every simulated figure of the paper, and a report that puts the
+paper's stated numbers beside ours.
+
+>>> from bimodal.apps.reproduce import reproduce
+>>> summary = reproduce("out", quick=True)      # doctest: +SKIP
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+from .steps import STEPS, Context
+
+__all__ = ["STEPS", "reproduce"]
+
+
+def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
+              only: Iterable[str] | None = None, executor: str = "process",
+              progress: bool = False, phases: int = 8) -> dict[str, Any]:
+    """Run the paper's simulations, write figures (PNG + SVG) and ``report.html`` to ``out``.
+
+    Parameters
+    ----------
+    out : path
+        Output folder (created).
+    quick : bool
+        Coarser map and shorter vibration runs (under 2 minutes on 2 cores).
+    only : iterable of str, optional
+        Subset of steps, names as in :data:`STEPS` (``fig8``, ``fig15``, ...).
+    executor : str
+        Executor of the Fig. 17 sweep (``process``, ``serial`` or ``dask``).
+    progress : bool
+        Talk on stderr: say when the compiled core is being built, a progress bar over the
+        steps and one over the cells of the Fig. 17 map.
+    phases : int
+        Initial eccentric phases, evenly spaced over a turn, behind every claim: each is
+        checked on the ensemble mean (and reported with its sd).
+
+    Returns
+    -------
+    dict
+        ``report`` (path), ``figures`` (paths), ``claims`` (list of dicts), ``elapsed`` (s).
+    """
+    from tqdm.auto import tqdm
+
+    from bimodal import __version__
+    from bimodal.model.config_io import to_toml
+    from bimodal.model.params import ConfigError, hopping_preset, vibration_preset
+    from bimodal.util.outputs import check_output, write_text
+
+    from .report import write_report
+
+    names = list(STEPS) if only is None else list(only)
+    unknown = [n for n in names if n not in STEPS]
+    if unknown:
+        raise ConfigError(f"--only {','.join(unknown)!r} is not known: choose from"
+                          f" {', '.join(STEPS)}")
+    out = Path(out)
+    check_output(out, "--out", directory=True)
+    out.mkdir(exist_ok=True)
+    if isinstance(phases, bool) or not isinstance(phases, int) or not 1 <= phases <= 256:
+        raise ConfigError(f"--phases = {phases!r} is out of range: must be an integer from 1 to"
+                          " 256")
+    ctx = Context(out=out, quick=quick, executor=executor, progress=progress, phases=phases)
+    t0 = time.perf_counter()
+    if progress:
+        compile_core(announce=True)
+    bar = tqdm(names, disable=not progress, unit="step", desc="reproduce")
+    for name in bar:
+        bar.set_postfix_str(name)
+        STEPS[name](ctx)
+    elapsed = time.perf_counter() - t0
+    report = write_report(out / "report.html", ctx.figures, ctx.claims, __version__,
+                          {"vibration": to_toml(vibration_preset()),
+                           "hopping": to_toml(hopping_preset())}, elapsed, quick)
+    claims = [c.to_dict() for c in ctx.claims]
+    write_text(out / "claims.json", json.dumps(claims, indent=1))
+    return {"report": report, "figures": [p for _, _, p in ctx.figures], "claims": claims,
+            "elapsed": elapsed}
+
+
+def compile_core(announce: bool = False) -> float:
+    """Compile the numba core now if its on-disk cache is empty (a few seconds, once per
+    version of the core), saying so on stderr when ``announce``: a silent pause of several
+    seconds before the first step reads as a hang. Returns the seconds it took (0 if cached).
+    """
+    import sys
+
+    import numba
+
+    from bimodal import core  # noqa: F401  (names the cache folder)
+
+    cache = Path(numba.config.CACHE_DIR)
+    if cache.is_dir() and any(cache.rglob("integrator.run-*.nbi")):
+        return 0.0
+    from bimodal.model.params import vibration_preset
+    from bimodal.simulation.engine import simulate
+
+    if announce:
+        print(f"compiling the simulator core with numba (once; cached in {cache}) ...",
+              file=sys.stderr, flush=True)
+    t0 = time.perf_counter()
+    simulate(vibration_preset().replace(**{"sim.duration": 0.01}))
+    took = time.perf_counter() - t0
+    if announce:
+        print(f"compiled in {took:.1f} s", file=sys.stderr, flush=True)
+    return took

@@ -1,0 +1,18 @@
+"""Command-line interface: a thin shell over the API, one small module per command group.
+
+Layer 9 (top). :mod:`.app` holds the Typer app, the shared options and the one mapping of
+errors to exit statuses; each command module registers its commands on import, here, once.
+"""
+
+from . import (  # noqa: F401  (imported to register their commands)
+    config,
+    examples,
+    experiment,
+    help,
+    plot,
+    sweep,
+    view,
+)
+from .app import app, exit_code, fail, fail_error, main
+
+__all__ = ["app", "exit_code", "fail", "fail_error", "main"]

@@ -1,0 +1,113 @@
+"""CLI command ``bimodal identify geometry`` (registered by cli_experiment.py); the logic is in
+:mod:`bimodal.lab.identify_geometry`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from bimodal.errors import BimodalError
+from bimodal.model.params import ConfigError
+
+from .app import fail, fail_error
+
+
+def geometry_cmd(
+    out: Annotated[Path, typer.Option(help="identified geometry, FILE.toml (goes over either preset with --config)")],
+    seed: Annotated[int, typer.Option(help="seed of the differential evolution (required: same seed, same result)")],
+    budget: Annotated[int, typer.Option(help="most candidates evaluated (whole generations)")] = 200,
+    phases: Annotated[int, typer.Option(help="initial eccentric phases per condition (ensemble size)")] = 8,
+    popsize: Annotated[int, typer.Option(help="scipy popsize: population = popsize x 5")] = 4,
+    report: Annotated[Path | None, typer.Option(help="report FILE.md or FILE.json (default: OUT with .md)")] = None,
+    config: Annotated[Path | None, typer.Option(help="TOML applied over both presets; a geometry it names is checked and starts the search")] = None,
+    set_: Annotated[list[str] | None, typer.Option("--set", help="override over both presets, section.key=value (repeatable)")] = None,
+    executor: Annotated[str, typer.Option(help="process (default), serial or dask")] = "process",
+    workers: Annotated[int | None, typer.Option(help="worker processes (default: usable cores)")] = None,
+    scheduler: Annotated[str | None, typer.Option(help="use a running Dask cluster, tcp://HOST:PORT")] = None,
+    resume: Annotated[bool, typer.Option(help="go on from OUT.checkpoint.jsonl (cached scores)")] = False,
+    overwrite: Annotated[bool, typer.Option(help="discard an existing checkpoint")] = False,
+    vib_duration: Annotated[float, typer.Option(help="simulated time of a vibration run in s")] = 20.0,
+    hop_duration: Annotated[float, typer.Option(help="simulated time of a hopping run in s")] = 1.5,
+    map_forces: Annotated[str, typer.Option(help="F_Md values (N) of the map-boundary cells at 4.5 mN m")] = "2.5,5,7.5,10",
+    progress: Annotated[bool, typer.Option(help="progress bar on stderr")] = True,
+) -> None:
+    """Identify the unpublished geometry (rod roots, CoM, motor axis) against the paper's claims.
+
+    Differential evolution over five lengths, each candidate scored on ensemble means; see
+    docs/identification.md.
+    """
+    import signal
+    import time as _time
+
+    from bimodal.lab import identify_geometry as ig
+    from bimodal.model.config_io import build_config, parse_value
+
+    try:
+        if out.suffix != ".toml":
+            raise ConfigError(f"--out {str(out)!r}: the suffix must be .toml")
+        report = report if report is not None else out.with_suffix(".md")
+        if report.suffix not in (".md", ".json"):
+            raise ConfigError(f"--report {str(report)!r}: the suffix must be .md or .json")
+        for p, name in ((out, "--out"), (report, "--report")):
+            if not p.parent.is_dir():
+                raise ConfigError(f"{name} {str(p)!r}: the folder {str(p.parent)!r} does not"
+                                  " exist")
+        forces = tuple(float(parse_value(v)) for v in map_forces.split(",") if v.strip())
+        settings = ig.Settings(phases=phases, vib_duration=vib_duration,
+                               hop_duration=hop_duration, map_forces=forces)
+        vib = build_config("vibration", config, set_ or [])
+        hop = build_config("hopping", config, set_ or [])
+        named = _geometry_named(config, set_)
+        x0 = ig.geometry_of(vib) if named else None
+    except (ConfigError, ValueError, TypeError) as exc:
+        fail(str(exc))
+    ck = ig.checkpoint_path(out)
+    typer.echo(f"identify geometry: population {ig.population_size(popsize)}, budget {budget},"
+               f" {phases} phases, executor {('dask ' + scheduler) if scheduler else executor},"
+               f" checkpoint {ck}", err=True)
+    old = signal.signal(signal.SIGTERM, _raise_interrupt)
+    t0 = _time.perf_counter()
+    try:
+        ident = ig.identify(vib, hop, seed=seed, budget=budget, popsize=popsize,
+                            settings=settings, x0=x0, checkpoint=ck, resume=resume,
+                            overwrite=overwrite, executor=executor, max_workers=workers,
+                            scheduler=scheduler, progress=progress)
+    except ig.Interrupted as exc:
+        typer.echo(f"\n{exc}", err=True)
+        raise typer.Exit(130) from None
+    except BimodalError as exc:
+        fail_error(exc)
+    finally:
+        signal.signal(signal.SIGTERM, old)
+    ig.write_outputs(ident, out, report, vib.body.height)
+    rows = ig.claims_rows(ident.best)
+    w = [max(len(r[i]) for r in rows) for i in range(6)]
+    head = ("claim", "source", "paper", "ours mean +- sd", "band", "pass")
+    typer.echo("  ".join(h.ljust(n) for h, n in zip(head, w, strict=True)))
+    for r in rows:
+        typer.echo("  ".join(c.ljust(n) for c, n in zip(r[:6], w, strict=True)))
+    b = ident.best
+    typer.echo(f"best #{b['flat']}: {len(ig.SCORED) - ig.n_failed(b)} of {len(ig.SCORED)} claims"
+               f" hold, score {b['score']:.6g}; " + ", ".join(
+                   f"{n} = {v * 1e3:.3f} mm" for n, v in ident.geometry().items()))
+    typer.echo(f"{len(ident.records)} candidates ({ident.evaluated_now} run now) in"
+               f" {_time.perf_counter() - t0:.1f} s; saved {out} and {report}")
+
+
+def _raise_interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def _geometry_named(config: Path | None, sets: list[str] | None) -> bool:
+    """Whether the user's --config or --set names a key the identification searches."""
+    import tomllib
+
+    keys = {"body.com_x", "body.com_y", "motor.axis_x", "motor.axis_y", "elastic.roots"}
+    named = {s.partition("=")[0].strip() for s in sets or []}
+    if config is not None:
+        data = tomllib.loads(config.read_text())
+        named |= {f"{sec}.{k}" for sec, tab in data.items() if isinstance(tab, dict)
+                  for k in tab}
+    return bool(named & keys)

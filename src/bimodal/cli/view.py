@@ -1,0 +1,42 @@
+"""CLI command ``bimodal view`` (registered on import by cli.py): the browser viewer."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from bimodal.errors import BimodalError
+
+from .app import app, fail, fail_error
+
+
+@app.command()
+def view(
+    path: Annotated[Path, typer.Argument(help="a saved run (RUN.nc, RUN.csv) or a sweep map (MAP.nc, MAP.zarr)")],
+    out: Annotated[Path | None, typer.Option(help="page to write (default: PATH with the suffix .html)")] = None,
+    serve: Annotated[bool, typer.Option("--serve", help="also serve the page on http://127.0.0.1 (loopback only) until Ctrl-C")] = False,
+    port: Annotated[int, typer.Option(help="port for --serve (0: any free port)")] = 0,
+) -> None:
+    """Write a self-contained HTML page that plays a run or explores a sweep map.
+
+    The page needs no network and no server: open it in any browser. A run: the body,
+    both rods in their deformed shape (magnified insets), contact states, the eccentric
+    weight, the CoM trace, a time slider, play/pause and speed, a scale bar and linked
+    time-series panels. A map: colours over two axes, click a cell to see its metrics.
+    """
+    from bimodal.apps.viewer import serve as serve_page
+    from bimodal.apps.viewer import write_view
+
+    if not 0 <= port <= 65535:
+        fail(f"--port = {port} is out of range: must be between 0 and 65535")
+    try:
+        page = write_view(path, out)
+    except BimodalError as exc:
+        fail_error(exc)
+    except (OSError, ValueError, KeyError) as exc:
+        fail(f"cannot read {str(path)!r}: {exc}")
+    typer.echo(f"saved {page}  (open it in a browser: {page.resolve().as_uri()})")
+    if serve:
+        serve_page(page, port)

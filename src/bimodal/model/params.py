@@ -1,0 +1,520 @@
+"""Model parameters as immutable, validated value types.
+
+Every parameter of the paper's model lives in one frozen dataclass per physical
+concept (body, motor, elastic bodies, ground, environment, command, simulation),
+gathered in :class:`Config`. Keys use the paper's symbols (Tables 1 and 2) so a
+config file can be held against the paper. Values are SI, except gravity, which
+is given in G at the interface (1 G = 9.80665 m/s^2, :data:`G0`).
+
+Fields are validated when an object is made: a bad value raises
+:class:`ConfigError` (a ``ValueError``) naming the field, the value and the
+allowed range, before any compiled code runs. Derived quantities (``F_Md``,
+the ramp time, ``d_y`` from Eq. 25, ...) are properties, never stored twice.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+G0 = 9.80665
+"""Standard gravity in m/s^2; ``environment.gravity`` is given in multiples of it."""
+
+INF = math.inf
+
+
+from bimodal.errors import ConfigError  # noqa: E402  (defined with the other errors)
+
+
+def _num(default: float, lo: float = -INF, hi: float = INF, *, lo_open: bool = False,
+         hi_open: bool = False, unit: str = "-", doc: str = "") -> Any:
+    return field(default=default, metadata={
+        "kind": "float", "lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open,
+        "unit": unit, "doc": doc})
+
+
+def _int(default: int, lo: int, hi: int, *, doc: str = "") -> Any:
+    return field(default=default, metadata={"kind": "int", "lo": lo, "hi": hi, "doc": doc})
+
+
+def _num_or(keyword: str, lo: float = -INF, hi: float = INF, *, unit: str = "-",
+            doc: str = "") -> Any:
+    """A number, or the word ``keyword`` (its default): TOML has no null, and -1 was
+    easy to misread. -1 is still accepted and read as ``keyword`` (older files)."""
+    return field(default=keyword, metadata={
+        "kind": "float_or", "keyword": keyword, "lo": lo, "hi": hi, "lo_open": False,
+        "hi_open": False, "unit": unit, "doc": doc})
+
+
+def _choice(default: str, choices: tuple[str, ...], *, doc: str = "") -> Any:
+    return field(default=default, metadata={"kind": "choice", "choices": choices, "doc": doc})
+
+
+def _range_text(m: dict) -> str:
+    lo, hi = m["lo"], m["hi"]
+    left = f"{'>' if m['lo_open'] else '>='} {lo:g}" if lo != -INF else ""
+    right = f"{'<' if m['hi_open'] else '<='} {hi:g}" if hi != INF else ""
+    if left and right:
+        return f"must be {left} and {right}"
+    return f"must be {left or right}" if (left or right) else "must be finite"
+
+
+def _short(value: Any) -> str:
+    """repr of a value, a huge integer abbreviated (the message stays one short line)."""
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:12]}...{text[-6:]} ({len(text)} characters)"
+
+
+class _Validated:
+    """Mixin: check each field against the metadata declared with it."""
+
+    _section = ""
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):  # type: ignore[arg-type]
+            m = f.metadata
+            if not m:
+                continue
+            name = f"{self._section}.{f.name}"
+            value = getattr(self, f.name)
+            kind = m["kind"]
+            if kind == "float_or":
+                kw = m["keyword"]
+                if value == kw or (not isinstance(value, bool) and value == -1):
+                    object.__setattr__(self, f.name, kw)
+                    continue
+                if isinstance(value, bool) or not isinstance(value, int | float):
+                    raise ConfigError(f"{name} = {value!r} has the wrong type: expected a number"
+                                      f" ({m['unit']}) or {kw!r}")
+                kind = "float"
+            if kind == "float" and m.get("bodies") and isinstance(value, str):
+                from .gravity import SMALL_BODIES, parse_gravity  # a name, as on the command line
+
+                try:
+                    value = parse_gravity(value)
+                except ConfigError:
+                    raise ConfigError(f"{name} = {value!r} is not a number in G nor a known"
+                                      f" body: choose one of {', '.join(SMALL_BODIES)}") from None
+            if kind == "float":
+                if isinstance(value, bool) or not isinstance(value, int | float):
+                    raise ConfigError(f"{name} = {value!r} has the wrong type: expected a number"
+                                      f" ({m['unit']})")
+                try:
+                    value = float(value)
+                except OverflowError:  # a 400-digit integer: no float holds it
+                    raise ConfigError(f"{name} = {_short(value)} is out of range:"
+                                      f" {_range_text(m)} ({m['unit']})") from None
+                object.__setattr__(self, f.name, value)
+                lo, hi = m["lo"], m["hi"]
+                bad = (not math.isfinite(value)
+                       or (value <= lo if m["lo_open"] else value < lo)
+                       or (value >= hi if m["hi_open"] else value > hi))
+                if bad:
+                    raise ConfigError(f"{name} = {value!r} is out of range: {_range_text(m)}"
+                                      f" ({m['unit']})")
+            elif kind == "int":
+                if isinstance(value, bool) or not isinstance(value, int):
+                    raise ConfigError(f"{name} = {value!r} has the wrong type: expected an integer")
+                if not m["lo"] <= value <= m["hi"]:
+                    raise ConfigError(f"{name} = {_short(value)} is out of range: must be between"
+                                      f" {m['lo']} and {m['hi']}")
+            elif kind == "choice" and value not in m["choices"]:
+                raise ConfigError(f"{name} = {value!r} is not allowed: choose one of"
+                                  f" {', '.join(m['choices'])}")
+
+
+@dataclass(frozen=True)
+class Body(_Validated):
+    """The rigid main body: a square seen in the X-Y plane (Sec. 2.2.2, Table 1)."""
+
+    _section = "body"
+    M: float = _num(4.32, 0.0, lo_open=True, unit="kg", doc="robot mass (Table 1)")
+    I: float = _num(0.0154, 0.0, lo_open=True, unit="kg m^2", doc="moment of inertia (Table 1)")
+    width: float = _num(0.15, 0.0, 10.0, lo_open=True, unit="m", doc="square side along body X")
+    height: float = _num(0.15, 0.0, 10.0, lo_open=True, unit="m", doc="square side along body Y")
+    com_x: float = _num(0.00185, -1.0, 1.0, unit="m",
+                        doc="CoM position relative to the square's centre, body X")
+    com_y: float = _num(-0.01817, -1.0, 1.0, unit="m",
+                        doc="CoM position relative to the square's centre, body Y")
+
+    @property
+    def corners(self) -> tuple[tuple[float, float], ...]:
+        """Corner positions relative to the CoM in the body frame (m): FB, FT, RT, RB."""
+        hw, hh = 0.5 * self.width, 0.5 * self.height
+        cx, cy = -self.com_x, -self.com_y
+        return ((cx + hw, cy - hh), (cx + hw, cy + hh), (cx - hw, cy + hh), (cx - hw, cy - hh))
+
+
+@dataclass(frozen=True)
+class Motor(_Validated):
+    """The eccentric motor (Sec. 3.2.2, Eqs. 4-6; Table 1; brushed DC motor of Sec. 2.2.2)."""
+
+    _section = "motor"
+    m_e: float = _num(0.634, 0.0, lo_open=True, unit="kg", doc="eccentric mass (Table 1)")
+    r_e: float = _num(2.16e-3, 0.0, 1.0, lo_open=True, unit="m",
+                      doc="distance of the eccentric weight's CoM from the axle (Table 1)")
+    J_M: float = _num(2.75e-4, 0.0, lo_open=True, unit="kg m^2",
+                      doc="rotor plus eccentric weight inertia (Table 1)")
+    K_T: float = _num(0.0195, 0.0, lo_open=True, unit="N m/A", doc="torque constant (Table 1)")
+    R_M: float = _num(0.165, 0.0, lo_open=True, unit="ohm", doc="armature resistance (Table 1)")
+    axis_x: float = _num(-0.00232, -1.0, 1.0, unit="m",
+                         doc="motor axis from the square's centre, body X (Eq. 3)")
+    axis_y: float = _num(-0.04314, -1.0, 1.0, unit="m",
+                         doc="motor axis from the square's centre, body Y")
+    theta_M0: float = _num(0.0, -10.0, 10.0, unit="rad",
+                           doc="initial eccentric phase, from body +X, counter-clockwise")
+    model: str = _choice("ideal", ("ideal", "pid"),
+                         doc="ideal: Fig. 1(b) profile; pid: DC motor under PID speed control")
+    inertial_force: str = _choice(
+        "momentum", ("momentum", "eq4"),
+        doc="momentum: the eccentric weight as a point mass on the body (conserves momentum);"
+            " eq4: Eq. 4 as printed (docs/model.md)")
+    V_max: float = _num(24.0, 0.0, 1e3, lo_open=True, unit="V", doc="supply voltage limit (pid)")
+    kp: float = _num(0.15, 0.0, 1e3, unit="V s/rad", doc="PID proportional gain on speed error")
+    ki: float = _num(5.0, 0.0, 1e5, unit="V/rad", doc="PID integral gain")
+    kd: float = _num(0.0, 0.0, 1e3, unit="V s^2/rad", doc="PID derivative gain")
+    control_rate: float = _num(100.0, 1.0, 1e6, unit="Hz", doc="PID control cycle (Sec. 4.2.1)")
+
+
+@dataclass(frozen=True)
+class Elastic(_Validated):
+    """The surface elastic bodies: two-link viscoelastic rods (Sec. 3.2.3, Fig. 7, Table 1).
+
+    All rods share these properties; ``roots`` lists one attachment point per rod
+    (body frame, relative to the square's centre, like the corners), so its length
+    is the number of rods N. ``Config.rod_roots`` gives them relative to the CoM (r_i).
+    """
+
+    _section = "elastic"
+    h0: float = _num(0.02, 0.0, 1.0, lo_open=True, unit="m", doc="natural length (Table 1)")
+    phi0: float = _num(7 * math.pi / 18, 0.0, math.pi / 2, lo_open=True, hi_open=True,
+                       unit="rad", doc="natural inclination (Table 1, 70 deg)")
+    k1: float = _num(7.20e-3, 0.0, lo_open=True, unit="N m/rad", doc="joint 1 stiffness")
+    d1: float = _num(7.20e-7, 0.0, unit="N m s/rad", doc="joint 1 damping")
+    k2: float = _num(1.20e-3, 0.0, lo_open=True, unit="N m/rad", doc="joint 2 stiffness")
+    d2: float = _num(1.20e-7, 0.0, unit="N m s/rad", doc="joint 2 damping")
+    mu_s: float = _num(0.54, 0.0, 10.0, unit="-", doc="static friction coefficient (Table 1)")
+    mu_d: float = _num(0.19, 0.0, 10.0, unit="-", doc="kinetic friction coefficient (Table 1)")
+    k_a: float = _num(1.5e4, 1.0, 1e12, unit="N/m",
+                      doc="axial stiffness EA/h0 (not in the paper; docs/model.md)")
+    friction: str = _choice("coulomb", ("coulomb", "apparent-capped", "apparent"),
+                            doc="friction law at the tip (Eqs. 13-16; docs/model.md)")
+    apparent_cap: float = _num(1.0, 1.0, 1e6, unit="-",
+                               doc="cap of the apparent coefficient, as a multiple of mu")
+    roots: tuple[tuple[float, float], ...] = ((0.05054, -0.075), (-0.05054, -0.075))
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        roots = self.roots
+        try:
+            if isinstance(roots, str | bytes) or any(
+                    isinstance(r, str | bytes) or len(r) != 2
+                    or any(isinstance(v, str | bytes | bool) for v in r) for r in roots):
+                raise TypeError  # "01" would unpack as ("0", "1")
+            roots = tuple((float(a), float(b)) for a, b in roots)
+        except (TypeError, ValueError, OverflowError):
+            raise ConfigError(f"elastic.roots = {self.roots!r} has the wrong type: expected a list"
+                              " of [x, y] pairs (m)") from None
+        if not 1 <= len(roots) <= 16:
+            raise ConfigError(f"elastic.roots has {len(roots)} rods: must be between 1 and 16")
+        for r in roots:
+            if not all(math.isfinite(v) and abs(v) <= 1.0 for v in r):
+                raise ConfigError(f"elastic.roots = {self.roots!r} is out of range: each"
+                                  " coordinate must be finite with |value| <= 1 (m)")
+        object.__setattr__(self, "roots", roots)
+        if self.mu_d > self.mu_s:
+            raise ConfigError(f"elastic.mu_d = {self.mu_d!r} is out of range: must be <= "
+                              f"elastic.mu_s = {self.mu_s!r}")
+
+    @property
+    def n(self) -> int:
+        """Number of elastic bodies N."""
+        return len(self.roots)
+
+    @property
+    def buckling_force(self) -> float:
+        """Load that starts to buckle a straight rod, (k1 + 4 k2) / h0 (N)."""
+        return (self.k1 + 4.0 * self.k2) / self.h0
+
+
+@dataclass(frozen=True)
+class Ground(_Validated):
+    """Rigid-edge contact of the body's corners (Sec. 4.3.2, Eqs. 23-25, Table 2)."""
+
+    _section = "ground"
+    k_y: float = _num(1.0e4, 0.0, lo_open=True, unit="N/m", doc="normal stiffness (Table 2)")
+    R_ey: float = _num(0.296, 0.0, 1.0, lo_open=True, unit="-",
+                       doc="normal restitution coefficient (Sec. 4.3.3)")
+    d_y: float | str = _num_or("auto", 0.0, unit="N s/m",
+                               doc="normal damping; auto (default) derives it from R_ey by"
+                                   " Eq. 25")
+    k_x: float = _num(5.0e3, 0.0, lo_open=True, unit="N/m", doc="tangential stiffness (Table 2)")
+    d_x: float = _num(0.5, 0.0, unit="N s/m", doc="tangential damping (Table 2)")
+    mu_es: float = _num(0.7, 0.0, 10.0, unit="-", doc="corner static friction (Table 2)")
+    mu_ed: float = _num(0.3, 0.0, 10.0, unit="-", doc="corner kinetic friction (Table 2)")
+    corner_slip: str = _choice(
+        "sustained", ("sustained", "literal"),
+        doc="sustained: a sliding corner keeps kinetic friction until its velocity reverses;"
+            " literal: Eq. 24 as printed, anchor fixed at first contact (docs/model.md)")
+
+    def damping_y(self, M: float) -> float:
+        """Normal damping d_y (N s/m): as given, or Eq. 25 from R_ey with d_0y = 2 sqrt(M k_y)."""
+        if self.d_y != "auto":
+            return float(self.d_y)
+        return damping_from_restitution(self.R_ey, M, self.k_y)
+
+
+def damping_from_restitution(R_ey: float, M: float, k_y: float) -> float:
+    """Eq. 25: d_y = |ln R| d_0y / sqrt(pi^2 + ln^2 R), d_0y = 2 sqrt(M k_y) (N s/m)."""
+    ln_r = math.log(R_ey)
+    return abs(ln_r) * 2.0 * math.sqrt(M * k_y) / math.sqrt(math.pi**2 + ln_r**2)
+
+
+@dataclass(frozen=True)
+class Environment(_Validated):
+    """Planar microgravity: g acts along -Y (Sec. 2.2.1); given in G (1 G = 9.80665 m/s^2)."""
+
+    _section = "environment"
+    gravity: float = field(default=1.25e-3, metadata={
+        "kind": "float", "lo": 0.0, "hi": 10.0, "lo_open": False, "hi_open": False,
+        "unit": "G", "bodies": True,
+        "doc": "gravity along -Y; a small body's name (ryugu, itokawa, bennu, 67p) is accepted"})
+    gravity_x: float = _num(0.0, -1.0, 1.0, unit="G",
+                            doc="residual gravity along +X (Sec. 2.2.3: about 1e-5 G on the rig)")
+
+    @property
+    def g(self) -> float:
+        """Gravity along -Y in m/s^2."""
+        return self.gravity * G0
+
+    @property
+    def g_x(self) -> float:
+        """Gravity along +X in m/s^2."""
+        return self.gravity_x * G0
+
+
+@dataclass(frozen=True)
+class Command(_Validated):
+    """The motor command of Fig. 1(b): a constant-torque ramp to omega_Md, then constant speed."""
+
+    _section = "command"
+    omega_Md: float = _num(4 * math.pi, 0.0, 1e4, unit="rad/s", doc="effective motor speed")
+    T_Md: float = _num(0.002, 0.0, 100.0, unit="N m",
+                       doc="effective reaction torque; 0 means at omega_Md from the start")
+    t_start: float = _num(0.0, 0.0, 1e6, unit="s", doc="motor start time")
+    t_brake: float | str = _num_or("none", 0.0, 1e6, unit="s",
+                                   doc="start of a braking ramp at -T_Md to rest; none: no"
+                                       " braking")
+    force_via: str = _choice("m_e", ("m_e", "omega_Md"),
+                             doc="how command.F_Md / --force is applied")
+
+
+@dataclass(frozen=True)
+class Sim(_Validated):
+    """Fixed-step integration settings."""
+
+    _section = "sim"
+    dt: float = _num(1.0e-4, 0.0, 1e-2, lo_open=True, unit="s", doc="time step")
+    duration: float = _num(20.0, 0.0, 1e5, lo_open=True, unit="s", doc="simulated time")
+    output_dt: float = _num(1.0e-3, 0.0, 10.0, lo_open=True, unit="s",
+                            doc="sample interval of the recorded time series")
+    settle_time: float = _num(2.0, 0.0, 1e5, unit="s",
+                              doc="time after the motor ramp before the analysis window opens")
+    drop_height: float = _num(0.0, 0.0, 1.0, unit="m",
+                              doc="start this far above the static equilibrium height")
+    x0: float = _num(0.0, -1e3, 1e3, unit="m", doc="initial CoM x")
+    max_speed: float = _num(5.0, 0.0, 1e6, lo_open=True, unit="m/s",
+                            doc="a body faster than this has diverged (hops are cm/s)")
+    stop_after_hop: float | str = _num_or("none", 0.0, 1e5, unit="s",
+                                          doc="end the run this long after a hop's lift-off;"
+                                              " none: never")
+
+
+SECTIONS = ("body", "motor", "elastic", "ground", "environment", "command", "sim")
+
+
+@dataclass(frozen=True)
+class Config:
+    """The whole configuration of one run. Build variants with :meth:`replace`."""
+
+    body: Body = field(default_factory=Body)
+    motor: Motor = field(default_factory=Motor)
+    elastic: Elastic = field(default_factory=Elastic)
+    ground: Ground = field(default_factory=Ground)
+    environment: Environment = field(default_factory=Environment)
+    command: Command = field(default_factory=Command)
+    sim: Sim = field(default_factory=Sim)
+
+    # --- derived quantities -------------------------------------------------
+    @property
+    def F_Md(self) -> float:
+        """Effective centrifugal force m_e r_e omega_Md^2 (N), Sec. 3.1.1."""
+        return self.motor.m_e * self.motor.r_e * self.command.omega_Md**2
+
+    @property
+    def ramp_time(self) -> float:
+        """Duration of the constant-torque ramp J_M omega_Md / T_Md (s); 0 when T_Md = 0."""
+        if self.command.T_Md == 0.0:
+            return 0.0
+        return self.motor.J_M * self.command.omega_Md / self.command.T_Md
+
+    @property
+    def d_y(self) -> float:
+        """Normal ground damping (N s/m), Eq. 25 unless given."""
+        return self.ground.damping_y(self.body.M)
+
+    @property
+    def rod_roots(self) -> tuple[tuple[float, float], ...]:
+        """Rod attachment points r_i relative to the CoM, body frame (m), Eqs. 8-9 and 15."""
+        cx, cy = self.body.com_x, self.body.com_y
+        return tuple((rx - cx, ry - cy) for rx, ry in self.elastic.roots)
+
+    @property
+    def motor_axis(self) -> tuple[float, float]:
+        """Motor axis v_M relative to the CoM, body frame (m), Eq. 3."""
+        return self.motor.axis_x - self.body.com_x, self.motor.axis_y - self.body.com_y
+
+    @property
+    def motor_period(self) -> float:
+        """Period of the motor at omega_Md (s); inf when it does not turn."""
+        w = self.command.omega_Md
+        return 2.0 * math.pi / w if w > 0 else math.inf
+
+    # --- variants -----------------------------------------------------------
+    def replace(self, **changes: Any) -> Config:
+        """Return a copy with fields changed by dotted key, e.g. ``replace(**{"body.M": 4.0})``.
+
+        ``command.F_Md`` is accepted and applied through ``command.force_via``.
+        """
+        cfg = self
+        for key, value in changes.items():
+            cfg = cfg._replace_one(key, value)
+        return cfg
+
+    def _replace_one(self, key: str, value: Any) -> Config:
+        section, _, name = key.partition(".")
+        if section == "command" and name == "F_Md":
+            return self.with_force(value)
+        if section not in SECTIONS or not name:
+            raise ConfigError(f"unknown key {key!r}{did_you_mean(key)}: sections are"
+                              f" {', '.join(SECTIONS)}")
+        sub = getattr(self, section)
+        names = {f.name for f in dataclasses.fields(sub)}
+        if name not in names:
+            raise ConfigError(f"unknown key {key!r}{did_you_mean(key)}: {section} has"
+                              f" {', '.join(sorted(names))}")
+        return dataclasses.replace(self, **{section: dataclasses.replace(sub, **{name: value})})
+
+    def with_force(self, F_Md: float) -> Config:
+        """Set F_Md (N) as the paper does: through m_e (Sec. 3.1.1) or omega_Md (Sec. 5)."""
+        if (isinstance(F_Md, bool) or not isinstance(F_Md, int | float)
+                or abs(F_Md) > 1e300 or not math.isfinite(F_Md)):
+            raise ConfigError(f"command.F_Md = {_short(F_Md)} is not allowed: expected a finite"
+                              " number (N)")
+        if self.command.force_via == "m_e":
+            if F_Md <= 0:
+                raise ConfigError(f"command.F_Md = {F_Md!r} is out of range: must be > 0 (N) when"
+                                  " set through the eccentric mass")
+            w = self.command.omega_Md
+            if w <= 0:
+                raise ConfigError("command.F_Md cannot be set through m_e while command.omega_Md"
+                                  " = 0")
+            return self.replace(**{"motor.m_e": F_Md / (self.motor.r_e * w * w)})
+        if F_Md < 0:
+            raise ConfigError(f"command.F_Md = {F_Md!r} is out of range: must be >= 0 (N)")
+        mr = self.motor.m_e * self.motor.r_e
+        return self.replace(**{"command.omega_Md": math.sqrt(F_Md / mr)})
+
+    # --- plain data ---------------------------------------------------------
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        """Nested plain dict (TOML-ready): section -> key -> value."""
+        out: dict[str, dict[str, Any]] = {}
+        for s in SECTIONS:
+            sub = getattr(self, s)
+            d = {}
+            for f in dataclasses.fields(sub):
+                v = getattr(sub, f.name)
+                d[f.name] = [list(r) for r in v] if f.name == "roots" else v
+            out[s] = d
+        return out
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], base: Config | None = None) -> Config:
+        """Build from a nested dict; missing keys keep ``base`` (default: :class:`Config`)."""
+        cfg = base if base is not None else cls()
+        if not isinstance(data, dict):
+            raise ConfigError(f"config must be a table of sections, got {type(data).__name__}")
+        flat = {}
+        for section, table in data.items():
+            if section not in SECTIONS:
+                hint = did_you_mean(section, SECTIONS)
+                raise ConfigError(f"unknown section {section!r}{hint}: sections are"
+                                  f" {', '.join(SECTIONS)}")
+            if not isinstance(table, dict):
+                raise ConfigError(f"section {section!r} must be a table of keys")
+            for k, v in table.items():
+                flat[f"{section}.{k}"] = v
+        # force_via must be in place before a command.F_Md that relies on it
+        order = sorted(flat, key=lambda k: k == "command.F_Md")
+        for key in order:
+            cfg = cfg._replace_one(key, flat[key])
+        return cfg
+
+
+def config_keys() -> list[str]:
+    """Every dotted key a configuration takes (``command.F_Md`` included)."""
+    keys = [f"{s}.{f.name}" for s in SECTIONS
+            for f in dataclasses.fields(Config.__dataclass_fields__[s].default_factory())]
+    return [*keys, "command.F_Md"]
+
+
+def did_you_mean(key: str, choices: list[str] | tuple[str, ...] | None = None) -> str:
+    """``": did you mean 'body.M'?"``-style hint for a mistyped key ('' when none is near)."""
+    import difflib
+
+    choices = list(choices) if choices is not None else config_keys()
+    lower = {c.lower(): c for c in choices}
+    name = key.rpartition(".")[2]
+    same_name = [c for c in choices if c.rpartition(".")[2].lower() == name.lower()]
+    near = same_name or [lower[m] for m in difflib.get_close_matches(key.lower(), lower, 1, 0.6)]
+    return f" (did you mean {near[0]!r}?)" if near else ""
+
+
+VIBRATION_THETA_M0 = 2.098
+"""Initial eccentric phase (rad) of the vibration preset, identified with the default
+geometry against the paper's Sec. 3 results (docs/model.md, "Identified geometry"). The
+steady state at 1.25e-3 G is multistable: crawling is reached from this phase (and a few
+others); from most phases the same robot settles into micro-hopping."""
+
+
+def vibration_preset(F_Md: float = 0.219) -> Config:
+    """Sec. 3.1.1: omega_Md = 4 pi rad/s, T_Md = 0.002 N m, F_Md set through m_e, starting
+    from the identified eccentric phase :data:`VIBRATION_THETA_M0`."""
+    cfg = Config(command=Command(omega_Md=4 * math.pi, T_Md=0.002, force_via="m_e"),
+                 environment=Environment(gravity=1.25e-3))
+    return cfg.replace(**{"motor.theta_M0": VIBRATION_THETA_M0}).with_force(F_Md)
+
+
+def hopping_preset(T_Md: float = 0.132) -> Config:
+    """Sec. 4.2.1: r_e = 1 mm, rotating inertia 2.51e-4 kg m^2, 25 Hz, F_Md = 14.31 N."""
+    omega = 2 * math.pi * 25.0
+    motor = Motor(r_e=1.0e-3, J_M=2.51e-4, m_e=14.31 / (1.0e-3 * omega**2))
+    cfg = Config(motor=motor,
+                 command=Command(omega_Md=omega, T_Md=T_Md, force_via="omega_Md"),
+                 environment=Environment(gravity=1.25e-3),
+                 sim=Sim(duration=8.0))
+    return cfg
+
+
+PRESETS = {"vibration": vibration_preset, "hopping": hopping_preset}
+
+
+def preset(name: str) -> Config:
+    """A named preset: ``vibration`` (Sec. 3.1.1) or ``hopping`` (Sec. 4.2.1)."""
+    try:
+        return PRESETS[name]()
+    except KeyError:
+        raise ConfigError(f"preset = {name!r} is not known: choose one of"
+                          f" {', '.join(PRESETS)}") from None

@@ -1,0 +1,183 @@
+"""Output files: checked before any work starts, written atomically.
+
+Every command that writes a file calls :func:`check_output` while it validates its
+input, so a bad path (missing folder, a directory, a read-only place, an unknown
+suffix) is refused with a one-line error before a long computation, not after it.
+Every writer goes through :func:`atomic_path` (or :func:`write_bytes` /
+:func:`write_text`): the data go to a temporary file in the same folder, which is
+renamed over the final name only when complete. A failed write (full disk, killed
+process) therefore never leaves a truncated file under the final name, and the
+temporary file is removed; the failure is raised as :class:`OutputError`, one line
+naming the path and the cause.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import errno
+import os
+import shutil
+import tempfile
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+
+from bimodal.model.params import ConfigError
+
+FIGURE_SUFFIXES = (".png", ".pdf", ".svg", ".svgz", ".jpg", ".jpeg", ".tif", ".tiff", ".webp",
+                   ".eps", ".ps")
+"""Figure formats the plotting commands accept (matplotlib's Agg, PDF, SVG, PS)."""
+
+
+from bimodal.errors import OutputError  # noqa: E402
+
+
+def describe_os_error(exc: BaseException) -> str:
+    """The cause of an OS error in words (``No space left on device``), no traceback."""
+    if isinstance(exc, OSError) and exc.errno is not None:
+        return os.strerror(exc.errno)
+    text = str(exc).strip()
+    if "No space left" in text or "ENOSPC" in text:
+        return os.strerror(errno.ENOSPC)
+    return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+
+
+def check_output(path: str | Path, option: str = "--out", suffixes: Iterable[str] | None = None,
+                 *, directory: bool = False) -> Path:
+    """Refuse an output path that cannot be written, before any work is done.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file (or, with ``directory``, the folder) to be written.
+    option : str
+        The option that gave it, for the message.
+    suffixes : iterable of str, optional
+        Allowed suffixes (``.nc``, ...); None allows any.
+    directory : bool
+        The output is a folder (created if missing, parents must exist), not a file.
+
+    Raises
+    ------
+    ConfigError
+        Naming the option, the path and what is wrong with it.
+    """
+    p = Path(path)
+    where = f"{option} {str(p)!r}"
+    allowed = tuple(suffixes) if suffixes is not None else ()
+    if allowed and p.suffix.lower() not in allowed:
+        raise ConfigError(f"{where}: the suffix must be {_or(allowed)}")
+    if directory:
+        if p.exists() and not p.is_dir():
+            raise ConfigError(f"{where} exists and is not a folder")
+        folder = p if p.is_dir() else p.parent
+    else:
+        if p.is_dir() and p.suffix.lower() != ".zarr":
+            example = p / ("out" + (allowed[0] if allowed else ""))
+            raise ConfigError(f"{where} is a folder: give a file name, e.g. {str(example)!r}")
+        if p.exists() and p.suffix.lower() == ".zarr" and not p.is_dir():
+            raise ConfigError(f"{where} exists and is not a zarr folder")
+        folder = p.parent
+    folder = folder if str(folder) else Path(".")
+    if not folder.exists():
+        raise ConfigError(f"{where}: the folder {str(folder)!r} does not exist")
+    if not folder.is_dir():
+        raise ConfigError(f"{where}: {str(folder)!r} is not a folder")
+    _probe_writable(folder, where)
+    return p
+
+
+def _or(items: tuple[str, ...]) -> str:
+    return items[0] if len(items) == 1 else ", ".join(items[:-1]) + " or " + items[-1]
+
+
+def _probe_writable(folder: Path, where: str) -> None:
+    # os.access says yes to root on a read-only mount: creating a file is the real test
+    try:
+        fd, name = tempfile.mkstemp(prefix=".bimodal-probe-", dir=folder)
+    except OSError as exc:
+        raise ConfigError(f"{where}: cannot write in the folder {str(folder)!r}"
+                          f" ({describe_os_error(exc)})") from None
+    os.close(fd)
+    with contextlib.suppress(OSError):
+        os.unlink(name)
+
+
+def _umask() -> int:
+    # read without changing it for long; only the process's own files are affected
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _temp_name(p: Path) -> Path:
+    # same folder (so the rename is atomic), same suffix (writers pick the format by it)
+    fd, name = tempfile.mkstemp(prefix=f".{p.stem}.", suffix=".tmp" + p.suffix, dir=p.parent)
+    try:
+        # mkstemp makes it private (0600); the final file gets the usual permissions
+        os.fchmod(fd, 0o666 & ~_umask())
+    finally:
+        os.close(fd)
+    return Path(name)
+
+
+def _remove(p: Path) -> None:
+    with contextlib.suppress(OSError):
+        if p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p)
+        else:
+            p.unlink()
+
+
+@contextlib.contextmanager
+def atomic_path(path: str | Path, *, is_dir: bool = False) -> Iterator[Path]:
+    """A temporary path to write ``path`` through; renamed to ``path`` on success.
+
+    On any exception the temporary file is removed; an ``OSError`` (full disk,
+    permission, ...) is re-raised as :class:`OutputError` naming ``path``. With
+    ``is_dir`` (zarr stores) the temporary path is a folder name not yet created.
+    """
+    p = Path(path)
+    try:
+        tmp = _temp_name(p)
+    except OSError as exc:
+        raise OutputError(f"cannot write {str(p)!r}: {describe_os_error(exc)}") from None
+    if is_dir:
+        tmp.unlink()
+    try:
+        yield tmp
+        if is_dir and p.is_dir():
+            _remove(p)
+        os.replace(tmp, p)
+    except OutputError:
+        _remove(tmp)
+        raise
+    except OSError as exc:
+        _remove(tmp)
+        raise OutputError(f"cannot write {str(p)!r}: {describe_os_error(exc)}") from None
+    except BaseException:
+        _remove(tmp)
+        raise
+
+
+def write_bytes(path: str | Path, data: bytes | memoryview) -> Path:
+    """Write ``data`` to ``path`` atomically (flushed and fsynced before the rename)."""
+    p = Path(path)
+    with atomic_path(p) as tmp, open(tmp, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+    return p
+
+
+def write_text(path: str | Path, text: str) -> Path:
+    """Write UTF-8 ``text`` to ``path`` atomically."""
+    return write_bytes(path, text.encode("utf-8"))
+
+
+def save_figure(fig, path: str | Path, **kwargs) -> Path:
+    """``fig.savefig`` through a temporary file (format from the final suffix)."""
+    p = Path(path)
+    fmt = kwargs.pop("format", None) or (p.suffix[1:].lower() or None)
+    with atomic_path(p) as tmp:
+        fig.savefig(tmp, format=fmt, **kwargs)
+    return p

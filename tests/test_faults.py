@@ -6,6 +6,7 @@ no half-written file under a final name.
 
 import contextlib
 import os
+import re
 import select
 import signal
 import socket
@@ -142,9 +143,10 @@ def test_an_ignored_sigint_stays_ignored(tmp_path):
 
 
 def wait_for(path: Path, text: str, proc, timeout: float = 120.0) -> None:
+    """Wait until ``text`` (a regular expression) appears in the file ``path``."""
     t0 = time.monotonic()
     while time.monotonic() - t0 < timeout:
-        if path.exists() and text in path.read_text(errors="replace"):
+        if path.exists() and re.search(text, path.read_text(errors="replace")):
             return
         assert proc.poll() is None, path.read_text(errors="replace")
         time.sleep(0.05)
@@ -161,7 +163,9 @@ def test_sigint_stops_a_long_simulate_keeps_and_marks_the_partial_run(tmp_path, 
         proc = subprocess.Popen([*CHILD, "simulate", "--duration", "5000", "--set",
                                          "sim.output_dt=0.01", "--out", str(out)],
                                 stdout=subprocess.PIPE, stderr=fh)
-        wait_for(err, "s simulated", proc)  # the progress bar: the core is running
+        # the progress bar past 0 s: the core is running and has recorded samples (on a
+        # loaded machine the bar appears well before the first step)
+        wait_for(err, r"[1-9][0-9]*/5000 s simulated", proc)
         t0 = time.monotonic()
         proc.send_signal(sig)
         rc = proc.wait(timeout=30)

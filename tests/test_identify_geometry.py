@@ -18,8 +18,8 @@ from bimodal.cli.app import app
 from bimodal.lab import identify_geometry as ig
 from bimodal.model.config_io import load_config
 from bimodal.model.params import ConfigError, hopping_preset, vibration_preset
+from bimodal.model.vocabulary import VIBRATION_MODES
 from bimodal.simulation.ensemble import simulate_ensemble
-from bimodal.sweep.cell import VIBRATION_MODES
 
 runner = CliRunner()
 CLI = [sys.executable, "-c", "from bimodal.cli.app import main; main()"]

@@ -24,10 +24,16 @@ Times are counted from the motor start (``command.t_start``).
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from bimodal.simulation.result import SimulationResult
+from bimodal.model.vocabulary import Contact
+
+AIR = int(Contact.AIR)
+
+if TYPE_CHECKING:
+    from bimodal.simulation.result import SimulationResult
 
 BALLISTIC_FLIGHT = 5.0
 """A flight (no corner and no rod tip touching) longer than this (s), and longer than
@@ -41,7 +47,7 @@ BALLISTIC_PERIODS = 10.0
 
 def airborne(result: SimulationResult) -> np.ndarray:
     """Per sample: True when no corner and no rod tip touches the ground."""
-    return (result["corner_contacts"].values == 0) & (result["contact"].values == 0).all(axis=1)
+    return (result["corner_contacts"].values == 0) & (result["contact"].values == AIR).all(axis=1)
 
 
 def flights(result: SimulationResult) -> list[tuple[int, int | None]]:

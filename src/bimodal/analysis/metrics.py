@@ -9,19 +9,27 @@ velocity; with less than one period left it spans what is left.
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import math
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from bimodal.simulation.result import SimulationResult
+from bimodal.model.vocabulary import Contact, Mode
+
+if TYPE_CHECKING:
+    from bimodal.simulation.result import SimulationResult
 
 STATIONARY_SPEED = 1e-5
 """|velocity| below this (m/s, = 0.01 mm/s) is ``stationary``."""
 
 AIR_FRACTION = 0.01
 """A tip in the air for at least this fraction of the window makes the mode ``micro-hopping``."""
+
+STICK = int(Contact.STICK)
+SLIP = int(Contact.SLIP_FORWARD)  # and SLIP_BACKWARD above it
 
 MIN_STICK_PERIODS = 0.05
 """A stick phase counts toward the stick-slip frequency if it lasts this many motor periods."""
@@ -104,10 +112,10 @@ def stick_phases(contact: np.ndarray, min_len: int) -> int:
     count = 0
     run = 0
     for c in contact:
-        if c == 1:
+        if c == STICK:
             run += 1
         else:
-            if c >= 2 and run >= min_len:
+            if c >= SLIP and run >= min_len:
                 count += 1
             run = 0
     return count
@@ -142,7 +150,7 @@ def stick_slip_frequency(result: SimulationResult, window: Window,
         if len(c) < 4 or stick_phases(c, min_len) == 0:
             out.append(0.0)
             continue
-        x = (c == 1).astype(float)
+        x = (c == STICK).astype(float)
         spectrum = np.abs(np.fft.rfft(x - x.mean()))
         freqs = np.fft.rfftfreq(len(x), dt)
         out.append(round(float(freqs[1 + int(np.argmax(spectrum[1:]))]), 9))
@@ -169,15 +177,64 @@ def vibration_mode(velocity: float, contact: list[float],
                    air_fraction: float = AIR_FRACTION) -> str:
     """``stationary``, ``micro-hopping`` (a tip leaves the ground, Sec. 3.1.2) or ``crawling``."""
     if abs(velocity) < STATIONARY_SPEED:
-        return "stationary"
+        return Mode.STATIONARY.value
     if min(contact) <= 1.0 - air_fraction:
-        return "micro-hopping"
-    return "crawling"
+        return Mode.MICRO_HOPPING.value
+    return Mode.CRAWLING.value
+
+
+def observed_rods(result: SimulationResult) -> list[int]:
+    """Indices of the rods whose tips the run observed: every rod of a simulation; for a
+    measurement (``source == "measurement"``), the rods its ``measured_rods`` attribute
+    declares."""
+    if result.data.attrs.get("source") != "measurement":
+        return list(range(result.n_rods))
+    return list(json.loads(result.data.attrs.get("measured_rods", "[]")))
 
 
 def analyse(result: SimulationResult, settle_time: float | None = None,
             air_fraction: float = AIR_FRACTION) -> Metrics:
-    """All steady-state metrics and the mode of a run.
+    """All steady-state metrics and the mode of a run, simulated or measured.
+
+    A measurement declares what it observed (``source`` and ``measured_rods``
+    attributes, :mod:`bimodal.lab.mocap`); it goes through the same analysis, with the
+    window clipped to the recording, the contact fraction, stick-slip frequency and
+    tip height of an unobserved rod NaN, and a mode that claims no more than was seen:
+    ``stationary`` from the velocity alone, ``micro-hopping`` if an observed tip leaves
+    the ground, ``crawling`` only if every tip was observed and touches, else
+    ``undetermined``.
+    """
+    if result.data.attrs.get("source") != "measurement":
+        return _analyse_complete(result, settle_time, air_fraction)
+    cfg = result.config
+    t0 = float(result.time[0])
+    w = steady_window(result, settle_time)
+    if w.start < t0:
+        # the recording starts after the window would open: open it with the recording
+        settle_time = t0 - cfg.command.t_start - cfg.ramp_time
+    m = _analyse_complete(result, settle_time, air_fraction)
+    known = observed_rods(result)
+    cf = [c if i in known else math.nan for i, c in enumerate(m.contact_fraction)]
+    ss = [f if i in known else math.nan for i, f in enumerate(m.stick_slip_hz)]
+    win = (result.time >= m.window.start) & (result.time <= m.window.end)
+    heights = result["tip_y"].values[win][:, known] if known else np.empty((0, 0))
+    top = float(heights.max()) if heights.size else math.nan
+    if abs(m.velocity_x) < STATIONARY_SPEED:
+        mode = Mode.STATIONARY.value
+    elif not known:
+        mode = Mode.UNDETERMINED.value  # the CoM alone cannot tell crawling from micro-hopping
+    else:
+        mode = vibration_mode(m.velocity_x, [cf[i] for i in known], air_fraction)
+        if mode == Mode.CRAWLING.value and len(known) < result.n_rods:
+            mode = Mode.UNDETERMINED.value
+    extra = {**m.extra, "source": "measurement", "measured_rods": known}
+    return dataclasses.replace(m, mode=mode, contact_fraction=cf, stick_slip_hz=ss,
+                               max_tip_height=top, extra=extra)
+
+
+def _analyse_complete(result: SimulationResult, settle_time: float | None = None,
+                      air_fraction: float = AIR_FRACTION) -> Metrics:
+    """All steady-state metrics and the mode of a run that observed everything.
 
     Modes: ``rotational-hopping`` (a hop off an edge, :func:`bimodal.analysis.hop.detect_hop`),
     ``ballistic`` (the robot flew longer than any micro-hop without such a hop, as the
@@ -192,13 +249,13 @@ def analyse(result: SimulationResult, settle_time: float | None = None,
     hop = detect_hop(result)
     notes = []
     if hop is not None:
-        mode = "rotational-hopping"
+        mode = Mode.ROTATIONAL_HOPPING.value
         if hop.get("landing_time") is None:
             notes.append(f"the run ended before the hop landed (lift-off at {hop['time']:.4g} s,"
                          f" apex {'reached' if hop['apex_reached'] else 'not yet reached'}):"
                          " run longer (sim.duration) to see the landing")
     elif (flight := long_flight(result)) is not None:
-        mode = "ballistic"
+        mode = Mode.BALLISTIC.value
         start, span, landed = flight
         notes.append(f"the robot left the surface at {start:.4g} s and flew {span:.4g} s"
                      + (" before landing" if landed else

@@ -133,7 +133,7 @@ def map_payload(ds: xr.Dataset) -> dict[str, Any]:
     """Everything the map page shows: axes (with their sorted order), every per-cell
     variable (flattened in C order over the axes), modes, statuses and messages."""
     from bimodal.model.config_io import from_toml
-    from bimodal.sweep.dataset import decode
+    from bimodal.model.vocabulary import decode
     from bimodal.sweep.members import MEMBER_DIM, majority_view
 
     members = int(ds.sizes.get(MEMBER_DIM, 0))

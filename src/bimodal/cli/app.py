@@ -17,6 +17,7 @@ import typer
 
 from bimodal.errors import BimodalError
 from bimodal.model.params import ConfigError
+from bimodal.model.vocabulary import ROD_QUANTITIES, RUN_QUANTITIES
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Simulate, analyse and show the bimodal mobility of a microgravity robot.")
@@ -36,6 +37,8 @@ def _root(
                                           help="print the version and exit")] = False,
 ) -> None:
     """Simulate, analyse and show the bimodal mobility of a microgravity robot."""
+    # figures are files here, never windows: the shell (not the library) picks the backend
+    os.environ.setdefault("MPLBACKEND", "Agg")
 
 
 def fail(message: str, code: int = 2) -> NoReturn:
@@ -225,35 +228,37 @@ class _SimProgress:
             self.bar = None
 
 
+_DISPLAY_UNITS = {"m": ("mm", 1e3), "m/s": ("mm/s", 1e3)}
+"""Units shown on the terminal (SI inside, millimetres for a robot this size)."""
+
+
 def _print_metrics(result, cfg, as_json: bool, out: Path | None, animation: Path | None) -> None:
     from bimodal.simulation.engine import accuracy_warnings
 
     m = result.metrics()
     if as_json:
-        payload = {"mode": m.mode, "velocity_x": m.velocity_x, "max_tip_height": m.max_tip_height,
-                   "contact_fraction": m.contact_fraction, "stick_slip_hz": m.stick_slip_hz,
-                   "stick_rate_hz": m.stick_rate_hz,
-                   "hop": m.hop, "window": [m.window.start, m.window.end],
-                   "warnings": accuracy_warnings(cfg), "config": cfg.to_dict()}
+        payload = {k: v for k, v in m.to_dict().items() if k != "extra"}
+        payload.update({"warnings": accuracy_warnings(cfg), "config": cfg.to_dict()})
         if m.extra.get("notes"):
             payload["notes"] = m.extra["notes"]
         typer.echo(json.dumps(_clean(payload)))
         return
-    typer.echo(f"mode            {m.mode}")
-    typer.echo(f"velocity_x      {m.velocity_x * 1e3:.4g} mm/s  (window {m.window.start:.3g}"
-               f"-{m.window.end:.3g} s)")
-    typer.echo(f"max tip height  {m.max_tip_height * 1e3:.4g} mm")
-    typer.echo("contact         " + ", ".join(f"{c:.3f}" for c in m.contact_fraction)
-               + "  (fraction of time each tip touches)")
-    typer.echo("stick-slip      " + ", ".join(f"{f:.3g}" for f in m.stick_slip_hz) + " Hz")
+    typer.echo(f"{'mode':<18}{m.mode}")
+    for q in RUN_QUANTITIES + ROD_QUANTITIES:
+        value = getattr(m, q.name)
+        unit, scale = _DISPLAY_UNITS.get(q.unit, (q.unit, 1.0))
+        values = value if isinstance(value, list) else [value]
+        text = ", ".join(f"{v * scale:.4g}" for v in values)
+        typer.echo(f"{q.name:<18}{text}" + ("" if unit == "-" else f" {unit}"))
+    typer.echo(f"{'window':<18}{m.window.start:.3g}-{m.window.end:.3g} s")
     if m.hop:
         h = m.hop
-        typer.echo(f"hop             edge contact {h['contact_time']:.4g} s, lift-off {h['time']:.4g} s,"
+        typer.echo(f"hop               edge contact {h['contact_time']:.4g} s, lift-off {h['time']:.4g} s,"
                    f" {h['velocity'] * 1e3:.4g} mm/s at {h['angle_deg']:.4g} deg"
                    f" (vx {h['vx'] * 1e3:.4g}, vy {h['vy'] * 1e3:.4g} mm/s),"
                    f" contact angle {h['contact_angle_deg']:.4g} deg")
     for note in (m.extra or {}).get("notes", []):
-        typer.echo(f"note            {note}")
+        typer.echo(f"note              {note}")
     typer.echo(f"F_Md = {cfg.F_Md:.4g} N, T_Md = {cfg.command.T_Md:.4g} N m, "
                f"g = {cfg.environment.gravity:.4g} G, dt = {cfg.sim.dt:g} s")
     if out is not None:
@@ -410,7 +415,6 @@ def main() -> None:
     (130), or an internal error (1; ``BIMODAL_DEBUG=1`` shows the traceback).
     """
     import click
-
 
     try:
         try:

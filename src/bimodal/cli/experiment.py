@@ -9,7 +9,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -128,13 +128,9 @@ def compare(
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
 ) -> None:
     """Simulate the measured run and print simulated and measured metrics side by side."""
-    from bimodal.lab.mocap import (
-        MeasurementError,
-        analyse_measurement,
-        compare_rows,
-        load_mocap,
-        observe_as,
-    )
+    from bimodal.analysis.metrics import analyse as analyse_measurement
+    from bimodal.errors import MeasurementError
+    from bimodal.lab.mocap import load_mocap, observe_as
     from bimodal.simulation.resources import check_run_memory
     from bimodal.util.outputs import FIGURE_SUFFIXES, OutputError, check_output
 
@@ -164,7 +160,7 @@ def compare(
         fail(str(exc))
     mm = analyse_measurement(meas)
     if out is not None:
-        from bimodal.lab.mocap import plot_comparison
+        from bimodal.views.plotting import plot_comparison
 
         try:
             plot_comparison(sim, meas, out)
@@ -319,7 +315,7 @@ def restitution_cmd(
     The CSV needs columns time and y (the height); rename with --column y=Z.
     """
     from bimodal.lab.identify import IdentificationError, restitution_from_bounce
-    from bimodal.lab.mocap import read_table
+    from bimodal.lab.tables import read_table
 
     try:
         d = read_table(measured, ("time", "y"), _pairs(column, "--column"),
@@ -361,7 +357,7 @@ def friction(
     Angles in the CSV are in deg unless --unit angle=rad.
     """
     from bimodal.lab.identify import IdentificationError, kinetic_friction, static_friction
-    from bimodal.lab.mocap import read_table
+    from bimodal.lab.tables import read_table
 
     if onset is None and slide is None:
         fail("give --onset FILE (static friction) and/or --slide FILE (kinetic friction)")
@@ -449,3 +445,29 @@ def fit(
 from .geometry import geometry_cmd  # noqa: E402
 
 identify_app.command("geometry")(geometry_cmd)
+
+
+def compare_rows(simulated: Any, measured: Any) -> list[tuple[str, str, str]]:
+    """(quantity, simulated, measured) text rows for printing metrics side by side."""
+
+    def mm(v: float) -> str:
+        return "n/a" if not math.isfinite(v) else f"{v * 1e3:.4g}"
+
+    def lst(vals: list[float], fmt: str) -> str:
+        return ", ".join("n/a" if not math.isfinite(v) else format(v, fmt) for v in vals)
+
+    rows = [("mode", simulated.mode, measured.mode),
+            ("velocity_x (mm/s)", mm(simulated.velocity_x), mm(measured.velocity_x)),
+            ("max tip height (mm)", mm(simulated.max_tip_height), mm(measured.max_tip_height)),
+            ("contact fraction", lst(simulated.contact_fraction, ".3f"),
+             lst(measured.contact_fraction, ".3f")),
+            ("stick-slip (Hz)", lst(simulated.stick_slip_hz, ".3g"),
+             lst(measured.stick_slip_hz, ".3g")),
+            ("window (s)", f"{simulated.window.start:.3g}-{simulated.window.end:.3g}",
+             f"{measured.window.start:.3g}-{measured.window.end:.3g}")]
+    for key in sorted(set(simulated.hop or {}) | set(measured.hop or {})):
+        a = (simulated.hop or {}).get(key)
+        b = (measured.hop or {}).get(key)
+        rows.append((f"hop {key}", "n/a" if not isinstance(a, int | float) else f"{a:.4g}",
+                     "n/a" if not isinstance(b, int | float) else f"{b:.4g}"))
+    return rows

@@ -1,15 +1,17 @@
 """Compiled core: small numba kernels on plain floats and arrays.
 
 Nothing here knows about files, plots, units at the interface or the CLI. The
-typed layer (:mod:`bimodal.simulation`) packs a :class:`~bimodal.params.Config`
+typed layer (:mod:`bimodal.simulation`) packs a :class:`~bimodal.model.params.Config`
 into the arrays described in :mod:`bimodal.core.layout` and calls
 :func:`bimodal.core.integrator.run`.
 
 Compilation is cached on disk. Numba keys its cache on each function's own
 source file only, so a kernel whose callee or index constant changed in another
-file would load stale machine code. We therefore cache in a folder named by a
-hash of all the core's sources (under ``$XDG_CACHE_HOME/bimodal`` or
-``~/.cache/bimodal``), unless ``NUMBA_CACHE_DIR`` is set.
+file would load stale machine code. Our kernels are therefore cached in a folder
+named by a hash of all the core's sources (under ``$XDG_CACHE_HOME/bimodal`` or
+``~/.cache/bimodal``), unless ``NUMBA_CACHE_DIR`` is set. This is done with a
+cache locator that claims the files of this folder only: other numba code in the
+process keeps numba's own settings (no process-wide ``numba.config`` change).
 """
 
 import hashlib
@@ -18,11 +20,47 @@ from pathlib import Path
 
 import numba
 
-if not os.environ.get("NUMBA_CACHE_DIR"):
-    _here = Path(__file__).parent
-    _digest = hashlib.sha256()
-    for _src in sorted(_here.glob("*.py")):
-        _digest.update(_src.name.encode())
-        _digest.update(_src.read_bytes())
-    _base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "bimodal"
-    numba.config.CACHE_DIR = str(_base / f"numba-{numba.__version__}-{_digest.hexdigest()[:16]}")
+_HERE = Path(__file__).resolve().parent
+
+
+def _cache_dir() -> Path:
+    digest = hashlib.sha256()
+    for src in sorted(_HERE.glob("*.py")):
+        digest.update(src.name.encode())
+        digest.update(src.read_bytes())
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "bimodal"
+    return base / f"numba-{numba.__version__}-{digest.hexdigest()[:16]}"
+
+
+def _register_cache_locator() -> None:
+    try:
+        from numba.core import caching
+        mixin, base = caching._SourceFileBackedLocatorMixin, caching._CacheLocator
+        impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+        locators = impl._locator_classes
+    except AttributeError:  # a numba without these internals: its default cache
+        return
+    cache_dir = str(_cache_dir())
+
+    class CoreCacheLocator(mixin, base):
+        """Cache of the kernels in this folder, in :func:`_cache_dir`."""
+
+        def __init__(self, py_func, py_file):
+            self._py_file = py_file
+            self._lineno = py_func.__code__.co_firstlineno
+            self._cache_path = os.path.join(cache_dir, self.get_suitable_cache_subpath(py_file))
+
+        def get_cache_path(self):
+            return self._cache_path
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            if os.environ.get("NUMBA_CACHE_DIR") or Path(py_file).resolve().parent != _HERE:
+                return None
+            return super().from_function(py_func, py_file)
+
+    if not any(getattr(c, "__qualname__", "").endswith("CoreCacheLocator") for c in locators):
+        locators.insert(0, CoreCacheLocator)
+
+
+_register_cache_locator()

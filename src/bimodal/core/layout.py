@@ -25,7 +25,7 @@ P_DX = 16
 P_MUES = 17
 P_MUED = 18
 P_DT = 19        # time step (s)
-P_MOTOR = 20     # 0 ideal, 1 pid
+P_MOTOR = 20     # MOTOR_* below
 P_KT = 21
 P_RM = 22
 P_VMAX = 23
@@ -38,6 +38,9 @@ P_STOPHOP = 29   # stop this long after a hop's lift-off (s); < 0: never
 P_INERTIAL = 30  # INERTIAL_* below: how the eccentric weight acts on the body
 P_CSLIP = 31     # CSLIP_* below: the corner slider rule (Eq. 24)
 NP = 32
+
+MOTOR_IDEAL = 0        # the Fig. 1(b) speed profile, exactly
+MOTOR_PID = 1          # DC motor under discrete PID speed control
 
 INERTIAL_MOMENTUM = 0  # point mass on the body: absolute acceleration (docs/model.md)
 INERTIAL_EQ4 = 1       # Eq. 4 as printed: m_e r_e omega_M^2, motor speed relative to the body

@@ -15,12 +15,14 @@ import math
 from numba import njit
 
 from .layout import (
+    MOTOR_IDEAL,
     P_CTRL_DT,
     P_JM,
     P_KD,
     P_KI,
     P_KP,
     P_KT,
+    P_MOTOR,
     P_RM,
     P_TBRAKE,
     P_TMD,
@@ -65,12 +67,10 @@ def motor_step(t, wm, p, q, dt):
 
     ``q`` holds the PID controller's state (layout Q_VCMD ...), updated in place.
     """
-    if p[P_TMD] <= 0.0 and q[Q_NEXTCTRL] < 0.0:
-        # ideal profile with T_Md = 0 (also used when pid is asked for T_Md = 0)
+    if p[P_MOTOR] == MOTOR_IDEAL:
         w1 = ideal_speed(t + dt, p)
-        return w1, 0.0
-    if q[Q_NEXTCTRL] < 0.0:
-        w1 = ideal_speed(t + dt, p)
+        if p[P_TMD] <= 0.0:
+            return w1, 0.0  # T_Md = 0: at omega_Md from the start, no torque
         # the torque that produces exactly this change over the step
         return w1, p[P_JM] * (w1 - wm) / dt
     # pid: discrete controller at its own rate, zero-order hold on the voltage

@@ -467,7 +467,7 @@ def metric_value(result: Any, metric: Metric) -> float:
     if name == "distance":
         x = result["x"].values
         return float(x[-1] - x[0])
-    from .mocap import analyse_measurement
+    from bimodal.analysis.metrics import analyse as analyse_measurement
 
     m = analyse_measurement(result)
     if name == "hop":

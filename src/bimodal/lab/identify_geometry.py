@@ -348,7 +348,7 @@ def claims_from_ensembles(vib: dict[tuple[float, float], Any], hop: dict[float, 
     deviation where the claim is one metric at one condition, else None.
     """
     from bimodal.analysis.claims import r_squared
-    from bimodal.sweep.cell import VIBRATION_MODES
+    from bimodal.model.vocabulary import VIBRATION_MODES
 
     s = settings
     out: dict[str, dict[str, Any]] = {}

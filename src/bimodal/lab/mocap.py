@@ -15,44 +15,38 @@ the same analyses and plots run on it:
   and an unknown contact state is -1.
 
 Every variable carries a ``source`` attribute (``measured``, ``derived`` or
-``not measured``); the dataset's ``source`` attribute is ``measurement``. Use
-:func:`analyse_measurement` rather than :func:`bimodal.analysis.metrics.analyse` on such a
-result: it decides the mode only where the data allow it.
+``not measured``); the dataset's ``source`` attribute is ``measurement``. The one
+analysis (:func:`bimodal.analysis.metrics.analyse`, also ``result.metrics()``) reads
+those declarations and decides the mode only where the data allow it.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import json
-import math
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
 
 import numpy as np
-import pandas as pd
-import xarray as xr
 
-from bimodal import __version__
 from bimodal.analysis.metrics import (
-    AIR_FRACTION,
-    STATIONARY_SPEED,
-    Metrics,
     analyse,
-    steady_window,
-    vibration_mode,
+    observed_rods,
 )
 from bimodal.errors import MeasurementError
-from bimodal.model.config_io import to_toml
+from bimodal.lab.tables import (
+    check_time,
+    numeric_column,
+    open_table,
+    require_columns,
+    unit_factor,
+)
 from bimodal.model.params import Config, vibration_preset
-from bimodal.simulation.result import BODY_VARS, CONTACT_NAMES, ROD_VARS, SimulationResult
+from bimodal.model.vocabulary import UNKNOWN_CONTACT, Contact
+from bimodal.simulation.result import BODY_VARS, ROD_VARS, SimulationResult, run_dataset
 
 REQUIRED = ("time", "x", "y", "theta")
 OPTIONAL = ("theta_M",)
 
-LENGTH_UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "px": math.nan}
-TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "min": 60.0}
-ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
 
 CONTACT_HEIGHT = 1e-4
 """A measured tip lower than this (m) touches the ground: the 0.1 mm mocap accuracy (Sec. 2.2.1)."""
@@ -60,54 +54,18 @@ CONTACT_HEIGHT = 1e-4
 STICK_SPEED = 2e-3
 """A touching tip slower than this (m/s) sticks; faster, it slips."""
 
-UNKNOWN_CONTACT = -1
-"""Contact code of a rod whose tip was not measured."""
-
-
-def _kind(name: str) -> str:
-    if name == "time":
-        return "time"
-    if name in ("theta", "theta_M", "angle"):
-        return "angle"
-    return "length"
-
-
-def _factor(name: str, unit: str, where: str) -> float:
-    table = {"time": TIME_UNITS, "angle": ANGLE_UNITS, "length": LENGTH_UNITS}[_kind(name)]
-    f = table.get(unit)
-    if f is None or not math.isfinite(f):
-        allowed = ", ".join(k for k, v in table.items() if math.isfinite(v))
-        raise MeasurementError(f"{where}: unit {unit!r} for {name} is not known: choose one of"
-                               f" {allowed}")
-    return f
-
-
-def _check_time(t: np.ndarray, where: str) -> None:
-    if t.size < 2:
-        raise MeasurementError(f"{where}: needs at least 2 samples, got {t.size}")
-    if not np.isfinite(t).all():
-        i = int(np.flatnonzero(~np.isfinite(t))[0])
-        raise MeasurementError(f"{where}: time is missing or not finite at row {i + 1}")
-    bad = np.flatnonzero(np.diff(t) <= 0.0)
-    if bad.size:
-        i = int(bad[0])
-        raise MeasurementError(f"{where}: time is not increasing at row {i + 2}"
-                               f" (t = {t[i + 1]:.6g} s after {t[i]:.6g} s)")
-
-
-def _var(values: np.ndarray, dims: tuple[str, ...] | str, unit: str, desc: str,
-         source: str) -> tuple:
-    return (dims, values, {"units": unit, "long_name": desc, "source": source})
 
 
 def _tip_contact(t: np.ndarray, tx: np.ndarray, ty: np.ndarray, contact_height: float,
                  stick_speed: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Contact code, cumulative air time and slip count of one measured tip."""
     v = np.gradient(tx, t)
-    code = np.where(ty > contact_height, 0,
-                    np.where(np.abs(v) < stick_speed, 1, np.where(v > 0, 2, 3))).astype(np.int8)
+    code = np.where(ty > contact_height, Contact.AIR,
+                    np.where(np.abs(v) < stick_speed, Contact.STICK,
+                             np.where(v > 0, Contact.SLIP_FORWARD, Contact.SLIP_BACKWARD))
+                    ).astype(np.int8)
     # air time counted over each interval from the state at its start (as the core does)
-    air = np.concatenate([[0.0], np.cumsum(np.diff(t) * (code[:-1] == 0))])
+    air = np.concatenate([[0.0], np.cumsum(np.diff(t) * (code[:-1] == Contact.AIR))])
     onsets = np.concatenate([[0], np.cumsum((code[1:] >= 2) & (code[:-1] == 1))])
     return code, air, onsets.astype(float)
 
@@ -154,11 +112,11 @@ def from_arrays(time: np.ndarray, x: np.ndarray, y: np.ndarray, theta: np.ndarra
     cfg = config if config is not None else vibration_preset()
     where = f"measurement {source_file!r}"
     t = np.asarray(time, dtype=float)
-    _check_time(t, where)
+    check_time(t, where)
     arrays = {"x": x, "y": y, "theta": theta}
     if theta_M is not None:
         arrays["theta_M"] = theta_M
-    body: dict[str, np.ndarray] = {}
+    measured: dict[str, np.ndarray] = {}
     for name, a in arrays.items():
         a = np.asarray(a, dtype=float)
         if a.shape != t.shape:
@@ -168,33 +126,29 @@ def from_arrays(time: np.ndarray, x: np.ndarray, y: np.ndarray, theta: np.ndarra
             raise MeasurementError(f"{where}: {name} is missing or not finite at row {i + 1}")
         if unwrap and name in ("theta", "theta_M"):
             a = np.unwrap(a)
-        body[name] = a
+        measured[name] = a
     tips = dict(tips or {})
     n_rods = max([cfg.elastic.n, *[i + 1 for i in tips]])
     nt = t.size
-    nan = np.full(nt, np.nan)
-    v: dict[str, Any] = {}
-    for name, (_col, unit, desc) in BODY_VARS.items():
-        v[name] = _var(nan.copy(), "time", unit, desc, "not measured")
+    body: dict[str, np.ndarray] = {name: np.full(nt, np.nan) for name in BODY_VARS}
+    sources = dict.fromkeys(BODY_VARS, "not measured")
     for name in ("x", "y", "theta"):
-        v[name] = _var(body[name], "time", BODY_VARS[name][1], BODY_VARS[name][2], "measured")
+        body[name], sources[name] = measured[name], "measured"
     for d, name in (("vx", "x"), ("vy", "y"), ("omega", "theta")):
-        v[d] = _var(np.gradient(body[name], t), "time", BODY_VARS[d][1], BODY_VARS[d][2],
-                    "derived")
-    if "theta_M" in body:
-        v["theta_M"] = _var(body["theta_M"], "time", "rad", BODY_VARS["theta_M"][2], "measured")
-        v["omega_M"] = _var(np.gradient(body["theta_M"], t), "time", "rad/s",
-                            BODY_VARS["omega_M"][2], "derived")
-    c, s = np.cos(body["theta"]), np.sin(body["theta"])
-    corner_h = np.stack([body["y"] + cx * s + cy * c for cx, cy in cfg.body.corners], axis=1)
-    v["corner_contacts"] = _var((corner_h <= 0.0).sum(axis=1).astype(float), "time", "-",
-                                BODY_VARS["corner_contacts"][2], "derived")
+        body[d], sources[d] = np.gradient(measured[name], t), "derived"
+    if "theta_M" in measured:
+        body["theta_M"], sources["theta_M"] = measured["theta_M"], "measured"
+        body["omega_M"], sources["omega_M"] = np.gradient(measured["theta_M"], t), "derived"
+    c, s = np.cos(measured["theta"]), np.sin(measured["theta"])
+    corner_h = np.stack([measured["y"] + cx * s + cy * c for cx, cy in cfg.body.corners], axis=1)
+    body["corner_contacts"] = (corner_h <= 0.0).sum(axis=1).astype(float)
+    sources["corner_contacts"] = "derived"
 
     rod: dict[str, np.ndarray] = {name: np.full((nt, n_rods), np.nan) for name in ROD_VARS}
     rod["contact"] = np.full((nt, n_rods), UNKNOWN_CONTACT, dtype=np.int8)
     for i, (rx, ry) in enumerate(cfg.rod_roots):
-        rod["root_x"][:, i] = body["x"] + rx * c - ry * s
-        rod["root_y"][:, i] = body["y"] + rx * s + ry * c
+        rod["root_x"][:, i] = measured["x"] + rx * c - ry * s
+        rod["root_y"][:, i] = measured["y"] + rx * s + ry * c
     for i, (tx, ty) in tips.items():
         tx = np.asarray(tx, dtype=float)
         ty = np.asarray(ty, dtype=float)
@@ -210,54 +164,21 @@ def from_arrays(time: np.ndarray, x: np.ndarray, y: np.ndarray, theta: np.ndarra
         rod["air_time"][:, i] = air
         rod["slip_count"][:, i] = slips
     measured_rods = sorted(tips)
-    for name, (_col, unit, desc) in ROD_VARS.items():
+    for name in ROD_VARS:
         if name in ("root_x", "root_y"):
-            src = "derived"
+            sources[name] = "derived"
         elif name in ("tip_x", "tip_y") and measured_rods:
-            src = "measured"
+            sources[name] = "measured"
         elif name in ("contact", "air_time", "slip_count") and measured_rods:
-            src = "derived"
+            sources[name] = "derived"
         else:
-            src = "not measured"
-        attrs = {"units": unit, "long_name": desc, "source": src}
-        if name == "contact":
-            attrs["flag_values"] = np.arange(-1, 4, dtype=np.int8)
-            attrs["flag_meanings"] = "unknown " + " ".join(CONTACT_NAMES)
-        v[name] = (("time", "rod"), rod[name], attrs)
-    ds = xr.Dataset(v, coords={"time": ("time", t, {"units": "s"}), "rod": np.arange(n_rods)})
-    ds.attrs.update({"config": to_toml(cfg), "bimodal_version": __version__, "status": 0,
-                     "message": message, "source": "measurement", "source_file": source_file,
-                     "measured_rods": json.dumps(measured_rods),
-                     "contact_height": contact_height, "stick_speed": stick_speed})
+            sources[name] = "not measured"
+    ds = run_dataset(cfg, t, body, rod, message=message, source="measurement",
+                     var_sources=sources, unknown_contact=True,
+                     attrs={"source_file": source_file,
+                            "measured_rods": json.dumps(measured_rods),
+                            "contact_height": contact_height, "stick_speed": stick_speed})
     return SimulationResult(cfg, ds)
-
-
-def _read_csv(p: Path, where: str, delimiter: str | None) -> pd.DataFrame:
-    """Read a CSV file, or raise MeasurementError naming ``where``."""
-    if p.is_dir():
-        raise MeasurementError(f"{where} is a folder, not a CSV file")
-    if not p.is_file():
-        raise MeasurementError(f"{where} does not exist")
-    try:
-        return pd.read_csv(p, sep=delimiter, comment="#", skipinitialspace=True)
-    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
-        raise MeasurementError(f"{where} is not a readable CSV: {exc}") from None
-
-
-def _missing_columns(where: str, missing: list[str], df: pd.DataFrame) -> MeasurementError:
-    return MeasurementError(f"{where} lacks the column(s) {', '.join(missing)}; it has"
-                            f" {', '.join(map(str, df.columns)) or 'none'}")
-
-
-def _numeric_column(df: pd.DataFrame, col: str, where: str) -> np.ndarray:
-    """A column as floats (empty cells NaN), or an error naming the first non-number."""
-    values = pd.to_numeric(df[col], errors="coerce").to_numpy(dtype=float)
-    bad = np.isnan(values) & df[col].notna().to_numpy()
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise MeasurementError(f"{where}: column {col!r} has a non-numeric value"
-                               f" {df[col].iloc[i]!r} at row {i + 1}")
-    return values
 
 
 def load_mocap(path: str | Path, config: Config | None = None,
@@ -295,28 +216,19 @@ def load_mocap(path: str | Path, config: Config | None = None,
     SimulationResult
         Rows with a missing required value are dropped (counted in ``message``).
     """
+    where, df, columns, units = open_table(path, "measurement", delimiter, columns, units)
     p = Path(path)
-    where = f"measurement {str(p)!r}"
-    df = _read_csv(p, where, delimiter)
-    columns = dict(columns or {})
-    units = dict(units or {})
     cols = {name: columns.get(name, name) for name in REQUIRED}
-    missing = [f"{n} (column {c!r})" if c != n else n for n, c in cols.items()
-               if c not in df.columns]
-    for name, col in columns.items():
-        if name not in cols and col not in df.columns:
-            missing.append(f"{name} (column {col!r})")
-    if missing:
-        raise _missing_columns(where, missing, df)
+    require_columns(df, cols, where, also=columns)
     for name in (*OPTIONAL, *_tip_names(df.columns, columns, where)):
         col = columns.get(name, name)
         if col in df.columns:
             cols[name] = col
     data: dict[str, np.ndarray] = {}
     for name, col in cols.items():
-        values = _numeric_column(df, col, where)
+        values = numeric_column(df, col, where)
         unit = units.get(name, units.get("tip") if name.startswith("tip_") else None)
-        data[name] = values * (_factor(name, unit, where) if unit else 1.0)
+        data[name] = values * (unit_factor(name, unit, where) if unit else 1.0)
     for key in units:
         if key not in cols and key != "tip":
             raise MeasurementError(f"{where}: a unit is given for {key!r}, which is not a"
@@ -338,61 +250,6 @@ def load_mocap(path: str | Path, config: Config | None = None,
     message = f"dropped {dropped} row(s) with missing values" if dropped else ""
     return from_arrays(data["time"], data["x"], data["y"], data["theta"], data.get("theta_M"),
                        tips, config, str(p), contact_height, stick_speed, unwrap, message)
-
-
-def read_table(path: str | Path, names: tuple[str, ...] | list[str],
-               columns: Mapping[str, str] | None = None, units: Mapping[str, str] | None = None,
-               increasing: str | None = "time", delimiter: str = ",") -> dict[str, np.ndarray]:
-    """Read named columns of a CSV, converted to SI, with the checks of :func:`load_mocap`.
-
-    Parameters
-    ----------
-    path : str or Path
-        CSV file; ``#`` starts a comment.
-    names : sequence of str
-        Variables to read (``time``, lengths, ``angle``...).
-    columns : mapping, optional
-        Variable -> column name where they differ.
-    units : mapping, optional
-        Variable -> unit (see :func:`load_mocap`; ``angle`` takes rad or deg).
-    increasing : str, optional
-        A variable that must increase strictly (default ``time``; None: none).
-    delimiter : str
-        Field separator.
-
-    Returns
-    -------
-    dict
-        Variable -> float array (SI); rows with a missing value are dropped.
-    """
-    p = Path(path)
-    where = f"file {str(p)!r}"
-    df = _read_csv(p, where, delimiter)
-    columns = dict(columns or {})
-    units = dict(units or {})
-    cols = {n: columns.get(n, n) for n in names}
-    missing = [f"{n} (column {c!r})" if c != n else n for n, c in cols.items()
-               if c not in df.columns]
-    if missing:
-        raise _missing_columns(where, missing, df)
-    out = {}
-    for n, c in cols.items():
-        values = _numeric_column(df, c, where)
-        out[n] = values * (_factor(n, units[n], where) if n in units else 1.0)
-    keep = np.logical_and.reduce([np.isfinite(a) for a in out.values()])
-    out = {n: a[keep] for n, a in out.items()}
-    if increasing == "time":
-        _check_time(out["time"], where)
-    elif increasing is not None:
-        _check_increasing(out[increasing], increasing, where)
-    return out
-
-
-def _check_increasing(a: np.ndarray, name: str, where: str) -> None:
-    bad = np.flatnonzero(np.diff(a) < 0)
-    if bad.size:
-        i = int(bad[0])
-        raise MeasurementError(f"{where}: {name} decreases at row {i + 2}")
 
 
 MAX_ROD_INDEX = 15
@@ -417,63 +274,12 @@ def _tip_names(df_columns, columns: Mapping[str, str], where: str = "") -> list[
     return sorted(names)
 
 
-def measured_rods(result: SimulationResult) -> list[int]:
-    """Indices of the rods whose tips were measured (all rods of a simulation)."""
-    if result.data.attrs.get("source") != "measurement":
-        return list(range(result.n_rods))
-    return list(json.loads(result.data.attrs.get("measured_rods", "[]")))
+measured_rods = observed_rods
+"""Indices of the measured rods (:func:`~bimodal.analysis.metrics.observed_rods`)."""
 
-
-def analyse_measurement(result: SimulationResult, settle_time: float | None = None,
-                        air_fraction: float = AIR_FRACTION) -> Metrics:
-    """:func:`bimodal.analysis.metrics.analyse`, made safe for measured data.
-
-    The window is clipped to the recording; the contact fraction, stick-slip
-    frequency and tip height of an unmeasured rod are NaN; the mode is
-    ``stationary`` from the velocity alone, ``micro-hopping`` if a measured tip
-    leaves the ground, ``crawling`` only if every tip was measured and touches,
-    and ``undetermined`` otherwise. A simulation result is analysed as usual.
-
-    Parameters
-    ----------
-    result : SimulationResult
-        A measurement (``source == "measurement"``) or a simulation.
-    settle_time : float, optional
-        Time after the motor ramp before the window opens (s); default
-        ``sim.settle_time``.
-    air_fraction : float
-        Air fraction of a tip that makes the mode micro-hopping (-).
-
-    Returns
-    -------
-    Metrics
-    """
-    if result.data.attrs.get("source") != "measurement":
-        return analyse(result, settle_time, air_fraction)
-    cfg = result.config
-    t0 = float(result.time[0])
-    w = steady_window(result, settle_time)
-    if w.start < t0:
-        # the recording starts after the window would open: open it with the recording
-        settle_time = t0 - cfg.command.t_start - cfg.ramp_time
-    m = analyse(result, settle_time, air_fraction)
-    known = measured_rods(result)
-    cf = [c if i in known else math.nan for i, c in enumerate(m.contact_fraction)]
-    ss = [f if i in known else math.nan for i, f in enumerate(m.stick_slip_hz)]
-    win = (result.time >= m.window.start) & (result.time <= m.window.end)
-    heights = result["tip_y"].values[win][:, known] if known else np.empty((0, 0))
-    top = float(heights.max()) if heights.size else math.nan
-    if abs(m.velocity_x) < STATIONARY_SPEED:
-        mode = "stationary"
-    elif not known:
-        mode = "undetermined"    # the CoM alone cannot tell crawling from micro-hopping
-    else:
-        mode = vibration_mode(m.velocity_x, [cf[i] for i in known], air_fraction)
-        if mode == "crawling" and len(known) < result.n_rods:
-            mode = "undetermined"
-    extra = {**m.extra, "source": "measurement", "measured_rods": known}
-    return dataclasses.replace(m, mode=mode, contact_fraction=cf, stick_slip_hz=ss,
-                               max_tip_height=top, extra=extra)
+analyse_measurement = analyse
+"""Measured runs go through the one analysis (:func:`~bimodal.analysis.metrics.analyse`),
+which reads what the recording declares it observed."""
 
 
 def observe_as(simulated: SimulationResult, measured: SimulationResult) -> SimulationResult:
@@ -519,78 +325,3 @@ def observe_as(simulated: SimulationResult, measured: SimulationResult) -> Simul
                        tips, simulated.config, "simulation",
                        float(a.get("contact_height", CONTACT_HEIGHT)),
                        float(a.get("stick_speed", STICK_SPEED)), unwrap=False)
-
-
-def compare_rows(simulated: Metrics, measured: Metrics) -> list[tuple[str, str, str]]:
-    """(quantity, simulated, measured) text rows for printing metrics side by side."""
-
-    def mm(v: float) -> str:
-        return "n/a" if not math.isfinite(v) else f"{v * 1e3:.4g}"
-
-    def lst(vals: list[float], fmt: str) -> str:
-        return ", ".join("n/a" if not math.isfinite(v) else format(v, fmt) for v in vals)
-
-    rows = [("mode", simulated.mode, measured.mode),
-            ("velocity_x (mm/s)", mm(simulated.velocity_x), mm(measured.velocity_x)),
-            ("max tip height (mm)", mm(simulated.max_tip_height), mm(measured.max_tip_height)),
-            ("contact fraction", lst(simulated.contact_fraction, ".3f"),
-             lst(measured.contact_fraction, ".3f")),
-            ("stick-slip (Hz)", lst(simulated.stick_slip_hz, ".3g"),
-             lst(measured.stick_slip_hz, ".3g")),
-            ("window (s)", f"{simulated.window.start:.3g}-{simulated.window.end:.3g}",
-             f"{measured.window.start:.3g}-{measured.window.end:.3g}")]
-    for key in sorted(set(simulated.hop or {}) | set(measured.hop or {})):
-        a = (simulated.hop or {}).get(key)
-        b = (measured.hop or {}).get(key)
-        rows.append((f"hop {key}", "n/a" if not isinstance(a, int | float) else f"{a:.4g}",
-                     "n/a" if not isinstance(b, int | float) else f"{b:.4g}"))
-    return rows
-
-
-def plot_comparison(simulated: SimulationResult, measured: SimulationResult,
-                    path: str | Path) -> Path:
-    """Overlay a simulation and a measurement (x, y, theta; tip heights if measured).
-
-    Parameters
-    ----------
-    simulated, measured : SimulationResult
-    path : str or Path
-        Figure file; the suffix picks the format (.png, .pdf, .svg).
-
-    Returns
-    -------
-    Path
-    """
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    rods = measured_rods(measured)
-    panels = [("x", 1e3, "CoM x (mm)"), ("y", 1e3, "CoM y (mm)"),
-              ("theta", 180 / math.pi, "theta (deg)")]
-    n = len(panels) + (1 if rods else 0)
-    fig, axes = plt.subplots(n, 1, sharex=True, figsize=(7, 2.0 * n + 0.6))
-    for ax, (name, f, label) in zip(axes, panels, strict=False):
-        ax.plot(simulated.time, simulated[name].values * f, lw=1.0, label="simulation")
-        ax.plot(measured.time, measured[name].values * f, lw=1.0, ls="--", label="measurement")
-        ax.set_ylabel(label)
-    if rods:
-        ax = axes[-1]
-        for i in rods:
-            ax.plot(simulated.time, simulated["tip_y"].values[:, i] * 1e3, lw=1.0,
-                    label=f"simulation, tip {i}")
-            ax.plot(measured.time, measured["tip_y"].values[:, i] * 1e3, lw=1.0, ls="--",
-                    label=f"measurement, tip {i}")
-        ax.set_ylabel("tip height (mm)")
-    axes[0].legend(loc="best", fontsize="small")
-    axes[-1].set_xlabel("time (s)")
-    fig.tight_layout()
-    from bimodal.util.outputs import save_figure
-
-    p = Path(path)
-    try:
-        save_figure(fig, p)
-    finally:
-        plt.close(fig)
-    return p

@@ -19,13 +19,15 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
+from bimodal.errors import ConfigError
+from bimodal.model.registry import names
+
 G0 = 9.80665
 """Standard gravity in m/s^2; ``environment.gravity`` is given in multiples of it."""
 
 INF = math.inf
 
 
-from bimodal.errors import ConfigError  # noqa: E402  (defined with the other errors)
 
 
 def _num(default: float, lo: float = -INF, hi: float = INF, *, lo_open: bool = False,
@@ -165,10 +167,10 @@ class Motor(_Validated):
                          doc="motor axis from the square's centre, body Y")
     theta_M0: float = _num(0.0, -10.0, 10.0, unit="rad",
                            doc="initial eccentric phase, from body +X, counter-clockwise")
-    model: str = _choice("ideal", ("ideal", "pid"),
+    model: str = _choice("ideal", names("motor.model"),
                          doc="ideal: Fig. 1(b) profile; pid: DC motor under PID speed control")
     inertial_force: str = _choice(
-        "momentum", ("momentum", "eq4"),
+        "momentum", names("motor.inertial_force"),
         doc="momentum: the eccentric weight as a point mass on the body (conserves momentum);"
             " eq4: Eq. 4 as printed (docs/model.md)")
     V_max: float = _num(24.0, 0.0, 1e3, lo_open=True, unit="V", doc="supply voltage limit (pid)")
@@ -199,7 +201,7 @@ class Elastic(_Validated):
     mu_d: float = _num(0.19, 0.0, 10.0, unit="-", doc="kinetic friction coefficient (Table 1)")
     k_a: float = _num(1.5e4, 1.0, 1e12, unit="N/m",
                       doc="axial stiffness EA/h0 (not in the paper; docs/model.md)")
-    friction: str = _choice("coulomb", ("coulomb", "apparent-capped", "apparent"),
+    friction: str = _choice("coulomb", names("elastic.friction"),
                             doc="friction law at the tip (Eqs. 13-16; docs/model.md)")
     apparent_cap: float = _num(1.0, 1.0, 1e6, unit="-",
                                doc="cap of the apparent coefficient, as a multiple of mu")
@@ -255,7 +257,7 @@ class Ground(_Validated):
     mu_es: float = _num(0.7, 0.0, 10.0, unit="-", doc="corner static friction (Table 2)")
     mu_ed: float = _num(0.3, 0.0, 10.0, unit="-", doc="corner kinetic friction (Table 2)")
     corner_slip: str = _choice(
-        "sustained", ("sustained", "literal"),
+        "sustained", names("ground.corner_slip"),
         doc="sustained: a sliding corner keeps kinetic friction until its velocity reverses;"
             " literal: Eq. 24 as printed, anchor fixed at first contact (docs/model.md)")
 

@@ -21,14 +21,9 @@ from bimodal.core.rod import natural_tip, root_position, tip_force
 from bimodal.core.statics import rest_wrench
 from bimodal.errors import ConvergenceError, SimulationError
 from bimodal.model.params import Config, ConfigError
+from bimodal.model.registry import code
 
 from .result import SimulationResult
-
-_FRICTION_RULES = {"apparent-capped": L.FRIC_CAPPED, "apparent": L.FRIC_APPARENT,
-                   "coulomb": L.FRIC_COULOMB}
-_INERTIAL_RULES = {"momentum": L.INERTIAL_MOMENTUM, "eq4": L.INERTIAL_EQ4}
-_CORNER_SLIP_RULES = {"sustained": L.CSLIP_SUSTAINED, "literal": L.CSLIP_LITERAL}
-
 
 DT_TESTED = (2.5e-5, 1.0e-4)
 """Range of sim.dt (s) that the convergence tests cover (docs/model.md, "Convergence")."""
@@ -90,7 +85,7 @@ def pack(config: Config) -> CoreInputs:
     p[L.P_MUES] = g.mu_es
     p[L.P_MUED] = g.mu_ed
     p[L.P_DT] = s.dt
-    p[L.P_MOTOR] = 0.0 if m.model == "ideal" else 1.0
+    p[L.P_MOTOR] = code("motor.model", m.model)
     p[L.P_KT] = m.K_T
     p[L.P_RM] = m.R_M
     p[L.P_VMAX] = m.V_max
@@ -100,8 +95,8 @@ def pack(config: Config) -> CoreInputs:
     p[L.P_CTRL_DT] = 1.0 / m.control_rate
     p[L.P_VLIMIT] = s.max_speed
     p[L.P_STOPHOP] = -1.0 if s.stop_after_hop == "none" else s.stop_after_hop  # < 0: never
-    p[L.P_INERTIAL] = _INERTIAL_RULES[m.inertial_force]
-    p[L.P_CSLIP] = _CORNER_SLIP_RULES[g.corner_slip]
+    p[L.P_INERTIAL] = code("motor.inertial_force", m.inertial_force)
+    p[L.P_CSLIP] = code("ground.corner_slip", g.corner_slip)
     rods = np.zeros((e.n, L.NRP))
     for i, (rx, ry) in enumerate(config.rod_roots):
         rods[i, L.R_RX] = rx
@@ -115,7 +110,7 @@ def pack(config: Config) -> CoreInputs:
         rods[i, L.R_MUS] = e.mu_s
         rods[i, L.R_MUD] = e.mu_d
         rods[i, L.R_KA] = e.k_a
-        rods[i, L.R_FRIC] = _FRICTION_RULES[e.friction]
+        rods[i, L.R_FRIC] = code("elastic.friction", e.friction)
         rods[i, L.R_CAP] = e.apparent_cap
         rods[i, L.R_C0] = math.cos(e.phi0)
         rods[i, L.R_S0] = math.sin(e.phi0)
@@ -229,7 +224,7 @@ def initial_state(config: Config,
     q[L.Q_TLIFT] = -1.0
     q[L.Q_WM] = config.command.omega_Md if (config.command.T_Md == 0.0
                                             and config.command.t_start == 0.0) else 0.0
-    q[L.Q_NEXTCTRL] = -1.0 if config.motor.model == "ideal" else config.command.t_start
+    q[L.Q_NEXTCTRL] = config.command.t_start  # PID: first update (the ideal motor has none)
     e = config.elastic
     rs = np.zeros((e.n, L.NRS))
     for i, (rx, ry) in enumerate(config.rod_roots):

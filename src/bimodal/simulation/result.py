@@ -21,13 +21,15 @@ from bimodal import __version__
 from bimodal.core import layout as L
 from bimodal.model.config_io import from_toml, to_toml
 from bimodal.model.params import Config
+from bimodal.model.vocabulary import CONTACT_FLAGS, UNKNOWN_CONTACT, Contact
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
     from bimodal.analysis.metrics import Metrics
 
-CONTACT_NAMES = ("air", "stick", "slip_forward", "slip_backward")
+CONTACT_NAMES = tuple(CONTACT_FLAGS.split())
+"""Names of the contact codes 0-3 (:class:`~bimodal.model.vocabulary.Contact`)."""
 
 BODY_VARS = {
     "x": (L.O_X, "m", "CoM x"),
@@ -56,7 +58,7 @@ ROD_VARS = {
     "dphi2": (L.OR_PHI2, "rad", "joint-2 deformation phi_2 (Eq. 10)"),
     "N": (L.OR_N, "N", "normal force on the tip (Eq. 12b)"),
     "F_f": (L.OR_F, "N", "friction force on the tip (Eq. 13)"),
-    "contact": (L.OR_MODE, "-", "0 air, 1 stick, 2 slip forward, 3 slip backward"),
+    "contact": (L.OR_MODE, "-", ", ".join(f"{c.value} {c.label}" for c in Contact)),
     "slip_count": (L.OR_SLIPS, "-", "cumulative number of stick-to-slip onsets"),
     "air_time": (L.OR_AIRT, "s", "cumulative time with the tip in the air"),
     "friction_work": (L.OR_WFRIC, "J", "cumulative work of tip friction"),
@@ -74,24 +76,11 @@ class SimulationResult:
     # --- construction --------------------------------------------------------
     @classmethod
     def from_core(cls, config: Config, out: np.ndarray, status: int = 0) -> SimulationResult:
-        t = out[:, L.O_T].copy()
         n_rods = (out.shape[1] - L.NO_BASE) // L.NOR
-        variables: dict[str, Any] = {}
-        for name, (col, unit, desc) in BODY_VARS.items():
-            variables[name] = ("time", out[:, col].copy(), {"units": unit, "long_name": desc})
-        for name, (col, unit, desc) in ROD_VARS.items():
-            cols = [L.NO_BASE + i * L.NOR + col for i in range(n_rods)]
-            arr = out[:, cols].copy()
-            attrs = {"units": unit, "long_name": desc}
-            if name == "contact":
-                arr = arr.astype(np.int8)
-                attrs["flag_values"] = np.arange(4, dtype=np.int8)
-                attrs["flag_meanings"] = " ".join(CONTACT_NAMES)
-            variables[name] = (("time", "rod"), arr, attrs)
-        ds = xr.Dataset(variables, coords={"time": ("time", t, {"units": "s"}),
-                                           "rod": np.arange(n_rods)})
-        ds.attrs.update({"config": to_toml(config), "bimodal_version": __version__,
-                         "status": status, "message": "", "source": "simulation"})
+        body = {name: out[:, col].copy() for name, (col, _u, _d) in BODY_VARS.items()}
+        rods = {name: out[:, [L.NO_BASE + i * L.NOR + col for i in range(n_rods)]].copy()
+                for name, (col, _u, _d) in ROD_VARS.items()}
+        ds = run_dataset(config, out[:, L.O_T].copy(), body, rods, status=status)
         return cls(config, ds)
 
     def with_message(self, message: str) -> SimulationResult:
@@ -123,12 +112,8 @@ class SimulationResult:
         return pd.DataFrame(cols, index=pd.Index(self.time, name="time"))
 
     def metrics(self, **kwargs: Any) -> Metrics:
-        """Analysis of this run (:func:`bimodal.analysis.metrics.analyse`; for measured data
-        :func:`bimodal.lab.mocap.analyse_measurement`, which leaves unmeasured quantities NaN)."""
-        if self.data.attrs.get("source") == "measurement":
-            from bimodal.lab.mocap import analyse_measurement
-
-            return analyse_measurement(self, **kwargs)
+        """Analysis of this run (:func:`bimodal.analysis.metrics.analyse`; a measurement
+        declares what it observed, and what it did not see is NaN)."""
         from bimodal.analysis.metrics import analyse
 
         return analyse(self, **kwargs)
@@ -264,19 +249,48 @@ def _load_csv(p: Path) -> SimulationResult:
 def _dataset_from_frame(df: pd.DataFrame, config: Config, status: int,
                         message: str) -> xr.Dataset:
     n_rods = sum(1 for c in df.columns if c.startswith("tip_x_"))
+    body = {name: df[name].to_numpy() for name in BODY_VARS}
+    rods = {name: np.stack([df[f"{name}_{i}"].to_numpy() for i in range(n_rods)], axis=1)
+            for name in ROD_VARS}
+    return run_dataset(config, df.index.to_numpy(), body, rods, status=status, message=message)
+
+
+def run_dataset(config: Config, time: np.ndarray, body: dict[str, np.ndarray],
+                rods: dict[str, np.ndarray], *, status: int = 0, message: str = "",
+                source: str = "simulation", var_sources: dict[str, str] | None = None,
+                unknown_contact: bool = False, attrs: dict[str, Any] | None = None
+                ) -> xr.Dataset:
+    """The one layout of a run's dataset (simulated, loaded or measured).
+
+    ``body`` holds every :data:`BODY_VARS` series over ``time``, ``rods`` every
+    :data:`ROD_VARS` array (time x rod). A measurement passes ``var_sources`` (variable
+    -> ``measured``, ``derived`` or ``not measured``), ``unknown_contact`` (code -1 for
+    a tip it did not see) and its own dataset ``attrs``.
+    """
     variables: dict[str, Any] = {}
+
+    def meta(name: str, unit: str, desc: str) -> dict[str, Any]:
+        a: dict[str, Any] = {"units": unit, "long_name": desc}
+        if var_sources is not None:
+            a["source"] = var_sources[name]
+        return a
+
     for name, (_col, unit, desc) in BODY_VARS.items():
-        variables[name] = ("time", df[name].to_numpy(), {"units": unit, "long_name": desc})
+        variables[name] = ("time", body[name], meta(name, unit, desc))
+    n_rods = 0
     for name, (_col, unit, desc) in ROD_VARS.items():
-        arr = np.stack([df[f"{name}_{i}"].to_numpy() for i in range(n_rods)], axis=1)
-        attrs = {"units": unit, "long_name": desc}
+        arr = rods[name]
+        n_rods = arr.shape[1]
+        a = meta(name, unit, desc)
         if name == "contact":
             arr = arr.astype(np.int8)
-            attrs["flag_values"] = np.arange(4, dtype=np.int8)
-            attrs["flag_meanings"] = " ".join(CONTACT_NAMES)
-        variables[name] = (("time", "rod"), arr, attrs)
-    ds = xr.Dataset(variables, coords={"time": ("time", df.index.to_numpy(), {"units": "s"}),
+            first = UNKNOWN_CONTACT if unknown_contact else 0
+            a["flag_values"] = np.arange(first, 4, dtype=np.int8)
+            a["flag_meanings"] = " ".join((["unknown"] if unknown_contact else [])
+                                          + list(CONTACT_NAMES))
+        variables[name] = (("time", "rod"), arr, a)
+    ds = xr.Dataset(variables, coords={"time": ("time", time, {"units": "s"}),
                                        "rod": np.arange(n_rods)})
     ds.attrs.update({"config": to_toml(config), "bimodal_version": __version__,
-                     "status": status, "message": message, "source": "simulation"})
+                     "status": status, "message": message, "source": source, **(attrs or {})})
     return ds

@@ -26,11 +26,12 @@ from bimodal.model.params import Config, ConfigError
 
 if TYPE_CHECKING:
     import xarray as xr
+
+from bimodal.model.vocabulary import MODES, VIBRATION_MODES, decode
+
 from .cell import (
     DEFAULT_CAP,
-    MODES,
     STATUSES,
-    VIBRATION_MODES,
     WINDOW_MIN,
     WINDOW_PERIODS,
     CellTask,
@@ -40,7 +41,7 @@ from .cell import (
     run_cell,
 )
 from .checkpoint import Checkpoint, CheckpointError, make_header, read_checkpoint
-from .dataset import build_dataset, decode, load_map, mode_names, save_map
+from .dataset import build_dataset, load_map, mode_names, save_map
 from .executors import EXECUTORS, iter_records
 from .grid import SHORT_NAMES, Axis, Grid, apply_assignments
 from .members import majority_view, reduce_members, with_phase_axis

@@ -14,6 +14,13 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from bimodal.model.params import Config
+from bimodal.model.vocabulary import (
+    HOP_QUANTITIES,
+    ROD_QUANTITIES,
+    RUN_QUANTITIES,
+    Mode,
+    fields,
+)
 
 from .grid import apply_assignments
 
@@ -32,39 +39,18 @@ WINDOW_MIN = 1.0
 WINDOW_PERIODS = 10.0
 """The steady window spans at least this many motor periods."""
 
-MODES = ("stationary", "crawling", "micro-hopping", "rotational-hopping", "ballistic")
-"""Locomotion modes known to the sweep, in code order (0, 1, ...); code -1 is ``none``
-(the cell diverged or failed). A mode the analysis reports that is not listed here gets
-the next code when the dataset is built."""
-
-VIBRATION_MODES = ("crawling", "micro-hopping")
-"""The vibration-propulsion modes: the region outlined in the Fig. 17 map."""
-
 STATUSES = ("ok", "diverged", "error")
 """Run status codes 0, 1, 2."""
 
-HOP_FIELDS: dict[str, tuple[str, str]] = {
-    "contact_time": ("s", "duration of the take-off contact"),
-    "time": ("s", "time of lift-off"),
-    "velocity": ("m/s", "hop velocity at lift-off"),
-    "vx": ("m/s", "hop velocity along X at lift-off"),
-    "vy": ("m/s", "hop velocity along Y at lift-off"),
-    "angle_deg": ("deg", "hop angle from the ground"),
-    "contact_angle_deg": ("deg", "body attitude at the take-off contact"),
-    "apex_height": ("m", "apex height of the hop"),
-    "apex_reached": ("-", "1 when the apex came before the run ended"),
-    "landing_time": ("s", "time of landing (NaN if the run ended in flight)"),
-    "landing_x": ("m", "CoM x at landing"),
-}
-"""Keys of ``Metrics.hop`` (rotational hopping, :mod:`bimodal.analysis.hop`) stored as
+HOP_FIELDS: dict[str, tuple[str, str]] = fields(HOP_QUANTITIES)
+"""Keys of ``Metrics.hop`` (:data:`~bimodal.model.vocabulary.HOP_QUANTITIES`) stored as
 ``hop_<key>``; NaN when the analysis found no hop (or left the key out). Other numeric
 keys of the hop dict are stored too, as ``hop_<key>`` without units."""
 
 SCALAR_FIELDS: dict[str, tuple[str, str]] = {
     "velocity": ("m/s", "Fig. 17 locomotion velocity along X: steady velocity_x in"
                         " stationary and vibration modes, hop vx in rotational hopping"),
-    "velocity_x": ("m/s", "steady mean CoM velocity along X over the analysis window"),
-    "max_tip_height": ("m", "highest rod tip above the ground in the window"),
+    **fields(RUN_QUANTITIES),
     "wall_time": ("s", "wall-clock time of the cell (simulation and analysis)"),
     "duration": ("s", "simulated time of the cell"),
     "ramp_time": ("s", "motor ramp time J_M omega_Md / T_Md (0 when T_Md = 0)"),
@@ -75,10 +61,7 @@ SCALAR_FIELDS: dict[str, tuple[str, str]] = {
 }
 """Per-cell numbers (SI units)."""
 
-ROD_FIELDS: dict[str, tuple[str, str]] = {
-    "contact_fraction": ("-", "fraction of the window each rod tip touches the ground"),
-    "stick_slip_hz": ("Hz", "stick phases per second of each rod"),
-}
+ROD_FIELDS: dict[str, tuple[str, str]] = fields(ROD_QUANTITIES)
 """Per-cell, per-rod numbers."""
 
 
@@ -218,10 +201,10 @@ def _float(v: Any) -> float:
 def metrics_record(metrics: Any, rec: dict[str, Any]) -> None:
     """Copy :class:`~bimodal.analysis.metrics.Metrics` into a record (in place)."""
     rec["mode"] = str(metrics.mode)
-    rec["velocity_x"] = float(metrics.velocity_x)
-    rec["max_tip_height"] = float(metrics.max_tip_height)
-    rec["contact_fraction"] = [float(v) for v in metrics.contact_fraction]
-    rec["stick_slip_hz"] = [float(v) for v in metrics.stick_slip_hz]
+    for q in RUN_QUANTITIES:
+        rec[q.name] = float(getattr(metrics, q.name))
+    for q in ROD_QUANTITIES:
+        rec[q.name] = [float(v) for v in getattr(metrics, q.name)]
     rec["window_start"] = float(metrics.window.start)
     rec["window_end"] = float(metrics.window.end)
     hop = metrics.hop or {}
@@ -231,7 +214,8 @@ def metrics_record(metrics: Any, rec: dict[str, Any]) -> None:
         if k not in HOP_FIELDS and (v is None or isinstance(v, int | float)):
             rec[f"hop_{k}"] = _float(v)
     # Fig. 17: the horizontal hop velocity in rotational hopping, the steady one otherwise
-    rec["velocity"] = rec["hop_vx"] if rec["mode"] == "rotational-hopping" else rec["velocity_x"]
+    rec["velocity"] = (rec["hop_vx"] if rec["mode"] == Mode.ROTATIONAL_HOPPING.value
+                       else rec["velocity_x"])
 
 
 def run_cell(task: CellTask) -> dict[str, Any]:

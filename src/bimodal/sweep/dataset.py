@@ -21,8 +21,9 @@ from bimodal import __version__
 from bimodal.errors import BimodalError, InputFileError, MissingDependencyError
 from bimodal.model.config_io import to_toml
 from bimodal.model.params import Config, ConfigError
+from bimodal.model.vocabulary import MODES, VIBRATION_MODES, flag_names
 
-from .cell import HOP_FIELDS, MODES, ROD_FIELDS, SCALAR_FIELDS, STATUSES, DurationPolicy
+from .cell import HOP_FIELDS, ROD_FIELDS, SCALAR_FIELDS, STATUSES, DurationPolicy
 from .grid import Grid
 
 VELOCITY_DEFINITION = ("velocity: Fig. 17 locomotion velocity along X, the steady mean"
@@ -122,7 +123,7 @@ def build_dataset(grid: Grid, records: Mapping[int, Mapping[str, Any]], base: Co
         "duration_policy": json.dumps(policy.to_json()),
         "fingerprint": fingerprint,
         "mode_names": " ".join(mode_list),
-        "vibration_modes": "crawling micro-hopping",
+        "vibration_modes": " ".join(VIBRATION_MODES),
         "velocity_definition": VELOCITY_DEFINITION,
         "n_ok": int((status == 0).sum()),
         "n_diverged": int((status == 1).sum()),
@@ -133,19 +134,7 @@ def build_dataset(grid: Grid, records: Mapping[int, Mapping[str, Any]], base: Co
 
 def mode_names(ds: xr.Dataset) -> dict[int, str]:
     """Code -> name of the ``mode`` variable."""
-    return _flags(ds["mode"])
-
-
-def _flags(da: xr.DataArray) -> dict[int, str]:
-    return {int(v): s for v, s in zip(np.atleast_1d(da.attrs["flag_values"]),
-                                      str(da.attrs["flag_meanings"]).split(), strict=True)}
-
-
-def decode(da: xr.DataArray) -> xr.DataArray:
-    """A categorical variable (``mode``, ``status``) as names instead of codes."""
-    names = _flags(da)
-    out = np.vectorize(lambda c: names.get(int(c), "?"), otypes=[object])(da.values)
-    return xr.DataArray(out, dims=da.dims, coords=da.coords, name=da.name)
+    return flag_names(ds["mode"])
 
 
 def save_map(ds: xr.Dataset, path: str | Path) -> Path:

@@ -18,14 +18,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from bimodal.model.params import SECTIONS, Config, ConfigError
+from bimodal.model.vocabulary import AXIS_SHORT_NAMES
 
-SHORT_NAMES: dict[str, str] = {
-    "force": "command.F_Md",
-    "torque": "command.T_Md",
-    "gravity": "environment.gravity",
-}
-"""Short axis names and the config keys they stand for (force is applied by
-:meth:`~bimodal.model.params.Config.with_force`, so through ``command.force_via``)."""
+SHORT_NAMES = AXIS_SHORT_NAMES
+"""Short axis names (:data:`~bimodal.model.vocabulary.AXIS_SHORT_NAMES`)."""
 
 _KEY_TO_SHORT = {v: k for k, v in SHORT_NAMES.items()}
 

@@ -14,10 +14,12 @@ import math
 import os
 from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from bimodal.simulation.result import SimulationResult
+if TYPE_CHECKING:
+    from bimodal.simulation.result import SimulationResult
 
 BG = (250, 250, 250)
 GROUND = (120, 120, 120)

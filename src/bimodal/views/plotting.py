@@ -17,11 +17,8 @@ if TYPE_CHECKING:  # the plotting side needs the result type for annotations onl
 
 
 def pyplot() -> Any:
-    """matplotlib.pyplot on the Agg backend (no display needed), imported on first use."""
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
+    """matplotlib.pyplot, imported on first use (the backend is never changed here)."""
+    import matplotlib.pyplot as plt  # the backend is the user's (the CLI picks Agg)
 
     return plt
 
@@ -127,3 +124,50 @@ def plot_motor_frequency(results: Sequence[SimulationResult], labels: Sequence[s
 
         save_figure(fig, out, dpi=130)
     return fig
+
+
+def plot_comparison(simulated: SimulationResult, measured: SimulationResult,
+                    path: str | Path) -> Path:
+    """Overlay a simulation and a measurement (x, y, theta; tip heights if measured).
+
+    Parameters
+    ----------
+    simulated, measured : SimulationResult
+    path : str or Path
+        Figure file; the suffix picks the format (.png, .pdf, .svg).
+
+    Returns
+    -------
+    Path
+    """
+    from bimodal.analysis.metrics import observed_rods
+
+    plt = pyplot()
+    rods = observed_rods(measured)
+    panels = [("x", 1e3, "CoM x (mm)"), ("y", 1e3, "CoM y (mm)"),
+              ("theta", 180 / math.pi, "theta (deg)")]
+    n = len(panels) + (1 if rods else 0)
+    fig, axes = plt.subplots(n, 1, sharex=True, figsize=(7, 2.0 * n + 0.6))
+    for ax, (name, f, label) in zip(axes, panels, strict=False):
+        ax.plot(simulated.time, simulated[name].values * f, lw=1.0, label="simulation")
+        ax.plot(measured.time, measured[name].values * f, lw=1.0, ls="--", label="measurement")
+        ax.set_ylabel(label)
+    if rods:
+        ax = axes[-1]
+        for i in rods:
+            ax.plot(simulated.time, simulated["tip_y"].values[:, i] * 1e3, lw=1.0,
+                    label=f"simulation, tip {i}")
+            ax.plot(measured.time, measured["tip_y"].values[:, i] * 1e3, lw=1.0, ls="--",
+                    label=f"measurement, tip {i}")
+        ax.set_ylabel("tip height (mm)")
+    axes[0].legend(loc="best", fontsize="small")
+    axes[-1].set_xlabel("time (s)")
+    fig.tight_layout()
+    from bimodal.util.outputs import save_figure
+
+    p = Path(path)
+    try:
+        save_figure(fig, p)
+    finally:
+        plt.close(fig)
+    return p

@@ -15,14 +15,17 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from bimodal.model.params import ConfigError
+from bimodal.model.vocabulary import Mode
 
 if TYPE_CHECKING:
     import xarray as xr
     from matplotlib.figure import Figure
 
-MODE_MARKERS = {"stationary": ".", "crawling": "s", "micro-hopping": "^",
-                "rotational-hopping": "o", "ballistic": "*", "none": "x"}
-"""Marker of each locomotion mode (``none``: the cell diverged or failed)."""
+MODE_MARKERS = {Mode.STATIONARY.value: ".", Mode.CRAWLING.value: "s",
+                Mode.MICRO_HOPPING.value: "^", Mode.ROTATIONAL_HOPPING.value: "o",
+                Mode.BALLISTIC.value: "*", Mode.UNDETERMINED.value: "d", "none": "x"}
+"""Marker of each locomotion mode (``none``: the cell diverged or failed); every
+:class:`~bimodal.model.vocabulary.Mode` has one (tests/test_vocabulary.py)."""
 
 _AXIS_DISPLAY = {
     # key: (label, factor to display units, display units)
@@ -38,7 +41,7 @@ def _dim_for(ds: Any, name: str | None) -> str | None:
     """A dimension of ``ds`` named by its name, short name or dotted config key."""
     if name is None:
         return None
-    from bimodal.sweep.grid import SHORT_NAMES
+    from bimodal.model.vocabulary import AXIS_SHORT_NAMES as SHORT_NAMES
 
     key = SHORT_NAMES.get(name, name)
     for d in ds.dims:
@@ -138,7 +141,7 @@ def _norm_and_cmap(values: np.ndarray) -> tuple[Any, str]:
 
 
 def _mode_strings(mode: Any) -> np.ndarray:
-    from bimodal.sweep.dataset import decode
+    from bimodal.model.vocabulary import decode
 
     return decode(mode).values.astype(str)
 
@@ -168,7 +171,7 @@ def _draw_map(ax: Any, ds: Any, sub: Any, var: str, xd: str, yd: str, norm: Any,
     mesh = ax.pcolormesh(xe, ye, np.ma.masked_invalid(z), norm=norm, cmap=cmap,
                          shading="flat")
     modes = _mode_strings(sub["mode"].transpose(yd, xd))
-    from bimodal.sweep.cell import VIBRATION_MODES
+    from bimodal.model.vocabulary import VIBRATION_MODES
 
     _outline(ax, xe, ye, np.isin(modes, VIBRATION_MODES))
     X, Y = np.meshgrid(xv, yv)
@@ -306,7 +309,7 @@ def _line_handle() -> Any:
 
 
 def _draw_line(ax: Any, ds: Any, var: str, dim: str, vscale: float) -> None:
-    from bimodal.sweep.cell import VIBRATION_MODES
+    from bimodal.model.vocabulary import VIBRATION_MODES
 
     label, scale, units, numeric = _axis_info(ds, dim)
     xv = ds[dim].values * scale if numeric else np.arange(ds.sizes[dim], dtype=float)

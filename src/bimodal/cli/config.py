@@ -1,5 +1,5 @@
-"""CLI commands ``bimodal config show`` and ``bimodal config docs`` (registered on import by
-cli.py): the effective configuration as commented TOML, and the key reference."""
+"""CLI commands ``bimodal config show`` and ``bimodal config docs`` (registered once by
+cli/__init__.py): the effective configuration as commented TOML, and the key reference."""
 
 from __future__ import annotations
 

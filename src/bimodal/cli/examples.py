@@ -1,4 +1,4 @@
-"""CLI command ``bimodal example-data`` (registered on import by cli.py)."""
+"""CLI command ``bimodal example-data`` (registered once by cli/__init__.py)."""
 
 from __future__ import annotations
 

@@ -440,7 +440,7 @@ def fit(
 
 
 
-# identify geometry: the command lives in cli_geometry.py (its options), the logic in
+# identify geometry: the command lives in cli/geometry.py (its options), the logic in
 # identify_geometry.py
 from .geometry import geometry_cmd  # noqa: E402
 

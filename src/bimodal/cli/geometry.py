@@ -1,4 +1,4 @@
-"""CLI command ``bimodal identify geometry`` (registered by cli_experiment.py); the logic is in
+"""CLI command ``bimodal identify geometry`` (registered by cli/experiment.py); the logic is in
 :mod:`bimodal.lab.identify_geometry`."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""CLI command ``bimodal plot run`` (registered on import by cli.py): time series of one run."""
+"""CLI command ``bimodal plot run`` (registered once by cli/__init__.py): time series of one run."""
 
 from __future__ import annotations
 

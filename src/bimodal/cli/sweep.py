@@ -1,4 +1,4 @@
-"""CLI commands ``bimodal sweep`` and ``bimodal plot map`` (registered on import by cli.py).
+"""CLI commands ``bimodal sweep`` and ``bimodal plot map`` (registered once by cli/__init__.py).
 
 Heavy imports (xarray, Dask, matplotlib) happen inside the commands, so ``bimodal --help``
 stays fast.

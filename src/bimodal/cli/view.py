@@ -1,4 +1,4 @@
-"""CLI command ``bimodal view`` (registered on import by cli.py): the browser viewer."""
+"""CLI command ``bimodal view`` (registered once by cli/__init__.py): the browser viewer."""
 
 from __future__ import annotations
 

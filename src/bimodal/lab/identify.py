@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 
 from bimodal.errors import IdentificationError
-from bimodal.model.gravity import parse_gravity
-from bimodal.model.params import G0, Config, ConfigError
+from bimodal.model.gravity import G0, parse_gravity
+from bimodal.model.params import Config, ConfigError
 from bimodal.model.params import damping_from_restitution as _eq25
 
 # --- normal damping from restitution ---------------------------------------------------

@@ -19,8 +19,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from bimodal.model.gravity import SMALL_BODIES, parse_gravity
-from bimodal.model.params import G0, ConfigError
+from bimodal.model.gravity import G0, SMALL_BODIES, parse_gravity
+from bimodal.model.params import ConfigError
 
 TOLERANCE = 0.05
 """Relative tolerance on the Y microgravity (Sec. 2.2.3: +-5 %)."""

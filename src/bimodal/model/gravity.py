@@ -1,6 +1,6 @@
 """Gravity at the interface: a number in G, or the name of a small body.
 
-1 G = 9.80665 m/s^2 (:data:`bimodal.model.params.G0`). A small body's surface gravity
+1 G = 9.80665 m/s^2 (:data:`G0`). A small body's surface gravity
 is taken as G M / R^2 with its mass (or G M) and mean radius from the sources
 below; rotation and shape change the local value by tens of percent, so these
 are representative values, not a map.
@@ -15,7 +15,10 @@ are representative values, not a map.
 
 from __future__ import annotations
 
-from .params import G0, ConfigError
+from bimodal.errors import ConfigError
+
+G0 = 9.80665
+"""Standard gravity in m/s^2; ``environment.gravity`` is given in multiples of it."""
 
 _GRAV_CONST = 6.674e-11  # m^3 kg^-1 s^-2
 

@@ -20,10 +20,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from bimodal.errors import ConfigError
+from bimodal.model.gravity import G0, SMALL_BODIES, parse_gravity
 from bimodal.model.registry import names
-
-G0 = 9.80665
-"""Standard gravity in m/s^2; ``environment.gravity`` is given in multiples of it."""
 
 INF = math.inf
 
@@ -92,9 +90,7 @@ class _Validated:
                                       f" ({m['unit']}) or {kw!r}")
                 kind = "float"
             if kind == "float" and m.get("bodies") and isinstance(value, str):
-                from .gravity import SMALL_BODIES, parse_gravity  # a name, as on the command line
-
-                try:
+                try:  # a body's name, as on the command line
                     value = parse_gravity(value)
                 except ConfigError:
                     raise ConfigError(f"{name} = {value!r} is not a number in G nor a known"

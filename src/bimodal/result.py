@@ -45,6 +45,20 @@ BODY_VARS = {
     "F_gx": (L.O_GFX, "N", "sum of corner tangential forces (Eq. 24)"),
     "F_gy": (L.O_GFY, "N", "sum of corner normal forces (Eq. 23)"),
     "corner_contacts": (L.O_NCORNER, "-", "number of corners touching the ground"),
+    # cumulative energy terms (docs/energy.md)
+    "drive_work": (L.O_EMOTOR, "J", "cumulative mechanical work of the motor on the robot,"
+                                    " int Q_M omega_M dt (the ideal motor's energy input)"),
+    "electrical_energy": (L.O_EELEC, "J", "cumulative electrical energy int V I dt (pid motor;"
+                                          " 0 for the ideal motor)"),
+    "copper_loss": (L.O_ECOPPER, "J", "cumulative copper loss int I^2 R_M dt (pid motor)"),
+    "rod_damping_loss": (L.O_LROD, "J", "cumulative rod joint damping (Eq. 11) and rod energy"
+                                        " released at lift-off"),
+    "corner_damping_loss": (L.O_LCDAMP, "J", "cumulative corner dashpot loss (Eqs. 23-24)"),
+    "corner_slide_loss": (L.O_LCSLIDE, "J", "cumulative corner slider loss and corner energy"
+                                            " released at separation (Eq. 24)"),
+    "tip_friction_loss": (L.O_LFRIC, "J", "cumulative friction work at the rod tips"),
+    "drive_torque": (L.O_QM, "N m", "torque of the motor on the rotor, eccentric load"
+                                    " included (Q_M)"),
 }
 
 ROD_VARS = {

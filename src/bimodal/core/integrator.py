@@ -13,9 +13,11 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from .eccentric import accelerations, gravity_potential, kinetic_energy
+from .energy import NPC, NPR, contact_losses, drive_torque, record_energy, save_contacts
 from .ground import corner_force
 from .layout import (
     C_FX,
@@ -54,16 +56,28 @@ from .layout import (
     OR_U,
     OR_WFRIC,
     P_DT,
+    P_KT,
     P_KX,
     P_KY,
+    P_RM,
     P_STOPHOP,
     P_VLIMIT,
+    Q_CHUNK,
+    Q_ECOPPER,
+    Q_EELEC,
+    Q_EMOTOR,
+    Q_LCDAMP,
+    Q_LCSLIDE,
+    Q_LROD,
+    Q_NEXTCTRL,
+    Q_STEP,
     Q_STRUCK,
     Q_T,
     Q_TH,
     Q_THM,
     Q_TLIFT,
     Q_TM,
+    Q_VCMD,
     Q_VX,
     Q_VY,
     Q_W,
@@ -222,28 +236,50 @@ def run(p, rp, corners, q, rs, cs, n_steps, stride, out):
     then. Returns (rows written, status, step at which the run stopped).
     """
     dt = p[P_DT]
-    t0 = q[Q_T]
+    # the global step count makes t = step * dt the same however the run is cut
+    s0 = int(q[Q_STEP])
+    pre = np.empty((rp.shape[0], NPR))
+    cpre = np.empty((corners.shape[0], NPC))
     k = 0
     for n in range(n_steps + 1):
+        if n == n_steps and q[Q_CHUNK] != 0.0:
+            # a chunk leaves its last step to the next chunk: evaluating the contacts
+            # twice at one pose would advance their state twice
+            return k, ST_OK, n
+        save_contacts(rs, cs, pre, cpre)
         fx, fy, tq, status = body_forces(p, rp, corners, q, rs, cs, dt)
         if status != ST_OK:
             return k, status, n
+        lrod, ldamp, lslide = contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt)
+        q[Q_LROD] += lrod
+        q[Q_LCDAMP] += ldamp
+        q[Q_LCSLIDE] += lslide
         t = q[Q_T]
         wm = q[Q_WM]
         w1, tm = motor_step(t, wm, p, q, dt)
         q[Q_TM] = tm
         # Eqs. 1-3 / 20-22 with the eccentric weight (Eq. 4) and the reaction torque (Eq. 6)
         ax, ay, alpha, fmx, fmy = accelerations(p, q, fx, fy, tq, tm)
-        if n % stride == 0:
+        qm = drive_torque(p, q, ax, ay, alpha, tm)
+        if (s0 + n) % stride == 0:
             _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, -tm)
+            record_energy(out, k, q, rs, qm)
             k += 1
         if n == n_steps:
             break
         if p[P_STOPHOP] >= 0.0 and _hop_finished(p, rs, cs, q, t):
-            if n % stride != 0:
+            if (s0 + n) % stride != 0:
                 _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, -tm)
+                record_energy(out, k, q, rs, qm)
                 k += 1
             return k, ST_OK, n
+        # drive work over the step, on the same theta_M increment as below
+        q[Q_EMOTOR] += qm * 0.5 * (wm + w1) * dt
+        if q[Q_NEXTCTRL] >= 0.0:
+            # pid: the held voltage drives the current against the back-EMF
+            cur = (q[Q_VCMD] - p[P_KT] * wm) / p[P_RM]
+            q[Q_EELEC] += q[Q_VCMD] * cur * dt
+            q[Q_ECOPPER] += cur * cur * p[P_RM] * dt
         q[Q_VX] += ax * dt
         q[Q_VY] += ay * dt
         q[Q_W] += alpha * dt
@@ -252,7 +288,8 @@ def run(p, rp, corners, q, rs, cs, n_steps, stride, out):
         q[Q_TH] += q[Q_W] * dt
         q[Q_THM] += 0.5 * (wm + w1) * dt
         q[Q_WM] = w1
-        q[Q_T] = t0 + (n + 1) * dt
+        q[Q_STEP] = s0 + n + 1
+        q[Q_T] = q[Q_STEP] * dt
         if not (math.isfinite(q[Q_X]) and math.isfinite(q[Q_Y]) and math.isfinite(q[Q_TH])
                 and math.isfinite(q[Q_VX]) and math.isfinite(q[Q_VY]) and math.isfinite(q[Q_W])
                 and math.isfinite(q[Q_WM])):

@@ -116,7 +116,15 @@ Q_NEXTCTRL = 12  # PID: time of the next control update (s)
 Q_TM = 13        # last motor torque T_M on the rotor (N m)
 Q_STRUCK = 14    # 1 once a corner has touched the ground
 Q_TLIFT = 15     # time the body left every contact after a strike (s), -1 before
-NQ = 16
+Q_STEP = 16      # global step count: t = Q_STEP * dt, so a run can be cut into chunks
+Q_CHUNK = 17     # 1: run() stops before evaluating its last step (the next chunk does it)
+Q_EMOTOR = 18    # cumulative drive work on the mechanical system, int Q_M dtheta_M (J)
+Q_EELEC = 19     # PID: cumulative electrical energy int V I dt (J)
+Q_ECOPPER = 20   # PID: cumulative copper loss int I^2 R_M dt (J)
+Q_LROD = 21      # cumulative rod joint damping (Eq. 11) and released rod energy (J)
+Q_LCDAMP = 22    # cumulative corner dashpot loss, d_y and d_x (Eqs. 23-24) (J)
+Q_LCSLIDE = 23   # cumulative corner slider loss and released corner energy (Eq. 24) (J)
+NQ = 24
 
 # --- output columns ------------------------------------------------------------
 O_T = 0
@@ -135,7 +143,15 @@ O_ENERGY = 12    # kinetic + gravitational + elastic (rods, ground springs) (J)
 O_GFX = 13       # sum of corner F_gx (N)
 O_GFY = 14       # sum of corner F_gy (N)
 O_NCORNER = 15   # number of corners in contact
-NO_BASE = 16
+O_EMOTOR = 16    # Q_EMOTOR ... Q_LCSLIDE, recorded (docs/energy.md)
+O_EELEC = 17
+O_ECOPPER = 18
+O_LROD = 19
+O_LCDAMP = 20
+O_LCSLIDE = 21
+O_LFRIC = 22     # sum over the rods of S_WFRIC (tip friction work) (J)
+O_QM = 23        # drive torque Q_M on the rotor, eccentric load included (N m)
+NO_BASE = 24
 
 # per rod, after the base block
 OR_ROOTX = 0

@@ -1,0 +1,201 @@
+"""Energy bookkeeping inside the kernel: the drive's work and every dissipation, per step.
+
+The integrator calls these once per step with the same discretization it uses
+for the motion, so the cumulative sums (state slots ``Q_EMOTOR`` ... ``Q_LCSLIDE``)
+can be checked against the recorded energy ``O_ENERGY`` (docs/energy.md):
+
+    E(t) - E(0) = W_drive - (rod damping + tip friction + corner dashpots + corner sliders)
+
+- **Drive torque** Q_M: the generalized force on theta_M that the Lagrangian of
+  :mod:`.eccentric` (momentum model) needs to follow the rotor's motion,
+
+      Q_M = J_M (theta'' + omega_M') + s (C''.u_p + theta'' (w.u) + theta'^2 (w x u)
+            + g cos(phi) + g_x sin(phi))
+
+  with s = m_e r_e. Its power Q_M omega_M is the net work of the motor's torque
+  pair (the rotor gets +Q_M, the body -Q_M). The kernel's T_M = J_M omega_M' (Eq. 6)
+  is only the first part; the rest is the eccentric weight's gravity and inertial
+  load on the rotor.
+- **Rod joints** (Eq. 11): the implicit dampers dissipate (d_j / dt) (Delta phi_j)^2
+  per step (the incremental potential of :mod:`.rod`); a rod that leaves the ground
+  releases its elastic energy, which is counted as lost (it is not given back).
+- **Corners** (Eqs. 23-24): dashpots d_y v_y^2 dt and d_x v_x^2 dt while sticking;
+  when the slider moves its anchor, the spring energy that move lets go at the
+  current pose is dissipated (about -f Delta x_c; the onset of a slip drops the
+  force from the static to the kinetic value at once); a corner that leaves the
+  ground releases its spring energy.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .layout import (
+    C_ON,
+    C_SLIP,
+    C_XC,
+    CONTACT_AIR,
+    INERTIAL_EQ4,
+    O_ECOPPER,
+    O_EELEC,
+    O_EMOTOR,
+    O_LCDAMP,
+    O_LCSLIDE,
+    O_LFRIC,
+    O_LROD,
+    O_QM,
+    P_AXX,
+    P_AXY,
+    P_DX,
+    P_DY,
+    P_G,
+    P_GX,
+    P_INERTIAL,
+    P_JM,
+    P_KX,
+    P_KY,
+    P_MERE,
+    Q_ECOPPER,
+    Q_EELEC,
+    Q_EMOTOR,
+    Q_LCDAMP,
+    Q_LCSLIDE,
+    Q_LROD,
+    Q_TH,
+    Q_THM,
+    Q_VX,
+    Q_VY,
+    Q_W,
+    Q_X,
+    Q_Y,
+    R_D1,
+    R_D2,
+    S_B,
+    S_BP,
+    S_MODE,
+    S_PHI1,
+    S_PHI1P,
+    S_U,
+    S_WFRIC,
+)
+
+# scratch columns: rods
+PR_MODE = 0
+PR_PHI1P = 1
+PR_BP = 2
+PR_U = 3
+NPR = 4
+# scratch columns: corners
+PC_ON = 0
+PC_XC = 1
+NPC = 2
+
+
+@njit(cache=True, error_model="numpy")
+def drive_torque(p, q, ax, ay, alpha, tm):
+    """Q_M (N m): the torque the motor must exert on the rotor (see module docstring).
+
+    Under the Eq. 4 reading (``INERTIAL_EQ4``) the model has no consistent
+    Lagrangian; the kernel torque T_M is returned and the balance does not close.
+    """
+    if p[P_INERTIAL] == INERTIAL_EQ4:
+        return tm
+    s = p[P_MERE]
+    th = q[Q_TH]
+    c = math.cos(th)
+    sn = math.sin(th)
+    wx = p[P_AXX] * c - p[P_AXY] * sn
+    wy = p[P_AXX] * sn + p[P_AXY] * c
+    phi = q[Q_THM] + th
+    ux = math.cos(phi)
+    uy = math.sin(phi)
+    cw = wx * ux + wy * uy
+    sw = wx * uy - wy * ux
+    w = q[Q_W]
+    wm_dot = tm / p[P_JM]
+    return (p[P_JM] * (alpha + wm_dot)
+            + s * (-ax * uy + ay * ux + alpha * cw + w * w * sw
+                   + p[P_G] * ux + p[P_GX] * uy))
+
+
+@njit(cache=True, error_model="numpy")
+def save_contacts(rs, cs, pre, cpre):
+    """Keep what :func:`contact_losses` compares against, before the contacts are updated."""
+    for i in range(rs.shape[0]):
+        pre[i, PR_MODE] = rs[i, S_MODE]
+        pre[i, PR_PHI1P] = rs[i, S_PHI1P]
+        pre[i, PR_BP] = rs[i, S_BP]
+        pre[i, PR_U] = rs[i, S_U]
+    for j in range(cs.shape[0]):
+        cpre[j, PC_ON] = cs[j, C_ON]
+        cpre[j, PC_XC] = cs[j, C_XC]
+
+
+@njit(cache=True, error_model="numpy")
+def contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt):
+    """Energy dissipated by the rods and corners in this step's contact update (J).
+
+    Returns (rod joints + released rod energy, corner dashpots, corner sliders +
+    released corner energy).
+    """
+    lrod = 0.0
+    for i in range(rp.shape[0]):
+        if rs[i, S_MODE] != CONTACT_AIR:
+            # Eq. 11 dampers, implicit: (d / dt) (phi - phi_prev)^2 with phi_2 = 2 b; a rod
+            # in the air keeps its natural shape (phi0, b = 0), so touch-down needs no case
+            d1 = rs[i, S_PHI1] - pre[i, PR_PHI1P]
+            d2 = 2.0 * (rs[i, S_B] - pre[i, PR_BP])
+            lrod += (rp[i, R_D1] * d1 * d1 + rp[i, R_D2] * d2 * d2) / dt
+        elif pre[i, PR_MODE] != CONTACT_AIR:
+            lrod += pre[i, PR_U]  # lift-off: the stored energy is released
+    x = q[Q_X]
+    y = q[Q_Y]
+    th = q[Q_TH]
+    c = math.cos(th)
+    s = math.sin(th)
+    vx = q[Q_VX]
+    vy = q[Q_VY]
+    w = q[Q_W]
+    ldamp = 0.0
+    lslide = 0.0
+    kx = p[P_KX]
+    ky = p[P_KY]
+    for j in range(corners.shape[0]):
+        ox = corners[j, 0] * c - corners[j, 1] * s
+        oy = corners[j, 0] * s + corners[j, 1] * c
+        xe = x + ox
+        ye = y + oy
+        if cs[j, C_ON] != 0.0:
+            vye = vy + w * ox
+            vxe = vx - w * oy
+            ldamp += p[P_DY] * vye * vye * dt
+            if cs[j, C_SLIP] == 0.0:
+                ldamp += p[P_DX] * vxe * vxe * dt
+            else:
+                # the slider moved the anchor at this pose: the spring energy it let go
+                # (-f dx_c for a small move; exact for the jump at the onset of a slip).
+                # A contact that starts slipping had its anchor at x_e.
+                xc0 = cpre[j, PC_XC] if cpre[j, PC_ON] != 0.0 else xe
+                lslide += 0.5 * kx * ((xe - xc0) ** 2 - (xe - cs[j, C_XC]) ** 2)
+        elif cpre[j, PC_ON] != 0.0:
+            # the contact ended: the spring energy it held at this pose is released
+            lslide += 0.5 * ky * ye * ye + 0.5 * kx * (xe - cpre[j, PC_XC]) ** 2
+    return lrod, ldamp, lslide
+
+
+@njit(cache=True, error_model="numpy")
+def record_energy(out, k, q, rs, qm):
+    """Write the cumulative energy terms and the drive torque into output row k."""
+    out[k, O_EMOTOR] = q[Q_EMOTOR]
+    out[k, O_EELEC] = q[Q_EELEC]
+    out[k, O_ECOPPER] = q[Q_ECOPPER]
+    out[k, O_LROD] = q[Q_LROD]
+    out[k, O_LCDAMP] = q[Q_LCDAMP]
+    out[k, O_LCSLIDE] = q[Q_LCSLIDE]
+    fric = 0.0
+    for i in range(rs.shape[0]):
+        fric += rs[i, S_WFRIC]
+    out[k, O_LFRIC] = fric
+    out[k, O_QM] = qm

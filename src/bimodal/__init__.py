@@ -33,10 +33,13 @@ __all__ = [
     "Environment",
     "Ground",
     "Motor",
+    "MotorCommand",
     "Sim",
     "SimulationResult",
+    "Simulator",
     "hopping_preset",
     "load_result",
+    "plan",
     "preset",
     "simulate",
     "simulate_ensemble",
@@ -52,6 +55,12 @@ def __getattr__(name: str):
     if name == "simulate_ensemble":
         from .ensemble import simulate_ensemble
         return simulate_ensemble
+    if name in ("Simulator", "MotorCommand"):
+        from . import simulator
+        return getattr(simulator, name)
+    if name == "plan":
+        from .planning import plan
+        return plan
     if name == "sweep":
         import importlib
 

@@ -57,8 +57,9 @@ BODY_VARS = {
     "corner_slide_loss": (L.O_LCSLIDE, "J", "cumulative corner slider loss and corner energy"
                                             " released at separation (Eq. 24)"),
     "tip_friction_loss": (L.O_LFRIC, "J", "cumulative friction work at the rod tips"),
-    "drive_torque": (L.O_QM, "N m", "torque of the motor on the rotor, eccentric load"
-                                    " included (Q_M)"),
+    "energy_drawn": (L.O_EDRAWN, "J", "cumulative energy drawn, braking not recovered:"
+                                      " positive drive work (ideal motor, mechanical only) or"
+                                      " positive electrical energy (pid)"),
 }
 
 ROD_VARS = {

@@ -39,13 +39,13 @@ from .layout import (
     CONTACT_AIR,
     INERTIAL_EQ4,
     O_ECOPPER,
+    O_EDRAWN,
     O_EELEC,
     O_EMOTOR,
     O_LCDAMP,
     O_LCSLIDE,
     O_LFRIC,
     O_LROD,
-    O_QM,
     P_AXX,
     P_AXY,
     P_DX,
@@ -58,6 +58,7 @@ from .layout import (
     P_KY,
     P_MERE,
     Q_ECOPPER,
+    Q_EDRAWN,
     Q_EELEC,
     Q_EMOTOR,
     Q_LCDAMP,
@@ -186,8 +187,8 @@ def contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt):
 
 
 @njit(cache=True, error_model="numpy")
-def record_energy(out, k, q, rs, qm):
-    """Write the cumulative energy terms and the drive torque into output row k."""
+def record_energy(out, k, q, rs):
+    """Write the cumulative energy terms into output row k."""
     out[k, O_EMOTOR] = q[Q_EMOTOR]
     out[k, O_EELEC] = q[Q_EELEC]
     out[k, O_ECOPPER] = q[Q_ECOPPER]
@@ -198,4 +199,4 @@ def record_energy(out, k, q, rs, qm):
     for i in range(rs.shape[0]):
         fric += rs[i, S_WFRIC]
     out[k, O_LFRIC] = fric
-    out[k, O_QM] = qm
+    out[k, O_EDRAWN] = q[Q_EDRAWN]

@@ -55,6 +55,7 @@ from .layout import (
     OR_TIPY,
     OR_U,
     OR_WFRIC,
+    P_CHUNK,
     P_DT,
     P_KT,
     P_KX,
@@ -62,8 +63,8 @@ from .layout import (
     P_RM,
     P_STOPHOP,
     P_VLIMIT,
-    Q_CHUNK,
     Q_ECOPPER,
+    Q_EDRAWN,
     Q_EELEC,
     Q_EMOTOR,
     Q_LCDAMP,
@@ -242,7 +243,7 @@ def run(p, rp, corners, q, rs, cs, n_steps, stride, out):
     cpre = np.empty((corners.shape[0], NPC))
     k = 0
     for n in range(n_steps + 1):
-        if n == n_steps and q[Q_CHUNK] != 0.0:
+        if n == n_steps and p[P_CHUNK] != 0.0:
             # a chunk leaves its last step to the next chunk: evaluating the contacts
             # twice at one pose would advance their state twice
             return k, ST_OK, n
@@ -263,23 +264,27 @@ def run(p, rp, corners, q, rs, cs, n_steps, stride, out):
         qm = drive_torque(p, q, ax, ay, alpha, tm)
         if (s0 + n) % stride == 0:
             _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, -tm)
-            record_energy(out, k, q, rs, qm)
+            record_energy(out, k, q, rs)
             k += 1
         if n == n_steps:
             break
         if p[P_STOPHOP] >= 0.0 and _hop_finished(p, rs, cs, q, t):
             if (s0 + n) % stride != 0:
                 _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, -tm)
-                record_energy(out, k, q, rs, qm)
+                record_energy(out, k, q, rs)
                 k += 1
             return k, ST_OK, n
         # drive work over the step, on the same theta_M increment as below
-        q[Q_EMOTOR] += qm * 0.5 * (wm + w1) * dt
+        win = qm * 0.5 * (wm + w1) * dt
+        q[Q_EMOTOR] += win
         if q[Q_NEXTCTRL] >= 0.0:
             # pid: the held voltage drives the current against the back-EMF
             cur = (q[Q_VCMD] - p[P_KT] * wm) / p[P_RM]
-            q[Q_EELEC] += q[Q_VCMD] * cur * dt
+            win = q[Q_VCMD] * cur * dt
+            q[Q_EELEC] += win
             q[Q_ECOPPER] += cur * cur * p[P_RM] * dt
+        if win > 0.0:
+            q[Q_EDRAWN] += win  # what a supply without regeneration delivers
         q[Q_VX] += ax * dt
         q[Q_VY] += ay * dt
         q[Q_W] += alpha * dt

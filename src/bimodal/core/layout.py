@@ -37,7 +37,8 @@ P_VLIMIT = 28    # runaway speed limit (m/s); angular limit is this / 0.1 m
 P_STOPHOP = 29   # stop this long after a hop's lift-off (s); < 0: never
 P_INERTIAL = 30  # INERTIAL_* below: how the eccentric weight acts on the body
 P_CSLIP = 31     # CSLIP_* below: the corner slider rule (Eq. 24)
-NP = 32
+P_CHUNK = 32     # 1: run() stops before evaluating its last step (the next chunk does it)
+NP = 33
 
 INERTIAL_MOMENTUM = 0  # point mass on the body: absolute acceleration (docs/model.md)
 INERTIAL_EQ4 = 1       # Eq. 4 as printed: m_e r_e omega_M^2, motor speed relative to the body
@@ -117,7 +118,7 @@ Q_TM = 13        # last motor torque T_M on the rotor (N m)
 Q_STRUCK = 14    # 1 once a corner has touched the ground
 Q_TLIFT = 15     # time the body left every contact after a strike (s), -1 before
 Q_STEP = 16      # global step count: t = Q_STEP * dt, so a run can be cut into chunks
-Q_CHUNK = 17     # 1: run() stops before evaluating its last step (the next chunk does it)
+Q_EDRAWN = 17    # cumulative energy drawn, braking not recovered: int max(P_in, 0) dt (J)
 Q_EMOTOR = 18    # cumulative drive work on the mechanical system, int Q_M dtheta_M (J)
 Q_EELEC = 19     # PID: cumulative electrical energy int V I dt (J)
 Q_ECOPPER = 20   # PID: cumulative copper loss int I^2 R_M dt (J)
@@ -150,7 +151,7 @@ O_LROD = 19
 O_LCDAMP = 20
 O_LCSLIDE = 21
 O_LFRIC = 22     # sum over the rods of S_WFRIC (tip friction work) (J)
-O_QM = 23        # drive torque Q_M on the rotor, eccentric load included (N m)
+O_EDRAWN = 23    # Q_EDRAWN: the energy_J of the metrics
 NO_BASE = 24
 
 # per rod, after the base block

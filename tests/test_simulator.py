@@ -1,0 +1,107 @@
+"""The stepping API: pieces equal one run bit for bit; seeds, snapshots and commands."""
+
+import math
+
+import numpy as np
+import pytest
+
+from bimodal import ConfigError, hopping_preset, vibration_preset
+from bimodal.simulation import simulate
+from bimodal.simulator import MotorCommand, Simulator
+
+
+def _assert_identical(a, b):
+    assert list(a.data.data_vars) == list(b.data.data_vars)
+    np.testing.assert_array_equal(a.time, b.time)
+    for name in a.data.data_vars:
+        np.testing.assert_array_equal(a[name].values, b[name].values, err_msg=name)
+
+
+@pytest.mark.parametrize("model", ["ideal", "pid"])
+def test_hundred_steps_equal_one_run(model):
+    cfg = vibration_preset().replace(**{"motor.model": model, "sim.duration": 20.0})
+    whole = simulate(cfg)
+    sim = Simulator(cfg)
+    for _ in range(100):
+        sim.step(0.2)
+    pieces = sim.result()
+    assert len(pieces.time) == len(whole.time) == 20001
+    _assert_identical(whole, pieces)
+
+
+def test_uneven_pieces_equal_one_run():
+    # pieces that are not whole output samples (stride 10 steps, pieces of 7 and 13 steps)
+    cfg = hopping_preset().replace(**{"sim.duration": 1.0})
+    whole = simulate(cfg)
+    sim = Simulator(cfg)
+    while sim.state.step < 10000:
+        sim.step(min(7e-4, (10000 - sim.state.step) * 1e-4))
+        if sim.state.step < 10000:
+            sim.step(min(13e-4, (10000 - sim.state.step) * 1e-4))
+    _assert_identical(whole, sim.result())
+
+
+def test_seed_is_deterministic():
+    cfg = vibration_preset()
+    a, b, c = Simulator(cfg), Simulator(cfg), Simulator(cfg)
+    a.reset(seed=7)
+    b.reset(seed=7)
+    c.reset(seed=8)
+    for s in (a, b, c):
+        s.step(2.0)
+    _assert_identical(a.result(), b.result())
+    assert a.state.x != c.state.x
+
+
+def test_restored_state_reproduces_the_run():
+    cfg = hopping_preset().with_force(4.0).replace(**{"command.T_Md": 0.003})
+    sim = Simulator(cfg)
+    sim.step(3.0)
+    snap = sim.state.copy()
+    sim.step(2.0, MotorCommand(F_Md=6.0, T_Md=0.004))
+    first = sim.result()
+    other = Simulator(cfg)
+    other.reset(state=snap)
+    assert other.t == 3.0
+    other.step(2.0, MotorCommand(F_Md=6.0, T_Md=0.004))
+    again = other.result()
+    tail = first.data.sel(time=slice(3.0, None))
+    for name in first.data.data_vars:
+        np.testing.assert_array_equal(tail[name].values, again[name].values, err_msg=name)
+
+
+def test_snapshot_is_a_copy():
+    sim = Simulator(vibration_preset())
+    snap = sim.state
+    sim.step(0.5)
+    assert snap.t == 0.0 and sim.state.t == 0.5
+    with pytest.raises(ValueError):
+        snap.q[0] = 1.0  # read-only
+
+
+@pytest.mark.parametrize("model", ["ideal", "pid"])
+def test_commands_change_the_speed(model):
+    cfg = hopping_preset().with_force(4.0).replace(**{"command.T_Md": 0.005,
+                                                       "motor.model": model})
+    sim = Simulator(cfg)
+    w4 = cfg.command.omega_Md
+    sim.step(5.0)  # the ramp takes J_M omega / T_Md = 4.2 s
+    assert sim.state.omega_M == pytest.approx(w4, rel=0.02)
+    lower = MotorCommand(omega_Md=0.5 * w4, T_Md=0.005)
+    sim.step(3.0, lower)  # brake at T_Md for J_M omega / (2 T_Md) = 2.1 s, then hold
+    assert sim.state.omega_M == pytest.approx(0.5 * w4, rel=0.02)
+    sim.step(3.0, MotorCommand(brake=True, T_Md=0.005))  # 2.1 s to rest
+    assert abs(sim.state.omega_M) < 0.02 * w4
+    ramp = sim.result()
+    # the ideal motor's reaction torque never exceeds T_Md (no jumps in speed)
+    if model == "ideal":
+        assert np.abs(ramp["T_react"].values).max() <= 0.005 * (1 + 1e-9)
+
+
+def test_bad_commands_name_the_field():
+    with pytest.raises(ConfigError, match=r"MotorCommand\.T_Md = -1"):
+        MotorCommand(omega_Md=10.0, T_Md=-1)
+    with pytest.raises(ConfigError, match="omega_Md or F_Md"):
+        MotorCommand(T_Md=0.01)
+    with pytest.raises(ConfigError, match="duration"):
+        Simulator(vibration_preset()).step(math.nan)

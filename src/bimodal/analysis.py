@@ -52,6 +52,11 @@ class Metrics:
     hop: dict[str, Any] | None = None
     stick_rate_hz: list[float] = field(default_factory=list)
     extra: dict[str, Any] = field(default_factory=dict)
+    # the whole run (docs/energy.md): energy drawn, mechanical only for the ideal motor,
+    # electrical for the pid motor; per metre of |x(end) - x(start)|, and E / (M g d)
+    energy_J: float = math.nan
+    cost_of_transport: float = math.nan
+    cost_of_transport_mgd: float = math.nan
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -206,7 +211,12 @@ def analyse(result: SimulationResult, settle_time: float | None = None,
                         " see it land"))
     else:
         mode = vibration_mode(v, cf, air_fraction)
+    from .energy import energy_budget
+
+    budget = energy_budget(result)
     return Metrics(mode=mode, velocity_x=v, max_tip_height=max_tip_height(result, w),
                    contact_fraction=cf, stick_slip_hz=stick_slip_frequency(result, w),
                    window=w, hop=hop, stick_rate_hz=stick_rate(result, w),
-                   extra={"notes": notes} if notes else {})
+                   extra={"notes": notes} if notes else {}, energy_J=budget.energy_J,
+                   cost_of_transport=budget.cost_of_transport,
+                   cost_of_transport_mgd=budget.cost_of_transport_mgd)

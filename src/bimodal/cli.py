@@ -222,6 +222,8 @@ def _print_metrics(result, cfg, as_json: bool, out: Path | None, animation: Path
                    "contact_fraction": m.contact_fraction, "stick_slip_hz": m.stick_slip_hz,
                    "stick_rate_hz": m.stick_rate_hz,
                    "hop": m.hop, "window": [m.window.start, m.window.end],
+                   "energy_J": m.energy_J, "cost_of_transport": m.cost_of_transport,
+                   "cost_of_transport_mgd": m.cost_of_transport_mgd,
                    "warnings": accuracy_warnings(cfg), "config": cfg.to_dict()}
         if m.extra.get("notes"):
             payload["notes"] = m.extra["notes"]
@@ -240,6 +242,11 @@ def _print_metrics(result, cfg, as_json: bool, out: Path | None, animation: Path
                    f" {h['velocity'] * 1e3:.4g} mm/s at {h['angle_deg']:.4g} deg"
                    f" (vx {h['vx'] * 1e3:.4g}, vy {h['vy'] * 1e3:.4g} mm/s),"
                    f" contact angle {h['contact_angle_deg']:.4g} deg")
+    if math.isfinite(m.energy_J):
+        typer.echo(f"energy          {m.energy_J:.4g} J"
+                   f" ({'mechanical, ideal motor' if cfg.motor.model == 'ideal' else 'electrical'}),"
+                   f" cost of transport {m.cost_of_transport:.4g} J/m"
+                   f" = {m.cost_of_transport_mgd:.4g} M g d")
     for note in (m.extra or {}).get("notes", []):
         typer.echo(f"note            {note}")
     typer.echo(f"F_Md = {cfg.F_Md:.4g} N, T_Md = {cfg.command.T_Md:.4g} N m, "

@@ -71,6 +71,10 @@ SCALAR_FIELDS: dict[str, tuple[str, str]] = {
     "window_end": ("s", "end of the analysis window"),
     "F_Md": ("N", "effective centrifugal force of the cell"),
     "T_Md": ("N m", "effective reaction torque of the cell"),
+    "energy_J": ("J", "energy drawn over the cell's run: mechanical work for the ideal motor,"
+                      " electrical for pid (docs/energy.md)"),
+    "cost_of_transport": ("J/m", "energy_J per metre of |x(end) - x(start)|"),
+    "cost_of_transport_mgd": ("-", "energy_J / (M g d), dimensionless"),
 }
 """Per-cell numbers (SI units)."""
 
@@ -223,6 +227,8 @@ def metrics_record(metrics: Any, rec: dict[str, Any]) -> None:
     rec["stick_slip_hz"] = [float(v) for v in metrics.stick_slip_hz]
     rec["window_start"] = float(metrics.window.start)
     rec["window_end"] = float(metrics.window.end)
+    for k in ("energy_J", "cost_of_transport", "cost_of_transport_mgd"):
+        rec[k] = _float(getattr(metrics, k, math.nan))
     hop = metrics.hop or {}
     for k in HOP_FIELDS:
         rec[f"hop_{k}"] = _float(hop.get(k))

@@ -1,0 +1,100 @@
+"""Energy accounting: the balance closes, losses dissipate, metrics and JSON carry it."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from bimodal import hopping_preset, vibration_preset
+from bimodal.energy import LOSS_VARS, energy_budget
+from bimodal.simulation import simulate
+from bimodal.sweep import VIBRATION_MODES
+
+TOL = 0.01  # the issue's 1 %
+
+
+@pytest.fixture(scope="module")
+def crawl():
+    return simulate(vibration_preset().replace(**{"sim.duration": 20.0}))
+
+
+@pytest.fixture(scope="module")
+def hop():
+    # a rotational hop that takes off at 1.9 s and lands (corner impacts) at 4.7 s
+    cfg = hopping_preset().with_force(4.0).replace(**{"command.T_Md": 0.01,
+                                                       "sim.duration": 10.0})
+    return simulate(cfg)
+
+
+def _check_closes(b):
+    assert b.drive_work_J > 0 and b.total_loss_J > 0
+    assert abs(b.residual_J) <= TOL * b.drive_work_J, b
+    for name, v in b.losses.items():
+        assert v >= 0.0, name  # every loss is a dissipation
+
+
+def test_balance_closes_over_20_s_of_crawling(crawl):
+    assert crawl.metrics().mode in VIBRATION_MODES  # vibration propulsion, no hop
+    _check_closes(energy_budget(crawl))
+
+
+def test_balance_closes_in_the_steady_crawl(crawl):
+    # after the ramp the kinetic energy no longer changes much: input ~ losses, so the
+    # test is not carried by the rotor's kinetic energy
+    b = energy_budget(crawl, start=12.0)
+    assert abs(b.delta_E_J) < 0.2 * b.drive_work_J
+    _check_closes(b)
+    assert abs(b.residual_J) <= TOL * b.total_loss_J
+
+
+def test_balance_closes_over_a_hop_and_its_landing(hop):
+    m = hop.metrics()
+    assert m.mode == "rotational-hopping" and m.hop["landing_time"] is not None
+    b = energy_budget(hop)
+    _check_closes(b)
+    # the landing dissipates in the corners: the dashpots and the slider both work
+    assert b.losses["corner_damping"] > 0 and b.losses["corner_slide"] > 0
+    assert abs(b.residual_J) <= TOL * b.total_loss_J
+
+
+def test_cumulative_terms_never_decrease(hop):
+    for var in [*LOSS_VARS.values(), "energy_drawn"]:
+        assert np.all(np.diff(hop[var].values) >= 0.0), var
+
+
+def test_pid_electrical_energy_splits_into_copper_and_shaft():
+    cfg = hopping_preset().with_force(4.0).replace(**{"command.T_Md": 0.01, "sim.duration": 3.0,
+                                                       "motor.model": "pid"})
+    b = energy_budget(simulate(cfg))
+    _check_closes(b)
+    assert b.electrical_J > b.copper_loss_J > 0
+    # the copper loss of a 2 s ramp at ~0.5 A through 0.165 ohm is of the order of 0.1-1 J
+    assert 0.01 < b.copper_loss_J < 10
+    assert math.isfinite(b.pid_unmodelled_J)
+
+
+def test_metrics_and_cost_of_transport(crawl):
+    m = crawl.metrics()
+    b = energy_budget(crawl)
+    assert m.energy_J == b.energy_J > 0
+    d = abs(crawl["x"].values[-1] - crawl["x"].values[0])
+    assert m.cost_of_transport == pytest.approx(m.energy_J / d)
+    cfg = crawl.config
+    assert m.cost_of_transport_mgd == pytest.approx(m.energy_J / (cfg.body.M * cfg.environment.g
+                                                                  * d))
+    # the ideal motor has no electrical model: its energy is mechanical work
+    assert math.isnan(b.electrical_J)
+
+
+def test_simulate_json_has_energy(tmp_path):
+    from typer.testing import CliRunner
+
+    from bimodal.cli import app
+
+    res = CliRunner().invoke(app, ["simulate", "--preset", "hopping", "--duration", "0.5",
+                                   "--json"])
+    assert res.exit_code == 0, res.output
+    payload = json.loads(res.output)
+    assert payload["energy_J"] > 0
+    assert "cost_of_transport" in payload and "cost_of_transport_mgd" in payload

@@ -436,13 +436,14 @@ def main() -> None:
 
 # Commands kept in their own modules register themselves on `app` when imported:
 # cli_sweep (sweep, plot map), cli_experiment (testbed, compare, track, identify), cli_view (view),
-# cli_plot (plot run), cli_config (config show, config docs), cli_examples (example-data);
-# cli_help tidies the help pages.
+# cli_plot (plot run), cli_config (config show, config docs), cli_examples (example-data),
+# cli_plan (plan); cli_help tidies the help pages.
 from . import (  # noqa: E402,F401
     cli_config,
     cli_examples,
     cli_experiment,
     cli_help,
+    cli_plan,
     cli_plot,
     cli_sweep,
     cli_view,

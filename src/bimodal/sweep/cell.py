@@ -75,6 +75,8 @@ SCALAR_FIELDS: dict[str, tuple[str, str]] = {
                       " electrical for pid (docs/energy.md)"),
     "cost_of_transport": ("J/m", "energy_J per metre of |x(end) - x(start)|"),
     "cost_of_transport_mgd": ("-", "energy_J / (M g d), dimensionless"),
+    "displacement": ("m", "x(end) - x(0) of the CoM over the cell's run"),
+    "theta_end": ("rad", "attitude at the end of the cell's run (|theta| ~ pi/2: on a side)"),
 }
 """Per-cell numbers (SI units)."""
 
@@ -276,6 +278,8 @@ def run_cell(task: CellTask) -> dict[str, Any]:
         result = simulate(cfg)
         done = dict(rec)
         metrics_record(analyse(result), done)
+        done["displacement"] = float(result["x"].values[-1] - result["x"].values[0])
+        done["theta_end"] = float(result["theta"].values[-1])
         rec = done  # only a complete analysis replaces the NaNs
         rec["status"] = "ok"
     except SimulationDiverged as exc:

@@ -1,0 +1,159 @@
+"""``bimodal/Bimodal-v0``: drive the robot to a target distance along +X.
+
+**Episode.** The robot starts at rest in the static equilibrium (the initial eccentric
+phase drawn from the episode's seed). Each step applies one motor command for
+``decision_interval`` seconds of simulated time on :class:`~bimodal.simulator.Simulator`.
+
+**Action** (``Box(3)``, float32): ``[F_Md (N), T_Md (N m), brake]``. F_Md in
+[0, ``max_force``] sets the motor speed (through omega_Md), T_Md in [0, ``max_torque``]
+the ramp and braking torque (the reaction torque of Eq. 6: low values crawl, high
+values hop, Fig. 17), ``brake`` > 0.5 brakes to rest at T_Md instead.
+
+**Observation** (``Box``, float32), in this order:
+
+====================  ======  =================================================
+remaining distance    m       target - (x - x0): positive while short of it
+y                     m       CoM height
+theta                 rad     attitude
+vx, vy                m/s     CoM velocity
+omega                 rad/s   body rate
+omega_M               rad/s   motor speed relative to the body
+rod contact (N rods)  -       0 air, 1 stick, 2 slip forward, 3 slip backward
+corner contact (4)    -       1 touching the ground
+====================  ======  =================================================
+
+**Reward** (``reward=``): ``"progress"`` the decrease of the distance to the target (m);
+``"energy"`` progress minus ``energy_weight`` x energy drawn in the step (J,
+docs/energy.md); ``"time"`` progress minus ``time_weight`` x the step's duration (s).
+Reaching the target adds ``goal_bonus``.
+
+**Termination.** ``terminated``: the target is reached (|remaining| <= ``tolerance``),
+the robot tipped over (|theta| > 0.6 rad) or left the surface (CoM higher than
+``max_height``), or the simulation diverged; ``truncated``: ``max_time`` reached.
+``info`` carries t, x, energy_J and the reason.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ..params import Config, ConfigError, hopping_preset
+from ..planning.surrogate import TIP_ANGLE, planning_config
+from ..simulation import SimulationDiverged
+from ..simulator import MotorCommand, Simulator
+
+REWARDS = ("progress", "energy", "time")
+
+
+class BimodalEnv(gym.Env):
+    """The bimodal robot as a Gymnasium environment (see the module docstring)."""
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+
+    def __init__(self, config: Config | None = None, *, target: float = 1.0,
+                 decision_interval: float = 0.5, max_time: float = 300.0,
+                 reward: str = "progress", energy_weight: float = 0.1,
+                 time_weight: float = 1e-4, goal_bonus: float = 1.0,
+                 tolerance: float = 5e-3, max_force: float = 10.0, max_torque: float = 0.03,
+                 max_height: float = 0.5):
+        cfg = config if config is not None else hopping_preset()
+        checks = {"target": (target, 0.0, 100.0), "decision_interval": (decision_interval,
+                                                                        1e-3, 100.0),
+                  "max_time": (max_time, 1e-3, 1e5), "tolerance": (tolerance, 0.0, 1.0),
+                  "max_force": (max_force, 0.0, 1e3), "max_torque": (max_torque, 0.0, 100.0),
+                  "max_height": (max_height, 0.0, 1e3)}
+        for name, (v, lo, hi) in checks.items():
+            if not (isinstance(v, int | float) and math.isfinite(v) and lo < v <= hi):
+                raise ConfigError(f"{name} = {v!r} is out of range: must be > {lo:g} and"
+                                  f" <= {hi:g}")
+        if reward not in REWARDS:
+            raise ConfigError(f"reward = {reward!r} is not known: choose one of"
+                              f" {', '.join(REWARDS)}")
+        self.config = planning_config(cfg)
+        self.target = float(target)
+        self.decision_interval = float(decision_interval)
+        self.max_time = float(max_time)
+        self.reward_kind = reward
+        self.energy_weight = float(energy_weight)
+        self.time_weight = float(time_weight)
+        self.goal_bonus = float(goal_bonus)
+        self.tolerance = float(tolerance)
+        self.max_height = float(max_height)
+        self._sim = Simulator(self.config)
+        n_rods = self.config.elastic.n
+        n_corners = len(self.config.body.corners)
+        self.action_space = spaces.Box(np.array([0.0, 0.0, 0.0], dtype=np.float32),
+                                       np.array([max_force, max_torque, 1.0], dtype=np.float32),
+                                       dtype=np.float32)
+        big = np.float32(1e6)
+        lo = np.concatenate([np.full(7, -big), np.zeros(n_rods + n_corners)]).astype(np.float32)
+        hi = np.concatenate([np.full(7, big), np.full(n_rods, 3.0),
+                             np.ones(n_corners)]).astype(np.float32)
+        self.observation_space = spaces.Box(lo, hi, dtype=np.float32)
+        self._x0 = 0.0
+        self._energy = 0.0
+
+    # --- helpers ---------------------------------------------------------------------
+    def _obs(self) -> np.ndarray:
+        s = self._sim.state
+        vx, vy, w = s.velocity
+        body = [self.target - (s.x - self._x0), s.y, s.theta, vx, vy, w, s.omega_M]
+        obs = np.concatenate([body, s.rod_contact, s.corner_contact]).astype(np.float32)
+        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+
+    def _energy_now(self) -> float:
+        # the cumulative energy drawn (state slot, docs/energy.md)
+        from ..core import layout as L
+
+        return float(self._sim.state.q[L.Q_EDRAWN])
+
+    def _info(self, reason: str = "") -> dict[str, Any]:
+        s = self._sim.state
+        return {"t": s.t, "x": s.x - self._x0, "energy_J": self._energy_now() - self._energy,
+                "reason": reason}
+
+    # --- the Gymnasium API -------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        phase_seed = int(self.np_random.integers(0, 2**31 - 1))
+        self._sim.reset(seed=phase_seed)
+        self._x0 = self._sim.state.x
+        self._energy = self._energy_now()
+        return self._obs(), self._info()
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        a = np.clip(np.asarray(action, dtype=np.float64), self.action_space.low,
+                    self.action_space.high)
+        F, T, brake = float(a[0]), float(a[1]), bool(a[2] > 0.5)
+        cmd = MotorCommand(brake=True, T_Md=T) if brake else MotorCommand(F_Md=F, T_Md=T)
+        before = abs(self.target - (self._sim.state.x - self._x0))
+        e0 = self._energy_now()
+        reason = ""
+        try:
+            self._sim.step(self.decision_interval, cmd)
+        except SimulationDiverged:
+            reason = "diverged"
+        s = self._sim.state
+        after = abs(self.target - (s.x - self._x0))
+        reward = before - after
+        if self.reward_kind == "energy":
+            reward -= self.energy_weight * (self._energy_now() - e0)
+        elif self.reward_kind == "time":
+            reward -= self.time_weight * self.decision_interval
+        if not reason:
+            if after <= self.tolerance:
+                reason = "reached"
+                reward += self.goal_bonus
+            elif abs(s.theta) > TIP_ANGLE:
+                reason = "tipped"
+            elif s.y > self.max_height:
+                reason = "left-surface"
+        terminated = reason != ""
+        truncated = not terminated and s.t >= self.max_time - 1e-9
+        return self._obs(), float(reward), terminated, truncated, self._info(reason)

@@ -1,0 +1,51 @@
+"""Mission planning: which motor commands take the robot a given distance, fastest or cheapest.
+
+>>> res = bimodal.plan(hopping_preset(), distance=1.0, minimize="energy")
+>>> res.reached_m, res.time_s, res.energy_J
+>>> res.to_pandas(); res.plot()
+
+Three parts (docs/planning.md): :mod:`.surrogate` (a cached ensemble sweep map of
+segments), :mod:`.planner` (dynamic programming over the remaining distance, with the
+spread of each segment's outcome) and :mod:`.executor` (closed loop on the simulator,
+re-planning after each segment; the naive policies for comparison).
+"""
+
+from __future__ import annotations
+
+from ..params import Config
+from .executor import PlanResult, SegmentRecord, naive_crawl, naive_hop, run_closed_loop
+from .planner import Policy, check_inputs
+from .surrogate import Surrogate, SurrogateGrid, load_or_build
+
+__all__ = ["PlanResult", "Policy", "SegmentRecord", "Surrogate", "SurrogateGrid",
+           "load_or_build", "naive_crawl", "naive_hop", "plan", "run_closed_loop"]
+
+
+def plan(config: Config, distance: float, *, minimize: str = "time", tolerance: float = 2e-3,
+         seed: int | None = 0, grid: SurrogateGrid | None = None,
+         surrogate: Surrogate | None = None, max_segments: int = 40,
+         executor: str = "process", max_workers: int | None = None,
+         progress: bool = False) -> PlanResult:
+    """Plan and execute a trip of ``distance`` m along +X on ``config``'s robot and ground.
+
+    Parameters
+    ----------
+    config : Config
+        Robot, gravity and ground (any config; ``command.*`` is replaced by the plan).
+    distance : float
+        Target distance (m).
+    minimize : {"time", "energy"}
+        The objective: total time (s) or energy drawn (J, docs/energy.md).
+    tolerance : float
+        Arrived when |reached - distance| <= tolerance (m).
+    seed : int or None
+        Initial eccentric phase of the executed run (:meth:`Simulator.reset`).
+    grid, surrogate
+        The planning map's axes, or a ready surrogate (else loaded from the cache or
+        built: about 2 min on 2 cores for the default grid).
+    """
+    check_inputs(distance, minimize, tolerance)  # before the map is built
+    s = surrogate or load_or_build(config, grid, executor=executor, max_workers=max_workers,
+                                   progress=progress)
+    policy = Policy(s, distance, minimize, tolerance)
+    return run_closed_loop(policy, distance, seed=seed, max_segments=max_segments)

@@ -1,0 +1,279 @@
+"""Run a plan in closed loop on the :class:`~bimodal.simulator.Simulator`, and the naive
+policies it is compared with.
+
+Closed loop: before each segment the remaining distance is measured on the simulated
+robot (at rest) and the policy picks the next segment for it, so every segment's error
+is corrected by the next. The run ends when the robot is within the tolerance, has
+overshot, has tipped over, or after ``max_segments``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from ..simulator import MotorCommand, Simulator
+from .surrogate import TIP_ANGLE, planning_config, stop_time
+
+if TYPE_CHECKING:
+    import pandas as pd
+    from matplotlib.figure import Figure
+
+    from ..result import SimulationResult
+    from .planner import Action, Policy
+
+
+@dataclass(frozen=True)
+class SegmentRecord:
+    """One executed segment: the command, what the surrogate predicted, what happened."""
+
+    index: int
+    kind: str
+    F_Md: float
+    T_Md: float
+    t_brake: float
+    t_start: float
+    duration: float
+    predicted_m: float
+    predicted_sd_m: float
+    advanced_m: float
+    remaining_m: float
+    energy_J: float
+
+
+@dataclass
+class PlanResult:
+    """A closed-loop run toward a target: segments, totals and the trajectory.
+
+    ``status`` is ``reached`` (within the tolerance), ``short`` (stopped before it),
+    ``overshot``, ``tipped`` (|theta| > TIP_ANGLE) or ``max-segments``.
+    """
+
+    policy: str
+    minimize: str
+    distance_m: float
+    tolerance_m: float
+    reached_m: float
+    time_s: float
+    energy_J: float
+    status: str
+    segments: list[SegmentRecord]
+    result: SimulationResult = field(repr=False)
+    surrogate_source: str = ""
+
+    @property
+    def error_m(self) -> float:
+        """reached - target (m)."""
+        return self.reached_m - self.distance_m
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (no time series)."""
+        return {"policy": self.policy, "minimize": self.minimize,
+                "distance_m": self.distance_m, "tolerance_m": self.tolerance_m,
+                "reached_m": self.reached_m, "error_m": self.error_m,
+                "time_s": self.time_s, "energy_J": self.energy_J, "status": self.status,
+                "n_segments": len(self.segments),
+                "segments": [asdict(s) for s in self.segments],
+                "surrogate": self.surrogate_source}
+
+    def to_pandas(self) -> pd.DataFrame:
+        """The segments as a table, one row each."""
+        import pandas as pd
+
+        return pd.DataFrame([asdict(s) for s in self.segments])
+
+    def plot(self) -> Figure:
+        """Trajectory (distance, attitude) and the commands (motor speed) over time."""
+        from matplotlib.figure import Figure
+
+        d = self.result.data
+        t = d["time"].values
+        x = d["x"].values - d["x"].values[0]
+        fig = Figure(figsize=(8, 6.5), layout="constrained")
+        ax1, ax2, ax3 = fig.subplots(3, 1, sharex=True)
+        ax1.plot(t, x, color="C0", label="distance travelled")
+        ax1.axhline(self.distance_m, color="k", ls="--", lw=0.8, label="target")
+        for s in self.segments:
+            ax1.axvline(s.t_start, color="0.8", lw=0.6)
+        ax1.set_ylabel("x - x0 (m)")
+        ax1.legend(loc="lower right", fontsize=8)
+        ax1.set_title(f"{self.policy} ({self.minimize}): {self.reached_m:.4g} m of"
+                      f" {self.distance_m:g} m in {self.time_s:.1f} s, {self.energy_J:.3g} J,"
+                      f" {len(self.segments)} segments, {self.status}", fontsize=9)
+        ax2.plot(t, d["theta"].values, color="C1")
+        ax2.set_ylabel("theta (rad)")
+        ax3.plot(t, d["omega_M"].values, color="C2", label="motor speed")
+        for s in self.segments:
+            ax3.annotate(f"{s.kind}\n{s.F_Md:g} N\n{s.T_Md * 1e3:g} mN m",
+                         (s.t_start, 0), fontsize=6, va="bottom")
+        ax3.set_ylabel("omega_M (rad/s)")
+        ax3.set_xlabel("time (s)")
+        return fig
+
+
+REST_SPEED = 1.0e-3
+"""The robot is at rest below this CoM speed (m/s)."""
+MAX_WAIT = 10.0
+"""Longest extra wait for the robot to come to rest after a segment (s)."""
+
+
+def _settle(sim: Simulator) -> None:
+    # wait (in 0.5 s steps) until the body is at rest, as the map's cells start at rest
+    waited = 0.0
+    while waited < MAX_WAIT and math.hypot(*sim.state.velocity[:2]) > REST_SPEED:
+        sim.step(0.5)
+        waited += 0.5
+
+
+def _segment(sim: Simulator, F: float, T: float, t_brake: float, settle: float) -> None:
+    cfg = sim.config
+    sim.step(t_brake, MotorCommand(F_Md=F, T_Md=T))
+    sim.step(stop_time(cfg, F, T, t_brake) + settle, MotorCommand(brake=True, T_Md=T))
+    _settle(sim)
+
+
+def _energy(sim_result: SimulationResult) -> float:
+    v = sim_result["energy_drawn"].values
+    return float(v[-1] - v[0]) if len(v) else 0.0
+
+
+def _finish(name: str, minimize: str, distance: float, tol: float, sim: Simulator,
+            x0: float, segments: list[SegmentRecord], status: str, source: str
+            ) -> PlanResult:
+    res = sim.result()
+    reached = float(sim.state.x - x0)
+    if status == "":
+        status = ("reached" if abs(reached - distance) <= tol else
+                  "overshot" if reached > distance else "short")
+    return PlanResult(name, minimize, distance, tol, reached, sim.t, _energy(res), status,
+                      segments, res, source)
+
+
+def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
+                    max_segments: int = 40, learn: bool = True) -> PlanResult:
+    """Execute ``policy`` from rest toward ``distance`` m, re-planning after every segment.
+
+    With ``learn`` the policy is solved again after each segment with the surrogate
+    corrected by the segments run so far (:class:`~.planner.Policy` ``corrections``).
+    """
+    from .planner import Policy
+
+    s = policy.surrogate
+    sim = Simulator(planning_config(s.config))
+    sim.reset(seed=seed)
+    x0 = sim.state.x
+    segs: list[SegmentRecord] = []
+    ratios: dict[tuple[int, int], list[float]] = {}
+    status = ""
+    e_prev = 0.0
+    for k in range(max_segments):
+        r = distance - (sim.state.x - x0)
+        a, _ = policy.best(r)
+        if a is None:
+            break
+        pred, pred_sd = policy.predicted(a)
+        t0 = sim.t
+        x_before = sim.state.x
+        _segment(sim, a.F_Md, a.T_Md, a.t_brake, s.grid.settle)
+        e_now = _energy(sim.result())
+        adv = sim.state.x - x_before
+        segs.append(SegmentRecord(k, a.kind, a.F_Md, a.T_Md, a.t_brake, t0, sim.t - t0, pred,
+                                  pred_sd, float(adv), float(distance - (sim.state.x - x0)),
+                                  float(e_now - e_prev)))
+        e_prev = e_now
+        if abs(sim.state.theta) > TIP_ANGLE:
+            status = "tipped"
+            break
+        if learn and a.d_mean > 1e-4:
+            ratios.setdefault(a.key, []).append(adv / a.d_mean)
+            corr = {}
+            for key, v in ratios.items():
+                m = float(np.mean(v))
+                sd = float(np.std(v, ddof=1)) if len(v) > 1 else abs(m - 1.0)
+                # the extra spread is the ratio's, at this family's typical displacement
+                corr[key] = (m, sd * a.d_mean if key == a.key else
+                             policy.corrections.get(key, (m, 0.0))[1])
+            policy = Policy(s, policy.distance, policy.minimize, policy.tolerance, corr)
+    else:
+        status = "max-segments" if abs(distance - (sim.state.x - x0)) > policy.tolerance else ""
+    return _finish("planned", policy.minimize, distance, policy.tolerance, sim, x0, segs,
+                   status, s.source)
+
+
+def _record(k: int, a: Action, t0: float, dur: float, adv: float, remaining: float,
+            energy: float) -> SegmentRecord:
+    return SegmentRecord(k, a.kind, a.F_Md, a.T_Md, a.t_brake, t0, dur, a.d_mean, a.d_sd,
+                         float(adv), float(remaining), float(energy))
+
+
+def naive_crawl(surrogate, distance: float, tolerance: float, *, seed: int | None = 0,
+                check: float = 0.1, max_time: float = 2000.0) -> PlanResult:
+    """Always crawl at the largest force of the map (gentlest ramp torque of the map):
+    drive until the target is reached, then brake and settle."""
+    from .planner import Action
+
+    g = surrogate.grid
+    F, T = g.forces[-1], g.torques[0]
+    sim = Simulator(planning_config(surrogate.config))
+    sim.reset(seed=seed)
+    x0 = sim.state.x
+    sim.step(check, MotorCommand(F_Md=F, T_Md=T))
+    while sim.state.x - x0 < distance and sim.t < max_time:
+        if abs(sim.state.theta) > TIP_ANGLE:
+            break
+        sim.step(check)
+    tb = sim.t
+    sim.step(stop_time(sim.config, F, T, tb) + g.settle, MotorCommand(brake=True, T_Md=T))
+    _settle(sim)
+    a = Action(-1, (0, 0), 0, F, T, tb, sim.t, math.nan, math.nan, math.nan, 0.0, "crawl")
+    seg = _record(0, a, 0.0, sim.t, sim.state.x - x0, distance - (sim.state.x - x0),
+                  _energy(sim.result()))
+    status = "tipped" if abs(sim.state.theta) > TIP_ANGLE else ""
+    return _finish("naive-crawl", "-", distance, tolerance, sim, x0, [seg], status,
+                   surrogate.source)
+
+
+def naive_hop(surrogate, distance: float, tolerance: float, *, seed: int | None = 0,
+              max_segments: int = 40) -> PlanResult:
+    """Always hop at the largest torque of the map (at its largest force): full ramp,
+    brake, settle, again, until the target is passed or the robot tips over."""
+    from .planner import Action
+
+    g = surrogate.grid
+    F, T = g.forces[-1], g.torques[-1]
+    cfg = planning_config(surrogate.config)
+    tb = cfg.motor.J_M * math.sqrt(F / (cfg.motor.m_e * cfg.motor.r_e)) / T  # the full ramp
+    sim = Simulator(cfg)
+    sim.reset(seed=seed)
+    x0 = sim.state.x
+    segs = []
+    status = ""
+    e_prev = 0.0
+    for k in range(max_segments):
+        if sim.state.x - x0 >= distance - tolerance:
+            break
+        t0, xb = sim.t, sim.state.x
+        _segment(sim, F, T, tb, g.settle)
+        e_now = _energy(sim.result())
+        jt = len(g.torques) - 1
+        a = Action(-1, (jt, 0), jt, F, T, tb, sim.t - t0, math.nan, math.nan, math.nan,
+                   math.nan, "hop")
+        segs.append(_record(k, a, t0, sim.t - t0, sim.state.x - xb,
+                            distance - (sim.state.x - x0), e_now - e_prev))
+        e_prev = e_now
+        if abs(sim.state.theta) > TIP_ANGLE:
+            status = "tipped"
+            break
+    return _finish("naive-hop", "-", distance, tolerance, sim, x0, segs, status,
+                   surrogate.source)
+
+
+def summary_row(p: PlanResult) -> dict[str, Any]:
+    """One line of the comparison table."""
+    return {"policy": p.policy, "minimize": p.minimize, "reached_m": p.reached_m,
+            "error_m": p.error_m, "time_s": p.time_s, "energy_J": p.energy_J,
+            "segments": len(p.segments), "status": p.status,
+            "hops": int(np.sum([s.kind == "hop" for s in p.segments]))}

@@ -1,0 +1,202 @@
+"""The planner's model of what a segment does: a small ensemble sweep map, cached.
+
+A **segment** starts with the robot at rest: the motor ramps at T_Md toward the speed
+of F_Md (through omega_Md), brakes at T_Md from ``t_brake`` on, and the robot is left
+``SETTLE`` seconds to come to rest. Low T_Md gives vibration propulsion (crawling or
+micro-hopping), high T_Md a rotational hop (Fig. 17). The map runs exactly such
+segments: axes ``force`` x ``torque`` x ``command.t_brake``, each cell from
+``PHASES`` initial eccentric phases (``sweep(..., phases=N)``), every cell for the
+same fixed duration; per cell it keeps the mean and spread of the displacement, the
+energy, and the fraction of phases that end tipped over.
+
+The map is cached under the user's cache directory (``BIMODAL_CACHE_DIR`` overrides
+it), keyed by a hash of the configuration, the grid and the package version, so a
+changed config (terrain, gravity, robot) builds a new one.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..params import Config, ConfigError
+
+FORCES = (0.25, 1.0, 2.0, 8.0)
+"""F_Md of the map (N)."""
+TORQUES = (0.0015, 0.003, 0.02)
+"""T_Md of the map (N m): a fine and a gentle ramp for crawling, a hop (Fig. 17)."""
+BRAKE_TIMES = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0)
+"""Braking start t_brake of the map (s): the length of the drive phase."""
+PHASES = 4
+"""Initial eccentric phases per cell (the ensemble behind each mean and spread)."""
+SETTLE = 3.0
+"""Seconds after the rotor stops before the next segment (and at the end of a cell)."""
+TIP_ANGLE = 0.6
+"""|theta| above this (rad) at the end of a segment: tipped over (on a side or worse)."""
+
+
+@dataclass(frozen=True)
+class SurrogateGrid:
+    """The axes of the planning map."""
+
+    forces: tuple[float, ...] = FORCES
+    torques: tuple[float, ...] = TORQUES
+    brake_times: tuple[float, ...] = BRAKE_TIMES
+    phases: int = PHASES
+    settle: float = SETTLE
+
+    def __post_init__(self) -> None:
+        for name in ("forces", "torques", "brake_times"):
+            v = getattr(self, name)
+            if not v or any(not (math.isfinite(x) and x > 0) for x in v):
+                raise ConfigError(f"surrogate grid {name} = {v!r}: must be positive numbers")
+            if list(v) != sorted(set(v)):
+                raise ConfigError(f"surrogate grid {name} = {v!r}: must be increasing")
+        if not (isinstance(self.phases, int) and 2 <= self.phases <= 64):
+            raise ConfigError(f"surrogate grid phases = {self.phases!r}: must be 2 to 64"
+                              " (a spread needs two)")
+
+    def to_json(self) -> dict[str, Any]:
+        return {"forces": list(self.forces), "torques": list(self.torques),
+                "brake_times": list(self.brake_times), "phases": self.phases,
+                "settle": self.settle}
+
+
+def planning_config(config: Config) -> Config:
+    """The config the planner simulates: F_Md through omega_Md, motor starting at t = 0."""
+    return config.replace(**{"command.force_via": "omega_Md", "command.t_start": 0.0,
+                             "command.t_brake": "none", "sim.stop_after_hop": "none"})
+
+
+def omega_of(config: Config, F: float) -> float:
+    """omega_Md for an effective centrifugal force F_Md (rad/s, Sec. 3.1.1)."""
+    return math.sqrt(F / (config.motor.m_e * config.motor.r_e))
+
+
+def stop_time(config: Config, F: float, T: float, t_brake: float) -> float:
+    """Seconds the brake at T takes from the speed reached by ``t_brake`` (Fig. 1(b))."""
+    jm = config.motor.J_M
+    peak = min(omega_of(config, F), T * t_brake / jm)
+    return jm * peak / T
+
+
+def cell_duration_fixed(config: Config, grid: SurrogateGrid) -> float:
+    """The one duration every cell runs: the longest drive, brake and settling (s)."""
+    return max(tb + stop_time(config, F, T, tb) + grid.settle
+               for F in grid.forces for T in grid.torques for tb in grid.brake_times)
+
+
+def cache_dir() -> Path:
+    """Where maps are cached: ``$BIMODAL_CACHE_DIR`` or the user cache dir + /bimodal."""
+    env = os.environ.get("BIMODAL_CACHE_DIR")
+    if env:
+        return Path(env)
+    xdg = os.environ.get("XDG_CACHE_HOME")
+    return (Path(xdg) if xdg else Path.home() / ".cache") / "bimodal"
+
+
+def map_key(config: Config, grid: SurrogateGrid) -> str:
+    """Hash of what the map depends on: config, grid, package version."""
+    from .. import __version__
+    from ..config_io import to_toml
+
+    blob = json.dumps({"config": to_toml(planning_config(config)), "grid": grid.to_json(),
+                       "version": __version__, "kind": "plan-segments-1"}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+@dataclass(frozen=True)
+class Surrogate:
+    """Per (F_Md, T_Md, t_brake) cell: displacement mean and spread, energy, tip risk.
+
+    Arrays have shape (forces, torques, brake_times). ``modes`` holds the majority
+    locomotion mode of each cell.
+    """
+
+    config: Config
+    grid: SurrogateGrid
+    d_mean: np.ndarray
+    d_sd: np.ndarray
+    e_mean: np.ndarray
+    p_tip: np.ndarray
+    modes: np.ndarray
+    key: str
+    source: str
+
+    def kind(self, i: int, j: int) -> str:
+        """``hop`` where most phases hop (rotational hopping or ballistic), else ``crawl``."""
+        k = len(self.grid.brake_times) - 1
+        return "hop" if str(self.modes[i, j, k]) in ("rotational-hopping", "ballistic") \
+            else "crawl"
+
+
+def build_map(config: Config, grid: SurrogateGrid, *, executor: str = "process",
+              max_workers: int | None = None, progress: bool = False):
+    """Run the segment sweep (an xarray Dataset with ``*_mean`` and ``*_sd``)."""
+    from .. import sweep as sw
+
+    cfg = planning_config(config)
+    axes = {"force": list(grid.forces), "torque": list(grid.torques),
+            "command.t_brake": list(grid.brake_times)}
+    return sw.sweep(cfg, axes, executor, max_workers=max_workers, progress=progress,
+                    duration=cell_duration_fixed(cfg, grid), phases=grid.phases, hop_tail=-1.0)
+
+
+def from_map(config: Config, grid: SurrogateGrid, ds: Any, key: str, source: str) -> Surrogate:
+    """The surrogate arrays from a segment map."""
+    from ..sweep import decode
+
+    disp = ds["displacement"].values            # (F, T, tb, member)
+    theta = ds["theta_end"].values
+    energy = ds["energy_J"].values
+    failed = ~np.isfinite(disp)
+    tipped = failed | (np.abs(np.nan_to_num(theta, nan=10.0)) > TIP_ANGLE)
+    n_members = tipped.shape[-1]
+    p_tip = tipped.mean(axis=-1)
+    # a rotational hop lands in a chaotic attitude: with a handful of members, seeing no
+    # tip-over does not show the risk is small, so hop cells get Laplace's rule of
+    # succession (n_tipped + 1) / (n + 2); vibration cells keep the observed fraction
+    hop_cell = np.isin(np.asarray(decode(ds["mode"]).values, dtype=object),
+                       ["rotational-hopping", "ballistic"]).any(axis=-1)
+    p_tip = np.where(hop_cell, (tipped.sum(axis=-1) + 1.0) / (n_members + 2.0), p_tip)
+    ok = ~tipped
+    with np.errstate(invalid="ignore", divide="ignore"):
+        n = ok.sum(axis=-1)
+        d_mean = np.where(n > 0, np.where(ok, disp, 0.0).sum(-1) / np.maximum(n, 1), np.nan)
+        dev = np.where(ok, disp - d_mean[..., None], 0.0)
+        d_sd = np.where(n > 1, np.sqrt((dev * dev).sum(-1) / np.maximum(n - 1, 1)), np.nan)
+    e_mean = np.nanmean(np.where(np.isfinite(energy), energy, np.nan), axis=-1)
+    modes = np.asarray(decode(ds["mode_majority"]).values)
+    return Surrogate(config, grid, d_mean, np.nan_to_num(d_sd, nan=0.0), e_mean, p_tip,
+                     modes, key, source)
+
+
+def load_or_build(config: Config, grid: SurrogateGrid | None = None, *, rebuild: bool = False,
+                  executor: str = "process", max_workers: int | None = None,
+                  progress: bool = False, cache: bool = True) -> Surrogate:
+    """The surrogate of ``config``: from the cache when it holds this config's map,
+    else built (and cached)."""
+    from ..sweep import load_map, save_map
+
+    grid = grid or SurrogateGrid()
+    key = map_key(config, grid)
+    path = cache_dir() / f"plan-map-{key}.nc"
+    if cache and path.exists() and not rebuild:
+        try:
+            ds = load_map(path)
+            return from_map(config, grid, ds, key, str(path))
+        except Exception:  # an unreadable cache file is rebuilt, not fatal
+            pass
+    ds = build_map(config, grid, executor=executor, max_workers=max_workers,
+                   progress=progress)
+    if cache:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        save_map(ds, path)
+    return from_map(config, grid, ds, key, str(path) if cache else "built, not cached")

@@ -13,7 +13,8 @@ MODULES = [
     "bimodal.simulation", "bimodal.result", "bimodal.analysis", "bimodal.hop", "bimodal.sweep",
     "bimodal.plotting", "bimodal.plotting_map", "bimodal.animation", "bimodal.viewer",
     "bimodal.mocap", "bimodal.tracking", "bimodal.identify", "bimodal.testbed",
-    "bimodal.example_data", "bimodal.reproduce",
+    "bimodal.example_data", "bimodal.reproduce", "bimodal.simulator", "bimodal.energy",
+    "bimodal.planning", "bimodal.envs",
 ]
 """The public modules, listed one by one: the package itself loads ``simulate`` and friends
 lazily (so that ``import bimodal`` stays fast), which pdoc can neither follow nor resolve."""

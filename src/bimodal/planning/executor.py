@@ -114,9 +114,9 @@ class PlanResult:
         return fig
 
 
-REST_SPEED = 1.0e-3
+REST_SPEED = 2.0e-4
 """The robot is at rest below this CoM speed (m/s)."""
-MAX_WAIT = 10.0
+MAX_WAIT = 20.0
 """Longest extra wait for the robot to come to rest after a segment (s)."""
 
 
@@ -210,13 +210,14 @@ def _record(k: int, a: Action, t0: float, dur: float, adv: float, remaining: flo
 
 
 def naive_crawl(surrogate, distance: float, tolerance: float, *, seed: int | None = 0,
-                check: float = 0.1, max_time: float = 2000.0) -> PlanResult:
-    """Always crawl at the largest force of the map (gentlest ramp torque of the map):
-    drive until the target is reached, then brake and settle."""
+                torque: float | None = None, check: float = 0.1,
+                max_time: float = 2000.0) -> PlanResult:
+    """Always crawl at the largest force of the map (ramp torque ``torque``, default the
+    map's gentlest): drive until the target is reached, then brake and settle."""
     from .planner import Action
 
     g = surrogate.grid
-    F, T = g.forces[-1], g.torques[0]
+    F, T = g.forces[-1], (g.torques[0] if torque is None else float(torque))
     sim = Simulator(planning_config(surrogate.config))
     sim.reset(seed=seed)
     x0 = sim.state.x

@@ -161,15 +161,18 @@ class Policy:
         over = r < -self.tolerance
         return done, over
 
-    def _expect(self, V: np.ndarray, r: np.ndarray) -> np.ndarray:
-        """(actions, len(r)) matrix of c + p FAIL + (1 - p) E[V(r - d)]."""
-        pts = (r[None, None, :] - self._mu[:, None, None]
+    def _gauss(self, V: np.ndarray, r: np.ndarray, mu: np.ndarray) -> np.ndarray:
+        pts = (r[None, None, :] - mu[:, None, None]
                - self._sd[:, None, None] * _GH_X[None, :, None])
         vals = np.interp(pts.ravel(), self.r, V, left=np.nan, right=np.nan).reshape(pts.shape)
         # outside the grid: below it an overshoot, above it further than planned
         vals = np.where(np.isnan(vals) & (pts < self.r[0]), FAIL * (1 - pts), vals)
-        vals = np.where(np.isnan(vals), V[-1] + FAIL * 0.0, vals)
-        ev = (vals * _GH_W[None, :, None]).sum(axis=1)
+        vals = np.where(np.isnan(vals), V[-1], vals)
+        return (vals * _GH_W[None, :, None]).sum(axis=1)
+
+    def _expect(self, V: np.ndarray, r: np.ndarray) -> np.ndarray:
+        """(actions, len(r)) matrix of c + p FAIL + (1 - p) E[V(r - d)]."""
+        ev = self._gauss(V, r, self._mu)
         return self._c[:, None] + self._p[:, None] * FAIL + (1 - self._p[:, None]) * ev
 
     def _solve(self) -> np.ndarray:

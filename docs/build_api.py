@@ -10,12 +10,13 @@ from pathlib import Path
 
 MODULES = [
     "bimodal.errors", "bimodal.model", "bimodal.analysis.metrics", "bimodal.analysis.hop",
-    "bimodal.analysis.paper", "bimodal.views", "bimodal.simulation.engine",
-    "bimodal.simulation.result", "bimodal.simulation.ensemble", "bimodal.sweep", "bimodal.lab", "bimodal.apps.viewer", "bimodal.apps.example_data",
-    "bimodal.apps.reproduce",
+    "bimodal.analysis.paper", "bimodal.analysis.energy", "bimodal.views",
+    "bimodal.simulation.engine", "bimodal.simulation.result", "bimodal.simulation.ensemble",
+    "bimodal.simulation.simulator", "bimodal.sweep", "bimodal.lab", "bimodal.planning",
+    "bimodal.envs", "bimodal.apps.viewer", "bimodal.apps.example_data", "bimodal.apps.reproduce",
 ]
-"""The public layers (pdoc documents each package's modules): the package itself loads ``simulate`` and friends
-lazily (so that ``import bimodal`` stays fast), which pdoc can neither follow nor resolve."""
+"""The public layers (pdoc documents each package's modules). The package itself loads
+``simulate`` and friends lazily (so that ``import bimodal`` stays fast), which pdoc can neither follow nor resolve."""
 
 
 def build(out: Path) -> Path:

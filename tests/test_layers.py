@@ -19,7 +19,7 @@ LAYERS = [
     ("views",),
     ("simulation",),
     ("sweep",),
-    ("lab",),
+    ("lab", "planning", "envs"),
     ("apps",),
     ("cli", "__main__", "__init__"),
 ]
@@ -108,7 +108,7 @@ def test_the_library_leaves_the_process_alone():
         "from bimodal.views.plotting import plot_result\n"
         "r = simulate(bimodal.vibration_preset().replace(**{'sim.duration': 0.05}))\n"
         "plot_result(r)\n"
-        "import bimodal.lab.mocap, bimodal.cli\n"
+        "import bimodal.lab.mocap, bimodal.cli.app\n"
         "after = (matplotlib.get_backend(), numba.config.CACHE_DIR)\n"
         "assert before == after, (before, after)\n"
     )

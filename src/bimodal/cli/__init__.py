@@ -9,6 +9,7 @@ from . import (  # noqa: F401  (imported to register their commands)
     examples,
     experiment,
     help,
+    plan,
     plot,
     sweep,
     view,

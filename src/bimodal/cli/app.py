@@ -257,6 +257,9 @@ def _print_metrics(result, cfg, as_json: bool, out: Path | None, animation: Path
                    f" {h['velocity'] * 1e3:.4g} mm/s at {h['angle_deg']:.4g} deg"
                    f" (vx {h['vx'] * 1e3:.4g}, vy {h['vy'] * 1e3:.4g} mm/s),"
                    f" contact angle {h['contact_angle_deg']:.4g} deg")
+    if math.isfinite(m.energy_J):
+        kind = "mechanical work (ideal motor)" if cfg.motor.model == "ideal" else "electrical"
+        typer.echo(f"{'':<18}(energy_J: {kind})")
     for note in (m.extra or {}).get("notes", []):
         typer.echo(f"note              {note}")
     typer.echo(f"F_Md = {cfg.F_Md:.4g} N, T_Md = {cfg.command.T_Md:.4g} N m, "

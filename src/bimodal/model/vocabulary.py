@@ -78,6 +78,10 @@ class Quantity:
 RUN_QUANTITIES = (
     Quantity("velocity_x", "m/s", "steady mean CoM velocity along X over the analysis window"),
     Quantity("max_tip_height", "m", "highest rod tip above the ground in the window"),
+    Quantity("energy_J", "J", "energy drawn over the run: mechanical work for the ideal motor,"
+                              " electrical for pid (docs/energy.md)"),
+    Quantity("cost_of_transport", "J/m", "energy_J per metre of |x(end) - x(start)|"),
+    Quantity("cost_of_transport_mgd", "-", "energy_J / (M g d), dimensionless"),
 )
 """Scalars of :class:`bimodal.analysis.metrics.Metrics` (besides ``mode``)."""
 

@@ -58,6 +58,8 @@ SCALAR_FIELDS: dict[str, tuple[str, str]] = {
     "window_end": ("s", "end of the analysis window"),
     "F_Md": ("N", "effective centrifugal force of the cell"),
     "T_Md": ("N m", "effective reaction torque of the cell"),
+    "displacement": ("m", "x(end) - x(0) of the CoM over the cell's run"),
+    "theta_end": ("rad", "attitude at the end of the cell's run (|theta| ~ pi/2: on a side)"),
 }
 """Per-cell numbers (SI units)."""
 
@@ -255,6 +257,8 @@ def run_cell(task: CellTask) -> dict[str, Any]:
         result = simulate(cfg)
         done = dict(rec)
         metrics_record(analyse(result), done)
+        done["displacement"] = float(result["x"].values[-1] - result["x"].values[0])
+        done["theta_end"] = float(result["theta"].values[-1])
         rec = done  # only a complete analysis replaces the NaNs
         rec["status"] = "ok"
     except SimulationDiverged as exc:

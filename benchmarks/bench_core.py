@@ -25,7 +25,7 @@ def core_rate(cfg, repeats: int = 3) -> float:
         q, rs, cs = initial_state(cfg, inp)
         out = np.zeros((n // stride + 1, L.NO_BASE + L.NOR * inp.rods.shape[0]))
         t0 = time.perf_counter()
-        run(inp.p, inp.rods, inp.corners, q, rs, cs, n, stride, out)
+        run(inp.p, inp.rods, inp.corners, inp.prof, q, rs, cs, n, stride, out)
         best = min(best, time.perf_counter() - t0)
     return n / best
 

@@ -33,7 +33,7 @@ def _sliding_body(v0, tilt=0.0):
     cs = np.zeros((4, L.NCS))
     n = 20000
     out = np.zeros((n + 1, L.NO_BASE + L.NOR))
-    rows, status, _ = run(inp.p, inp.rods, inp.corners, q, rs, cs, n, 1, out)
+    rows, status, _ = run(inp.p, inp.rods, inp.corners, inp.prof, q, rs, cs, n, 1, out)
     assert status == L.ST_OK
     return cfg, out[:rows]
 

@@ -52,6 +52,11 @@ class Metrics:
     hop: dict[str, Any] | None = None
     stick_rate_hz: list[float] = field(default_factory=list)
     extra: dict[str, Any] = field(default_factory=dict)
+    velocity_ground: float = math.nan
+    """Mean velocity along the ground (m/s): progress ``s`` per second (docs/terrain.md);
+    on flat ground it equals ``velocity_x``."""
+    hop_distance: float = math.nan
+    """Progress along the ground from a hop's lift-off to its landing (m), NaN without one."""
 
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -85,6 +90,15 @@ def mean_velocity(result: SimulationResult, window: Window) -> float:
     t = result.time
     x = result["x"].values
     return (_interp(t, x, window.end) - _interp(t, x, window.start)) / window.length
+
+
+def ground_velocity(result: SimulationResult, window: Window) -> float:
+    """Mean progress along the ground over the window, (s(end) - s(start)) / length (m/s)."""
+    if "s" not in result.data:
+        return mean_velocity(result, window)
+    t = result.time
+    s = result["s"].values
+    return (_interp(t, s, window.end) - _interp(t, s, window.start)) / window.length
 
 
 def contact_fractions(result: SimulationResult, window: Window) -> list[float]:
@@ -158,11 +172,21 @@ def stick_rate(result: SimulationResult, window: Window,
     return [stick_phases(contact[:, i], min_len) / window.length for i in range(contact.shape[1])]
 
 
+def tip_heights(result: SimulationResult) -> np.ndarray:
+    """Height of each rod tip above the local ground, along its normal (m); (time, rod)."""
+    tip_y = result["tip_y"].values
+    if result.config.terrain.kind == "flat":
+        return tip_y
+    from .terrain import to_ground
+
+    return to_ground(result.config.terrain, result["tip_x"].values, tip_y)[1]
+
+
 def max_tip_height(result: SimulationResult, window: Window) -> float:
-    """Highest tip above the ground in the window (m)."""
+    """Highest tip above the (local) ground in the window (m)."""
     t = result.time
     m = (t >= window.start) & (t <= window.end)
-    return float(result["tip_y"].values[m].max()) if m.any() else 0.0
+    return float(tip_heights(result)[m].max()) if m.any() else 0.0
 
 
 def vibration_mode(velocity: float, contact: list[float],
@@ -184,10 +208,11 @@ def analyse(result: SimulationResult, settle_time: float | None = None,
     vibration preset does at Ryugu), else the vibration modes. ``extra["notes"]`` says
     when the run ended with the robot still in flight (too short to see it land).
     """
-    from .hop import detect_hop, long_flight
+    from .hop import detect_hop, hop_distance, long_flight
 
     w = steady_window(result, settle_time)
     v = mean_velocity(result, w)
+    vg = ground_velocity(result, w)
     cf = contact_fractions(result, w)
     hop = detect_hop(result)
     notes = []
@@ -205,8 +230,9 @@ def analyse(result: SimulationResult, settle_time: float | None = None,
                         ", still in flight when the run ended: run longer (sim.duration) to"
                         " see it land"))
     else:
-        mode = vibration_mode(v, cf, air_fraction)
+        mode = vibration_mode(vg, cf, air_fraction)   # along the ground (= x on flat ground)
     return Metrics(mode=mode, velocity_x=v, max_tip_height=max_tip_height(result, w),
                    contact_fraction=cf, stick_slip_hz=stick_slip_frequency(result, w),
                    window=w, hop=hop, stick_rate_hz=stick_rate(result, w),
-                   extra={"notes": notes} if notes else {})
+                   extra={"notes": notes} if notes else {}, velocity_ground=vg,
+                   hop_distance=hop_distance(result, hop))

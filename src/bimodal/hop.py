@@ -28,6 +28,7 @@ import math
 import numpy as np
 
 from .result import SimulationResult
+from .terrain import ground_angle
 
 BALLISTIC_FLIGHT = 5.0
 """A flight (no corner and no rod tip touching) longer than this (s), and longer than
@@ -40,8 +41,11 @@ BALLISTIC_PERIODS = 10.0
 
 
 def airborne(result: SimulationResult) -> np.ndarray:
-    """Per sample: True when no corner and no rod tip touches the ground."""
-    return (result["corner_contacts"].values == 0) & (result["contact"].values == 0).all(axis=1)
+    """Per sample: True when no corner, no body edge and no rod tip touches the ground."""
+    air = (result["corner_contacts"].values == 0) & (result["contact"].values == 0).all(axis=1)
+    if "edge_contacts" in result.data:
+        air &= result["edge_contacts"].values == 0
+    return air
 
 
 def flights(result: SimulationResult) -> list[tuple[int, int | None]]:
@@ -107,8 +111,11 @@ def _hop_from(result: SimulationResult, i_c: int, i_h: int,
     cfg = result.config
     t = result.time
     t0 = cfg.command.t_start
-    x = result["x"].values
-    y = result["y"].values
+    # in the ground's frame: progress along it and height above it (x, y on flat ground)
+    data = result.data
+    x = data["s"].values if "s" in data else result["x"].values
+    y = data["height"].values if "height" in data else result["y"].values
+    alpha = ground_angle(cfg.terrain, float(result["x"].values[i_h]))
 
     w = abs(float(result["omega_M"].values[i_h]))
     period = 2.0 * math.pi / w if w > 0 else cfg.motor_period
@@ -122,9 +129,12 @@ def _hop_from(result: SimulationResult, i_c: int, i_h: int,
     if span <= 0.0:
         return None
     vx = (np.interp(t_end, t, x) - x[i_h]) / span
-    vy = (np.interp(t_end, t, y) - y[i_h]) / span + 0.5 * cfg.environment.g * span
+    # gravity's part along the ground normal (cos 0 = 1 on flat ground)
+    vy = (np.interp(t_end, t, y) - y[i_h]) / span + 0.5 * cfg.environment.g * math.cos(alpha) * span
 
-    th = float(result["theta"].values[i_c])
+    # the contact angle is measured from the local ground at the strike
+    th = float(result["theta"].values[i_c]) - ground_angle(cfg.terrain,
+                                                           float(result["x"].values[i_c]))
     c, s = math.cos(th), math.sin(th)
     corners = [(cx * c - cy * s, cx * s + cy * c) for cx, cy in cfg.body.corners]
     ox, oy = min(corners, key=lambda o: o[1])
@@ -144,5 +154,20 @@ def _hop_from(result: SimulationResult, i_c: int, i_h: int,
         "apex_height": float(y[i_apex]),
         "apex_reached": bool(apex_reached),
         "landing_time": float(t[i_land] - t0) if i_land is not None else None,
-        "landing_x": float(x[i_land]) if i_land is not None else None,
+        "landing_x": float(result["x"].values[i_land]) if i_land is not None else None,
     }
+
+
+def hop_distance(result: SimulationResult, hop: dict[str, float] | None) -> float:
+    """Progress along the ground from lift-off to landing (m); NaN without a landed hop.
+
+    On flat ground the CoM's x travel; on a profile the arc length between the CoM's foot
+    points (docs/terrain.md).
+    """
+    if hop is None or hop.get("landing_time") is None:
+        return math.nan
+    t0 = result.config.command.t_start
+    t = result.time
+    data = result.data
+    s = data["s"].values if "s" in data else result["x"].values
+    return float(np.interp(hop["landing_time"] + t0, t, s) - np.interp(hop["time"] + t0, t, s))

@@ -53,6 +53,10 @@ def _choice(default: str, choices: tuple[str, ...], *, doc: str = "") -> Any:
     return field(default=default, metadata={"kind": "choice", "choices": choices, "doc": doc})
 
 
+def _text(default: str, *, doc: str = "") -> Any:
+    return field(default=default, metadata={"kind": "str", "doc": doc})
+
+
 def _range_text(m: dict) -> str:
     lo, hi = m["lo"], m["hi"]
     left = f"{'>' if m['lo_open'] else '>='} {lo:g}" if lo != -INF else ""
@@ -121,6 +125,9 @@ class _Validated:
                 if not m["lo"] <= value <= m["hi"]:
                     raise ConfigError(f"{name} = {_short(value)} is out of range: must be between"
                                       f" {m['lo']} and {m['hi']}")
+            elif kind == "str" and not isinstance(value, str):
+                raise ConfigError(f"{name} = {_short(value)} has the wrong type: expected a"
+                                  " string (a file path)")
             elif kind == "choice" and value not in m["choices"]:
                 raise ConfigError(f"{name} = {value!r} is not allowed: choose one of"
                                   f" {', '.join(m['choices'])}")
@@ -333,7 +340,48 @@ class Sim(_Validated):
                                               " none: never")
 
 
-SECTIONS = ("body", "motor", "elastic", "ground", "environment", "command", "sim")
+@dataclass(frozen=True)
+class Terrain(_Validated):
+    """The ground profile the rods and corners touch (docs/terrain.md); flat is the paper's."""
+
+    _section = "terrain"
+    kind: str = _choice("flat", ("flat", "slope", "step", "rough", "profile"),
+                        doc="flat: the line y = 0 (the paper); slope: terrain.slope_deg; step:"
+                            " terrain.step_height at terrain.step_x; rough: seeded random"
+                            " profile; profile: (x, y) points from terrain.file")
+    slope_deg: float = _num(0.0, -60.0, 60.0, unit="deg",
+                            doc="slope angle, positive uphill toward +X (kind = slope)")
+    step_height: float = _num(0.005, -0.1, 0.1, unit="m",
+                              doc="height of the step, positive up (kind = step)")
+    step_x: float = _num(0.05, -10.0, 10.0, unit="m",
+                         doc="x of the step's face, from the start's CoM x = 0 (kind = step)")
+    step_width: float = _num(1.0e-3, 1.0e-4, 0.05, unit="m",
+                             doc="horizontal run of the step's face: a smooth ramp this wide"
+                                 " (kind = step)")
+    rms: float = _num(1.0e-3, 0.0, 0.02, unit="m", doc="RMS height of the rough profile")
+    correlation_length: float = _num(0.01, 2.0e-4, 1.0, unit="m",
+                                     doc="Gaussian correlation length of the rough profile")
+    seed: int = _int(0, 0, 2**32 - 1, doc="random seed of the rough profile")
+    x_min: float = _num(-0.5, -100.0, 100.0, unit="m",
+                        doc="rough profile: the generated ground starts here (straight beyond)")
+    x_max: float = _num(2.5, -100.0, 100.0, unit="m",
+                        doc="rough profile: the generated ground ends here (straight beyond)")
+    file: str = _text("", doc="CSV of x,y points in m, sorted in x (kind = profile)")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if self.x_max <= self.x_min:
+            raise ConfigError(f"terrain.x_max = {self.x_max!r} is out of range: must be >"
+                              f" terrain.x_min = {self.x_min!r} (m)")
+        knots = (self.x_max - self.x_min) / (self.correlation_length / 8.0)
+        if self.kind == "rough" and knots > 2e6:
+            raise ConfigError(f"terrain.correlation_length = {self.correlation_length!r} is out"
+                              " of range: the rough profile from terrain.x_min to terrain.x_max"
+                              " would need more than 2e6 knots; shorten the extent or lengthen"
+                              " the correlation length")
+
+
+SECTIONS = ("body", "motor", "elastic", "ground", "environment", "command", "sim", "terrain")
 
 
 @dataclass(frozen=True)
@@ -347,6 +395,7 @@ class Config:
     environment: Environment = field(default_factory=Environment)
     command: Command = field(default_factory=Command)
     sim: Sim = field(default_factory=Sim)
+    terrain: Terrain = field(default_factory=Terrain)
 
     # --- derived quantities -------------------------------------------------
     @property

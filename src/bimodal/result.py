@@ -45,13 +45,20 @@ BODY_VARS = {
     "F_gx": (L.O_GFX, "N", "sum of corner tangential forces (Eq. 24)"),
     "F_gy": (L.O_GFY, "N", "sum of corner normal forces (Eq. 23)"),
     "corner_contacts": (L.O_NCORNER, "-", "number of corners touching the ground"),
+    "s": (L.O_S, "m", "progress along the ground: arc length to the CoM's foot point"),
+    "height": (L.O_HN, "m", "CoM height above the local ground, along its normal"),
+    "edge_contacts": (L.O_NEDGE, "-", "body edges touching the terrain's corner (step edge)"),
 }
+
+TERRAIN_VARS = ("s", "height", "edge_contacts")
+"""Body variables added with terrain (docs/terrain.md); a file saved before them is read
+as flat ground: s = x, height = y, no edge contact."""
 
 ROD_VARS = {
     "root_x": (L.OR_ROOTX, "m", "rod root x"),
     "root_y": (L.OR_ROOTY, "m", "rod root y"),
     "tip_x": (L.OR_TIPX, "m", "rod tip x"),
-    "tip_y": (L.OR_TIPY, "m", "rod tip height above the ground"),
+    "tip_y": (L.OR_TIPY, "m", "rod tip y (on flat ground: its height above the ground)"),
     "dphi1": (L.OR_DPHI1, "rad", "joint-1 deformation phi0 - phi_1 (Eq. 10)"),
     "dphi2": (L.OR_PHI2, "rad", "joint-2 deformation phi_2 (Eq. 10)"),
     "N": (L.OR_N, "N", "normal force on the tip (Eq. 12b)"),
@@ -266,7 +273,12 @@ def _dataset_from_frame(df: pd.DataFrame, config: Config, status: int,
     n_rods = sum(1 for c in df.columns if c.startswith("tip_x_"))
     variables: dict[str, Any] = {}
     for name, (_col, unit, desc) in BODY_VARS.items():
-        variables[name] = ("time", df[name].to_numpy(), {"units": unit, "long_name": desc})
+        if name in TERRAIN_VARS and name not in df.columns:
+            base = {"s": "x", "height": "y"}.get(name)
+            col = df[base].to_numpy() if base else np.zeros(len(df))
+        else:
+            col = df[name].to_numpy()
+        variables[name] = ("time", col, {"units": unit, "long_name": desc})
     for name, (_col, unit, desc) in ROD_VARS.items():
         arr = np.stack([df[f"{name}_{i}"].to_numpy() for i in range(n_rods)], axis=1)
         attrs = {"units": unit, "long_name": desc}

@@ -8,6 +8,7 @@ from G here, once).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import warnings
 from collections.abc import Callable
@@ -19,8 +20,10 @@ from .core import layout as L
 from .core.integrator import run
 from .core.rod import natural_tip, root_position, tip_force
 from .core.statics import rest_wrench
+from .core.terrain import height
 from .params import Config, ConfigError
 from .result import SimulationResult
+from .terrain import build_terrain
 
 _FRICTION_RULES = {"apparent-capped": L.FRIC_CAPPED, "apparent": L.FRIC_APPARENT,
                    "coulomb": L.FRIC_COULOMB}
@@ -62,6 +65,8 @@ class CoreInputs:
     p: np.ndarray
     rods: np.ndarray
     corners: np.ndarray
+    prof: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((2, 2)))
+    """Ground profile knots (:mod:`bimodal.terrain`); unused on flat ground and slopes."""
 
 
 def pack(config: Config) -> CoreInputs:
@@ -118,7 +123,10 @@ def pack(config: Config) -> CoreInputs:
         rods[i, L.R_C0] = math.cos(e.phi0)
         rods[i, L.R_S0] = math.sin(e.phi0)
     corners = np.array(b.corners, dtype=np.float64)
-    return CoreInputs(p, rods, corners)
+    ground = build_terrain(config.terrain)
+    for i, v in ground.params.items():
+        p[i] = v
+    return CoreInputs(p, rods, corners, ground.prof)
 
 
 # --- initial state ---------------------------------------------------------------
@@ -144,7 +152,7 @@ def _residual(z: np.ndarray, tips: list[tuple[int, float]], inp: CoreInputs, con
     bs = b_guess.copy()
     fx, fy, tq, ok = rest_wrench(inp.p, inp.rods, inp.corners, float(z[0]), float(z[1]),
                                  float(z[2]), config.motor.theta_M0, g, g_x, tip_rod, tip_px,
-                                 b_guess, bs)
+                                 b_guess, bs, inp.prof)
     if not ok:
         raise ConfigError("the static equilibrium puts a rod root below the ground: check"
                           " elastic.roots, elastic.h0 and elastic.phi0")
@@ -180,6 +188,10 @@ def static_equilibrium(config: Config, inp: CoreInputs | None = None) -> dict:
     -> tip x) and the knee angles.
     """
     inp = inp or pack(config)
+    if config.terrain.kind != "flat":
+        from .terrain_rest import static_equilibrium_on_terrain
+
+        return static_equilibrium_on_terrain(config, inp, _newton)
     e = config.elastic
     y0 = _lowest_rest_height(config, 0.0)
     tips = []
@@ -217,7 +229,8 @@ def initial_state(config: Config,
     ``sim.drop_height`` if set (then every tip starts in the air)."""
     inp = inp or pack(config)
     eq = static_equilibrium(config, inp)
-    x0 = config.sim.x0
+    # on a profile the equilibrium is solved in place, at sim.x0 (it is not translation-free)
+    x0 = config.sim.x0 if config.terrain.kind == "flat" else 0.0
     q = np.zeros(L.NQ)
     q[L.Q_X] = eq["x"] + x0
     q[L.Q_Y] = eq["y"] + config.sim.drop_height
@@ -242,6 +255,7 @@ def initial_state(config: Config,
             rs[i, L.S_B] = eq["b"][i]
             rs[i, L.S_BP] = eq["b"][i]
             rootx, rooty = root_position(q[L.Q_X], q[L.Q_Y], q[L.Q_TH], rx, ry)
+            rooty -= height(rs[i, L.S_PX], inp.p, inp.prof)   # the tip on the ground profile
             _, _, _, phi1, _, _, _ = tip_force(rs[i, L.S_PX], rootx, rooty, q[L.Q_TH],
                                                inp.rods[i], eq["b"][i], 0.0, 0.0, math.inf)
             rs[i, L.S_PHI1] = phi1
@@ -321,8 +335,9 @@ def _integrate(inp: CoreInputs, q: np.ndarray, rs: np.ndarray, cs: np.ndarray, n
         from .interruptible import can_interrupt, run_core
 
         if can_interrupt():
-            return run_core(run, (inp.p, inp.rods, inp.corners, q, rs, cs, n_steps, stride),
-                            n_rows, ncol, progress=progress)
+            return run_core(run, (inp.p, inp.rods, inp.corners, inp.prof, q, rs, cs, n_steps,
+                                  stride), n_rows, ncol, progress=progress)
     out = np.zeros((n_rows, ncol))
-    rows, status, step = run(inp.p, inp.rods, inp.corners, q, rs, cs, n_steps, stride, out)
+    rows, status, step = run(inp.p, inp.rods, inp.corners, inp.prof, q, rs, cs, n_steps, stride,
+                             out)
     return out, rows, status, step, None

@@ -18,6 +18,8 @@ Slider rule (``P_CSLIP``, docs/model.md "Corner contact"):
 
 from __future__ import annotations
 
+import math
+
 from numba import njit
 
 from .layout import (
@@ -86,3 +88,143 @@ def corner_force(xe, ye, vxe, vye, p, cs):
     cs[C_FX] = fx
     cs[C_FY] = fy
     return fx, fy
+
+
+@njit(cache=True, error_model="numpy")
+def corner_depth(xe, ye, h, dh, d2h):
+    """Signed normal gap of a corner to the local ground and its frame (docs/terrain.md).
+
+    Returns (g, c, n_x, n_y, dg_dx): g = (y_e - h(x_e)) c, the gap along the local normal
+    (< 0: pressed in); on a line it is the exact distance to the line. ``dg_dx`` is the
+    curvature part of dg/dx_e, (y_e - h) dc/dx, so that the normal force can be the exact
+    gradient of the spring energy 1/2 k_y g^2 (C1 profile: no energy jumps).
+    """
+    c = 1.0 / math.sqrt(1.0 + dh * dh)
+    gap = ye - h
+    # dc/dx = -h' h'' c^3
+    return gap * c, c, -dh * c, c, gap * (-dh * d2h * c * c * c)
+
+
+@njit(cache=True, error_model="numpy")
+def corner_force_on(xe, ye, vxe, vye, p, cs, h, dh, d2h):
+    """Eqs. 23-24 on the local ground line: (F_x, F_y) in the world frame; updates cs.
+
+    The normal spring-dashpot acts along the local normal n, the slider along the
+    tangent t = (n_y, -n_x); the anchor is stored as the x of a point on the ground.
+    ``cs[C_FX]``, ``cs[C_FY]`` hold the tangential and normal components. With
+    h = h' = h'' = 0 every operation reduces exactly to :func:`corner_force`.
+    """
+    gn, c, nx, ny, gcurv = corner_depth(xe, ye, h, dh, d2h)
+    if gn >= 0.0:
+        return _no_contact(cs)
+    vn = vxe * nx + vye * ny
+    vt = vxe * ny - vye * nx
+    fn = corner_normal_force(gn, vn, p)         # Eq. 23 along n
+    if fn <= 0.0:
+        return _no_contact(cs)                  # Eq. 24: F_gy < 0 gives no force at all
+    if cs[C_ON] == 0.0:
+        cs[C_ON] = 1.0
+        cs[C_XC] = xe - gn * nx                 # the corner's foot point on the ground
+        cs[C_SLIP] = 0.0
+    kx = p[P_KX]
+    # tangential spring stretch, the anchor's height taken on the local line (exact on a line)
+    ut = (xe - cs[C_XC]) / c - (ye - h) * nx
+    kinetic = p[P_MUED] * fn
+    sustained = p[P_CSLIP] == CSLIP_SUSTAINED
+    direction = cs[C_SLIP]
+    if sustained and direction != 0.0 and vt * direction > 0.0:
+        ft = -direction * kinetic               # Eqs. 24b, 24c along t
+        cs[C_XC] = xe - c * (-ft / kx + (ye - h) * nx)
+    else:
+        trial = -kx * ut - p[P_DX] * vt         # Eq. 24a
+        if abs(trial) < p[P_MUES] * fn:
+            ft = trial
+            cs[C_SLIP] = 0.0
+        else:
+            direction = 1.0 if vt > 0.0 else -1.0
+            ft = -direction * kinetic
+            cs[C_SLIP] = direction
+            if sustained:
+                cs[C_XC] = xe - c * (-ft / kx + (ye - h) * nx)
+    cs[C_FX] = ft
+    cs[C_FY] = fn
+    # the spring's force is -k_y g grad(g), grad(g) = n + (dg_dx, 0): the curvature part
+    # makes it the exact gradient of 1/2 k_y g^2 on a curved profile
+    fs = -p[P_KY] * gn
+    return ft * ny + fn * nx + fs * gcurv, fn * ny - ft * nx
+
+
+@njit(cache=True, error_model="numpy")
+def corner_energy(xe, ye, xc, p, h, dh, d2h):
+    """Energy of a touching corner's springs, 1/2 k_y g^2 + 1/2 k_x u_t^2 (J)."""
+    gn, c, nx, _ny, _gc = corner_depth(xe, ye, h, dh, d2h)
+    ut = (xe - xc) / c - (ye - h) * nx
+    return 0.5 * p[P_KY] * gn * gn + 0.5 * p[P_KX] * ut ** 2
+
+
+VERTEX_VREG = 1e-5  # sliding speed (m/s) below which the edge's Coulomb friction is linear
+
+
+@njit(cache=True, error_model="numpy")
+def vertex_depth(vx_, vy_, x, y, c, s, corners):
+    """How deep the terrain's corner point (vx_, vy_) is inside the body (docs/terrain.md).
+
+    The body is the convex polygon ``corners`` (body frame, counter-clockwise) at
+    (x, y, theta) with (c, s) = (cos, sin) theta. Returns (depth, n_x, n_y, t_x, t_y):
+    depth > 0 inside, measured to the nearest edge, whose outward normal and direction
+    (world frame) follow; depth <= 0 outside.
+    """
+    # the point in the body frame
+    dxw = vx_ - x
+    dyw = vy_ - y
+    bx = dxw * c + dyw * s
+    by = -dxw * s + dyw * c
+    best = -1e300
+    enx = 0.0
+    eny = 0.0
+    nc = corners.shape[0]
+    for j in range(nc):
+        ax = corners[j, 0]
+        ay = corners[j, 1]
+        ex = corners[(j + 1) % nc, 0] - ax
+        ey = corners[(j + 1) % nc, 1] - ay
+        ln = math.hypot(ex, ey)
+        nbx = ey / ln
+        nby = -ex / ln
+        d = (bx - ax) * nbx + (by - ay) * nby
+        if d > best:
+            best = d
+            enx = nbx
+            eny = nby
+    # outward normal and edge direction in the world frame
+    nwx = enx * c - eny * s
+    nwy = enx * s + eny * c
+    return -best, nwx, nwy, -nwy, nwx
+
+
+@njit(cache=True, error_model="numpy")
+def vertex_force(vx_, vy_, x, y, c, s, vx, vy, w, corners, p):
+    """Force (F_x, F_y) on the body where a body edge presses on the terrain's corner.
+
+    Eq. 23's spring-dashpot along the edge's normal (so the spring is the exact
+    gradient of 1/2 k_y depth^2) and Coulomb friction mu_ed along the edge, made
+    linear below :data:`VERTEX_VREG` (no stick state: it only dissipates). Returns
+    (F_x, F_y, depth); applied at the corner point.
+    """
+    depth, nx, ny, tx, ty = vertex_depth(vx_, vy_, x, y, c, s, corners)
+    if depth <= 0.0:
+        return 0.0, 0.0, depth
+    # velocity of the body's material point at the terrain corner
+    ux = vx - w * (vy_ - y)
+    uy = vy + w * (vx_ - x)
+    fn = p[P_KY] * depth + p[P_DY] * (ux * nx + uy * ny)
+    if fn <= 0.0:
+        return 0.0, 0.0, depth
+    vt = ux * tx + uy * ty
+    r = vt / VERTEX_VREG
+    if r > 1.0:
+        r = 1.0
+    elif r < -1.0:
+        r = -1.0
+    ft = -p[P_MUED] * fn * r
+    return -fn * nx + ft * tx, -fn * ny + ft * ty, depth

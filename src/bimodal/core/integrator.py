@@ -16,7 +16,7 @@ import math
 from numba import njit
 
 from .eccentric import accelerations, gravity_potential, kinetic_energy
-from .ground import corner_force
+from .ground import corner_energy, corner_force_on, vertex_depth, vertex_force
 from .layout import (
     C_FX,
     C_FY,
@@ -29,7 +29,10 @@ from .layout import (
     O_FMY,
     O_GFX,
     O_GFY,
+    O_HN,
     O_NCORNER,
+    O_NEDGE,
+    O_S,
     O_T,
     O_TH,
     O_THM,
@@ -54,9 +57,11 @@ from .layout import (
     OR_U,
     OR_WFRIC,
     P_DT,
-    P_KX,
     P_KY,
     P_STOPHOP,
+    P_TKIND,
+    P_TVX,
+    P_TVY,
     P_VLIMIT,
     Q_STRUCK,
     Q_T,
@@ -89,15 +94,17 @@ from .layout import (
     ST_OK,
     ST_ROD,
     ST_RUNAWAY,
+    TERRAIN_GRID_VERTEX,
 )
 from .motor import motor_step
 from .rod import natural_tip, root_position
+from .terrain import ground_coordinates, height, surface
 from .tip_contact import update_tip
 from .wrench import moment
 
 
 @njit(cache=True, error_model="numpy")
-def _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, treact):
+def _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, treact, prof):
     x = q[Q_X]
     y = q[Q_Y]
     th = q[Q_TH]
@@ -123,14 +130,19 @@ def _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, treact):
         if cs[j, C_ON] != 0.0:
             ox = corners[j, 0] * c - corners[j, 1] * s
             oy = corners[j, 0] * s + corners[j, 1] * c
-            ye = y + oy
-            e += 0.5 * p[P_KY] * ye * ye + 0.5 * p[P_KX] * (x + ox - cs[j, C_XC]) ** 2
+            h, dh, d2h = surface(x + ox, p, prof)
+            e += corner_energy(x + ox, y + oy, cs[j, C_XC], p, h, dh, d2h)
             non += 1.0
         gfx += cs[j, C_FX]
         gfy += cs[j, C_FY]
     out[k, O_GFX] = gfx
     out[k, O_GFY] = gfy
     out[k, O_NCORNER] = non
+    if p[P_TKIND] == TERRAIN_GRID_VERTEX:
+        depth, _nx, _ny, _tx, _ty = vertex_depth(p[P_TVX], p[P_TVY], x, y, c, s, corners)
+        if depth > 0.0:
+            e += 0.5 * p[P_KY] * depth * depth
+            out[k, O_NEDGE] = 1.0
     for i in range(rp.shape[0]):
         col = NO_BASE + i * NOR
         rootx, rooty = root_position(x, y, th, rp[i, R_RX], rp[i, R_RY])
@@ -142,7 +154,7 @@ def _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, treact):
             out[k, col + OR_TIPY] = ny
         else:
             out[k, col + OR_TIPX] = rs[i, S_PX]
-            out[k, col + OR_TIPY] = 0.0
+            out[k, col + OR_TIPY] = height(rs[i, S_PX], p, prof)
         out[k, col + OR_DPHI1] = rp[i, R_PHI0] - rs[i, S_PHI1]
         out[k, col + OR_PHI2] = 2.0 * rs[i, S_B]
         out[k, col + OR_N] = rs[i, S_N]
@@ -154,14 +166,18 @@ def _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, treact):
         out[k, col + OR_U] = rs[i, S_U]
         e += rs[i, S_U]
     out[k, O_ENERGY] = e
+    gs, gd = ground_coordinates(x, y, p, prof)
+    out[k, O_S] = gs
+    out[k, O_HN] = gd
 
 
 @njit(cache=True, error_model="numpy")
-def body_forces(p, rp, corners, q, rs, cs, dt):
+def body_forces(p, rp, corners, q, rs, cs, dt, prof):
     """Contact forces on the body at the current pose: (F_x, F_y, torque about the CoM, status).
 
     Updates the rods' and corners' contact states. Gravity, the eccentric weight
     and the motor's reaction torque are added by :func:`~.eccentric.accelerations`.
+    The ground is the profile (p, prof) of :mod:`.terrain`.
     """
     x = q[Q_X]
     y = q[Q_Y]
@@ -175,22 +191,32 @@ def body_forces(p, rp, corners, q, rs, cs, dt):
     c = math.cos(th)
     s = math.sin(th)
     for i in range(rp.shape[0]):
-        gx, gy, ok = update_tip(x, y, th, c, s, rp[i], rs[i], dt)
+        gx, gy, py, ok = update_tip(x, y, th, c, s, rp[i], rs[i], dt, p, prof)
         if not ok:
             return fx, fy, tq, ST_ROD
         if rs[i, S_MODE] != 0.0:
-            # Eqs. 1-3: N_i and F_fi act at the tip (p_ix, 0)
+            # Eqs. 1-3: N_i and F_fi act at the tip (p_ix, p_iy) on the ground
             fx += gx
             fy += gy
-            tq += moment(gx, gy, rs[i, S_PX] - x, 0.0 - y)
+            tq += moment(gx, gy, rs[i, S_PX] - x, py - y)
     for j in range(corners.shape[0]):
         ox = corners[j, 0] * c - corners[j, 1] * s
         oy = corners[j, 0] * s + corners[j, 1] * c
-        gfx, gfy = corner_force(x + ox, y + oy, vx - w * oy, vy + w * ox, p, cs[j])
+        h, dh, d2h = surface(x + ox, p, prof)
+        gfx, gfy = corner_force_on(x + ox, y + oy, vx - w * oy, vy + w * ox, p, cs[j], h, dh,
+                                   d2h)
         # Eqs. 20-22
         fx += gfx
         fy += gfy
         tq += moment(gfx, gfy, ox, oy)
+    if p[P_TKIND] == TERRAIN_GRID_VERTEX:
+        # a body edge against the terrain's corner (a step's edge), docs/terrain.md
+        vx_ = p[P_TVX]
+        vy_ = p[P_TVY]
+        efx, efy, _depth = vertex_force(vx_, vy_, x, y, c, s, vx, vy, w, corners, p)
+        fx += efx
+        fy += efy
+        tq += moment(efx, efy, vx_ - x, vy_ - y)
     return fx, fy, tq, ST_OK
 
 
@@ -216,17 +242,19 @@ def _hop_finished(p, rs, cs, q, t):
 
 
 @njit(cache=True, error_model="numpy")
-def run(p, rp, corners, q, rs, cs, n_steps, stride, out):
+def run(p, rp, corners, prof, q, rs, cs, n_steps, stride, out):
     """Integrate ``n_steps`` steps from the state (q, rs, cs), recording every ``stride``-th.
 
     Row k of ``out`` holds the state at step k * stride and the forces acting
-    then. Returns (rows written, status, step at which the run stopped).
+    then. ``prof`` is the ground profile's data (:mod:`.terrain`; unused on flat
+    ground and on a uniform slope). Returns (rows written, status, step at which
+    the run stopped).
     """
     dt = p[P_DT]
     t0 = q[Q_T]
     k = 0
     for n in range(n_steps + 1):
-        fx, fy, tq, status = body_forces(p, rp, corners, q, rs, cs, dt)
+        fx, fy, tq, status = body_forces(p, rp, corners, q, rs, cs, dt, prof)
         if status != ST_OK:
             return k, status, n
         t = q[Q_T]
@@ -236,13 +264,13 @@ def run(p, rp, corners, q, rs, cs, n_steps, stride, out):
         # Eqs. 1-3 / 20-22 with the eccentric weight (Eq. 4) and the reaction torque (Eq. 6)
         ax, ay, alpha, fmx, fmy = accelerations(p, q, fx, fy, tq, tm)
         if n % stride == 0:
-            _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, -tm)
+            _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, -tm, prof)
             k += 1
         if n == n_steps:
             break
         if p[P_STOPHOP] >= 0.0 and _hop_finished(p, rs, cs, q, t):
             if n % stride != 0:
-                _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, -tm)
+                _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, -tm, prof)
                 k += 1
             return k, ST_OK, n
         q[Q_VX] += ax * dt
@@ -258,7 +286,7 @@ def run(p, rp, corners, q, rs, cs, n_steps, stride, out):
                 and math.isfinite(q[Q_VX]) and math.isfinite(q[Q_VY]) and math.isfinite(q[Q_W])
                 and math.isfinite(q[Q_WM])):
             return k, ST_NONFINITE, n + 1
-        if q[Q_Y] < 0.0:
+        if q[Q_Y] < height(q[Q_X], p, prof):
             return k, ST_BELOW_GROUND, n + 1
         vlim = p[P_VLIMIT]
         if q[Q_VX] ** 2 + q[Q_VY] ** 2 > vlim * vlim or abs(q[Q_W]) * 0.1 > vlim:

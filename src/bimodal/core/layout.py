@@ -37,7 +37,21 @@ P_VLIMIT = 28    # runaway speed limit (m/s); angular limit is this / 0.1 m
 P_STOPHOP = 29   # stop this long after a hop's lift-off (s); < 0: never
 P_INERTIAL = 30  # INERTIAL_* below: how the eccentric weight acts on the body
 P_CSLIP = 31     # CSLIP_* below: the corner slider rule (Eq. 24)
-NP = 32
+# 32-39: reserved (energy accounting, issue 15)
+P_TKIND = 40     # TERRAIN_* below: how the ground profile is evaluated (core/terrain.py)
+P_TTAN = 41      # slope: tan(alpha), the height gained per metre along +X
+P_TCOS = 42      # slope: cos(alpha)
+P_TSIN = 43      # slope: sin(alpha)
+P_TX0 = 44       # grid: x of the first knot (m)
+P_TDX = 45       # grid: knot spacing (m)
+P_TVX = 46       # grid with a vertex: the terrain's convex corner (step edge), x (m)
+P_TVY = 47       # ... and y (m)
+NP = 48
+
+TERRAIN_FLAT = 0    # the line y = 0: height 0, normal (0, 1), exactly today's arithmetic
+TERRAIN_SLOPE = 1   # the line y = x tan(alpha), evaluated analytically
+TERRAIN_GRID = 2    # C1 cubic (Catmull-Rom) through heights on a uniform grid
+TERRAIN_GRID_VERTEX = 3  # as GRID, plus a convex terrain corner that the body's edges touch
 
 INERTIAL_MOMENTUM = 0  # point mass on the body: absolute acceleration (docs/model.md)
 INERTIAL_EQ4 = 1       # Eq. 4 as printed: m_e r_e omega_M^2, motor speed relative to the body
@@ -135,7 +149,11 @@ O_ENERGY = 12    # kinetic + gravitational + elastic (rods, ground springs) (J)
 O_GFX = 13       # sum of corner F_gx (N)
 O_GFY = 14       # sum of corner F_gy (N)
 O_NCORNER = 15   # number of corners in contact
-NO_BASE = 16
+# 16-23: reserved (energy accounting, issue 15)
+O_S = 24         # progress along the ground: arc length to the CoM's foot point (m)
+O_HN = 25        # CoM height above the local ground, along the normal (m)
+O_NEDGE = 26     # body edges touching the terrain's corner (step edge)
+NO_BASE = 27
 
 # per rod, after the base block
 OR_ROOTX = 0

@@ -15,19 +15,22 @@ import math
 from numba import njit
 
 from .eccentric import weight_gravity_torque
-from .ground import corner_normal_force
+from .ground import corner_depth, corner_normal_force
 from .layout import INERTIAL_EQ4, P_INERTIAL, P_M, P_MERE, R_RX, R_RY
 from .rod import root_position, tip_force
+from .terrain import height, surface
 from .wrench import moment
 
 
 @njit(cache=True, error_model="numpy")
-def rest_wrench(p, rp, corners, x, y, th, thm, g, g_x, tip_rod, tip_px, b_guess, b_out):
+def rest_wrench(p, rp, corners, x, y, th, thm, g, g_x, tip_rod, tip_px, b_guess, b_out, prof):
     """Net force and moment about the CoM on the body at rest at (x, y, th).
 
     Gravity (g along -Y, g_x along +X, m/s^2) acts with the eccentric weight at
-    motor angle ``thm``; rod ``tip_rod[k]`` has its tip planted at (tip_px[k], 0),
-    bent from the knee guess ``b_guess``; the knee angles found go to ``b_out``.
+    motor angle ``thm``; rod ``tip_rod[k]`` has its tip planted on the ground profile
+    (p, prof) at x = tip_px[k] (at (tip_px[k], 0) on flat ground), bent from the knee
+    guess ``b_guess``; the knee angles found go to ``b_out``. On a slope the tips'
+    friction holds the body (the solve does not test the friction cone).
     Returns (F_x, F_y, torque, ok); ok is False when a rod's shape is impossible.
     """
     fx = p[P_M] * g_x
@@ -37,24 +40,31 @@ def rest_wrench(p, rp, corners, x, y, th, thm, g, g_x, tip_rod, tip_px, b_guess,
         i = tip_rod[k]
         px = tip_px[k]
         rootx, rooty = root_position(x, y, th, rp[i, R_RX], rp[i, R_RY])
-        gx, gy, b, _phi1, _u, _psi2, ok = tip_force(px, rootx, rooty, th, rp[i], b_guess[i],
-                                                    0.0, 0.0, math.inf)
+        py = height(px, p, prof)
+        gx, gy, b, _phi1, _u, _psi2, ok = tip_force(px, rootx, rooty - py, th, rp[i],
+                                                    b_guess[i], 0.0, 0.0, math.inf)
         if not ok:
             return fx, fy, tq, False
         b_out[i] = b
         fx += gx                                   # Eqs. 1-3 at rest
         fy += gy
-        tq += moment(gx, gy, px - x, 0.0 - y)
+        tq += moment(gx, gy, px - x, py - y)
     c = math.cos(th)
     s = math.sin(th)
     for j in range(corners.shape[0]):
         # a heavy robot rests on its corners too (Eq. 23, static part)
         ox = corners[j, 0] * c - corners[j, 1] * s
         oy = corners[j, 0] * s + corners[j, 1] * c
-        if y + oy < 0.0:
-            fc = corner_normal_force(y + oy, 0.0, p)
-            fy += fc
-            tq += moment(0.0, fc, ox, oy)
+        h, dh, d2h = surface(x + ox, p, prof)
+        gn, _c, nx, ny, gcurv = corner_depth(x + ox, y + oy, h, dh, d2h)
+        if gn < 0.0:
+            # Eq. 23 along the local normal, with the curvature part of the spring's gradient
+            fc = corner_normal_force(gn, 0.0, p)
+            fcx = fc * nx + fc * gcurv
+            fcy = fc * ny
+            fx += fcx
+            fy += fcy
+            tq += moment(fcx, fcy, ox, oy)
     if p[P_INERTIAL] != INERTIAL_EQ4:
         # gravity acts at the true CoM, m_e r_e / M along the eccentric weight
         phi = thm + th

@@ -63,6 +63,9 @@ SCALAR_FIELDS: dict[str, tuple[str, str]] = {
     "velocity": ("m/s", "Fig. 17 locomotion velocity along X: steady velocity_x in"
                         " stationary and vibration modes, hop vx in rotational hopping"),
     "velocity_x": ("m/s", "steady mean CoM velocity along X over the analysis window"),
+    "velocity_ground": ("m/s", "steady mean velocity along the ground over the analysis window"
+                               " (docs/terrain.md; velocity_x on flat ground)"),
+    "hop_distance": ("m", "progress along the ground from a hop's lift-off to its landing"),
     "max_tip_height": ("m", "highest rod tip above the ground in the window"),
     "wall_time": ("s", "wall-clock time of the cell (simulation and analysis)"),
     "duration": ("s", "simulated time of the cell"),
@@ -218,6 +221,8 @@ def metrics_record(metrics: Any, rec: dict[str, Any]) -> None:
     """Copy :class:`~bimodal.analysis.Metrics` into a record (in place)."""
     rec["mode"] = str(metrics.mode)
     rec["velocity_x"] = float(metrics.velocity_x)
+    rec["velocity_ground"] = float(getattr(metrics, "velocity_ground", math.nan))
+    rec["hop_distance"] = float(getattr(metrics, "hop_distance", math.nan))
     rec["max_tip_height"] = float(metrics.max_tip_height)
     rec["contact_fraction"] = [float(v) for v in metrics.contact_fraction]
     rec["stick_slip_hz"] = [float(v) for v in metrics.stick_slip_hz]

@@ -1,0 +1,237 @@
+"""Ground profiles as model data: build the core's terrain arrays from ``[terrain]``.
+
+The compiled core (:mod:`bimodal.core.terrain`) evaluates the ground from a kind
+code and a few numbers in the parameter vector p, plus an array of knot heights
+on a uniform grid. This module makes those from a :class:`~bimodal.params.Terrain`:
+
+- ``flat``: nothing (the core's flat branch, exactly the paper's y = 0);
+- ``slope``: tan, cos, sin of the angle (evaluated analytically);
+- ``step``: a smooth ramp H (3 u^2 - 2 u^3) of width ``step_width`` on a grid of
+  ``step_width / 8``, flat beyond, and the step's top edge as a terrain corner that the
+  body's edges can touch;
+- ``rough``: Gaussian random heights with RMS ``rms`` and correlation function
+  exp(-r^2 / l^2), seeded by ``seed``, on a grid of l / 8 from ``x_min`` to ``x_max``;
+- ``profile``: a measured transect from a CSV of x,y (m), resampled linearly on a
+  uniform grid at its smallest point spacing.
+
+Every grid is interpolated by the core with a C1 cubic (docs/terrain.md, "profile").
+"""
+
+from __future__ import annotations
+
+import csv
+import functools
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .core import layout as L
+from .params import ConfigError, Terrain
+
+MAX_KNOTS = 2_000_000
+"""Largest grid a profile may need (about 32 MB)."""
+
+STEP_KNOTS_PER_WIDTH = 8
+"""Knots per ``step_width`` across a step's face."""
+
+ROUGH_KNOTS_PER_LENGTH = 8
+"""Knots per correlation length of a rough profile."""
+
+
+@dataclass(frozen=True)
+class TerrainData:
+    """What the core needs: the p entries (index -> value) and the knot array (n, 2)."""
+
+    params: dict[int, float]
+    prof: np.ndarray
+
+    @property
+    def kind(self) -> int:
+        return int(self.params[L.P_TKIND])
+
+
+def load_profile_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
+    """Points (x, y) in m from a CSV with two numeric columns (an optional header line).
+
+    Raises :class:`ConfigError` (one line, naming ``terrain.file``) when the file is
+    missing, has fewer than 2 points, holds a value that is not a finite number, or
+    is not strictly increasing in x.
+    """
+    p = Path(path)
+    name = f"terrain.file = {str(path)!r}"
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{name} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{name} cannot be read as text: {exc}") from None
+    xs: list[float] = []
+    ys: list[float] = []
+    for lineno, row in enumerate(csv.reader(text.splitlines()), start=1):
+        if not row or all(not c.strip() for c in row) or row[0].lstrip().startswith("#"):
+            continue
+        if len(row) < 2:
+            raise ConfigError(f"{name}: line {lineno} has {len(row)} column: expected x,y")
+        try:
+            x, y = float(row[0]), float(row[1])
+        except ValueError:
+            if not xs and lineno == 1:
+                continue  # a header line
+            raise ConfigError(f"{name}: line {lineno} = {','.join(row)!r} is not two numbers"
+                              " x,y (m)") from None
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise ConfigError(f"{name}: line {lineno} = {','.join(row)!r} is out of range:"
+                              " x and y must be finite numbers (m)")
+        xs.append(x)
+        ys.append(y)
+    if len(xs) < 2:
+        raise ConfigError(f"{name} has {len(xs)} points: must have at least 2 (x,y rows)")
+    xa = np.array(xs)
+    ya = np.array(ys)
+    bad = np.flatnonzero(np.diff(xa) <= 0.0)
+    if bad.size:
+        i = int(bad[0]) + 1
+        raise ConfigError(f"{name}: x = {xa[i]!r} after x = {xa[i - 1]!r} is out of order:"
+                          " x must be strictly increasing")
+    if abs(xa).max() > 1e3 or abs(ya).max() > 1e3:
+        raise ConfigError(f"{name} is out of range: |x| and |y| must be <= 1000 (m)")
+    return xa, ya
+
+
+def rough_heights(t: Terrain) -> tuple[float, float, np.ndarray]:
+    """(x0, dx, heights) of the seeded rough profile: RMS ``t.rms`` over the grid, mean 0,
+    Gaussian correlation exp(-r^2 / l^2) (white noise filtered by exp(-2 x^2 / l^2))."""
+    ell = t.correlation_length
+    dx = ell / ROUGH_KNOTS_PER_LENGTH
+    n = int(math.ceil((t.x_max - t.x_min) / dx)) + 1
+    half = 3 * ROUGH_KNOTS_PER_LENGTH   # kernel to +-3 l
+    rng = np.random.default_rng(t.seed)
+    noise = rng.standard_normal(n + 2 * half)
+    k = np.arange(-half, half + 1) * dx
+    kernel = np.exp(-2.0 * k * k / (ell * ell))
+    z = np.convolve(noise, kernel, mode="valid")
+    z -= z.mean()
+    sd = float(z.std())
+    h = z * (t.rms / sd) + 0.0   # + 0.0: an RMS of 0 gives +0.0 heights, never -0.0
+    return t.x_min, dx, h
+
+
+def _excess_arc(p: np.ndarray, x0: float, dx: float, h: np.ndarray) -> np.ndarray:
+    """Excess arc length E_k = S(x_k) - x_k of the core's cubic, with S(0) = 0."""
+    from .core.terrain import arc_length, surface
+
+    prof = np.zeros((h.size, 2))
+    prof[:, 0] = h
+    # 3-point Gauss-Legendre per cell of sqrt(1 + h'^2) - 1 (written so that h' = 0 gives 0)
+    nodes = (0.5 - 0.5 * math.sqrt(0.6), 0.5, 0.5 + 0.5 * math.sqrt(0.6))
+    weights = (5.0 / 18.0, 8.0 / 18.0, 5.0 / 18.0)
+    excess = np.zeros(h.size)
+    for k in range(h.size - 1):
+        xk = x0 + k * dx
+        acc = 0.0
+        for u, wgt in zip(nodes, weights, strict=True):
+            d = surface(xk + u * dx, p, prof)[1]
+            acc += wgt * (d * d / (math.sqrt(1.0 + d * d) + 1.0))
+        excess[k + 1] = acc * dx
+    prof[:, 1] = np.cumsum(excess)
+    prof[:, 1] -= arc_length(0.0, p, prof)
+    prof[:, 1] += 0.0
+    return prof[:, 1]
+
+
+def build_terrain(t: Terrain) -> TerrainData:
+    """The core's terrain data for ``t`` (see the module docstring)."""
+    params = {i: 0.0 for i in range(L.P_TKIND, L.P_TVY + 1)}
+    if t.kind == "flat":
+        params[L.P_TKIND] = float(L.TERRAIN_FLAT)
+        return TerrainData(params, np.zeros((2, 2)))
+    if t.kind == "slope":
+        a = math.radians(t.slope_deg)
+        params[L.P_TKIND] = float(L.TERRAIN_SLOPE)
+        params[L.P_TTAN] = math.tan(a)
+        params[L.P_TCOS] = math.cos(a)
+        params[L.P_TSIN] = math.sin(a)
+        return TerrainData(params, np.zeros((2, 2)))
+    if t.kind == "step":
+        w = t.step_width
+        dx = w / STEP_KNOTS_PER_WIDTH
+        n = 2 * STEP_KNOTS_PER_WIDTH + 1
+        x0 = t.step_x - w
+        xs = x0 + dx * np.arange(n)
+        u = np.clip((xs - (t.step_x - 0.5 * w)) / w, 0.0, 1.0)
+        h = t.step_height * (3.0 * u * u - 2.0 * u ** 3)
+        kind = L.TERRAIN_GRID_VERTEX if t.step_height != 0.0 else L.TERRAIN_GRID
+        params[L.P_TKIND] = float(kind)
+        # the convex edge: the top of the face going up, its foot's top going down
+        if t.step_height > 0.0:
+            params[L.P_TVX], params[L.P_TVY] = t.step_x + 0.5 * w, t.step_height
+        else:
+            params[L.P_TVX], params[L.P_TVY] = t.step_x - 0.5 * w, 0.0
+    elif t.kind == "rough":
+        x0, dx, h = rough_heights(t)
+        params[L.P_TKIND] = float(L.TERRAIN_GRID)
+    else:
+        if not t.file:
+            raise ConfigError("terrain.file = '' is not allowed with terrain.kind = 'profile':"
+                              " give a CSV of x,y points (m)")
+        xa, ya = load_profile_csv(t.file)
+        dx = float(np.diff(xa).min())
+        n = int(math.floor((xa[-1] - xa[0]) / dx + 1e-9)) + 1
+        if n > MAX_KNOTS:
+            raise ConfigError(f"terrain.file = {t.file!r} is out of range: its smallest point"
+                              f" spacing {dx:g} m over {xa[-1] - xa[0]:g} m needs {n} knots, more"
+                              f" than {MAX_KNOTS}")
+        x0 = float(xa[0])
+        h = np.interp(x0 + dx * np.arange(n), xa, ya)
+        params[L.P_TKIND] = float(L.TERRAIN_GRID)
+    params[L.P_TX0] = float(x0)
+    params[L.P_TDX] = float(dx)
+    p = np.zeros(L.NP)
+    for i, v in params.items():
+        p[i] = v
+    prof = np.zeros((h.size, 2))
+    prof[:, 0] = h
+    prof[:, 1] = _excess_arc(p, x0, dx, h)
+    return TerrainData(params, prof)
+
+
+@functools.lru_cache(maxsize=32)
+def _ground_arrays(t: Terrain) -> tuple[np.ndarray, np.ndarray]:
+    data = build_terrain(t)
+    p = np.zeros(L.NP)
+    for i, v in data.params.items():
+        p[i] = v
+    return p, data.prof
+
+
+def ground_arrays(t: Terrain) -> tuple[np.ndarray, np.ndarray]:
+    """(p, prof) of the core's ground evaluation for ``t`` (cached; do not modify)."""
+    return _ground_arrays(t)
+
+
+def to_ground(t: Terrain, x: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Ground coordinates of points: (arc length to the foot point, height along the normal)
+    (m). Flat: (x, y) exactly; slope: the rotation into the slope's frame."""
+    from .core.terrain import ground_coordinates_many
+
+    xa = np.ascontiguousarray(x, dtype=np.float64).ravel()
+    ya = np.ascontiguousarray(y, dtype=np.float64).ravel()
+    if t.kind == "flat":
+        return xa.reshape(np.shape(x)).copy(), ya.reshape(np.shape(y)).copy()
+    p, prof = ground_arrays(t)
+    s = np.empty_like(xa)
+    d = np.empty_like(xa)
+    ground_coordinates_many(xa, ya, p, prof, s, d)
+    return s.reshape(np.shape(x)), d.reshape(np.shape(y))
+
+
+def ground_angle(t: Terrain, x: float) -> float:
+    """Angle of the ground line at x from +X (rad, positive uphill)."""
+    if t.kind == "flat":
+        return 0.0
+    from .core.terrain import surface
+
+    p, prof = ground_arrays(t)
+    return math.atan(surface(float(x), p, prof)[1])

@@ -14,6 +14,8 @@ on a uniform grid. This module makes those from a :class:`~bimodal.params.Terrai
 - ``profile``: a measured transect from a CSV of x,y (m), resampled linearly on a
   uniform grid at its smallest point spacing.
 
+Beyond a grid the ground continues level at its end heights.
+
 Every grid is interpolated by the core with a C1 cubic (docs/terrain.md, "profile").
 """
 
@@ -186,8 +188,13 @@ def build_terrain(t: Terrain) -> TerrainData:
         x0 = float(xa[0])
         h = np.interp(x0 + dx * np.arange(n), xa, ya)
         params[L.P_TKIND] = float(L.TERRAIN_GRID)
+    # two level knots at each end: the cubic's end tangent is 0 and the ground continues
+    # level beyond the grid (C1), so no point of the ground is above the highest knot
+    h = np.concatenate([[h[0], h[0]], h, [h[-1], h[-1]]])
+    x0 -= 2.0 * dx
     params[L.P_TX0] = float(x0)
     params[L.P_TDX] = float(dx)
+    params[L.P_TTOP] = float(h.max())
     p = np.zeros(L.NP)
     for i, v in params.items():
         p[i] = v

@@ -6,7 +6,8 @@ until its rods touch and solves the force balance. On a profile the same solve
 profile and the corners' springs along the local normal) starts from a body
 tilted to the mean slope under its footprint and lowered until its lowest rod tip
 or corner touches; each rod whose natural tip is then within half a rod length of
-the ground is planted at its natural x (docs/terrain.md, "initial state"). On a
+the ground is planted at its natural x (docs/terrain.md, "initial state"). Where that
+solve finds no rest, the robot starts :data:`DROP_START` above the ground and lands. On a
 uniform slope this is the flat start rotated by the slope angle, so the slope run
 and the flat run with tilted gravity start from the same state.
 """
@@ -21,7 +22,7 @@ import numpy as np
 
 from .core.rod import natural_tip, root_position
 from .core.terrain import height, surface
-from .core.tip_contact import tip_on_ground
+from .core.tip_terrain import tip_on_ground
 from .params import Config, ConfigError
 
 if TYPE_CHECKING:
@@ -29,6 +30,9 @@ if TYPE_CHECKING:
 
 PLANT_REACH = 0.5
 """A rod is planted when its natural tip is within this many rod lengths of the ground."""
+
+DROP_START = 1e-3
+"""Where the robot cannot rest on its stuck rods, it starts this far (m) above touching."""
 
 
 def footprint_slope(config: Config, inp: CoreInputs, x0: float) -> float:
@@ -95,9 +99,10 @@ def static_equilibrium_on_terrain(config: Config, inp: CoreInputs,
             for frac in np.geomspace(0.01, 1.0, 15):
                 z, b, res = newton(z, b, tips, inp, config, g * frac, g_x * frac)
         if res > 1e-8:
-            raise ConfigError(f"the static equilibrium on terrain.kind = {config.terrain.kind!r}"
-                              f" did not converge (residual {res:.3g}); the robot may not rest"
-                              f" on its rods at sim.x0 = {x0:g} m")
+            # no rest on the stuck rods here (very rough ground: a tip on a steep flank, a
+            # corner on a bump): start just above the ground with the rods in the air and
+            # let the robot land, a drop of DROP_START
+            return {"x": x0, "y": y0 + DROP_START, "theta": th0, "tips": {}, "b": b_guess}
         n = _normal_forces(config, inp, z, tips, b)
         pulled = [k for k, v in enumerate(n) if v <= 0.0]
         if not pulled or len(tips) == 1:

@@ -114,6 +114,8 @@ def corner_force_on(xe, ye, vxe, vye, p, cs, h, dh, d2h):
     ``cs[C_FX]``, ``cs[C_FY]`` hold the tangential and normal components. With
     h = h' = h'' = 0 every operation reduces exactly to :func:`corner_force`.
     """
+    if ye - h >= 0.0:
+        return _no_contact(cs)                  # above the ground (the sign of g), no sqrt
     gn, c, nx, ny, gcurv = corner_depth(xe, ye, h, dh, d2h)
     if gn >= 0.0:
         return _no_contact(cs)

@@ -16,11 +16,12 @@ import math
 from numba import njit
 
 from .eccentric import accelerations, gravity_potential, kinetic_energy
-from .ground import corner_energy, corner_force_on, vertex_depth, vertex_force
+from .ground import corner_energy, corner_force, corner_force_on, vertex_depth, vertex_force
 from .layout import (
     C_FX,
     C_FY,
     C_ON,
+    C_SLIP,
     C_XC,
     NO_BASE,
     NOR,
@@ -60,6 +61,7 @@ from .layout import (
     P_KY,
     P_STOPHOP,
     P_TKIND,
+    P_TTOP,
     P_TVX,
     P_TVY,
     P_VLIMIT,
@@ -94,12 +96,15 @@ from .layout import (
     ST_OK,
     ST_ROD,
     ST_RUNAWAY,
+    TERRAIN_FLAT,
     TERRAIN_GRID_VERTEX,
+    TERRAIN_SLOPE,
 )
 from .motor import motor_step
 from .rod import natural_tip, root_position
 from .terrain import ground_coordinates, height, surface
 from .tip_contact import update_tip
+from .tip_terrain import update_tip_on
 from .wrench import moment
 
 
@@ -190,8 +195,13 @@ def body_forces(p, rp, corners, q, rs, cs, dt, prof):
     tq = 0.0
     c = math.cos(th)
     s = math.sin(th)
+    flat = p[P_TKIND] == TERRAIN_FLAT
     for i in range(rp.shape[0]):
-        gx, gy, py, ok = update_tip(x, y, th, c, s, rp[i], rs[i], dt, p, prof)
+        if flat:
+            gx, gy, ok = update_tip(x, y, th, c, s, rp[i], rs[i], dt)   # the paper's y = 0
+            py = 0.0
+        else:
+            gx, gy, py, ok = update_tip_on(x, y, th, c, s, rp[i], rs[i], dt, p, prof)
         if not ok:
             return fx, fy, tq, ST_ROD
         if rs[i, S_MODE] != 0.0:
@@ -202,9 +212,19 @@ def body_forces(p, rp, corners, q, rs, cs, dt, prof):
     for j in range(corners.shape[0]):
         ox = corners[j, 0] * c - corners[j, 1] * s
         oy = corners[j, 0] * s + corners[j, 1] * c
-        h, dh, d2h = surface(x + ox, p, prof)
-        gfx, gfy = corner_force_on(x + ox, y + oy, vx - w * oy, vy + w * ox, p, cs[j], h, dh,
-                                   d2h)
+        if flat:
+            gfx, gfy = corner_force(x + ox, y + oy, vx - w * oy, vy + w * ox, p, cs[j])
+        elif p[P_TKIND] != TERRAIN_SLOPE and y + oy > p[P_TTOP]:
+            # above the highest point of a grid profile: no contact, no evaluation
+            gfx, gfy = 0.0, 0.0
+            cs[j, C_ON] = 0.0
+            cs[j, C_FX] = 0.0
+            cs[j, C_FY] = 0.0
+            cs[j, C_SLIP] = 0.0
+        else:
+            h, dh, d2h = surface(x + ox, p, prof)
+            gfx, gfy = corner_force_on(x + ox, y + oy, vx - w * oy, vy + w * ox, p, cs[j], h, dh,
+                                       d2h)
         # Eqs. 20-22
         fx += gfx
         fy += gfy
@@ -252,6 +272,7 @@ def run(p, rp, corners, prof, q, rs, cs, n_steps, stride, out):
     """
     dt = p[P_DT]
     t0 = q[Q_T]
+    flat = p[P_TKIND] == TERRAIN_FLAT
     k = 0
     for n in range(n_steps + 1):
         fx, fy, tq, status = body_forces(p, rp, corners, q, rs, cs, dt, prof)
@@ -286,7 +307,7 @@ def run(p, rp, corners, prof, q, rs, cs, n_steps, stride, out):
                 and math.isfinite(q[Q_VX]) and math.isfinite(q[Q_VY]) and math.isfinite(q[Q_W])
                 and math.isfinite(q[Q_WM])):
             return k, ST_NONFINITE, n + 1
-        if q[Q_Y] < height(q[Q_X], p, prof):
+        if q[Q_Y] < (0.0 if flat else height(q[Q_X], p, prof)):
             return k, ST_BELOW_GROUND, n + 1
         vlim = p[P_VLIMIT]
         if q[Q_VX] ** 2 + q[Q_VY] ** 2 > vlim * vlim or abs(q[Q_W]) * 0.1 > vlim:

@@ -40,6 +40,7 @@ P_CSLIP = 31     # CSLIP_* below: the corner slider rule (Eq. 24)
 # 32-39: reserved (energy accounting, issue 15)
 P_TKIND = 40     # TERRAIN_* below: how the ground profile is evaluated (core/terrain.py)
 P_TTAN = 41      # slope: tan(alpha), the height gained per metre along +X
+P_TTOP = 41      # grid: the highest point of the profile (m): corners above it skip the contact
 P_TCOS = 42      # slope: cos(alpha)
 P_TSIN = 43      # slope: sin(alpha)
 P_TX0 = 44       # grid: x of the first knot (m)

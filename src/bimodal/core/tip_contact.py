@@ -18,8 +18,6 @@ marching in micro-steps Delta p: the same fixed point, independent of Delta p.
 
 from __future__ import annotations
 
-import math
-
 from numba import njit
 
 from .layout import (
@@ -53,60 +51,37 @@ from .layout import (
     S_WFRIC,
 )
 from .rod import apparent_mu, tip_force
-from .terrain import height, surface
 
 SLIP_TOL = 1e-9    # tip position tolerance of the slip balance (m): 2e-8 N on a stuck rod
 FORCE_TOL = 1e-10  # force tolerance of the slip balance (N)
 
 
 @njit(cache=True, error_model="numpy")
-def tip_on_ground(px, rootx, rooty, th, rp, b, phi1p, bp, dt, pg, prof):
-    """The rod with its tip held on the ground at x = px (docs/terrain.md).
-
-    Returns (F, N, G_x, G_y, b, phi_1, U, psi_2, ok, py): the ground-on-tip force G
-    (world) and its components along the local tangent (F, friction) and normal
-    (N); psi_2 is measured from the local ground line, py is the tip's height. The
-    rod only sees the chord root - tip, so a tip at (px, py) is the flat rod with
-    its root lowered by py. On flat ground (h = h' = 0) F = G_x and N = G_y exactly.
-    """
-    h, dh, _d2h = surface(px, pg, prof)
-    gx, gy, b, phi1, u, psi2, ok = tip_force(px, rootx, rooty - h, th, rp, b, phi1p, bp, dt)
-    c = 1.0 / math.sqrt(1.0 + dh * dh)
-    nx = -dh * c
-    n = gx * nx + gy * c
-    f = gx * c - gy * nx
-    if dh != 0.0:
-        psi2 = psi2 - math.atan(dh)   # Eqs. 14, 16: the link angle from the local ground
-    return f, n, gx, gy, b, phi1, u, psi2, ok, h
-
-
-@njit(cache=True, error_model="numpy")
-def _slip_balance(p, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt, pg, prof):
-    """s F + mu' max(N, 0) at tip x = p, and the rod's shape there (Eq. 17 as a root)."""
-    ft, n, gx, gy, b, phi1, u, psi2, ok, _h = tip_on_ground(p, rootx, rooty, th, rp, b, phi1p,
-                                                           bp, dt, pg, prof)
+def _slip_balance(p, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt):
+    """s G_x + mu' max(N, 0) at tip x = p, and the rod's shape there (Eq. 17 as a root)."""
+    gx, gy, b, phi1, u, psi2, ok = tip_force(p, rootx, rooty, th, rp, b, phi1p, bp, dt)
     m = apparent_mu(mu, psi2, s, rp) if mu > 0.0 else 0.0
-    f = s * ft + m * (n if n > 0.0 else 0.0)
-    return f, ft, n, gx, gy, b, phi1, u, ok
+    n = gy if gy > 0.0 else 0.0
+    f = s * gx + m * n
+    return f, gx, gy, b, phi1, u, ok
 
 
 @njit(cache=True, error_model="numpy")
 def slip_tip(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
-             ft, n, gx, gy, b0, phi1, u, psi2, pg, prof):
-    """Move the tip from x = p0 along the ground in direction s until the elastic force
-    balances friction.
+             gx, gy, b0, phi1, u, psi2):
+    """Move the tip from p0 in direction s until the elastic force balances friction.
 
-    Returns (p, moved, F, N, G_x, G_y, b, phi_1, U, ok, slope). ``moved`` is False when
-    the balance already holds at p0 (the slip has ended). ``guess`` is a first step
-    length (m, in x), e.g. the last step's slip, and ``slope`` the last solve's df/dd
-    (N/m, <= 0 if unknown); (ft ... psi2) is the rod's state at p0 (:func:`tip_on_ground`),
+    Returns (p, moved, G_x, G_y, b, phi_1, U, ok, slope). ``moved`` is False when the
+    balance already holds at p0 (the slip has ended). ``guess`` is a first step
+    length (m), e.g. the last step's slip, and ``slope`` the last solve's df/dd
+    (N/m, <= 0 if unknown); (gx ... psi2) is the rod's state at p0,
     which the caller has already computed.
     """
     m0 = apparent_mu(mu, psi2, s, rp) if mu > 0.0 else 0.0
-    f0 = s * ft + m0 * (n if n > 0.0 else 0.0)
+    f0 = s * gx + m0 * (gy if gy > 0.0 else 0.0)
     ok = True
     if f0 >= 0.0:
-        return p0, False, ft, n, gx, gy, b0, phi1, u, ok, slope
+        return p0, False, gx, gy, b0, phi1, u, ok, slope
     h0 = rp[R_H0]
     lo = p0
     flo = f0
@@ -121,15 +96,15 @@ def slip_tip(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
     found = False
     for it in range(60):
         hi = lo + s * step
-        fhi, ft, n, gx, gy, bhi, phi1, u, ok = _slip_balance(hi, s, mu, rootx, rooty, th, rp,
-                                                             blo, phi1p, bp, dt, pg, prof)
+        fhi, gx, gy, bhi, phi1, u, ok = _slip_balance(hi, s, mu, rootx, rooty, th, rp, blo,
+                                                      phi1p, bp, dt)
         if not ok:
-            return p0, False, ft, n, gx, gy, b0, phi1, u, False, slope
+            return p0, False, gx, gy, b0, phi1, u, False, slope
         sec = (fhi - f0) / abs(hi - p0)
         # done when the force is balanced, or when the secant says the root is closer than
         # the position tolerance (the usual case: the prediction from the last step is good)
         if abs(fhi) < FORCE_TOL or (sec > 0.0 and abs(fhi) < sec * SLIP_TOL):
-            return hi, True, ft, n, gx, gy, bhi, phi1, u, True, sec
+            return hi, True, gx, gy, bhi, phi1, u, True, sec
         if fhi >= 0.0:
             found = True
             break
@@ -141,15 +116,15 @@ def slip_tip(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
         if step > 4.0 * h0:
             break
     if not found:
-        return p0, False, ft, n, gx, gy, b0, phi1, u, False, slope
+        return p0, False, gx, gy, b0, phi1, u, False, slope
     # Illinois regula falsi between lo (f < 0) and hi (f >= 0)
     side = 0
     p = hi
     bm = bhi
     for _ in range(100):
         p = (lo * fhi - hi * flo) / (fhi - flo)
-        f, ft, n, gx, gy, bm, phi1, u, ok = _slip_balance(p, s, mu, rootx, rooty, th, rp, blo,
-                                                          phi1p, bp, dt, pg, prof)
+        f, gx, gy, bm, phi1, u, ok = _slip_balance(p, s, mu, rootx, rooty, th, rp, blo, phi1p,
+                                                   bp, dt)
         if abs(f) < FORCE_TOL or abs(f) < (fhi - flo) / abs(hi - lo) * SLIP_TOL:
             break
         if f < 0.0:
@@ -168,7 +143,7 @@ def slip_tip(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
         if abs(hi - lo) < SLIP_TOL:
             break
     new_slope = (fhi - flo) / abs(hi - lo) if hi != lo else slope
-    return p, True, ft, n, gx, gy, bm, phi1, u, ok, new_slope
+    return p, True, gx, gy, bm, phi1, u, ok, new_slope
 
 
 @njit(cache=True, error_model="numpy")
@@ -186,14 +161,11 @@ def _leave_ground(st, phi0):
 
 
 @njit(cache=True, error_model="numpy")
-def update_tip(x, y, th, c, s, rp, st, dt, pg, prof):
-    """Advance one rod's contact state at the body pose (x, y, th); return (G_x, G_y, p_y, ok).
+def update_tip(x, y, th, c, s, rp, st, dt):
+    """Advance one rod's contact state at the body pose (x, y, th); return (G_x, G_y, ok).
 
     (c, s) are cos and sin of th, computed once per step by the caller. ``st`` is
-    the rod's state row (layout S_*), updated in place. The ground is the profile of
-    ``pg`` (the global parameters) and ``prof`` (:mod:`.terrain`): the tip stays on it,
-    the stick-slip tests use the components along its local normal and tangent and
-    the tip slips along it (docs/terrain.md). p_y is the tip's height (0 in the air).
+    the rod's state row (layout S_*), updated in place.
     """
     rx = rp[R_RX]
     ry = rp[R_RY]
@@ -204,20 +176,18 @@ def update_tip(x, y, th, c, s, rp, st, dt, pg, prof):
     # Eq. 15, with cos/sin(phi0 + th) from the precomputed cos/sin(phi0)
     nx = rootx - h0 * (rp[R_C0] * c - rp[R_S0] * s)
     ny = rooty - h0 * (rp[R_S0] * c + rp[R_C0] * s)
-    gap = ny - height(nx, pg, prof)      # natural tip above the ground (vertically)
     mode = int(st[S_MODE])
     px_old = st[S_PX]
 
     if mode == CONTACT_AIR:
-        if gap > 0.0:
+        if ny > 0.0:
             st[S_NX] = nx
             st[S_NY] = ny
             st[S_AIRT] += dt
-            g0x, g0y, ok0 = _leave_ground(st, phi0)
-            return g0x, g0y, 0.0, ok0
-        # touch-down (case i) at the crossing of the ground between the two steps
-        pgap = st[S_NY] - height(st[S_NX], pg, prof)
-        frac = pgap / (pgap - gap) if pgap > 0.0 else 1.0
+            return _leave_ground(st, phi0)
+        # touch-down (case i) at the crossing of p_iy = 0 between the two steps
+        pny = st[S_NY]
+        frac = pny / (pny - ny) if pny > 0.0 else 1.0
         st[S_PX] = st[S_NX] + frac * (nx - st[S_NX])
         px_old = st[S_PX]
         st[S_B] = 0.0
@@ -234,57 +204,51 @@ def update_tip(x, y, th, c, s, rp, st, dt, pg, prof):
     dp0 = st[S_DP]
     slope = st[S_SLOPE]
     new_mode = mode
-    ft, n, gx, gy, b1, phi1, u, psi2, ok, _py = tip_on_ground(px, rootx, rooty, th, rp, b, phi1p,
-                                                             bp, dt, pg, prof)
+    gx, gy, b1, phi1, u, psi2, ok = tip_force(px, rootx, rooty, th, rp, b, phi1p, bp, dt)
     if not ok:
-        return 0.0, 0.0, 0.0, False
+        return 0.0, 0.0, False
 
-    if n <= 0.0:
+    if gy <= 0.0:
         # no friction capacity: the tip slides freely toward lower energy, or leaves
-        s = -1.0 if ft > 0.0 else 1.0
-        p, moved, ft, n, gx, gy, b1, phi1, u, ok, slope = slip_tip(
-            px, s, 0.0, rootx, rooty, th, rp, phi1p, bp, dt, dp0, slope, ft, n, gx, gy, b1, phi1,
-            u, psi2, pg, prof)
-        if n <= 0.0 and gap > 0.0:
-            g0x, g0y, ok0 = _leave_ground(st, phi0)
-            return g0x, g0y, 0.0, ok0
+        s = -1.0 if gx > 0.0 else 1.0
+        p, moved, gx, gy, b1, phi1, u, ok, slope = slip_tip(
+            px, s, 0.0, rootx, rooty, th, rp, phi1p, bp, dt, dp0, slope, gx, gy, b1, phi1, u, psi2)
+        if gy <= 0.0 and ny > 0.0:
+            return _leave_ground(st, phi0)
         px = p
         new_mode = CONTACT_STICK
     elif mode == CONTACT_STICK:
         # cases i and ii: stick test with the apparent static coefficient (Eq. 16)
-        if ft < 0.0 and -ft > apparent_mu(rp[R_MUS], psi2, 1.0, rp) * n:
+        if gx < 0.0 and -gx > apparent_mu(rp[R_MUS], psi2, 1.0, rp) * gy:
             s = 1.0
-        elif ft > 0.0 and ft > apparent_mu(rp[R_MUS], psi2, -1.0, rp) * n:
+        elif gx > 0.0 and gx > apparent_mu(rp[R_MUS], psi2, -1.0, rp) * gy:
             s = -1.0
         else:
             s = 0.0
         if s != 0.0:
-            p, moved, ft, n, gx, gy, b1, phi1, u, ok, slope = slip_tip(
-                px, s, rp[R_MUD], rootx, rooty, th, rp, phi1p, bp, dt, dp0, slope, ft, n, gx, gy,
-                b1, phi1, u, psi2, pg, prof)
+            p, moved, gx, gy, b1, phi1, u, ok, slope = slip_tip(
+                px, s, rp[R_MUD], rootx, rooty, th, rp, phi1p, bp, dt, dp0, slope, gx, gy, b1,
+                phi1, u, psi2)
             px = p
             new_mode = CONTACT_SLIP_FWD if s > 0 else CONTACT_SLIP_BWD
             st[S_SLIPS] += 1.0
     else:
         # cases iii, iv: keep slipping while the elastic force overcomes kinetic friction
         s = 1.0 if mode == CONTACT_SLIP_FWD else -1.0
-        p, moved, ft, n, gx, gy, b1, phi1, u, ok, slope = slip_tip(
-            px, s, rp[R_MUD], rootx, rooty, th, rp, phi1p, bp, dt, dp0, slope, ft, n, gx, gy, b1,
-            phi1, u, psi2, pg, prof)
+        p, moved, gx, gy, b1, phi1, u, ok, slope = slip_tip(
+            px, s, rp[R_MUD], rootx, rooty, th, rp, phi1p, bp, dt, dp0, slope, gx, gy, b1, phi1,
+            u, psi2)
         px = p
         if not moved:
             new_mode = CONTACT_STICK
     if not ok:
-        return 0.0, 0.0, 0.0, False
-    if n < 0.0 and gap > 0.0:
+        return 0.0, 0.0, False
+    if gy < 0.0 and ny > 0.0:
         # the ground cannot pull: a tip in tension whose natural position is above
         # the ground leaves it (its stored energy is released, never created)
-        g0x, g0y, ok0 = _leave_ground(st, phi0)
-        return g0x, g0y, 0.0, ok0
+        return _leave_ground(st, phi0)
 
-    py = height(px, pg, prof)
-    # friction work: |F| times the distance slid along the ground
-    st[S_WFRIC] += abs(ft * math.hypot(px - px_old, py - height(px_old, pg, prof)))
+    st[S_WFRIC] += abs(gx * (px - px_old))
     if px != px_old:
         st[S_DP] = abs(px - px_old)
         st[S_SLOPE] = slope
@@ -294,7 +258,7 @@ def update_tip(x, y, th, c, s, rp, st, dt, pg, prof):
     st[S_BP] = b1
     st[S_PHI1] = phi1
     st[S_PHI1P] = phi1
-    st[S_N] = n
-    st[S_F] = ft
+    st[S_N] = gy
+    st[S_F] = gx
     st[S_U] = u
-    return gx, gy, py, True
+    return gx, gy, True

@@ -1,0 +1,285 @@
+"""Rod tip contact on a ground profile (Eqs. 13-19 on the local surface line; docs/terrain.md).
+
+The same state machine as :mod:`.tip_contact` (touch-down at the interpolated
+crossing, stick test, slip to the friction balance by a bracketed root), with the
+tip held on the profile y = h(x) instead of y = 0: the normal force N and the
+friction F are the components of the ground-on-tip force along the local normal
+and tangent, and the tip slips along the ground (its position is its x).
+
+Flat ground runs :mod:`.tip_contact` itself, the paper's arithmetic at full speed;
+this module with h = h' = 0 reduces to it bit for bit, which a test checks (a rough
+profile of RMS 0 gives the flat run exactly), so the two cannot drift apart.
+"""
+
+from __future__ import annotations
+
+import math
+
+from numba import njit
+
+from .layout import (
+    CONTACT_AIR,
+    CONTACT_SLIP_BWD,
+    CONTACT_SLIP_FWD,
+    CONTACT_STICK,
+    FRIC_COULOMB,
+    R_C0,
+    R_FRIC,
+    R_H0,
+    R_MUD,
+    R_MUS,
+    R_PHI0,
+    R_RX,
+    R_RY,
+    R_S0,
+    S_AIRT,
+    S_B,
+    S_BP,
+    S_DP,
+    S_F,
+    S_MODE,
+    S_N,
+    S_NX,
+    S_NY,
+    S_PHI1,
+    S_PHI1P,
+    S_PX,
+    S_SLIPS,
+    S_SLOPE,
+    S_U,
+    S_WFRIC,
+)
+from .rod import apparent_mu, tip_force
+from .terrain import height, surface
+from .tip_contact import FORCE_TOL, SLIP_TOL, _leave_ground
+
+
+@njit(cache=True, error_model="numpy")
+def tip_on_ground(px, rootx, rooty, th, rp, b, phi1p, bp, dt, pg, prof):
+    """The rod with its tip held on the ground at x = px (docs/terrain.md).
+
+    Returns (F, N, G_x, G_y, b, phi_1, U, psi_2, ok, py): the ground-on-tip force G
+    (world) and its components along the local tangent (F, friction) and normal
+    (N); psi_2 is measured from the local ground line, py is the tip's height. The
+    rod only sees the chord root - tip, so a tip at (px, py) is the flat rod with
+    its root lowered by py. On flat ground (h = h' = 0) F = G_x and N = G_y exactly.
+    """
+    h, dh, _d2h = surface(px, pg, prof)
+    gx, gy, b, phi1, u, psi2, ok = tip_force(px, rootx, rooty - h, th, rp, b, phi1p, bp, dt)
+    c = 1.0 / math.sqrt(1.0 + dh * dh)
+    nx = -dh * c
+    n = gx * nx + gy * c
+    f = gx * c - gy * nx
+    if dh != 0.0 and rp[R_FRIC] != FRIC_COULOMB:
+        psi2 = psi2 - math.atan(dh)   # Eqs. 14, 16: the link angle from the local ground
+    return f, n, gx, gy, b, phi1, u, psi2, ok, h
+
+
+@njit(cache=True, error_model="numpy")
+def _slip_balance_on(p, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt, pg, prof):
+    """s F + mu' max(N, 0) at tip x = p, and the rod's shape there (Eq. 17 as a root)."""
+    ft, n, gx, gy, b, phi1, u, psi2, ok, _h = tip_on_ground(p, rootx, rooty, th, rp, b, phi1p,
+                                                           bp, dt, pg, prof)
+    m = apparent_mu(mu, psi2, s, rp) if mu > 0.0 else 0.0
+    f = s * ft + m * (n if n > 0.0 else 0.0)
+    return f, ft, n, gx, gy, b, phi1, u, ok
+
+
+@njit(cache=True, error_model="numpy")
+def slip_tip_on(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
+             ft, n, gx, gy, b0, phi1, u, psi2, pg, prof):
+    """Move the tip from x = p0 along the ground in direction s until the elastic force
+    balances friction.
+
+    Returns (p, moved, F, N, G_x, G_y, b, phi_1, U, ok, slope). ``moved`` is False when
+    the balance already holds at p0 (the slip has ended). ``guess`` is a first step
+    length (m, in x), e.g. the last step's slip, and ``slope`` the last solve's df/dd
+    (N/m, <= 0 if unknown); (ft ... psi2) is the rod's state at p0 (:func:`tip_on_ground`),
+    which the caller has already computed.
+    """
+    m0 = apparent_mu(mu, psi2, s, rp) if mu > 0.0 else 0.0
+    f0 = s * ft + m0 * (n if n > 0.0 else 0.0)
+    ok = True
+    if f0 >= 0.0:
+        return p0, False, ft, n, gx, gy, b0, phi1, u, ok, slope
+    h0 = rp[R_H0]
+    lo = p0
+    flo = f0
+    blo = b0
+    # first trial: the secant prediction from the previous solve's slope df/dd, if any
+    step = -f0 / slope if slope > 0.0 else guess
+    if step < 1e-10:
+        step = 1e-10
+    hi = p0
+    fhi = f0
+    bhi = b0
+    found = False
+    for it in range(60):
+        hi = lo + s * step
+        fhi, ft, n, gx, gy, bhi, phi1, u, ok = _slip_balance_on(hi, s, mu, rootx, rooty, th, rp,
+                                                             blo, phi1p, bp, dt, pg, prof)
+        if not ok:
+            return p0, False, ft, n, gx, gy, b0, phi1, u, False, slope
+        sec = (fhi - f0) / abs(hi - p0)
+        # done when the force is balanced, or when the secant says the root is closer than
+        # the position tolerance (the usual case: the prediction from the last step is good)
+        if abs(fhi) < FORCE_TOL or (sec > 0.0 and abs(fhi) < sec * SLIP_TOL):
+            return hi, True, ft, n, gx, gy, bhi, phi1, u, True, sec
+        if fhi >= 0.0:
+            found = True
+            break
+        lo = hi
+        flo = fhi
+        blo = bhi
+        # a prediction that fell short is close: look just beyond it, then widen
+        step = step * 1e-3 if it == 0 and slope > 0.0 else step * 2.0
+        if step > 4.0 * h0:
+            break
+    if not found:
+        return p0, False, ft, n, gx, gy, b0, phi1, u, False, slope
+    # Illinois regula falsi between lo (f < 0) and hi (f >= 0)
+    side = 0
+    p = hi
+    bm = bhi
+    for _ in range(100):
+        p = (lo * fhi - hi * flo) / (fhi - flo)
+        f, ft, n, gx, gy, bm, phi1, u, ok = _slip_balance_on(p, s, mu, rootx, rooty, th, rp, blo,
+                                                          phi1p, bp, dt, pg, prof)
+        if abs(f) < FORCE_TOL or abs(f) < (fhi - flo) / abs(hi - lo) * SLIP_TOL:
+            break
+        if f < 0.0:
+            lo = p
+            flo = f
+            blo = bm
+            if side == -1:
+                fhi *= 0.5
+            side = -1
+        else:
+            hi = p
+            fhi = f
+            if side == 1:
+                flo *= 0.5
+            side = 1
+        if abs(hi - lo) < SLIP_TOL:
+            break
+    new_slope = (fhi - flo) / abs(hi - lo) if hi != lo else slope
+    return p, True, ft, n, gx, gy, bm, phi1, u, ok, new_slope
+
+
+@njit(cache=True, error_model="numpy")
+def update_tip_on(x, y, th, c, s, rp, st, dt, pg, prof):
+    """Advance one rod's contact state at the body pose (x, y, th); return (G_x, G_y, p_y, ok).
+
+    (c, s) are cos and sin of th, computed once per step by the caller. ``st`` is
+    the rod's state row (layout S_*), updated in place. The ground is the profile of
+    ``pg`` (the global parameters) and ``prof`` (:mod:`.terrain`): the tip stays on it,
+    the stick-slip tests use the components along its local normal and tangent and
+    the tip slips along it (docs/terrain.md). p_y is the tip's height (0 in the air).
+    """
+    rx = rp[R_RX]
+    ry = rp[R_RY]
+    h0 = rp[R_H0]
+    phi0 = rp[R_PHI0]
+    rootx = x + rx * c - ry * s
+    rooty = y + rx * s + ry * c
+    # Eq. 15, with cos/sin(phi0 + th) from the precomputed cos/sin(phi0)
+    nx = rootx - h0 * (rp[R_C0] * c - rp[R_S0] * s)
+    ny = rooty - h0 * (rp[R_S0] * c + rp[R_C0] * s)
+    mode = int(st[S_MODE])
+    px_old = st[S_PX]
+
+    if mode == CONTACT_AIR:
+        gap = ny - height(nx, pg, prof)  # natural tip above the ground, vertically
+        if gap > 0.0:
+            st[S_NX] = nx
+            st[S_NY] = ny
+            st[S_AIRT] += dt
+            g0x, g0y, ok0 = _leave_ground(st, phi0)
+            return g0x, g0y, 0.0, ok0
+        # touch-down (case i) at the crossing of the ground between the two steps
+        pgap = st[S_NY] - height(st[S_NX], pg, prof)
+        frac = pgap / (pgap - gap) if pgap > 0.0 else 1.0
+        st[S_PX] = st[S_NX] + frac * (nx - st[S_NX])
+        px_old = st[S_PX]
+        st[S_B] = 0.0
+        st[S_BP] = 0.0
+        st[S_PHI1P] = phi0
+        mode = CONTACT_STICK
+    st[S_NX] = nx
+    st[S_NY] = ny
+
+    b = st[S_B]
+    phi1p = st[S_PHI1P]
+    bp = st[S_BP]
+    px = st[S_PX]
+    dp0 = st[S_DP]
+    slope = st[S_SLOPE]
+    new_mode = mode
+    ft, n, gx, gy, b1, phi1, u, psi2, ok, py0 = tip_on_ground(px, rootx, rooty, th, rp, b, phi1p,
+                                                             bp, dt, pg, prof)
+    if not ok:
+        return 0.0, 0.0, 0.0, False
+
+    if n <= 0.0:
+        # no friction capacity: the tip slides freely toward lower energy, or leaves
+        s = -1.0 if ft > 0.0 else 1.0
+        p, moved, ft, n, gx, gy, b1, phi1, u, ok, slope = slip_tip_on(
+            px, s, 0.0, rootx, rooty, th, rp, phi1p, bp, dt, dp0, slope, ft, n, gx, gy, b1, phi1,
+            u, psi2, pg, prof)
+        if n <= 0.0 and ny - height(nx, pg, prof) > 0.0:
+            g0x, g0y, ok0 = _leave_ground(st, phi0)
+            return g0x, g0y, 0.0, ok0
+        px = p
+        new_mode = CONTACT_STICK
+    elif mode == CONTACT_STICK:
+        # cases i and ii: stick test with the apparent static coefficient (Eq. 16)
+        if ft < 0.0 and -ft > apparent_mu(rp[R_MUS], psi2, 1.0, rp) * n:
+            s = 1.0
+        elif ft > 0.0 and ft > apparent_mu(rp[R_MUS], psi2, -1.0, rp) * n:
+            s = -1.0
+        else:
+            s = 0.0
+        if s != 0.0:
+            p, moved, ft, n, gx, gy, b1, phi1, u, ok, slope = slip_tip_on(
+                px, s, rp[R_MUD], rootx, rooty, th, rp, phi1p, bp, dt, dp0, slope, ft, n, gx, gy,
+                b1, phi1, u, psi2, pg, prof)
+            px = p
+            new_mode = CONTACT_SLIP_FWD if s > 0 else CONTACT_SLIP_BWD
+            st[S_SLIPS] += 1.0
+    else:
+        # cases iii, iv: keep slipping while the elastic force overcomes kinetic friction
+        s = 1.0 if mode == CONTACT_SLIP_FWD else -1.0
+        p, moved, ft, n, gx, gy, b1, phi1, u, ok, slope = slip_tip_on(
+            px, s, rp[R_MUD], rootx, rooty, th, rp, phi1p, bp, dt, dp0, slope, ft, n, gx, gy, b1,
+            phi1, u, psi2, pg, prof)
+        px = p
+        if not moved:
+            new_mode = CONTACT_STICK
+    if not ok:
+        return 0.0, 0.0, 0.0, False
+    if n < 0.0 and ny - height(nx, pg, prof) > 0.0:
+        # the ground cannot pull: a tip in tension whose natural position is above
+        # the ground leaves it (its stored energy is released, never created)
+        g0x, g0y, ok0 = _leave_ground(st, phi0)
+        return g0x, g0y, 0.0, ok0
+
+    if px == px_old:
+        py = py0                          # stuck: the tip's height is known
+        st[S_WFRIC] += abs(ft * 0.0)
+    else:
+        py = height(px, pg, prof)
+        # friction work: |F| times the distance slid along the ground
+        st[S_WFRIC] += abs(ft * math.hypot(px - px_old, py - height(px_old, pg, prof)))
+    if px != px_old:
+        st[S_DP] = abs(px - px_old)
+        st[S_SLOPE] = slope
+    st[S_PX] = px
+    st[S_MODE] = new_mode
+    st[S_B] = b1
+    st[S_BP] = b1
+    st[S_PHI1] = phi1
+    st[S_PHI1P] = phi1
+    st[S_N] = n
+    st[S_F] = ft
+    st[S_U] = u
+    return gx, gy, py, True

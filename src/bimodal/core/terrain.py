@@ -93,26 +93,26 @@ def arc_length(x, p, prof):
     """Arc length of the profile from x = 0 to x (m, negative for x < 0).
 
     On a grid, ``prof[k, 1]`` holds the excess E_k = S(x_k) - x_k of the arc length over
-    x at knot k, so s = x + E: on a level grid every E is 0 and s is x exactly.
+    x at knot k; between knots E is interpolated linearly, so s = x + E(x) is continuous
+    and increasing, and on a level grid (every E = 0) s is x exactly. Beyond the grid the
+    ground is level and E constant.
     """
     kind = p[P_TKIND]
     if kind == TERRAIN_FLAT:
         return x
     if kind == TERRAIN_SLOPE:
         return x / p[P_TCOS]
-    x0 = p[P_TX0]
-    dx = p[P_TDX]
     n = prof.shape[0]
-    u = (x - x0) / dx
-    h = height(x, p, prof)
+    u = (x - p[P_TX0]) / p[P_TDX]
     if u <= 0.0:
-        return x + prof[0, 1] + ((x0 - x) - math.hypot(x0 - x, prof[0, 0] - h))
+        return x + prof[0, 1]
+    if u >= n - 1:
+        return x + prof[n - 1, 1]
     k = int(u)
-    if k > n - 1:
-        k = n - 1
-    xk = x0 + k * dx
-    # chord from the knot: the cells are short against the curvature (error ~ (dx h'')^2)
-    return x + prof[k, 1] + (math.hypot(x - xk, h - prof[k, 0]) - (x - xk))
+    if k > n - 2:
+        k = n - 2
+    t = u - k
+    return x + (prof[k, 1] + t * (prof[k + 1, 1] - prof[k, 1]))
 
 
 @njit(cache=True, error_model="numpy")

@@ -315,3 +315,14 @@ def test_terrain_keys_are_sweep_axes():
     assert canonical_key("terrain.rms") == "terrain.rms"
     cfg = vibration_preset().replace(**{"terrain.kind": "rough", "terrain.rms": 2e-3})
     assert cfg.terrain.rms == 2e-3
+
+
+def test_a_terrain_axis_on_flat_ground_switches_to_its_kind():
+    from bimodal.sweep.grid import apply_assignments
+
+    base = vibration_preset()
+    cfg = apply_assignments(base, [("terrain.slope_deg", 10.0)])
+    assert cfg.terrain.kind == "slope" and cfg.terrain.slope_deg == 10.0
+    assert apply_assignments(base, [("terrain.rms", 1e-3)]).terrain.kind == "rough"
+    chosen = base.replace(**{"terrain.kind": "profile"})
+    assert apply_assignments(chosen, [("terrain.rms", 1e-3)]).terrain.kind == "profile"

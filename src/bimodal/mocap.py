@@ -182,6 +182,13 @@ def from_arrays(time: np.ndarray, x: np.ndarray, y: np.ndarray, theta: np.ndarra
         v[name] = _var(nan.copy(), "time", unit, desc, "not measured")
     for name in ("x", "y", "theta"):
         v[name] = _var(body[name], "time", BODY_VARS[name][1], BODY_VARS[name][2], "measured")
+    # the testbed's ground is flat: progress along it is x, height above it y, and no
+    # terrain corner exists for an edge to touch (docs/terrain.md)
+    for name, src in (("s", "x"), ("height", "y")):
+        v[name] = _var(body[src].copy(), "time", BODY_VARS[name][1], BODY_VARS[name][2],
+                       "derived")
+    v["edge_contacts"] = _var(np.zeros(nt), "time", "-", BODY_VARS["edge_contacts"][2],
+                              "derived")
     for d, name in (("vx", "x"), ("vy", "y"), ("omega", "theta")):
         v[d] = _var(np.gradient(body[name], t), "time", BODY_VARS[d][1], BODY_VARS[d][2],
                     "derived")

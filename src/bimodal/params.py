@@ -351,7 +351,7 @@ class Terrain(_Validated):
                             " profile; profile: (x, y) points from terrain.file")
     slope_deg: float = _num(0.0, -60.0, 60.0, unit="deg",
                             doc="slope angle, positive uphill toward +X (kind = slope)")
-    step_height: float = _num(0.005, -0.1, 0.1, unit="m",
+    step_height: float = _num(0.005, -0.5, 0.5, unit="m",
                               doc="height of the step, positive up (kind = step)")
     step_x: float = _num(0.05, -10.0, 10.0, unit="m",
                          doc="x of the step's face, from the start's CoM x = 0 (kind = step)")

@@ -303,6 +303,20 @@ class Grid:
         return [a.to_json() for a in self.axes]
 
 
+TERRAIN_AXIS_KIND: dict[str, str] = {
+    "terrain.slope_deg": "slope",
+    "terrain.rms": "rough",
+    "terrain.correlation_length": "rough",
+    "terrain.seed": "rough",
+    "terrain.step_height": "step",
+    "terrain.step_x": "step",
+    "terrain.step_width": "step",
+}
+"""An axis over one of these keys on flat ground switches ``terrain.kind`` to the kind the
+key belongs to (``--grid terrain.slope_deg=0:20:5`` sweeps slopes); a base that already
+chose a kind keeps it."""
+
+
 def apply_assignments(base: Config, assignments: Sequence[tuple[str, Any]]) -> Config:
     """The config of one cell: ``base`` with each value set, the force last.
 
@@ -315,6 +329,8 @@ def apply_assignments(base: Config, assignments: Sequence[tuple[str, Any]]) -> C
         if key == "command.F_Md":
             force = value
         else:
+            if key in TERRAIN_AXIS_KIND and cfg.terrain.kind == "flat":
+                cfg = cfg.replace(**{"terrain.kind": TERRAIN_AXIS_KIND[key]})
             cfg = cfg.replace(**{key: value})
     if force is not None:
         cfg = cfg.with_force(force)

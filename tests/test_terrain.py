@@ -326,3 +326,34 @@ def test_a_terrain_axis_on_flat_ground_switches_to_its_kind():
     assert apply_assignments(base, [("terrain.rms", 1e-3)]).terrain.kind == "rough"
     chosen = base.replace(**{"terrain.kind": "profile"})
     assert apply_assignments(chosen, [("terrain.rms", 1e-3)]).terrain.kind == "profile"
+
+
+def test_study_findings_come_from_the_ensemble_means():
+    from bimodal.terrain_study import summarise
+
+    recs = []
+    for value, vs in ((0.0, [0.010, 0.012]), (10.0, [0.004, 0.002]), (20.0, [-0.002, -0.004])):
+        for v in vs:
+            recs.append({"study": "slope", "mode": "vibration", "value": value, "status": "ok",
+                         "locomotion": "crawling", "velocity_ground": v,
+                         "hop_distance": math.nan})
+    for value, cleared in ((0.001, [True, True]), (0.005, [True, False]), (0.01, [False, False])):
+        for c in cleared:
+            recs.append({"study": "step", "mode": "vibration", "value": value, "status": "ok",
+                         "locomotion": "crawling", "velocity_ground": 0.0,
+                         "hop_distance": math.nan, "cleared": c})
+    f = summarise(recs)["findings"]
+    # mean 3 mm/s at 10 deg, -3 mm/s at 20 deg: the zero crossing is at 15 deg
+    assert f["vibration_stops_climbing_deg"] == pytest.approx(15.0)
+    assert f["vibration_highest_step_all_members_m"] == 0.001
+    assert f["vibration_highest_step_any_member_m"] == 0.005
+
+
+@pytest.mark.slow
+def test_terrain_study_runs_end_to_end(tmp_path):
+    from bimodal.terrain_study import run_study
+
+    s = run_study(tmp_path, phases=1, workers=1, quick=True)
+    assert {p.name for p in tmp_path.iterdir()} >= {"terrain_study.json", "terrain_slope.png",
+                                                     "terrain_rough.png", "terrain_step.png"}
+    assert all(r["status"] == "ok" for r in s["records"])

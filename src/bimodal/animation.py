@@ -112,16 +112,24 @@ class FrameRenderer:
         d = self.r.data
         img = np.full((self.h, self.w, 3), BG, np.uint8)
         cx = self.x[k]
-        cv2.rectangle(img, (0, self.ground_px + 1), (self.w, self.h), (228, 224, 216), -1)
-        cv2.line(img, (0, self.ground_px), (self.w, self.ground_px), GROUND, 2)
+        if self.r.config.terrain.kind == "flat":
+            cv2.rectangle(img, (0, self.ground_px + 1), (self.w, self.h), (228, 224, 216), -1)
+            cv2.line(img, (0, self.ground_px), (self.w, self.ground_px), GROUND, 2)
+        else:
+            self._profile(img, cx)
         c, s = math.cos(self.th[k]), math.sin(self.th[k])
         pts = self._corners(k)
         poly = self.body_outline(k)
         cv2.fillPoly(img, [poly], (225, 232, 242), cv2.LINE_AA)
         self._trace(img, k, cx)
         for px, py in pts:
-            if py <= 0.0:
-                cv2.circle(img, self.to_px(px, 0.0, cx), 6, CORNER_HIT, -1, cv2.LINE_AA)
+            gh = 0.0
+            if self.r.config.terrain.kind != "flat":
+                from .terrain import heights
+
+                gh = float(heights(self.r.config.terrain, np.array([px]))[0])
+            if py <= gh:
+                cv2.circle(img, self.to_px(px, gh, cx), 6, CORNER_HIT, -1, cv2.LINE_AA)
         # eccentric weight: a line from the axis along theta_M + theta
         ax_w = (self.x[k] + self.axis[0] * c - self.axis[1] * s,
                 self.y[k] + self.axis[0] * s + self.axis[1] * c)
@@ -156,6 +164,18 @@ class FrameRenderer:
         self._text(img, "edge contact", (98, y1), 0.45, CORNER_HIT)
         self._text(img, "CoM trace", (208, y1), 0.45, TRACE)
         return img
+
+    def _profile(self, img, cx):
+        """The ground profile across the frame (docs/terrain.md), filled below."""
+        from .terrain import heights
+
+        half = 0.5 * self.w / self.scale
+        xs = np.linspace(cx - half, cx + half, 400)
+        hs = heights(self.r.config.terrain, xs)
+        line = np.array([self.to_px(x, h, cx) for x, h in zip(xs, hs, strict=True)], np.int32)
+        fill = np.vstack([line, [[self.w, self.h], [0, self.h]]]).astype(np.int32)
+        self.cv2.fillPoly(img, [fill], (228, 224, 216), self.cv2.LINE_AA)
+        self.cv2.polylines(img, [line], False, GROUND, 2, self.cv2.LINE_AA)
 
     def _corners(self, k: int) -> list[tuple[float, float]]:
         c, s = math.cos(self.th[k]), math.sin(self.th[k])
@@ -256,9 +276,17 @@ class FrameRenderer:
                 return (int(round(size * 0.5 + (q[0] - ox) * z)),
                         int(round(size * 0.5 - (q[1] - oy) * z)))
 
-            gy = ip((0.0, 0.0))[1]
-            if 0 <= gy < size:
-                cv2.line(inset, (0, gy), (size, gy), GROUND, 1)
+            if self.r.config.terrain.kind == "flat":
+                gy = ip((0.0, 0.0))[1]
+                if 0 <= gy < size:
+                    cv2.line(inset, (0, gy), (size, gy), GROUND, 1)
+            else:
+                from .terrain import heights
+
+                xs = ox + np.linspace(-0.5, 0.5, 60) * size / z
+                line = np.array([ip(q) for q in zip(xs, heights(self.r.config.terrain, xs),
+                                                    strict=True)], np.int32)
+                cv2.polylines(inset, [line], False, GROUND, 1, cv2.LINE_AA)
             colour = ROD_COLOURS[i % len(ROD_COLOURS)]
             cv2.polylines(inset, [np.array([ip(root), ip(knee), ip(tip)], np.int32)], False,
                           colour, 2, cv2.LINE_AA)

@@ -242,3 +242,14 @@ def ground_angle(t: Terrain, x: float) -> float:
 
     p, prof = ground_arrays(t)
     return math.atan(surface(float(x), p, prof)[1])
+
+
+def heights(t: Terrain, x: np.ndarray) -> np.ndarray:
+    """Ground height h(x) at many points (m), as the core evaluates it."""
+    from .core.terrain import height
+
+    xa = np.asarray(x, dtype=np.float64)
+    if t.kind == "flat":
+        return np.zeros_like(xa)
+    p, prof = ground_arrays(t)
+    return np.array([height(float(v), p, prof) for v in xa.ravel()]).reshape(xa.shape)

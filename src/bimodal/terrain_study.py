@@ -109,22 +109,22 @@ def run_member(task: tuple[str, str, float, dict[str, Any], int, int]) -> dict[s
         rec["hop_angle_deg"] = m.hop["angle_deg"]
         rec["hop_velocity"] = m.hop["velocity"]
     if study == "step":
-        rec["cleared"] = bool(_cleared(r, mode, value))
+        rec["cleared"] = bool(_cleared(r, m, mode, value))
     return rec
 
 
-def _cleared(r: Any, mode: str, height: float) -> bool:
-    """On the upper level at the end: both tips (crawling) or the CoM (hopping) past the face
-    and above the step's top; for a hop the robot must also have landed there."""
+def _cleared(r: Any, m: Any, mode: str, height: float) -> bool:
+    """On the upper level: crawling, both rod tips past the face and on top at the end;
+    hopping, the first landing with the CoM past the face and the body still past it at
+    the end (it bounces on at this gravity, so its final contact state is not a test)."""
     t = r.config.terrain
     top = t.step_x + 0.5 * t.step_width
     if mode == "vibration":
         tips_x = r["tip_x"].values[-1]
         tips_y = r["tip_y"].values[-1]
         return bool((tips_x > top).all() and (tips_y > height - 1e-3).all())
-    x = r["x"].values[-1]
-    touching = r["corner_contacts"].values[-1] > 0 or (r["contact"].values[-1] > 0).any()
-    return bool(x > top and r["y"].values[-1] > height and touching)
+    land = (m.hop or {}).get("landing_x")
+    return bool(land is not None and land > top and r["x"].values[-1] > top)
 
 
 def _stats(values: list[float]) -> dict[str, float]:
@@ -197,7 +197,8 @@ def plot(summary: dict[str, Any], out_dir: Path) -> list[Path]:
 
     for study, xlabel, scale in (("slope", "slope (deg, uphill +X)", 1.0),
                                  ("rough", "RMS roughness (mm), correlation length 10 mm", 1e3)):
-        fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
+        fig, ((ax1, ax2), (ax3, ax4)) = plt.subplots(2, 2, figsize=(10, 7),
+                                                     height_ratios=(3, 2))
         x, m, s = series(study, "vibration", "velocity_ground")
         ax1.errorbar(x * scale, m * 1e3, yerr=s * 1e3, marker="o", capsize=3)
         ax1.axhline(0.0, color="0.6", lw=0.8)
@@ -207,6 +208,9 @@ def plot(summary: dict[str, Any], out_dir: Path) -> list[Path]:
         ax2.errorbar(x * scale, m, yerr=s, marker="s", capsize=3, color="C1")
         ax2.set(xlabel=xlabel, ylabel="hop distance along the ground (m)",
                 title="rotational hopping (T_Md = 0.132 N m)")
+        for ax, mode in ((ax3, "vibration"), (ax4, "hopping")):
+            _mode_bars(ax, [r for r in rows if r["study"] == study and r["mode"] == mode],
+                       scale, xlabel)
         for ax in (ax1, ax2):
             ax.grid(alpha=0.3)
         fig.suptitle(f"ensemble mean +- std over initial phases, 1.25e-3 G ({study})")
@@ -231,6 +235,25 @@ def plot(summary: dict[str, Any], out_dir: Path) -> list[Path]:
     plt.close(fig)
     paths.append(p)
     return paths
+
+
+MODE_COLOURS = {"stationary": "0.7", "crawling": "C2", "micro-hopping": "C0",
+                "rotational-hopping": "C1", "ballistic": "C3"}
+
+
+def _mode_bars(ax: Any, rows: list[dict[str, Any]], scale: float, xlabel: str) -> None:
+    """Stacked fraction of members in each locomotion mode, per axis value."""
+    rows = sorted(rows, key=lambda r: r["value"])
+    xs = np.arange(len(rows))
+    bottom = np.zeros(len(rows))
+    for name, colour in MODE_COLOURS.items():
+        frac = np.array([r["modes"].get(name, 0) / max(1, r["members"]) for r in rows])
+        if frac.any():
+            ax.bar(xs, frac, bottom=bottom, color=colour, label=name)
+            bottom += frac
+    ax.set_xticks(xs, [f"{r['value'] * scale:g}" for r in rows])
+    ax.set(xlabel=xlabel, ylabel="fraction of members", ylim=(0, 1))
+    ax.legend(fontsize=7, loc="lower left")
 
 
 def run_study(out_dir: str | Path, phases: int = 4, workers: int = 2,

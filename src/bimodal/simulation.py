@@ -65,7 +65,7 @@ class CoreInputs:
     p: np.ndarray
     rods: np.ndarray
     corners: np.ndarray
-    prof: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((2, 2)))
+    prof: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((2, 3)))
     """Ground profile knots (:mod:`bimodal.terrain`); unused on flat ground and slopes."""
 
 

@@ -44,7 +44,8 @@ ROUGH_KNOTS_PER_LENGTH = 8
 
 @dataclass(frozen=True)
 class TerrainData:
-    """What the core needs: the p entries (index -> value) and the knot array (n, 2)."""
+    """What the core needs: the p entries (index -> value) and the knot array (n, 3):
+    height, arc-length excess, 1 at a peak (a convex corner the body's edges touch)."""
 
     params: dict[int, float]
     prof: np.ndarray
@@ -124,7 +125,7 @@ def _excess_arc(p: np.ndarray, x0: float, dx: float, h: np.ndarray) -> np.ndarra
     """Excess arc length E_k = S(x_k) - x_k of the core's cubic, with S(0) = 0."""
     from .core.terrain import arc_length, surface
 
-    prof = np.zeros((h.size, 2))
+    prof = np.zeros((h.size, 3))
     prof[:, 0] = h
     # 3-point Gauss-Legendre per cell of sqrt(1 + h'^2) - 1 (written so that h' = 0 gives 0)
     nodes = (0.5 - 0.5 * math.sqrt(0.6), 0.5, 0.5 + 0.5 * math.sqrt(0.6))
@@ -148,14 +149,14 @@ def build_terrain(t: Terrain) -> TerrainData:
     params = {i: 0.0 for i in range(L.P_TKIND, L.P_TVY + 1)}
     if t.kind == "flat":
         params[L.P_TKIND] = float(L.TERRAIN_FLAT)
-        return TerrainData(params, np.zeros((2, 2)))
+        return TerrainData(params, np.zeros((2, 3)))
     if t.kind == "slope":
         a = math.radians(t.slope_deg)
         params[L.P_TKIND] = float(L.TERRAIN_SLOPE)
         params[L.P_TTAN] = math.tan(a)
         params[L.P_TCOS] = math.cos(a)
         params[L.P_TSIN] = math.sin(a)
-        return TerrainData(params, np.zeros((2, 2)))
+        return TerrainData(params, np.zeros((2, 3)))
     if t.kind == "step":
         w = t.step_width
         dx = w / STEP_KNOTS_PER_WIDTH
@@ -198,10 +199,27 @@ def build_terrain(t: Terrain) -> TerrainData:
     p = np.zeros(L.NP)
     for i, v in params.items():
         p[i] = v
-    prof = np.zeros((h.size, 2))
+    prof = np.zeros((h.size, 3))
     prof[:, 0] = h
     prof[:, 1] = _excess_arc(p, x0, dx, h)
+    if kind_code(t) == L.TERRAIN_GRID:
+        # the ground's convex corners that the body's edges can touch: its peaks (knots
+        # strictly above both neighbours; the step's edge is its own vertex)
+        peak = np.zeros(h.size, dtype=bool)
+        peak[1:-1] = (h[1:-1] > h[:-2]) & (h[1:-1] > h[2:])
+        prof[:, 2] = peak
     return TerrainData(params, prof)
+
+
+def kind_code(t: Terrain) -> int:
+    """The core's TERRAIN_* code of a terrain."""
+    if t.kind == "flat":
+        return L.TERRAIN_FLAT
+    if t.kind == "slope":
+        return L.TERRAIN_SLOPE
+    if t.kind == "step" and t.step_height != 0.0:
+        return L.TERRAIN_GRID_VERTEX
+    return L.TERRAIN_GRID
 
 
 @functools.lru_cache(maxsize=32)

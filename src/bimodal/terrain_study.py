@@ -49,7 +49,8 @@ STEP_VIB_DURATION = 45.0
 STEP_HOP_DURATION = 30.0
 
 
-def _cases(quick: bool) -> dict[str, list[tuple[str, float, dict[str, Any]]]]:
+def _cases(quick: bool, correlation_length: float = 0.01
+           ) -> dict[str, list[tuple[str, float, dict[str, Any]]]]:
     """Study name -> [(mode, axis value, config changes)]."""
     slopes = [-10.0, 0.0, 10.0, 20.0] if quick else [-20.0, -10.0, -5.0, 0.0, 5.0, 10.0, 12.5,
                                                     15.0, 17.5, 20.0, 25.0, 30.0]
@@ -64,7 +65,7 @@ def _cases(quick: bool) -> dict[str, list[tuple[str, float, dict[str, Any]]]]:
             out["slope"].append((mode, d, {"terrain.kind": "slope", "terrain.slope_deg": d}))
         for r in rms:
             out["rough"].append((mode, r, {"terrain.kind": "rough", "terrain.rms": r,
-                                           "terrain.correlation_length": 0.01}))
+                                           "terrain.correlation_length": correlation_length}))
     for h in vib_steps:
         out["step"].append(("vibration", h, {"terrain.kind": "step", "terrain.step_height": h,
                                              "terrain.step_x": STEP_X}))
@@ -195,8 +196,12 @@ def plot(summary: dict[str, Any], out_dir: Path) -> list[Path]:
         return (np.array([r["value"] for r in sel]),
                 np.array([r[key]["mean"] for r in sel]), np.array([r[key]["std"] for r in sel]))
 
+    ell = summary.get("correlation_length", 0.01) * 1e3
     for study, xlabel, scale in (("slope", "slope (deg, uphill +X)", 1.0),
-                                 ("rough", "RMS roughness (mm), correlation length 10 mm", 1e3)):
+                                 ("rough", f"RMS roughness (mm), correlation length {ell:g} mm",
+                                  1e3)):
+        if not any(r["study"] == study for r in rows):
+            continue
         fig, ((ax1, ax2), (ax3, ax4)) = plt.subplots(2, 2, figsize=(10, 7),
                                                      height_ratios=(3, 2))
         x, m, s = series(study, "vibration", "velocity_ground")
@@ -219,6 +224,8 @@ def plot(summary: dict[str, Any], out_dir: Path) -> list[Path]:
         fig.savefig(p, dpi=110)
         plt.close(fig)
         paths.append(p)
+    if not any(r["study"] == "step" for r in rows):
+        return paths
     fig, ax = plt.subplots(figsize=(6, 4))
     for mode, marker in (("vibration", "o"), ("hopping", "s")):
         sel = sorted((r for r in rows if r["study"] == "step" and r["mode"] == mode),
@@ -256,13 +263,16 @@ def _mode_bars(ax: Any, rows: list[dict[str, Any]], scale: float, xlabel: str) -
     ax.legend(fontsize=7, loc="lower left")
 
 
-def run_study(out_dir: str | Path, phases: int = 4, workers: int = 2,
-              quick: bool = False) -> dict[str, Any]:
-    """Run every member (a process pool of ``workers``), write the JSON and the figures."""
+def run_study(out_dir: str | Path, phases: int = 4, workers: int = 2, quick: bool = False,
+              only: tuple[str, ...] = ("slope", "rough", "step"),
+              correlation_length: float = 0.01) -> dict[str, Any]:
+    """Run every member (a process pool of ``workers``), write the JSON and the figures.
+
+    ``only`` picks studies; ``correlation_length`` (m) is that of the rough grounds."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     tasks = [(study, mode, value, changes, phases, i)
-             for study, cases in _cases(quick).items()
+             for study, cases in _cases(quick, correlation_length).items() if study in only
              for mode, value, changes in cases for i in range(phases)]
     t0 = time.perf_counter()
     if workers > 1:
@@ -273,6 +283,7 @@ def run_study(out_dir: str | Path, phases: int = 4, workers: int = 2,
         records = [run_member(t) for t in tasks]
     summary = summarise(records)
     summary.update({"phases": phases, "members": len(records),
+                    "correlation_length": correlation_length,
                     "wall_s": time.perf_counter() - t0, "records": records})
     (out / "terrain_study.json").write_text(json.dumps(summary, indent=1, default=str))
     plot(summary, out)
@@ -285,8 +296,12 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--phases", type=int, default=4)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--quick", action="store_true", help="a few values per axis")
+    ap.add_argument("--only", default="slope,rough,step", help="studies, comma-separated")
+    ap.add_argument("--correlation-length", type=float, default=0.01,
+                    help="correlation length of the rough grounds (m)")
     a = ap.parse_args(argv)
-    s = run_study(a.out_dir, a.phases, a.workers, a.quick)
+    s = run_study(a.out_dir, a.phases, a.workers, a.quick, tuple(a.only.split(",")),
+                  a.correlation_length)
     for row in s["rows"]:
         v, d = row["velocity_ground"], row["hop_distance"]
         extra = f" cleared {row['cleared_fraction']:.2f}" if "cleared_fraction" in row else ""

@@ -36,6 +36,9 @@ from .layout import (
     P_KY,
     P_MUED,
     P_MUES,
+    P_TDX,
+    P_TTOP,
+    P_TX0,
 )
 
 
@@ -230,3 +233,50 @@ def vertex_force(vx_, vy_, x, y, c, s, vx, vy, w, corners, p):
         r = -1.0
     ft = -p[P_MUED] * fn * r
     return -fn * nx + ft * tx, -fn * ny + ft * ty, depth
+
+
+@njit(cache=True, error_model="numpy")
+def peak_contacts(x, y, c, s, vx, vy, w, corners, p, prof):
+    """The body's edges against the peaks of a grid profile (docs/terrain.md).
+
+    Each knot flagged in ``prof[:, 2]`` (a local maximum of the ground) inside the body's
+    square pushes on it as :func:`vertex_force` does. Only knots under the body's x-range
+    are visited, and none when the body is above the profile's highest point. Returns
+    (F_x, F_y, torque about the CoM, spring energy, number of peaks touching).
+    """
+    xmin = 1e300
+    xmax = -1e300
+    ymin = 1e300
+    for j in range(corners.shape[0]):
+        ox = corners[j, 0] * c - corners[j, 1] * s
+        oy = corners[j, 0] * s + corners[j, 1] * c
+        xmin = min(xmin, x + ox)
+        xmax = max(xmax, x + ox)
+        ymin = min(ymin, y + oy)
+    fx = 0.0
+    fy = 0.0
+    tq = 0.0
+    e = 0.0
+    count = 0.0
+    if ymin > p[P_TTOP]:
+        return fx, fy, tq, e, count
+    x0 = p[P_TX0]
+    dx = p[P_TDX]
+    n = prof.shape[0]
+    k0 = max(0, int(math.floor((xmin - x0) / dx)))
+    k1 = min(n - 1, int(math.ceil((xmax - x0) / dx)))
+    for k in range(k0, k1 + 1):
+        if prof[k, 2] == 0.0:
+            continue
+        px_ = x0 + k * dx
+        py_ = prof[k, 0]
+        if py_ < ymin:
+            continue
+        efx, efy, depth = vertex_force(px_, py_, x, y, c, s, vx, vy, w, corners, p)
+        if depth > 0.0:
+            fx += efx
+            fy += efy
+            tq += (px_ - x) * efy - (py_ - y) * efx
+            e += 0.5 * p[P_KY] * depth * depth
+            count += 1.0
+    return fx, fy, tq, e, count

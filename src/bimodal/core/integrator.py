@@ -16,7 +16,14 @@ import math
 from numba import njit
 
 from .eccentric import accelerations, gravity_potential, kinetic_energy
-from .ground import corner_energy, corner_force, corner_force_on, vertex_depth, vertex_force
+from .ground import (
+    corner_energy,
+    corner_force,
+    corner_force_on,
+    peak_contacts,
+    vertex_depth,
+    vertex_force,
+)
 from .layout import (
     C_FX,
     C_FY,
@@ -97,6 +104,7 @@ from .layout import (
     ST_ROD,
     ST_RUNAWAY,
     TERRAIN_FLAT,
+    TERRAIN_GRID,
     TERRAIN_GRID_VERTEX,
     TERRAIN_SLOPE,
 )
@@ -148,6 +156,11 @@ def _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, treact, prof):
         if depth > 0.0:
             e += 0.5 * p[P_KY] * depth * depth
             out[k, O_NEDGE] = 1.0
+    elif p[P_TKIND] == TERRAIN_GRID:
+        _fx, _fy, _tq, pe, npk = peak_contacts(x, y, c, s, q[Q_VX], q[Q_VY], q[Q_W], corners, p,
+                                               prof)
+        e += pe
+        out[k, O_NEDGE] = npk
     for i in range(rp.shape[0]):
         col = NO_BASE + i * NOR
         rootx, rooty = root_position(x, y, th, rp[i, R_RX], rp[i, R_RY])
@@ -237,6 +250,12 @@ def body_forces(p, rp, corners, q, rs, cs, dt, prof):
         fx += efx
         fy += efy
         tq += moment(efx, efy, vx_ - x, vy_ - y)
+    elif p[P_TKIND] == TERRAIN_GRID:
+        # the body's edges against the ground's peaks (rough, measured profiles)
+        efx, efy, etq, _e, _n = peak_contacts(x, y, c, s, vx, vy, w, corners, p, prof)
+        fx += efx
+        fy += efy
+        tq += etq
     return fx, fy, tq, ST_OK
 
 

@@ -167,6 +167,17 @@ def slip_tip_on(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
 
 
 @njit(cache=True, error_model="numpy")
+def _shapeless(st, phi0, rootx, rooty, pg, prof):
+    """No rod shape fits the tip's place. With the root under the ground there (the body
+    sank between two bumps its edges do not see, docs/terrain.md) the rod lets go, which
+    only releases its energy; otherwise the run stops as on flat ground (ST_ROD)."""
+    if rooty < height(rootx, pg, prof):
+        g0x, g0y, _ok = _leave_ground(st, phi0)
+        return g0x, g0y, 0.0, True
+    return 0.0, 0.0, 0.0, False
+
+
+@njit(cache=True, error_model="numpy")
 def update_tip_on(x, y, th, c, s, rp, st, dt, pg, prof):
     """Advance one rod's contact state at the body pose (x, y, th); return (G_x, G_y, p_y, ok).
 
@@ -218,7 +229,7 @@ def update_tip_on(x, y, th, c, s, rp, st, dt, pg, prof):
     ft, n, gx, gy, b1, phi1, u, psi2, ok, py0 = tip_on_ground(px, rootx, rooty, th, rp, b, phi1p,
                                                              bp, dt, pg, prof)
     if not ok:
-        return 0.0, 0.0, 0.0, False
+        return _shapeless(st, phi0, rootx, rooty, pg, prof)
 
     if n <= 0.0:
         # no friction capacity: the tip slides freely toward lower energy, or leaves
@@ -256,7 +267,7 @@ def update_tip_on(x, y, th, c, s, rp, st, dt, pg, prof):
         if not moved:
             new_mode = CONTACT_STICK
     if not ok:
-        return 0.0, 0.0, 0.0, False
+        return _shapeless(st, phi0, rootx, rooty, pg, prof)
     if n < 0.0 and ny - height(nx, pg, prof) > 0.0:
         # the ground cannot pull: a tip in tension whose natural position is above
         # the ground leaves it (its stored energy is released, never created)

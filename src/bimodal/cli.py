@@ -218,7 +218,8 @@ def _print_metrics(result, cfg, as_json: bool, out: Path | None, animation: Path
 
     m = result.metrics()
     if as_json:
-        payload = {"mode": m.mode, "velocity_x": m.velocity_x, "max_tip_height": m.max_tip_height,
+        payload = {"mode": m.mode, "velocity_x": m.velocity_x, "velocity_ground": m.velocity_ground,
+                   "hop_distance": m.hop_distance, "max_tip_height": m.max_tip_height,
                    "contact_fraction": m.contact_fraction, "stick_slip_hz": m.stick_slip_hz,
                    "stick_rate_hz": m.stick_rate_hz,
                    "hop": m.hop, "window": [m.window.start, m.window.end],
@@ -230,6 +231,9 @@ def _print_metrics(result, cfg, as_json: bool, out: Path | None, animation: Path
     typer.echo(f"mode            {m.mode}")
     typer.echo(f"velocity_x      {m.velocity_x * 1e3:.4g} mm/s  (window {m.window.start:.3g}"
                f"-{m.window.end:.3g} s)")
+    if cfg.terrain.kind != "flat":
+        typer.echo(f"along ground    {m.velocity_ground * 1e3:.4g} mm/s  (terrain.kind ="
+                   f" {cfg.terrain.kind}; docs/terrain.md)")
     typer.echo(f"max tip height  {m.max_tip_height * 1e3:.4g} mm")
     typer.echo("contact         " + ", ".join(f"{c:.3f}" for c in m.contact_fraction)
                + "  (fraction of time each tip touches)")
@@ -300,6 +304,10 @@ def _simulate_ensemble(cfg, phases: int, perturb: list[str], members: int, seed:
     v = ms["velocity_x"]
     typer.echo(f"velocity_x      {v['mean'] * 1e3:.4g} +- {v['sd'] * 1e3:.2g} mm/s"
                f"  (min {v['min'] * 1e3:.4g}, max {v['max'] * 1e3:.4g})")
+    if cfg.terrain.kind != "flat":
+        v = ms["velocity_ground"]
+        typer.echo(f"along ground    {v['mean'] * 1e3:.4g} +- {v['sd'] * 1e3:.2g} mm/s"
+                   f"  (terrain.kind = {cfg.terrain.kind}; docs/terrain.md)")
     h = ms["max_tip_height"]
     typer.echo(f"max tip height  {h['mean'] * 1e3:.4g} +- {h['sd'] * 1e3:.2g} mm")
     if e["hop"]:

@@ -29,7 +29,7 @@ import numpy as np
 from .analysis import Metrics
 from .params import Config, ConfigError
 
-SCALAR_METRICS = ("velocity_x", "max_tip_height")
+SCALAR_METRICS = ("velocity_x", "max_tip_height", "velocity_ground")
 """Metrics with one value per run."""
 ROD_METRICS = ("contact_fraction", "stick_slip_hz", "stick_rate_hz")
 """Metrics with one value per rod (their statistics are lists, one entry per rod)."""
@@ -187,6 +187,7 @@ class EnsembleResult:
         return {
             "mode": self.mode,
             "velocity_x": ms["velocity_x"]["mean"],
+            "velocity_ground": ms["velocity_ground"]["mean"],
             "max_tip_height": ms["max_tip_height"]["mean"],
             "contact_fraction": ms["contact_fraction"]["mean"],
             "stick_slip_hz": ms["stick_slip_hz"]["mean"],

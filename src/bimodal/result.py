@@ -47,7 +47,7 @@ BODY_VARS = {
     "corner_contacts": (L.O_NCORNER, "-", "number of corners touching the ground"),
     "s": (L.O_S, "m", "progress along the ground: arc length to the CoM's foot point"),
     "height": (L.O_HN, "m", "CoM height above the local ground, along its normal"),
-    "edge_contacts": (L.O_NEDGE, "-", "body edges touching the terrain's corner (step edge)"),
+    "edge_contacts": (L.O_NEDGE, "-", "ground corners (step edge, peaks) touching a body edge"),
 }
 
 TERRAIN_VARS = ("s", "height", "edge_contacts")

@@ -51,10 +51,12 @@ def test_a_lift_off_moving_down_is_not_a_hop(hop_run):
     assert detect_hop(hop_run)["vy"] > 0
     ds = hop_run.data.copy(deep=True)
     (i_h, _), = [f for f in flights(hop_run) if f[0] > 0][:1]
-    y = ds["y"].values
-    # make the flight descend: mirror it about the lift-off height
-    y[i_h:] = 2 * y[i_h] - y[i_h:]
-    ds["y"].values[:] = y
+    # make the flight descend: mirror it about the lift-off height (in y and in the height
+    # above the ground, which are the same on flat ground)
+    for name in ("y", "height"):
+        y = ds[name].values
+        y[i_h:] = 2 * y[i_h] - y[i_h:]
+        ds[name].values[:] = y
     from bimodal.simulation.result import SimulationResult
 
     assert detect_hop(SimulationResult(hop_run.config, ds)) is None

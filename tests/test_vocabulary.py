@@ -28,7 +28,7 @@ def _metrics() -> Metrics:
     return Metrics(mode=Mode.ROTATIONAL_HOPPING.value, velocity_x=0.01, max_tip_height=0.002,
                    contact_fraction=[1.0, 0.9], stick_slip_hz=[2.0, 1.0], window=Window(0, 1),
                    hop=hop, stick_rate_hz=[1.5, 0.5], energy_J=0.3, cost_of_transport=3.0,
-                   cost_of_transport_mgd=7.0)
+                   cost_of_transport_mgd=7.0, velocity_ground=0.02, hop_distance=0.4)
 
 
 def test_every_quantity_reaches_the_map_with_unit_and_description():

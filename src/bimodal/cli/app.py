@@ -320,6 +320,10 @@ def _simulate_ensemble(cfg, phases: int, perturb: list[str], members: int, seed:
     v = ms["velocity_x"]
     typer.echo(f"velocity_x      {v['mean'] * 1e3:.4g} +- {v['sd'] * 1e3:.2g} mm/s"
                f"  (min {v['min'] * 1e3:.4g}, max {v['max'] * 1e3:.4g})")
+    if cfg.terrain.kind != "flat":
+        v = ms["velocity_ground"]
+        typer.echo(f"along ground    {v['mean'] * 1e3:.4g} +- {v['sd'] * 1e3:.2g} mm/s"
+                   f"  (terrain.kind = {cfg.terrain.kind}; docs/terrain.md)")
     h = ms["max_tip_height"]
     typer.echo(f"max tip height  {h['mean'] * 1e3:.4g} +- {h['sd'] * 1e3:.2g} mm")
     if e["hop"]:

@@ -134,6 +134,11 @@ def from_arrays(time: np.ndarray, x: np.ndarray, y: np.ndarray, theta: np.ndarra
     sources = dict.fromkeys(BODY_VARS, "not measured")
     for name in ("x", "y", "theta"):
         body[name], sources[name] = measured[name], "measured"
+    # the testbed's ground is flat: progress along it is x, height above it y, and no
+    # terrain corner exists for an edge to touch (docs/terrain.md)
+    for name, src in (("s", "x"), ("height", "y")):
+        body[name], sources[name] = measured[src].copy(), "derived"
+    body["edge_contacts"], sources["edge_contacts"] = np.zeros(nt), "derived"
     for d, name in (("vx", "x"), ("vy", "y"), ("omega", "theta")):
         body[d], sources[d] = np.gradient(measured[name], t), "derived"
     if "theta_M" in measured:

@@ -77,6 +77,10 @@ class Quantity:
 
 RUN_QUANTITIES = (
     Quantity("velocity_x", "m/s", "steady mean CoM velocity along X over the analysis window"),
+    Quantity("velocity_ground", "m/s", "steady mean velocity along the ground over the analysis"
+                                       " window (docs/terrain.md; velocity_x on flat ground)"),
+    Quantity("hop_distance", "m", "progress along the ground from a hop's lift-off to its"
+                                  " landing"),
     Quantity("max_tip_height", "m", "highest rod tip above the ground in the window"),
     Quantity("energy_J", "J", "energy drawn over the run: mechanical work for the ideal motor,"
                               " electrical for pid (docs/energy.md)"),

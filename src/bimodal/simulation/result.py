@@ -62,13 +62,20 @@ BODY_VARS = {
     "energy_drawn": (L.O_EDRAWN, "J", "cumulative energy drawn, braking not recovered:"
                                       " positive drive work (ideal motor, mechanical only) or"
                                       " positive electrical energy (pid)"),
+    "s": (L.O_S, "m", "progress along the ground: arc length to the CoM's foot point"),
+    "height": (L.O_HN, "m", "CoM height above the local ground, along its normal"),
+    "edge_contacts": (L.O_NEDGE, "-", "ground corners (step edge, peaks) touching a body edge"),
 }
+
+TERRAIN_VARS = ("s", "height", "edge_contacts")
+"""Body variables added with terrain (docs/terrain.md); a file saved before them is read
+as flat ground: s = x, height = y, no edge contact."""
 
 ROD_VARS = {
     "root_x": (L.OR_ROOTX, "m", "rod root x"),
     "root_y": (L.OR_ROOTY, "m", "rod root y"),
     "tip_x": (L.OR_TIPX, "m", "rod tip x"),
-    "tip_y": (L.OR_TIPY, "m", "rod tip height above the ground"),
+    "tip_y": (L.OR_TIPY, "m", "rod tip y (on flat ground: its height above the ground)"),
     "dphi1": (L.OR_DPHI1, "rad", "joint-1 deformation phi0 - phi_1 (Eq. 10)"),
     "dphi2": (L.OR_PHI2, "rad", "joint-2 deformation phi_2 (Eq. 10)"),
     "N": (L.OR_N, "N", "normal force on the tip (Eq. 12b)"),
@@ -261,10 +268,21 @@ def _load_csv(p: Path) -> SimulationResult:
     return SimulationResult(config, ds)
 
 
+def _column(df: pd.DataFrame, name: str) -> np.ndarray:
+    """A body variable from a CSV; one added after the file was written gets its flat-ground
+    value (terrain: s = x, height = y, no edge contact) or NaN (energy terms)."""
+    if name in df.columns:
+        return df[name].to_numpy()
+    if name in TERRAIN_VARS:
+        base = {"s": "x", "height": "y"}.get(name)
+        return df[base].to_numpy() if base else np.zeros(len(df))
+    return np.full(len(df), np.nan)
+
+
 def _dataset_from_frame(df: pd.DataFrame, config: Config, status: int,
                         message: str) -> xr.Dataset:
     n_rods = sum(1 for c in df.columns if c.startswith("tip_x_"))
-    body = {name: df[name].to_numpy() for name in BODY_VARS}
+    body = {name: _column(df, name) for name in BODY_VARS}
     rods = {name: np.stack([df[f"{name}_{i}"].to_numpy() for i in range(n_rods)], axis=1)
             for name in ROD_VARS}
     return run_dataset(config, df.index.to_numpy(), body, rods, status=status, message=message)

@@ -291,8 +291,8 @@ class Simulator:
             return
         inp = self._inp
         out = np.zeros((n // self._stride + 2, L.NO_BASE + L.NOR * inp.rods.shape[0]))
-        rows, status, _ = run(inp.p, inp.rods, inp.corners, self._q, self._rs, self._cs, n,
-                              self._stride, out)
+        rows, status, _ = run(inp.p, inp.rods, inp.corners, inp.prof, self._q, self._rs,
+                              self._cs, n, self._stride, out)
         self._rows.append(out[:rows])
         if status != L.ST_OK:
             self._status = int(status)
@@ -314,7 +314,7 @@ class Simulator:
             p = inp.p.copy()
             p[L.P_CHUNK] = 0.0
             out = np.zeros((1, L.NO_BASE + L.NOR * inp.rods.shape[0]))
-            rows, _, _ = run(p, inp.rods, inp.corners, self._q.copy(), self._rs.copy(),
+            rows, _, _ = run(p, inp.rods, inp.corners, inp.prof, self._q.copy(), self._rs.copy(),
                              self._cs.copy(), 0, self._stride, out)
             blocks.append(out[:rows])
         ncol = L.NO_BASE + L.NOR * self._inp.rods.shape[0]

@@ -61,7 +61,7 @@ def build_dataset(grid: Grid, records: Mapping[int, Mapping[str, Any]], base: Co
     hop_fields = dict(HOP_FIELDS)
     for r in records.values():
         for k in r:
-            if k.startswith("hop_") and k[4:] not in hop_fields:
+            if k.startswith("hop_") and k[4:] not in hop_fields and k not in SCALAR_FIELDS:
                 hop_fields[k[4:]] = ("-", f"hop {k[4:]} (bimodal.analysis.hop)")
     scal = {k: np.full(n, np.nan) for k in SCALAR_FIELDS}
     hop = {k: np.full(n, np.nan) for k in hop_fields}

@@ -179,8 +179,9 @@ class Simulator:
         """Start again: from ``state`` if given, else from the static equilibrium.
 
         ``seed`` draws the initial eccentric phase theta_M0 uniformly in [0, 2 pi)
-        (the phase ensembles of the sweeps); None keeps ``motor.theta_M0``. The same
-        seed gives the same run bit for bit. The recorded history is cleared.
+        (the phase ensembles of the sweeps); None keeps ``motor.theta_M0``; with a
+        ``state`` the seed is not used. The same seed gives the same run bit for bit. The
+        recorded history is cleared: ``result()`` then starts at the restored state.
         """
         cfg = self.config
         if seed is not None and state is None:

@@ -161,10 +161,12 @@ def from_map(config: Config, grid: SurrogateGrid, ds: Any, key: str, source: str
     n_members = tipped.shape[-1]
     p_tip = tipped.mean(axis=-1)
     # a rotational hop lands in a chaotic attitude: with a handful of members, seeing no
-    # tip-over does not show the risk is small, so hop cells get Laplace's rule of
-    # succession (n_tipped + 1) / (n + 2); vibration cells keep the observed fraction
-    hop_cell = np.isin(np.asarray(decode(ds["mode"]).values, dtype=object),
-                       ["rotational-hopping", "ballistic"]).any(axis=-1)
+    # tip-over does not show the risk is small, so every cell of a (F_Md, T_Md) pair that
+    # hops at some t_brake gets Laplace's rule of succession (n_tipped + 1) / (n + 2);
+    # pairs that never hop keep the observed fraction
+    hops = np.isin(np.asarray(decode(ds["mode"]).values, dtype=object),
+                   ["rotational-hopping", "ballistic"])
+    hop_cell = np.broadcast_to(hops.any(axis=(-1, -2))[..., None], p_tip.shape)
     p_tip = np.where(hop_cell, (tipped.sum(axis=-1) + 1.0) / (n_members + 2.0), p_tip)
     ok = ~tipped
     with np.errstate(invalid="ignore", divide="ignore"):

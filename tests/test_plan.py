@@ -158,3 +158,20 @@ def test_objectives_and_naive_policies(full, dist):
         # no naive policy ends within 5 % of the target: it tips over or overshoots
         assert abs(naive.error_m) > 0.05 * dist
         assert e.energy_J < naive.energy_J
+
+
+@pytest.mark.slow
+def test_cli_plan_json_and_out(full, tmp_path):
+    from typer.testing import CliRunner
+
+    from bimodal.cli import app
+
+    out = tmp_path / "trip.json"
+    r = CliRunner().invoke(app, ["plan", "--distance", "0.05", "--minimize", "energy", "--json",
+                                 "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    payload = json.loads(r.output.strip().splitlines()[-1])
+    assert {"reached_m", "time_s", "energy_J", "segments"} <= set(payload)
+    assert abs(payload["reached_m"] - 0.05) <= 2e-3
+    assert json.loads(out.read_text())["reached_m"] == payload["reached_m"]
+    assert out.with_suffix(".png").stat().st_size > 10000

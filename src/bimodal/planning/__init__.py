@@ -43,6 +43,21 @@ def plan(config: Config, distance: float, *, minimize: str = "time", tolerance: 
     grid, surrogate
         The planning map's axes, or a ready surrogate (else loaded from the cache or
         built: about 2 min on 2 cores for the default grid).
+    max_segments : int
+        Stop after this many segments.
+    executor, max_workers, progress
+        How the map is built, if it has to be (:func:`bimodal.sweep.sweep`).
+
+    Returns
+    -------
+    PlanResult
+        Segments, totals (``reached_m``, ``time_s``, ``energy_J``), ``status`` and the
+        executed run (``.result``); ``.to_pandas()``, ``.plot()``, ``.to_dict()``.
+
+    Raises
+    ------
+    bimodal.params.ConfigError
+        For a bad distance, objective or tolerance, before any map is built.
     """
     check_inputs(distance, minimize, tolerance)  # before the map is built
     s = surrogate or load_or_build(config, grid, executor=executor, max_workers=max_workers,

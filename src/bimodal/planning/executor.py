@@ -24,6 +24,7 @@ if TYPE_CHECKING:
 
     from ..result import SimulationResult
     from .planner import Action, Policy
+    from .surrogate import Surrogate
 
 
 @dataclass(frozen=True)
@@ -209,7 +210,7 @@ def _record(k: int, a: Action, t0: float, dur: float, adv: float, remaining: flo
                          float(adv), float(remaining), float(energy))
 
 
-def naive_crawl(surrogate, distance: float, tolerance: float, *, seed: int | None = 0,
+def naive_crawl(surrogate: Surrogate, distance: float, tolerance: float, *, seed: int | None = 0,
                 torque: float | None = None, check: float = 0.1,
                 max_time: float = 2000.0) -> PlanResult:
     """Always crawl at the largest force of the map (ramp torque ``torque``, default the
@@ -237,7 +238,7 @@ def naive_crawl(surrogate, distance: float, tolerance: float, *, seed: int | Non
                    surrogate.source)
 
 
-def naive_hop(surrogate, distance: float, tolerance: float, *, seed: int | None = 0,
+def naive_hop(surrogate: Surrogate, distance: float, tolerance: float, *, seed: int | None = 0,
               max_segments: int = 40) -> PlanResult:
     """Always hop at the largest torque of the map (at its largest force): full ramp,
     brake, settle, again, until the target is passed or the robot tips over."""

@@ -60,6 +60,7 @@ from .layout import (
     P_KT,
     P_KX,
     P_KY,
+    P_MOTOR,
     P_RM,
     P_STOPHOP,
     P_VLIMIT,
@@ -70,7 +71,6 @@ from .layout import (
     Q_LCDAMP,
     Q_LCSLIDE,
     Q_LROD,
-    Q_NEXTCTRL,
     Q_STEP,
     Q_STRUCK,
     Q_T,
@@ -277,8 +277,8 @@ def run(p, rp, corners, q, rs, cs, n_steps, stride, out):
         # drive work over the step, on the same theta_M increment as below
         win = qm * 0.5 * (wm + w1) * dt
         q[Q_EMOTOR] += win
-        if q[Q_NEXTCTRL] >= 0.0:
-            # pid: the held voltage drives the current against the back-EMF
+        if p[P_MOTOR] != 0.0:
+            # pid (P_MOTOR = 1): the held voltage drives the current against the back-EMF
             cur = (q[Q_VCMD] - p[P_KT] * wm) / p[P_RM]
             win = q[Q_VCMD] * cur * dt
             q[Q_EELEC] += win

@@ -228,3 +228,20 @@ def test_resume_after_sigkill_gives_the_same_result(tmp_path):
                         *[o if o != "7" else "8" for o in opts], "--resume"], env=env,
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 2 and "different identification" in r.stderr and "seed" in r.stderr
+
+
+def test_checkpoint_fingerprint_follows_the_physics_not_the_config_text():
+    vib, hop = vibration_preset(), hopping_preset()
+    settings = ig.Settings()
+    box = [(0.0, 1.0)] * len(ig.NAMES)
+
+    def fp(v):
+        return ig.make_header(v, hop, settings, 1, 4, box, None, "x")["fingerprint"]
+
+    base = fp(vib)
+    # the same physics written differently (an explicit default, another version string)
+    assert fp(vib.replace(**{"terrain.kind": "flat"})) == base
+    assert ig.make_header(vib, hop, settings, 1, 4, box, None, "y")["fingerprint"] == base
+    # different physics
+    assert fp(vib.replace(**{"body.com_x": vib.body.com_x + 1e-4})) != base
+    assert fp(vib.replace(**{"elastic.friction": "apparent"})) != base

@@ -23,13 +23,18 @@ import numba
 _HERE = Path(__file__).resolve().parent
 
 
-def _cache_dir() -> Path:
+def source_digest() -> str:
+    """SHA-256 of the core's sources: what a result computed by the kernels depends on."""
     digest = hashlib.sha256()
     for src in sorted(_HERE.glob("*.py")):
         digest.update(src.name.encode())
         digest.update(src.read_bytes())
+    return digest.hexdigest()
+
+
+def _cache_dir() -> Path:
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "bimodal"
-    return base / f"numba-{numba.__version__}-{digest.hexdigest()[:16]}"
+    return base / f"numba-{numba.__version__}-{source_digest()[:16]}"
 
 
 def _register_cache_locator() -> None:

@@ -484,9 +484,34 @@ def make_header(vib_base: Config, hop_base: Config, settings: Settings, seed: in
                          "hopping_config": to_toml(hop_base), "settings": settings.to_json(),
                          "seed": seed, "popsize": popsize, "bounds": [list(b) for b in box],
                          "x0": None if x0 is None else list(x0), "names": list(NAMES)}
-    key = {k: v for k, v in h.items() if k != "format"}
+    # what the candidates' scores depend on: the physics the core sees and the run settings,
+    # not the TOML text (a new config section at its neutral default must not void a resume)
+    key = {k: v for k, v in h.items()
+           if k not in ("format", "vibration_config", "hopping_config", "bimodal_version")}
+    from bimodal.core import source_digest
+
+    key["core"] = source_digest()  # the kernels themselves: changed code, new scores
+    key["vibration_physics"] = physics_fingerprint(vib_base)
+    key["hopping_physics"] = physics_fingerprint(hop_base)
     h["fingerprint"] = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()
     return h
+
+
+def physics_fingerprint(config: Config) -> str:
+    """SHA-256 of what a run of ``config`` depends on: the core's packed arrays (SI units,
+    algorithm codes, the ground profile) and the run settings that are not packed."""
+    import numpy as np
+
+    from bimodal.simulation.engine import pack
+
+    inp = pack(config)
+    d = hashlib.sha256()
+    for a in (inp.p, inp.rods, inp.corners, inp.prof):
+        d.update(np.ascontiguousarray(a, dtype=np.float64).tobytes())
+    extra = {"sim": config.to_dict()["sim"], "command": config.to_dict()["command"],
+             "theta_M0": config.motor.theta_M0}
+    d.update(json.dumps(extra, sort_keys=True, default=str).encode())
+    return d.hexdigest()
 
 
 class Checkpoint:

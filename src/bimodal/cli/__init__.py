@@ -11,6 +11,7 @@ from . import (  # noqa: F401  (imported to register their commands)
     help,
     plan,
     plot,
+    run,
     sweep,
     view,
 )

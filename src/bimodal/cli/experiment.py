@@ -1,6 +1,6 @@
 """CLI commands for the experimental side: testbed, compare, track, identify.
 
-Registered on :data:`bimodal.cli.app.app` when :mod:`bimodal.cli.app` is imported. Bad
+Registered on :data:`bimodal.cli.app.app` once, by ``cli/__init__.py``. Bad
 input exits with status 2 and a one-line message naming the problem and the file.
 """
 

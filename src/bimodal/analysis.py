@@ -94,8 +94,8 @@ def mean_velocity(result: SimulationResult, window: Window) -> float:
 
 def ground_velocity(result: SimulationResult, window: Window) -> float:
     """Mean progress along the ground over the window, (s(end) - s(start)) / length (m/s)."""
-    if "s" not in result.data:
-        return mean_velocity(result, window)
+    if result.config.terrain.kind == "flat" or "s" not in result.data:
+        return mean_velocity(result, window)   # s is x on flat ground
     t = result.time
     s = result["s"].values
     return (_interp(t, s, window.end) - _interp(t, s, window.start)) / window.length

@@ -105,16 +105,22 @@ def detect_hop(result: SimulationResult) -> dict[str, float] | None:
     return None
 
 
+def _ground_series(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
+    """(progress along the ground, height above it) of the CoM: x and y on flat ground."""
+    data = result.data
+    if result.config.terrain.kind == "flat" or "s" not in data:
+        return result["x"].values, result["y"].values
+    return data["s"].values, data["height"].values
+
+
 def _hop_from(result: SimulationResult, i_c: int, i_h: int,
               i_land: int | None) -> dict[str, float] | None:
     """Hop metrics for the edge strike at sample i_c and the lift-off at i_h."""
     cfg = result.config
     t = result.time
     t0 = cfg.command.t_start
-    # in the ground's frame: progress along it and height above it (x, y on flat ground)
-    data = result.data
-    x = data["s"].values if "s" in data else result["x"].values
-    y = data["height"].values if "height" in data else result["y"].values
+    # in the ground's frame: progress along it and height above it (on flat ground x and y)
+    x, y = _ground_series(result)
     alpha = ground_angle(cfg.terrain, float(result["x"].values[i_h]))
 
     w = abs(float(result["omega_M"].values[i_h]))
@@ -168,6 +174,5 @@ def hop_distance(result: SimulationResult, hop: dict[str, float] | None) -> floa
         return math.nan
     t0 = result.config.command.t_start
     t = result.time
-    data = result.data
-    s = data["s"].values if "s" in data else result["x"].values
+    s = _ground_series(result)[0]
     return float(np.interp(hop["landing_time"] + t0, t, s) - np.interp(hop["time"] + t0, t, s))

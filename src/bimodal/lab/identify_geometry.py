@@ -578,11 +578,9 @@ class Checkpoint:
         self.records.append(record)
 
     def close(self) -> None:
-        if self._fh is not None:
-            with contextlib.suppress(OSError):
-                fcntl.flock(self._fh.fileno(), fcntl.LOCK_UN)
-            self._fh.close()
-            self._fh = None
+        from bimodal.sweep.checkpoint import release_and_close
+
+        self._fh = release_and_close(self._fh)
 
 
 def checkpoint_path(out: str | Path) -> Path:

@@ -42,6 +42,15 @@ def fingerprint(header: dict[str, Any]) -> str:
     return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()
 
 
+def release_and_close(fh: Any) -> None:
+    """Release a checkpoint file's ``flock`` and close it (None: nothing open); returns None."""
+    if fh is not None:
+        with contextlib.suppress(OSError):
+            fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
+        fh.close()
+    return None
+
+
 def write_durable_line(fh: Any, obj: dict[str, Any]) -> None:
     """Append ``obj`` as one JSON line to the binary file ``fh``: one write of the whole line,
     then flush and fsync, so a record counts only once it is durable."""
@@ -228,11 +237,7 @@ class Checkpoint:
 
     def close(self) -> None:
         """Release the lock and close the file."""
-        if self._fh is not None:
-            with contextlib.suppress(OSError):
-                fcntl.flock(self._fh.fileno(), fcntl.LOCK_UN)
-            self._fh.close()
-            self._fh = None
+        self._fh = release_and_close(self._fh)
 
     def __enter__(self) -> Checkpoint:
         return self

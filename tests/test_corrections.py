@@ -84,7 +84,7 @@ def test_the_striking_corner_keeps_kinetic_friction_while_it_slides():
     vxe = d["vx"].values - w * oy
     on = (nc == 1) & (fy > 0)
     idx = np.flatnonzero(on)
-    assert idx.size > 300
+    assert idx.size > 200   # a contact phase to check: 25.6 ms (256 samples) for this robot
     ratio = np.abs(fx[idx]) / fy[idx]
     kinetic = np.isclose(ratio, cfg.ground.mu_ed, rtol=1e-9)
     first = idx[np.argmax(kinetic)]                          # the slip onset

@@ -1,4 +1,6 @@
-"""Rotational hopping at the conditions of Sec. 4.2 (Fig. 13 and 15), default geometry."""
+"""Rotational hopping at the conditions of Sec. 4.2 (Fig. 13 and 15), hopping preset: single
+runs from phase 0 and their convergence. The paper's claims are checked on ensemble means in
+tests/test_paper_claims.py."""
 
 import math
 
@@ -6,7 +8,6 @@ import numpy as np
 import pytest
 
 from bimodal.analysis import analyse
-from bimodal.analysis.paper import CLAIMS
 from bimodal.model.params import hopping_preset
 from bimodal.simulation import simulate
 
@@ -25,29 +26,9 @@ def hops():
     return {T: hop_of(T) for T in TORQUES}
 
 
-def test_hop_velocity_linear_in_torque(hops):
+def test_hop_velocity_rises_with_torque(hops):
     v = np.array([hops[T]["velocity"] for T in TORQUES])
     assert (np.diff(v) > 0).all()
-    fit = np.polyfit(TORQUES, v, 1)
-    resid = v - np.polyval(fit, TORQUES)
-    r2 = 1 - (resid**2).sum() / ((v - v.mean()) ** 2).sum()
-    assert CLAIMS["hop_velocity_linear"].holds(r2)
-
-
-def test_contact_angle_55_to_56_deg(hops):
-    for T in TORQUES:
-        assert CLAIMS["contact_angle"].holds(hops[T]["contact_angle_deg"]), T
-
-
-def test_first_edge_contact_about_028_s(hops):
-    assert CLAIMS["contact_time"].holds(hops[0.132]["contact_time"])
-
-
-@pytest.mark.xfail(strict=True, reason="documented gap (docs/model.md, 'Before and after'):"
-                   " the model's hop angle is 71-74 deg, the paper's 77.3 deg +- 3.1%")
-def test_hop_angle_773_deg(hops):
-    for T in TORQUES:
-        assert CLAIMS["hop_angle"].holds(hops[T]["angle_deg"]), (T, hops[T]["angle_deg"])
 
 
 def test_hop_angle_is_nearly_constant(hops):

@@ -233,7 +233,7 @@ def test_resume_after_sigkill_gives_the_same_result(tmp_path):
 def test_checkpoint_fingerprint_follows_the_physics_not_the_config_text():
     vib, hop = vibration_preset(), hopping_preset()
     settings = ig.Settings()
-    box = [(0.0, 1.0)] * len(ig.NAMES)
+    box = ig.bounds(vib)
 
     def fp(v):
         return ig.make_header(v, hop, settings, 1, 4, box, None, "x")["fingerprint"]
@@ -242,6 +242,12 @@ def test_checkpoint_fingerprint_follows_the_physics_not_the_config_text():
     # the same physics written differently (an explicit default, another version string)
     assert fp(vib.replace(**{"terrain.kind": "flat"})) == base
     assert ig.make_header(vib, hop, settings, 1, 4, box, None, "y")["fingerprint"] == base
+    # what every candidate sets itself: the searched geometry and the initial phase (so a
+    # preset that adopts a result keeps its checkpoints resumable)
+    assert fp(vib.replace(**{"body.com_x": vib.body.com_x + 1e-4})) == base
+    assert fp(vib.replace(**{"motor.theta_M0": 1.0})) == base
+    three = ((0.05, -0.075), (-0.05, -0.075), (0.0, -0.075))
+    assert fp(vib.replace(**{"elastic.roots": three})) == base  # the candidate's pair replaces them
     # different physics
-    assert fp(vib.replace(**{"body.com_x": vib.body.com_x + 1e-4})) != base
+    assert fp(vib.replace(**{"body.M": vib.body.M * 1.01})) != base
     assert fp(vib.replace(**{"elastic.friction": "apparent"})) != base

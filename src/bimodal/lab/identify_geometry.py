@@ -491,10 +491,19 @@ def make_header(vib_base: Config, hop_base: Config, settings: Settings, seed: in
     from bimodal.core import source_digest
 
     key["core"] = source_digest()  # the kernels themselves: changed code, new scores
-    key["vibration_physics"] = physics_fingerprint(vib_base)
-    key["hopping_physics"] = physics_fingerprint(hop_base)
+    # the searched keys and the initial phase are set by each candidate and member, so the
+    # base's own values of them change no score (a preset adopting a result keeps resumes)
+    key["vibration_physics"] = physics_fingerprint(searched_out(vib_base, box))
+    key["hopping_physics"] = physics_fingerprint(searched_out(hop_base, box))
     h["fingerprint"] = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()
     return h
+
+
+def searched_out(config: Config, box: Sequence[tuple[float, float]]) -> Config:
+    """``config`` with what a candidate sets replaced by neutral values: the geometry by the
+    middle of the search box, the initial phase by 0."""
+    mid = [0.5 * (lo + hi) for lo, hi in box]
+    return apply_geometry(config, mid).replace(**{"motor.theta_M0": 0.0})
 
 
 def physics_fingerprint(config: Config) -> str:

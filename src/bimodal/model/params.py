@@ -139,9 +139,9 @@ class Body(_Validated):
     I: float = _num(0.0154, 0.0, lo_open=True, unit="kg m^2", doc="moment of inertia (Table 1)")
     width: float = _num(0.15, 0.0, 10.0, lo_open=True, unit="m", doc="square side along body X")
     height: float = _num(0.15, 0.0, 10.0, lo_open=True, unit="m", doc="square side along body Y")
-    com_x: float = _num(0.00185, -1.0, 1.0, unit="m",
+    com_x: float = _num(-0.003416843135989802, -1.0, 1.0, unit="m",
                         doc="CoM position relative to the square's centre, body X")
-    com_y: float = _num(-0.01817, -1.0, 1.0, unit="m",
+    com_y: float = _num(-0.012564670411069503, -1.0, 1.0, unit="m",
                         doc="CoM position relative to the square's centre, body Y")
 
     @property
@@ -164,9 +164,9 @@ class Motor(_Validated):
                       doc="rotor plus eccentric weight inertia (Table 1)")
     K_T: float = _num(0.0195, 0.0, lo_open=True, unit="N m/A", doc="torque constant (Table 1)")
     R_M: float = _num(0.165, 0.0, lo_open=True, unit="ohm", doc="armature resistance (Table 1)")
-    axis_x: float = _num(-0.00232, -1.0, 1.0, unit="m",
+    axis_x: float = _num(0.0040572995321076204, -1.0, 1.0, unit="m",
                          doc="motor axis from the square's centre, body X (Eq. 3)")
-    axis_y: float = _num(-0.04314, -1.0, 1.0, unit="m",
+    axis_y: float = _num(0.0018733329784765386, -1.0, 1.0, unit="m",
                          doc="motor axis from the square's centre, body Y")
     theta_M0: float = _num(0.0, -10.0, 10.0, unit="rad",
                            doc="initial eccentric phase, from body +X, counter-clockwise")
@@ -208,7 +208,8 @@ class Elastic(_Validated):
                             doc="friction law at the tip (Eqs. 13-16; docs/model.md)")
     apparent_cap: float = _num(1.0, 1.0, 1e6, unit="-",
                                doc="cap of the apparent coefficient, as a multiple of mu")
-    roots: tuple[tuple[float, float], ...] = ((0.05054, -0.075), (-0.05054, -0.075))
+    roots: tuple[tuple[float, float], ...] = ((0.07110772160629084, -0.075),
+                                              (-0.07110772160629084, -0.075))
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -529,19 +530,15 @@ def did_you_mean(key: str, choices: list[str] | tuple[str, ...] | None = None) -
     return f" (did you mean {near[0]!r}?)" if near else ""
 
 
-VIBRATION_THETA_M0 = 2.098
-"""Initial eccentric phase (rad) of the vibration preset, identified with the default
-geometry against the paper's Sec. 3 results (docs/model.md, "Identified geometry"). The
-steady state at 1.25e-3 G is multistable: crawling is reached from this phase (and a few
-others); from most phases the same robot settles into micro-hopping."""
-
-
 def vibration_preset(F_Md: float = 0.219) -> Config:
-    """Sec. 3.1.1: omega_Md = 4 pi rad/s, T_Md = 0.002 N m, F_Md set through m_e, starting
-    from the identified eccentric phase :data:`VIBRATION_THETA_M0`."""
+    """Sec. 3.1.1: omega_Md = 4 pi rad/s, T_Md = 0.002 N m, F_Md set through m_e.
+
+    The robot is the same as :func:`hopping_preset`'s (the identified geometry,
+    docs/model.md); the initial eccentric phase is the default 0, and the paper's claims
+    are checked on ensembles over initial phases, never on one chosen phase."""
     cfg = Config(command=Command(omega_Md=4 * math.pi, T_Md=0.002, force_via="m_e"),
                  environment=Environment(gravity=1.25e-3))
-    return cfg.replace(**{"motor.theta_M0": VIBRATION_THETA_M0}).with_force(F_Md)
+    return cfg.with_force(F_Md)
 
 
 def hopping_preset(T_Md: float = 0.132) -> Config:

@@ -122,8 +122,9 @@ every known difference is described in <code>docs/model.md</code> of the bimodal
 {''.join(figs)}
 <h2>Configuration</h2>
 <p>The two presets the figures use (Figs. 8-10: vibration; Figs. 11-17: hopping, with F_Md and
-T_Md set per run). They differ (bold rows) in the motor unit and in the geometry the paper does
-not give, identified per section (docs/model.md, "Identified geometry"). Gravity in G
+T_Md set per run). They differ (bold rows) only in the motor unit and its command: the robot
+is one, with the geometry the paper does not give identified by <code>bimodal identify
+geometry</code> (docs/model.md, "Identified geometry"). Gravity in G
 (1 G = 9.80665 m/s<sup>2</sup>), everything else SI; every key is described in docs/config.md.
 </p>
 {configs_html}

@@ -67,8 +67,9 @@ def test_level_hop_on_a_zero_slope_is_flat_bit_for_bit():
 # --- slope = tilted gravity ------------------------------------------------------------
 
 SLOPE_GAP = ("open (docs/terrain.md, 'Slope against tilted gravity'): not round-off (a 1 um"
-             " shift of the flat run moves it 1e-14) nor the slip-solve tolerance; the flat"
-             " run's front-rod N kinks at 0.2735 s of the 5 deg hop, the slope run's does not")
+             " shift of the flat run moves it 1e-14) nor the slip-solve tolerance; at 0.2735 s"
+             " of the 5 deg hop the flat and the slope solve settle on different balance points"
+             " of the front tip's slip (9.56 against 8.53 um in one step)")
 CRAWL = {"F_Md": 0.092, "environment.gravity": 1e-3, "motor.theta_M0": math.pi / 2}
 
 

@@ -160,9 +160,12 @@ def fig9(ctx: Context) -> None:
     for a in axes:
         a.grid(alpha=0.3)
     fig.tight_layout()
+    mode = analyse(r).mode
     ctx.save(fig, "fig09_front_rod_crawling", "Fig. 9: front elastic body while crawling",
              "g = 1.25e-3 G, F_Md = 0.219 N, T_Md = 0.002 N m; 5 s of steady state of the"
-             f" member from initial phase 0 (the claims use all {ctx.phases} phases).")
+             f" member from initial phase 0, which is {mode}"
+             + ("" if mode == "crawling" else " (the paper's robot crawls here; ours does not)")
+             + f" (the claims use all {ctx.phases} phases).")
     from bimodal.sweep import decode
 
     cf = ens["contact_fraction"].min("rod")

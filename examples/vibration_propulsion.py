@@ -1,4 +1,6 @@
-"""Vibration propulsion (paper Sec. 3): crawl at 1.25e-3 G and micro-hop at 7.5e-4 G.
+"""Vibration propulsion (paper Sec. 3) at the paper's crawling (1.25e-3 G) and micro-hopping
+(7.5e-4 G) conditions. The model micro-hops at both from phase 0 (docs/model.md, "Identified
+geometry"); it crawls at 0.092 N and 1e-3 G from some phases.
 
 Run: python examples/vibration_propulsion.py [OUT_DIR]
 (default OUT_DIR: examples-out/vibration_propulsion/)

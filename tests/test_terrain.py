@@ -66,17 +66,13 @@ def test_level_hop_on_a_zero_slope_is_flat_bit_for_bit():
 
 # --- slope = tilted gravity ------------------------------------------------------------
 
-SLOPE_GAP = ("open (docs/terrain.md, 'Slope against tilted gravity'): not round-off (a 1 um"
-             " shift of the flat run moves it 1e-14) nor the slip-solve tolerance; at 0.2735 s"
-             " of the 5 deg hop the flat and the slope solve settle on different balance points"
-             " of the front tip's slip (9.56 against 8.53 um in one step)")
 CRAWL = {"F_Md": 0.092, "environment.gravity": 1e-3, "motor.theta_M0": math.pi / 2}
 
 
 @pytest.mark.parametrize("state,deg", [
     ("crawling", 6.0), ("crawling", -8.0),
     ("micro-hopping", 6.0),
-    pytest.param("micro-hopping", -8.0, marks=pytest.mark.xfail(strict=True, reason=SLOPE_GAP)),
+    ("micro-hopping", -8.0),
 ])
 def test_vibration_on_a_slope_equals_flat_with_tilted_gravity(vib, state, deg):
     # crawling: 0.092 N at 1e-3 G from phase pi/2; micro-hopping: the preset at 1.25e-3 G
@@ -103,9 +99,10 @@ def test_vibration_on_a_slope_equals_flat_with_tilted_gravity(vib, state, deg):
         assert float(np.abs(slope[name].values - flat[name].values).max()) < 1e-4 * peak
 
 
-@pytest.mark.parametrize("deg", [pytest.param(5.0, marks=pytest.mark.xfail(
-    strict=True, reason=SLOPE_GAP)), 12.0])
+@pytest.mark.parametrize("deg", [5.0, 12.0])
 def test_hop_on_a_slope_equals_flat_with_tilted_gravity(deg):
+    # at 5 deg the front root is pressed to the floor during the strike: the rod must see the
+    # floor in the slope's frame (docs/terrain.md, "Slope against tilted gravity")
     cfg = hopping_preset().replace(**{"sim.duration": 1.5})
     mf, ms = simulate(tilted(cfg, deg)).metrics(), simulate(on_slope(cfg, deg)).metrics()
     assert mf.mode == ms.mode == "rotational-hopping"

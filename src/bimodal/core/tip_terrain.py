@@ -23,6 +23,7 @@ from .layout import (
     CONTACT_SLIP_FWD,
     CONTACT_STICK,
     FRIC_COULOMB,
+    P_TKIND,
     R_C0,
     R_FRIC,
     R_H0,
@@ -48,6 +49,7 @@ from .layout import (
     S_SLOPE,
     S_U,
     S_WFRIC,
+    TERRAIN_SLOPE,
 )
 from .rod import apparent_mu, tip_force
 from .terrain import height, surface
@@ -60,16 +62,33 @@ def tip_on_ground(px, rootx, rooty, th, rp, b, phi1p, bp, dt, pg, prof):
 
     Returns (F, N, G_x, G_y, b, phi_1, U, psi_2, ok, py): the ground-on-tip force G
     (world) and its components along the local tangent (F, friction) and normal
-    (N); psi_2 is measured from the local ground line, py is the tip's height. The
-    rod only sees the chord root - tip, so a tip at (px, py) is the flat rod with
-    its root lowered by py. On flat ground (h = h' = 0) F = G_x and N = G_y exactly.
+    (N); psi_2 is measured from the local ground line, py is the tip's height.
+
+    On a uniform slope the rod is evaluated in the slope's frame (the body's attitude
+    less the slope angle): its own tests then see the ground under it as on flat ground.
+    That matters where a test uses the root's height, a root pressed to the floor
+    (``ROOT_FLOOR`` in :mod:`.rod`): measured vertically from a tip 17 mm away on a 5 deg
+    slope it is 1.5 mm off, and the slope would no longer be exactly the flat model with
+    tilted gravity. On a curved profile the rod is evaluated in the world frame: a frame
+    turning with the tip's place would make the pressed root's energy depend on where the
+    tip is without a force for it (a motor-off drop onto rough ground then gains energy),
+    so there the floor is measured vertically from the tip. On flat ground (h = h' = 0)
+    both are the flat rod, and F = G_x, N = G_y exactly.
     """
     h, dh, _d2h = surface(px, pg, prof)
-    gx, gy, b, phi1, u, psi2, ok = tip_force(px, rootx, rooty - h, th, rp, b, phi1p, bp, dt)
     c = 1.0 / math.sqrt(1.0 + dh * dh)
-    nx = -dh * c
-    n = gx * nx + gy * c
-    f = gx * c - gy * nx
+    sn = dh * c
+    dx = rootx - px
+    dy = rooty - h
+    if pg[P_TKIND] == TERRAIN_SLOPE:
+        f, n, b, phi1, u, psi2, ok = tip_force(0.0, dx * c + dy * sn, dy * c - dx * sn,
+                                               th - math.atan(dh), rp, b, phi1p, bp, dt)
+        gx = f * c - n * sn
+        gy = f * sn + n * c
+        return f, n, gx, gy, b, phi1, u, psi2, ok, h
+    gx, gy, b, phi1, u, psi2, ok = tip_force(px, rootx, dy, th, rp, b, phi1p, bp, dt)
+    n = gy * c - gx * sn
+    f = gx * c + gy * sn
     if dh != 0.0 and rp[R_FRIC] != FRIC_COULOMB:
         psi2 = psi2 - math.atan(dh)   # Eqs. 14, 16: the link angle from the local ground
     return f, n, gx, gy, b, phi1, u, psi2, ok, h
@@ -102,6 +121,10 @@ def slip_tip_on(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
     ok = True
     if f0 >= 0.0:
         return p0, False, ft, n, gx, gy, b0, phi1, u, ok, slope
+    # the position tolerance is along the ground, as on flat ground, not along x: so a
+    # uniform slope stops its iterations where tilted gravity does (1 on level ground)
+    _h, dh0, _d2h = surface(p0, pg, prof)
+    tol = SLIP_TOL / math.sqrt(1.0 + dh0 * dh0)
     h0 = rp[R_H0]
     lo = p0
     flo = f0
@@ -123,7 +146,7 @@ def slip_tip_on(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
         sec = (fhi - f0) / abs(hi - p0)
         # done when the force is balanced, or when the secant says the root is closer than
         # the position tolerance (the usual case: the prediction from the last step is good)
-        if abs(fhi) < FORCE_TOL or (sec > 0.0 and abs(fhi) < sec * SLIP_TOL):
+        if abs(fhi) < FORCE_TOL or (sec > 0.0 and abs(fhi) < sec * tol):
             return hi, True, ft, n, gx, gy, bhi, phi1, u, True, sec
         if fhi >= 0.0:
             found = True
@@ -145,7 +168,7 @@ def slip_tip_on(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
         p = (lo * fhi - hi * flo) / (fhi - flo)
         f, ft, n, gx, gy, bm, phi1, u, ok = _slip_balance_on(p, s, mu, rootx, rooty, th, rp, blo,
                                                           phi1p, bp, dt, pg, prof)
-        if abs(f) < FORCE_TOL or abs(f) < (fhi - flo) / abs(hi - lo) * SLIP_TOL:
+        if abs(f) < FORCE_TOL or abs(f) < (fhi - flo) / abs(hi - lo) * tol:
             break
         if f < 0.0:
             lo = p
@@ -160,7 +183,7 @@ def slip_tip_on(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
             if side == 1:
                 flo *= 0.5
             side = 1
-        if abs(hi - lo) < SLIP_TOL:
+        if abs(hi - lo) < tol:
             break
     new_slope = (fhi - flo) / abs(hi - lo) if hi != lo else slope
     return p, True, ft, n, gx, gy, bm, phi1, u, ok, new_slope

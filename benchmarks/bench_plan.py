@@ -1,6 +1,6 @@
 """The planner's numbers for docs/planning.md: targets, objectives, seeds, naive policies.
 
-Run: python benchmarks/bench_plan.py [--seeds 3]
+Run: python benchmarks/bench_plan.py [--seeds 3] [--workers 2]
 Builds (or loads from the cache) the default planning map of the hopping preset at
 1.25e-3 G, then prints one line per run and the timings.
 """
@@ -16,9 +16,10 @@ def main() -> None:
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--workers", type=int, default=2, help="processes building the map")
     args = ap.parse_args()
     t0 = time.perf_counter()
-    s = load_or_build(hopping_preset(), max_workers=2)
+    s = load_or_build(hopping_preset(), max_workers=args.workers)
     print(f"map: {s.source} ({time.perf_counter() - t0:.1f} s to load or build)")
     fmt = ("{policy:12s} {minimize:6s} seed {seed}: reached {reached_m:.4f} m (error"
            " {err:+7.2f} mm) in {time_s:6.1f} s, {energy_J:.4f} J, {segments:2d} segments,"

@@ -176,4 +176,19 @@ def test_damping_uses_the_striking_corners_effective_mass():
     assert contact_restitution(m_eff, 1e4, 150.2) == pytest.approx(0.309, abs=0.002)
     r = runner.invoke(app, ["identify", "damping", "--restitution", "0.296"])
     assert r.exit_code == 0, r.output
-    assert "effective normal mass is 2.42 kg" in r.output and "R = 0.309" in r.output
+    assert "effective normal mass is 2.19 kg" in r.output and "R = 0.294" in r.output
+
+
+def test_the_default_lever_arm_is_the_presets_strike():
+    # STRIKE_LEVER_ARM is measured on the hopping preset: it must follow the robot's geometry
+    from bimodal.lab.identify import STRIKE_LEVER_ARM
+    from bimodal.model.params import hopping_preset
+    from bimodal.simulation import simulate
+
+    cfg = hopping_preset(0.132).replace(**{"sim.duration": 0.4, "sim.output_dt": 1e-4})
+    r = simulate(cfg)
+    k = int(np.argmax(r["corner_contacts"].values > 0))
+    th = r["theta"].values[k]
+    cx, cy = cfg.body.corners[0]                      # the front-bottom corner strikes
+    arm = cx * math.cos(th) - cy * math.sin(th)
+    assert arm == pytest.approx(STRIKE_LEVER_ARM, abs=2e-4)

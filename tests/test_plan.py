@@ -140,7 +140,7 @@ def test_one_metre_within_5_percent(full, seed):
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_five_centimetres_within_2_mm_energy_minimal(full, seed):
-    # the time-minimal plan misses 2 mm for 2 of these 3 seeds (docs/planning.md, Limits)
+    # the time-minimal plan misses 2 mm for 1 of these 3 seeds (docs/planning.md, Limits)
     res = run_closed_loop(Policy(full, 0.05, "energy", 2e-3), 0.05, seed=seed)
     assert abs(res.error_m) <= 2e-3, res.to_dict()
 
@@ -151,7 +151,7 @@ def test_objectives_and_naive_policies(full, dist):
     t = run_closed_loop(Policy(full, dist, "time", 2e-3), dist)
     e = run_closed_loop(Policy(full, dist, "energy", 2e-3), dist)
     assert e.energy_J < t.energy_J
-    if dist == 1.0:  # at 0.05 m the realized times of the two plans cross (Limits)
+    if dist == 1.0:  # at 0.05 m the times crossed with the previous geometry (docs/planning.md)
         assert t.time_s < e.time_s
     for naive in (naive_crawl(full, dist, 2e-3), naive_crawl(full, dist, 2e-3, torque=0.003),
                   naive_hop(full, dist, 2e-3)):

@@ -41,7 +41,8 @@ from bimodal.model.params import Config, hopping_preset, vibration_preset
 from bimodal.simulation.ensemble import member_config, plan_members
 
 STEP_X = 0.09
-"""x of the step's face (m): 1.7 cm ahead of the body's front corner at the start."""
+"""x of the step's face (m): 1.0 cm ahead of the body's front corner at the start (1.7 cm
+with the previous geometry)."""
 
 VIB_DURATION = 20.0
 HOP_DURATION = 30.0

@@ -14,6 +14,7 @@ from typing import Annotated, Any
 import typer
 
 from bimodal.errors import BimodalError
+from bimodal.lab.identify import STRIKE_LEVER_ARM
 from bimodal.model.params import ConfigError
 
 from .app import _clean, app, config_from_options, fail, fail_error
@@ -262,7 +263,7 @@ def damping(
     inertia: Annotated[float, typer.Option(help="moment of inertia I in kg m^2")] = 0.0154,
     lever_arm: Annotated[float, typer.Option(
         help="horizontal CoM-to-corner distance in m of the impact to match"
-             " (default: the hopping strike; 0 for a level drop on its corners)")] = 0.0528,
+             " (default: the hopping strike; 0 for a level drop on its corners)")] = STRIKE_LEVER_ARM,
     contacts: Annotated[int, typer.Option(help="corners that hit at once in the measurement")] = 1,
 ) -> None:
     """Normal ground damping d_y from a restitution coefficient (Eq. 25)."""

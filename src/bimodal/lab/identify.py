@@ -60,9 +60,10 @@ def _check_positive(**values: float) -> None:
             raise ConfigError(f"{name} = {v!r} is out of range: must be > 0")
 
 
-STRIKE_LEVER_ARM = 0.0528
+STRIKE_LEVER_ARM = 0.0589
 """Horizontal distance (m) from the CoM to the striking corner at first edge contact in the
-hopping preset (0.132 N m): the lever arm of the corner's effective normal mass."""
+hopping preset (0.132 N m, phase 0; 58.9 mm for the identified robot, 52.8 mm for the
+previous geometry): the lever arm of the corner's effective normal mass."""
 
 
 def effective_normal_mass(mass: float, inertia: float, lever_arm: float) -> float:
@@ -70,7 +71,7 @@ def effective_normal_mass(mass: float, inertia: float, lever_arm: float) -> floa
 
     1 / m_eff = 1 / M + a^2 / I, with a the horizontal distance from the CoM to the
     contact point: a corner that strikes off-centre turns the body as it stops, so it
-    decelerates less mass than M (2.42 kg for the hopping strike, a = 52.8 mm).
+    decelerates less mass than M (2.19 kg for the hopping strike, a = 58.9 mm).
     """
     _check_positive(mass=mass, inertia=inertia)
     return 1.0 / (1.0 / mass + lever_arm * lever_arm / inertia)

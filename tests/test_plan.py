@@ -59,6 +59,12 @@ def test_cache_is_used_and_keyed_by_the_config(tiny, monkeypatch):
     assert again.key == tiny.key and (again.d_mean == tiny.d_mean).all()
     other = hopping_preset().replace(**{"environment.gravity": 2e-3})
     assert sg.map_key(other, TINY) != tiny.key
+    # a map built by other kernels is not reused
+    monkeypatch.setattr("bimodal.core.source_digest", lambda: "other kernels")
+    assert sg.map_key(hopping_preset(), TINY) != tiny.key
+    monkeypatch.undo()
+    monkeypatch.setenv("BIMODAL_CACHE_DIR", str(sg.Path(tiny.source).parent))
+    monkeypatch.setattr(sg, "build_map", no_build)
     with pytest.raises(AssertionError, match="cached map"):
         load_or_build(other, TINY)
 

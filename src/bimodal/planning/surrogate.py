@@ -103,12 +103,15 @@ def cache_dir() -> Path:
 
 
 def map_key(config: Config, grid: SurrogateGrid) -> str:
-    """Hash of what the map depends on: config, grid, package version."""
+    """Hash of what the map depends on: config, grid, package version and the compiled
+    core's sources (a cached map built by other kernels is not reused)."""
     from bimodal import __version__
+    from bimodal.core import source_digest
     from bimodal.model.config_io import to_toml
 
     blob = json.dumps({"config": to_toml(planning_config(config)), "grid": grid.to_json(),
-                       "version": __version__, "kind": "plan-segments-1"}, sort_keys=True)
+                       "version": __version__, "core": source_digest(),
+                       "kind": "plan-segments-1"}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 

@@ -198,6 +198,15 @@ def test_checkpoint_of_another_sweep_is_refused(tmp_path, base):
     assert ds.force.values.tolist() == [3.0]
 
 
+def test_checkpoint_written_by_other_kernels_is_refused(tmp_path, base, monkeypatch):
+    # a resume must not mix cells computed by two versions of the compiled core
+    ck = tmp_path / "ck.jsonl"
+    sweep(base, {"force": [2.0]}, "serial", cap=CAP, checkpoint=ck)
+    monkeypatch.setattr("bimodal.core.source_digest", lambda: "other kernels")
+    with pytest.raises(CheckpointError, match="compiled core's sources"):
+        sweep(base, {"force": [2.0]}, "serial", cap=CAP, checkpoint=ck, resume=True)
+
+
 def test_zarr_round_trip_when_zarr_is_installed(tmp_path, reference):
     pytest.importorskip("zarr")  # optional: not a dependency of bimodal
     p = save_map(reference, tmp_path / "map.zarr")

@@ -10,8 +10,8 @@ The checkpoint is a JSON-lines file (``map.nc.checkpoint.jsonl`` beside ``map.nc
 Each line is written whole, flushed and fsynced before the next cell is counted as
 done, so after a crash, SIGKILL or power cut the file holds every cell reported
 finished; a torn last line (killed mid-write) is dropped on resume. The fingerprint
-(SHA-256 of grid, base config, duration policy and package version) must match for
-``resume``; otherwise the checkpoint belongs to another sweep and is refused. Only
+(SHA-256 of grid, base config, duration policy, package version and the core's sources)
+must match for ``resume``; otherwise the checkpoint belongs to another sweep and is refused. Only
 the sweep's own process writes the file, under an exclusive ``flock``, so two sweeps
 cannot append to one checkpoint.
 """
@@ -39,6 +39,8 @@ from bimodal.errors import CheckpointError  # noqa: E402
 def fingerprint(header: dict[str, Any]) -> str:
     """SHA-256 of the parts of a header that define the sweep."""
     key = {k: header[k] for k in ("grid", "config", "policy", "bimodal_version")}
+    if "core" in header:  # the kernels' sources (headers before it had none)
+        key["core"] = header["core"]
     return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()
 
 
@@ -65,6 +67,9 @@ def make_header(grid_json: list[dict[str, Any]], config_toml: str, policy: dict[
     h: dict[str, Any] = {"format": FORMAT, "format_version": FORMAT_VERSION,
                          "bimodal_version": version, "grid": grid_json, "config": config_toml,
                          "policy": policy, "shape": list(shape)}
+    from bimodal.core import source_digest
+
+    h["core"] = source_digest()  # changed kernels, new cells: a resume must not mix them
     h["fingerprint"] = fingerprint(h)
     return h
 
@@ -94,6 +99,8 @@ def _differences(old: dict[str, Any], new: dict[str, Any]) -> str:
     if old.get("bimodal_version") != new["bimodal_version"]:
         parts.append(f"bimodal version {old.get('bimodal_version')} vs"
                      f" {new['bimodal_version']}")
+    if old.get("core") != new.get("core"):
+        parts.append("the compiled core's sources (the kernels changed since it was written)")
     return "; ".join(parts) or "fingerprint"
 
 

@@ -78,8 +78,16 @@ class Metrics:
 
 
 def steady_window(result: SimulationResult, settle_time: float | None = None) -> Window:
-    """Whole motor periods after the ramp plus the settling time (see module docstring)."""
+    """Whole motor periods after the ramp plus the settling time (see module docstring).
+
+    A run that stopped once its steady state converged (``bimodal.simulation.steady``)
+    carries the window it converged over (``steady_window`` attribute): that is the window,
+    unless ``settle_time`` is given.
+    """
     cfg = result.config
+    converged = result.data.attrs.get("steady_window")
+    if converged is not None and settle_time is None:
+        return Window(float(converged[0]), float(converged[1]))
     t = result.time
     settle = cfg.sim.settle_time if settle_time is None else settle_time
     start = cfg.command.t_start + cfg.ramp_time + settle
@@ -128,16 +136,14 @@ def contact_fractions(result: SimulationResult, window: Window) -> list[float]:
 
 def stick_phases(contact: np.ndarray, min_len: int) -> int:
     """Number of runs of 'stick' samples at least ``min_len`` long that end in a slip."""
-    count = 0
-    run = 0
-    for c in contact:
-        if c == STICK:
-            run += 1
-        else:
-            if c >= SLIP and run >= min_len:
-                count += 1
-            run = 0
-    return count
+    c = np.asarray(contact)
+    if c.size == 0:
+        return 0
+    stick = np.concatenate(([False], c == STICK, [False]))
+    edges = np.flatnonzero(stick[1:] != stick[:-1])   # run starts and ends, alternately
+    starts, ends = edges[0::2], edges[1::2]           # ends: the first sample after a run
+    counted = (ends - starts >= min_len) & (ends < c.size)
+    return int(np.count_nonzero(c[ends[counted]] >= SLIP))
 
 
 def _window_contact(result: SimulationResult, window: Window,
@@ -163,17 +169,19 @@ def stick_slip_frequency(result: SimulationResult, window: Window,
     count of phases, is not thrown off by a cycle that sticks twice or not at all.
     """
     contact, dt, min_len = _window_contact(result, window, min_periods)
-    out = []
-    for i in range(contact.shape[1]):
-        c = contact[:, i]
-        if len(c) < 4 or stick_phases(c, min_len) == 0:
-            out.append(0.0)
-            continue
-        x = (c == STICK).astype(float)
-        spectrum = np.abs(np.fft.rfft(x - x.mean()))
-        freqs = np.fft.rfftfreq(len(x), dt)
-        out.append(round(float(freqs[1 + int(np.argmax(spectrum[1:]))]), 9))
-    return out
+    return [dominant_stick_frequency(contact[:, i], dt, min_len)
+            for i in range(contact.shape[1])]
+
+
+def dominant_stick_frequency(contact: np.ndarray, dt: float, min_len: int) -> float:
+    """The stick-slip frequency of one rod's contact states sampled every ``dt`` s (Hz;
+    :func:`stick_slip_frequency`)."""
+    if len(contact) < 4 or stick_phases(contact, min_len) == 0:
+        return 0.0
+    x = (contact == STICK).astype(float)
+    spectrum = np.abs(np.fft.rfft(x - x.mean()))
+    freqs = np.fft.rfftfreq(len(x), dt)
+    return round(float(freqs[1 + int(np.argmax(spectrum[1:]))]), 9)
 
 
 def stick_rate(result: SimulationResult, window: Window,

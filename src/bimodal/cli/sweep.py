@@ -62,6 +62,7 @@ def sweep(
     duration: Annotated[float | None, typer.Option(help="simulate every cell this long (s) instead of adapting")] = None,
     progress: Annotated[bool, typer.Option(help="progress bar with ETA on stderr")] = True,
     phases: Annotated[int | None, typer.Option(help="run every cell from N initial eccentric phases evenly spaced over a turn (adds a member dimension and per-cell mean, sd and mode fractions)")] = None,
+    steady_stop: Annotated[bool, typer.Option(help="end a cell once its steady state has converged (docs/sweeps.md, 'Ending converged cells early'); --no-steady-stop runs every cell that does not hop to its end")] = True,
 ) -> None:
     """Run a parameter sweep (one simulation per grid cell) and save the map.
 
@@ -94,7 +95,7 @@ def sweep(
 
             g = Grid.from_mapping(with_phase_axis(g_axes, phases))   # as the sweep runs it
         policy = DurationPolicy(cap=cap, window_min=window_min, window_periods=window_periods,
-                                fixed=duration)
+                                fixed=duration, steady_stop=steady_stop)
         _check_memory(cfg, g, policy, workers, executor, scheduler)
     except BimodalError as exc:
         fail_error(exc)
@@ -136,7 +137,7 @@ def sweep(
         ds = run_sweep(cfg, g_axes, executor, max_workers=workers, scheduler=scheduler,
                        checkpoint=ck, resume=resume, overwrite=overwrite, progress=progress,
                        cap=cap, window_min=window_min, window_periods=window_periods,
-                       duration=duration, phases=phases)
+                       duration=duration, phases=phases, steady_stop=steady_stop)
     except SweepInterrupted as exc:
         typer.echo(f"\n{exc}", err=True)
         raise typer.Exit(130) from None

@@ -27,6 +27,7 @@ from bimodal.model.registry import code
 from bimodal.model.terrain import build_terrain
 
 from .result import SimulationResult
+from .steady import SteadyStop, run_until_steady
 
 DT_TESTED = (2.5e-5, 1.0e-4)
 """Range of sim.dt (s) that the convergence tests cover (docs/model.md, "Convergence")."""
@@ -285,13 +286,18 @@ class SimulationInterrupted(KeyboardInterrupt):
 
 
 def simulate(config: Config, *, interruptible: bool = False,
-             progress: Callable[[float], None] | None = None) -> SimulationResult:
+             progress: Callable[[float], None] | None = None,
+             steady: SteadyStop | None = None) -> SimulationResult:
     """Run one simulation of ``config`` and return its time series.
 
     With ``interruptible`` (the CLI), Ctrl-C or SIGTERM stops the run within
     about 0.1 s and raises :class:`SimulationInterrupted` with the part computed;
     ``progress`` is then called with the simulated time reached, several times a
     second. The results are the same bit for bit either way.
+
+    With ``steady`` (sweeps, :mod:`.steady`) the run ends at the first motor period at which
+    its steady state has converged; the result then carries that analysis window in its
+    ``steady_window`` attribute. Not with ``interruptible``.
 
     Raises :class:`SimulationDiverged` (with the partial result) if the state
     becomes impossible; warns (:class:`AccuracyWarning`) when ``sim.dt`` is above
@@ -304,9 +310,17 @@ def simulate(config: Config, *, interruptible: bool = False,
     dt = config.sim.dt
     n_steps = round(config.sim.duration / dt)
     stride = max(1, round(config.sim.output_dt / dt))
-    out, rows, status, step, signum = _integrate(inp, q, rs, cs, n_steps, stride,
-                                                 interruptible, progress)
+    window = None
+    if steady is not None and not interruptible:
+        out, rows, status, step, window = run_until_steady(run, inp, q, rs, cs, n_steps, stride,
+                                                           steady)
+        signum = None
+    else:
+        out, rows, status, step, signum = _integrate(inp, q, rs, cs, n_steps, stride,
+                                                     interruptible, progress)
     result = SimulationResult.from_core(config, out[:rows], status=int(status))
+    if window is not None:
+        result.data.attrs["steady_window"] = np.array(window)
     if signum is not None:
         t = step * dt
         msg = (f"interrupted at t = {t:.6g} s of sim.duration = {config.sim.duration:g} s"

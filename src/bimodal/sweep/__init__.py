@@ -161,7 +161,8 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
           cap: float = DEFAULT_CAP, window_min: float = WINDOW_MIN,
           window_periods: float = WINDOW_PERIODS, duration: float | None = None,
           on_record: Callable[[dict[str, Any]], None] | None = None,
-          phases: int | None = None, hop_tail: float = 2.0) -> xr.Dataset:
+          phases: int | None = None, hop_tail: float = 2.0,
+          steady_stop: bool = True) -> xr.Dataset:
     """Run every cell of a grid and return the map as an :class:`xarray.Dataset`.
 
     Parameters
@@ -207,6 +208,10 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
     hop_tail : float
         A hopping cell ends this many motor periods after lift-off
         (:class:`DurationPolicy`); < 0 runs every cell for its whole duration.
+    steady_stop : bool
+        End a cell once its steady state has converged (:class:`DurationPolicy`,
+        ``docs/sweeps.md``, "Ending converged cells early"); False runs every cell that
+        does not hop for its whole duration.
 
     Returns
     -------
@@ -230,7 +235,7 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
         grid = with_phase_axis(grid, phases)
     g = Grid.from_mapping(grid)
     policy = DurationPolicy(cap=cap, window_min=window_min, window_periods=window_periods,
-                            fixed=duration, hop_tail=hop_tail)
+                            fixed=duration, hop_tail=hop_tail, steady_stop=steady_stop)
     check_grid_memory(g.n_cells)
     header = make_header(g.to_json(), to_toml(config), policy.to_json(), __version__, g.shape)
     records: dict[int, dict[str, Any]] = {}

@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from bimodal.model.params import Config
 from bimodal.model.vocabulary import (
@@ -23,6 +23,9 @@ from bimodal.model.vocabulary import (
 )
 
 from .grid import apply_assignments
+
+if TYPE_CHECKING:
+    from bimodal.simulation.steady import SteadyStop
 
 DEFAULT_CAP = 60.0
 """Longest simulated time of a cell (s). The longest motor ramp of the Fig. 17 grid is
@@ -53,6 +56,8 @@ SCALAR_FIELDS: dict[str, tuple[str, str]] = {
     **fields(RUN_QUANTITIES),
     "wall_time": ("s", "wall-clock time of the cell (simulation and analysis)"),
     "duration": ("s", "simulated time of the cell"),
+    "end_time": ("s", "time at which the cell's run ended: its duration, or earlier when a"
+                      " hop's tail or a converged steady state (steady_stop) ended it"),
     "ramp_time": ("s", "motor ramp time J_M omega_Md / T_Md (0 when T_Md = 0)"),
     "window_start": ("s", "start of the analysis window"),
     "window_end": ("s", "end of the analysis window"),
@@ -89,6 +94,15 @@ class DurationPolicy:
         A cell that hops ends this many motor periods (at least 0.2 s) after lift-off,
         enough for the hop velocity (one motor period); < 0 runs the whole duration.
         Hop cells are most of the map, so this is most of the map's speed.
+    steady_stop : bool
+        End a cell once its steady state has converged (:mod:`bimodal.simulation.steady`):
+        the velocity, contact fractions and highest tip agree between the two halves of
+        the last window-long span after the ramp, their drift extrapolated to the full
+        window. The window then lies before the settling time has passed; a cell that
+        does not converge runs its whole duration. Not with ``fixed`` (a fixed duration is
+        run as asked) nor on a non-flat ground. On the 8-phase Fig. 17 map only its 168
+        stationary runs (F_Md = 0) converge, 2 s early each, with unchanged metrics
+        (docs/sweeps.md, "Ending converged cells early").
     """
 
     cap: float = DEFAULT_CAP
@@ -96,6 +110,7 @@ class DurationPolicy:
     window_periods: float = WINDOW_PERIODS
     fixed: float | None = None
     hop_tail: float = 2.0
+    steady_stop: bool = True
 
     def stop_after_hop(self, config: Config) -> float:
         """``sim.stop_after_hop`` for a cell (s)."""
@@ -103,6 +118,27 @@ class DurationPolicy:
             return -1.0
         period = config.motor_period
         return max(0.2, self.hop_tail * period) if math.isfinite(period) else 0.2
+
+    def steady(self, config: Config) -> SteadyStop | None:
+        """The convergence test of a cell (None: run its whole duration)."""
+        from bimodal.simulation.steady import SteadyStop
+
+        if not self.steady_stop or self.fixed is not None or config.terrain.kind != "flat":
+            return None
+        period = config.motor_period
+        if math.isfinite(period):
+            window = max(self.window_min, self.window_periods * period)
+            # the halves are whole periods, so the motor's own oscillation averages out
+            k = math.floor(window / period + 1e-9) // 2
+            if k < 1:
+                return None
+            half, every = k * period, period
+        else:   # the motor does not turn: tests every twentieth of the window
+            half, every = self.window_min / 2.0, self.window_min / 20.0
+        start = config.command.t_start + config.ramp_time
+        until = cell_duration(config, self)[0]
+        return SteadyStop(first=start + 2.0 * half, until=until, half=half, every=every,
+                          periodic=math.isfinite(period))
 
     def __post_init__(self) -> None:
         from bimodal.model.params import ConfigError
@@ -116,6 +152,9 @@ class DurationPolicy:
             if v is not None and v > MAX_DURATION:
                 raise ConfigError(f"{name} = {v:g} is out of range: must be <= {MAX_DURATION:g}"
                                   " s (the limit of sim.duration)")
+        if not isinstance(self.steady_stop, bool):
+            raise ConfigError(f"steady_stop = {self.steady_stop!r} is not allowed: expected"
+                              " true or false")
         if not (math.isfinite(self.window_periods) and self.window_periods >= 0):
             raise ConfigError(f"window_periods = {self.window_periods!r} must be >= 0")
         if self.fixed is not None and not (math.isfinite(self.fixed) and self.fixed > 0):
@@ -254,11 +293,12 @@ def run_cell(task: CellTask) -> dict[str, Any]:
         rec["capped"] = capped
         cfg = cfg.replace(**{"sim.duration": duration,
                              "sim.stop_after_hop": task.policy.stop_after_hop(cfg)})
-        result = simulate(cfg)
+        result = simulate(cfg, steady=task.policy.steady(cfg))
         done = dict(rec)
         metrics_record(analyse(result), done)
         done["displacement"] = float(result["x"].values[-1] - result["x"].values[0])
         done["theta_end"] = float(result["theta"].values[-1])
+        done["end_time"] = float(result.time[-1])
         rec = done  # only a complete analysis replaces the NaNs
         rec["status"] = "ok"
     except SimulationDiverged as exc:

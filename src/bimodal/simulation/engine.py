@@ -27,7 +27,7 @@ from bimodal.model.registry import code
 from bimodal.model.terrain import build_terrain
 
 from .result import SimulationResult
-from .steady import SteadyStop, run_until_steady
+from .steady import SteadyStop, continue_run
 
 DT_TESTED = (2.5e-5, 1.0e-4)
 """Range of sim.dt (s) that the convergence tests cover (docs/model.md, "Convergence")."""
@@ -221,12 +221,40 @@ def static_equilibrium(config: Config, inp: CoreInputs | None = None) -> dict:
             "b": b_guess}
 
 
+_COMMAND_SLOTS = [L.P_WD, L.P_TMD, L.P_TSTART, L.P_TBRAKE, L.P_STOPHOP]
+"""Slots of ``p`` the rest balance never reads: a map's cells differ in them only."""
+
+_REST_CACHE: dict[tuple, dict] = {}
+_REST_CACHE_SIZE = 256
+
+
+def _rest(config: Config, inp: CoreInputs) -> dict:
+    """:func:`static_equilibrium`, remembered per process for flat ground: a sweep's cells
+    differ in the motor command, which the rest balance does not read, so a map of 441 x 8
+    runs has 8 equilibria (the Newton solve is the same computation, so the same numbers)."""
+    if config.terrain.kind != "flat":
+        return static_equilibrium(config, inp)
+    p = inp.p.copy()
+    p[_COMMAND_SLOTS] = 0.0
+    e, b, env = config.elastic, config.body, config.environment
+    key = (p.tobytes(), inp.rods.tobytes(), inp.corners.tobytes(), inp.prof.tobytes(),
+           e.n, e.h0, e.phi0, tuple(map(tuple, config.rod_roots)),
+           tuple(map(tuple, b.corners)), b.M, env.g, env.g_x, env.gravity,
+           config.motor.theta_M0)
+    eq = _REST_CACHE.get(key)
+    if eq is None:
+        if len(_REST_CACHE) >= _REST_CACHE_SIZE:
+            _REST_CACHE.clear()
+        eq = _REST_CACHE[key] = static_equilibrium(config, inp)
+    return {**eq, "tips": dict(eq["tips"]), "b": eq["b"].copy()}
+
+
 def initial_state(config: Config,
                   inp: CoreInputs | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(q, rod states, corner states) at rest in the static equilibrium, lifted by
     ``sim.drop_height`` if set (then every tip starts in the air)."""
     inp = inp or pack(config)
-    eq = static_equilibrium(config, inp)
+    eq = _rest(config, inp)
     # on a profile the equilibrium is solved in place, at sim.x0 (it is not translation-free)
     x0 = config.sim.x0 if config.terrain.kind == "flat" else 0.0
     q = np.zeros(L.NQ)
@@ -310,17 +338,16 @@ def simulate(config: Config, *, interruptible: bool = False,
     dt = config.sim.dt
     n_steps = round(config.sim.duration / dt)
     stride = max(1, round(config.sim.output_dt / dt))
-    window = None
     if steady is not None and not interruptible:
-        out, rows, status, step, window = run_until_steady(run, inp, q, rs, cs, n_steps, stride,
-                                                           steady)
-        signum = None
-    else:
-        out, rows, status, step, signum = _integrate(inp, q, rs, cs, n_steps, stride,
-                                                     interruptible, progress)
+        out = np.zeros((n_steps // stride + 2, L.NO_BASE + L.NOR * inp.rods.shape[0]))
+        rows, status, step, window = continue_run(run, inp, q, rs, cs, out, 0, n_steps, stride,
+                                                  steady)
+        return finish_run(config, out, rows, status, step, window)
+    out, rows, status, step, signum = _integrate(inp, q, rs, cs, n_steps, stride,
+                                                 interruptible, progress)
+    if signum is None:
+        return finish_run(config, out, rows, status, step)
     result = SimulationResult.from_core(config, out[:rows], status=int(status))
-    if window is not None:
-        result.data.attrs["steady_window"] = np.array(window)
     if signum is not None:
         t = step * dt
         msg = (f"interrupted at t = {t:.6g} s of sim.duration = {config.sim.duration:g} s"
@@ -328,7 +355,19 @@ def simulate(config: Config, *, interruptible: bool = False,
         partial = result.with_message(msg)
         partial.data.attrs["interrupted"] = 1
         raise SimulationInterrupted(msg, partial, t, signum)
+    return result
+
+
+def finish_run(config: Config, out: np.ndarray, rows: int, status: int, step: int,
+               window: tuple[float, float] | None = None) -> SimulationResult:
+    """The result of a run from the core's output (its first ``rows`` rows), with the
+    converged analysis ``window`` if it stopped at one; raises :class:`SimulationDiverged`
+    for a run the core stopped as impossible."""
+    result = SimulationResult.from_core(config, out[:rows], status=int(status))
+    if window is not None:
+        result.data.attrs["steady_window"] = np.array(window)
     if status != L.ST_OK:
+        dt = config.sim.dt
         t = step * dt
         msg = (f"simulation diverged at t = {t:.6g} s (step {step}): {_STATUS_TEXT[status]};"
                f" try a smaller time step than sim.dt = {dt:g} s")

@@ -116,7 +116,8 @@ class SimulationResult:
 
     @property
     def time(self) -> np.ndarray:
-        return self.data["time"].values
+        # the variable, not a DataArray: the analysis asks for it dozens of times per run
+        return self.data.variables["time"].values
 
     @property
     def n_rods(self) -> int:

@@ -1,7 +1,7 @@
 """End a vibration run once its steady state has converged (docs/model.md, "Convergence").
 
 A run that settles into a steady gait after its motor ramp gains nothing from more
-simulated time: :func:`run_until_steady` integrates it in chunks of one motor period
+simulated time: :func:`continue_run` integrates it in chunks of one motor period
 and, after each, compares the two halves of the last analysis window (each ``half``
 seconds long, a whole number of motor periods). The change between the halves,
 extrapolated linearly to the full run's window (``k = max(1, (until - end) / half)``
@@ -134,42 +134,45 @@ class SteadyStop:
         return True
 
 
-def run_until_steady(run, inp, q: np.ndarray, rs: np.ndarray, cs: np.ndarray, n_steps: int,
-                     stride: int, rule: SteadyStop
-                     ) -> tuple[np.ndarray, int, int, int, tuple[float, float] | None]:
-    """Integrate like ``run(..., n_steps, stride, out)`` but stop at the first test time at
-    which ``rule`` finds the steady state converged.
+def continue_run(run, inp, q: np.ndarray, rs: np.ndarray, cs: np.ndarray, out: np.ndarray,
+                 k: int, n_steps: int, stride: int, rule: SteadyStop | None
+                 ) -> tuple[int, int, int, tuple[float, float] | None]:
+    """Integrate from the state (q, rs, cs) at step ``q[Q_STEP]`` (not yet evaluated) to step
+    ``n_steps``, writing rows into ``out`` from row ``k`` on (rows before it: the run so
+    far), as ``run`` would from the start; with ``rule``, stop at the first test time at
+    which it finds the steady state converged.
 
-    Returns (out, rows, status, step, window): ``window`` is the converged analysis window
-    (start, end) in s, or None when the run went to its end (or a hop or a divergence
-    ended it), which is then the same run as one call of ``run`` bit for bit.
+    Returns (rows, status, step, window): rows of ``out`` filled, the kernel's status, the
+    step at which the run ended, and the converged analysis window (start, end) in s, or
+    None when the run went to its end (or a hop or a divergence ended it). The run is the
+    same bit for bit as one call of ``run`` over all its steps.
     """
     dt = float(inp.p[L.P_DT])
-    ncol = L.NO_BASE + L.NOR * inp.rods.shape[0]
-    out = np.zeros((n_steps // stride + 2, ncol))
+    done = int(q[L.Q_STEP])
     p = inp.p.copy()
     p[L.P_CHUNK] = 1.0     # a chunk leaves its last step to the next one
-    k = done = 0
     j = passes = 0
-    while True:
+    while rule is not None:
         end = rule.first + j * rule.every
+        j += 1
         # the first recorded step at or after the test time, so x(end) is interpolated; a
         # chunk records its steps but its last, so it runs one step past that one
         target = math.ceil(end / (dt * stride) - 1e-9) * stride
         if target >= n_steps:
             break
+        if target < done:
+            continue
         rows, status, step = run(p, inp.rods, inp.corners, inp.prof, q, rs, cs,
                                  target + 1 - done, stride, out[k:])
         k += rows
         done += step
         if status != L.ST_OK or done <= target:   # diverged, or a hop's tail ended the run
-            return out, k, int(status), done, None
+            return k, int(status), done, None
         passes = passes + 1 if rule.converged(out[:k], end) else 0
         if passes >= PASSES:
             # the run ends at its sample at step `target`, as a run of `target` steps does
-            return out, k, int(status), target, (end - 2.0 * rule.half, end)
-        j += 1
+            return k, int(status), target, (end - 2.0 * rule.half, end)
     p[L.P_CHUNK] = 0.0
     rows, status, step = run(p, inp.rods, inp.corners, inp.prof, q, rs, cs, n_steps - done,
                              stride, out[k:])
-    return out, k + rows, int(status), done + step, None
+    return k + rows, int(status), done + step, None

@@ -34,17 +34,21 @@ from .cell import (
     STATUSES,
     WINDOW_MIN,
     WINDOW_PERIODS,
+    CellGroup,
     CellTask,
     DurationPolicy,
     cell_config,
     cell_duration,
     run_cell,
+    run_cells,
 )
 from .checkpoint import Checkpoint, CheckpointError, make_header, read_checkpoint
 from .dataset import build_dataset, load_map, mode_names, save_map
 from .executors import EXECUTORS, iter_records
 from .grid import SHORT_NAMES, Axis, Grid, apply_assignments
 from .members import majority_view, reduce_members, with_phase_axis
+
+FORCE_KEY = "command.F_Md"
 
 __all__ = [
     "DEFAULT_CAP",
@@ -56,6 +60,7 @@ __all__ = [
     "WINDOW_MIN",
     "WINDOW_PERIODS",
     "Axis",
+    "CellGroup",
     "CellTask",
     "Checkpoint",
     "CheckpointError",
@@ -75,6 +80,7 @@ __all__ = [
     "read_checkpoint",
     "reduce_members",
     "run_cell",
+    "run_cells",
     "save_map",
     "sweep",
     "sweep_fingerprint",
@@ -152,6 +158,30 @@ def _estimate(task: CellTask) -> float:
         return cell_duration(apply_assignments(task.base, task.assignments), task.policy)[0]
     except Exception:  # the runner will record the error; it costs nothing to run
         return 0.0
+
+
+def _groups(cells: list[CellTask]) -> list[CellGroup]:
+    """One task per set of cells that differ only in F_Md: they share their motor ramp
+    (:mod:`bimodal.simulation.shared_ramp`), and a worker takes them in one piece."""
+    by_rest: dict[tuple, list[CellTask]] = {}
+    for t in cells:
+        rest = tuple((k, repr(v)) for k, v in t.assignments if k != FORCE_KEY)
+        by_rest.setdefault(rest, []).append(t)
+    return [CellGroup(ts[0].flat, tuple(ts)) for ts in by_rest.values()]
+
+
+def _group_estimate(group: CellGroup) -> float:
+    """Simulated time of a group (s): the longest ramp once, and what follows each ramp."""
+    ramps, rest = [0.0], 0.0
+    for t in group.cells:
+        d = _estimate(t)
+        try:
+            ramp = min(d, apply_assignments(t.base, t.assignments).ramp_time)
+        except Exception:
+            ramp = 0.0
+        ramps.append(ramp)
+        rest += d - ramp
+    return max(ramps) + rest
 
 
 def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
@@ -245,14 +275,15 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
         records = dict(ck.records)
     try:
         index_of = {}
-        tasks = []
+        cells = []
         for idx in g.indices():
             flat = g.flat(idx)
             index_of[flat] = idx
             if flat not in records:
-                tasks.append(CellTask(flat, config, g.assignments(idx), policy))
+                cells.append(CellTask(flat, config, g.assignments(idx), policy))
+        tasks = _groups(cells)
         # longest first, so the last cells to finish are short ones (better load balance)
-        est = {t.flat: _estimate(t) for t in tasks}
+        est = {t.flat: _group_estimate(t) for t in tasks}
         tasks.sort(key=lambda t: (-est[t.flat], t.flat))
         bad = {"diverged": 0, "error": 0}
         for r in records.values():
@@ -262,7 +293,7 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
                    desc="sweep", file=sys.stderr, dynamic_ncols=True, smoothing=0.1)
         try:
             with contextlib.closing(iter_records(tasks, executor, max_workers=max_workers,
-                                                 scheduler=scheduler)) as it:
+                                                 scheduler=scheduler, fn=run_cells)) as it:
                 for rec in it:
                     rec["index"] = list(index_of[rec["flat"]])
                     if ck is not None:

@@ -259,6 +259,60 @@ def metrics_record(metrics: Any, rec: dict[str, Any]) -> None:
                        else rec["velocity_x"])
 
 
+@dataclass(frozen=True)
+class CellGroup:
+    """Cells a worker runs together (picklable): cells of one sweep that differ only in
+    F_Md, so that they share their motor ramp (:mod:`bimodal.simulation.shared_ramp`).
+
+    Attributes
+    ----------
+    flat : int
+        The first cell's number (executors name a task by it).
+    cells : tuple of CellTask
+        The cells.
+    """
+
+    flat: int
+    cells: tuple[CellTask, ...]
+
+
+def _prepared(task: CellTask, rec: dict[str, Any]) -> Config:
+    """The cell's configuration to simulate; fills the record's settings (in place)."""
+    cfg = apply_assignments(task.base, task.assignments)
+    rec["F_Md"] = float(cfg.F_Md)
+    rec["T_Md"] = float(cfg.command.T_Md)
+    rec["ramp_time"] = float(cfg.ramp_time)
+    duration, capped = cell_duration(cfg, task.policy)
+    rec["duration"] = duration
+    rec["capped"] = capped
+    return cfg.replace(**{"sim.duration": duration,
+                          "sim.stop_after_hop": task.policy.stop_after_hop(cfg)})
+
+
+def _finished(rec: dict[str, Any], outcome: Any) -> dict[str, Any]:
+    """The record of a run's outcome (a result, or the exception it raised)."""
+    from bimodal.analysis.metrics import analyse
+    from bimodal.simulation.engine import SimulationDiverged
+
+    try:
+        if isinstance(outcome, BaseException):
+            raise outcome
+        done = dict(rec)
+        metrics_record(analyse(outcome), done)
+        done["displacement"] = float(outcome["x"].values[-1] - outcome["x"].values[0])
+        done["theta_end"] = float(outcome["theta"].values[-1])
+        done["end_time"] = float(outcome.time[-1])
+        rec = done  # only a complete analysis replaces the NaNs
+        rec["status"] = "ok"
+    except SimulationDiverged as exc:
+        rec["status"] = "diverged"
+        rec["message"] = str(exc)
+    except Exception as exc:  # a failing cell must not stop the sweep
+        rec["status"] = "error"
+        rec["message"] = f"{type(exc).__name__}: {exc}"
+    return rec
+
+
 def run_cell(task: CellTask) -> dict[str, Any]:
     """Run one cell and return its record; never raises for a failing cell.
 
@@ -277,35 +331,49 @@ def run_cell(task: CellTask) -> dict[str, Any]:
     dict
         The record (JSON-ready), with ``flat`` set to the cell number.
     """
-    from bimodal.analysis.metrics import analyse
-    from bimodal.simulation.engine import SimulationDiverged, simulate
+    from bimodal.simulation.engine import simulate
 
     t0 = time.perf_counter()
     rec = _nan_record()
     rec["flat"] = task.flat
     try:
-        cfg = apply_assignments(task.base, task.assignments)
-        rec["F_Md"] = float(cfg.F_Md)
-        rec["T_Md"] = float(cfg.command.T_Md)
-        rec["ramp_time"] = float(cfg.ramp_time)
-        duration, capped = cell_duration(cfg, task.policy)
-        rec["duration"] = duration
-        rec["capped"] = capped
-        cfg = cfg.replace(**{"sim.duration": duration,
-                             "sim.stop_after_hop": task.policy.stop_after_hop(cfg)})
-        result = simulate(cfg, steady=task.policy.steady(cfg))
-        done = dict(rec)
-        metrics_record(analyse(result), done)
-        done["displacement"] = float(result["x"].values[-1] - result["x"].values[0])
-        done["theta_end"] = float(result["theta"].values[-1])
-        done["end_time"] = float(result.time[-1])
-        rec = done  # only a complete analysis replaces the NaNs
-        rec["status"] = "ok"
-    except SimulationDiverged as exc:
-        rec["status"] = "diverged"
-        rec["message"] = str(exc)
-    except Exception as exc:  # a failing cell must not stop the sweep
-        rec["status"] = "error"
-        rec["message"] = f"{type(exc).__name__}: {exc}"
+        cfg = _prepared(task, rec)
+        outcome: Any = simulate(cfg, steady=task.policy.steady(cfg))
+    except Exception as exc:
+        outcome = exc
+    rec = _finished(rec, outcome)
     rec["wall_time"] = time.perf_counter() - t0
     return rec
+
+
+def run_cells(group: CellGroup) -> list[dict[str, Any]]:
+    """Run a group of cells, sharing their ramps; the records are those of :func:`run_cell`
+    bit for bit (``wall_time`` aside: a shared piece of ramp counts for the cell whose own
+    ramp ends with it)."""
+    from bimodal.simulation.shared_ramp import simulate_shared
+
+    recs, configs, todo = [], [], []
+    for task in group.cells:
+        rec = _nan_record()
+        rec["flat"] = task.flat
+        try:
+            configs.append(_prepared(task, rec))
+            todo.append(len(recs))
+        except Exception as exc:
+            rec = _finished(rec, exc)
+            rec["wall_time"] = 0.0
+        recs.append(rec)
+    if not todo:
+        return recs
+    steady = [group.cells[i].policy.steady(c) for i, c in zip(todo, configs, strict=True)]
+    try:
+        outcomes = simulate_shared(configs, steady)
+    except Exception:   # a cell that fails to start: each on its own, as run_cell does
+        for i in todo:
+            recs[i] = run_cell(group.cells[i])
+        return recs
+    for i, (outcome, seconds) in zip(todo, outcomes, strict=True):
+        t0 = time.perf_counter()
+        recs[i] = _finished(recs[i], outcome)
+        recs[i]["wall_time"] = seconds + time.perf_counter() - t0
+    return recs

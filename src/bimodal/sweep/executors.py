@@ -82,10 +82,15 @@ def _mp_context() -> Any:
     return ctx
 
 
+def _each(result: Any) -> list[dict[str, Any]]:
+    """The records of a task's result: a :class:`~.cell.CellGroup` gives a list."""
+    return result if isinstance(result, list) else [result]
+
+
 def _iter_serial(tasks: Sequence[Any], fn: Callable = run_cell) -> Iterator[dict[str, Any]]:
     warm_up()
     for t in tasks:
-        yield fn(t)
+        yield from _each(fn(t))
 
 
 def _iter_executor(ex: cf.Executor, tasks: Sequence[Any],
@@ -94,7 +99,7 @@ def _iter_executor(ex: cf.Executor, tasks: Sequence[Any],
     try:
         futures = [ex.submit(fn, t) for t in tasks]
         for f in cf.as_completed(futures):
-            yield f.result()
+            yield from _each(f.result())
     finally:
         for f in futures:  # no-op for finished ones
             f.cancel()
@@ -111,7 +116,7 @@ def _iter_process(tasks: Sequence[Any], max_workers: int | None,
     try:
         futures = [ex.submit(fn, t) for t in tasks]
         for f in cf.as_completed(futures):
-            yield f.result()
+            yield from _each(f.result())
         finished = True
     finally:
         if finished:
@@ -145,7 +150,7 @@ def _iter_dask_client(client: Any, tasks: Sequence[Any],
             futures.append(client.submit(fn, t, pure=False, priority=len(tasks) - rank,
                                          key=f"bimodal-cell-{t.flat}-{uuid.uuid4().hex}"))
         for f in as_completed(futures):
-            yield f.result()
+            yield from _each(f.result())
         finished = True
     finally:
         if not finished:
@@ -236,7 +241,8 @@ def iter_records(tasks: Sequence[CellTask], executor: str | Any = "process", *,
         Address of a running Dask scheduler, e.g. ``tcp://10.0.0.5:8786``.
     fn : callable, optional
         What runs each task (default :func:`~.cell.run_cell`); a picklable module-level
-        function taking a task with a ``flat`` attribute and returning a JSON-ready dict.
+        function taking a task with a ``flat`` attribute and returning a JSON-ready dict,
+        or a list of them (:func:`~.cell.run_cells` for a :class:`~.cell.CellGroup`).
         ``bimodal identify geometry`` runs its candidates through the same executors.
 
     Yields

@@ -12,6 +12,12 @@ memory as ``resource.getrusage`` reports it (max RSS of the process itself, and 
 largest of its reaped children), plus the peak of the summed RSS of the process and all
 its descendants sampled from /proc every 0.2 s (pool workers under the forkserver are
 grandchildren, which getrusage does not see). Nothing is asserted.
+
+Measured on 2 cores (docs/sweeps.md, "Cells that share their ramp"), with another
+process's two workers busy on the same cores, so both figures of each pair were taken
+back to back under the same load: ``--phases 8 --executors process`` 162 s before the
+shared ramps, 98 s after (71 s before on an idle machine); ``--reproduce`` see
+docs/sweeps.md.
 """
 
 from __future__ import annotations
@@ -101,6 +107,7 @@ def child(executor: str, quick: bool, workers: int | None, phases: int | None = 
         "executor": executor, "cells": int(ds["velocity"].size), "wall_s": wall,
         "cell_wall_sum_s": float(ds["wall_time"].sum()),
         "sim_time_sum_s": float(ds["duration"].sum()),
+        "end_time_sum_s": float(ds["end_time"].sum()) if "end_time" in ds else float("nan"),
         "max_cell_wall_s": float(ds["wall_time"].max()),
         "maxrss_self_mb": me / 1024, "maxrss_children_mb": kids / 1024,
         "tree_peak_mb": mem.peak_kb / 1024, "tree_procs": mem.peak_procs,
@@ -149,7 +156,9 @@ def main() -> None:
               f" {r['maxrss_self_mb']:>8.0f} {r['maxrss_children_mb']:>8.0f}"
               f" {r['tree_peak_mb']:>8.0f}  {r['modes']} {r['status']}")
     if rows:
-        print(f"simulated time summed over cells: {rows[0]['sim_time_sum_s']:.0f} s")
+        print(f"simulated time summed over cells: {rows[0]['sim_time_sum_s']:.0f} s planned,"
+              f" {rows[0]['end_time_sum_s']:.0f} s to each run's end (a shared ramp counted"
+              " in every cell that shares it)")
     if a.reproduce:
         import tempfile
 

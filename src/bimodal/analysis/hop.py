@@ -31,6 +31,8 @@ import numpy as np
 from bimodal.model.terrain import ground_angle
 from bimodal.model.vocabulary import Contact
 
+from .metrics import series
+
 AIR = int(Contact.AIR)
 
 if TYPE_CHECKING:
@@ -48,9 +50,9 @@ BALLISTIC_PERIODS = 10.0
 
 def airborne(result: SimulationResult) -> np.ndarray:
     """Per sample: True when no corner, no body edge and no rod tip touches the ground."""
-    air = (result["corner_contacts"].values == 0) & (result["contact"].values == AIR).all(axis=1)
+    air = (series(result, "corner_contacts") == 0) & (series(result, "contact") == AIR).all(axis=1)
     if "edge_contacts" in result.data:
-        air &= result["edge_contacts"].values == 0
+        air &= series(result, "edge_contacts") == 0
     return air
 
 
@@ -96,7 +98,7 @@ def detect_hop(result: SimulationResult) -> dict[str, float] | None:
     graze) is skipped, and a robot that was already flying ballistically before its
     first edge strike has not hopped (see :data:`BALLISTIC_FLIGHT`).
     """
-    struck = np.flatnonzero(result["corner_contacts"].values > 0)
+    struck = np.flatnonzero(series(result, "corner_contacts") > 0)
     if struck.size == 0:
         return None
     i_c = int(struck[0])
@@ -115,7 +117,7 @@ def _ground_series(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
     """(progress along the ground, height above it) of the CoM: x and y on flat ground."""
     data = result.data
     if result.config.terrain.kind == "flat" or "s" not in data:
-        return result["x"].values, result["y"].values
+        return series(result, "x"), series(result, "y")
     return data["s"].values, data["height"].values
 
 
@@ -127,9 +129,9 @@ def _hop_from(result: SimulationResult, i_c: int, i_h: int,
     t0 = cfg.command.t_start
     # in the ground's frame: progress along it and height above it (on flat ground x and y)
     x, y = _ground_series(result)
-    alpha = ground_angle(cfg.terrain, float(result["x"].values[i_h]))
+    alpha = ground_angle(cfg.terrain, float(series(result, "x")[i_h]))
 
-    w = abs(float(result["omega_M"].values[i_h]))
+    w = abs(float(series(result, "omega_M")[i_h]))
     period = 2.0 * math.pi / w if w > 0 else cfg.motor_period
     if not math.isfinite(period):
         period = 0.04
@@ -145,8 +147,8 @@ def _hop_from(result: SimulationResult, i_c: int, i_h: int,
     vy = (np.interp(t_end, t, y) - y[i_h]) / span + 0.5 * cfg.environment.g * math.cos(alpha) * span
 
     # the contact angle is measured from the local ground at the strike
-    th = float(result["theta"].values[i_c]) - ground_angle(cfg.terrain,
-                                                           float(result["x"].values[i_c]))
+    th = float(series(result, "theta")[i_c]) - ground_angle(cfg.terrain,
+                                                           float(series(result, "x")[i_c]))
     c, s = math.cos(th), math.sin(th)
     corners = [(cx * c - cy * s, cx * s + cy * c) for cx, cy in cfg.body.corners]
     ox, oy = min(corners, key=lambda o: o[1])
@@ -166,7 +168,7 @@ def _hop_from(result: SimulationResult, i_c: int, i_h: int,
         "apex_height": float(y[i_apex]),
         "apex_reached": bool(apex_reached),
         "landing_time": float(t[i_land] - t0) if i_land is not None else None,
-        "landing_x": float(result["x"].values[i_land]) if i_land is not None else None,
+        "landing_x": float(series(result, "x")[i_land]) if i_land is not None else None,
     }
 
 

@@ -102,6 +102,12 @@ def steady_window(result: SimulationResult, settle_time: float | None = None) ->
     return Window(start, end)
 
 
+def series(result: SimulationResult, name: str) -> np.ndarray:
+    """The values of one variable of a run (the variable's own array: a DataArray would be
+    built anew for each of the dozens the analysis of a run reads)."""
+    return result.data.variables[name].values
+
+
 def _interp(t: np.ndarray, v: np.ndarray, at: float) -> float:
     return float(np.interp(at, t, v))
 
@@ -109,7 +115,7 @@ def _interp(t: np.ndarray, v: np.ndarray, at: float) -> float:
 def mean_velocity(result: SimulationResult, window: Window) -> float:
     """Mean dx/dt over the window: (x(end) - x(start)) / length (m/s)."""
     t = result.time
-    x = result["x"].values
+    x = series(result, "x")
     return (_interp(t, x, window.end) - _interp(t, x, window.start)) / window.length
 
 
@@ -118,14 +124,14 @@ def ground_velocity(result: SimulationResult, window: Window) -> float:
     if result.config.terrain.kind == "flat" or "s" not in result.data:
         return mean_velocity(result, window)   # s is x on flat ground
     t = result.time
-    s = result["s"].values
+    s = series(result, "s")
     return (_interp(t, s, window.end) - _interp(t, s, window.start)) / window.length
 
 
 def contact_fractions(result: SimulationResult, window: Window) -> list[float]:
     """Fraction of the window each tip touches the ground (from the exact air-time counter)."""
     t = result.time
-    air = result["air_time"].values
+    air = series(result, "air_time")
     out = []
     for i in range(air.shape[1]):
         a = _interp(t, air[:, i], window.end) - _interp(t, air[:, i], window.start)
@@ -155,7 +161,7 @@ def _window_contact(result: SimulationResult, window: Window,
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
     period = result.config.motor_period
     min_len = max(1, round(min_periods * period / dt)) if math.isfinite(period) else 1
-    return result["contact"].values[m], dt, min_len
+    return series(result, "contact")[m], dt, min_len
 
 
 def stick_slip_frequency(result: SimulationResult, window: Window,
@@ -195,12 +201,12 @@ def stick_rate(result: SimulationResult, window: Window,
 
 def tip_heights(result: SimulationResult) -> np.ndarray:
     """Height of each rod tip above the local ground, along its normal (m); (time, rod)."""
-    tip_y = result["tip_y"].values
+    tip_y = series(result, "tip_y")
     if result.config.terrain.kind == "flat":
         return tip_y
     from bimodal.model.terrain import to_ground
 
-    return to_ground(result.config.terrain, result["tip_x"].values, tip_y)[1]
+    return to_ground(result.config.terrain, series(result, "tip_x"), tip_y)[1]
 
 
 def max_tip_height(result: SimulationResult, window: Window) -> float:
@@ -254,7 +260,7 @@ def analyse(result: SimulationResult, settle_time: float | None = None,
     cf = [c if i in known else math.nan for i, c in enumerate(m.contact_fraction)]
     ss = [f if i in known else math.nan for i, f in enumerate(m.stick_slip_hz)]
     win = (result.time >= m.window.start) & (result.time <= m.window.end)
-    heights = result["tip_y"].values[win][:, known] if known else np.empty((0, 0))
+    heights = series(result, "tip_y")[win][:, known] if known else np.empty((0, 0))
     top = float(heights.max()) if heights.size else math.nan
     if abs(m.velocity_x) < STATIONARY_SPEED:
         mode = Mode.STATIONARY.value

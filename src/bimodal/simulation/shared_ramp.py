@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -73,15 +73,19 @@ def _outcome(config: Config, out: np.ndarray, rows: int, status: int, step: int,
         return exc
 
 
-def simulate_shared(configs: Sequence[Config], steady: Sequence[SteadyStop | None]
+def simulate_shared(configs: Sequence[Config], steady: Sequence[SteadyStop | None],
+                    on_result: Callable[[int, Outcome, float], None] | None = None
                     ) -> list[tuple[Outcome, float]]:
     """Run each config (with its steady-stop rule), sharing ramps where they are the same.
 
     Returns, per config and in order, its result or the :class:`~.engine.SimulationDiverged`
     it raises alone, and the wall time spent on it (s; a shared piece counts for the run that
     leaves the shared one at its end). Any other error propagates, as from ``simulate``.
+    With ``on_result``, each is handed to ``on_result(index, outcome, seconds)`` as soon as
+    it is done instead (and not kept: a group's results need not all be in memory at once);
+    the list returned is then empty.
     """
-    done: list[tuple[Outcome, float] | None] = [None] * len(configs)
+    done: _Done = _Done(len(configs), on_result)
     groups: dict[tuple, list[int]] = {}
     packs, states = [], []
     for i, cfg in enumerate(configs):
@@ -102,12 +106,29 @@ def simulate_shared(configs: Sequence[Config], steady: Sequence[SteadyStop | Non
                 done[i] = (res, time.perf_counter() - t0)
         else:
             _run_group(members, configs, packs, states, steady, done)
-    return [d for d in done if d is not None]
+    return done.results()
+
+
+class _Done:
+    """Where finished runs go: a list in order, or the caller's callback."""
+
+    def __init__(self, n: int, on_result: Callable[[int, Outcome, float], None] | None):
+        self._items: list[tuple[Outcome, float] | None] = [None] * n
+        self._on_result = on_result
+
+    def __setitem__(self, i: int, item: tuple[Outcome, float]) -> None:
+        if self._on_result is not None:
+            self._on_result(i, *item)
+        else:
+            self._items[i] = item
+
+    def results(self) -> list[tuple[Outcome, float]]:
+        return [d for d in self._items if d is not None]
 
 
 def _run_group(members: list[int], configs: Sequence[Config], packs: list[CoreInputs],
                states: list[tuple], steady: Sequence[SteadyStop | None],
-               done: list) -> None:
+               done: _Done) -> None:
     dt = configs[members[0]].sim.dt
     stride = max(1, round(configs[members[0]].sim.output_dt / dt))
     n_steps = {i: round(configs[i].sim.duration / dt) for i in members}

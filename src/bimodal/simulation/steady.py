@@ -1,9 +1,10 @@
 """End a vibration run once its steady state has converged (docs/model.md, "Convergence").
 
 A run that settles into a steady gait after its motor ramp gains nothing from more
-simulated time: :func:`continue_run` integrates it in chunks of one motor period
-and, after each, compares the two halves of the last analysis window (each ``half``
-seconds long, a whole number of motor periods). The change between the halves,
+simulated time: :func:`continue_run` integrates it in chunks of whole motor periods
+(``every``: half a half-window) and, after each, compares the two halves of the last
+analysis window (each ``half`` seconds long, a whole number of motor periods). The
+change between the halves,
 extrapolated linearly to the full run's window (``k = max(1, (until - end) / half)``
 halves later), must stay within half the tolerance (the other half is margin for what
 the extrapolation misses):
@@ -18,8 +19,8 @@ the extrapolation misses):
   window: a long flight (at 1.25e-3 G a micro-hop can last a second) keeps its velocity
   and contact, and its apex makes the two halves' highest tips alike.
 
-When all this holds at two successive tests (one period apart; one alone is too often a
-coincidence of an irregular gait) the run stops and the analysis window is those halves
+When all this holds at two successive tests (one alone is too often a coincidence of an
+irregular gait) the run stops and the analysis window is those halves
 (``steady_window`` attribute of the result, which :func:`bimodal.analysis.metrics.
 steady_window` takes): a window of the same length as the full run's, only earlier. A run
 that never converges runs to its end and is the same run bit for bit. The chunks leave the
@@ -71,7 +72,10 @@ class SteadyStop:
     half : float
         Length of each half of the analysis window (s), whole motor periods.
     every : float
-        Interval between tests (s): one motor period.
+        Interval between tests (s): whole motor periods.
+    period : float
+        The motor period (s): the slots of the touch test and the shortest stick phase
+        that counts; when the motor does not turn, a twentieth of the window.
     periodic : bool
         False when the motor does not turn (``every`` is then no period).
     rtol, atol_velocity, atol_contact, atol_height : float
@@ -82,6 +86,7 @@ class SteadyStop:
     until: float
     half: float
     every: float
+    period: float
     periodic: bool = True
     rtol: float = RTOL
     atol_velocity: float = ATOL_VELOCITY
@@ -94,6 +99,10 @@ class SteadyStop:
         a, m, b = end - 2.0 * self.half, end - self.half, end
         if t[0] > a or t[-1] < b:
             return False
+        # the rows of the window and one either side (what interpolation at its ends reads)
+        i0 = max(0, int(np.searchsorted(t, a)) - 1)
+        out = out[i0:int(np.searchsorted(t, b, side="right")) + 1]
+        t = out[:, L.O_T]
         n_rods = (out.shape[1] - L.NO_BASE) // L.NOR
         x = out[:, L.O_X]
         v1 = (np.interp(m, t, x) - np.interp(a, t, x)) / (m - a)
@@ -107,8 +116,8 @@ class SteadyStop:
         cols = [L.NO_BASE + i * L.NOR + L.OR_MODE for i in range(n_rods)]
         touch = (out[:, cols] != 0.0).any(axis=1) | (out[:, L.O_NCORNER] > 0.0)
         span = (t >= a) & (t < b)
-        slots = round(2.0 * self.half / self.every)
-        hit = np.floor((t[span & touch] - a) / self.every).astype(np.int64)
+        slots = round(2.0 * self.half / self.period)
+        hit = np.floor((t[span & touch] - a) / self.period).astype(np.int64)
         if np.unique(np.clip(hit, 0, slots - 1)).size < slots:
             return False
         for i in range(n_rods):
@@ -124,7 +133,7 @@ class SteadyStop:
             return False
         # stick-slip: the same dominant frequency and (within one) as many stick phases
         dt = float(t[1] - t[0]) if t.size > 1 else 1.0
-        min_len = max(1, round(MIN_STICK_PERIODS * self.every / dt)) if self.periodic else 1
+        min_len = max(1, round(MIN_STICK_PERIODS * self.period / dt)) if self.periodic else 1
         for col in cols:
             c1, c2 = out[first, col], out[second, col]
             if (dominant_stick_frequency(c1, dt, min_len)

@@ -132,13 +132,15 @@ class DurationPolicy:
             k = math.floor(window / period + 1e-9) // 2
             if k < 1:
                 return None
-            half, every = k * period, period
-        else:   # the motor does not turn: tests every twentieth of the window
-            half, every = self.window_min / 2.0, self.window_min / 20.0
+            # a test every half half-window (whole periods): a test costs about as much as
+            # simulating 15 ms, and most cells never converge
+            half, every, slot = k * period, max(1, k // 2) * period, period
+        else:   # the motor does not turn: tests every eighth of the window
+            half, every, slot = self.window_min / 2.0, self.window_min / 8.0, self.window_min / 20
         start = config.command.t_start + config.ramp_time
         until = cell_duration(config, self)[0]
         return SteadyStop(first=start + 2.0 * half, until=until, half=half, every=every,
-                          periodic=math.isfinite(period))
+                          period=slot, periodic=math.isfinite(period))
 
     def __post_init__(self) -> None:
         from bimodal.model.params import ConfigError
@@ -366,14 +368,17 @@ def run_cells(group: CellGroup) -> list[dict[str, Any]]:
     if not todo:
         return recs
     steady = [group.cells[i].policy.steady(c) for i, c in zip(todo, configs, strict=True)]
+
+    def analysed(j: int, outcome: Any, seconds: float) -> None:
+        # each run is analysed and dropped as it finishes
+        t0 = time.perf_counter()
+        rec = _finished(recs[todo[j]], outcome)
+        rec["wall_time"] = seconds + time.perf_counter() - t0
+        recs[todo[j]] = rec
+
     try:
-        outcomes = simulate_shared(configs, steady)
+        simulate_shared(configs, steady, on_result=analysed)
     except Exception:   # a cell that fails to start: each on its own, as run_cell does
         for i in todo:
             recs[i] = run_cell(group.cells[i])
-        return recs
-    for i, (outcome, seconds) in zip(todo, outcomes, strict=True):
-        t0 = time.perf_counter()
-        recs[i] = _finished(recs[i], outcome)
-        recs[i]["wall_time"] = seconds + time.perf_counter() - t0
     return recs

@@ -206,7 +206,9 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
         ``gravity`` (``environment.gravity``, G) or any dotted config key.
     executor : {"process", "serial", "dask"} or Executor or distributed.Client
         Where cells run (see :mod:`bimodal.sweep.executors`); results are the same bit
-        for bit whichever runs them.
+        for bit whichever runs them. The cells that differ only in the force go to a
+        worker as one task and share their motor ramp
+        (:mod:`bimodal.simulation.shared_ramp`; each result is its own run's bit for bit).
     max_workers : int, optional
         Processes of the pool or Dask ``LocalCluster`` (default: usable cores).
     scheduler : str, optional

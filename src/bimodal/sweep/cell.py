@@ -96,13 +96,14 @@ class DurationPolicy:
         Hop cells are most of the map, so this is most of the map's speed.
     steady_stop : bool
         End a cell once its steady state has converged (:mod:`bimodal.simulation.steady`):
-        the velocity, contact fractions and highest tip agree between the two halves of
-        the last window-long span after the ramp, their drift extrapolated to the full
-        window. The window then lies before the settling time has passed; a cell that
-        does not converge runs its whole duration. Not with ``fixed`` (a fixed duration is
-        run as asked) nor on a non-flat ground. On the 8-phase Fig. 17 map only its 168
-        stationary runs (F_Md = 0) converge, 2 s early each, with unchanged metrics
-        (docs/sweeps.md, "Ending converged cells early").
+        velocity, contact fractions, highest tip and stick-slip agree between the two
+        halves of the last window-long span after the ramp, their change extrapolated to
+        the full window, and the body touches the ground every period. The window then
+        lies before the settling time has passed; a cell that does not converge runs its
+        whole duration. Not with ``fixed`` (a fixed duration is run as asked) nor on a
+        non-flat ground. On the 8-phase Fig. 17 map only its 168 stationary runs
+        (F_Md = 0) converge, 1.9 s early each, with unchanged metrics (docs/sweeps.md,
+        "Ending converged cells early").
     """
 
     cap: float = DEFAULT_CAP

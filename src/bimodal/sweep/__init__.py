@@ -34,17 +34,21 @@ from .cell import (
     STATUSES,
     WINDOW_MIN,
     WINDOW_PERIODS,
+    CellGroup,
     CellTask,
     DurationPolicy,
     cell_config,
     cell_duration,
     run_cell,
+    run_cells,
 )
 from .checkpoint import Checkpoint, CheckpointError, make_header, read_checkpoint
 from .dataset import build_dataset, load_map, mode_names, save_map
 from .executors import EXECUTORS, iter_records
 from .grid import SHORT_NAMES, Axis, Grid, apply_assignments
 from .members import majority_view, reduce_members, with_phase_axis
+
+FORCE_KEY = "command.F_Md"
 
 __all__ = [
     "DEFAULT_CAP",
@@ -56,6 +60,7 @@ __all__ = [
     "WINDOW_MIN",
     "WINDOW_PERIODS",
     "Axis",
+    "CellGroup",
     "CellTask",
     "Checkpoint",
     "CheckpointError",
@@ -75,6 +80,7 @@ __all__ = [
     "read_checkpoint",
     "reduce_members",
     "run_cell",
+    "run_cells",
     "save_map",
     "sweep",
     "sweep_fingerprint",
@@ -154,6 +160,30 @@ def _estimate(task: CellTask) -> float:
         return 0.0
 
 
+def _groups(cells: list[CellTask]) -> list[CellGroup]:
+    """One task per set of cells that differ only in F_Md: they share their motor ramp
+    (:mod:`bimodal.simulation.shared_ramp`), and a worker takes them in one piece."""
+    by_rest: dict[tuple, list[CellTask]] = {}
+    for t in cells:
+        rest = tuple((k, repr(v)) for k, v in t.assignments if k != FORCE_KEY)
+        by_rest.setdefault(rest, []).append(t)
+    return [CellGroup(ts[0].flat, tuple(ts)) for ts in by_rest.values()]
+
+
+def _group_estimate(group: CellGroup) -> float:
+    """Simulated time of a group (s): the longest ramp once, and what follows each ramp."""
+    ramps, rest = [0.0], 0.0
+    for t in group.cells:
+        d = _estimate(t)
+        try:
+            ramp = min(d, apply_assignments(t.base, t.assignments).ramp_time)
+        except Exception:
+            ramp = 0.0
+        ramps.append(ramp)
+        rest += d - ramp
+    return max(ramps) + rest
+
+
 def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
           executor: str | Any = "process", *, max_workers: int | None = None,
           scheduler: str | None = None, checkpoint: str | Path | None = None,
@@ -161,7 +191,8 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
           cap: float = DEFAULT_CAP, window_min: float = WINDOW_MIN,
           window_periods: float = WINDOW_PERIODS, duration: float | None = None,
           on_record: Callable[[dict[str, Any]], None] | None = None,
-          phases: int | None = None, hop_tail: float = 2.0) -> xr.Dataset:
+          phases: int | None = None, hop_tail: float = 2.0,
+          steady_stop: bool = True) -> xr.Dataset:
     """Run every cell of a grid and return the map as an :class:`xarray.Dataset`.
 
     Parameters
@@ -175,7 +206,9 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
         ``gravity`` (``environment.gravity``, G) or any dotted config key.
     executor : {"process", "serial", "dask"} or Executor or distributed.Client
         Where cells run (see :mod:`bimodal.sweep.executors`); results are the same bit
-        for bit whichever runs them.
+        for bit whichever runs them. The cells that differ only in the force go to a
+        worker as one task and share their motor ramp
+        (:mod:`bimodal.simulation.shared_ramp`; each result is its own run's bit for bit).
     max_workers : int, optional
         Processes of the pool or Dask ``LocalCluster`` (default: usable cores).
     scheduler : str, optional
@@ -207,6 +240,10 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
     hop_tail : float
         A hopping cell ends this many motor periods after lift-off
         (:class:`DurationPolicy`); < 0 runs every cell for its whole duration.
+    steady_stop : bool
+        End a cell once its steady state has converged (:class:`DurationPolicy`,
+        ``docs/sweeps.md``, "Ending converged cells early"); False runs every cell that
+        does not hop for its whole duration.
 
     Returns
     -------
@@ -230,7 +267,7 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
         grid = with_phase_axis(grid, phases)
     g = Grid.from_mapping(grid)
     policy = DurationPolicy(cap=cap, window_min=window_min, window_periods=window_periods,
-                            fixed=duration, hop_tail=hop_tail)
+                            fixed=duration, hop_tail=hop_tail, steady_stop=steady_stop)
     check_grid_memory(g.n_cells)
     header = make_header(g.to_json(), to_toml(config), policy.to_json(), __version__, g.shape)
     records: dict[int, dict[str, Any]] = {}
@@ -240,14 +277,15 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
         records = dict(ck.records)
     try:
         index_of = {}
-        tasks = []
+        cells = []
         for idx in g.indices():
             flat = g.flat(idx)
             index_of[flat] = idx
             if flat not in records:
-                tasks.append(CellTask(flat, config, g.assignments(idx), policy))
+                cells.append(CellTask(flat, config, g.assignments(idx), policy))
+        tasks = _groups(cells)
         # longest first, so the last cells to finish are short ones (better load balance)
-        est = {t.flat: _estimate(t) for t in tasks}
+        est = {t.flat: _group_estimate(t) for t in tasks}
         tasks.sort(key=lambda t: (-est[t.flat], t.flat))
         bad = {"diverged": 0, "error": 0}
         for r in records.values():
@@ -257,7 +295,7 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
                    desc="sweep", file=sys.stderr, dynamic_ncols=True, smoothing=0.1)
         try:
             with contextlib.closing(iter_records(tasks, executor, max_workers=max_workers,
-                                                 scheduler=scheduler)) as it:
+                                                 scheduler=scheduler, fn=run_cells)) as it:
                 for rec in it:
                     rec["index"] = list(index_of[rec["flat"]])
                     if ck is not None:

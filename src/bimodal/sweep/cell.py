@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from bimodal.model.params import Config
 from bimodal.model.vocabulary import (
@@ -23,6 +23,9 @@ from bimodal.model.vocabulary import (
 )
 
 from .grid import apply_assignments
+
+if TYPE_CHECKING:
+    from bimodal.simulation.steady import SteadyStop
 
 DEFAULT_CAP = 60.0
 """Longest simulated time of a cell (s). The longest motor ramp of the Fig. 17 grid is
@@ -53,6 +56,8 @@ SCALAR_FIELDS: dict[str, tuple[str, str]] = {
     **fields(RUN_QUANTITIES),
     "wall_time": ("s", "wall-clock time of the cell (simulation and analysis)"),
     "duration": ("s", "simulated time of the cell"),
+    "end_time": ("s", "time at which the cell's run ended: its duration, or earlier when a"
+                      " hop's tail or a converged steady state (steady_stop) ended it"),
     "ramp_time": ("s", "motor ramp time J_M omega_Md / T_Md (0 when T_Md = 0)"),
     "window_start": ("s", "start of the analysis window"),
     "window_end": ("s", "end of the analysis window"),
@@ -89,6 +94,16 @@ class DurationPolicy:
         A cell that hops ends this many motor periods (at least 0.2 s) after lift-off,
         enough for the hop velocity (one motor period); < 0 runs the whole duration.
         Hop cells are most of the map, so this is most of the map's speed.
+    steady_stop : bool
+        End a cell once its steady state has converged (:mod:`bimodal.simulation.steady`):
+        velocity, contact fractions, highest tip and stick-slip agree between the two
+        halves of the last window-long span after the ramp, their change extrapolated to
+        the full window, and the body touches the ground every period. The window then
+        lies before the settling time has passed; a cell that does not converge runs its
+        whole duration. Not with ``fixed`` (a fixed duration is run as asked) nor on a
+        non-flat ground. On the 8-phase Fig. 17 map only its 168 stationary runs
+        (F_Md = 0) converge, 1.9 s early each, with unchanged metrics (docs/sweeps.md,
+        "Ending converged cells early").
     """
 
     cap: float = DEFAULT_CAP
@@ -96,6 +111,7 @@ class DurationPolicy:
     window_periods: float = WINDOW_PERIODS
     fixed: float | None = None
     hop_tail: float = 2.0
+    steady_stop: bool = True
 
     def stop_after_hop(self, config: Config) -> float:
         """``sim.stop_after_hop`` for a cell (s)."""
@@ -103,6 +119,29 @@ class DurationPolicy:
             return -1.0
         period = config.motor_period
         return max(0.2, self.hop_tail * period) if math.isfinite(period) else 0.2
+
+    def steady(self, config: Config) -> SteadyStop | None:
+        """The convergence test of a cell (None: run its whole duration)."""
+        from bimodal.simulation.steady import SteadyStop
+
+        if not self.steady_stop or self.fixed is not None or config.terrain.kind != "flat":
+            return None
+        period = config.motor_period
+        if math.isfinite(period):
+            window = max(self.window_min, self.window_periods * period)
+            # the halves are whole periods, so the motor's own oscillation averages out
+            k = math.floor(window / period + 1e-9) // 2
+            if k < 1:
+                return None
+            # a test every half half-window (whole periods): a test costs about as much as
+            # simulating 15 ms, and most cells never converge
+            half, every, slot = k * period, max(1, k // 2) * period, period
+        else:   # the motor does not turn: tests every eighth of the window
+            half, every, slot = self.window_min / 2.0, self.window_min / 8.0, self.window_min / 20
+        start = config.command.t_start + config.ramp_time
+        until = cell_duration(config, self)[0]
+        return SteadyStop(first=start + 2.0 * half, until=until, half=half, every=every,
+                          period=slot, periodic=math.isfinite(period))
 
     def __post_init__(self) -> None:
         from bimodal.model.params import ConfigError
@@ -116,6 +155,9 @@ class DurationPolicy:
             if v is not None and v > MAX_DURATION:
                 raise ConfigError(f"{name} = {v:g} is out of range: must be <= {MAX_DURATION:g}"
                                   " s (the limit of sim.duration)")
+        if not isinstance(self.steady_stop, bool):
+            raise ConfigError(f"steady_stop = {self.steady_stop!r} is not allowed: expected"
+                              " true or false")
         if not (math.isfinite(self.window_periods) and self.window_periods >= 0):
             raise ConfigError(f"window_periods = {self.window_periods!r} must be >= 0")
         if self.fixed is not None and not (math.isfinite(self.fixed) and self.fixed > 0):
@@ -220,6 +262,60 @@ def metrics_record(metrics: Any, rec: dict[str, Any]) -> None:
                        else rec["velocity_x"])
 
 
+@dataclass(frozen=True)
+class CellGroup:
+    """Cells a worker runs together (picklable): cells of one sweep that differ only in
+    F_Md, so that they share their motor ramp (:mod:`bimodal.simulation.shared_ramp`).
+
+    Attributes
+    ----------
+    flat : int
+        The first cell's number (executors name a task by it).
+    cells : tuple of CellTask
+        The cells.
+    """
+
+    flat: int
+    cells: tuple[CellTask, ...]
+
+
+def _prepared(task: CellTask, rec: dict[str, Any]) -> Config:
+    """The cell's configuration to simulate; fills the record's settings (in place)."""
+    cfg = apply_assignments(task.base, task.assignments)
+    rec["F_Md"] = float(cfg.F_Md)
+    rec["T_Md"] = float(cfg.command.T_Md)
+    rec["ramp_time"] = float(cfg.ramp_time)
+    duration, capped = cell_duration(cfg, task.policy)
+    rec["duration"] = duration
+    rec["capped"] = capped
+    return cfg.replace(**{"sim.duration": duration,
+                          "sim.stop_after_hop": task.policy.stop_after_hop(cfg)})
+
+
+def _finished(rec: dict[str, Any], outcome: Any) -> dict[str, Any]:
+    """The record of a run's outcome (a result, or the exception it raised)."""
+    from bimodal.analysis.metrics import analyse
+    from bimodal.simulation.engine import SimulationDiverged
+
+    try:
+        if isinstance(outcome, BaseException):
+            raise outcome
+        done = dict(rec)
+        metrics_record(analyse(outcome), done)
+        done["displacement"] = float(outcome["x"].values[-1] - outcome["x"].values[0])
+        done["theta_end"] = float(outcome["theta"].values[-1])
+        done["end_time"] = float(outcome.time[-1])
+        rec = done  # only a complete analysis replaces the NaNs
+        rec["status"] = "ok"
+    except SimulationDiverged as exc:
+        rec["status"] = "diverged"
+        rec["message"] = str(exc)
+    except Exception as exc:  # a failing cell must not stop the sweep
+        rec["status"] = "error"
+        rec["message"] = f"{type(exc).__name__}: {exc}"
+    return rec
+
+
 def run_cell(task: CellTask) -> dict[str, Any]:
     """Run one cell and return its record; never raises for a failing cell.
 
@@ -238,34 +334,52 @@ def run_cell(task: CellTask) -> dict[str, Any]:
     dict
         The record (JSON-ready), with ``flat`` set to the cell number.
     """
-    from bimodal.analysis.metrics import analyse
-    from bimodal.simulation.engine import SimulationDiverged, simulate
+    from bimodal.simulation.engine import simulate
 
     t0 = time.perf_counter()
     rec = _nan_record()
     rec["flat"] = task.flat
     try:
-        cfg = apply_assignments(task.base, task.assignments)
-        rec["F_Md"] = float(cfg.F_Md)
-        rec["T_Md"] = float(cfg.command.T_Md)
-        rec["ramp_time"] = float(cfg.ramp_time)
-        duration, capped = cell_duration(cfg, task.policy)
-        rec["duration"] = duration
-        rec["capped"] = capped
-        cfg = cfg.replace(**{"sim.duration": duration,
-                             "sim.stop_after_hop": task.policy.stop_after_hop(cfg)})
-        result = simulate(cfg)
-        done = dict(rec)
-        metrics_record(analyse(result), done)
-        done["displacement"] = float(result["x"].values[-1] - result["x"].values[0])
-        done["theta_end"] = float(result["theta"].values[-1])
-        rec = done  # only a complete analysis replaces the NaNs
-        rec["status"] = "ok"
-    except SimulationDiverged as exc:
-        rec["status"] = "diverged"
-        rec["message"] = str(exc)
-    except Exception as exc:  # a failing cell must not stop the sweep
-        rec["status"] = "error"
-        rec["message"] = f"{type(exc).__name__}: {exc}"
+        cfg = _prepared(task, rec)
+        outcome: Any = simulate(cfg, steady=task.policy.steady(cfg))
+    except Exception as exc:
+        outcome = exc
+    rec = _finished(rec, outcome)
     rec["wall_time"] = time.perf_counter() - t0
     return rec
+
+
+def run_cells(group: CellGroup) -> list[dict[str, Any]]:
+    """Run a group of cells, sharing their ramps; the records are those of :func:`run_cell`
+    bit for bit (``wall_time`` aside: a shared piece of ramp counts for the cell whose own
+    ramp ends with it)."""
+    from bimodal.simulation.shared_ramp import simulate_shared
+
+    recs, configs, todo = [], [], []
+    for task in group.cells:
+        rec = _nan_record()
+        rec["flat"] = task.flat
+        try:
+            configs.append(_prepared(task, rec))
+            todo.append(len(recs))
+        except Exception as exc:
+            rec = _finished(rec, exc)
+            rec["wall_time"] = 0.0
+        recs.append(rec)
+    if not todo:
+        return recs
+    steady = [group.cells[i].policy.steady(c) for i, c in zip(todo, configs, strict=True)]
+
+    def analysed(j: int, outcome: Any, seconds: float) -> None:
+        # each run is analysed and dropped as it finishes
+        t0 = time.perf_counter()
+        rec = _finished(recs[todo[j]], outcome)
+        rec["wall_time"] = seconds + time.perf_counter() - t0
+        recs[todo[j]] = rec
+
+    try:
+        simulate_shared(configs, steady, on_result=analysed)
+    except Exception:   # a cell that fails to start: each on its own, as run_cell does
+        for i in todo:
+            recs[i] = run_cell(group.cells[i])
+    return recs

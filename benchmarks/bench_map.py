@@ -13,10 +13,9 @@ largest of its reaped children), plus the peak of the summed RSS of the process 
 its descendants sampled from /proc every 0.2 s (pool workers under the forkserver are
 grandchildren, which getrusage does not see). Nothing is asserted.
 
-Measured on 2 cores with another process busy on one to two of them, each pair back to
-back (docs/sweeps.md, "Cells that share their ramp"): ``--phases 8 --executors process``
-162 s before the shared ramps and 98 s after, and 171 s / 92 s; ``bimodal reproduce``
-151 s / 90 s (71 s and 123 s before on an idle machine).
+Measured on an idle 2-core machine with the identified robot (docs/sweeps.md, "Cells that
+share their ramp"): ``--phases 8 --executors process`` 117.1 s before the shared ramps and
+65.6 s after; ``bimodal reproduce`` 167 s / 110 s wall.
 """
 
 from __future__ import annotations

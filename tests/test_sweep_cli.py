@@ -28,8 +28,10 @@ CLI = [sys.executable, "-c", "from bimodal.cli.app import main; main()"]
 
 # 16 cells of about 0.15 s each: long enough to be caught mid-sweep
 KILL_GRID = ["--grid", "force=1:8:1", "--grid", "torque=0,0.03"]
+# one worker: a sweep hands a worker a whole force column (its cells share the motor ramp),
+# so two workers would finish both columns at once, leaving no moment to interrupt in between
 KILL_OPTS = ["--preset", "hopping", "--gravity", "1.25e-3", "--dt", "1e-4", "--duration", "12",
-             "--workers", "2", "--no-progress"]
+             "--workers", "1", "--no-progress"]
 
 
 def kill_reference():

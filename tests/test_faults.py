@@ -168,7 +168,13 @@ def test_sigint_stops_a_long_simulate_keeps_and_marks_the_partial_run(tmp_path, 
         wait_for(err, r"[1-9][0-9]*/5000 s simulated", proc)
         t0 = time.monotonic()
         proc.send_signal(sig)
-        rc = proc.wait(timeout=30)
+        try:
+            rc = proc.wait(timeout=30)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+            raise AssertionError("no exit 30 s after the signal; stderr:\n"
+                                 + err.read_text(errors="replace")[-2000:]) from None
         stopped = time.monotonic() - t0
     assert rc == 130
     assert stopped < 5.0  # about 0.1 s to stop, the rest is writing the file

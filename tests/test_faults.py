@@ -25,6 +25,12 @@ from bimodal.util.outputs import OutputError, atomic_path, check_output, write_t
 CHILD = [sys.executable, "-m", "bimodal"]
 
 
+def terminal_sigint() -> None:
+    """In a child about to be signalled: Ctrl-C acts as in a terminal, even when this test
+    run inherited an ignored SIGINT (a background job), which bimodal would keep ignoring."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @contextlib.contextmanager
 def tmpfs(path: Path, size: str = "64k", *, read_only: bool = False):
     """A small tmpfs at ``path`` (needs root and a kernel that lets us mount), else skip."""
@@ -162,7 +168,7 @@ def test_sigint_stops_a_long_simulate_keeps_and_marks_the_partial_run(tmp_path, 
     with open(err, "wb") as fh:
         proc = subprocess.Popen([*CHILD, "simulate", "--duration", "5000", "--set",
                                          "sim.output_dt=0.01", "--out", str(out)],
-                                stdout=subprocess.PIPE, stderr=fh)
+                                stdout=subprocess.PIPE, stderr=fh, preexec_fn=terminal_sigint)
         # the progress bar past 0 s: the core is running and has recorded samples (on a
         # loaded machine the bar appears well before the first step)
         wait_for(err, r"[1-9][0-9]*/5000 s simulated", proc)
@@ -291,7 +297,8 @@ def test_ctrl_c_of_a_dask_sweep_is_quick_and_prints_no_worker_traceback(tmp_path
                                          "--grid", "force=1:8:1", "--grid", "torque=0,0.03",
                                          "--workers", "2", "--no-progress", "--executor",
                                          "dask", "--out", str(out)],
-                                stdout=subprocess.DEVNULL, stderr=fh, start_new_session=True)
+                                stdout=subprocess.DEVNULL, stderr=fh, start_new_session=True,
+                                preexec_fn=terminal_sigint)
         t0 = time.monotonic()
         while not (ck.exists() and ck.read_bytes().count(b"\n") >= 2):
             assert proc.poll() is None and time.monotonic() - t0 < 120

@@ -48,8 +48,10 @@ def assert_same_map(a, b):
 
 def start_cli(args, tmp_path):
     err = open(tmp_path / "stderr.txt", "wb")  # noqa: SIM115 - closed by the caller's wait
+    # Ctrl-C as in a terminal, even if this test run inherited an ignored SIGINT
     return subprocess.Popen(CLI + args, stdout=subprocess.DEVNULL, stderr=err,
-                            start_new_session=True), err
+                            start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)), err
 
 
 def wait_for_records(ck, n, proc, timeout=90.0):

@@ -43,6 +43,21 @@ from .layout import (
 B_MAX = 1.45      # |b| limit (rad): the knee folded to about 166 deg
 ROOT_FLOOR = 0.01  # lowest root height the rod sees, in h0 (0.2 mm: a rod pressed flat)
 BIG = 1.0e300     # "infinite" friction coefficient of a wedged tip
+TWO_PI = 2.0 * math.pi
+
+
+@njit(cache=True, error_model="numpy")
+def wrap_deformation(phi0, phi):
+    """Eq. 9's chord angle phi, shifted by a multiple of 2 pi so that phi0 - phi is in [-pi, pi).
+
+    phi = atan2(...) - theta grows without bound once the body has turned; the rod's
+    deformation is an angle, so a pose turned by 2 pi k must see the same rod. The shift is
+    applied only when needed, so every pose that never wrapped keeps its bits.
+    """
+    a = phi0 - phi
+    if -math.pi <= a < math.pi:
+        return phi
+    return phi + TWO_PI * math.floor((a + math.pi) / TWO_PI)
 
 
 @njit(cache=True, error_model="numpy")
@@ -168,7 +183,7 @@ def tip_force(px, rootx, rooty, th, rp, b0, phi1p, bp, dt):
     if h <= 1e-9 * h0:
         return 0.0, 0.0, b0, 0.0, 0.0, 0.0, False
     chord = math.atan2(dy, dx)
-    phi = chord - th                       # Eq. 9
+    phi = wrap_deformation(rp[R_PHI0], chord - th)   # Eq. 9, deformation taken modulo 2 pi
     a = rp[R_PHI0] - phi
     b, ok = solve_knee(b0, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp)
     phi1 = phi + b                         # Eq. 7

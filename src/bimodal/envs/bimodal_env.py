@@ -43,7 +43,7 @@ import numpy as np
 from gymnasium import spaces
 
 from bimodal.model.params import Config, ConfigError, hopping_preset
-from bimodal.planning.surrogate import TIP_ANGLE, planning_config
+from bimodal.planning.surrogate import planning_config, tipped_over
 from bimodal.simulation.engine import SimulationDiverged
 from bimodal.simulation.simulator import MotorCommand, Simulator
 
@@ -150,7 +150,7 @@ class BimodalEnv(gym.Env):
             if after <= self.tolerance:
                 reason = "reached"
                 reward += self.goal_bonus
-            elif abs(s.theta) > TIP_ANGLE:
+            elif tipped_over(s.theta):
                 reason = "tipped"
             elif s.y > self.max_height:
                 reason = "left-surface"

@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from bimodal.planning.surrogate import TIP_ANGLE, planning_config, stop_time
+from bimodal.planning.surrogate import planning_config, stop_time, tipped_over
 from bimodal.simulation.simulator import MotorCommand, Simulator
 
 if TYPE_CHECKING:
@@ -185,7 +185,7 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
                                   pred_sd, float(adv), float(distance - (sim.state.x - x0)),
                                   float(e_now - e_prev)))
         e_prev = e_now
-        if abs(sim.state.theta) > TIP_ANGLE:
+        if tipped_over(sim.state.theta):
             status = "tipped"
             break
         if learn and a.d_mean > 1e-4:
@@ -224,7 +224,7 @@ def naive_crawl(surrogate: Surrogate, distance: float, tolerance: float, *, seed
     x0 = sim.state.x
     sim.step(check, MotorCommand(F_Md=F, T_Md=T))
     while sim.state.x - x0 < distance and sim.t < max_time:
-        if abs(sim.state.theta) > TIP_ANGLE:
+        if tipped_over(sim.state.theta):
             break
         sim.step(check)
     tb = sim.t
@@ -233,7 +233,7 @@ def naive_crawl(surrogate: Surrogate, distance: float, tolerance: float, *, seed
     a = Action(-1, (0, 0), 0, F, T, tb, sim.t, math.nan, math.nan, math.nan, 0.0, "crawl")
     seg = _record(0, a, 0.0, sim.t, sim.state.x - x0, distance - (sim.state.x - x0),
                   _energy(sim.result()))
-    status = "tipped" if abs(sim.state.theta) > TIP_ANGLE else ""
+    status = "tipped" if tipped_over(sim.state.theta) else ""
     return _finish("naive-crawl", "-", distance, tolerance, sim, x0, [seg], status,
                    surrogate.source)
 
@@ -266,7 +266,7 @@ def naive_hop(surrogate: Surrogate, distance: float, tolerance: float, *, seed: 
         segs.append(_record(k, a, t0, sim.t - t0, sim.state.x - xb,
                             distance - (sim.state.x - x0), e_now - e_prev))
         e_prev = e_now
-        if abs(sim.state.theta) > TIP_ANGLE:
+        if tipped_over(sim.state.theta):
             status = "tipped"
             break
     return _finish("naive-hop", "-", distance, tolerance, sim, x0, segs, status,

@@ -42,6 +42,14 @@ TIP_ANGLE = 0.6
 """|theta| above this (rad) at the end of a segment: tipped over (on a side or worse)."""
 
 
+def tipped_over(theta: Any) -> Any:
+    """Whether an attitude (rad, scalar or array) is tipped over: beyond TIP_ANGLE from
+    upright, modulo 2 pi (a robot that turned over once and landed upright has not tipped)."""
+    wrapped = np.abs(np.remainder(np.asarray(theta, dtype=float) + np.pi, 2.0 * np.pi) - np.pi)
+    out = wrapped > TIP_ANGLE
+    return bool(out) if out.ndim == 0 else out
+
+
 @dataclass(frozen=True)
 class SurrogateGrid:
     """The axes of the planning map."""
@@ -160,7 +168,7 @@ def from_map(config: Config, grid: SurrogateGrid, ds: Any, key: str, source: str
     theta = ds["theta_end"].values
     energy = ds["energy_J"].values
     failed = ~np.isfinite(disp)
-    tipped = failed | (np.abs(np.nan_to_num(theta, nan=10.0)) > TIP_ANGLE)
+    tipped = failed | tipped_over(np.nan_to_num(theta, nan=np.pi))
     n_members = tipped.shape[-1]
     p_tip = tipped.mean(axis=-1)
     # a rotational hop lands in a chaotic attitude: with a handful of members, seeing no

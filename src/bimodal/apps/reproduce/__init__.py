@@ -83,6 +83,19 @@ def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
             "elapsed": elapsed}
 
 
+def core_cache_dir() -> Path:
+    """The folder the compiled core is cached in: ``NUMBA_CACHE_DIR`` when set (the core's
+    cache locator then steps aside, :mod:`bimodal.core`), else the core's own folder.
+    (numba's ``config.CACHE_DIR`` is empty unless that variable is set: it is not where
+    the core's cache is.)"""
+    import os
+
+    from bimodal import core
+
+    env = os.environ.get("NUMBA_CACHE_DIR")
+    return Path(env) if env else core._cache_dir()
+
+
 def compile_core(announce: bool = False) -> float:
     """Compile the numba core now if its on-disk cache is empty (a few seconds, once per
     version of the core), saying so on stderr when ``announce``: a silent pause of several
@@ -90,11 +103,7 @@ def compile_core(announce: bool = False) -> float:
     """
     import sys
 
-    import numba
-
-    from bimodal import core  # noqa: F401  (names the cache folder)
-
-    cache = Path(numba.config.CACHE_DIR)
+    cache = core_cache_dir()
     if cache.is_dir() and any(cache.rglob("integrator.run-*.nbi")):
         return 0.0
     from bimodal.model.params import vibration_preset

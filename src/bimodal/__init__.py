@@ -5,6 +5,9 @@ inertial forces with surface elastic bodies in microgravity", Robotica (2021).
 Every choice the paper leaves open is written down in ``docs/model.md``.
 """
 
+import importlib
+from typing import Any
+
 __version__ = "0.1.0"
 
 from bimodal.model.params import (
@@ -23,6 +26,28 @@ from bimodal.model.params import (
     vibration_preset,
 )
 
+# name -> (module, attribute or None for the module itself); imported on first use, so
+# `import bimodal` stays light (no numba, xarray or matplotlib until a run needs them)
+_LAZY: dict[str, tuple[str, str | None]] = {
+    "simulate": ("bimodal.simulation.engine", "simulate"),
+    "SimulationDiverged": ("bimodal.simulation.engine", "SimulationDiverged"),
+    "simulate_ensemble": ("bimodal.simulation.ensemble", "simulate_ensemble"),
+    "Simulator": ("bimodal.simulation.simulator", "Simulator"),
+    "MotorCommand": ("bimodal.simulation.simulator", "MotorCommand"),
+    "SimulationResult": ("bimodal.simulation.result", "SimulationResult"),
+    "load_result": ("bimodal.simulation.result", "load_result"),
+    "Metrics": ("bimodal.analysis.metrics", "Metrics"),
+    # the package, callable as the function: bimodal.sweep(...), bimodal.sweep.save_map(...)
+    "sweep": ("bimodal.sweep", None),
+    "load_map": ("bimodal.sweep", "load_map"),
+    "save_map": ("bimodal.sweep", "save_map"),
+    "plan": ("bimodal.planning", "plan"),
+    "plot_map": ("bimodal.views.plotting_map", "plot_map"),
+    "write_view": ("bimodal.apps.viewer", "write_view"),
+    "reproduce": ("bimodal.apps.reproduce", "reproduce"),
+}
+
+# every public name, the lazy ones included (tests/test_public_api.py keeps them in step)
 __all__ = [
     "G0",
     "Body",
@@ -32,43 +57,40 @@ __all__ = [
     "Elastic",
     "Environment",
     "Ground",
+    "Metrics",
     "Motor",
     "MotorCommand",
     "Sim",
+    "SimulationDiverged",
     "SimulationResult",
     "Simulator",
     "hopping_preset",
+    "load_map",
     "load_result",
     "plan",
+    "plot_map",
     "preset",
+    "reproduce",
+    "save_map",
     "simulate",
     "simulate_ensemble",
+    "sweep",
     "vibration_preset",
+    "write_view",
 ]
 
 
-def __getattr__(name: str):
-    # keep `import bimodal` light: numba compilation happens on first simulate
-    if name == "simulate":
-        from bimodal.simulation.engine import simulate
-        return simulate
-    if name == "simulate_ensemble":
-        from bimodal.simulation.ensemble import simulate_ensemble
-        return simulate_ensemble
-    if name in ("Simulator", "MotorCommand"):
-        from bimodal.simulation import simulator
-        return getattr(simulator, name)
-    if name == "plan":
-        from bimodal.planning import plan
-        return plan
-    if name == "sweep":
-        import importlib
+def __getattr__(name: str) -> Any:
+    try:
+        module, attr = _LAZY[name]
+    except KeyError:
+        raise AttributeError(f"module 'bimodal' has no attribute {name!r}") from None
+    mod = importlib.import_module(module)
+    value = mod if attr is None else getattr(mod, attr)
+    globals()[name] = value  # once: later lookups do not come here
+    return value
 
-        return importlib.import_module(".sweep", __name__)  # callable module: bimodal.sweep(...)
-    if name == "reproduce":
-        from bimodal.apps.reproduce import reproduce
-        return reproduce
-    if name in ("SimulationResult", "load_result"):
-        from bimodal.simulation.engine import result
-        return getattr(result, name)
-    raise AttributeError(name)
+
+def __dir__() -> list[str]:
+    # the lazy names too, for tab completion
+    return sorted(set(globals()) | set(_LAZY))

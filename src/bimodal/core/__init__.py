@@ -12,13 +12,18 @@ named by a hash of all the core's sources (under ``$XDG_CACHE_HOME/bimodal`` or
 ``~/.cache/bimodal``), unless ``NUMBA_CACHE_DIR`` is set. This is done with a
 cache locator that claims the files of this folder only: other numba code in the
 process keeps numba's own settings (no process-wide ``numba.config`` change).
+
+numba itself is imported only when a kernel module is (``layout`` holds plain constants):
+``import bimodal`` needs the layout, not the compiler, and stays light. A finder on
+``sys.meta_path`` registers the locator just before the first kernel module runs (its
+``@njit(cache=True)`` consults the locators then), and removes itself.
 """
 
 import hashlib
+import importlib.abc
 import os
+import sys
 from pathlib import Path
-
-import numba
 
 _HERE = Path(__file__).resolve().parent
 
@@ -33,6 +38,8 @@ def source_digest() -> str:
 
 
 def _cache_dir() -> Path:
+    import numba
+
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "bimodal"
     return base / f"numba-{numba.__version__}-{source_digest()[:16]}"
 
@@ -68,4 +75,22 @@ def _register_cache_locator() -> None:
         locators.insert(0, CoreCacheLocator)
 
 
-_register_cache_locator()
+# modules of this folder that do not import numba
+_PLAIN = {f"{__name__}.layout"}
+
+
+class _LocatorOnFirstKernel(importlib.abc.MetaPathFinder):
+    """Registers the cache locator before the first kernel module is imported."""
+
+    def find_spec(self, name, path=None, target=None):
+        if name.startswith(__name__ + ".") and name not in _PLAIN:
+            _remove_finder()
+            _register_cache_locator()
+        return None  # the regular finders import the module
+
+
+def _remove_finder() -> None:
+    sys.meta_path[:] = [f for f in sys.meta_path if not isinstance(f, _LocatorOnFirstKernel)]
+
+
+sys.meta_path.insert(0, _LocatorOnFirstKernel())

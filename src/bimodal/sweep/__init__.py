@@ -187,7 +187,7 @@ def _group_estimate(group: CellGroup) -> float:
 def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
           executor: str | Any = "process", *, max_workers: int | None = None,
           scheduler: str | None = None, checkpoint: str | Path | None = None,
-          resume: bool = False, overwrite: bool = False, progress: bool = False,
+          resume: bool = False, overwrite: bool = False, progress: bool | None = None,
           cap: float = DEFAULT_CAP, window_min: float = WINDOW_MIN,
           window_periods: float = WINDOW_PERIODS, duration: float | None = None,
           on_record: Callable[[dict[str, Any]], None] | None = None,
@@ -220,8 +220,10 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
         checkpoint of another grid, base config or duration policy is refused.
     overwrite : bool
         Discard an existing ``checkpoint``.
-    progress : bool
-        Show a tqdm progress bar with ETA on stderr.
+    progress : bool, optional
+        Show a tqdm progress bar with ETA on stderr (in a notebook, under the cell). None
+        (the default): when a person is watching, i.e. stderr is a terminal or this runs in
+        a Jupyter kernel.
     cap : float
         Longest simulated time of a cell (s).
     window_min : float
@@ -263,6 +265,8 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
     from bimodal.model.config_io import to_toml
     from bimodal.simulation.resources import check_grid_memory
 
+    if progress is None:
+        progress = someone_watching()
     if phases is not None:
         grid = with_phase_axis(grid, phases)
     g = Grid.from_mapping(grid)
@@ -325,6 +329,18 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
                 Path(checkpoint).unlink(missing_ok=True)
     ds = build_dataset(g, records, config, policy, header["fingerprint"])
     return reduce_members(ds) if phases is not None else ds
+
+
+def someone_watching() -> bool:
+    """True when stderr is a terminal or this process is a Jupyter kernel (a notebook)."""
+    try:
+        if sys.stderr is not None and sys.stderr.isatty():
+            return True
+    except (AttributeError, ValueError):  # a replaced or closed stderr
+        pass
+    ipython = sys.modules.get("IPython")
+    shell = ipython.get_ipython() if ipython is not None else None
+    return shell is not None and "IPKernelApp" in getattr(shell, "config", {})
 
 
 def _done(records: dict[int, Any], ck: Checkpoint | None) -> int:

@@ -77,9 +77,39 @@ def _mp_context() -> Any:
     # the fork server imports the model once and each worker forks from it, instead of
     # every worker importing numpy, numba and xarray anew (takes effect if this process
     # has not started its fork server yet; only adds modules to its preload list)
-    ctx.set_forkserver_preload(["__main__", "bimodal.sweep.guard", "bimodal.simulation.engine",
+    # (not "__main__": the workers run only bimodal's functions, _main_not_rerun)
+    ctx.set_forkserver_preload(["bimodal.sweep.guard", "bimodal.simulation.engine",
                                 "bimodal.analysis.metrics"])
     return ctx
+
+
+@contextlib.contextmanager
+def _main_not_rerun() -> Iterator[None]:
+    """Start workers without re-running the user's script in them.
+
+    Workers run only bimodal's functions on bimodal's data, so they need nothing of the
+    script; but the fork server and spawn import the main script anew in each worker (as
+    ``__mp_main__``), where a ``sweep()`` not under ``if __name__ == "__main__":`` would
+    start the whole sweep again and break the pool. multiprocessing skips that import for a
+    main module whose spec is named ``__main__`` (as for ``python -m package``): the main
+    module carries such a spec while workers start, and its own afterwards.
+    """
+    import importlib.machinery
+    import sys
+
+    main = sys.modules.get("__main__")
+    if main is None:
+        yield
+        return
+    had, old = hasattr(main, "__spec__"), getattr(main, "__spec__", None)
+    main.__spec__ = importlib.machinery.ModuleSpec("__main__", None)
+    try:
+        yield
+    finally:
+        if had:
+            main.__spec__ = old
+        else:
+            del main.__spec__
 
 
 def _each(result: Any) -> list[dict[str, Any]]:
@@ -109,12 +139,13 @@ def _iter_process(tasks: Sequence[Any], max_workers: int | None,
                   fn: Callable = run_cell) -> Iterator[dict[str, Any]]:
     n = max_workers or default_workers()
     mark_sweep_process()
-    ex = cf.ProcessPoolExecutor(max_workers=min(n, max(1, len(tasks))),
-                                mp_context=_mp_context(), initializer=_worker_init)
     finished = False
     futures: list[cf.Future] = []
+    ex = cf.ProcessPoolExecutor(max_workers=min(n, max(1, len(tasks))),
+                                mp_context=_mp_context(), initializer=_worker_init)
     try:
-        futures = [ex.submit(fn, t) for t in tasks]
+        with _main_not_rerun():  # the pool starts its workers as cells are submitted
+            futures = [ex.submit(fn, t) for t in tasks]
         for f in cf.as_completed(futures):
             yield from _each(f.result())
         finished = True
@@ -176,7 +207,7 @@ def _iter_dask(tasks: Sequence[Any], max_workers: int | None, scheduler: str | N
     # no dashboard and no other HTTP routes: the scheduler would otherwise serve its
     # health/metrics pages on 8787 even with dashboard_address=None
     with dask.config.set({"distributed.scheduler.http.routes": [],
-                          "distributed.worker.http.routes": []}):
+                          "distributed.worker.http.routes": []}), _main_not_rerun():
         cluster = LocalCluster(n_workers=min(n, max(1, len(tasks))), threads_per_worker=1,
                                processes=True, host="127.0.0.1", dashboard_address=None,
                                scheduler_kwargs={"dashboard": False,

@@ -1,0 +1,148 @@
+"""Every ```python block and every ``bimodal ...`` line of a shell block in README.md and
+docs/*.md runs as written, so a documented line cannot rot (issue 23).
+
+- A ```python block runs unchanged in a fresh interpreter in an empty temporary folder.
+- In a ```bash, ```sh or ```console block, each line that starts with ``bimodal `` (after
+  an optional ``$ `` prompt; ``\\`` continues a line, ``#`` starts a comment) runs as
+  ``python -m bimodal ...``, one after another in one empty folder, so a line may use a file
+  an earlier line of the same block wrote. Only these changes are made, to keep the runtime
+  modest: ``simulate`` and ``sweep`` lines without ``--duration`` get ``--duration 0.3``
+  (the commands' own option: each run or cell simulates 0.3 s instead of its default). The
+  lines in ``HEAVY`` (minutes of work) run unchanged, each in its own folder, in the slow
+  test only.
+- A block preceded by ``<!-- snippet: skip (reason) -->`` is not run.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shlex
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SRC = str(ROOT / "src")
+DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
+SHELL = ("bash", "sh", "console")
+SHORT = "0.3"
+
+# commands that take minutes whatever their duration: the reason each is slow
+HEAVY = {
+    "plan": "builds the planning map (a sweep, about 2 min on 2 cores) on first use",
+    "reproduce": "every figure of the paper, several minutes",
+}
+# python blocks that take minutes as written, by file and first line: why
+SLOW_PYTHON = {
+    ("ensembles.md", "import bimodal"): "an 8-phase ensemble and a 12-cell 8-phase sweep",
+    ("planning.md", "import bimodal"): "builds the planning map (a sweep, about 2 min)",
+    ("sweeps.md", "import bimodal.sweep"): "the 441-cell map of Fig. 17 (12 s idle, more loaded)",
+}
+
+
+@dataclass(frozen=True)
+class Block:
+    file: Path
+    line: int
+    lang: str
+    text: str
+
+    @property
+    def id(self) -> str:
+        return f"{self.file.name}:{self.line}"
+
+
+def blocks() -> list[Block]:
+    out = []
+    fence = re.compile(r"^```(\w*)[^\n]*\n(.*?)^```", re.S | re.M)
+    for path in DOCS:
+        text = path.read_text()
+        for m in fence.finditer(text):
+            before = text[:m.start()].rstrip().splitlines()
+            if before and before[-1].strip().startswith("<!-- snippet: skip"):
+                continue
+            out.append(Block(path, text[:m.start()].count("\n") + 1, m.group(1), m.group(2)))
+    return out
+
+
+def commands(block: Block) -> list[list[str]]:
+    """The ``bimodal`` command lines of a shell block, as argument lists."""
+    lines, cur = [], ""
+    for raw in block.text.splitlines():
+        cur += raw.rstrip()
+        if cur.endswith("\\"):
+            cur = cur[:-1] + " "
+            continue
+        lines.append(cur.strip())
+        cur = ""
+    out = []
+    for line in lines:
+        if block.lang == "console":
+            if not line.startswith("$ "):
+                continue  # the output shown
+            line = line[2:]
+        if line.startswith("bimodal "):
+            out.append(shlex.split(line, comments=True))
+    return out
+
+
+def quick(args: list[str]) -> list[str]:
+    if args[1] in ("simulate", "sweep") and "--duration" not in args:
+        return [*args, "--duration", SHORT]
+    return args
+
+
+def run(args: list[str], cwd: Path, timeout: float = 600) -> None:
+    env = {**os.environ, "PYTHONPATH": SRC, "MPLBACKEND": "Agg"}
+    proc = subprocess.run([sys.executable, "-m", *args], cwd=cwd, env=env, capture_output=True,
+                          text=True, timeout=timeout)
+    assert proc.returncode == 0, f"{shlex.join(args)}: {proc.stderr[-3000:]}"
+
+
+PYTHON = [b for b in blocks() if b.lang == "python"]
+SHELLS = [b for b in blocks() if b.lang in SHELL and commands(b)]
+
+
+def _python_param(b: Block):
+    reason = SLOW_PYTHON.get((b.file.name, b.text.splitlines()[0]))
+    marks = [pytest.mark.slow] if reason else []
+    return pytest.param(b, id=b.id, marks=marks)
+
+
+def test_the_docs_have_snippets():
+    # the collection itself works: a broken fence pattern would test nothing
+    assert len(PYTHON) >= 6 and len(SHELLS) >= 5
+    assert any(b.file.name == "README.md" for b in PYTHON)
+
+
+@pytest.mark.parametrize("block", [_python_param(b) for b in PYTHON])
+def test_python_snippet_runs(block: Block, tmp_path: Path):
+    script = tmp_path / "snippet.py"
+    script.write_text(block.text)
+    env = {**os.environ, "PYTHONPATH": SRC, "MPLBACKEND": "Agg"}
+    proc = subprocess.run([sys.executable, str(script)], cwd=tmp_path, env=env,
+                          capture_output=True, text=True, timeout=900)
+    assert proc.returncode == 0, f"{block.id}:\n{block.text}\n{proc.stderr[-3000:]}"
+
+
+@pytest.mark.parametrize("block", [pytest.param(b, id=b.id) for b in SHELLS
+                                   if any(a[1] not in HEAVY for a in commands(b))])
+def test_shell_snippet_runs(block: Block, tmp_path: Path):
+    for args in commands(block):
+        if args[1] in HEAVY:
+            continue  # test_heavy_commands_run
+        run(["bimodal", *quick(args)[1:]], tmp_path)
+
+
+HEAVY_LINES = [(b, a) for b in SHELLS for a in commands(b) if a[1] in HEAVY]
+
+
+@pytest.mark.slow  # see HEAVY for each command's reason
+@pytest.mark.parametrize("block,args", [pytest.param(b, a, id=f"{b.id}:{shlex.join(a)}")
+                                        for b, a in HEAVY_LINES])
+def test_heavy_commands_run(block: Block, args: list[str], tmp_path: Path):
+    run(args, tmp_path, timeout=1800)

@@ -38,10 +38,11 @@ def map_file(tmp_path_factory):
     return p
 
 
-def selfcheck(browser, page_path, tmp_path, fragment=""):
+def selfcheck(browser, page_path, tmp_path, fragment="", window="1280,800"):
     proc = subprocess.run(
         [browser, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
-         "--virtual-time-budget=10000", "--dump-dom", page_path.as_uri() + fragment],
+         "--virtual-time-budget=10000", f"--window-size={window}", "--hide-scrollbars",
+         "--dump-dom", page_path.as_uri() + fragment],
         capture_output=True, text=True, timeout=120)
     m = re.search(r'<pre id="selfcheck" data-status="(\w+)"[^>]*>(.*?)</pre>', proc.stdout, re.S)
     assert m, proc.stderr[-2000:]
@@ -83,6 +84,65 @@ def test_run_page_screenshot(run_file, chromium, tmp_path):
     # the scene's body fill colour (225, 232, 242) is on screen: the canvas was drawn
     body = np.all(np.abs(img[..., :3].astype(int) - (225, 232, 242)) <= 2, axis=-1)
     assert body.sum() > 5000
+
+
+@pytest.fixture(scope="module")
+def hop_run(tmp_path_factory):
+    """A rotational hop that lands within the run: at 4e-3 G (the rods still carry the
+    robot) it lifts off at about 0.7 s and lands at about 3.2 s."""
+    p = tmp_path_factory.mktemp("view") / "hop.nc"
+    cfg = hopping_preset().replace(**{"environment.gravity": 4e-3, "sim.duration": 4.0})
+    r = simulate(cfg)
+    r.save(p)
+    hop = r.metrics().hop
+    assert hop is not None and hop["landing_time"] is not None, hop
+    t0 = cfg.command.t_start
+    return p, {"lift-off": hop["time"] + t0,
+               "mid-flight": t0 + 0.5 * (hop["time"] + hop["landing_time"]),
+               "landing": hop["landing_time"] + t0}
+
+
+def _overlaps(a, b):
+    return a["x"] < b["x"] + b["w"] and b["x"] < a["x"] + a["w"] and \
+        a["y"] < b["y"] + b["h"] and b["y"] < a["y"] + a["h"]
+
+
+BODY_FILL = (225, 232, 242)
+
+
+@pytest.mark.parametrize("moment", ["lift-off", "mid-flight", "landing"])
+def test_the_robot_is_unobstructed_at_a_hops_moments(hop_run, moment, chromium, tmp_path):
+    path, times = hop_run
+    t = times[moment]
+    out = write_view(path, tmp_path / "hop.html")
+    rep = selfcheck(chromium, out, tmp_path, f"#t={t:.4f}")
+    failed = [c for c in rep["checks"] if not c["ok"]]
+    assert rep["status"] == "pass", failed or rep
+    lay = rep["info"]["layout"]  # the page's own geometry of the frame it opened at
+    assert lay["t"] == pytest.approx(t, abs=1.5e-3) and lay["follow"] and lay["zoom"] == 1
+    robot, cw, ch = lay["robot"], lay["canvas"]["w"], lay["canvas"]["h"]
+    assert robot["x"] >= 0 and robot["y"] >= 0, robot
+    assert robot["x"] + robot["w"] <= cw and robot["y"] + robot["h"] <= ch, robot
+    assert lay["readout"] is not None and len(lay["insets"]) == 2 and not lay["insets_hidden"]
+    for box in [lay["readout"], *lay["insets"]]:
+        assert not _overlaps(robot, box), (moment, robot, box)
+        if lay["forces"]:
+            assert not _overlaps(lay["forces"], box), (moment, lay["forces"], box)
+    # the screenshot (the same window size) agrees with the geometry: the body's fill is
+    # inside the robot's box and nowhere else (not under an inset or the readout)
+    shot = tmp_path / f"{moment}.png"
+    subprocess.run([chromium, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
+                    "--virtual-time-budget=10000", "--window-size=1280,800", "--hide-scrollbars",
+                    f"--screenshot={shot}", out.as_uri() + f"#t={t:.4f}"],
+                   capture_output=True, timeout=120, check=True)
+    img = imageio.imread(shot)[..., :3].astype(int)
+    ox, oy = round(lay["canvas"]["page_x"]), round(lay["canvas"]["page_y"])
+    canvas = img[oy:oy + ch, ox:ox + cw]
+    body = np.all(np.abs(canvas - BODY_FILL) <= 2, axis=-1)
+    ys, xs = np.nonzero(body)
+    assert len(xs) > 2000, len(xs)
+    assert xs.min() >= robot["x"] - 2 and xs.max() <= robot["x"] + robot["w"] + 2
+    assert ys.min() >= robot["y"] - 2 and ys.max() <= robot["y"] + robot["h"] + 2
 
 
 def test_map_page_sorts_axes_and_a_click_shows_the_cell(map_file, chromium, tmp_path):

@@ -35,6 +35,7 @@ MAX_SAMPLES = 6000
 run stays a page of a few MB; the slider still spans the whole run."""
 
 _ASSETS = Path(__file__).with_name("viewer_assets")
+_SCRIPTS = ("viewer.js", "viewer_run.js", "viewer_map.js")
 
 
 def _b64(values: np.ndarray) -> str:
@@ -81,7 +82,7 @@ def run_payload(result: SimulationResult, max_samples: int = MAX_SAMPLES) -> dic
         idx = np.append(idx, n - 1)
     cfg = result.config
     series: dict[str, str] = {"t": _b64(result.time[idx])}
-    for name in ("x", "y", "theta", "vx", "vy", "theta_M", "omega_M", "F_gy",
+    for name in ("x", "y", "theta", "vx", "vy", "theta_M", "omega_M", "F_gx", "F_gy",
                  "corner_contacts"):
         if name in d:
             series[name] = _b64(d[name].values[idx])
@@ -89,7 +90,7 @@ def run_payload(result: SimulationResult, max_samples: int = MAX_SAMPLES) -> dic
     rods = []
     for i in range(result.n_rods):
         rod = {"knee_x": _b64(kx[idx, i]), "knee_y": _b64(ky[idx, i])}
-        for name in ("root_x", "root_y", "tip_x", "tip_y", "N", "contact"):
+        for name in ("root_x", "root_y", "tip_x", "tip_y", "N", "F_f", "contact"):
             rod[name] = _b64(d[name].values[idx, i])
         rods.append(rod)
     try:
@@ -222,7 +223,8 @@ def page(payload: dict[str, Any], title: str) -> str:
     data = json.dumps(payload, separators=(",", ":"), allow_nan=False)
     data = data.replace("</", "<\\/")  # nothing in the data may close the script element
     css = (_ASSETS / "viewer.css").read_text()
-    js = (_ASSETS / "viewer.js").read_text()
+    # one script: the shared helpers, the run page, the map page, then the start
+    js = "\n".join((_ASSETS / n).read_text() for n in _SCRIPTS) + "\nmain();\n"
     return (f'<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">\n'
             f"<title>{html.escape(title)}</title>\n"
             f'<meta name="viewport" content="width=device-width, initial-scale=1">\n'
@@ -262,6 +264,7 @@ def write_view(path: str | Path, out: str | Path | None = None) -> Path:
         from bimodal.simulation.result import load_result
 
         payload = run_payload(load_result(p))
+        payload["name"] = p.stem  # names the PNG of a frame
         title = f"bimodal run viewer: {p.name}"
     text = page(payload, title)
     tmp = dest.with_name(dest.name + ".tmp")

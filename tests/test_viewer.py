@@ -225,6 +225,60 @@ def test_ensemble_map_opens_with_majority_mode_and_member_spread(chromium, tmp_p
     assert "--phases 2" in cmd
 
 
+def _dom(browser, page_path, tmp_path, fragment):
+    return subprocess.run(
+        [browser, *CHROMIUM_FLAGS, f"--user-data-dir={tmp_path / 'profile'}",
+         "--virtual-time-budget=10000", "--dump-dom", page_path.as_uri() + fragment],
+        capture_output=True, text=True, timeout=120, check=True).stdout
+
+
+def _cell_rows(dom):
+    table = re.search(r'<table id="cell-metrics">(.*?)</table>', dom, re.S).group(1)
+    return [[html.unescape(c) for c in re.findall(r"<t[hd][^>]*>(.*?)</t[hd]>", row)]
+            for row in re.findall(r"<tr[^>]*>(.*?)</tr>", table)]
+
+
+@pytest.mark.parametrize("phases", [0, 2])
+def test_a_cells_table_has_one_row_per_quantity_means_before_sd(phases, chromium, tmp_path):
+    base = hopping_preset().replace(**{"sim.dt": 2e-4})
+    ds = sweep(base, {"force": [2.0, 10.0], "torque": [0.015, 0.0]}, "serial", duration=0.3,
+               phases=phases or None)
+    save_map(ds, tmp_path / "m.nc")
+    dom = _dom(chromium, write_view(tmp_path / "m.nc"), tmp_path, "#cell=1,0")
+    rows = _cell_rows(dom)
+    names = [r[0].split(" ")[0] for r in rows if r[0]]
+    assert len(names) == len(set(names)), names          # no quantity twice
+    assert sum(n in ("F_Md", "T_Md") for n in names) == 2  # the axes, once each
+    assert not any(n.endswith("_sd") for n in names)     # the sd is a column, not a row
+    order = [n for n in names if not n.startswith("fraction_")]
+    assert order.index("velocity") < order.index("velocity_x") < order.index("max_tip_height")
+    if phases:
+        assert rows[0][1:] == [f"mean of {phases}", "sd"]
+        vel = next(r for r in rows if r[0].startswith("velocity "))
+        i = {"force": 1, "torque": 0}
+        want = ds["velocity"].isel(**i).values
+        assert float(vel[1]) == pytest.approx(float(np.mean(want)) * 1e3, rel=1e-4)
+        assert float(vel[2]) == pytest.approx(float(np.std(want, ddof=1)) * 1e3, rel=1e-4)
+    else:
+        assert all(len(r) == 2 for r in rows)
+    note = re.search(r'id="velocity-note">(.*?)</p>', dom).group(1)
+    assert "velocity_x is the steady mean" in note and "hop_vx" in note
+
+
+def test_colour_bar_prints_zero_not_round_off(map_file, chromium, tmp_path):
+    payload = map_payload(load_map(map_file))
+    v = np.frombuffer(__import__("base64").b64decode(payload["scalars"]["velocity"]["data"]),
+                      "<f4").copy()
+    v[:] = np.linspace(0.0, 2.5e-3, v.size)
+    v[0] = -1.71e-17  # -1.71e-14 mm/s: the round-off of a stationary cell
+    payload["scalars"]["velocity"]["data"] = __import__("base64").b64encode(v.tobytes()).decode()
+    out = tmp_path / "snap.html"
+    out.write_text(page(payload, "snap"))
+    rep = selfcheck(chromium, out, tmp_path)
+    assert rep["status"] == "pass", rep
+    assert rep["info"]["colorbar_labels"] == ["0", "2.5"]
+
+
 def test_the_cell_command_reruns_the_clicked_cell(map_file, chromium, tmp_path):
     import shlex
 

@@ -2,7 +2,13 @@
 // map page
 // --------------------------------------------------------------------------------------
 
-const UNIT_SHOW = { "m/s": [1e3, "mm/s"], m: [1e3, "mm"] };
+const UNIT_SHOW = { "m/s": [1e3, "mm/s"], m: [1e3, "mm"], "N m": [1e3, "mN m"] };
+
+// a value within 1e-9 of a span of zero is zero: the round-off of a sum that cancels
+// (-1.71e-14) is not printed
+function snapZero(v, span) {
+  return Number.isFinite(v) && Math.abs(v) < 1e-9 * Math.abs(span) ? 0 : v;
+}
 const MODE_MARK = { stationary: ".", crawling: "s", "micro-hopping": "^", "rotational-hopping": "o", none: "x" };
 
 function colormap(v, lo, hi, diverging) {
@@ -32,6 +38,15 @@ function mapPage() {
   for (const [k, v] of Object.entries(P.scalars)) vars[k] = { ...v, values: f32(v.data) };
   const rodVars = {};
   for (const [k, v] of Object.entries(P.per_rod)) rodVars[k] = { ...v, values: f32(v.data) };
+  for (const v of [...Object.values(vars), ...Object.values(rodVars)]) {
+    let lo = Infinity, hi = -Infinity;
+    for (const x of v.values) if (Number.isFinite(x)) { lo = Math.min(lo, x); hi = Math.max(hi, x); }
+    v.span = hi > lo ? hi - lo : Math.max(Math.abs(lo), Math.abs(hi), 0);
+  }
+  const velocityNote = vars.velocity_x
+    ? `velocity (what Fig. 17 colours) is ${(P.velocity_definition || "the Fig. 17 velocity").replace(/^velocity:\s*/, "")}; ` +
+      `velocity_x is the ${vars.velocity_x.long_name.split(":")[0]} in every mode, a hop cell too.`
+    : "";
   const find = (key, fallback) => { const i = A.findIndex((a) => a.key === key); return i >= 0 ? i : fallback; };
   const st = { var: vars.velocity ? "velocity" : Object.keys(vars)[0], x: 0, y: nd > 1 ? 1 : -1,
     fixed: A.map((a) => a.order[0]), sel: null };
@@ -163,12 +178,14 @@ function mapPage() {
       ctx.fillRect(bx, G.T + i, 16, 1.5);
     }
     ctx.fillStyle = "#000"; ctx.font = "11px system-ui, sans-serif";
-    ctx.fillText(fmt(hi, 3), bx + 20, G.T + 8); ctx.fillText(fmt(lo, 3), bx + 20, G.T + bh);
+    ctx.fillText(fmt(snapZero(hi, hi - lo), 3), bx + 20, G.T + 8);
+    ctx.fillText(fmt(snapZero(lo, hi - lo), 3), bx + 20, G.T + bh);
     if (diverging) ctx.fillText("0", bx + 20, G.T + bh * hi / (hi - lo) + 4);
     ctx.save(); ctx.translate(bx + 70, G.T + bh / 2); ctx.rotate(Math.PI / 2);
     const cl = `${st.var} (${unit || "-"})`;
     ctx.fillText(cl, -ctx.measureText(cl).width / 2, 0); ctx.restore();
     INFO.range = [lo, hi];
+    INFO.colorbar_labels = [fmt(snapZero(lo, hi - lo), 3), fmt(snapZero(hi, hi - lo), 3)];
   }
 
   function drawMarker(m, x, y, r) {
@@ -198,22 +215,36 @@ function mapPage() {
     A.forEach((a, i) => rows.push([a.units ? `${a.label} (${a.units})` : a.label, a.labels[idx[i]]]));
     rows.push(["mode", P.mode[flat]], ["status", P.status[flat]]);
     if (P.message[flat]) rows.push(["message", P.message[flat]]);
-    for (const [k, v] of Object.entries(vars)) {
+    // one row per quantity: the value (an ensemble's mean) then its sd, in the payload's
+    // order; the axes' own variables (F_Md, T_Md) are the axis rows above, not repeated
+    const axisNames = new Set(A.flatMap((a) => [a.name, a.key.split(".").pop()]));
+    const ens = P.members > 0;
+    const cellValue = (v, j, sc) => fmt(snapZero(v.values[j] * sc, v.span * sc), 5);
+    const quantity = (k, v) => {
       const [sc, unit] = UNIT_SHOW[v.units] || [1, v.units];
-      const val = v.values[flat];
-      if (k.startsWith("hop_") && Number.isNaN(val)) continue;
-      rows.push([unit && unit !== "-" ? `${k} (${unit})` : k, fmt(val * sc, 5), v.long_name]);
+      return [unit && unit !== "-" && unit !== "1" ? `${k} (${unit})` : k, sc];
+    };
+    for (const [k, v] of Object.entries(vars)) {
+      if (k.endsWith("_sd") || k.startsWith("fraction_") || k === "mode_probability" || axisNames.has(k)) continue;
+      if (k.startsWith("hop_") && Number.isNaN(v.values[flat])) continue;
+      const [label, sc] = quantity(k, v), sd = vars[`${k}_sd`];
+      rows.push([label, cellValue(v, flat, sc), v.long_name, ens ? (sd ? cellValue(sd, flat, sc) : "") : null]);
     }
     const nr = P.n_rod;
     for (const [k, v] of Object.entries(rodVars)) {
-      const [sc, unit] = UNIT_SHOW[v.units] || [1, v.units];
-      const vals = [];
-      for (let r = 0; r < nr; r++) vals.push(fmt(v.values[flat * nr + r] * sc, 4));
-      rows.push([unit && unit !== "-" ? `${k} (${unit})` : k, vals.join(", "), `${v.long_name} (rod 0, 1, ...)`]);
+      if (k.endsWith("_sd")) continue;
+      const [label, sc] = quantity(k, v), sd = rodVars[`${k}_sd`];
+      const vals = (w) => Array.from({ length: nr }, (_, r) => cellValue(w, flat * nr + r, sc)).join(", ");
+      rows.push([label, vals(v), `${v.long_name} (rod 0, 1, ...)`, ens ? (sd ? vals(sd) : "") : null]);
+    }
+    for (const [k, v] of Object.entries(vars)) {
+      if (k === "mode_probability" || k.startsWith("fraction_")) rows.push([k, fmt(v.values[flat], 3), v.long_name, ens ? "" : null]);
     }
     const table = el("table", { id: "cell-metrics" });
-    for (const [k, v, title] of rows) {
+    if (ens) table.append(el("tr", {}, el("th", { text: "" }), el("th", { text: `mean of ${P.members}` }), el("th", { text: "sd" })));
+    for (const [k, v, title, sd] of rows) {
       const tr = el("tr", {}, el("th", { text: k }), el("td", { class: "num", text: v }));
+      if (ens) tr.append(el("td", { class: "num", text: sd === null || sd === undefined ? "" : sd }));
       tr.dataset.key = k.split(" ")[0];
       if (title) tr.title = title;
       table.append(tr);
@@ -232,6 +263,7 @@ function mapPage() {
     }
     cellBox.textContent = "";
     cellBox.append(el("h2", { text: `cell ${idx.join(", ")}`, style: "font-size:15px;margin:0" }), table,
+      el("p", { class: "note", id: "velocity-note", text: velocityNote }),
       el("p", { class: "note", text: "Run this cell alone (with the map's configuration saved as map-config.toml):" }),
       el("pre", { class: "cmd", id: "cell-command", text: `bimodal simulate --config map-config.toml ${args.join(" ")} --out cell.nc` }));
     rebuildFacets();

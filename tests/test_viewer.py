@@ -329,3 +329,19 @@ def test_serve_binds_loopback_and_stops_on_ctrl_c(run_file, tmp_path):
         proc.send_signal(signal.SIGINT)
         proc.wait(timeout=20)
     assert proc.returncode == 0, proc.stderr.read()[-2000:]
+
+
+def test_the_screenshot_script_reruns(chromium, tmp_path):
+    """docs/make_screenshots.py regenerates the README's viewer screenshots (here on its
+    small map)."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "docs" / "make_screenshots.py"
+    spec = importlib.util.spec_from_file_location("make_screenshots", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    shots = mod.make(tmp_path, quick=True)
+    assert [p.name for p in shots] == ["viewer_run.png", "viewer_map.png"]
+    assert imageio.imread(shots[0]).shape[:2] == (800, 1280)
+    assert imageio.imread(shots[1]).shape[:2] == (900, 1280)

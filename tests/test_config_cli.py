@@ -76,9 +76,10 @@ def test_docs_config_md_is_in_sync_with_the_code():
 
 def test_docs_list_unit_default_range_and_symbol():
     row = next(x for x in markdown().splitlines() if x.startswith("| `ground.d_y` |"))
-    assert row.split(" | ")[1:5] == ["N s/m", '`"auto"`', "auto, or >= 0", "d_y (Eq. 25)"]
+    assert row.split(" | ")[1:5] == ["N s/m", '`"auto"`', "auto, or >= 0 and <= 1e+06",
+                                     "d_y (Eq. 25)"]
     row = next(x for x in markdown().splitlines() if x.startswith("| `body.M` |"))
-    assert row.split(" | ")[1:5] == ["kg", "`4.32`", "> 0", "M (Table 1)"]
+    assert row.split(" | ")[1:5] == ["kg", "`4.32`", ">= 0.001 and <= 10000", "M (Table 1)"]
 
 
 @pytest.mark.parametrize("key,typo,hint", [("body.M", "body.mass", "body.M"),

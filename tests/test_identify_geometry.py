@@ -47,9 +47,8 @@ def test_axis_limit_is_the_65mm_weight_with_a_2mm_wall():
     ("elastic.roots", ((0.08, -0.075), (-0.05, -0.075)), "elastic.roots[0]"),  # past the corner
 ])
 def test_a_violation_is_rejected_naming_field_value_and_range(key, value, field):
-    cfg = ig.apply_geometry(vibration_preset(), GOOD).replace(**{key: value})
-    with pytest.raises(ConfigError) as e:
-        ig.check_geometry(cfg)
+    with pytest.raises(ConfigError) as e:   # the config's own checks catch some already
+        ig.check_geometry(ig.apply_geometry(vibration_preset(), GOOD).replace(**{key: value}))
     msg = str(e.value)
     assert msg.startswith(field) and "\n" not in msg
     assert "must" in msg or "needs" in msg

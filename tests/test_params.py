@@ -56,12 +56,12 @@ def test_derived_values_are_properties():
 
 
 @pytest.mark.parametrize("key,value,words", [
-    ("body.M", -1.0, ["body.M", "-1.0", "> 0"]),
-    ("body.M", 0.0, ["body.M", "> 0"]),
+    ("body.M", -1.0, ["body.M", "-1.0", ">= 0.001"]),
+    ("body.M", 0.0, ["body.M", ">= 0.001"]),
     ("body.I", float("nan"), ["body.I", "nan"]),
     ("elastic.phi0", 1.6, ["elastic.phi0", "1.6", "< 1.5708"]),
     ("elastic.phi0", 0.0, ["elastic.phi0", "> 0"]),
-    ("sim.dt", 0.0, ["sim.dt", "> 0"]),
+    ("sim.dt", 0.0, ["sim.dt", ">= 1e-07"]),
     ("sim.dt", -1e-4, ["sim.dt"]),
     ("body.M", "heavy", ["body.M", "wrong type"]),
     ("body.M", True, ["body.M", "wrong type"]),

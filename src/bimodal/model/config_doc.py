@@ -154,5 +154,13 @@ def markdown() -> str:
                        " centrifugal force m_e r_e omega_Md^2, not stored: setting it changes"
                        " m_e or omega_Md as `command.force_via` says |")
         out.append("")
+    from .physical import COUPLINGS
+
+    out += ["## Coupled keys", "",
+            "Values that pass their own range must also agree with each other; these are"
+            " checked once all the changes of a file, a `--set` list or one `replace` call"
+            " are in place (so a pair can change in any order):", ""]
+    out += [f"- {c}" for c in COUPLINGS]
+    out.append("")
     return "\n".join(out)
 

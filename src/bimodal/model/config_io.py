@@ -56,13 +56,16 @@ def parse_value(text: str) -> Any:
 
 
 def apply_overrides(config: Config, items: list[str]) -> Config:
-    """Apply ``section.key=value`` strings in order."""
+    """Apply ``section.key=value`` strings: a key given twice takes its last value, and all
+    are applied together (:meth:`Config.replace`), so a coupled pair can change in any order."""
+    changes: dict[str, Any] = {}
     for item in items:
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
             raise ConfigError(f"--set {item!r} must look like section.key=value")
-        config = config.replace(**{key.strip(): parse_value(value.strip())})
-    return config
+        changes.pop(key.strip(), None)   # keep the order of the last setting
+        changes[key.strip()] = parse_value(value.strip())
+    return config.replace(**changes)
 
 
 def build_config(preset_name: str | None = None, config_file: str | Path | None = None,

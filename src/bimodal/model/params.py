@@ -23,9 +23,9 @@ from bimodal.errors import ConfigError
 from bimodal.model.gravity import G0, SMALL_BODIES, parse_gravity
 from bimodal.model.registry import names
 
+from . import physical
+
 INF = math.inf
-
-
 
 
 def _num(default: float, lo: float = -INF, hi: float = INF, *, lo_open: bool = False,
@@ -135,10 +135,10 @@ class Body(_Validated):
     """The rigid main body: a square seen in the X-Y plane (Sec. 2.2.2, Table 1)."""
 
     _section = "body"
-    M: float = _num(4.32, 0.0, lo_open=True, unit="kg", doc="robot mass (Table 1)")
-    I: float = _num(0.0154, 0.0, lo_open=True, unit="kg m^2", doc="moment of inertia (Table 1)")
-    width: float = _num(0.15, 0.0, 10.0, lo_open=True, unit="m", doc="square side along body X")
-    height: float = _num(0.15, 0.0, 10.0, lo_open=True, unit="m", doc="square side along body Y")
+    M: float = _num(4.32, 1e-3, 1e4, unit="kg", doc="robot mass (Table 1)")
+    I: float = _num(0.0154, 1e-7, 1e4, unit="kg m^2", doc="moment of inertia (Table 1)")
+    width: float = _num(0.15, 0.01, 10.0, unit="m", doc="square side along body X")
+    height: float = _num(0.15, 0.01, 10.0, unit="m", doc="square side along body Y")
     com_x: float = _num(-0.003416843135989802, -1.0, 1.0, unit="m",
                         doc="CoM position relative to the square's centre, body X")
     com_y: float = _num(-0.012564670411069503, -1.0, 1.0, unit="m",
@@ -157,13 +157,13 @@ class Motor(_Validated):
     """The eccentric motor (Sec. 3.2.2, Eqs. 4-6; Table 1; brushed DC motor of Sec. 2.2.2)."""
 
     _section = "motor"
-    m_e: float = _num(0.634, 0.0, lo_open=True, unit="kg", doc="eccentric mass (Table 1)")
+    m_e: float = _num(0.634, 0.0, 1e4, lo_open=True, unit="kg", doc="eccentric mass (Table 1)")
     r_e: float = _num(2.16e-3, 0.0, 1.0, lo_open=True, unit="m",
                       doc="distance of the eccentric weight's CoM from the axle (Table 1)")
-    J_M: float = _num(2.75e-4, 0.0, lo_open=True, unit="kg m^2",
+    J_M: float = _num(2.75e-4, 1e-9, 1e2, unit="kg m^2",
                       doc="rotor plus eccentric weight inertia (Table 1)")
-    K_T: float = _num(0.0195, 0.0, lo_open=True, unit="N m/A", doc="torque constant (Table 1)")
-    R_M: float = _num(0.165, 0.0, lo_open=True, unit="ohm", doc="armature resistance (Table 1)")
+    K_T: float = _num(0.0195, 1e-6, 1e2, unit="N m/A", doc="torque constant (Table 1)")
+    R_M: float = _num(0.165, 1e-4, 1e4, unit="ohm", doc="armature resistance (Table 1)")
     axis_x: float = _num(0.0040572995321076204, -1.0, 1.0, unit="m",
                          doc="motor axis from the square's centre, body X (Eq. 3)")
     axis_y: float = _num(0.0018733329784765386, -1.0, 1.0, unit="m",
@@ -193,13 +193,13 @@ class Elastic(_Validated):
     """
 
     _section = "elastic"
-    h0: float = _num(0.02, 0.0, 1.0, lo_open=True, unit="m", doc="natural length (Table 1)")
+    h0: float = _num(0.02, 1e-3, 1.0, unit="m", doc="natural length (Table 1)")
     phi0: float = _num(7 * math.pi / 18, 0.0, math.pi / 2, lo_open=True, hi_open=True,
                        unit="rad", doc="natural inclination (Table 1, 70 deg)")
-    k1: float = _num(7.20e-3, 0.0, lo_open=True, unit="N m/rad", doc="joint 1 stiffness")
-    d1: float = _num(7.20e-7, 0.0, unit="N m s/rad", doc="joint 1 damping")
-    k2: float = _num(1.20e-3, 0.0, lo_open=True, unit="N m/rad", doc="joint 2 stiffness")
-    d2: float = _num(1.20e-7, 0.0, unit="N m s/rad", doc="joint 2 damping")
+    k1: float = _num(7.20e-3, 1e-6, 1e3, unit="N m/rad", doc="joint 1 stiffness")
+    d1: float = _num(7.20e-7, 0.0, 1.0, unit="N m s/rad", doc="joint 1 damping")
+    k2: float = _num(1.20e-3, 1e-6, 1e3, unit="N m/rad", doc="joint 2 stiffness")
+    d2: float = _num(1.20e-7, 0.0, 1.0, unit="N m s/rad", doc="joint 2 damping")
     mu_s: float = _num(0.54, 0.0, 10.0, unit="-", doc="static friction coefficient (Table 1)")
     mu_d: float = _num(0.19, 0.0, 10.0, unit="-", doc="kinetic friction coefficient (Table 1)")
     k_a: float = _num(1.5e4, 1.0, 1e12, unit="N/m",
@@ -250,14 +250,14 @@ class Ground(_Validated):
     """Rigid-edge contact of the body's corners (Sec. 4.3.2, Eqs. 23-25, Table 2)."""
 
     _section = "ground"
-    k_y: float = _num(1.0e4, 0.0, lo_open=True, unit="N/m", doc="normal stiffness (Table 2)")
+    k_y: float = _num(1.0e4, 1.0, 1e9, unit="N/m", doc="normal stiffness (Table 2)")
     R_ey: float = _num(0.296, 0.0, 1.0, lo_open=True, unit="-",
                        doc="normal restitution coefficient (Sec. 4.3.3)")
-    d_y: float | str = _num_or("auto", 0.0, unit="N s/m",
+    d_y: float | str = _num_or("auto", 0.0, 1e6, unit="N s/m",
                                doc="normal damping; auto (default) derives it from R_ey by"
                                    " Eq. 25")
-    k_x: float = _num(5.0e3, 0.0, lo_open=True, unit="N/m", doc="tangential stiffness (Table 2)")
-    d_x: float = _num(0.5, 0.0, unit="N s/m", doc="tangential damping (Table 2)")
+    k_x: float = _num(5.0e3, 1.0, 1e9, unit="N/m", doc="tangential stiffness (Table 2)")
+    d_x: float = _num(0.5, 0.0, 1e6, unit="N s/m", doc="tangential damping (Table 2)")
     mu_es: float = _num(0.7, 0.0, 10.0, unit="-", doc="corner static friction (Table 2)")
     mu_ed: float = _num(0.3, 0.0, 10.0, unit="-", doc="corner kinetic friction (Table 2)")
     corner_slip: str = _choice(
@@ -270,6 +270,10 @@ class Ground(_Validated):
         if self.d_y != "auto":
             return float(self.d_y)
         return damping_from_restitution(self.R_ey, M, self.k_y)
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        physical.check_ground(self)
 
 
 def damping_from_restitution(R_ey: float, M: float, k_y: float) -> float:
@@ -316,15 +320,19 @@ class Command(_Validated):
     force_via: str = _choice("m_e", ("m_e", "omega_Md"),
                              doc="how command.F_Md / --force is applied")
 
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        physical.check_command(self)
+
 
 @dataclass(frozen=True)
 class Sim(_Validated):
     """Fixed-step integration settings."""
 
     _section = "sim"
-    dt: float = _num(1.0e-4, 0.0, 1e-2, lo_open=True, unit="s", doc="time step")
+    dt: float = _num(1.0e-4, 1e-7, 1e-2, unit="s", doc="time step")
     duration: float = _num(20.0, 0.0, 1e5, lo_open=True, unit="s", doc="simulated time")
-    output_dt: float = _num(1.0e-3, 0.0, 10.0, lo_open=True, unit="s",
+    output_dt: float = _num(1.0e-3, 1e-7, 10.0, unit="s",
                             doc="sample interval of the recorded time series")
     settle_time: float = _num(2.0, 0.0, 1e5, unit="s",
                               doc="time after the motor ramp before the analysis window opens")
@@ -336,6 +344,10 @@ class Sim(_Validated):
     stop_after_hop: float | str = _num_or("none", 0.0, 1e5, unit="s",
                                           doc="end the run this long after a hop's lift-off;"
                                               " none: never")
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        physical.check_sim(self)
 
 
 @dataclass(frozen=True)
@@ -395,6 +407,14 @@ class Config:
     sim: Sim = field(default_factory=Sim)
     terrain: Terrain = field(default_factory=Terrain)
 
+    def __post_init__(self) -> None:
+        for s in SECTIONS:   # a section of the wrong type would fail far from here
+            want = type(self).__dataclass_fields__[s].default_factory
+            if not isinstance(getattr(self, s), want):  # type: ignore[arg-type]
+                raise ConfigError(f"Config.{s} = {_short(getattr(self, s))} has the wrong"
+                                  f" type: expected a {want.__name__}")  # type: ignore[union-attr]
+        physical.check_geometry(self)
+
     # --- derived quantities -------------------------------------------------
     @property
     def F_Md(self) -> float:
@@ -436,24 +456,29 @@ class Config:
 
         ``command.F_Md`` is accepted and applied through ``command.force_via``.
         """
-        cfg = self
+        # All changes at once, command.F_Md last (it reads r_e, m_e and omega_Md): the
+        # cross-field checks (mu_ed <= mu_es, the geometry, ...) see the final values only,
+        # so changing both fields of a coupled pair never trips on the state in between.
+        by_section: dict[str, dict[str, Any]] = {}
+        force = None
         for key, value in changes.items():
-            cfg = cfg._replace_one(key, value)
-        return cfg
-
-    def _replace_one(self, key: str, value: Any) -> Config:
-        section, _, name = key.partition(".")
-        if section == "command" and name == "F_Md":
-            return self.with_force(value)
-        if section not in SECTIONS or not name:
-            raise ConfigError(f"unknown key {key!r}{did_you_mean(key)}: sections are"
-                              f" {', '.join(SECTIONS)}")
-        sub = getattr(self, section)
-        names = {f.name for f in dataclasses.fields(sub)}
-        if name not in names:
-            raise ConfigError(f"unknown key {key!r}{did_you_mean(key)}: {section} has"
-                              f" {', '.join(sorted(names))}")
-        return dataclasses.replace(self, **{section: dataclasses.replace(sub, **{name: value})})
+            section, _, name = key.partition(".")
+            if section == "command" and name == "F_Md":
+                force = (value,)
+                continue
+            if section not in SECTIONS or not name:
+                raise ConfigError(f"unknown key {key!r}{did_you_mean(key)}: sections are"
+                                  f" {', '.join(SECTIONS)}")
+            names = {f.name for f in dataclasses.fields(getattr(self, section))}
+            if name not in names:
+                raise ConfigError(f"unknown key {key!r}{did_you_mean(key)}: {section} has"
+                                  f" {', '.join(sorted(names))}")
+            by_section.setdefault(section, {})[name] = value
+        cfg = self
+        if by_section:
+            cfg = dataclasses.replace(self, **{
+                s: dataclasses.replace(getattr(self, s), **kv) for s, kv in by_section.items()})
+        return cfg.with_force(force[0]) if force is not None else cfg
 
     def with_force(self, F_Md: float) -> Config:
         """Set F_Md (N) as the paper does: through m_e (Sec. 3.1.1) or omega_Md (Sec. 5)."""
@@ -504,11 +529,7 @@ class Config:
                 raise ConfigError(f"section {section!r} must be a table of keys")
             for k, v in table.items():
                 flat[f"{section}.{k}"] = v
-        # force_via must be in place before a command.F_Md that relies on it
-        order = sorted(flat, key=lambda k: k == "command.F_Md")
-        for key in order:
-            cfg = cfg._replace_one(key, flat[key])
-        return cfg
+        return cfg.replace(**flat)   # command.F_Md last, after the force_via it relies on
 
 
 def config_keys() -> list[str]:

@@ -158,9 +158,25 @@ def _residual(z: np.ndarray, tips: list[tuple[int, float]], inp: CoreInputs, con
     return np.array([fx / scale, fy / scale, tq / (scale * 0.1)]), bs
 
 
+FORCE_FLOOR = 1e-12
+"""Net force (N) below which the rest balance counts as solved whatever the weight: the
+knee solve inside it leaves about 2e-13 N, which at 1e-7 G is 3e-8 of the weight, above
+the relative tolerance (1e-8) the solve uses at ordinary gravity."""
+
+
+def _finite_or_fail(values: np.ndarray, what: str) -> None:
+    # a NaN reaching lstsq makes LAPACK print on stdout and may never return
+    if not np.all(np.isfinite(values)):
+        raise ConvergenceError(f"the static equilibrium met a non-finite {what}: check the rod"
+                               " and body parameters (elastic.h0, elastic.k1, elastic.k2,"
+                               " body.M, body.I)")
+
+
 def _newton(z, b_guess, tips, inp, config, g, g_x):
-    """Newton's method on the static balance from z; returns (z, knee angles, |residual|)."""
+    """Newton's method on the static balance from z; returns (z, knee angles, |residual|),
+    the residual 0 once the net force is below :data:`FORCE_FLOOR`."""
     r, b_guess = _residual(z, tips, inp, config, b_guess, g, g_x)
+    _finite_or_fail(r, "force")
     for _ in range(60):
         jac = np.empty((3, 3))
         for j, hstep in enumerate((1e-8, 1e-8, 1e-7)):
@@ -168,13 +184,17 @@ def _newton(z, b_guess, tips, inp, config, g, g_x):
             zp[j] += hstep
             rp_, _ = _residual(zp, tips, inp, config, b_guess, g, g_x)
             jac[:, j] = (rp_ - r) / hstep
+        _finite_or_fail(jac, "stiffness")
         dz = np.linalg.lstsq(jac, -r, rcond=None)[0]
         # plain Newton, steps clipped: the rods stiffen steeply once they carry load
         z = z + np.clip(dz, [-1e-3, -1e-3, -1e-2], [1e-3, 1e-3, 1e-2])
         r, b_guess = _residual(z, tips, inp, config, b_guess, g, g_x)
+        _finite_or_fail(r, "force")
         if np.linalg.norm(r) < 1e-11:
             break
-    return z, b_guess, float(np.linalg.norm(r))
+    res = float(np.linalg.norm(r))
+    scale = config.body.M * max(g, 1e-9)   # as in _residual
+    return z, b_guess, 0.0 if res * scale < FORCE_FLOOR else res
 
 
 def static_equilibrium(config: Config, inp: CoreInputs | None = None) -> dict:

@@ -22,6 +22,9 @@ copy, the in-memory netCDF; measured: 2.2 GB for a 3000 s vibration run of 1.0 G
 BYTES_PER_CELL = 4096
 """Memory a sweep holds per cell (task, record, result arrays), measured at about 3 kB."""
 
+MIN_MEMORY_LIMIT = 2**20
+"""Smallest BIMODAL_MEMORY_LIMIT accepted (bytes)."""
+
 _SUFFIX = {"": 1, "K": 2**10, "M": 2**20, "G": 2**30, "T": 2**40}
 
 
@@ -36,8 +39,10 @@ def memory_budget() -> int:
         except ValueError:
             raise ConfigError(f"BIMODAL_MEMORY_LIMIT = {limit!r} must be a number of bytes,"
                               " e.g. 2G") from None
-        if not (math.isfinite(value) and value > 0):
-            raise ConfigError(f"BIMODAL_MEMORY_LIMIT = {limit!r} must be > 0")
+        # below 1 MiB no run fits (and 0.5 would round to 0 bytes, a division by zero)
+        if not (math.isfinite(value) and MIN_MEMORY_LIMIT <= value <= 2**60):
+            raise ConfigError(f"BIMODAL_MEMORY_LIMIT = {limit!r} is out of range: must be"
+                              " between 1M and 2^60 bytes (a number with a suffix K, M, G or T)")
         return int(value)
     try:
         with open("/proc/meminfo") as fh:

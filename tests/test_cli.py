@@ -69,7 +69,7 @@ def test_config_file_and_csv(tmp_path):
 
 
 @pytest.mark.parametrize("args,words", [
-    (["--set", "body.M=-2"], ["body.M", "-2", "> 0"]),
+    (["--set", "body.M=-2"], ["body.M", "-2", ">= 0.001"]),
     (["--set", "sim.dt=0"], ["sim.dt"]),
     (["--set", "elastic.phi0=2"], ["elastic.phi0", "1.5708"]),
     (["--set", "body.weight=3"], ["unknown key", "body.weight"]),

@@ -284,7 +284,7 @@ def _analyse_complete(result: SimulationResult, settle_time: float | None = None
     vibration preset does at Ryugu), else the vibration modes. ``extra["notes"]`` says
     when the run ended with the robot still in flight (too short to see it land).
     """
-    from .hop import detect_hop, hop_distance, long_flight
+    from .hop import ballistic_limit, detect_hop, flights, hop_distance, long_flight
 
     w = steady_window(result, settle_time)
     v = mean_velocity(result, w)
@@ -307,6 +307,17 @@ def _analyse_complete(result: SimulationResult, settle_time: float | None = None
                         " see it land"))
     else:
         mode = vibration_mode(vg, cf, air_fraction)   # along the ground (= x on flat ground)
+        unfinished = next(((s, e) for s, e in flights(result) if e is None), None)
+        t = result.time
+        if unfinished is not None and t[unfinished[0]] <= w.start:
+            # airborne over the whole window: the window saw no gait, and the flight has not
+            # lasted long enough to be called ballistic; say so rather than name a mode alone
+            start = float(t[unfinished[0]])
+            notes.append(f"no rod tip or corner touched the ground in the analysis window: the"
+                         f" robot left the surface at {start:.4g} s and was still in flight at"
+                         f" the end ({float(t[-1]) - start:.4g} s; a flight over"
+                         f" {ballistic_limit(result):.4g} s is ballistic), so {mode} is not"
+                         " a measured gait: run longer (sim.duration) to see it land")
     from .energy import energy_budget
 
     budget = energy_budget(result)

@@ -81,7 +81,7 @@ def simulate(
     for note in notes:
         typer.echo(f"warning: {note}", err=True)
     if phases is not None or perturb:
-        _simulate_ensemble(cfg, phases or 1, perturb or [], members, seed, out, animate_to,
+        _simulate_ensemble(cfg, 1 if phases is None else phases, perturb or [], members, seed, out, animate_to,
                            as_json, notes)
         return
     bar = _SimProgress(cfg.sim.duration)

@@ -71,6 +71,13 @@ class BimodalEnv(gym.Env):
             if not (isinstance(v, int | float) and math.isfinite(v) and lo < v <= hi):
                 raise ConfigError(f"{name} = {v!r} is out of range: must be > {lo:g} and"
                                   f" <= {hi:g}")
+        for name, v in (("energy_weight", energy_weight), ("time_weight", time_weight),
+                        ("goal_bonus", goal_bonus)):
+            # a NaN weight makes every reward NaN; a negative one rewards what it should cost
+            if (isinstance(v, bool) or not isinstance(v, int | float | np.number)
+                    or not (math.isfinite(v) and 0.0 <= v <= 1e6)):
+                raise ConfigError(f"{name} = {v!r} is out of range: must be finite, >= 0 and"
+                                  " <= 1e+06")
         if reward not in REWARDS:
             raise ConfigError(f"reward = {reward!r} is not known: choose one of"
                               f" {', '.join(REWARDS)}")
@@ -128,8 +135,12 @@ class BimodalEnv(gym.Env):
         return self._obs(), self._info()
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        a = np.clip(np.asarray(action, dtype=np.float64), self.action_space.low,
-                    self.action_space.high)
+        raw = np.asarray(action, dtype=np.float64)
+        # a scalar or a short action would broadcast ([5.0] -> [5, 5, 5] clipped: a brake)
+        if raw.shape != self.action_space.shape or not np.isfinite(raw).all():
+            raise ConfigError(f"action = {action!r} is not allowed: expected 3 finite numbers"
+                             " [F_Md (N), T_Md (N m), brake (> 0.5 brakes)]")
+        a = np.clip(raw, self.action_space.low, self.action_space.high)
         F, T, brake = float(a[0]), float(a[1]), bool(a[2] > 0.5)
         cmd = MotorCommand(brake=True, T_Md=T) if brake else MotorCommand(F_Md=F, T_Md=T)
         before = abs(self.target - (self._sim.state.x - self._x0))

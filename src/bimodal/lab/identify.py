@@ -297,6 +297,23 @@ class StaticFriction:
     """The first inclination that slid (rad)."""
 
 
+def _check_finite(name: str, values: np.ndarray) -> None:
+    if not np.isfinite(values).all():
+        i = int(np.flatnonzero(~np.isfinite(values))[0])
+        raise IdentificationError(f"{name}[{i}] = {values.flat[i]!r} is not finite")
+
+
+def _check_inclination(a: np.ndarray, lo_deg: float, what: str, lo_open: bool = False) -> None:
+    """Every inclination finite and in [lo_deg, 90) deg (lo_deg excluded with lo_open)."""
+    for v in map(float, a.flat):
+        deg = math.degrees(v) if math.isfinite(v) else v
+        if not (math.isfinite(v) and (deg > lo_deg if lo_open else deg >= lo_deg)
+                and deg < 90.0):
+            sign = ">" if lo_open else ">="
+            raise IdentificationError(f"{what} = {deg!r} deg is out of range: must be"
+                                      f" {sign} {lo_deg:g} and < 90 deg")
+
+
 def static_friction(angle: np.ndarray, displacement: np.ndarray,
                     threshold: float = 1e-4) -> StaticFriction:
     """Static friction coefficient by the slip-slope method, mu_s = tan(beta_slip).
@@ -321,6 +338,12 @@ def static_friction(angle: np.ndarray, displacement: np.ndarray,
     if a.shape != d.shape or a.size < 2:
         raise IdentificationError("static friction needs at least two inclinations with a"
                                   " displacement each")
+    _check_finite("displacement", d)
+    _check_finite("threshold", np.array([threshold]))
+    if threshold <= 0:
+        raise IdentificationError(f"threshold = {threshold!r} is out of range: must be > 0 (m)")
+    # tan() of 90 deg or more is no friction coefficient (it turns negative past 90 deg)
+    _check_inclination(a, lo_deg=0.0, what="an inclination of the onset test")
     if (np.diff(a) < 0).any():
         raise IdentificationError("the inclinations must be in increasing order")
     moved = np.flatnonzero(np.abs(d - d[0]) > threshold)
@@ -386,6 +409,15 @@ def kinetic_friction(time: np.ndarray, position: np.ndarray, angle: float,
     x = np.asarray(position, dtype=float)
     if t.shape != x.shape or t.size < 5:
         raise IdentificationError("a slide needs at least 5 samples of time and position")
+    _check_finite("time", t)
+    _check_finite("position", x)
+    # cos(beta) -> 0 at 90 deg: mu_k = .../cos would be 1e16, and no slope is steeper
+    _check_inclination(np.array([angle]), lo_deg=-90.0, what="the slide's inclination",
+                       lo_open=True)
+    for name, value in (("min_speed", min_speed), ("skip", skip)):
+        if not math.isfinite(value) or value < 0:
+            raise IdentificationError(f"{name} = {value!r} is out of range: must be finite and"
+                                      " >= 0")
     if (np.diff(t) <= 0).any():
         raise IdentificationError("the slide's time is not increasing")
     g = parse_gravity(gravity) * G0
@@ -407,6 +439,14 @@ def kinetic_friction(time: np.ndarray, position: np.ndarray, angle: float,
     rms = float(np.sqrt(np.mean((np.polyval(coef, t[sel] - tc) - x[sel]) ** 2)))
     direction = np.sign(np.median(v[sel]))
     mu = (g * math.sin(angle) - acc) / (g * math.cos(angle) * direction)
+    if not mu >= 0:
+        # friction only opposes motion: a slide that gains speed faster than gravity alone
+        # gives it is pushed, on a steeper slope, or under another gravity than given
+        raise IdentificationError(
+            f"the slide's acceleration {acc:.4g} m/s^2 gives mu_k = {mu:.4g} < 0: it speeds"
+            f" up faster than gravity ({gravity} G) down a slope of"
+            f" {math.degrees(angle):.4g} deg allows; check the angle, the gravity and the"
+            " sign of x (downhill +)")
     return KineticFriction(mu=float(mu), acceleration=float(acc), start=float(t[sel[0]]),
                            end=float(t[sel[-1]]), rms=rms)
 

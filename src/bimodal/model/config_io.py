@@ -71,7 +71,8 @@ def apply_overrides(config: Config, items: list[str]) -> Config:
 def build_config(preset_name: str | None = None, config_file: str | Path | None = None,
                  overrides: list[str] | None = None) -> Config:
     """Preset, then file, then overrides: the order the CLI applies them in."""
-    cfg = preset(preset_name) if preset_name else Config()
+    # '' is a typo to name, not a request for the defaults (preset() refuses it)
+    cfg = preset(preset_name) if preset_name is not None else Config()
     if config_file is not None:
         cfg = load_config(config_file, cfg)
     return apply_overrides(cfg, overrides or [])

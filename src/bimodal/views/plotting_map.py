@@ -236,6 +236,11 @@ def plot_map(ds: xr.Dataset, out: str | Path | None = None, *, x: str | None = N
     vname, vscale, vunits = _var_info(ds[var])
     cbar_label = _label(vname, vunits)
     if len(dims) == 1:
+        # a named axis is checked even where there is no choice: a typo is not ignored
+        _dim_for(ds, x)
+        if y is not None and _dim_for(ds, y) is not None:
+            raise ConfigError(f"--y {y!r}: this map has one axis ({dims[0]}), shown across;"
+                              " drop --y")
         fig = Figure(figsize=(6.4, 4.2), layout="constrained")
         FigureCanvasAgg(fig)
         ax = fig.add_subplot()

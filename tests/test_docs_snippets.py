@@ -6,10 +6,11 @@ docs/*.md runs as written, so a documented line cannot rot (issue 23).
   an optional ``$ `` prompt; ``\\`` continues a line, ``#`` starts a comment) runs as
   ``python -m bimodal ...``, one after another in one empty folder, so a line may use a file
   an earlier line of the same block wrote. Only these changes are made, to keep the runtime
-  modest: ``simulate`` and ``sweep`` lines without ``--duration`` get ``--duration 0.3``
-  (the commands' own option: each run or cell simulates 0.3 s instead of its default). The
-  lines in ``HEAVY`` (minutes of work) run unchanged, each in its own folder, in the slow
-  test only.
+  modest: ``simulate`` and ``sweep`` lines without ``--duration`` get ``--duration 0.1``
+  (the commands' own option: each run or cell simulates 0.1 s instead of its default). The
+  lines :func:`heavy` names (minutes of work) run as written in the slow test only, with
+  the rest of their block; in the quick test, a later line that reads a file such a line writes (its
+  ``--out``) is left out too.
 - A block preceded by ``<!-- snippet: skip (reason) -->`` is not run.
 """
 
@@ -29,13 +30,22 @@ ROOT = Path(__file__).resolve().parents[1]
 SRC = str(ROOT / "src")
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
 SHELL = ("bash", "sh", "console")
-SHORT = "0.3"
+SHORT = "0.1"
 
-# commands that take minutes whatever their duration: the reason each is slow
+# commands that take minutes whatever their duration: why each is slow
 HEAVY = {
     "plan": "builds the planning map (a sweep, about 2 min on 2 cores) on first use",
     "reproduce": "every figure of the paper, several minutes",
 }
+
+
+def heavy(args: list[str]) -> str | None:
+    """Why a command line runs in the slow test only (None: it runs in the quick one)."""
+    if args[1] == "sweep" and "--phases" in args:
+        return "a sweep with several phases per cell: phases x cells runs"
+    return HEAVY.get(args[1])
+
+
 # python blocks that take minutes as written, by file and first line: why
 SLOW_PYTHON = {
     ("ensembles.md", "import bimodal"): "an 8-phase ensemble and a 12-cell 8-phase sweep",
@@ -130,19 +140,21 @@ def test_python_snippet_runs(block: Block, tmp_path: Path):
 
 
 @pytest.mark.parametrize("block", [pytest.param(b, id=b.id) for b in SHELLS
-                                   if any(a[1] not in HEAVY for a in commands(b))])
+                                   if any(not heavy(a) for a in commands(b))])
 def test_shell_snippet_runs(block: Block, tmp_path: Path):
+    left_out: set[str] = set()  # files the heavy lines would have written
     for args in commands(block):
-        if args[1] in HEAVY:
-            continue  # test_heavy_commands_run
+        if heavy(args) or left_out & set(args):
+            if "--out" in args:
+                left_out.add(args[args.index("--out") + 1])
+            continue  # test_shell_snippet_with_heavy_commands_runs
         run(["bimodal", *quick(args)[1:]], tmp_path)
 
 
-HEAVY_LINES = [(b, a) for b in SHELLS for a in commands(b) if a[1] in HEAVY]
-
-
-@pytest.mark.slow  # see HEAVY for each command's reason
-@pytest.mark.parametrize("block,args", [pytest.param(b, a, id=f"{b.id}:{shlex.join(a)}")
-                                        for b, a in HEAVY_LINES])
-def test_heavy_commands_run(block: Block, args: list[str], tmp_path: Path):
-    run(args, tmp_path, timeout=1800)
+@pytest.mark.slow  # heavy() gives each command's reason
+@pytest.mark.parametrize("block", [pytest.param(b, id=b.id) for b in SHELLS
+                                   if any(heavy(a) for a in commands(b))])
+def test_shell_snippet_with_heavy_commands_runs(block: Block, tmp_path: Path):
+    # the whole block, the heavy lines as written
+    for args in commands(block):
+        run(["bimodal", *(args if heavy(args) else quick(args))[1:]], tmp_path, timeout=1800)

@@ -1,26 +1,26 @@
 """Gymnasium environments (optional extra ``bimodal[rl]``).
 
-Importing this module registers ``bimodal/Bimodal-v0``::
+``bimodal/Bimodal-v0`` is registered as soon as Gymnasium is imported (an entry point
+and a startup hook, :mod:`bimodal.envs.registration`), so no import of ours is needed::
 
     import gymnasium as gym
-    import bimodal.envs  # noqa: F401  (registers the environment)
     env = gym.make("bimodal/Bimodal-v0", target=0.5, reward="energy")
 
-or, without the import, ``gym.make("bimodal.envs:bimodal/Bimodal-v0")``. The
-environment itself is :class:`bimodal.envs.bimodal_env.BimodalEnv` (docs/planning.md,
-"Gymnasium environment").
+Importing this module registers it too (for an installation without the hook, such as a
+source tree on ``PYTHONPATH``). The environment itself is
+:class:`bimodal.envs.bimodal_env.BimodalEnv` (docs/planning.md, "Gymnasium environment").
+Importing this module does not import the simulator (no numba): ``gym.make`` does.
 """
 
 from __future__ import annotations
 
-ENV_ID = "bimodal/Bimodal-v0"
-
 try:
-    import gymnasium as _gym
+    import gymnasium as _gym  # noqa: F401
 except ImportError as exc:  # pragma: no cover - depends on the installation
     raise ImportError("bimodal.envs needs gymnasium: pip install 'bimodal[rl]'") from exc
 
-if ENV_ID not in _gym.registry:
-    _gym.register(id=ENV_ID, entry_point="bimodal.envs.bimodal_env:BimodalEnv")
+from bimodal.envs.registration import ENV_ID, MAX_EPISODE_STEPS, register_envs
 
-__all__ = ["ENV_ID"]
+register_envs()
+
+__all__ = ["ENV_ID", "MAX_EPISODE_STEPS", "register_envs"]

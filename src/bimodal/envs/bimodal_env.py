@@ -4,10 +4,17 @@
 phase drawn from the episode's seed). Each step applies one motor command for
 ``decision_interval`` seconds of simulated time on :class:`~bimodal.simulation.simulator.Simulator`.
 
-**Action** (``Box(3)``, float32): ``[F_Md (N), T_Md (N m), brake]``. F_Md in
-[0, ``max_force``] sets the motor speed (through omega_Md), T_Md in [0, ``max_torque``]
-the ramp and braking torque (the reaction torque of Eq. 6: low values crawl, high
-values hop, Fig. 17), ``brake`` > 0.5 brakes to rest at T_Md instead.
+**Action** (``Box(3)``, float32). By default normalized, each entry in [-1, 1] (what
+RL libraries' policies output and their checkers expect)::
+
+    F_Md  = max_force  * (a[0] + 1) / 2      N, sets the motor speed (through omega_Md)
+    T_Md  = max_torque * (a[1] + 1) / 2      N m, the ramp and braking torque
+    brake = a[2] > 0                         brake to rest at T_Md instead
+
+T_Md is the reaction torque of Eq. 6: low values crawl, high values hop (Fig. 17).
+``action_units="physical"`` takes ``[F_Md (N) in [0, max_force], T_Md (N m) in [0,
+max_torque], brake in [0, 1] (> 0.5 brakes)]`` instead; :meth:`BimodalEnv.physical_action`
+and :meth:`BimodalEnv.normalized_action` convert between the two.
 
 **Observation** (``Box``, float32), in this order:
 
@@ -30,7 +37,12 @@ Reaching the target adds ``goal_bonus``.
 **Termination.** ``terminated``: the target is reached (|remaining| <= ``tolerance``),
 the robot tipped over (|theta| > 0.6 rad) or left the surface (CoM higher than
 ``max_height``), or the simulation diverged; ``truncated``: ``max_time`` reached.
-``info`` carries t, x, energy_J and the reason.
+``info`` carries t, x, energy_J and the reason. The registration adds Gymnasium's
+``TimeLimit`` at 600 steps (300 s at the default 0.5 s per step).
+
+**Rendering** (``render_mode=``): ``"rgb_array"`` returns the current instant as an RGB
+frame (480 x 320, the run viewer's drawing: :mod:`bimodal.envs.render`); ``"human"``
+shows the frames in a window, offered only where a display exists.
 """
 
 from __future__ import annotations
@@ -42,25 +54,30 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from bimodal.envs import render as _render
 from bimodal.model.params import Config, ConfigError, hopping_preset
 from bimodal.planning.surrogate import planning_config, tipped_over
 from bimodal.simulation.engine import SimulationDiverged
 from bimodal.simulation.simulator import MotorCommand, Simulator
 
 REWARDS = ("progress", "energy", "time")
+ACTION_UNITS = ("normalized", "physical")
+RENDER_MODES = ["rgb_array", "human"] if _render.has_display() else ["rgb_array"]
+"""``"human"`` only where a window can open (Gymnasium's checker makes every declared mode)."""
 
 
 class BimodalEnv(gym.Env):
     """The bimodal robot as a Gymnasium environment (see the module docstring)."""
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": RENDER_MODES, "render_fps": 2.0}
 
     def __init__(self, config: Config | None = None, *, target: float = 1.0,
                  decision_interval: float = 0.5, max_time: float = 300.0,
                  reward: str = "progress", energy_weight: float = 0.1,
                  time_weight: float = 1e-4, goal_bonus: float = 1.0,
                  tolerance: float = 5e-3, max_force: float = 10.0, max_torque: float = 0.03,
-                 max_height: float = 0.5):
+                 max_height: float = 0.5, action_units: str = "normalized",
+                 render_mode: str | None = None):
         cfg = config if config is not None else hopping_preset()
         checks = {"target": (target, 0.0, 100.0), "decision_interval": (decision_interval,
                                                                         1e-3, 100.0),
@@ -74,6 +91,20 @@ class BimodalEnv(gym.Env):
         if reward not in REWARDS:
             raise ConfigError(f"reward = {reward!r} is not known: choose one of"
                               f" {', '.join(REWARDS)}")
+        if action_units not in ACTION_UNITS:
+            raise ConfigError(f"action_units = {action_units!r} is not known: choose one of"
+                              f" {', '.join(ACTION_UNITS)}")
+        if render_mode is not None and render_mode not in ("rgb_array", "human"):
+            raise ConfigError(f"render_mode = {render_mode!r} is not known: choose one of"
+                              " rgb_array, human, or None")
+        if render_mode == "human" and not _render.has_display():
+            raise ConfigError("render_mode = 'human' needs a display (DISPLAY and"
+                              " WAYLAND_DISPLAY are unset): use 'rgb_array'")
+        self.render_mode = render_mode
+        self.action_units = action_units
+        # one frame per step is real time
+        self.metadata = {**self.metadata, "render_fps": 1.0 / decision_interval}
+        self._window: _render.Window | None = None
         self.config = planning_config(cfg)
         self.target = float(target)
         self.decision_interval = float(decision_interval)
@@ -87,9 +118,12 @@ class BimodalEnv(gym.Env):
         self._sim = Simulator(self.config)
         n_rods = self.config.elastic.n
         n_corners = len(self.config.body.corners)
-        self.action_space = spaces.Box(np.array([0.0, 0.0, 0.0], dtype=np.float32),
-                                       np.array([max_force, max_torque, 1.0], dtype=np.float32),
-                                       dtype=np.float32)
+        self.max_force, self.max_torque = float(max_force), float(max_torque)
+        self._physical_box = spaces.Box(np.zeros(3, dtype=np.float32),
+                                        np.array([max_force, max_torque, 1.0], dtype=np.float32),
+                                        dtype=np.float32)
+        self.action_space = (self._physical_box if action_units == "physical" else
+                             spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32))
         big = np.float32(1e6)
         lo = np.concatenate([np.full(7, -big), np.zeros(n_rods + n_corners)]).astype(np.float32)
         hi = np.concatenate([np.full(7, big), np.full(n_rods, 3.0),
@@ -97,6 +131,25 @@ class BimodalEnv(gym.Env):
         self.observation_space = spaces.Box(lo, hi, dtype=np.float32)
         self._x0 = 0.0
         self._energy = 0.0
+
+    # --- actions ---------------------------------------------------------------------
+    def physical_action(self, action: Any) -> tuple[float, float, bool]:
+        """``(F_Md (N), T_Md (N m), brake)`` of an action of this environment's space,
+        clipped to the space first."""
+        a = np.clip(np.asarray(action, dtype=np.float64), self.action_space.low,
+                    self.action_space.high)
+        if self.action_units == "physical":
+            return float(a[0]), float(a[1]), bool(a[2] > 0.5)
+        return (self.max_force * 0.5 * (a[0] + 1.0), self.max_torque * 0.5 * (a[1] + 1.0),
+                bool(a[2] > 0.0))
+
+    def normalized_action(self, F_Md: float, T_Md: float, brake: bool = False) -> np.ndarray:
+        """The normalized action (float32, in [-1, 1]) for a physical command: the inverse
+        of :meth:`physical_action` (a scripted policy written in newtons, fed to a
+        normalized environment)."""
+        a = [2.0 * F_Md / self.max_force - 1.0, 2.0 * T_Md / self.max_torque - 1.0,
+             1.0 if brake else -1.0]
+        return np.clip(np.array(a, dtype=np.float32), -1.0, 1.0)
 
     # --- helpers ---------------------------------------------------------------------
     def _obs(self) -> np.ndarray:
@@ -125,12 +178,12 @@ class BimodalEnv(gym.Env):
         self._sim.reset(seed=phase_seed)
         self._x0 = self._sim.state.x
         self._energy = self._energy_now()
+        if self.render_mode == "human":
+            self.render()
         return self._obs(), self._info()
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        a = np.clip(np.asarray(action, dtype=np.float64), self.action_space.low,
-                    self.action_space.high)
-        F, T, brake = float(a[0]), float(a[1]), bool(a[2] > 0.5)
+        F, T, brake = self.physical_action(action)
         cmd = MotorCommand(brake=True, T_Md=T) if brake else MotorCommand(F_Md=F, T_Md=T)
         before = abs(self.target - (self._sim.state.x - self._x0))
         e0 = self._energy_now()
@@ -156,4 +209,24 @@ class BimodalEnv(gym.Env):
                 reason = "left-surface"
         terminated = reason != ""
         truncated = not terminated and s.t >= self.max_time - 1e-9
+        if self.render_mode == "human":
+            self.render()
         return self._obs(), float(reward), terminated, truncated, self._info(reason)
+
+    def render(self) -> np.ndarray | None:
+        """The current instant as an RGB frame (``"rgb_array"``), shown in a window
+        (``"human"``, called by reset and step; returns None), or None (no render mode)."""
+        if self.render_mode is None:
+            return None
+        img = _render.frame(self._sim)
+        if self.render_mode == "rgb_array":
+            return img
+        if self._window is None:
+            self._window = _render.Window(self.metadata["render_fps"])
+        self._window.show(img)
+        return None
+
+    def close(self) -> None:
+        if self._window is not None:
+            self._window.close()
+            self._window = None

@@ -303,13 +303,22 @@ class Simulator:
             raise SimulationDiverged(msg, res.with_message(msg), self.t)
 
     # --- output -----------------------------------------------------------------------
-    def result(self) -> SimulationResult:
+    def result(self, since: float | None = None) -> SimulationResult:
         """Everything stepped so far as a :class:`~bimodal.simulation.result.SimulationResult`.
 
         The last sample is evaluated on copies of the state (the next step will
         evaluate it again), exactly as a single run records its final sample.
+        ``since`` (s) keeps only the samples at t >= since: the cost then does not grow
+        with the history (a frame of a long run, ``BimodalEnv.render``).
         """
         blocks = list(self._rows)
+        if since is not None:
+            keep = []
+            for b in reversed(blocks):  # the newest blocks only
+                keep.append(b[b[:, L.O_T] >= since])
+                if len(b) and b[0, L.O_T] < since:
+                    break
+            blocks = keep[::-1]
         if self._status == L.ST_OK:
             inp = self._inp
             p = inp.p.copy()
@@ -320,5 +329,7 @@ class Simulator:
             blocks.append(out[:rows])
         ncol = L.NO_BASE + L.NOR * self._inp.rods.shape[0]
         data = np.concatenate(blocks) if blocks else np.zeros((0, ncol))
-        cfg = self._cfg.replace(**{"sim.duration": max(self.t, self._dt)})
+        # a duration the config accepts even at t = 0 (>= dt and >= output_dt)
+        cfg = self._cfg.replace(**{"sim.duration": max(self.t, self._dt,
+                                                       self._cfg.sim.output_dt)})
         return SimulationResult.from_core(cfg, data, status=int(self._status))

@@ -75,7 +75,8 @@ def env():
     from bimodal.envs.bimodal_env import BimodalEnv
     from bimodal.model.params import hopping_preset
 
-    e = BimodalEnv(hopping_preset().replace(**{"sim.dt": 2e-4}), decision_interval=0.01)
+    e = BimodalEnv(hopping_preset().replace(**{"sim.dt": 2e-4}), decision_interval=0.01,
+                   action_units="physical")
     e.reset(seed=0)
     return e
 

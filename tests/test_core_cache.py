@@ -1,11 +1,20 @@
-"""`reproduce` says it compiles the core only when the core's own cache is cold (issue 23)."""
+"""The compiled core's numba cache: one per machine, numba version and core version.
+
+The cache folder is named by the core's source digest and holds no trace of the checkout's
+path, so a second clone (or an installed wheel) loads what the first compiled; and
+``reproduce`` says it compiles only when that cache is cold (issue 23).
+"""
 
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
 
-SRC = str(Path(__file__).resolve().parents[1] / "src")
+import pytest
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+BIMODAL = SRC / "bimodal"
 
 SCRIPT = """
 import sys
@@ -20,13 +29,18 @@ print(compile_core(announce=True))
 """
 
 
+def _env(**extra: str) -> dict[str, str]:
+    # the user's setting: no NUMBA_CACHE_DIR, so the core's cache locator picks the folder
+    env = {k: v for k, v in os.environ.items() if k not in ("NUMBA_CACHE_DIR",
+                                                             "NUMBA_DEBUG_CACHE")}
+    env.update(extra)
+    return env
+
+
 def test_warm_core_cache_is_found_without_numba_cache_dir(tmp_path):
-    # the user's setting: no NUMBA_CACHE_DIR, so the core's cache locator picks the folder;
     # run from an empty folder, so a check that walks "." finds nothing there
-    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
-    env["PYTHONPATH"] = SRC
     proc = subprocess.run([sys.executable, "-c", SCRIPT], cwd=tmp_path, capture_output=True,
-                          text=True, env=env, timeout=600)
+                          text=True, env=_env(PYTHONPATH=str(SRC)), timeout=600)
     assert proc.returncode == 0, proc.stderr[-2000:]
     assert proc.stdout.strip() == "0.0"
     assert "compiling" not in proc.stderr, proc.stderr
@@ -37,3 +51,56 @@ def test_cache_dir_follows_numba_cache_dir(tmp_path, monkeypatch):
 
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
     assert core_cache_dir() == tmp_path
+
+
+@pytest.fixture(scope="module")
+def two_checkouts(tmp_path_factory):
+    """A cold cache filled by ``reproduce`` from one copy of the package, then used from a
+    second copy at another path (as a fresh clone would): the one compilation of this
+    module (about 20 s)."""
+    root = tmp_path_factory.mktemp("checkouts")
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
+    a, b = root / "first" / "src", root / "second-clone" / "deeper" / "src"
+    for dst in (a, b):
+        shutil.copytree(BIMODAL, dst / "bimodal", ignore=ignore)
+    cache = root / "xdg-cache"
+    cold = subprocess.run(
+        [sys.executable, "-m", "bimodal", "reproduce", "--quick", "--only", "fig17",
+         "--phases", "2", "--out", str(root / "out")],
+        capture_output=True, text=True, timeout=600, cwd=root,
+        env=_env(PYTHONPATH=str(a), XDG_CACHE_HOME=str(cache)))
+    # the same first run a reproduce does, from the other copy, with numba's cache log on
+    warm = subprocess.run(
+        [sys.executable, "-c", "from bimodal.apps.reproduce import compile_core;"
+         " from bimodal.model.params import vibration_preset;"
+         " from bimodal.simulation.engine import simulate;"
+         " print('took', compile_core(announce=True));"
+         " simulate(vibration_preset().replace(**{'sim.duration': 0.01}))"],
+        capture_output=True, text=True, timeout=600, cwd=root,
+        env=_env(PYTHONPATH=str(b), XDG_CACHE_HOME=str(cache), NUMBA_DEBUG_CACHE="1"))
+    return cold, warm, cache
+
+
+def test_reproduce_says_when_it_compiles_and_counts_the_map_cells(two_checkouts):
+    cold, warm, _ = two_checkouts
+    assert cold.returncode == 0, cold.stderr[-2000:]
+    err = cold.stderr.replace("\r", "\n")
+    assert "compiling the simulator core with numba" in err and "compiled in" in err
+    assert err.index("compiling") < err.index("reproduce:")
+    # the map step has its own bar, cell by cell (the quick map is 6 x 9 cells, 2 phases each)
+    assert "sweep: 100%" in err and "108/108" in err
+    assert warm.returncode == 0, warm.stderr[-2000:]
+    assert "compiling" not in warm.stderr  # cached now: nothing to say
+    assert "took 0.0" in warm.stdout
+
+
+def test_a_second_checkout_loads_the_compiled_core_and_compiles_nothing(two_checkouts):
+    _, warm, cache = two_checkouts
+    assert warm.returncode == 0, warm.stderr[-2000:]
+    log = warm.stdout
+    assert "[cache] data loaded" in log, log[-2000:]
+    assert "data saved" not in log and "index saved" not in log, log[-2000:]
+    # one folder for this core, named by its digest; no checkout path hashed into it
+    (folder,) = (cache / "bimodal").iterdir()
+    assert folder.name.endswith(__import__("bimodal.core").core.source_digest()[:16])
+    assert [p.name for p in folder.iterdir()] == ["core"]

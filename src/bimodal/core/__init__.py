@@ -13,6 +13,13 @@ named by a hash of all the core's sources (under ``$XDG_CACHE_HOME/bimodal`` or
 cache locator that claims the files of this folder only: other numba code in the
 process keeps numba's own settings (no process-wide ``numba.config`` change).
 
+The cache is the same for every copy of the same core on a machine: numba's own
+locators put a hash of the source file's absolute path into the cache folder (and
+older numba versions also its modification time into the index), so a fresh clone, a
+second checkout or an installed wheel recompiled the same kernels. Here the folder is
+the digest alone and a file's freshness stamp is the hash of its content, so a core
+compiles once per machine, numba version and core version.
+
 numba itself is imported only when a kernel module is (``layout`` holds plain constants):
 ``import bimodal`` needs the layout, not the compiler, and stays light. A finder on
 ``sys.meta_path`` registers the locator just before the first kernel module runs (its
@@ -64,6 +71,17 @@ def _register_cache_locator() -> None:
 
         def get_cache_path(self):
             return self._cache_path
+
+        def get_source_stamp(self):
+            # the content, not the path or modification time: a clone is the same source
+            with open(self._py_file, "rb") as fh:
+                return hashlib.sha256(fh.read()).hexdigest()
+
+        @classmethod
+        def get_suitable_cache_subpath(cls, py_file):
+            # numba's default appends a hash of the folder's absolute path; the digest in
+            # cache_dir already names this core, so every checkout shares one folder
+            return "core"
 
         @classmethod
         def from_function(cls, py_func, py_file):

@@ -172,9 +172,45 @@ def _finite_or_fail(values: np.ndarray, what: str) -> None:
                                " body.M, body.I)")
 
 
+K_SOFT = 1.0e6
+"""Axial stiffness (N/m) up to which the rest balance is solved directly. A stiffer rod
+(the inextensible default) is solved by continuation in k_a from this value, a decade a
+step: from the level start every rod is straight, where an inextensible rod's stiffness
+along its chord diverges (as 1 / sin^2 b), and Newton's iterates at k_a >= 1e9 jumped
+between a straight and a bent knee without converging."""
+
+
+def _force_noise(inp: CoreInputs, config: Config) -> float:
+    """Net force (N) the rest balance can resolve: a rod's axial force is k_a times the
+    difference of lengths of about the body's size, which carry round-off of about eps
+    times that size; never below :data:`FORCE_FLOOR`."""
+    size = max(config.body.width, config.body.height, config.elastic.h0)
+    k_a = float(inp.rods[:, L.R_KA].max()) if inp.rods.size else 0.0
+    return max(FORCE_FLOOR, 16.0 * k_a * float(np.finfo(float).eps) * size)
+
+
 def _newton(z, b_guess, tips, inp, config, g, g_x):
     """Newton's method on the static balance from z; returns (z, knee angles, |residual|),
-    the residual 0 once the net force is below :data:`FORCE_FLOOR`."""
+    the residual 0 once the net force is below what round-off lets the balance resolve
+    (:func:`_force_noise`, at least :data:`FORCE_FLOOR`). Stiff rods go by continuation
+    in their axial stiffness (:data:`K_SOFT`)."""
+    k_a = inp.rods[:, L.R_KA]
+    top = float(k_a.max()) if k_a.size else 0.0
+    if top <= K_SOFT:
+        return _newton_at(z, b_guess, tips, inp, config, g, g_x)
+    steps = int(math.ceil(math.log10(top / K_SOFT))) + 1
+    res = math.inf
+    for k in np.geomspace(K_SOFT, top, steps):
+        soft = dataclasses.replace(inp, rods=inp.rods.copy())
+        soft.rods[:, L.R_KA] = np.minimum(k_a, k)
+        z, b_guess, res = _newton_at(z, b_guess, tips, soft, config, g, g_x)
+        if res > 1e-8:
+            break   # the caller's continuation in gravity takes over
+    return z, b_guess, res
+
+
+def _newton_at(z, b_guess, tips, inp, config, g, g_x):
+    """:func:`_newton` at the rods' own stiffness."""
     r, b_guess = _residual(z, tips, inp, config, b_guess, g, g_x)
     _finite_or_fail(r, "force")
     for _ in range(60):
@@ -194,7 +230,7 @@ def _newton(z, b_guess, tips, inp, config, g, g_x):
             break
     res = float(np.linalg.norm(r))
     scale = config.body.M * max(g, 1e-9)   # as in _residual
-    return z, b_guess, 0.0 if res * scale < FORCE_FLOOR else res
+    return z, b_guess, 0.0 if res * scale < _force_noise(inp, config) else res
 
 
 def static_equilibrium(config: Config, inp: CoreInputs | None = None) -> dict:

@@ -18,6 +18,15 @@ def _row(name, b, mode=""):
           f"  /losses {100 * res / loss:+.2f} %  input {b.energy_J:.4f} J  {mode}")
 
 
+def _pid(b, what):
+    # Eq. 5 with the load: electrical - copper should be the drive work
+    gap = b.electrical_J - b.copper_loss_J - b.drive_work_J
+    print(f"    PID {what}: electrical {b.electrical_J * 1e3:.3f} mJ, copper"
+          f" {b.copper_loss_J * 1e3:.3f} mJ, drive {b.drive_work_J * 1e3:.3f} mJ;"
+          f" electrical - copper - drive {gap * 1e3:+.4f} mJ ({100 * gap / b.drive_work_J:+.3f} %"
+          f" of the drive)")
+
+
 def main() -> None:
     from bimodal import hopping_preset, simulate, vibration_preset
     from bimodal.analysis.energy import energy_budget
@@ -43,17 +52,19 @@ def main() -> None:
         r, mode = run(vib20.replace(**{"motor.model": "pid"}))
         bp = energy_budget(r)
         _row("  same, PID motor, whole run", bp, mode)
-        print(f"    PID unmodelled load: whole run {bp.pid_unmodelled_J * 1e3:.3f} mJ of"
-              f" {bp.drive_work_J * 1e3:.2f} mJ; steady t >= 12 s"
-              f" {energy_budget(r, start=12.0).pid_unmodelled_J * 1e3:.3f} mJ"
-              f" (ideal steady drive {b.drive_work_J * 1e3:.3f} mJ)")
+        _pid(bp, "whole run")
+        _pid(energy_budget(r, start=12.0), f"steady t >= 12 s (ideal steady drive"
+             f" {b.drive_work_J * 1e3:.3f} mJ)")
+        r, mode = run(vib20.replace(**{"motor.model": "pid", "motor.rotor_load": "none"}))
+        _pid(energy_budget(r), "rotor_load = none (T_r = 0 as printed), whole run")
         r, mode = run(hop4)
         _row("hopping preset F_Md 4 N, T_Md 0.01 N m, 10 s", energy_budget(r), mode)
         r, mode = run(hop4.replace(**{"motor.model": "pid"}))
         bp = energy_budget(r)
         _row("  same, PID motor", bp, mode)
-        print(f"    PID unmodelled load: {bp.pid_unmodelled_J * 1e3:.2f} mJ of"
-              f" {bp.drive_work_J * 1e3:.1f} mJ")
+        _pid(bp, "whole run")
+        r, mode = run(hop4.replace(**{"motor.model": "pid", "motor.rotor_load": "none"}))
+        _pid(energy_budget(r), "rotor_load = none (T_r = 0 as printed)")
         r, mode = run(hopping_preset().replace(**{"sim.duration": 8.0}))
         _row("hopping preset (T_Md 0.132 N m), 8 s", energy_budget(r), mode)
 

@@ -74,6 +74,39 @@ def test_pid_electrical_energy_splits_into_copper_and_shaft():
     assert math.isfinite(b.pid_unmodelled_J)
 
 
+@pytest.mark.parametrize("preset", ["crawl", "hop"])
+def test_pid_rotor_carries_the_eccentric_load(preset):
+    # Eq. 5 with the load T_r: the motor's torque K_T I is the torque the rotor needs, so
+    # electrical energy = copper loss + drive work, and the drive work is the change of
+    # the robot's energy (rotor kinetic energy included) plus the losses
+    cfg = (vibration_preset().replace(**{"sim.duration": 20.0}) if preset == "crawl" else
+           hopping_preset().with_force(4.0).replace(**{"command.T_Md": 0.01,
+                                                        "sim.duration": 10.0}))
+    b = energy_budget(simulate(cfg.replace(**{"motor.model": "pid"})))
+    assert abs(b.electrical_J - b.copper_loss_J - b.drive_work_J) <= TOL * b.drive_work_J, b
+    balance = b.electrical_J - b.copper_loss_J - b.delta_E_J - b.total_loss_J
+    assert abs(balance) <= TOL * b.electrical_J, b
+    if preset == "crawl":
+        # the printed approximation T_r = 0 leaves the load's work out: 6 % over the crawl
+        bn = energy_budget(simulate(cfg.replace(**{"motor.model": "pid",
+                                                   "motor.rotor_load": "none"})))
+        assert bn.pid_unmodelled_J > 3 * TOL * bn.drive_work_J, bn
+
+
+@pytest.mark.parametrize("ground", [{"terrain.kind": "slope", "terrain.slope_deg": 5.0},
+                                    {"terrain.kind": "rough", "terrain.rms": 5e-4}],
+                         ids=["slope-5deg", "rough-0.5mm"])
+def test_hop_on_a_profile_balances(ground):
+    # the corner losses along the local normal and tangent (and the edges on the peaks):
+    # a hop's strikes on a slope or on rough ground balance within 2 % of the losses
+    r = simulate(hopping_preset().replace(**{"sim.duration": 4.0, **ground}))
+    assert r.metrics().mode == "rotational-hopping"
+    b = energy_budget(r)
+    _check_closes(b)
+    assert b.losses["corner_damping"] > 0 and b.losses["corner_slide"] > 0
+    assert abs(b.residual_J) <= 0.02 * b.total_loss_J, b
+
+
 def test_metrics_and_cost_of_transport(crawl):
     m = crawl.metrics()
     b = energy_budget(crawl)

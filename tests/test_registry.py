@@ -19,7 +19,8 @@ def _choice_fields():
 
 
 def test_config_choices_that_reach_the_core_are_the_registry_s():
-    core_keys = {"motor.model", "motor.inertial_force", "elastic.friction", "ground.corner_slip"}
+    core_keys = {"motor.model", "motor.inertial_force", "motor.rotor_load", "elastic.friction",
+                 "ground.corner_slip"}
     fields = dict(_choice_fields())
     assert core_keys <= set(fields)
     assert set(CHOICES) == core_keys
@@ -33,6 +34,7 @@ def test_codes_are_distinct_and_packed(key):
     codes = [code(key, n) for n in names(key)]
     assert len(set(codes)) == len(codes)
     slot = {"motor.model": (L.P_MOTOR, None), "motor.inertial_force": (L.P_INERTIAL, None),
+            "motor.rotor_load": (L.P_RLOAD, None),
             "ground.corner_slip": (L.P_CSLIP, None), "elastic.friction": (None, L.R_FRIC)}[key]
     for name in names(key):
         inp = pack(params.Config().replace(**{key: name}))

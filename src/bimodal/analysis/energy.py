@@ -24,10 +24,10 @@ recovered in it. The net input (``net_input_J``) is what the balance uses:
 
     E(end) - E(start) + losses = drive work          (``residual_J`` is the difference)
 
-with E the recorded kinetic + gravitational + elastic energy. The PID motor's own rotor
-equation (J_M omega_M' = K_T I, docs/model.md) does not carry the eccentric load, so
-its electrical energy minus copper loss differs from the drive work by that load's
-work (``pid_unmodelled_J``).
+with E the recorded kinetic + gravitational + elastic energy. The PID motor's rotor
+carries the eccentric weight's load (``motor.rotor_load = "coupled"``, docs/model.md),
+so its electrical energy minus copper loss is the drive work (``pid_unmodelled_J`` ~ 0);
+with ``"none"`` (T_r = 0 as printed) they differ by the load's work.
 """
 
 from __future__ import annotations
@@ -71,8 +71,8 @@ class EnergyBudget:
     residual_J : float
         delta_E + losses - drive work: what the bookkeeping misses.
     pid_unmodelled_J : float
-        PID only: drive work - (electrical - copper), the work of the eccentric load
-        that the PID motor's rotor equation leaves out (0 would be a consistent motor).
+        PID only: drive work - (electrical - copper): about 0 with the rotor's load
+        (``motor.rotor_load = "coupled"``), the load's work with ``"none"``.
     distance_m : float
         |x(end) - x(start)| of the CoM.
     cost_of_transport : float

@@ -32,6 +32,7 @@ import math
 
 from numba import njit
 
+from .ground import VERTEX_VREG, corner_depth, corner_energy, vertex_depth
 from .layout import (
     C_ON,
     C_SLIP,
@@ -57,6 +58,13 @@ from .layout import (
     P_KX,
     P_KY,
     P_MERE,
+    P_MUED,
+    P_TDX,
+    P_TKIND,
+    P_TTOP,
+    P_TVX,
+    P_TVY,
+    P_TX0,
     Q_ECOPPER,
     Q_EDRAWN,
     Q_EELEC,
@@ -80,7 +88,11 @@ from .layout import (
     S_PHI1P,
     S_U,
     S_WFRIC,
+    TERRAIN_FLAT,
+    TERRAIN_GRID,
+    TERRAIN_GRID_VERTEX,
 )
+from .terrain import surface
 
 # scratch columns: rods
 PR_MODE = 0
@@ -135,11 +147,14 @@ def save_contacts(rs, cs, pre, cpre):
 
 
 @njit(cache=True, error_model="numpy")
-def contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt):
+def contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt, prof):
     """Energy dissipated by the rods and corners in this step's contact update (J).
 
     Returns (rod joints + released rod energy, corner dashpots, corner sliders +
-    released corner energy).
+    released corner energy). On a ground profile the corner terms are taken along the
+    local normal and tangent, as :func:`.ground.corner_force_on` applies them, and the
+    body's edges against the terrain's corners (a step's edge, a rough profile's peaks)
+    add their dashpot and friction to the corner dashpot and slider terms.
     """
     lrod = 0.0
     for i in range(rp.shape[0]):
@@ -151,6 +166,9 @@ def contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt):
             lrod += (rp[i, R_D1] * d1 * d1 + rp[i, R_D2] * d2 * d2) / dt
         elif pre[i, PR_MODE] != CONTACT_AIR:
             lrod += pre[i, PR_U]  # lift-off: the stored energy is released
+    if p[P_TKIND] != TERRAIN_FLAT:
+        ldamp, lslide = _profile_corner_losses(p, corners, q, cs, cpre, dt, prof)
+        return lrod, ldamp, lslide
     x = q[Q_X]
     y = q[Q_Y]
     th = q[Q_TH]
@@ -184,6 +202,119 @@ def contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt):
             # the contact ended: the spring energy it held at this pose is released
             lslide += 0.5 * ky * ye * ye + 0.5 * kx * (xe - cpre[j, PC_XC]) ** 2
     return lrod, ldamp, lslide
+
+
+@njit(cache=True, error_model="numpy")
+def _profile_corner_losses(p, corners, q, cs, cpre, dt, prof):
+    """The corner terms of :func:`contact_losses` on a ground profile (J, J).
+
+    The same three terms as on flat ground, in the local frame of
+    :func:`.ground.corner_force_on`: the dashpots on the normal and tangential speeds
+    v_n, v_t; the slider's anchor move as the change of 1/2 k_x u_t^2 at this pose; a
+    corner that leaves releases 1/2 k_y g^2 + 1/2 k_x u_t^2 (:func:`.ground.corner_energy`).
+    Then the edges against the terrain's corners: their dashpot d_y v_n^2 and the
+    power of their friction, -F_t v_t (both >= 0), over the step.
+    """
+    x = q[Q_X]
+    y = q[Q_Y]
+    th = q[Q_TH]
+    c = math.cos(th)
+    s = math.sin(th)
+    vx = q[Q_VX]
+    vy = q[Q_VY]
+    w = q[Q_W]
+    ldamp = 0.0
+    lslide = 0.0
+    for j in range(corners.shape[0]):
+        if cs[j, C_ON] == 0.0 and cpre[j, PC_ON] == 0.0:
+            continue
+        ox = corners[j, 0] * c - corners[j, 1] * s
+        oy = corners[j, 0] * s + corners[j, 1] * c
+        xe = x + ox
+        ye = y + oy
+        h, dh, d2h = surface(xe, p, prof)
+        if cs[j, C_ON] != 0.0:
+            gn, cc, nx, ny, _gc = corner_depth(xe, ye, h, dh, d2h)
+            vxe = vx - w * oy
+            vye = vy + w * ox
+            vn = vxe * nx + vye * ny
+            vt = vxe * ny - vye * nx
+            ldamp += p[P_DY] * vn * vn * dt
+            if cs[j, C_SLIP] == 0.0:
+                ldamp += p[P_DX] * vt * vt * dt
+            else:
+                # a contact that starts slipping had its anchor at the corner's foot point
+                xc0 = cpre[j, PC_XC] if cpre[j, PC_ON] != 0.0 else xe - gn * nx
+                u0 = (xe - xc0) / cc - (ye - h) * nx
+                u1 = (xe - cs[j, C_XC]) / cc - (ye - h) * nx
+                lslide += 0.5 * p[P_KX] * (u0 * u0 - u1 * u1)
+        else:
+            lslide += corner_energy(xe, ye, cpre[j, PC_XC], p, h, dh, d2h)
+    if p[P_TKIND] == TERRAIN_GRID_VERTEX:
+        ed, ef = _edge_losses(p[P_TVX], p[P_TVY], x, y, c, s, vx, vy, w, corners, p)
+        ldamp += ed * dt
+        lslide += ef * dt
+    elif p[P_TKIND] == TERRAIN_GRID:
+        ed, ef = _peak_losses(x, y, c, s, vx, vy, w, corners, p, prof)
+        ldamp += ed * dt
+        lslide += ef * dt
+    return ldamp, lslide
+
+
+@njit(cache=True, error_model="numpy")
+def _edge_losses(vx_, vy_, x, y, c, s, vx, vy, w, corners, p):
+    """Power (W) of an edge's dashpot and friction at the terrain corner (vx_, vy_), as
+    :func:`.ground.vertex_force` applies them."""
+    depth, nx, ny, tx, ty = vertex_depth(vx_, vy_, x, y, c, s, corners)
+    if depth <= 0.0:
+        return 0.0, 0.0
+    ux = vx - w * (vy_ - y)
+    uy = vy + w * (vx_ - x)
+    un = ux * nx + uy * ny
+    fn = p[P_KY] * depth + p[P_DY] * un
+    if fn <= 0.0:
+        return 0.0, 0.0
+    vt = ux * tx + uy * ty
+    r = vt / VERTEX_VREG
+    if r > 1.0:
+        r = 1.0
+    elif r < -1.0:
+        r = -1.0
+    return p[P_DY] * un * un, p[P_MUED] * fn * r * vt
+
+
+@njit(cache=True, error_model="numpy")
+def _peak_losses(x, y, c, s, vx, vy, w, corners, p, prof):
+    """Power (W) of the edges' dashpots and friction at the profile's peaks (the knots
+    :func:`.ground.peak_contacts` visits)."""
+    xmin = 1e300
+    xmax = -1e300
+    ymin = 1e300
+    for j in range(corners.shape[0]):
+        ox = corners[j, 0] * c - corners[j, 1] * s
+        oy = corners[j, 0] * s + corners[j, 1] * c
+        xmin = min(xmin, x + ox)
+        xmax = max(xmax, x + ox)
+        ymin = min(ymin, y + oy)
+    ed = 0.0
+    ef = 0.0
+    if ymin > p[P_TTOP]:
+        return ed, ef
+    x0 = p[P_TX0]
+    dx = p[P_TDX]
+    n = prof.shape[0]
+    k0 = max(0, int(math.floor((xmin - x0) / dx)))
+    k1 = min(n - 1, int(math.ceil((xmax - x0) / dx)))
+    for k in range(k0, k1 + 1):
+        if prof[k, 2] == 0.0:
+            continue
+        py_ = prof[k, 0]
+        if py_ < ymin:
+            continue
+        a, b = _edge_losses(x0 + k * dx, py_, x, y, c, s, vx, vy, w, corners, p)
+        ed += a
+        ef += b
+    return ed, ef
 
 
 @njit(cache=True, error_model="numpy")

@@ -32,6 +32,8 @@ from .layout import (
     C_ON,
     C_SLIP,
     C_XC,
+    INERTIAL_EQ4,
+    LOAD_COUPLED,
     MOTOR_PID,
     NO_BASE,
     NOR,
@@ -69,9 +71,12 @@ from .layout import (
     OR_WFRIC,
     P_CHUNK,
     P_DT,
+    P_INERTIAL,
+    P_JM,
     P_KT,
     P_KY,
     P_MOTOR,
+    P_RLOAD,
     P_RM,
     P_STOPHOP,
     P_TKIND,
@@ -126,6 +131,7 @@ from .layout import (
 )
 from .motor import motor_step
 from .rod import natural_tip, root_position
+from .rotor_load import loaded_rotor_torque
 from .terrain import ground_coordinates, height, surface
 from .tip_contact import update_tip
 from .tip_terrain import update_tip_on
@@ -321,13 +327,18 @@ def run(p, rp, corners, prof, q, rs, cs, n_steps, stride, out):
         fx, fy, tq, status = body_forces(p, rp, corners, q, rs, cs, dt, prof)
         if status != ST_OK:
             return k, status, n
-        lrod, ldamp, lslide = contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt)
+        lrod, ldamp, lslide = contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt, prof)
         q[Q_LROD] += lrod
         q[Q_LCDAMP] += ldamp
         q[Q_LCSLIDE] += lslide
         t = q[Q_T]
         wm = q[Q_WM]
         w1, tm = motor_step(t, wm, p, q, dt)
+        if (p[P_MOTOR] == MOTOR_PID and p[P_RLOAD] == LOAD_COUPLED
+                and p[P_INERTIAL] != INERTIAL_EQ4):
+            # Eq. 5 with the load: K_T I drives the rotor and the eccentric weight's load
+            tm = loaded_rotor_torque(p, q, fx, fy, tq, tm)
+            w1 = wm + tm / p[P_JM] * dt
         q[Q_TM] = tm
         # Eqs. 1-3 / 20-22 with the eccentric weight (Eq. 4) and the reaction torque (Eq. 6)
         ax, ay, alpha, fmx, fmy = accelerations(p, q, fx, fy, tq, tm)

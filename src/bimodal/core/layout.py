@@ -41,7 +41,12 @@ P_CHUNK = 32     # 1: run() stops before evaluating its last step (the next chun
 
 MOTOR_IDEAL = 0        # the Fig. 1(b) speed profile, exactly
 MOTOR_PID = 1          # DC motor under discrete PID speed control
-# 33-39: free
+P_RLOAD = 33     # LOAD_* below: does the PID rotor feel the eccentric weight's load (Eq. 5, T_r)
+# 34-39: free
+
+LOAD_COUPLED = 0       # Eq. 5 with T_r: K_T I = Q_M, what the rotor needs (core/rotor_load.py)
+LOAD_NONE = 1          # Eq. 5 with T_r = 0 as printed: J_M omega_M' = K_T I
+
 P_TKIND = 40     # TERRAIN_* below: how the ground profile is evaluated (core/terrain.py)
 P_TTAN = 41      # slope: tan(alpha), the height gained per metre along +X
 P_TTOP = 41      # grid: the highest point of the profile (m): corners above it skip the contact

@@ -176,6 +176,10 @@ class Motor(_Validated):
         "momentum", names("motor.inertial_force"),
         doc="momentum: the eccentric weight as a point mass on the body (conserves momentum);"
             " eq4: Eq. 4 as printed (docs/model.md)")
+    rotor_load: str = _choice(
+        "coupled", names("motor.rotor_load"),
+        doc="pid: coupled: the rotor carries the eccentric weight's load (Eq. 5 with T_r);"
+            " none: T_r = 0 as the paper approximates (docs/model.md)")
     V_max: float = _num(24.0, 0.0, 1e3, lo_open=True, unit="V", doc="supply voltage limit (pid)")
     kp: float = _num(0.15, 0.0, 1e3, unit="V s/rad", doc="PID proportional gain on speed error")
     ki: float = _num(5.0, 0.0, 1e5, unit="V/rad", doc="PID integral gain")

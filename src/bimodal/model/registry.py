@@ -19,6 +19,7 @@ CHOICES = MappingProxyType({
     "motor.model": MappingProxyType({"ideal": L.MOTOR_IDEAL, "pid": L.MOTOR_PID}),
     "motor.inertial_force": MappingProxyType({"momentum": L.INERTIAL_MOMENTUM,
                                               "eq4": L.INERTIAL_EQ4}),
+    "motor.rotor_load": MappingProxyType({"coupled": L.LOAD_COUPLED, "none": L.LOAD_NONE}),
     "elastic.friction": MappingProxyType({"coulomb": L.FRIC_COULOMB,
                                           "apparent-capped": L.FRIC_CAPPED,
                                           "apparent": L.FRIC_APPARENT}),

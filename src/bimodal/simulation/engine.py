@@ -102,6 +102,7 @@ def pack(config: Config) -> CoreInputs:
     p[L.P_VLIMIT] = s.max_speed
     p[L.P_STOPHOP] = -1.0 if s.stop_after_hop == "none" else s.stop_after_hop  # < 0: never
     p[L.P_INERTIAL] = code("motor.inertial_force", m.inertial_force)
+    p[L.P_RLOAD] = code("motor.rotor_load", m.rotor_load)
     p[L.P_CSLIP] = code("ground.corner_slip", g.corner_slip)
     rods = np.zeros((e.n, L.NRP))
     for i, (rx, ry) in enumerate(config.rod_roots):

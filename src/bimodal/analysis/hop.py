@@ -24,7 +24,7 @@ Times are counted from the motor start (``command.t_start``).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -46,6 +46,21 @@ vibration preset flies off for tens of seconds."""
 
 BALLISTIC_PERIODS = 10.0
 """See :data:`BALLISTIC_FLIGHT`."""
+
+TIP_ANGLE = 0.6
+"""|theta| above this (rad) from upright on the local ground: tipped over (on a side or worse)."""
+
+
+def wrap_angle(theta: Any) -> Any:
+    """An attitude (rad) taken modulo a turn, in [-pi, pi): a pose turned by 2 pi is the same."""
+    return np.remainder(np.asarray(theta, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
+
+
+def tipped_over(theta: Any) -> Any:
+    """Whether an attitude (rad, scalar or array) is tipped over: beyond TIP_ANGLE from
+    upright, modulo 2 pi (a robot that turned over once and landed upright has not tipped)."""
+    out = np.abs(wrap_angle(theta)) > TIP_ANGLE
+    return bool(out) if out.ndim == 0 else out
 
 
 def airborne(result: SimulationResult) -> np.ndarray:
@@ -154,6 +169,12 @@ def _hop_from(result: SimulationResult, i_c: int, i_h: int,
     ox, oy = min(corners, key=lambda o: o[1])
     contact_angle = math.degrees(math.atan2(-oy, abs(ox)))
 
+    # the attitude on the local ground at the landing and at the end of the run
+    theta = series(result, "theta")
+    xs = series(result, "x")
+    if i_land is not None:
+        land_th = float(wrap_angle(theta[i_land] - ground_angle(cfg.terrain, float(xs[i_land]))))
+        end_th = float(wrap_angle(theta[-1] - ground_angle(cfg.terrain, float(xs[-1]))))
     stop = i_land if i_land is not None else len(t)
     i_apex = i_h + int(np.argmax(y[i_h:stop]))
     apex_reached = i_apex < stop - 1
@@ -169,6 +190,9 @@ def _hop_from(result: SimulationResult, i_c: int, i_h: int,
         "apex_reached": bool(apex_reached),
         "landing_time": float(t[i_land] - t0) if i_land is not None else None,
         "landing_x": float(series(result, "x")[i_land]) if i_land is not None else None,
+        "landing_theta": land_th if i_land is not None else None,
+        "end_theta": end_th if i_land is not None else None,
+        "tipped": bool(abs(end_th) > TIP_ANGLE) if i_land is not None else None,
     }
 
 

@@ -186,6 +186,13 @@ def _print_metrics(result, cfg, as_json: bool, out: Path | None, animation: Path
                    f" {h['velocity'] * 1e3:.4g} mm/s at {h['angle_deg']:.4g} deg"
                    f" (vx {h['vx'] * 1e3:.4g}, vy {h['vy'] * 1e3:.4g} mm/s),"
                    f" contact angle {h['contact_angle_deg']:.4g} deg")
+        if h.get("landing_time") is not None:
+            typer.echo(f"landing           at {h['landing_time']:.4g} s, {m.hop_distance * 1e3:.4g} mm"
+                       f" along the ground, attitude {h['landing_theta']:+.3g} rad; at the end"
+                       f" {h['end_theta']:+.3g} rad: {'tipped over' if h['tipped'] else 'upright'}")
+        else:
+            typer.echo(f"landing           none: the run ended in flight at {result.time[-1]:.4g} s"
+                       " (raise sim.duration or set sim.stop_after_landing)")
     if math.isfinite(m.energy_J):
         kind = "mechanical work (ideal motor)" if cfg.motor.model == "ideal" else "electrical"
         typer.echo(f"{'':<18}(energy_J: {kind})")

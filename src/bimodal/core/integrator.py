@@ -79,6 +79,7 @@ from .layout import (
     P_RLOAD,
     P_RM,
     P_STOPHOP,
+    P_STOPLAND,
     P_TKIND,
     P_TTOP,
     P_TVX,
@@ -94,8 +95,10 @@ from .layout import (
     Q_STEP,
     Q_STRUCK,
     Q_T,
+    Q_TAIR,
     Q_TH,
     Q_THM,
+    Q_TLAND,
     Q_TLIFT,
     Q_TM,
     Q_VCMD,
@@ -302,6 +305,40 @@ def _hop_finished(p, rs, cs, q, t):
     return t - q[Q_TLIFT] >= p[P_STOPHOP]
 
 
+MIN_LAND_FLIGHT = 0.2
+"""A landing ends a flight of at least this long (s): a corner that bounces off the ground
+for a few steps during the strike has not hopped."""
+
+
+@njit(cache=True, error_model="numpy")
+def _landing_finished(p, rs, cs, q, t):
+    """Track a hop's landing; True once ``P_STOPLAND`` seconds have passed since it.
+
+    The landing is the first contact (corner or rod tip) after a flight of at least
+    :data:`MIN_LAND_FLIGHT` that followed a corner strike (the hop of analysis/hop.py).
+    """
+    if q[Q_TLAND] >= 0.0:
+        return t - q[Q_TLAND] >= p[P_STOPLAND]
+    touching = False
+    for j in range(cs.shape[0]):
+        if cs[j, C_ON] != 0.0:
+            touching = True
+            q[Q_STRUCK] = 1.0
+    if q[Q_STRUCK] == 0.0:
+        return False
+    for i in range(rs.shape[0]):
+        if rs[i, S_MODE] != 0.0:
+            touching = True
+    if touching:
+        if q[Q_TAIR] >= 0.0 and t - q[Q_TAIR] >= MIN_LAND_FLIGHT:
+            q[Q_TLAND] = t
+        q[Q_TAIR] = -1.0
+        return q[Q_TLAND] >= 0.0 and p[P_STOPLAND] <= 0.0
+    if q[Q_TAIR] < 0.0:
+        q[Q_TAIR] = t
+    return False
+
+
 @njit(cache=True, error_model="numpy")
 def run(p, rp, corners, prof, q, rs, cs, n_steps, stride, out):
     """Integrate ``n_steps`` steps from the state (q, rs, cs), recording every ``stride``-th.
@@ -349,7 +386,8 @@ def run(p, rp, corners, prof, q, rs, cs, n_steps, stride, out):
             k += 1
         if n == n_steps:
             break
-        if p[P_STOPHOP] >= 0.0 and _hop_finished(p, rs, cs, q, t):
+        if ((p[P_STOPHOP] >= 0.0 and _hop_finished(p, rs, cs, q, t))
+                or (p[P_STOPLAND] >= 0.0 and _landing_finished(p, rs, cs, q, t))):
             if (s0 + n) % stride != 0:
                 _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, -tm, prof)
                 record_energy(out, k, q, rs)

@@ -42,7 +42,8 @@ P_CHUNK = 32     # 1: run() stops before evaluating its last step (the next chun
 MOTOR_IDEAL = 0        # the Fig. 1(b) speed profile, exactly
 MOTOR_PID = 1          # DC motor under discrete PID speed control
 P_RLOAD = 33     # LOAD_* below: does the PID rotor feel the eccentric weight's load (Eq. 5, T_r)
-# 34-39: free
+P_STOPLAND = 34  # stop this long after a hop's landing (s); < 0: never
+# 35-39: free
 
 LOAD_COUPLED = 0       # Eq. 5 with T_r: K_T I = Q_M, what the rotor needs (core/rotor_load.py)
 LOAD_NONE = 1          # Eq. 5 with T_r = 0 as printed: J_M omega_M' = K_T I
@@ -148,7 +149,9 @@ Q_ECOPPER = 20   # PID: cumulative copper loss int I^2 R_M dt (J)
 Q_LROD = 21      # cumulative rod joint damping (Eq. 11) and released rod energy (J)
 Q_LCDAMP = 22    # cumulative corner dashpot loss, d_y and d_x (Eqs. 23-24) (J)
 Q_LCSLIDE = 23   # cumulative corner slider loss and released corner energy (Eq. 24) (J)
-NQ = 24
+Q_TAIR = 24      # start of the current flight after a strike (s), -1 while touching
+Q_TLAND = 25     # time of a hop's landing: first touch after a flight >= MIN_LAND_FLIGHT (s)
+NQ = 26
 
 # --- output columns ------------------------------------------------------------
 O_T = 0

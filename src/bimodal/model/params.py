@@ -348,6 +348,10 @@ class Sim(_Validated):
     stop_after_hop: float | str = _num_or("none", 0.0, 1e5, unit="s",
                                           doc="end the run this long after a hop's lift-off;"
                                               " none: never")
+    stop_after_landing: float | str = _num_or(
+        "none", 0.0, 1e5, unit="s",
+        doc="end the run this long after a hop's landing (first touch after a flight of"
+            " >= 0.2 s that followed a corner strike); none: never. sim.duration is the cap")
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -566,6 +570,13 @@ def vibration_preset(F_Md: float = 0.219) -> Config:
     return cfg.with_force(F_Md)
 
 
+HOP_CAP = 30.0
+"""sim.duration of the hopping preset (s): the cap of a run that ends after the landing.
+At 1.25e-3 G the preset's hop flies for 12.7 s (lift-off 0.57 s, landing 13.2 s)."""
+HOP_AFTER_LANDING = 2.0
+"""sim.stop_after_landing of the hopping preset (s): the landing's strikes and what follows."""
+
+
 def hopping_preset(T_Md: float = 0.132) -> Config:
     """Sec. 4.2.1: r_e = 1 mm, rotating inertia 2.51e-4 kg m^2, 25 Hz, F_Md = 14.31 N."""
     omega = 2 * math.pi * 25.0
@@ -573,7 +584,7 @@ def hopping_preset(T_Md: float = 0.132) -> Config:
     cfg = Config(motor=motor,
                  command=Command(omega_Md=omega, T_Md=T_Md, force_via="omega_Md"),
                  environment=Environment(gravity=1.25e-3),
-                 sim=Sim(duration=8.0))
+                 sim=Sim(duration=HOP_CAP, stop_after_landing=HOP_AFTER_LANDING))
     return cfg
 
 

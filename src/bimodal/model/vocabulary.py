@@ -111,6 +111,11 @@ HOP_QUANTITIES = (
     Quantity("apex_reached", "-", "1 when the apex came before the run ended"),
     Quantity("landing_time", "s", "time of landing (NaN if the run ended in flight)"),
     Quantity("landing_x", "m", "CoM x at landing"),
+    Quantity("landing_theta", "rad", "attitude on the local ground at landing, in [-pi, pi)"),
+    Quantity("end_theta", "rad", "attitude on the local ground at the end of the run (after"
+                                 " the landing), in [-pi, pi)"),
+    Quantity("tipped", "-", "1 when the attitude at the end of the run is more than"
+                            " TIP_ANGLE (0.6 rad) from upright"),
 )
 """Keys of ``Metrics.hop`` (:func:`bimodal.analysis.hop.detect_hop`)."""
 

@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from bimodal.analysis.hop import TIP_ANGLE, tipped_over  # noqa: F401  (the planner's names)
 from bimodal.model.params import Config, ConfigError
 
 FORCES = (0.25, 1.0, 2.0, 8.0)
@@ -38,18 +39,6 @@ PHASES = 4
 """Initial eccentric phases per cell (the ensemble behind each mean and spread)."""
 SETTLE = 3.0
 """Seconds after the rotor stops before the next segment (and at the end of a cell)."""
-TIP_ANGLE = 0.6
-"""|theta| above this (rad) at the end of a segment: tipped over (on a side or worse)."""
-
-
-def tipped_over(theta: Any) -> Any:
-    """Whether an attitude (rad, scalar or array) is tipped over: beyond TIP_ANGLE from
-    upright, modulo 2 pi (a robot that turned over once and landed upright has not tipped)."""
-    wrapped = np.abs(np.remainder(np.asarray(theta, dtype=float) + np.pi, 2.0 * np.pi) - np.pi)
-    out = wrapped > TIP_ANGLE
-    return bool(out) if out.ndim == 0 else out
-
-
 @dataclass(frozen=True)
 class SurrogateGrid:
     """The axes of the planning map."""
@@ -80,7 +69,8 @@ class SurrogateGrid:
 def planning_config(config: Config) -> Config:
     """The config the planner simulates: F_Md through omega_Md, motor starting at t = 0."""
     return config.replace(**{"command.force_via": "omega_Md", "command.t_start": 0.0,
-                             "command.t_brake": "none", "sim.stop_after_hop": "none"})
+                             "command.t_brake": "none", "sim.stop_after_hop": "none",
+                             "sim.stop_after_landing": "none"})
 
 
 def omega_of(config: Config, F: float) -> float:

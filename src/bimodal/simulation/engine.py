@@ -101,6 +101,7 @@ def pack(config: Config) -> CoreInputs:
     p[L.P_CTRL_DT] = 1.0 / m.control_rate
     p[L.P_VLIMIT] = s.max_speed
     p[L.P_STOPHOP] = -1.0 if s.stop_after_hop == "none" else s.stop_after_hop  # < 0: never
+    p[L.P_STOPLAND] = -1.0 if s.stop_after_landing == "none" else s.stop_after_landing
     p[L.P_INERTIAL] = code("motor.inertial_force", m.inertial_force)
     p[L.P_RLOAD] = code("motor.rotor_load", m.rotor_load)
     p[L.P_CSLIP] = code("ground.corner_slip", g.corner_slip)
@@ -242,7 +243,7 @@ def static_equilibrium(config: Config, inp: CoreInputs | None = None) -> dict:
             "b": b_guess}
 
 
-_COMMAND_SLOTS = [L.P_WD, L.P_TMD, L.P_TSTART, L.P_TBRAKE, L.P_STOPHOP]
+_COMMAND_SLOTS = [L.P_WD, L.P_TMD, L.P_TSTART, L.P_TBRAKE, L.P_STOPHOP, L.P_STOPLAND]
 """Slots of ``p`` the rest balance never reads: a map's cells differ in them only."""
 
 _REST_CACHE: dict[tuple, dict] = {}
@@ -285,6 +286,8 @@ def initial_state(config: Config,
     q[L.Q_THM] = config.motor.theta_M0
     q[L.Q_T] = 0.0
     q[L.Q_TLIFT] = -1.0
+    q[L.Q_TAIR] = -1.0
+    q[L.Q_TLAND] = -1.0
     q[L.Q_WM] = config.command.omega_Md if (config.command.T_Md == 0.0
                                             and config.command.t_start == 0.0) else 0.0
     q[L.Q_NEXTCTRL] = config.command.t_start  # PID: first update (the ideal motor has none)

@@ -17,7 +17,8 @@ holding it, ``brake=True`` brakes at T_Md to rest; T_Md = 0 changes the speed at
 (as ``command.T_Md = 0`` does). The ideal motor follows the profile exactly, the PID
 motor tracks it.
 
-``sim.stop_after_hop`` is ignored: a stepped run ends when its caller says so.
+``sim.stop_after_hop`` and ``sim.stop_after_landing`` are ignored: a stepped run ends when
+its caller says so.
 """
 
 from __future__ import annotations
@@ -193,6 +194,7 @@ class Simulator:
         inp = pack(cfg)
         p = inp.p.copy()
         p[L.P_STOPHOP] = -1.0
+        p[L.P_STOPLAND] = -1.0
         p[L.P_CHUNK] = 1.0
         self._inp = CoreInputs(p, inp.rods, inp.corners)
         if state is None:

@@ -288,8 +288,10 @@ def _prepared(task: CellTask, rec: dict[str, Any]) -> Config:
     duration, capped = cell_duration(cfg, task.policy)
     rec["duration"] = duration
     rec["capped"] = capped
+    # the duration policy decides when a cell ends, not the preset's landing stop
     return cfg.replace(**{"sim.duration": duration,
-                          "sim.stop_after_hop": task.policy.stop_after_hop(cfg)})
+                          "sim.stop_after_hop": task.policy.stop_after_hop(cfg),
+                          "sim.stop_after_landing": "none"})
 
 
 def _finished(rec: dict[str, Any], outcome: Any) -> dict[str, Any]:

@@ -32,6 +32,8 @@ from .layout import (
     C_ON,
     C_SLIP,
     C_XC,
+    INERTIAL_EQ4,
+    LOAD_COUPLED,
     MOTOR_PID,
     NO_BASE,
     NOR,
@@ -69,11 +71,15 @@ from .layout import (
     OR_WFRIC,
     P_CHUNK,
     P_DT,
+    P_INERTIAL,
+    P_JM,
     P_KT,
     P_KY,
     P_MOTOR,
+    P_RLOAD,
     P_RM,
     P_STOPHOP,
+    P_STOPLAND,
     P_TKIND,
     P_TTOP,
     P_TVX,
@@ -89,8 +95,10 @@ from .layout import (
     Q_STEP,
     Q_STRUCK,
     Q_T,
+    Q_TAIR,
     Q_TH,
     Q_THM,
+    Q_TLAND,
     Q_TLIFT,
     Q_TM,
     Q_VCMD,
@@ -126,6 +134,7 @@ from .layout import (
 )
 from .motor import motor_step
 from .rod import natural_tip, root_position
+from .rotor_load import loaded_rotor_torque
 from .terrain import ground_coordinates, height, surface
 from .tip_contact import update_tip
 from .tip_terrain import update_tip_on
@@ -296,6 +305,40 @@ def _hop_finished(p, rs, cs, q, t):
     return t - q[Q_TLIFT] >= p[P_STOPHOP]
 
 
+MIN_LAND_FLIGHT = 0.2
+"""A landing ends a flight of at least this long (s): a corner that bounces off the ground
+for a few steps during the strike has not hopped."""
+
+
+@njit(cache=True, error_model="numpy")
+def _landing_finished(p, rs, cs, q, t):
+    """Track a hop's landing; True once ``P_STOPLAND`` seconds have passed since it.
+
+    The landing is the first contact (corner or rod tip) after a flight of at least
+    :data:`MIN_LAND_FLIGHT` that followed a corner strike (the hop of analysis/hop.py).
+    """
+    if q[Q_TLAND] >= 0.0:
+        return t - q[Q_TLAND] >= p[P_STOPLAND]
+    touching = False
+    for j in range(cs.shape[0]):
+        if cs[j, C_ON] != 0.0:
+            touching = True
+            q[Q_STRUCK] = 1.0
+    if q[Q_STRUCK] == 0.0:
+        return False
+    for i in range(rs.shape[0]):
+        if rs[i, S_MODE] != 0.0:
+            touching = True
+    if touching:
+        if q[Q_TAIR] >= 0.0 and t - q[Q_TAIR] >= MIN_LAND_FLIGHT:
+            q[Q_TLAND] = t
+        q[Q_TAIR] = -1.0
+        return q[Q_TLAND] >= 0.0 and p[P_STOPLAND] <= 0.0
+    if q[Q_TAIR] < 0.0:
+        q[Q_TAIR] = t
+    return False
+
+
 @njit(cache=True, error_model="numpy")
 def run(p, rp, corners, prof, q, rs, cs, n_steps, stride, out):
     """Integrate ``n_steps`` steps from the state (q, rs, cs), recording every ``stride``-th.
@@ -321,13 +364,18 @@ def run(p, rp, corners, prof, q, rs, cs, n_steps, stride, out):
         fx, fy, tq, status = body_forces(p, rp, corners, q, rs, cs, dt, prof)
         if status != ST_OK:
             return k, status, n
-        lrod, ldamp, lslide = contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt)
+        lrod, ldamp, lslide = contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt, prof)
         q[Q_LROD] += lrod
         q[Q_LCDAMP] += ldamp
         q[Q_LCSLIDE] += lslide
         t = q[Q_T]
         wm = q[Q_WM]
         w1, tm = motor_step(t, wm, p, q, dt)
+        if (p[P_MOTOR] == MOTOR_PID and p[P_RLOAD] == LOAD_COUPLED
+                and p[P_INERTIAL] != INERTIAL_EQ4):
+            # Eq. 5 with the load: K_T I drives the rotor and the eccentric weight's load
+            tm = loaded_rotor_torque(p, q, fx, fy, tq, tm)
+            w1 = wm + tm / p[P_JM] * dt
         q[Q_TM] = tm
         # Eqs. 1-3 / 20-22 with the eccentric weight (Eq. 4) and the reaction torque (Eq. 6)
         ax, ay, alpha, fmx, fmy = accelerations(p, q, fx, fy, tq, tm)
@@ -338,7 +386,8 @@ def run(p, rp, corners, prof, q, rs, cs, n_steps, stride, out):
             k += 1
         if n == n_steps:
             break
-        if p[P_STOPHOP] >= 0.0 and _hop_finished(p, rs, cs, q, t):
+        if ((p[P_STOPHOP] >= 0.0 and _hop_finished(p, rs, cs, q, t))
+                or (p[P_STOPLAND] >= 0.0 and _landing_finished(p, rs, cs, q, t))):
             if (s0 + n) % stride != 0:
                 _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, -tm, prof)
                 record_energy(out, k, q, rs)

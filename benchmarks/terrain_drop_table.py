@@ -1,6 +1,6 @@
 """The motor-off drop table of docs/terrain.md (Verification, "Energy"): one line per row.
 
-Run: python benchmarks/terrain_drop_table.py [--previous-geometry]
+Run: python benchmarks/terrain_drop_table.py [--previous-geometry] [--landing]
 The vibration preset (F_Md = 0.219 N) with the motor off (omega_Md = 0), dropped from
 sim.drop_height at 1.25e-3 G for 40 s, output every 10 ms, serially on one core. Columns,
 in units of the drop energy M g h: the largest rise of the energy over any earlier value;
@@ -8,7 +8,13 @@ the largest excess of the energy plus the counted tip friction work over the sta
 energy; the energy lost, (E(0) - E(end)) / M g h;
 then the fraction of the time with a corner and with a ground peak (or edge) touching.
 ``--previous-geometry`` uses the geometry the presets had before commit 308bbde, to check
-that the columns are computed as the table was. No asserts: figures.
+that the columns are computed as the table was.
+
+``--landing`` prints instead the landing table of docs/model.md ("A rod under a landed
+body"): flat-ground drops from 1, 10 and 100 mm for 60 s at dt 1e-4 and 2.5e-5 s, the final
+CoM height against the rest height, whether a corner touches at the end, and the largest
+energy rise. Each table's first line is the marker docs carry above it (the script and the
+core's source digest, tests/test_doc_tables.py). No asserts: figures.
 """
 
 import argparse
@@ -29,6 +35,36 @@ ROWS = [("flat, 1 cm", {}, 0.01),
                                         "terrain.correlation_length": 1e-2}, 0.1)]
 
 
+def marker(argv: str) -> str:
+    """The line a doc carries above a table this script printed (tests/test_doc_tables.py)."""
+    from bimodal.core import source_digest
+
+    return (f"<!-- measured: benchmarks/terrain_drop_table.py{argv},"
+            f" core sha256 {source_digest()[:12]} -->")
+
+
+def landing() -> None:
+    from bimodal import simulate, vibration_preset
+    from bimodal.simulation.engine import static_equilibrium
+
+    base = vibration_preset(0.219).replace(**{"command.omega_Md": 0.0, "sim.duration": 60.0,
+                                              "sim.output_dt": 1e-2})
+    rest = static_equilibrium(base)["y"]
+    print(marker(" --landing"))
+    print("| drop (mm) | dt (s) | final CoM height (mm) | rest (mm) | corner touching at the"
+          " end | largest energy rise (M g h) |")
+    print("|---|---|---|---|---|---|")
+    for h in (1e-3, 1e-2, 1e-1):
+        for dt in (1e-4, 2.5e-5):
+            cfg = base.replace(**{"sim.drop_height": h, "sim.dt": dt})
+            r = simulate(cfg)
+            drop = cfg.body.M * cfg.environment.g * h
+            corner = bool(r["corner_contacts"].values[-1] > 0)
+            print(f"| {h * 1e3:g} | {dt:g} | {float(r['y'].values[-1]) * 1e3:.2f} |"
+                  f" {rest * 1e3:.2f} | {'yes' if corner else 'no'} |"
+                  f" {rise(r['energy'].values) / drop:.2g} |")
+
+
 def rise(e: np.ndarray) -> float:
     return float((e - np.minimum.accumulate(e)).max())
 
@@ -38,7 +74,11 @@ def main() -> None:
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--previous-geometry", action="store_true")
+    ap.add_argument("--landing", action="store_true", help="the landing table of docs/model.md")
     args = ap.parse_args()
+    if args.landing:
+        landing()
+        return
     base = vibration_preset(0.219)
     if args.previous_geometry:
         base = base.replace(**PREVIOUS)

@@ -13,15 +13,14 @@ import csv
 import sys
 from pathlib import Path
 
-import gymnasium as gym
-
-import bimodal.envs  # noqa: F401  (registers bimodal/Bimodal-v0)
+import gymnasium as gym  # registers bimodal/Bimodal-v0 (bimodal's entry point)
 
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "examples-out/scripted_policy")
 out.mkdir(parents=True, exist_ok=True)
 
+# a policy written in newtons: the physical action box (a learner takes the normalized one)
 env = gym.make("bimodal/Bimodal-v0", target=0.3, decision_interval=1.0, max_time=90.0,
-               reward="energy", tolerance=0.01)
+               reward="energy", tolerance=0.01, action_units="physical")
 obs, info = env.reset(seed=1)
 rows = []
 total = 0.0

@@ -78,7 +78,8 @@ def test_physical_and_normalized_actions_drive_the_same_run():
         # the same command: the normalized action mapped back, fed to the physical env
         cmd = norm.physical_action(norm.normalized_action(F, T, brake))
         a, ra, *_ = norm.step(norm.normalized_action(F, T, brake))
-        b, rb, *_ = phys.step(np.array([cmd[0], cmd[1], float(cmd[2])], dtype=np.float32))
+        # float64: the physical env gets exactly the command the normalized one computed
+        b, rb, *_ = phys.step(np.array([cmd[0], cmd[1], float(cmd[2])]))
         np.testing.assert_array_equal(a, b)
         assert ra == rb
     assert a[0] < 0.2  # it moved toward the target

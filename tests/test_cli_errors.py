@@ -237,14 +237,25 @@ def test_a_checkpoint_of_this_sweep_suggests_resume(tmp_path):
     assert "2 of 2 cells" in res.output and "--resume" in res.output
 
 
-def test_a_sweep_where_every_cell_failed_exits_1_with_the_reason(tmp_path):
+def test_a_grid_every_cell_of_which_the_schema_refuses_exits_2_before_work(tmp_path):
     out = tmp_path / "m.nc"
-    # mu_d above mu_s is refused by every cell's config
+    # mu_d above mu_s is refused by every cell's config: said before any cell runs
     res = runner.invoke(app, ["sweep", "--grid", "elastic.mu_d=0.8,0.9", "--executor", "serial",
                               "--no-progress", "--out", str(out)])
+    assert res.exit_code == 2, res.output
+    assert "grid axis elastic.mu_d: the value 0.8 is refused" in res.output
+    assert not out.exists() and not (tmp_path / "m.nc.checkpoint.jsonl").exists()
+
+
+def test_a_sweep_where_every_cell_failed_exits_1_with_the_reason(tmp_path):
+    out = tmp_path / "m.nc"
+    # the rods cannot carry 3 or 4 G: every cell's rest balance fails when it runs
+    res = runner.invoke(app, ["sweep", "--preset", "vibration", "--grid", "gravity=3,4",
+                              "--executor", "serial", "--no-progress", "--duration", "0.1",
+                              "--out", str(out)])
     assert res.exit_code == 1, res.output
     assert "0 ok" in res.output and "2 error" in res.output
-    assert "every one of the 2 cells failed" in res.output and "mu_d" in res.output
+    assert "every one of the 2 cells failed" in res.output and "rod root" in res.output
     assert out.exists()  # the map records why
 
 

@@ -9,7 +9,7 @@ import pytest
 import bimodal.sweep
 from bimodal.analysis import Metrics, Window
 from bimodal.model.config_io import from_toml
-from bimodal.model.params import hopping_preset
+from bimodal.model.params import ConfigError, hopping_preset
 from bimodal.sweep import (
     CellTask,
     CheckpointError,
@@ -98,11 +98,34 @@ def test_diverged_and_failing_cells_are_recorded_and_the_sweep_goes_on(base):
     rec = run_cell(CellTask(0, stiff, (), DurationPolicy(fixed=3.0)))
     assert rec["status"] == "diverged" and "diverged at t =" in rec["message"]
     assert math.isnan(rec["velocity"]) and rec["mode"] is None
-    ds = sweep(base, {"force": [-1.0, 2.0]}, "serial", cap=0.5)
+    # a cell whose rest balance fails at run time (the rods cannot carry 3 G) is an error cell
+    ds = sweep(base, {"gravity": [3.0, 1.25e-3]}, "serial", cap=0.5)
     status = list(decode(ds["status"]).values)
     assert status == ["error", "ok"]
-    assert "ConfigError" in str(ds["message"].values[0])
+    assert "rod root below the ground" in str(ds["message"].values[0])
     assert np.isnan(ds["velocity"].values[0]) and decode(ds["mode"]).values[0] == "none"
+
+
+@pytest.mark.parametrize("grid, words", [
+    ({"force": [-1.0, 2.0]}, ["grid axis force", "-1.0", "must be >= 0"]),
+    ({"body.M": [-1.0, 1.0]}, ["grid axis body.M", "-1.0", ">= 0.001"]),
+    ({"motor.model": ["ideal", "PID"]}, ["grid axis motor.model", "'PID'", "ideal, pid"]),
+])
+def test_a_grid_value_the_schema_refuses_stops_the_sweep_before_any_cell(base, grid, words,
+                                                                        tmp_path):
+    ck = tmp_path / "ck.jsonl"
+    with pytest.raises(ConfigError) as err:
+        sweep(base, grid, "serial", cap=0.5, checkpoint=ck)
+    for w in words:
+        assert w in str(err.value)
+    assert not ck.exists()  # refused before any work, nothing written
+
+
+def test_a_combination_the_cross_field_checks_refuse_is_named(base):
+    # each value is fine alone; together the brake would come before the motor starts
+    with pytest.raises(ConfigError, match=r"grid cell \(command.t_start = 5.0, command.t_brake"):
+        sweep(base, {"command.t_start": [0.0, 5.0], "command.t_brake": [1.0, 2.0]}, "serial",
+              cap=0.5)
 
 
 def test_hop_metrics_fill_the_hop_fields(base, monkeypatch):

@@ -25,6 +25,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from bimodal.util.outputs import note_input
+
 if TYPE_CHECKING:
     import xarray as xr
 
@@ -248,6 +250,7 @@ def write_view(path: str | Path, out: str | Path | None = None) -> Path:
     if p.suffix not in (".nc", ".csv", ".zarr"):
         raise InputFileError(f"{str(p)!r}: the suffix must be .nc or .csv (a run) or .nc or .zarr"
                           " (a sweep map)")
+    note_input(p, "the viewed file")
     dest = Path(out) if out is not None else p.with_suffix(".html")
     if dest.suffix != ".html":
         raise InputFileError(f"--out {str(dest)!r}: the suffix must be .html")

@@ -32,12 +32,17 @@ def _print_version(value: bool) -> None:
 
 @app.callback()
 def _root(
+    ctx: typer.Context,
     version: Annotated[bool, typer.Option("--version", callback=_print_version, is_eager=True,
                                           help="print the version and exit")] = False,
 ) -> None:
     """Simulate, analyse and show the bimodal mobility of a microgravity robot."""
     # figures are files here, never windows: the shell (not the library) picks the backend
     os.environ.setdefault("MPLBACKEND", "Agg")
+    from bimodal.util.outputs import track_inputs
+
+    track_inputs()  # this command's inputs: none of its outputs may replace one
+    ctx.call_on_close(lambda: track_inputs(False))
 
 
 def fail(message: str, code: int = 2) -> NoReturn:
@@ -86,6 +91,11 @@ def config_from_options(preset: str | None, config: Path | None, set_: list[str]
     for key, value in (("sim.duration", duration), ("sim.dt", dt), ("motor.model", motor)):
         if value is not None:
             cfg = cfg.replace(**{key: value})
+    if cfg.terrain.kind == "profile" and cfg.terrain.file:
+        from bimodal.util.outputs import note_input
+
+        # read when the run starts, after the outputs are checked: an input already
+        note_input(cfg.terrain.file, "terrain.file")
     return cfg
 
 

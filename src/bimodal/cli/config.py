@@ -33,10 +33,13 @@ def show(
     """Print the configuration a run with these options would use, as TOML with each
     key's unit and description; the output is a valid --config file."""
     from bimodal.model.config_doc import annotated_toml
+    from bimodal.util.outputs import OutputError, check_output, write_text
 
     try:
         cfg = config_from_options(preset, config, set_, gravity=gravity, torque=torque,
                                   force=force, duration=duration, dt=dt, motor=motor)
+        if out is not None:
+            check_output(out, "--out", (".toml",))
     except BimodalError as exc:
         fail_error(exc)
     steps = [f"preset {preset}" if preset else "defaults"]
@@ -50,11 +53,10 @@ def show(
     if out is None:
         typer.echo(text, nl=False)
         return
-    if out.suffix != ".toml":
-        fail(f"--out {str(out)!r}: the suffix must be .toml")
-    if not out.parent.exists():
-        fail(f"--out {str(out)!r}: the folder {str(out.parent)!r} does not exist")
-    out.write_text(text)
+    try:
+        write_text(out, text)
+    except OutputError as exc:
+        fail(str(exc), code=1)
     typer.echo(f"saved {out}")
 
 

@@ -107,6 +107,9 @@ def _geometry_named(config: Path | None, sets: list[str] | None) -> bool:
     keys = {"body.com_x", "body.com_y", "motor.axis_x", "motor.axis_y", "elastic.roots"}
     named = {s.partition("=")[0].strip() for s in sets or []}
     if config is not None:
+        from bimodal.util.outputs import note_input
+
+        note_input(config, "--config")
         data = tomllib.loads(config.read_text())
         named |= {f"{sec}.{k}" for sec, tab in data.items() if isinstance(tab, dict)
                   for k in tab}

@@ -47,14 +47,15 @@ def simulate(
     from bimodal.util.outputs import OutputError, check_output
 
     try:
+        # the config first: the files it reads are inputs no output may replace
+        cfg = config_from_options(preset, config, set_, gravity=gravity, torque=torque,
+                                  force=force, duration=duration, dt=dt, motor=motor)
         if out is not None:
             check_output(out, "--out", (".nc", ".csv"))
         if animate_to is not None:
             check_output(animate_to, "--animate", (".mp4", ".gif"))
             if out is not None and out.resolve() == animate_to.resolve():
                 raise ConfigError("--out and --animate name the same file")
-        cfg = config_from_options(preset, config, set_, gravity=gravity, torque=torque,
-                                  force=force, duration=duration, dt=dt, motor=motor)
         check_run_memory(cfg)
         if animate_to is not None:
             from bimodal.views.animation import check_frames

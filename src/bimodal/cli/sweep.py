@@ -73,6 +73,9 @@ def sweep(
     from bimodal.util.outputs import OutputError, check_output
 
     try:
+        # the config first: the files it reads are inputs no output may replace
+        cfg = config_from_options(preset, config, set_, gravity=gravity, torque=torque,
+                                  force=force, dt=dt, motor=motor)
         check_output(out, "--out", (".nc", ".zarr"))
         if out.suffix == ".zarr":
             from bimodal.sweep.dataset import require_zarr
@@ -84,8 +87,6 @@ def sweep(
             _check_scheduler(scheduler)
         if workers is not None and workers < 1:
             raise ConfigError(f"--workers = {workers} is out of range: must be >= 1")
-        cfg = config_from_options(preset, config, set_, gravity=gravity, torque=torque,
-                                  force=force, dt=dt, motor=motor)
         from bimodal.sweep import DurationPolicy, Grid
 
         g_axes = Grid.from_options(grid)
@@ -116,10 +117,13 @@ def sweep(
     if out.exists() and not ck.exists():
         # the checkpoint is removed once the map is written: this may be done already,
         # or the file may belong to another sweep, which a new one must not overwrite
+        from bimodal.util.outputs import forget_input
+
         try:
             old_fp = load_map(out).attrs.get("fingerprint")
         except BimodalError:
             old_fp = None
+        forget_input(out)  # read to decide whether it may be replaced, not an input
         if old_fp == fp and resume:
             typer.echo(f"{out} is already complete for this sweep: nothing to resume")
             return

@@ -48,6 +48,7 @@ shows the frames in a window, offered only where a display exists.
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -85,7 +86,7 @@ class BimodalEnv(gym.Env):
                   "max_force": (max_force, 0.0, 1e3), "max_torque": (max_torque, 0.0, 100.0),
                   "max_height": (max_height, 0.0, 1e3)}
         for name, (v, lo, hi) in checks.items():
-            if not (isinstance(v, int | float) and math.isfinite(v) and lo < v <= hi):
+            if not (isinstance(v, numbers.Real) and math.isfinite(v) and lo < v <= hi):
                 raise ConfigError(f"{name} = {v!r} is out of range: must be > {lo:g} and"
                                   f" <= {hi:g}")
         for name, v in (("energy_weight", energy_weight), ("time_weight", time_weight),

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import numbers
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -55,7 +56,7 @@ def damping_from_restitution(restitution: float, mass: float, stiffness: float) 
 
 def _check_positive(**values: float) -> None:
     for name, v in values.items():
-        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v) \
+        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v) \
                 or v <= 0:
             raise ConfigError(f"{name} = {v!r} is out of range: must be > 0")
 

@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from bimodal.errors import MeasurementError
+from bimodal.util.outputs import note_input
 
 LENGTH_UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "px": math.nan}
 TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "min": 60.0}
@@ -56,6 +57,7 @@ def check_time(t: np.ndarray, where: str) -> None:
 
 def read_csv(p: Path, where: str, delimiter: str | None) -> pd.DataFrame:
     """Read a CSV file, or raise MeasurementError naming ``where``."""
+    note_input(p, where)
     if p.is_dir():
         raise MeasurementError(f"{where} is a folder, not a CSV file")
     if not p.is_file():

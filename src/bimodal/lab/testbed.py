@@ -17,6 +17,7 @@ into the rise of a plate edge of given length, which is what one sets with shims
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 from bimodal.model.gravity import G0, SMALL_BODIES, parse_gravity
@@ -45,7 +46,7 @@ def inclination_for_gravity(gravity: float) -> float:
     float
         Inclination of the plate axis above the horizontal (rad).
     """
-    if isinstance(gravity, bool) or not isinstance(gravity, int | float) \
+    if isinstance(gravity, bool) or not isinstance(gravity, numbers.Real) \
             or not math.isfinite(gravity) or not 0.0 <= gravity <= 1.0:
         raise ConfigError(f"gravity = {gravity!r} cannot be made by inclining a plate on Earth:"
                           " it must be between 0 and 1 G")
@@ -65,7 +66,7 @@ def gravity_for_inclination(angle: float) -> float:
     float
         Gravity along the plate in G.
     """
-    if isinstance(angle, bool) or not isinstance(angle, int | float) \
+    if isinstance(angle, bool) or not isinstance(angle, numbers.Real) \
             or not math.isfinite(angle) or not 0.0 <= angle <= math.pi / 2:
         raise ConfigError(f"angle = {angle!r} rad is out of range: must be between 0 and 90 deg")
     return math.sin(angle)
@@ -155,10 +156,11 @@ def plate_setting(gravity: str | float, tolerance: float = TOLERANCE,
     g = parse_gravity(gravity)
     if not plate_length > 0.0:
         raise ConfigError(f"plate_length = {plate_length!r} is out of range: must be > 0 (m)")
+    angle = inclination_for_gravity(g)   # the target's own check first: it names the value given
     lo, hi = angle_tolerance(g, tolerance)
     gx = abs(gravity_x)
     angle_x = math.copysign(inclination_for_gravity(gx), gravity_x)
-    return PlateSetting(gravity=g, angle=inclination_for_gravity(g), angle_lo=lo, angle_hi=hi,
+    return PlateSetting(gravity=g, angle=angle, angle_lo=lo, angle_hi=hi,
                         tolerance=tolerance, gravity_x=gravity_x, angle_x=angle_x,
                         plate_length=plate_length)
 

@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from bimodal.errors import TrackingError
+from bimodal.util.outputs import note_input
 
 
 class TrackLost(TrackingError):
@@ -119,8 +120,11 @@ def parse_origin(text: str) -> tuple[float, float]:
 def _open(path: Path):
     import cv2
 
+    if path.is_dir():
+        raise TrackingError(f"video {str(path)!r} is a folder: give the video file in it")
     if not path.is_file():
         raise TrackingError(f"video {str(path)!r} does not exist")
+    note_input(path, "video")
     cap = cv2.VideoCapture(str(path))
     if not cap.isOpened():
         raise TrackingError(f"video {str(path)!r} cannot be opened (not a video OpenCV can"

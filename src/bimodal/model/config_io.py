@@ -8,13 +8,36 @@ from typing import Any
 
 import tomli_w
 
+from bimodal.util.outputs import note_input
+
 from .params import Config, ConfigError, preset
+
+MAX_CONFIG_BYTES = 1 << 20
+"""Largest TOML config file read (bytes): a config is a few kB; /dev/zero is not one."""
+
+HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 
 def load_config(path: str | Path, base: Config | None = None) -> Config:
-    """Read a TOML file; keys it does not name keep ``base`` (default: the plain defaults)."""
+    """Read a TOML file; keys it does not name keep ``base`` (default: the plain defaults).
+
+    A run or a map saved by bimodal (``.nc``, or a run's ``.csv``) is accepted too: its stored
+    configuration is used (a map's is the base every cell changed), so ``--config run.nc``
+    repeats a run. Only regular files are read (a FIFO would block), at most
+    :data:`MAX_CONFIG_BYTES` of TOML.
+    """
     p = Path(path)
+    note_input(p, "--config")
+    if p.exists() and not p.is_dir() and not p.is_file():
+        raise ConfigError(f"config file {str(p)!r} is not a regular file (a FIFO or a device):"
+                          " give a TOML file")
+    stored = _stored_config(p)
+    if stored is not None:
+        return Config.from_dict(tomllib.loads(stored), base)
     try:
+        if p.is_file() and p.stat().st_size > MAX_CONFIG_BYTES:
+            raise ConfigError(f"config file {str(p)!r} is {p.stat().st_size} bytes: a TOML config"
+                              f" is at most {MAX_CONFIG_BYTES} bytes")
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ConfigError(f"config file {str(p)!r} does not exist") from None
@@ -28,6 +51,40 @@ def load_config(path: str | Path, base: Config | None = None) -> Config:
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"config file {str(p)!r} is not valid TOML: {exc}") from None
     return Config.from_dict(data, base)
+
+
+def _stored_config(p: Path) -> str | None:
+    """The TOML a run or map file saved by bimodal carries, or None for any other file."""
+    try:
+        with open(p, "rb") as fh:
+            head = fh.read(10)
+    except OSError:
+        return None
+    if head[:8] == HDF5_SIGNATURE:
+        import xarray as xr
+
+        try:
+            with xr.open_dataset(p, engine="h5netcdf") as ds:
+                text = ds.attrs.get("config")
+        except Exception as exc:   # h5py and xarray raise many kinds for a foreign file
+            raise ConfigError(f"config file {str(p)!r} is an HDF5 file but not a run or map"
+                              f" saved by bimodal ({type(exc).__name__})") from None
+        if not isinstance(text, str):
+            raise ConfigError(f"config file {str(p)!r} is a netCDF file with no stored"
+                              " configuration: not a run or map saved by bimodal")
+        return text
+    if p.suffix.lower() == ".csv" and head.startswith(b"# bimodal "):  # a saved run's CSV
+        lines = []
+        with open(p, encoding="utf-8", errors="replace") as fh:
+            for line in fh:
+                if not line.startswith("#"):
+                    break
+                if line.startswith("# config: "):
+                    lines.append(line[len("# config: "):].rstrip("\n"))
+                elif line.startswith("# config:"):
+                    lines.append("")
+        return "\n".join(lines)
+    return None
 
 
 def to_toml(config: Config) -> str:

@@ -15,6 +15,8 @@ are representative values, not a map.
 
 from __future__ import annotations
 
+import numbers
+
 from bimodal.errors import ConfigError
 
 G0 = 9.80665
@@ -35,7 +37,7 @@ _ALIASES = {"67p/churyumov-gerasimenko": "67p", "churyumov-gerasimenko": "67p"}
 
 def parse_gravity(value: str | float) -> float:
     """Gravity in G from a number (``1.25e-3``) or a body name (``ryugu``)."""
-    if isinstance(value, int | float) and not isinstance(value, bool):
+    if isinstance(value, numbers.Real) and not isinstance(value, bool):
         try:
             return float(value)
         except OverflowError:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -89,7 +90,7 @@ class _Validated:
                 if value == kw or (not isinstance(value, bool) and value == -1):
                     object.__setattr__(self, f.name, kw)
                     continue
-                if isinstance(value, bool) or not isinstance(value, int | float):
+                if isinstance(value, bool) or not isinstance(value, numbers.Real):
                     raise ConfigError(f"{name} = {value!r} has the wrong type: expected a number"
                                       f" ({m['unit']}) or {kw!r}")
                 kind = "float"
@@ -100,7 +101,7 @@ class _Validated:
                     raise ConfigError(f"{name} = {value!r} is not a number in G nor a known"
                                       f" body: choose one of {', '.join(SMALL_BODIES)}") from None
             if kind == "float":
-                if isinstance(value, bool) or not isinstance(value, int | float):
+                if isinstance(value, bool) or not isinstance(value, numbers.Real):
                     raise ConfigError(f"{name} = {value!r} has the wrong type: expected a number"
                                       f" ({m['unit']})")
                 try:
@@ -490,10 +491,14 @@ class Config:
 
     def with_force(self, F_Md: float) -> Config:
         """Set F_Md (N) as the paper does: through m_e (Sec. 3.1.1) or omega_Md (Sec. 5)."""
-        if (isinstance(F_Md, bool) or not isinstance(F_Md, int | float)
-                or abs(F_Md) > 1e300 or not math.isfinite(F_Md)):
+        if isinstance(F_Md, bool) or not isinstance(F_Md, numbers.Real) \
+                or not math.isfinite(F_Md):
             raise ConfigError(f"command.F_Md = {_short(F_Md)} is not allowed: expected a finite"
                               " number (N)")
+        if F_Md > MAX_F_MD:
+            # 1e308 is finite: say what is wrong with it (it used to read "not finite")
+            raise ConfigError(f"command.F_Md = {_short(F_Md)} is out of range: must be <="
+                              f" {MAX_F_MD:g} (N)")
         if self.command.force_via == "m_e":
             if F_Md <= 0:
                 raise ConfigError(f"command.F_Md = {F_Md!r} is out of range: must be > 0 (N) when"
@@ -598,3 +603,22 @@ def preset(name: str) -> Config:
     except KeyError:
         raise ConfigError(f"preset = {name!r} is not known: choose one of"
                           f" {', '.join(PRESETS)}") from None
+
+
+MAX_F_MD = 1.0e4
+"""Largest centrifugal force amplitude accepted (N): the Fig. 17 map spans 0-10 N for a
+4.32 kg body; 1e4 N is 200 times the body's weight at 1 G."""
+
+
+def require_config(config: object, where: str) -> Config:
+    """``config`` if it is a :class:`Config`, else a TypeError in one sentence that says what
+    to pass (``simulate(None)`` or ``simulate("vibration")`` used to fail deep inside with an
+    AttributeError)."""
+    if isinstance(config, Config):
+        return config
+    hint = (f"; for a preset use bimodal.preset({config!r})" if isinstance(config, str)
+            else "; for a dict use bimodal.Config().replace(**{...}) with dotted keys"
+            if isinstance(config, dict) else "")
+    raise TypeError(f"{where}: config must be a bimodal.Config (for example"
+                    f" bimodal.vibration_preset()), not {type(config).__name__}{hint}")
+

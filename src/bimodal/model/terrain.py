@@ -31,6 +31,7 @@ import numpy as np
 
 from bimodal.core import layout as L
 from bimodal.model.params import ConfigError, Terrain
+from bimodal.util.outputs import note_input
 
 MAX_KNOTS = 2_000_000
 """Largest grid a profile may need (about 32 MB)."""
@@ -64,6 +65,7 @@ def load_profile_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     """
     p = Path(path)
     name = f"terrain.file = {str(path)!r}"
+    note_input(p, "terrain.file")
     try:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:

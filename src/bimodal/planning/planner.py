@@ -23,6 +23,7 @@ precision and the hop's landing spread in one action set.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 
 import numpy as np
@@ -115,10 +116,10 @@ def check_inputs(distance: float, minimize: str, tolerance: float) -> None:
     """One-line :class:`ConfigError` for a bad target, objective or tolerance."""
     if minimize not in ("time", "energy"):
         raise ConfigError(f"minimize = {minimize!r} is not known: choose time or energy")
-    if (isinstance(distance, bool) or not isinstance(distance, int | float)
+    if (isinstance(distance, bool) or not isinstance(distance, numbers.Real)
             or not (math.isfinite(distance) and 0.0 < distance <= 100.0)):
         raise ConfigError(f"distance = {distance!r} is out of range: must be > 0 and <= 100 m")
-    if (isinstance(tolerance, bool) or not isinstance(tolerance, int | float)
+    if (isinstance(tolerance, bool) or not isinstance(tolerance, numbers.Real)
             or not (math.isfinite(tolerance) and 0.0 < tolerance < distance)):
         raise ConfigError(f"tolerance = {tolerance!r} is out of range: must be > 0 and below"
                           f" the distance ({distance:g} m)")

@@ -196,7 +196,9 @@ def load_or_build(config: Config, grid: SurrogateGrid | None = None, *, rebuild:
             ds = load_map(path)
             return from_map(config, grid, ds, key, str(path))
         except Exception:  # an unreadable cache file is rebuilt, not fatal
-            pass
+            from bimodal.util.outputs import forget_input
+
+            forget_input(path)  # it is ours to replace
     ds = build_map(config, grid, executor=executor, max_workers=max_workers,
                    progress=progress)
     if cache:

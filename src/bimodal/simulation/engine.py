@@ -22,7 +22,7 @@ from bimodal.core.rod import natural_tip, root_position, tip_force
 from bimodal.core.statics import rest_wrench
 from bimodal.core.terrain import height
 from bimodal.errors import ConvergenceError, SimulationError
-from bimodal.model.params import Config, ConfigError
+from bimodal.model.params import Config, ConfigError, require_config
 from bimodal.model.registry import code
 from bimodal.model.terrain import build_terrain
 
@@ -391,6 +391,7 @@ def simulate(config: Config, *, interruptible: bool = False,
     becomes impossible; warns (:class:`AccuracyWarning`) when ``sim.dt`` is above
     the tested range.
     """
+    require_config(config, "simulate")
     for msg in accuracy_warnings(config):
         warnings.warn(msg, AccuracyWarning, stacklevel=2)
     inp = pack(config)

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -27,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from bimodal.analysis.metrics import Metrics
-from bimodal.model.params import Config, ConfigError
+from bimodal.model.params import Config, ConfigError, require_config
 
 SCALAR_METRICS = ("velocity_x", "max_tip_height", "velocity_ground")
 """Metrics with one value per run."""
@@ -85,6 +86,11 @@ def plan_members(config: Config, phases: int = 8, perturb: Mapping[str, float] |
     if isinstance(members, bool) or not isinstance(members, int) or not 1 <= members <= 100000:
         raise ConfigError(f"members = {members!r} is out of range: must be an integer from 1 to"
                           " 100000")
+    from .resources import check_grid_memory
+
+    # 4096 phases x 100000 draws is 409.6 M members: refused before the plan is built
+    check_grid_memory(phases * members, what="ensemble", unit="members (phases x members)",
+                      fix="fewer --phases or --members")
     if members > 1 and not perturb:
         raise ConfigError(f"members = {members} needs at least one --perturb KEY=SD to draw"
                           " from")
@@ -94,7 +100,7 @@ def plan_members(config: Config, phases: int = 8, perturb: Mapping[str, float] |
         raise ConfigError(f"seed = {seed!r} is out of range: must be an integer >= 0")
     base = {k: _float_field(config, k) for k in perturb}
     for key, sd in perturb.items():
-        if isinstance(sd, bool) or not isinstance(sd, int | float) or not math.isfinite(sd) \
+        if isinstance(sd, bool) or not isinstance(sd, numbers.Real) or not math.isfinite(sd) \
                 or sd < 0:
             raise ConfigError(f"--perturb {key}={sd!r}: the standard deviation must be a finite"
                               " number >= 0")
@@ -252,6 +258,7 @@ def simulate_ensemble(config: Config, phases: int = 8, perturb: Mapping[str, flo
     SimulationDiverged
         If a member diverges; the message names the member (phase and draws).
     """
+    require_config(config, "simulate_ensemble")
     from .engine import SimulationDiverged, simulate
 
     plan = plan_members(config, phases, perturb, members, seed)

@@ -103,16 +103,17 @@ def check_run_memory(config: Config, *, workers: int = 1, what: str = "the run")
         f" {duration:.3g} s")
 
 
-def check_grid_memory(n_cells: int) -> int:
-    """Refuse (ConfigError) a grid whose cells alone would not fit in memory."""
+def check_grid_memory(n_cells: int, *, what: str = "grid", unit: str = "cells",
+                      fix: str = "coarser --grid steps, or split the sweep") -> int:
+    """Refuse (ConfigError) a grid (or an ensemble: ``what``, ``unit``) whose cells alone
+    would not fit in memory, before anything is built."""
     need = n_cells * BYTES_PER_CELL
     budget = memory_budget()
     if need > budget:
         fit = budget // BYTES_PER_CELL
-        raise ConfigError(f"the grid has {n_cells} cells, which would need about {human(need)}"
-                          f" of memory before any cell runs, more than the {human(budget)}"
-                          f" available: use at most {fit} cells (coarser --grid steps, or"
-                          " split the sweep)")
+        raise ConfigError(f"the {what} has {n_cells} {unit}, which would need about"
+                          f" {human(need)} of memory before any runs, more than the"
+                          f" {human(budget)} available: use at most {fit} {unit} ({fix})")
     return need
 
 

@@ -222,7 +222,9 @@ def _first_line(exc: BaseException) -> str:
 def _open_netcdf(p: Path) -> xr.Dataset:
     """A netCDF file loaded into memory, or InputFileError if it is not netCDF/HDF5."""
     from bimodal.errors import InputFileError
+    from bimodal.util.outputs import note_input
 
+    note_input(p, "run")
     with open(p, "rb") as fh:
         magic = fh.read(8)
     if magic != b"\x89HDF\r\n\x1a\n":
@@ -244,6 +246,9 @@ def check_single_run(ds: xr.Dataset, p: Path | str) -> None:
 
 
 def _load_csv(p: Path) -> SimulationResult:
+    from bimodal.util.outputs import note_input
+
+    note_input(p, "run")
     text = p.read_text()
     cfg_lines, status, message, source = [], 0, "", "simulation"
     for line in text.splitlines():

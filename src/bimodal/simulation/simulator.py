@@ -24,6 +24,7 @@ its caller says so.
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -31,7 +32,7 @@ import numpy as np
 from bimodal.core import layout as L
 from bimodal.core.integrator import run
 from bimodal.core.motor import ideal_speed
-from bimodal.model.params import Config, ConfigError
+from bimodal.model.params import Config, ConfigError, require_config
 from bimodal.simulation.engine import (
     _STATUS_TEXT,
     CoreInputs,
@@ -64,7 +65,7 @@ class MotorCommand:
             v = getattr(self, name)
             if v is None:
                 continue
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
                 raise ConfigError(f"MotorCommand.{name} = {v!r} is not allowed: expected a"
                                   " finite number")
             hi = 100.0 if name == "T_Md" else 1e4
@@ -169,7 +170,7 @@ class Simulator:
     """
 
     def __init__(self, config: Config):
-        self.config = config
+        self.config = require_config(config, "Simulator")
         self.warnings = accuracy_warnings(config)
         self._dt = config.sim.dt
         self._stride = max(1, round(config.sim.output_dt / self._dt))
@@ -229,13 +230,14 @@ class Simulator:
         Raises :class:`~bimodal.simulation.engine.SimulationDiverged` (with the result so far)
         if the state becomes impossible.
         """
-        if (isinstance(duration, bool) or not isinstance(duration, int | float)
+        if (isinstance(duration, bool) or not isinstance(duration, numbers.Real)
                 or not math.isfinite(duration) or not 0.0 <= duration <= 1e5):
             raise ConfigError(f"duration = {duration!r} is out of range: must be between 0 and"
                               " 1e5 s")
         if self._status != L.ST_OK:
             raise RuntimeError("the run has diverged: reset() before stepping again")
         n = round(duration / self._dt)
+        self._check_history(n, duration)
         if command is not None:
             self._apply(command)
         while n > 0:
@@ -249,6 +251,19 @@ class Simulator:
             if int(self._q[L.Q_STEP]) >= self._hold_at:
                 self._hold()
         return self.state
+
+    def _check_history(self, n: int, duration: float) -> None:
+        """Refuse a step whose history (kept from t = 0) would not fit in memory: step(1e5)
+        used to ask for 39.5 GiB at once."""
+        from bimodal.simulation.resources import RUN_COPIES, human, memory_budget
+
+        rows = (int(self._q[L.Q_STEP]) + n) // self._stride + 1
+        need = rows * (L.NO_BASE + L.NOR * self._inp.rods.shape[0]) * 8 * RUN_COPIES
+        if need > 2**26 and need > (budget := memory_budget()):   # cheap below 64 MiB
+            raise ConfigError(f"step({duration!r}) would keep about {human(need)} of history"
+                              f" from t = 0 (every sim.output_dt = {self._cfg.sim.output_dt:g}"
+                              f" s), more than the {human(budget)} available: step less, or"
+                              " use a larger sim.output_dt")
 
     def _reference(self) -> float:
         p = self._inp.p

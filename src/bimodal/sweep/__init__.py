@@ -22,7 +22,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from bimodal.errors import InputFileError, MissingDependencyError, SimulationError
-from bimodal.model.params import Config, ConfigError
+from bimodal.model.params import Config, ConfigError, require_config
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -45,7 +45,7 @@ from .cell import (
 from .checkpoint import Checkpoint, CheckpointError, make_header, read_checkpoint
 from .dataset import build_dataset, load_map, mode_names, save_map
 from .executors import EXECUTORS, iter_records
-from .grid import SHORT_NAMES, Axis, Grid, apply_assignments
+from .grid import SHORT_NAMES, Axis, Grid, apply_assignments, check_cells
 from .members import majority_view, reduce_members, with_phase_axis
 
 FORCE_KEY = "command.F_Md"
@@ -265,11 +265,13 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
     from bimodal.model.config_io import to_toml
     from bimodal.simulation.resources import check_grid_memory
 
+    require_config(config, "sweep")
     if progress is None:
         progress = someone_watching()
     if phases is not None:
         grid = with_phase_axis(grid, phases)
     g = Grid.from_mapping(grid)
+    check_cells(config, g)
     policy = DurationPolicy(cap=cap, window_min=window_min, window_periods=window_periods,
                             fixed=duration, hop_tail=hop_tail, steady_stop=steady_stop)
     check_grid_memory(g.n_cells)

@@ -141,6 +141,9 @@ class Checkpoint:
             locked by a running sweep; or it is corrupt.
         """
         p = Path(path)
+        if not p.parent.is_dir():
+            raise CheckpointError(f"checkpoint {p}: its folder {p.parent} does not exist:"
+                                  " create it or choose another path")
         if p.exists() and not p.is_file():
             raise CheckpointError(f"checkpoint {p} is not a file: remove it or choose another"
                                   " --out")

@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+import numbers
 from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -176,7 +177,7 @@ def _coerce(key: str, value: Any) -> Any:
     if kind == "float_or" and value in (meta["keyword"], -1):
         return meta["keyword"]  # "auto" / "none" (-1 as in older configs)
     if kind in ("float", "float_or"):
-        if (not isinstance(value, int | float) or abs(value) > 1e300
+        if (not isinstance(value, numbers.Real) or abs(value) > 1e300
                 or not math.isfinite(value)):
             raise ConfigError(f"grid axis {key}: value {str(value)[:40]!r} is not a finite number"
                               f" ({meta.get('unit', '-')})")
@@ -248,6 +249,10 @@ class Grid:
         """Build from ``{axis name: values}`` (values a sequence or grid text)."""
         if isinstance(grid, Grid):
             return grid
+        if not isinstance(grid, Mapping):
+            raise TypeError(f"the grid must be a mapping of axis name to values, such as"
+                            f" {{'force': '0:10:0.5', 'torque': [0.003, 0.006]}}, not"
+                            f" {type(grid).__name__}")
         if not grid:
             raise ConfigError("the grid has no axes")
         axes = tuple(make_axis(n, v) for n, v in grid.items())
@@ -331,3 +336,36 @@ def apply_assignments(base: Config, assignments: Sequence[tuple[str, Any]]) -> C
     if force is not None:
         cfg = cfg.with_force(force)
     return cfg
+
+
+CHECK_ALL_CELLS = 20000
+"""Up to this many cells every cell's config is built before any runs (cross-field checks
+of a combination); beyond it each axis value is checked on its own."""
+
+
+def check_cells(base: Config, grid: Grid) -> None:
+    """Refuse a grid whose value makes a config the schema rejects, before any cell runs.
+
+    A value out of its field's bounds (``--grid body.M=-1,1``) or not one of its choices
+    (``motor.model=ideal,PID``) used to run and write error cells into the map. Each axis
+    value is applied alone first (the message names the axis and the value); then, for grids
+    up to :data:`CHECK_ALL_CELLS` cells, every combination (cross-field checks, such as a
+    brake time before the start).
+    """
+    for axis in grid.axes:
+        for value in axis.values:
+            try:
+                apply_assignments(base, [(axis.key, value)])
+            except ConfigError as exc:
+                raise ConfigError(f"grid axis {axis.name}: the value {value!r} is refused:"
+                                  f" {exc}") from None
+    if len(grid.axes) < 2 or grid.n_cells > CHECK_ALL_CELLS:
+        return
+    for idx in grid.indices():
+        pairs = grid.assignments(idx)
+        try:
+            apply_assignments(base, pairs)
+        except ConfigError as exc:
+            cell = ", ".join(f"{k} = {v!r}" for k, v in pairs)
+            raise ConfigError(f"grid cell ({cell}) is refused: {exc}") from None
+

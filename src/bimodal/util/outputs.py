@@ -41,6 +41,52 @@ def describe_os_error(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
+_INPUTS: dict[str, str] | None = None
+"""Files the current command has read (their real paths), each with what it was read as;
+None while no command is tracking (the API: a script may load a map and save over it)."""
+
+
+def track_inputs(on: bool = True) -> None:
+    """Start a command's record of its inputs, empty (the CLI calls it for every command);
+    ``on=False`` ends it (the command is done: its reads are no longer inputs)."""
+    global _INPUTS
+    _INPUTS = {} if on else None
+
+
+def note_input(path: str | Path, what: str) -> None:
+    """Record that the current command reads ``path`` (as ``what``: ``terrain.file``,
+    ``--config``, ...), so that none of its outputs may replace it (:func:`refuse_input`).
+
+    Every reader of a user's file calls it: a run written over its own terrain file, or a
+    map over the map it was plotted from, would destroy the input.
+    """
+    if _INPUTS is None:
+        return
+    with contextlib.suppress(OSError, ValueError):
+        _INPUTS.setdefault(os.path.realpath(path), what)
+
+
+def forget_input(path: str | Path) -> None:
+    """Undo :func:`note_input` for a file read only to decide whether to replace it (a map's
+    fingerprint before ``--overwrite``, an unreadable cache before its rebuild)."""
+    if _INPUTS is None:
+        return
+    with contextlib.suppress(OSError, ValueError):
+        _INPUTS.pop(os.path.realpath(path), None)
+
+
+def refuse_input(path: str | Path, option: str = "--out") -> None:
+    """ConfigError if ``path`` (resolved: links, ``..``) is a file this process reads."""
+    what = None
+    if _INPUTS is None:
+        return
+    with contextlib.suppress(OSError, ValueError):  # ConfigError is a ValueError: raised below
+        what = _INPUTS.get(os.path.realpath(path))
+    if what is not None:
+        raise ConfigError(f"{option} {str(path)!r} is an input of this command ({what}):"
+                          " writing it would destroy it; choose another name")
+
+
 def check_output(path: str | Path, option: str = "--out", suffixes: Iterable[str] | None = None,
                  *, directory: bool = False) -> Path:
     """Refuse an output path that cannot be written, before any work is done.
@@ -63,6 +109,7 @@ def check_output(path: str | Path, option: str = "--out", suffixes: Iterable[str
     """
     p = Path(path)
     where = f"{option} {str(p)!r}"
+    refuse_input(p, option)
     allowed = tuple(suffixes) if suffixes is not None else ()
     if allowed and p.suffix.lower() not in allowed:
         raise ConfigError(f"{where}: the suffix must be {_or(allowed)}")
@@ -137,6 +184,10 @@ def atomic_path(path: str | Path, *, is_dir: bool = False) -> Iterator[Path]:
     ``is_dir`` (zarr stores) the temporary path is a folder name not yet created.
     """
     p = Path(path)
+    try:
+        refuse_input(p, "output")  # the last net: an input noted after the path was checked
+    except ConfigError as exc:
+        raise OutputError(str(exc)) from None
     try:
         tmp = _temp_name(p)
     except OSError as exc:

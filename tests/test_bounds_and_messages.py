@@ -1,0 +1,53 @@
+"""Messages that say what is wrong, and memory refused before it is asked for (issue 22,
+classes 7 and 14)."""
+
+import os
+
+import pytest
+from typer.testing import CliRunner
+
+import bimodal
+from bimodal.cli.app import app
+from bimodal.errors import ConfigError
+
+runner = CliRunner()
+
+
+def _error(args):
+    res = runner.invoke(app, args)
+    assert res.exit_code == 2, res.output
+    (line,) = [x for x in res.output.splitlines() if x.startswith("error:")]
+    return line
+
+
+@pytest.mark.parametrize("force", ["1e308", "1e5"])
+def test_a_huge_finite_force_is_out_of_range_not_infinite(force):
+    line = _error(["simulate", "--force", force, "--duration", "0.01"])
+    assert "out of range: must be <= 10000 (N)" in line and "finite" not in line
+
+
+@pytest.mark.parametrize("g", ["-1", "-0.5", "2"])
+def test_testbed_names_the_gravity_it_was_given(g):
+    line = _error(["testbed", "--gravity", g])
+    assert f"gravity = {float(g)!r}" in line
+
+
+def test_track_on_a_folder_says_it_is_a_folder(tmp_path):
+    line = _error(["track", str(tmp_path), "--roi", "1,1,2,2", "--out", str(tmp_path / "t.csv")])
+    assert "is a folder" in line
+
+
+def test_an_ensemble_too_large_for_memory_is_refused_at_once():
+    # 409.6 M members used to be planned for minutes, then MemoryError
+    with pytest.raises(ConfigError, match=r"ensemble has 409600000 members"):
+        bimodal.simulate_ensemble(bimodal.vibration_preset(), 4096, {"body.com_x": 1e-3},
+                                  members=100000, seed=1)
+
+
+def test_a_step_whose_history_would_not_fit_is_refused_and_the_simulator_goes_on(monkeypatch):
+    monkeypatch.setitem(os.environ, "BIMODAL_MEMORY_LIMIT", "64M")
+    sim = bimodal.Simulator(bimodal.vibration_preset())
+    with pytest.raises(ConfigError, match=r"step\(100000\.0\) would keep about"):
+        sim.step(1e5)
+    sim.step(0.01)
+    assert sim.t == pytest.approx(0.01)

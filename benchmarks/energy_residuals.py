@@ -1,6 +1,6 @@
 """The residual table of docs/energy.md ("Tip slips"): how well the energy balance closes.
 
-Run: python benchmarks/energy_residuals.py [--only drops|runs] [--dt 1e-4 ...]
+Run: python benchmarks/energy_residuals.py [--only drops|runs] [--dt 1e-4 ...] [--before FILE]
 Prints a markdown table of ``energy_budget(result).residual_J`` (E(end) - E(start) +
 losses - drive work) as a percentage of the losses (of the drive work for the steady
 crawl), measured now, serially on one core:
@@ -16,11 +16,15 @@ crawl), measured now, serially on one core:
 The first line is the marker docs carry above the table (tests/test_doc_tables.py). The
 last column is the tip friction work booked, with, between brackets, the sum of the steps
 whose friction part came out negative (the booking flags them rather than hiding them).
+``--before FILE`` adds a column: the residual of each row in FILE, an earlier output of
+this script (e.g. run on main's core before a change), with its core digest in the header.
 No asserts: figures.
 """
 
 import argparse
+import re
 import time
+from pathlib import Path
 
 DROPS = (1e-3, 1e-2, 1e-1)
 DTS = (1e-4, 5e-5, 2.5e-5)
@@ -42,6 +46,22 @@ def _negative(r):
     return None
 
 
+BEFORE: dict = {}
+
+
+def _read_before(path):
+    """(run, dt) -> residual cell, and the core digest, of an earlier output of this script."""
+    digest = "?"
+    for line in Path(path).read_text().splitlines():
+        m = re.search(r"core sha256 ([0-9a-f]+)", line)
+        if m:
+            digest = m.group(1)
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if line.startswith("| ") and len(cells) >= 5 and cells[1] not in ("dt (s)", "---"):
+            BEFORE[(cells[0], cells[1])] = cells[4]
+    return digest
+
+
 def _row(name, dt, r, start=None, of="losses"):
     from bimodal.analysis.energy import energy_budget
 
@@ -50,8 +70,9 @@ def _row(name, dt, r, start=None, of="losses"):
     neg = _negative(r) if start is None else None
     fric = b.losses["tip_friction"]
     fr = f"{fric * 1e6:.4g} uJ" + (f" ({neg * 1e6:+.3g} uJ)" if neg else "")
+    before = f" {BEFORE.get((name.strip(), f'{dt:g}'), '-')} |" if BEFORE else ""
     print(f"| {name} | {dt:g} | {b.total_loss_J * 1e6:.5g} uJ | {b.drive_work_J * 1e6:.5g} uJ |"
-          f" {100 * b.residual_J / ref:+.2f} % of {of} | {fr} |", flush=True)
+          f"{before} {100 * b.residual_J / ref:+.2f} % of {of} | {fr} |", flush=True)
 
 
 def main() -> None:
@@ -60,13 +81,21 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--only", choices=("drops", "runs"), default=None)
     ap.add_argument("--dt", type=float, nargs="*", default=None, help="drop steps (s)")
+    ap.add_argument("--before", default=None, help="an earlier output of this script")
     args = ap.parse_args()
     t0 = time.perf_counter()
     argv = (f" --only {args.only}" if args.only else "") + (
-        " --dt " + " ".join(f"{d:g}" for d in args.dt) if args.dt else "")
+        " --dt " + " ".join(f"{d:g}" for d in args.dt) if args.dt else "") + (
+        " --before FILE" if args.before else "")
     print(marker(argv))
-    print("| run | dt (s) | losses | drive work | residual | tip friction (negative parts) |")
-    print("|---|---|---|---|---|---|")
+    if args.before:
+        old = _read_before(args.before)
+        print(f"| run | dt (s) | losses | drive work | residual before (core {old}) | residual |"
+              " tip friction (negative parts) |")
+        print("|---|---|---|---|---|---|---|")
+    else:
+        print("| run | dt (s) | losses | drive work | residual | tip friction (negative parts) |")
+        print("|---|---|---|---|---|---|")
     if args.only in (None, "drops"):
         base = vibration_preset(0.219).replace(**{"command.omega_Md": 0.0, "sim.duration": 60.0,
                                                   "sim.output_dt": 1e-2})

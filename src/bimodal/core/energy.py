@@ -19,6 +19,12 @@ can be checked against the recorded energy ``O_ENERGY`` (docs/energy.md):
 - **Rod joints** (Eq. 11): the implicit dampers dissipate (d_j / dt) (Delta phi_j)^2
   per step (the incremental potential of :mod:`.rod`); a rod that leaves the ground
   releases its elastic energy, which is counted as lost (it is not given back).
+- **Tip slips** (Eq. 17): the massless rod's work-energy balance over the step. What the
+  body did on the rod (W, the work of the rod's force and moment of step n-1 on the
+  body's mean velocity over the step, as the integrator applies them) and the rod did
+  not store is dissipated: W - (U_n - U_n-1), the dampers' part above, the rest the tip's
+  friction. The friction force after the slip times the distance misses most of what a
+  break from stick releases (the quasi-static tip jumps up to a millimetre in one step).
 - **Corners** (Eqs. 23-24): dashpots d_y v_y^2 dt and d_x v_x^2 dt while sticking;
   when the slider moves its anchor, the spring energy that move lets go at the
   current pose is dissipated (about -f Delta x_c; the onset of a slip drops the
@@ -45,6 +51,7 @@ from .layout import (
     O_EMOTOR,
     O_LCDAMP,
     O_LCSLIDE,
+    O_LFNEG,
     O_LFRIC,
     O_LROD,
     P_AXX,
@@ -86,8 +93,11 @@ from .layout import (
     S_MODE,
     S_PHI1,
     S_PHI1P,
+    S_PX,
     S_U,
+    S_WB,
     S_WFRIC,
+    S_WNEG,
     TERRAIN_FLAT,
     TERRAIN_GRID,
     TERRAIN_GRID_VERTEX,
@@ -99,7 +109,8 @@ PR_MODE = 0
 PR_PHI1P = 1
 PR_BP = 2
 PR_U = 3
-NPR = 4
+PR_PX = 4
+NPR = 5
 # scratch columns: corners
 PC_ON = 0
 PC_XC = 1
@@ -141,6 +152,7 @@ def save_contacts(rs, cs, pre, cpre):
         pre[i, PR_PHI1P] = rs[i, S_PHI1P]
         pre[i, PR_BP] = rs[i, S_BP]
         pre[i, PR_U] = rs[i, S_U]
+        pre[i, PR_PX] = rs[i, S_PX]
     for j in range(cs.shape[0]):
         cpre[j, PC_ON] = cs[j, C_ON]
         cpre[j, PC_XC] = cs[j, C_XC]
@@ -163,7 +175,25 @@ def contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt, prof):
             # in the air keeps its natural shape (phi0, b = 0), so touch-down needs no case
             d1 = rs[i, S_PHI1] - pre[i, PR_PHI1P]
             d2 = 2.0 * (rs[i, S_B] - pre[i, PR_BP])
-            lrod += (rp[i, R_D1] * d1 * d1 + rp[i, R_D2] * d2 * d2) / dt
+            ldamp_i = (rp[i, R_D1] * d1 * d1 + rp[i, R_D2] * d2 * d2) / dt
+            lrod += ldamp_i
+            slid = rs[i, S_PX] - pre[i, PR_PX]
+            if slid != 0.0 and pre[i, PR_MODE] != CONTACT_AIR:
+                # A slip step. The tip's move is quasi-static (Eq. 17): it can jump far in
+                # one step (the break from stick), and the friction force after it is not
+                # what the rod's energy fell by. The massless rod has no kinetic energy, so
+                # what the body did on it over the step (S_WB, integrator.run: step n-1's
+                # rod force and moment on the body's mean velocity, the work that changed
+                # the body's kinetic energy) and it did not store is dissipated:
+                # W - (U_n - U_n-1). The joint dampers' part is booked above, the rest is
+                # the tip's friction work. A negative rest (the step's discretization error
+                # exceeding the slip's loss) is not booked as a gain: it is kept in S_WNEG
+                # (recorded as tip_friction_negative), where it shows.
+                fric = rs[i, S_WB] - (rs[i, S_U] - pre[i, PR_U]) - ldamp_i
+                if fric >= 0.0:
+                    rs[i, S_WFRIC] += fric
+                else:
+                    rs[i, S_WNEG] += fric
         elif pre[i, PR_MODE] != CONTACT_AIR:
             lrod += pre[i, PR_U]  # lift-off: the stored energy is released
     if p[P_TKIND] != TERRAIN_FLAT:
@@ -327,7 +357,10 @@ def record_energy(out, k, q, rs):
     out[k, O_LCDAMP] = q[Q_LCDAMP]
     out[k, O_LCSLIDE] = q[Q_LCSLIDE]
     fric = 0.0
+    neg = 0.0
     for i in range(rs.shape[0]):
         fric += rs[i, S_WFRIC]
+        neg += rs[i, S_WNEG]
     out[k, O_LFRIC] = fric
+    out[k, O_LFNEG] = neg
     out[k, O_EDRAWN] = q[Q_EDRAWN]

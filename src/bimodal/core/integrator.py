@@ -115,12 +115,16 @@ from .layout import (
     S_AIRT,
     S_B,
     S_F,
+    S_GX,
+    S_GY,
     S_MODE,
     S_N,
     S_PHI1,
     S_PX,
     S_SLIPS,
+    S_TQ,
     S_U,
+    S_WB,
     S_WFRIC,
     ST_BELOW_GROUND,
     ST_NONFINITE,
@@ -244,9 +248,16 @@ def body_forces(p, rp, corners, q, rs, cs, dt, prof):
             return fx, fy, tq, ST_ROD
         if rs[i, S_MODE] != 0.0:
             # Eqs. 1-3: N_i and F_fi act at the tip (p_ix, p_iy) on the ground
+            mi = moment(gx, gy, rs[i, S_PX] - x, py - y)
             fx += gx
             fy += gy
-            tq += moment(gx, gy, rs[i, S_PX] - x, py - y)
+            tq += mi
+        else:
+            gx, gy, mi = 0.0, 0.0, 0.0
+        # kept for the rod's work-energy balance over the step (run, energy.contact_losses)
+        rs[i, S_GX] = gx
+        rs[i, S_GY] = gy
+        rs[i, S_TQ] = mi
     for j in range(corners.shape[0]):
         ox = corners[j, 0] * c - corners[j, 1] * s
         oy = corners[j, 0] * s + corners[j, 1] * c
@@ -404,9 +415,20 @@ def run(p, rp, corners, prof, q, rs, cs, n_steps, stride, out):
             q[Q_ECOPPER] += cur * cur * p[P_RM] * dt
         if win > 0.0:
             q[Q_EDRAWN] += win  # what a supply without regeneration delivers
+        vx0 = q[Q_VX]
+        vy0 = q[Q_VY]
+        w0 = q[Q_W]
         q[Q_VX] += ax * dt
         q[Q_VY] += ay * dt
         q[Q_W] += alpha * dt
+        # the work each rod takes from the body over this step, as the update applies it:
+        # the rod's force and moment of step n on the mean of v_n and v_n+1 (what changes
+        # a rigid body's kinetic energy in this update, F (v_n + v_n+1) / 2 dt); the next
+        # contact update books what the rod does not store as dissipated on a slip step
+        # (energy.contact_losses)
+        for i in range(rp.shape[0]):
+            rs[i, S_WB] = -0.5 * dt * (rs[i, S_GX] * (vx0 + q[Q_VX]) + rs[i, S_GY] * (vy0 + q[Q_VY])
+                                       + rs[i, S_TQ] * (w0 + q[Q_W]))
         q[Q_X] += q[Q_VX] * dt
         q[Q_Y] += q[Q_VY] * dt
         q[Q_TH] += q[Q_W] * dt

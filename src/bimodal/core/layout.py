@@ -109,7 +109,12 @@ S_U = 12         # last elastic energy (J)
 S_PHI1 = 13      # last phi_1
 S_DP = 14        # last slip displacement (m): first guess of the next slip solve
 S_SLOPE = 15     # last slip solve's d(balance)/d(distance) (N/m): secant prediction
-NRS = 16
+S_GX = 16        # last force on the body from this rod, world x (N)
+S_GY = 17        # last force on the body from this rod, world y (N)
+S_TQ = 18        # its moment about the CoM (N m)
+S_WB = 19        # work the body did on the rod over the last step (J): the slip's booking
+S_WNEG = 20      # cumulative negative friction parts (J, <= 0): flagged, not booked
+NRS = 21
 
 CONTACT_AIR = 0
 CONTACT_STICK = 1
@@ -181,7 +186,8 @@ O_EDRAWN = 23    # Q_EDRAWN: the energy_J of the metrics
 O_S = 24         # progress along the ground: arc length to the CoM's foot point (m)
 O_HN = 25        # CoM height above the local ground, along the normal (m)
 O_NEDGE = 26     # body edges touching the terrain's corner (step edge)
-NO_BASE = 27
+O_LFNEG = 27     # sum over the rods of S_WNEG: slip steps' negative friction parts (J, <= 0)
+NO_BASE = 28
 
 # per rod, after the base block
 OR_ROOTX = 0

@@ -178,6 +178,7 @@ def update_tip(x, y, th, c, s, rp, st, dt):
     ny = rooty - h0 * (rp[R_S0] * c + rp[R_C0] * s)
     mode = int(st[S_MODE])
     px_old = st[S_PX]
+    touched = False
 
     if mode == CONTACT_AIR:
         if ny > 0.0:
@@ -194,6 +195,7 @@ def update_tip(x, y, th, c, s, rp, st, dt):
         st[S_BP] = 0.0
         st[S_PHI1P] = phi0
         mode = CONTACT_STICK
+        touched = True
     st[S_NX] = nx
     st[S_NY] = ny
 
@@ -248,7 +250,11 @@ def update_tip(x, y, th, c, s, rp, st, dt):
         # the ground leaves it (its stored energy is released, never created)
         return _leave_ground(st, phi0)
 
-    st[S_WFRIC] += abs(gx * (px - px_old))
+    if touched:
+        # touch-down and slip in one step: the rod took no work from the body before (it
+        # was in the air), so the friction force on the slid distance is booked. Every other
+        # slip is booked by energy.contact_losses, from the rod's work-energy balance.
+        st[S_WFRIC] += abs(gx * (px - px_old))
     if px != px_old:
         st[S_DP] = abs(px - px_old)
         st[S_SLOPE] = slope

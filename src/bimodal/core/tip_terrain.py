@@ -221,6 +221,7 @@ def update_tip_on(x, y, th, c, s, rp, st, dt, pg, prof):
     ny = rooty - h0 * (rp[R_S0] * c + rp[R_C0] * s)
     mode = int(st[S_MODE])
     px_old = st[S_PX]
+    touched = False
 
     if mode == CONTACT_AIR:
         gap = ny - height(nx, pg, prof)  # natural tip above the ground, vertically
@@ -239,6 +240,7 @@ def update_tip_on(x, y, th, c, s, rp, st, dt, pg, prof):
         st[S_BP] = 0.0
         st[S_PHI1P] = phi0
         mode = CONTACT_STICK
+        touched = True
     st[S_NX] = nx
     st[S_NY] = ny
 
@@ -299,11 +301,13 @@ def update_tip_on(x, y, th, c, s, rp, st, dt, pg, prof):
 
     if px == px_old:
         py = py0                          # stuck: the tip's height is known
-        st[S_WFRIC] += abs(ft * 0.0)
     else:
         py = height(px, pg, prof)
-        # friction work: |F| times the distance slid along the ground
-        st[S_WFRIC] += abs(ft * math.hypot(px - px_old, py - height(px_old, pg, prof)))
+        if touched:
+            # touch-down and slip in one step: |F| times the distance slid along the ground
+            # (the rod took no work from the body before). Every other slip is booked by
+            # energy.contact_losses, from the rod's work-energy balance.
+            st[S_WFRIC] += abs(ft * math.hypot(px - px_old, py - height(px_old, pg, prof)))
     if px != px_old:
         st[S_DP] = abs(px - px_old)
         st[S_SLOPE] = slope

@@ -59,6 +59,8 @@ BODY_VARS = {
     "corner_slide_loss": (L.O_LCSLIDE, "J", "cumulative corner slider loss and corner energy"
                                             " released at separation (Eq. 24)"),
     "tip_friction_loss": (L.O_LFRIC, "J", "cumulative friction work at the rod tips"),
+    "tip_friction_negative": (L.O_LFNEG, "J", "cumulative negative friction parts of slip"
+                                              " steps (<= 0): flagged, not in the losses"),
     "energy_drawn": (L.O_EDRAWN, "J", "cumulative energy drawn, braking not recovered:"
                                       " positive drive work (ideal motor, mechanical only) or"
                                       " positive electrical energy (pid)"),

@@ -26,10 +26,12 @@ numba itself is imported only when a kernel module is (``layout`` holds plain co
 ``@njit(cache=True)`` consults the locators then), and removes itself.
 """
 
+import contextlib
 import hashlib
 import importlib.abc
 import os
 import sys
+import warnings
 from pathlib import Path
 
 _HERE = Path(__file__).resolve().parent
@@ -38,7 +40,8 @@ _HERE = Path(__file__).resolve().parent
 def source_digest() -> str:
     """SHA-256 of the core's sources: what a result computed by the kernels depends on."""
     digest = hashlib.sha256()
-    for src in sorted(_HERE.glob("*.py")):
+    # the kernels and their layout; not this file, which only says where they are cached
+    for src in sorted(p for p in _HERE.glob("*.py") if p.name != "__init__.py"):
         digest.update(src.name.encode())
         digest.update(src.read_bytes())
     return digest.hexdigest()
@@ -89,8 +92,83 @@ def _register_cache_locator() -> None:
                 return None
             return super().from_function(py_func, py_file)
 
+    class FallbackCacheLocator(CoreCacheLocator):
+        """The same cache in the temporary folder, for a machine whose cache folder cannot
+        be written (a read-only HOME): numba had no locator left and every command failed."""
+
+        def __init__(self, py_func, py_file):
+            super().__init__(py_func, py_file)
+            self._cache_path = os.path.join(_fallback_dir(), "core")
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            loc = super().from_function(py_func, py_file)
+            if loc is not None:
+                _warn_once(f"bimodal: the compiled core cannot be cached in {cache_dir}"
+                           f" (not writable); caching it in {_fallback_dir()} instead")
+            return loc
+
     if not any(getattr(c, "__qualname__", "").endswith("CoreCacheLocator") for c in locators):
         locators.insert(0, CoreCacheLocator)
+        # after numba's own locators: used only when none of them can write
+        locators.append(FallbackCacheLocator)
+        _tolerate_corrupt_files(caching, cache_dir)
+
+
+_WARNED: set[str] = set()
+
+
+def _warn_once(message: str) -> None:
+    if message not in _WARNED:
+        _WARNED.add(message)
+        warnings.warn(message, RuntimeWarning, stacklevel=3)
+
+
+def _fallback_dir() -> str:
+    import tempfile
+
+    uid = os.getuid() if hasattr(os, "getuid") else 0
+    return os.path.join(tempfile.gettempdir(), f"bimodal-{uid}", _cache_dir().name)
+
+
+def _tolerate_corrupt_files(caching, cache_dir: str) -> None:
+    """A truncated or foreign file in the core's cache is a cache miss, rebuilt, never an
+    error: numba unpickles its index and data files unguarded, so one bad file made every
+    command fail with UnpicklingError. Only files under the core's own cache folders
+    (``cache_dir`` and the fallback) are treated so; other numba code is untouched."""
+    cls = caching.IndexDataCacheFile
+    if getattr(cls, "_bimodal_tolerant", False):
+        return
+    load_index, load = cls._load_index, cls.load
+    ours = (cache_dir, os.path.dirname(_fallback_dir()))
+
+    def _ours(self) -> bool:
+        return str(getattr(self, "_cache_path", "")).startswith(ours)
+
+    def tolerant_load_index(self):
+        try:
+            return load_index(self)
+        except Exception:   # pickle raises many kinds on a damaged stream
+            if not _ours(self):
+                raise
+            _warn_once(f"bimodal: the compiled core's cache in {self._cache_path} had a"
+                       " damaged file: it is rebuilt")
+            with contextlib.suppress(OSError):
+                os.unlink(self._index_path)
+            return {}
+
+    def tolerant_load(self, key):
+        try:
+            return load(self, key)
+        except Exception:
+            if not _ours(self):
+                raise
+            _warn_once(f"bimodal: the compiled core's cache in {self._cache_path} had a"
+                       " damaged file: it is rebuilt")
+            return None   # a miss: numba compiles and saves over it
+
+    cls._load_index, cls.load = tolerant_load_index, tolerant_load
+    cls._bimodal_tolerant = True
 
 
 # modules of this folder that do not import numba

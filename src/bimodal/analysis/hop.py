@@ -3,7 +3,15 @@ hop angle, contact angle, and the flight that follows.
 
 Definitions (docs/model.md, "hop measurement"):
 
-- first edge contact: the first sample with a corner of the body on the ground;
+- a rotational hop is a lift-off launched by the reaction torque's rotation, from one of
+  two contacts (``from_corner``): **from a corner**, the first lift-off with an upward
+  velocity after the first edge strike (Sec. 4.1, Fig. 12), or **from a rod**, a lift-off
+  with an upward velocity and no edge strike before it, with the body already turned by
+  more than :data:`HOP_TILT_DEG` from its rest attitude (the torque has rotated it onto a
+  rod, which then lets go). Whichever lifts off first is the hop; ``launch_tilt_deg`` is
+  the attitude at lift-off from the rest attitude;
+- first edge contact: the first sample with a corner of the body on the ground (NaN for a
+  hop from a rod that struck no corner before lift-off);
 - hop (lift-off) time: the first sample after that with no corner and no rod tip
   on the ground ("the first time the body leaves every contact");
 - hop velocity: the CoM's *mean* velocity over one motor period after lift-off
@@ -46,6 +54,19 @@ vibration preset flies off for tens of seconds."""
 
 BALLISTIC_PERIODS = 10.0
 """See :data:`BALLISTIC_FLIGHT`."""
+
+HOP_TILT_DEG = 15.0
+"""A lift-off from the rods with the body turned further than this from its rest attitude
+(deg) is a rotational hop from a rod. Micro-hops leave at less: 0-2 deg in the vibration
+preset, at most 9 deg on the Fig. 17 map (8 cells, phases 0 and 3, measured); the rod
+launches the map shows leave at 40-52 deg."""
+
+
+def tilt_deg(result: SimulationResult) -> np.ndarray:
+    """Attitude from the rest attitude (the first sample), degrees, unwrapped: a body that
+    turned over once reads about -180 or +180, twice -360 or +360."""
+    th = series(result, "theta")
+    return np.degrees(th - th[0])
 
 
 def airborne(result: SimulationResult) -> np.ndarray:
@@ -94,10 +115,17 @@ def long_flight(result: SimulationResult, before: int | None = None
 def detect_hop(result: SimulationResult) -> dict[str, float] | None:
     """Hop metrics of a run (SI units, angles in degrees), or None if it did not hop.
 
-    A hop takes off from an edge with an upward velocity; a lift-off moving down (a
-    graze) is skipped, and a robot that was already flying ballistically before its
-    first edge strike has not hopped (see :data:`BALLISTIC_FLIGHT`).
+    A hop takes off from an edge, or from a rod with the body turned (module docstring),
+    with an upward velocity; a lift-off moving down (a graze) is skipped, and a robot that
+    was already flying ballistically before the lift-off has not hopped (see
+    :data:`BALLISTIC_FLIGHT`). Of a corner hop and a rod hop the earlier lift-off counts.
     """
+    hops = [h for h in (_corner_hop(result), _rod_hop(result)) if h is not None]
+    return min(hops, key=lambda h: h["time"]) if hops else None
+
+
+def _corner_hop(result: SimulationResult) -> dict[str, float] | None:
+    """The first lift-off with an upward velocity after the first edge strike."""
     struck = np.flatnonzero(series(result, "corner_contacts") > 0)
     if struck.size == 0:
         return None
@@ -113,6 +141,25 @@ def detect_hop(result: SimulationResult) -> dict[str, float] | None:
     return None
 
 
+def _rod_hop(result: SimulationResult) -> dict[str, float] | None:
+    """The first lift-off with an upward velocity, before any edge strike, with the body
+    turned beyond :data:`HOP_TILT_DEG`."""
+    struck = np.flatnonzero(series(result, "corner_contacts") > 0)
+    first_strike = int(struck[0]) if struck.size else None
+    tilt = tilt_deg(result)
+    for i_h, i_land in flights(result):
+        if first_strike is not None and i_h > first_strike:
+            return None   # a corner took over: that is a corner hop's business
+        if i_h == 0 or abs(tilt[i_h]) <= HOP_TILT_DEG:
+            continue
+        if long_flight(result, before=i_h) is not None:
+            return None
+        hop = _hop_from(result, None, i_h, i_land)
+        if hop is not None and hop["vy"] > 0.0:
+            return hop
+    return None
+
+
 def _ground_series(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
     """(progress along the ground, height above it) of the CoM: x and y on flat ground."""
     data = result.data
@@ -121,9 +168,10 @@ def _ground_series(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
     return data["s"].values, data["height"].values
 
 
-def _hop_from(result: SimulationResult, i_c: int, i_h: int,
+def _hop_from(result: SimulationResult, i_c: int | None, i_h: int,
               i_land: int | None) -> dict[str, float] | None:
-    """Hop metrics for the edge strike at sample i_c and the lift-off at i_h."""
+    """Hop metrics for the edge strike at sample i_c (None: a hop from a rod) and the
+    lift-off at i_h."""
     cfg = result.config
     t = result.time
     t0 = cfg.command.t_start
@@ -146,19 +194,21 @@ def _hop_from(result: SimulationResult, i_c: int, i_h: int,
     # gravity's part along the ground normal (cos 0 = 1 on flat ground)
     vy = (np.interp(t_end, t, y) - y[i_h]) / span + 0.5 * cfg.environment.g * math.cos(alpha) * span
 
-    # the contact angle is measured from the local ground at the strike
-    th = float(series(result, "theta")[i_c]) - ground_angle(cfg.terrain,
-                                                           float(series(result, "x")[i_c]))
-    c, s = math.cos(th), math.sin(th)
-    corners = [(cx * c - cy * s, cx * s + cy * c) for cx, cy in cfg.body.corners]
-    ox, oy = min(corners, key=lambda o: o[1])
-    contact_angle = math.degrees(math.atan2(-oy, abs(ox)))
+    contact_angle = math.nan
+    if i_c is not None:
+        # the contact angle is measured from the local ground at the strike
+        th = float(series(result, "theta")[i_c]) - ground_angle(cfg.terrain,
+                                                               float(series(result, "x")[i_c]))
+        c, s = math.cos(th), math.sin(th)
+        corners = [(cx * c - cy * s, cx * s + cy * c) for cx, cy in cfg.body.corners]
+        ox, oy = min(corners, key=lambda o: o[1])
+        contact_angle = math.degrees(math.atan2(-oy, abs(ox)))
 
     stop = i_land if i_land is not None else len(t)
     i_apex = i_h + int(np.argmax(y[i_h:stop]))
     apex_reached = i_apex < stop - 1
     return {
-        "contact_time": float(t[i_c] - t0),
+        "contact_time": float(t[i_c] - t0) if i_c is not None else math.nan,
         "time": float(t[i_h] - t0),
         "velocity": float(math.hypot(vx, vy)),
         "vx": float(vx),
@@ -169,6 +219,8 @@ def _hop_from(result: SimulationResult, i_c: int, i_h: int,
         "apex_reached": bool(apex_reached),
         "landing_time": float(t[i_land] - t0) if i_land is not None else None,
         "landing_x": float(series(result, "x")[i_land]) if i_land is not None else None,
+        "from_corner": 1.0 if i_c is not None else 0.0,
+        "launch_tilt_deg": float(tilt_deg(result)[i_h]),
     }
 
 

@@ -1,9 +1,10 @@
 """Measurements a researcher takes from a run: steady velocity, tip height, contact,
 stick-slip, and the locomotion mode (Sec. 3.1.2; rotational hopping in :mod:`bimodal.analysis.hop`).
 
-The steady-state window opens ``sim.settle_time`` after the motor ramp ends
-(ramp time J_M omega_Md / T_Md, Fig. 1(b)) and spans a whole number of motor
-periods, so the centrifugal force's own oscillation averages out of the
+The steady-state window opens when the run is steady (:mod:`bimodal.analysis.steady_state`:
+the MSER truncation of its block statistics after the motor ramp, ramp time
+J_M omega_Md / T_Md, Fig. 1(b)), never before ``sim.settle_time`` after the ramp, and spans a
+whole number of motor periods, so the centrifugal force's own oscillation averages out of the
 velocity; with less than one period left it spans what is left.
 """
 
@@ -30,6 +31,19 @@ AIR_FRACTION = 0.01
 
 STICK = int(Contact.STICK)
 SLIP = int(Contact.SLIP_FORWARD)  # and SLIP_BACKWARD above it
+
+MICRO_HOP_BAND_DEG = 15.0
+"""Micro-hopping keeps the attitude within this band of the rest attitude (deg) over the
+window: the vibration preset's micro-hops stay within 2 deg, the map's within 9 deg
+(:data:`bimodal.analysis.hop.HOP_TILT_DEG` is the same number: a lift-off beyond it is a hop)."""
+
+TUMBLE_DEG = 90.0
+"""A body that turned further than this from its rest attitude (deg), at any time of the
+run, onto a side or over, without a hop, ``tumbled``."""
+
+WHEELIE_CONTACT = 0.1
+"""A rod touching for at most this fraction of the window while another keeps contact
+(at least 1 - air fraction) is held off the ground: a ``wheelie``."""
 
 MIN_STICK_PERIODS = 0.05
 """A stick phase counts toward the stick-slip frequency if it lasts this many motor periods."""
@@ -78,19 +92,25 @@ class Metrics:
 
 
 def steady_window(result: SimulationResult, settle_time: float | None = None) -> Window:
-    """Whole motor periods after the ramp plus the settling time (see module docstring).
+    """Whole motor periods from the start of the steady state to the end of the run (see
+    the module docstring).
 
-    A run that stopped once its steady state converged (``bimodal.simulation.steady``)
-    carries the window it converged over (``steady_window`` attribute): that is the window,
-    unless ``settle_time`` is given.
+    ``settle_time`` given: the window opens exactly that long after the ramp (a fixed
+    window, as a measurement clipped to its recording needs). A run that stopped once its
+    steady state converged (``bimodal.simulation.steady``) carries the window it converged
+    over (``steady_window`` attribute): that is the window, unless ``settle_time`` is given.
     """
     cfg = result.config
     converged = result.data.attrs.get("steady_window")
     if converged is not None and settle_time is None:
         return Window(float(converged[0]), float(converged[1]))
     t = result.time
-    settle = cfg.sim.settle_time if settle_time is None else settle_time
-    start = cfg.command.t_start + cfg.ramp_time + settle
+    if settle_time is None:
+        from .steady_state import steady_start
+
+        start = steady_start(result)[0]
+    else:
+        start = cfg.command.t_start + cfg.ramp_time + settle_time
     end = float(t[-1])
     if start >= end:
         start = float(t[0])
@@ -217,13 +237,27 @@ def max_tip_height(result: SimulationResult, window: Window) -> float:
 
 
 def vibration_mode(velocity: float, contact: list[float],
-                   air_fraction: float = AIR_FRACTION) -> str:
-    """``stationary``, ``micro-hopping`` (a tip leaves the ground, Sec. 3.1.2) or ``crawling``."""
+                   air_fraction: float = AIR_FRACTION, tilt_deg: float = 0.0) -> str:
+    """The mode of a run that neither hopped, flew nor tumbled, from its steady velocity,
+    contact fractions and largest attitude excursion ``tilt_deg`` over the window:
+
+    - ``stationary``: |velocity| below :data:`STATIONARY_SPEED`;
+    - ``crawling``: every tip touches for more than 1 - ``air_fraction`` of the window;
+    - ``wheelie``: one rod touches for at most :data:`WHEELIE_CONTACT` of the window, held
+      off the ground, while another keeps contact (Sec. 5.3.2): vibration propulsion;
+    - ``micro-hopping``: a tip leaves the ground (Sec. 3.1.2) with the attitude within
+      :data:`MICRO_HOP_BAND_DEG`;
+    - ``tilted``: a tip leaves the ground with the attitude beyond that band.
+    """
     if abs(velocity) < STATIONARY_SPEED:
         return Mode.STATIONARY.value
-    if min(contact) <= 1.0 - air_fraction:
+    if min(contact) > 1.0 - air_fraction:
+        return Mode.CRAWLING.value
+    if len(contact) > 1 and min(contact) <= WHEELIE_CONTACT and max(contact) > 1.0 - air_fraction:
+        return Mode.WHEELIE.value
+    if abs(tilt_deg) <= MICRO_HOP_BAND_DEG:
         return Mode.MICRO_HOPPING.value
-    return Mode.CRAWLING.value
+    return Mode.TILTED.value
 
 
 def observed_rods(result: SimulationResult) -> list[int]:
@@ -279,12 +313,15 @@ def _analyse_complete(result: SimulationResult, settle_time: float | None = None
                       air_fraction: float = AIR_FRACTION) -> Metrics:
     """All steady-state metrics and the mode of a run that observed everything.
 
-    Modes: ``rotational-hopping`` (a hop off an edge, :func:`bimodal.analysis.hop.detect_hop`),
-    ``ballistic`` (the robot flew longer than any micro-hop without such a hop, as the
-    vibration preset does at Ryugu), else the vibration modes. ``extra["notes"]`` says
-    when the run ended with the robot still in flight (too short to see it land).
+    Modes, in this order (docs/model.md, "Locomotion modes"): ``rotational-hopping`` (a hop
+    off a corner or a rod, :func:`bimodal.analysis.hop.detect_hop`), ``ballistic`` (the
+    robot flew longer than any micro-hop without such a hop, as the vibration preset does
+    at Ryugu), ``tumbling`` (turned beyond :data:`TUMBLE_DEG` at some time of the run
+    without either), else the vibration modes of :func:`vibration_mode`.
+    ``extra["notes"]`` says when the run ended with the robot still in flight (too short to
+    see it land); ``extra["lifted_rod"]`` names the rod a wheelie holds up.
     """
-    from .hop import detect_hop, hop_distance, long_flight
+    from .hop import detect_hop, hop_distance, long_flight, tilt_deg
 
     w = steady_window(result, settle_time)
     v = mean_velocity(result, w)
@@ -292,6 +329,7 @@ def _analyse_complete(result: SimulationResult, settle_time: float | None = None
     cf = contact_fractions(result, w)
     hop = detect_hop(result)
     notes = []
+    extra: dict[str, Any] = {}
     if hop is not None:
         mode = Mode.ROTATIONAL_HOPPING.value
         if hop.get("landing_time") is None:
@@ -306,14 +344,30 @@ def _analyse_complete(result: SimulationResult, settle_time: float | None = None
                         ", still in flight when the run ended: run longer (sim.duration) to"
                         " see it land"))
     else:
-        mode = vibration_mode(vg, cf, air_fraction)   # along the ground (= x on flat ground)
+        tilt = tilt_deg(result)
+        turned = float(np.abs(tilt).max()) if tilt.size else 0.0
+        if turned > TUMBLE_DEG:
+            mode = Mode.TUMBLING.value
+            notes.append(f"the body turned {turned:.0f} deg from its rest attitude without a"
+                         " hop")
+        else:
+            t = result.time
+            m = (t >= w.start) & (t <= w.end)
+            band = float(np.abs(tilt[m]).max()) if m.any() else 0.0
+            # along the ground (= x on flat ground)
+            mode = vibration_mode(vg, cf, air_fraction, band)
+            if mode == Mode.WHEELIE.value:
+                lifted = int(np.argmin(cf))
+                extra["lifted_rod"] = lifted
+                notes.append(f"rod {lifted} ({'front' if lifted == 0 else 'rear'}) held off"
+                             " the ground")
     from .energy import energy_budget
 
     budget = energy_budget(result)
     return Metrics(mode=mode, velocity_x=v, max_tip_height=max_tip_height(result, w),
                    contact_fraction=cf, stick_slip_hz=stick_slip_frequency(result, w),
                    window=w, hop=hop, stick_rate_hz=stick_rate(result, w),
-                   extra={"notes": notes} if notes else {}, energy_J=budget.energy_J,
+                   extra={**extra, "notes": notes} if notes else extra, energy_J=budget.energy_J,
                    cost_of_transport=budget.cost_of_transport,
                    cost_of_transport_mgd=budget.cost_of_transport_mgd, velocity_ground=vg,
                    hop_distance=hop_distance(result, hop))

@@ -21,19 +21,31 @@ if TYPE_CHECKING:
 
 
 class Mode(StrEnum):
-    """Locomotion mode of a run (Sec. 3.1.2, 4.1; ``ballistic`` and ``undetermined`` ours)."""
+    """Locomotion mode of a run (Sec. 3.1.2, 4.1, 5.3.2; ``ballistic``, ``tumbling``,
+    ``tilted`` and ``undetermined`` ours). The rules: :func:`bimodal.analysis.metrics.analyse`
+    and docs/model.md, "Locomotion modes"."""
 
     STATIONARY = "stationary"
     CRAWLING = "crawling"
     MICRO_HOPPING = "micro-hopping"
+    """Rods lose contact while the attitude stays within the micro-hop band."""
     ROTATIONAL_HOPPING = "rotational-hopping"
+    """A lift-off launched by the reaction torque's rotation, from a corner or a rod."""
     BALLISTIC = "ballistic"
+    TUMBLING = "tumbling"
+    """The body turned over (beyond the tumble angle) without a hop the hop metrics describe."""
+    WHEELIE = "wheelie"
+    """Vibration propulsion with one rod held off the ground (Sec. 5.3.2, "like a motorcycle
+    wheelie")."""
+    TILTED = "tilted"
+    """Rods lose contact with the attitude outside the micro-hop band, short of a tumble,
+    and no hop: neither micro-hopping nor a hop."""
     UNDETERMINED = "undetermined"
 
     @property
     def is_vibration(self) -> bool:
         """True for the vibration-propulsion modes: the region outlined in Fig. 17."""
-        return self in (Mode.CRAWLING, Mode.MICRO_HOPPING)
+        return self in (Mode.CRAWLING, Mode.MICRO_HOPPING, Mode.WHEELIE)
 
 
 
@@ -111,6 +123,9 @@ HOP_QUANTITIES = (
     Quantity("apex_reached", "-", "1 when the apex came before the run ended"),
     Quantity("landing_time", "s", "time of landing (NaN if the run ended in flight)"),
     Quantity("landing_x", "m", "CoM x at landing"),
+    Quantity("from_corner", "-", "1 when the hop was launched from a corner (an edge strike),"
+                                 " 0 from a rod"),
+    Quantity("launch_tilt_deg", "deg", "attitude at lift-off, from the rest attitude"),
 )
 """Keys of ``Metrics.hop`` (:func:`bimodal.analysis.hop.detect_hop`)."""
 

@@ -23,7 +23,8 @@ if TYPE_CHECKING:
 
 MODE_MARKERS = {Mode.STATIONARY.value: ".", Mode.CRAWLING.value: "s",
                 Mode.MICRO_HOPPING.value: "^", Mode.ROTATIONAL_HOPPING.value: "o",
-                Mode.BALLISTIC.value: "*", Mode.UNDETERMINED.value: "d", "none": "x"}
+                Mode.BALLISTIC.value: "*", Mode.TUMBLING.value: "v", Mode.WHEELIE.value: "D",
+                Mode.TILTED.value: "<", Mode.UNDETERMINED.value: "d", "none": "x"}
 """Marker of each locomotion mode (``none``: the cell diverged or failed); every
 :class:`~bimodal.model.vocabulary.Mode` has one (tests/test_vocabulary.py)."""
 

@@ -32,7 +32,7 @@ Times are counted from the motor start (``command.t_start``).
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -63,10 +63,42 @@ launches the map shows leave at 40-52 deg."""
 
 
 def tilt_deg(result: SimulationResult) -> np.ndarray:
-    """Attitude from the rest attitude (the first sample), degrees, unwrapped: a body that
-    turned over once reads about -180 or +180, twice -360 or +360."""
-    th = series(result, "theta")
+    """How far the body has turned from its rest attitude (the first sample), on the local
+    ground, degrees, **unwrapped**: a turn counts as turning, so a body that turned over
+    once reads about -180 or +180, twice -360 or +360. For the pose (an attitude modulo
+    a turn) use :func:`attitude_deg`."""
+    th = series(result, "theta") - _ground_angles(result)
     return np.degrees(th - th[0])
+
+
+def attitude_deg(result: SimulationResult) -> np.ndarray:
+    """The pose's attitude from the rest attitude on the local ground, degrees, in
+    [-180, 180): :func:`tilt_deg` modulo a turn (a body turned by 360 deg is upright)."""
+    return np.degrees(wrap_angle(np.radians(tilt_deg(result))))
+
+
+def _ground_angles(result: SimulationResult) -> np.ndarray:
+    """Local ground angle under the CoM per sample (rad; zeros on flat ground)."""
+    x = series(result, "x")
+    if result.config.terrain.kind == "flat":
+        return np.zeros_like(x)
+    return np.array([ground_angle(result.config.terrain, float(v)) for v in x])
+
+
+TIP_ANGLE = 0.6
+"""|theta| above this (rad) from upright on the local ground: tipped over (on a side or worse)."""
+
+
+def wrap_angle(theta: Any) -> Any:
+    """An attitude (rad) taken modulo a turn, in [-pi, pi): a pose turned by 2 pi is the same."""
+    return np.remainder(np.asarray(theta, dtype=float) + np.pi, 2.0 * np.pi) - np.pi
+
+
+def tipped_over(theta: Any) -> Any:
+    """Whether an attitude (rad, scalar or array) is tipped over: beyond TIP_ANGLE from
+    upright, modulo 2 pi (a robot that turned over once and landed upright has not tipped)."""
+    out = np.abs(wrap_angle(theta)) > TIP_ANGLE
+    return bool(out) if out.ndim == 0 else out
 
 
 def airborne(result: SimulationResult) -> np.ndarray:
@@ -146,7 +178,7 @@ def _rod_hop(result: SimulationResult) -> dict[str, float] | None:
     turned beyond :data:`HOP_TILT_DEG`."""
     struck = np.flatnonzero(series(result, "corner_contacts") > 0)
     first_strike = int(struck[0]) if struck.size else None
-    tilt = tilt_deg(result)
+    tilt = attitude_deg(result)   # the pose at lift-off: modulo a turn
     for i_h, i_land in flights(result):
         if first_strike is not None and i_h > first_strike:
             return None   # a corner took over: that is a corner hop's business
@@ -204,6 +236,12 @@ def _hop_from(result: SimulationResult, i_c: int | None, i_h: int,
         ox, oy = min(corners, key=lambda o: o[1])
         contact_angle = math.degrees(math.atan2(-oy, abs(ox)))
 
+    # the attitude on the local ground at the landing and at the end of the run
+    theta = series(result, "theta")
+    xs = series(result, "x")
+    if i_land is not None:
+        land_th = float(wrap_angle(theta[i_land] - ground_angle(cfg.terrain, float(xs[i_land]))))
+        end_th = float(wrap_angle(theta[-1] - ground_angle(cfg.terrain, float(xs[-1]))))
     stop = i_land if i_land is not None else len(t)
     i_apex = i_h + int(np.argmax(y[i_h:stop]))
     apex_reached = i_apex < stop - 1
@@ -220,7 +258,10 @@ def _hop_from(result: SimulationResult, i_c: int | None, i_h: int,
         "landing_time": float(t[i_land] - t0) if i_land is not None else None,
         "landing_x": float(series(result, "x")[i_land]) if i_land is not None else None,
         "from_corner": 1.0 if i_c is not None else 0.0,
-        "launch_tilt_deg": float(tilt_deg(result)[i_h]),
+        "launch_tilt_deg": float(attitude_deg(result)[i_h]),
+        "landing_theta": land_th if i_land is not None else None,
+        "end_theta": end_th if i_land is not None else None,
+        "tipped": bool(abs(end_th) > TIP_ANGLE) if i_land is not None else None,
     }
 
 

@@ -321,7 +321,15 @@ def _analyse_complete(result: SimulationResult, settle_time: float | None = None
     ``extra["notes"]`` says when the run ended with the robot still in flight (too short to
     see it land); ``extra["lifted_rod"]`` names the rod a wheelie holds up.
     """
-    from .hop import detect_hop, hop_distance, long_flight, tilt_deg
+    from .hop import (
+        attitude_deg,
+        ballistic_limit,
+        detect_hop,
+        flights,
+        hop_distance,
+        long_flight,
+        tilt_deg,
+    )
 
     w = steady_window(result, settle_time)
     v = mean_velocity(result, w)
@@ -353,7 +361,8 @@ def _analyse_complete(result: SimulationResult, settle_time: float | None = None
         else:
             t = result.time
             m = (t >= w.start) & (t <= w.end)
-            band = float(np.abs(tilt[m]).max()) if m.any() else 0.0
+            pose = attitude_deg(result)   # a pose: modulo a turn
+            band = float(np.abs(pose[m]).max()) if m.any() else 0.0
             # along the ground (= x on flat ground)
             mode = vibration_mode(vg, cf, air_fraction, band)
             if mode == Mode.WHEELIE.value:
@@ -361,6 +370,17 @@ def _analyse_complete(result: SimulationResult, settle_time: float | None = None
                 extra["lifted_rod"] = lifted
                 notes.append(f"rod {lifted} ({'front' if lifted == 0 else 'rear'}) held off"
                              " the ground")
+        unfinished = next(((s, e) for s, e in flights(result) if e is None), None)
+        t = result.time
+        if unfinished is not None and t[unfinished[0]] <= w.start:
+            # airborne over the whole window: the window saw no gait, and the flight has not
+            # lasted long enough to be called ballistic; say so rather than name a mode alone
+            start = float(t[unfinished[0]])
+            notes.append(f"no rod tip or corner touched the ground in the analysis window: the"
+                         f" robot left the surface at {start:.4g} s and was still in flight at"
+                         f" the end ({float(t[-1]) - start:.4g} s; a flight over"
+                         f" {ballistic_limit(result):.4g} s is ballistic), so {mode} is not"
+                         " a measured gait: run longer (sim.duration) to see it land")
     from .energy import energy_budget
 
     budget = energy_budget(result)

@@ -27,6 +27,7 @@ window it converged over.
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import TYPE_CHECKING
 
@@ -97,7 +98,7 @@ def block_statistics(result: SimulationResult, edges: np.ndarray) -> dict[str, n
     h = heights[:, seen].max(axis=1) if seen.any() else np.full(t.size, np.nan)
     idx = np.searchsorted(t, edges)
     out["max_tip_height"] = np.array([h[a:b].max() if b > a else np.nan
-                                      for a, b in zip(idx[:-1], idx[1:], strict=True)])
+                                      for a, b in itertools.pairwise(idx)])
     return out
 
 

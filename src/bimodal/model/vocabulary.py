@@ -126,6 +126,11 @@ HOP_QUANTITIES = (
     Quantity("from_corner", "-", "1 when the hop was launched from a corner (an edge strike),"
                                  " 0 from a rod"),
     Quantity("launch_tilt_deg", "deg", "attitude at lift-off, from the rest attitude"),
+    Quantity("landing_theta", "rad", "attitude on the local ground at landing, in [-pi, pi)"),
+    Quantity("end_theta", "rad", "attitude on the local ground at the end of the run (after"
+                                 " the landing), in [-pi, pi)"),
+    Quantity("tipped", "-", "1 when the attitude at the end of the run is more than"
+                            " TIP_ANGLE (0.6 rad) from upright"),
 )
 """Keys of ``Metrics.hop`` (:func:`bimodal.analysis.hop.detect_hop`)."""
 

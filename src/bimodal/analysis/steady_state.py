@@ -59,12 +59,14 @@ def mser_truncation(x: np.ndarray) -> int:
     scale = max(float(np.abs(x).max()), 1e-300)
     if float(x.max() - x.min()) <= 1e-9 * scale:
         return 0   # constant to round-off: nothing to cut
+    # a later cut must be better by more than round-off to win: relative to the best score,
+    # and absolutely (a rest that is constant to round-off scores ~0 at every later cut)
+    floor = (1e-9 * scale) ** 2
     best, best_d = math.inf, 0
     for d in range(n // 2 + 1):
         rest = x[d:]
         score = float(((rest - rest.mean()) ** 2).sum()) / (n - d) ** 2
-        # a later cut must be better by more than round-off to win
-        if score < best * (1.0 - 1e-9):
+        if score < best * (1.0 - 1e-9) - floor:
             best, best_d = score, d
     return best_d
 

@@ -19,11 +19,17 @@ def phase(k, n=8):
     return {"motor.theta_M0": 2 * np.pi * k / n}
 
 
-def test_crawling_depends_on_the_initial_eccentric_phase():
-    # multistable at 0.092 N, 1e-3 G (docs/model.md, "Identified geometry"): some initial
-    # phases settle into crawling, others into micro-hopping
-    modes = {metrics(0.092, 1e-3, **phase(k)).mode for k in range(8)}
-    assert modes == {"crawling", "micro-hopping"}
+def test_crawling_from_every_initial_eccentric_phase():
+    # at 0.092 N, 1e-3 G every phase settles into crawling (docs/model.md, "Identified
+    # geometry"); phases 0, 1, 6 and 7 lift the rear rod for 3-4 s after the ramp, which a
+    # window opened at a fixed 2 s settle took for micro-hopping: the steady window opens
+    # after that transient
+    runs = [metrics(0.092, 1e-3, **phase(k)) for k in range(8)]
+    assert {m.mode for m in runs} == {"crawling"}
+    fixed = [simulate(vibration_preset(0.092).replace(**{
+        "environment.gravity": 1e-3, "sim.duration": 20.0, **phase(k)})).metrics(
+        settle_time=2.0).mode for k in (0, 7)]
+    assert fixed == ["micro-hopping", "micro-hopping"]    # the transient, in a fixed window
 
 
 @pytest.mark.parametrize("k", [2, 4])

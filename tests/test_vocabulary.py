@@ -59,7 +59,8 @@ def test_every_mode_has_a_marker(mode):
 
 
 def test_vibration_modes_are_the_enum_s():
-    assert VIBRATION_MODES == ("crawling", "micro-hopping")
+    # the wheelie (one rod held up while the other crawls) is vibration propulsion (Sec. 5.3.2)
+    assert VIBRATION_MODES == ("crawling", "micro-hopping", "wheelie")
     assert Mode.UNDETERMINED.value not in MODES and not Mode.UNDETERMINED.is_vibration
 
 

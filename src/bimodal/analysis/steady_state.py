@@ -16,7 +16,10 @@ drifting, by a stated rule (docs/model.md, "Steady-state window"):
    d in 0 ... floor(n / 2) that minimises the squared standard error of the mean of what is
    left, ``sum_{i > d} (X_i - mean_{>d})^2 / (n - d)^2``: it cuts the start-up transient
    exactly while cutting costs less in variance than the transient costs in bias, and
-   never more than half the run. A series that is constant to round-off has d* = 0.
+   never more than half the run. Scores within a resolution (:data:`RESOLUTION` of the
+   series' magnitude) of the least are ties, broken by the earliest cut, so that a run
+   converging to four digits is not cut for the fifth. A series that is constant to
+   round-off has d* = 0.
 4. **Window.** The run is steady from the latest truncation over all series; the window
    opens there, but never before ``sim.settle_time`` after the ramp (the least settling
    time, kept as the floor), and spans whole motor periods to the end of the run.
@@ -42,33 +45,40 @@ BLOCK_MIN = 1.0
 MIN_BLOCKS = 4
 """With fewer blocks than this after the ramp no truncation is attempted."""
 
+RESOLUTION = 1e-3
+"""Relative resolution of a block statistic (of its largest magnitude): means that differ by
+less are the same steady state (the claims' tolerances are percent-level)."""
+
 
 def mser_truncation(x: np.ndarray) -> int:
     """The MSER truncation of a series of block statistics: the number of leading blocks
     to drop (0 ... len(x) // 2).
 
+    The score of a cut d is the squared standard error of the mean of what is left,
+    ``sum_{i > d} (X_i - mean_{>d})^2 / (n - d)^2``. Of the cuts whose score is within
+    ``(RESOLUTION * max|X|)^2 / n`` of the least (the squared standard error of n blocks
+    that scatter by the resolution) the earliest is taken: a run that converges
+    exponentially keeps improving its score by ever smaller amounts, and plain MSER would
+    then cut half the run for digits no claim is stated to.
+
     >>> mser_truncation(np.array([9.0, 5.0, 1.0, 1.1, 0.9, 1.0, 1.05, 0.95]))
     2
     >>> mser_truncation(np.ones(8))
     0
+    >>> mser_truncation(np.array([2.8, 3.6, 3.76, 3.699, 3.6995] + [3.7] * 10))
+    3
     """
     x = np.asarray(x, float)
     n = x.size
     if n < MIN_BLOCKS or not np.all(np.isfinite(x)):
         return 0
-    scale = max(float(np.abs(x).max()), 1e-300)
+    scale = float(np.abs(x).max())
     if float(x.max() - x.min()) <= 1e-9 * scale:
         return 0   # constant to round-off: nothing to cut
-    # a later cut must be better by more than round-off to win: relative to the best score,
-    # and absolutely (a rest that is constant to round-off scores ~0 at every later cut)
-    floor = (1e-9 * scale) ** 2
-    best, best_d = math.inf, 0
-    for d in range(n // 2 + 1):
-        rest = x[d:]
-        score = float(((rest - rest.mean()) ** 2).sum()) / (n - d) ** 2
-        if score < best * (1.0 - 1e-9) - floor:
-            best, best_d = score, d
-    return best_d
+    scores = np.array([float(((x[d:] - x[d:].mean()) ** 2).sum()) / (n - d) ** 2
+                       for d in range(n // 2 + 1)])
+    tie = (RESOLUTION * scale) ** 2 / n
+    return int(np.flatnonzero(scores <= scores.min() + tie)[0])
 
 
 def block_edges(start: float, end: float, period: float) -> np.ndarray:

@@ -14,6 +14,7 @@ from bimodal.analysis.metrics import (
     TUMBLE_DEG,
     WHEELIE_CONTACT,
     analyse,
+    front_rod,
     vibration_mode,
 )
 from bimodal.model.params import hopping_preset
@@ -29,15 +30,26 @@ V = 0.01   # a moving robot (m/s), well above STATIONARY_SPEED
     (0.5 * STATIONARY_SPEED, [0.2, 0.3], 40.0, Mode.STATIONARY),   # speed decides first
     (V, [1.0, 1.0], 0.0, Mode.CRAWLING),
     (V, [1.0, 1.0 - 0.5 * AIR_FRACTION], 30.0, Mode.CRAWLING),     # touching: attitude moot
-    (V, [1.0, WHEELIE_CONTACT], 0.0, Mode.WHEELIE),                  # rear held up
-    (V, [0.0, 1.0], 20.0, Mode.WHEELIE),                             # front held up
+    (V, [WHEELIE_CONTACT, 1.0], 0.0, Mode.WHEELIE),                  # front (rod 0) held up
+    (V, [0.0, 1.0], 20.0, Mode.WHEELIE),
+    (V, [1.0, 0.0], 30.0, Mode.TILTED),            # the rear held up, pitched onto the front
+    (V, [1.0, 0.0], 5.0, Mode.MICRO_HOPPING),
     (V, [0.0, 0.9], 0.0, Mode.MICRO_HOPPING),       # the other rod also leaves: no wheelie
     (V, [0.8, 0.9], MICRO_HOP_BAND_DEG, Mode.MICRO_HOPPING),
     (V, [0.8, 0.9], -MICRO_HOP_BAND_DEG - 1.0, Mode.TILTED),
     (-V, [0.8, 0.9], 2.0, Mode.MICRO_HOPPING),     # backwards is still a gait
 ])
 def test_vibration_mode(velocity, contact, tilt, mode):
-    assert vibration_mode(velocity, contact, tilt_deg=tilt) == mode.value
+    assert vibration_mode(velocity, contact, tilt_deg=tilt, front=0) == mode.value
+
+
+def test_no_wheelie_without_a_known_front():
+    assert vibration_mode(V, [0.0, 1.0]) == Mode.MICRO_HOPPING.value
+
+
+def test_the_front_rod_is_the_one_ahead(vib):
+    assert vib.elastic.roots[0][0] > 0 > vib.elastic.roots[1][0]
+    assert front_rod(vib) == 0 and front_rod(vib, -V) == 1
 
 
 def test_vibration_region():
@@ -118,12 +130,14 @@ def test_micro_hopping_cell(cells):
     assert set(modes) == {"micro-hopping"}
 
 
-def test_wheelie_cell(cells):
+def test_pitched_onto_the_front_rod_is_tilted_not_a_wheelie(cells):
+    """At 2.5 N, 7.5 mN m the body pitches nose-down by 28-30 deg onto its front rod, the rear
+    rod held up: the paper's wheelie lifts the front (Sec. 5.3.2), so this is ``tilted``."""
     c, modes = _cell(cells, 2.5, 0.0075)
-    assert set(modes) == {"wheelie"}
+    assert set(modes) == {"tilted"}
     cf = c["contact_fraction"].values          # (member, rod)
-    assert np.all(cf.min(axis=-1) <= WHEELIE_CONTACT)
-    assert np.all(cf.max(axis=-1) > 1.0 - AIR_FRACTION)
+    assert np.all(cf[:, 1] <= WHEELIE_CONTACT)
+    assert np.all(cf[:, 0] > 1.0 - AIR_FRACTION)
 
 
 def test_tilted_cell_rods_leave_out_of_the_band(cells):

@@ -29,8 +29,9 @@ IDENTIFIED = Path(__file__).resolve().parents[1] / "docs" / "identification" / "
 GAPS = {
     "crawling_contact": "at 1.25e-3 G the robot micro-hops from all 8 phases (least contact"
                         " fraction 0.79 +- 0.04, band >= 0.99)",
-    "stick_slip_hz": "the front rod sticks and slips at 1.77 +- 0.64 Hz while micro-hopping,"
-                     " just below the 1.8-2.2 Hz band",
+    "micro_hop_height": "in the steady window the highest tip at 7.5e-4 G is 0.51 +- 0.11 mm,"
+                        " below 1-3 mm; the 2-5 mm micro-hops come 3.7-4.9 s into a run, in"
+                        " the start-up transient",
     "hop_angle": "mean hop angles 71.9-73.2 deg against 77.3 deg +- 3.1 %",
     "contact_time": "the corner strikes at 0.259 +- 0.001 s, just below 0.26-0.30 s",
 }

@@ -237,27 +237,39 @@ def max_tip_height(result: SimulationResult, window: Window) -> float:
 
 
 def vibration_mode(velocity: float, contact: list[float],
-                   air_fraction: float = AIR_FRACTION, tilt_deg: float = 0.0) -> str:
+                   air_fraction: float = AIR_FRACTION, tilt_deg: float = 0.0,
+                   front: int | None = None) -> str:
     """The mode of a run that neither hopped, flew nor tumbled, from its steady velocity,
     contact fractions and largest attitude excursion ``tilt_deg`` over the window:
 
     - ``stationary``: |velocity| below :data:`STATIONARY_SPEED`;
     - ``crawling``: every tip touches for more than 1 - ``air_fraction`` of the window;
-    - ``wheelie``: one rod touches for at most :data:`WHEELIE_CONTACT` of the window, held
-      off the ground, while another keeps contact (Sec. 5.3.2): vibration propulsion;
+    - ``wheelie``: the front rod (index ``front`` in ``contact``; None: not known, no
+      wheelie) touches for at most :data:`WHEELIE_CONTACT` of the window, held off the
+      ground, while another keeps contact (Sec. 5.3.2, "lifting the front elastic body
+      like a motorcycle wheelie"): vibration propulsion;
     - ``micro-hopping``: a tip leaves the ground (Sec. 3.1.2) with the attitude within
       :data:`MICRO_HOP_BAND_DEG`;
-    - ``tilted``: a tip leaves the ground with the attitude beyond that band.
+    - ``tilted``: a tip leaves the ground with the attitude beyond that band (a body pitched
+      onto its front rod with the rear one up is this, not a wheelie).
     """
     if abs(velocity) < STATIONARY_SPEED:
         return Mode.STATIONARY.value
     if min(contact) > 1.0 - air_fraction:
         return Mode.CRAWLING.value
-    if len(contact) > 1 and min(contact) <= WHEELIE_CONTACT and max(contact) > 1.0 - air_fraction:
+    if front is not None and len(contact) > 1 and contact[front] <= WHEELIE_CONTACT and max(
+            c for i, c in enumerate(contact) if i != front) > 1.0 - air_fraction:
         return Mode.WHEELIE.value
     if abs(tilt_deg) <= MICRO_HOP_BAND_DEG:
         return Mode.MICRO_HOPPING.value
     return Mode.TILTED.value
+
+
+def front_rod(config: Any, velocity: float = 0.0) -> int:
+    """Index of the front rod: the root furthest forward in the body frame, forward being
+    the direction of travel (+X unless the velocity is negative)."""
+    xs = [r[0] for r in config.elastic.roots]
+    return int(np.argmin(xs)) if velocity < 0 else int(np.argmax(xs))
 
 
 def observed_rods(result: SimulationResult) -> list[int]:
@@ -364,12 +376,11 @@ def _analyse_complete(result: SimulationResult, settle_time: float | None = None
             pose = attitude_deg(result)   # a pose: modulo a turn
             band = float(np.abs(pose[m]).max()) if m.any() else 0.0
             # along the ground (= x on flat ground)
-            mode = vibration_mode(vg, cf, air_fraction, band)
+            front = front_rod(result.config, vg)
+            mode = vibration_mode(vg, cf, air_fraction, band, front=front)
             if mode == Mode.WHEELIE.value:
-                lifted = int(np.argmin(cf))
-                extra["lifted_rod"] = lifted
-                notes.append(f"rod {lifted} ({'front' if lifted == 0 else 'rear'}) held off"
-                             " the ground")
+                extra["lifted_rod"] = front
+                notes.append(f"the front rod (rod {front}) held off the ground")
         unfinished = next(((s, e) for s, e in flights(result) if e is None), None)
         t = result.time
         if unfinished is not None and t[unfinished[0]] <= w.start:

@@ -101,7 +101,9 @@ def hop_stats(dt: float, phases: int, workers: int) -> tuple[dict[str, float], f
 
 def map_stats(dt: float, grid: dict, phases: int, workers: int
               ) -> tuple[dict[str, float], float, float]:
-    from bimodal.apps.reproduce.steps import Context, _map_claims
+    """The map claims' values (as ``bimodal reproduce`` computes them, on the majority map)
+    and the members per mode."""
+    from bimodal.apps.reproduce import steps
     from bimodal.sweep import majority_view
 
     base = hopping_preset().replace(**{"sim.dt": dt})
@@ -109,9 +111,24 @@ def map_stats(dt: float, grid: dict, phases: int, workers: int
     ds = sweep(base, grid, executor="process" if workers > 1 else "serial",
                max_workers=workers, phases=phases, progress=False)
     wall = time.perf_counter() - t0
-    ctx = Context(out=None)  # type: ignore[arg-type]
-    _map_claims(ctx, majority_view(ds))
-    out = {f"{c.statement[:48]}: {c.ours}": float(c.passed) for c in ctx.claims}
+    values: dict[str, float] = {}
+    check = steps.check
+
+    def capture(key: str, value: float, ours: str):   # the claim's value, not only pass/fail
+        values[key] = float(value)
+        return check(key, value, ours)
+
+    ctx = steps.Context(out=None)  # type: ignore[arg-type]
+    steps.check = capture
+    try:
+        steps._map_claims(ctx, majority_view(ds))
+    finally:
+        steps.check = check
+    out = {f"{k}: value": v for k, v in values.items()}
+    out.update({f"{k}: holds": float(c.passed) for k, c in zip(values, ctx.claims, strict=True)})
+    modes = decode(ds["mode"]).values.astype(str).ravel()
+    for m in sorted(set(modes)):
+        out[f"members {m}"] = float(np.sum(modes == m))
     return out, _steps(ds, dt), wall
 
 

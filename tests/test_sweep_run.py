@@ -60,7 +60,9 @@ def test_result_has_one_dimension_per_axis_and_the_documented_fields(reference, 
     assert from_toml(ds.attrs["config"]) == base
     assert ds.attrs["dt"] == 2e-4 and ds.attrs["bimodal_version"]
     assert (decode(ds["status"]).values == "ok").all()
-    assert set(decode(ds["mode"]).values.ravel()) <= {"stationary", "crawling",
+    # (2 N, 15 mN m) pitches onto its front rod, the rear one up: tilted (docs/model.md,
+    # "Locomotion modes"; micro-hopping before the attitude band)
+    assert set(decode(ds["mode"]).values.ravel()) <= {"stationary", "crawling", "tilted",
                                                        "micro-hopping", "rotational-hopping"}
     assert (ds["duration"].values <= CAP).all() and (ds["wall_time"].values > 0).all()
     # Fig. 17 velocity: vx of the hop in rotational hopping, the steady one otherwise

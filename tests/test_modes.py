@@ -185,3 +185,20 @@ def test_a_tumble_turned_past_the_tumble_angle(cells):
     m = analyse(r)
     assert m.mode == Mode.TUMBLING.value
     assert math.isfinite(float(attitude_deg(r)[-1]))
+
+
+def test_the_map_viewer_marks_every_mode():
+    """The HTML map viewer draws the same markers as ``plot map`` (views/plotting_map.py)."""
+    import re
+    from pathlib import Path
+
+    import bimodal.apps
+    from bimodal.views.plotting_map import MODE_MARKERS
+
+    js = (Path(bimodal.apps.__file__).parent / "viewer_assets" / "viewer_map.js").read_text()
+    table = js[js.index("const MODE_MARK = {"):]
+    table = table[:table.index("};")]
+    marks = dict(re.findall(r'"?([a-z-]+)"?: "(.)"', table))
+    assert marks == MODE_MARKERS
+    for m in set(marks.values()) - {".", "x"}:   # "x" is drawMarker's fallback
+        assert f'm === "{m}"' in js, m

@@ -9,7 +9,9 @@ const UNIT_SHOW = { "m/s": [1e3, "mm/s"], m: [1e3, "mm"], "N m": [1e3, "mN m"] }
 function snapZero(v, span) {
   return Number.isFinite(v) && Math.abs(v) < 1e-9 * Math.abs(span) ? 0 : v;
 }
-const MODE_MARK = { stationary: ".", crawling: "s", "micro-hopping": "^", "rotational-hopping": "o", none: "x" };
+// the markers of views/plotting_map.py MODE_MARKERS, drawn on a canvas
+const MODE_MARK = { stationary: ".", crawling: "s", "micro-hopping": "^", "rotational-hopping": "o",
+  ballistic: "*", tumbling: "v", wheelie: "D", tilted: "<", undetermined: "d", none: "x" };
 
 function colormap(v, lo, hi, diverging) {
   // RdBu_r around zero when values run both ways, else viridis (a few stops, linear)
@@ -77,7 +79,8 @@ function mapPage() {
   app.append(el("section", {}, controls, cv,
     el("p", { class: "note" }, "Axes in increasing order. Heavy outline: vibration propulsion (",
       P.vibration_modes.join(", "), "). Markers: . stationary, square crawling, triangle micro-hopping, ",
-      "circle rotational hopping, x no result. Grey: no value. Download ", cfgLink, ". Link to a cell with #cell=i,j (grid order).")),
+      "circle rotational hopping, star ballistic, down-triangle tumbling, diamond wheelie, ",
+      "left-triangle tilted, thin diamond undetermined, x no result. Grey: no value. Download ", cfgLink, ". Link to a cell with #cell=i,j (grid order).")),
     cellBox);
 
   function rebuildFacets() {
@@ -195,6 +198,17 @@ function mapPage() {
     if (m === "s") ctx.rect(x - r, y - r, 2 * r, 2 * r);
     else if (m === "^") { ctx.moveTo(x, y - r); ctx.lineTo(x + r, y + r); ctx.lineTo(x - r, y + r); ctx.closePath(); }
     else if (m === "o") ctx.arc(x, y, r, 0, 7);
+    else if (m === "v") { ctx.moveTo(x, y + r); ctx.lineTo(x + r, y - r); ctx.lineTo(x - r, y - r); ctx.closePath(); }
+    else if (m === "<") { ctx.moveTo(x - r, y); ctx.lineTo(x + r, y - r); ctx.lineTo(x + r, y + r); ctx.closePath(); }
+    else if (m === "D" || m === "d") {
+      const w = m === "D" ? r : 0.6 * r;
+      ctx.moveTo(x, y - r); ctx.lineTo(x + w, y); ctx.lineTo(x, y + r); ctx.lineTo(x - w, y); ctx.closePath();
+    } else if (m === "*") {
+      for (let k = 0; k < 3; k++) {
+        const a = (k * Math.PI) / 3;
+        ctx.moveTo(x - r * Math.cos(a), y - r * Math.sin(a)); ctx.lineTo(x + r * Math.cos(a), y + r * Math.sin(a));
+      }
+    }
     else { ctx.moveTo(x - r, y - r); ctx.lineTo(x + r, y + r); ctx.moveTo(x + r, y - r); ctx.lineTo(x - r, y + r); }
     ctx.stroke();
   }

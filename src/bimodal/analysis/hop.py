@@ -56,10 +56,10 @@ BALLISTIC_PERIODS = 10.0
 """See :data:`BALLISTIC_FLIGHT`."""
 
 HOP_TILT_DEG = 15.0
-"""A lift-off from the rods with the body turned further than this from its rest attitude
-(deg) is a rotational hop from a rod. Micro-hops leave at less: 0-2 deg in the vibration
-preset, at most 9 deg on the Fig. 17 map (8 cells, phases 0 and 3, measured); the rod
-launches the map shows leave at 40-52 deg."""
+"""A lift-off from the rods with the body's pose further than this from its rest attitude
+(deg, modulo a turn) is a rotational hop from a rod. Micro-hops leave at less: 0.05-1.9 deg
+in the vibration preset, at most 9 deg on the Fig. 17 map (8 cells, phases 0 and 3); the rod
+launches of the quick 5 x 5 map leave at 17-56 deg (docs/model.md, "Locomotion modes")."""
 
 
 def tilt_deg(result: SimulationResult) -> np.ndarray:

@@ -423,6 +423,7 @@ class Config:
                 raise ConfigError(f"Config.{s} = {_short(getattr(self, s))} has the wrong"
                                   f" type: expected a {want.__name__}")  # type: ignore[union-attr]
         physical.check_geometry(self)
+        physical.check_ramp(self)
 
     # --- derived quantities -------------------------------------------------
     @property

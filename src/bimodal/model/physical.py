@@ -29,8 +29,14 @@ COUPLINGS = (
     " `body.height`/2 (the eccentric weight's circle inside the body)",
     "every root of `elastic.roots` inside or on the body: |x| <= `body.width`/2, |y| <="
     " `body.height`/2",
+    "`command.T_Md` = 0 or a motor ramp `motor.J_M` `command.omega_Md` / `command.T_Md` of at"
+    " most 1e5 s",
 )
 """The cross-field rules, as docs/config.md lists them (``bimodal config docs``)."""
+
+MAX_RAMP = 1.0e5
+"""Longest motor ramp J_M omega_Md / T_Md (s): the longest run (sim.duration's bound). A
+T_Md of 5e-324 N m made it infinite, and the step count an OverflowError."""
 
 ROOT_TOL = 1e-9
 """A rod root may sit this far outside the square (m): roots are written on its surface."""
@@ -92,3 +98,12 @@ def check_geometry(cfg: Config) -> None:
             raise ConfigError(f"elastic.roots[{i}] = [{x!r}, {y!r}] lies outside the body: must"
                               f" have |x| <= {hw:.6g} and |y| <= {hh:.6g} (m; half of body.width"
                               " and body.height)")
+
+
+def check_ramp(cfg: Config) -> None:
+    """The motor ramp J_M omega_Md / T_Md (Fig. 1(b)) lasts at most :data:`MAX_RAMP`."""
+    T, w, J = cfg.command.T_Md, cfg.command.omega_Md, cfg.motor.J_M
+    if T > 0.0 and not J * w / T <= MAX_RAMP:
+        raise ConfigError(f"command.T_Md = {T!r} is out of range: the motor ramp J_M omega_Md /"
+                          f" T_Md would last {J * w / T:.3g} s; must be 0 (no ramp) or >="
+                          f" {J * w / MAX_RAMP:.3g} (N m; a ramp of at most {MAX_RAMP:g} s)")

@@ -3,6 +3,7 @@ hopping` printed `hop_distance nan mm`): ``sim.stop_after_landing`` ends it 2 s 
 landing, ``sim.duration`` (30 s) is the cap."""
 
 import math
+import re
 
 import pytest
 from typer.testing import CliRunner
@@ -43,6 +44,7 @@ def test_without_the_stop_the_run_goes_to_its_duration():
 def test_simulate_prints_the_landing_or_says_there_was_none():
     runner = CliRunner()
     out = runner.invoke(app, ["simulate", "--preset", "hopping"]).output
-    assert "landing           at" in out and "nan mm" not in out, out
+    assert re.search(r"^landing +at ", out, re.M) and "nan mm" not in out, out
     out = runner.invoke(app, ["simulate", "--preset", "hopping", "--duration", "3"]).output
-    assert "landing           none: the run ended in flight" in out, out
+    assert re.search(r"^landing +none: the run ended in flight", out, re.M), out
+    assert re.search(r"^hop_distance +not landed within the run$", out, re.M), out

@@ -71,8 +71,13 @@ def test_cli_angle_to_gravity_and_tolerance_check():
 
 
 def test_cli_body_name_and_bad_input():
+    # the default cross slope is levelled to 1 % of a small body's gravity: no warning about
+    # the command's own default (issue 23, item 8); an explicit 1e-5 G is > 10 % of g: warned
     r = runner.invoke(app, ["testbed", "--gravity", "itokawa"])
-    assert r.exit_code == 0 and "warning" in r.output   # 1e-5 G cross slope > 10 % of g
+    assert r.exit_code == 0 and "warning" not in r.output, r.output
+    assert "8.77e-08 G along +X" in r.output
+    r = runner.invoke(app, ["testbed", "--gravity", "itokawa", "--gravity-x", "1e-5"])
+    assert r.exit_code == 0 and "warning" in r.output
     r = runner.invoke(app, ["testbed", "--gravity", "moon"])
     assert r.exit_code == 2
     assert "moon" in r.output

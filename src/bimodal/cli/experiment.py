@@ -55,8 +55,9 @@ def testbed(
         help="plate inclination in deg (gives the gravity)")] = None,
     tolerance: Annotated[float, typer.Option(
         help="relative gravity tolerance (Sec. 2.2.3: 0.05)")] = 0.05,
-    gravity_x: Annotated[float, typer.Option(
-        "--gravity-x", help="residual X gravity in G for the cross slope")] = 1e-5,
+    gravity_x: Annotated[float | None, typer.Option(
+        "--gravity-x", help="residual X gravity in G for the cross slope (default: the rig's"
+                            " 1e-5 G, or 1 % of the target if smaller)")] = None,
     plate: Annotated[float, typer.Option(help="plate length in m for the edge rises")] = 1.0,
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
 ) -> None:

@@ -173,32 +173,42 @@ def _print_metrics(result, cfg, as_json: bool, out: Path | None, animation: Path
             payload["notes"] = m.extra["notes"]
         typer.echo(json.dumps(_clean(payload)))
         return
-    typer.echo(f"{'mode':<18}{m.mode}")
+    names = [q.name for q in RUN_QUANTITIES + ROD_QUANTITIES]
+    w = max(len(n) for n in names) + 2    # one column for every name, the longest included
+    typer.echo(f"{'mode':<{w}}{m.mode}")
     for q in RUN_QUANTITIES + ROD_QUANTITIES:
         value = getattr(m, q.name)
         unit, scale = _DISPLAY_UNITS.get(q.unit, (q.unit, 1.0))
         values = value if isinstance(value, list) else [value]
+        if q.name == "hop_distance" and not math.isfinite(value):
+            # NaN says nothing: say why there is no distance
+            text = ("not landed within the run" if m.hop else "no hop")
+            typer.echo(f"{q.name:<{w}}{text}")
+            continue
         text = ", ".join(f"{v * scale:.4g}" for v in values)
-        typer.echo(f"{q.name:<18}{text}" + ("" if unit == "-" else f" {unit}"))
-    typer.echo(f"{'window':<18}{m.window.start:.3g}-{m.window.end:.3g} s")
+        typer.echo(f"{q.name:<{w}}{text}" + ("" if unit == "-" else f" {unit}"))
+    typer.echo(f"{'window':<{w}}{m.window.start:.3g}-{m.window.end:.3g} s")
     if m.hop:
         h = m.hop
-        typer.echo(f"hop               edge contact {h['contact_time']:.4g} s, lift-off {h['time']:.4g} s,"
+        launch = (f"edge contact {h['contact_time']:.4g} s" if h.get("from_corner", 1.0)
+                  else "launched from a rod (no corner strike)")
+        typer.echo(f"{'hop':<{w}}{launch}, lift-off {h['time']:.4g} s,"
                    f" {h['velocity'] * 1e3:.4g} mm/s at {h['angle_deg']:.4g} deg"
-                   f" (vx {h['vx'] * 1e3:.4g}, vy {h['vy'] * 1e3:.4g} mm/s),"
-                   f" contact angle {h['contact_angle_deg']:.4g} deg")
+                   f" (vx {h['vx'] * 1e3:.4g}, vy {h['vy'] * 1e3:.4g} mm/s)"
+                   + (f", contact angle {h['contact_angle_deg']:.4g} deg"
+                      if math.isfinite(h.get("contact_angle_deg", math.nan)) else ""))
         if h.get("landing_time") is not None:
-            typer.echo(f"landing           at {h['landing_time']:.4g} s, {m.hop_distance * 1e3:.4g} mm"
+            typer.echo(f"{'landing':<{w}}at {h['landing_time']:.4g} s, {m.hop_distance * 1e3:.4g} mm"
                        f" along the ground, attitude {h['landing_theta']:+.3g} rad; at the end"
                        f" {h['end_theta']:+.3g} rad: {'tipped over' if h['tipped'] else 'upright'}")
         else:
-            typer.echo(f"landing           none: the run ended in flight at {result.time[-1]:.4g} s"
+            typer.echo(f"{'landing':<{w}}none: the run ended in flight at {result.time[-1]:.4g} s"
                        " (raise sim.duration or set sim.stop_after_landing)")
     if math.isfinite(m.energy_J):
         kind = "mechanical work (ideal motor)" if cfg.motor.model == "ideal" else "electrical"
-        typer.echo(f"{'':<18}(energy_J: {kind})")
+        typer.echo(f"{'':<{w}}(energy_J: {kind})")
     for note in (m.extra or {}).get("notes", []):
-        typer.echo(f"note              {note}")
+        typer.echo(f"{'note':<{w}}{note}")
     typer.echo(f"F_Md = {cfg.F_Md:.4g} N, T_Md = {cfg.command.T_Md:.4g} N m, "
                f"g = {cfg.environment.gravity:.4g} G, dt = {cfg.sim.dt:g} s")
     if out is not None:

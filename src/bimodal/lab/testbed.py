@@ -29,6 +29,16 @@ TOLERANCE = 0.05
 CROSS_GRAVITY = 1e-5
 """Residual gravity along X on the rig (Sec. 2.2.3: about 1e-5 G)."""
 
+CROSS_FRACTION = 0.01
+"""Default residual X gravity as a fraction of the target, where 1e-5 G is not small: at
+Ryugu's 1.5e-5 G the rig's 1e-5 G would be 66 % of the target (the report warns above 10 %)."""
+
+
+def default_cross_gravity(gravity: float) -> float:
+    """The residual X gravity to level to (G): the rig's 1e-5 G, or 1 % of the target when
+    that is smaller (the smallest bodies)."""
+    return min(CROSS_GRAVITY, CROSS_FRACTION * gravity) if gravity > 0 else CROSS_GRAVITY
+
 PLATE_LENGTH = 1.0
 """Side of the stone plate (Sec. 2.2.1: 1 m x 1 m), m."""
 
@@ -133,7 +143,7 @@ class PlateSetting:
 
 
 def plate_setting(gravity: str | float, tolerance: float = TOLERANCE,
-                  gravity_x: float = CROSS_GRAVITY,
+                  gravity_x: float | None = None,
                   plate_length: float = PLATE_LENGTH) -> PlateSetting:
     """Plate inclination, its tolerance band and the cross-slope tilt for a target gravity.
 
@@ -144,8 +154,9 @@ def plate_setting(gravity: str | float, tolerance: float = TOLERANCE,
         :mod:`bimodal.model.gravity`).
     tolerance : float
         Relative tolerance on the gravity (-); Sec. 2.2.3 uses 0.05.
-    gravity_x : float
-        Residual gravity wanted along X in G (Sec. 2.2.3: about 1e-5).
+    gravity_x : float, optional
+        Residual gravity wanted along X in G (Sec. 2.2.3: about 1e-5); default
+        :func:`default_cross_gravity` of the target.
     plate_length : float
         Plate length for the edge rises (m); the paper's plate is 1 m.
 
@@ -158,6 +169,8 @@ def plate_setting(gravity: str | float, tolerance: float = TOLERANCE,
         raise ConfigError(f"plate_length = {plate_length!r} is out of range: must be > 0 (m)")
     angle = inclination_for_gravity(g)   # the target's own check first: it names the value given
     lo, hi = angle_tolerance(g, tolerance)
+    if gravity_x is None:
+        gravity_x = default_cross_gravity(g)
     gx = abs(gravity_x)
     angle_x = math.copysign(inclination_for_gravity(gx), gravity_x)
     return PlateSetting(gravity=g, angle=angle, angle_lo=lo, angle_hi=hi,

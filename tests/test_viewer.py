@@ -5,6 +5,7 @@ import json
 import math
 import re
 import subprocess
+from pathlib import Path
 
 import imageio.v2 as imageio
 import numpy as np
@@ -222,7 +223,7 @@ def test_ensemble_map_opens_with_majority_mode_and_member_spread(chromium, tmp_p
     rep = selfcheck(chromium, write_view(tmp_path / "ens.nc"), tmp_path)
     assert rep["status"] == "pass", rep
     cmd = next(c for c in rep["checks"] if c["name"] == "cell command given")["detail"]
-    assert "--phases 2" in cmd
+    assert "--from-map ens.nc --cell 0,0,0" in cmd  # member 0; the phase index last
 
 
 def _dom(browser, page_path, tmp_path, fragment):
@@ -285,9 +286,9 @@ def test_the_cell_command_reruns_the_clicked_cell(map_file, chromium, tmp_path):
     rep = selfcheck(chromium, write_view(map_file, tmp_path / "map.html"), tmp_path)
     cmd = next(c for c in rep["checks"] if c["name"] == "cell command given")["detail"]
     ds = load_map(map_file)
-    (tmp_path / "map-config.toml").write_text(ds.attrs["config"])
     argv = shlex.split(cmd)[1:]
-    argv[argv.index("--config") + 1] = str(tmp_path / "map-config.toml")
+    assert argv[argv.index("--from-map") + 1] == Path(map_file).name
+    argv[argv.index("--from-map") + 1] = str(map_file)
     argv[argv.index("--out") + 1] = str(tmp_path / "cell.nc")
     res = CliRunner().invoke(app, [*argv, "--json"])
     assert res.exit_code == 0, res.output

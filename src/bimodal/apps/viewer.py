@@ -262,6 +262,7 @@ def write_view(path: str | Path, out: str | Path | None = None) -> Path:
         from bimodal.sweep import load_map
 
         payload = map_payload(load_map(p))
+        payload["source"] = p.name  # the cell command reruns a cell of this file
         title = f"bimodal map viewer: {p.name}"
     else:
         from bimodal.simulation.result import load_result

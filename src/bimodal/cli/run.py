@@ -37,8 +37,13 @@ def simulate(
     perturb: Annotated[list[str] | None, typer.Option(help="Monte Carlo tolerance KEY=SD, e.g. body.com_x=1e-3 (repeatable; needs --seed)")] = None,
     members: Annotated[int, typer.Option(help="number of parameter draws with --perturb")] = 1,
     seed: Annotated[int | None, typer.Option(help="seed of the --perturb draws")] = None,
+    from_map: Annotated[Path | None, typer.Option("--from-map", help="rerun one cell of this map exactly as the sweep ran it (with --cell)")] = None,
+    cell: Annotated[str | None, typer.Option(help="with --from-map: the cell's index along each axis, e.g. 12,8 (an ensemble map's phase axis last)")] = None,
 ) -> None:
     """Run one simulation (or an ensemble with --phases / --perturb) and print its metrics.
+
+    With --from-map MAP --cell I,J the run is that cell of the map, with the map's
+    configuration, duration, hop tail and early stop: its metrics are the cell's record.
 
     Ctrl-C (or SIGTERM) stops a long run within a second: the part computed is saved to
     --out (marked interrupted) and the command exits with status 130.
@@ -46,6 +51,18 @@ def simulate(
     from bimodal.simulation.resources import check_run_memory
     from bimodal.util.outputs import OutputError, check_output
 
+    if from_map is not None or cell is not None:
+        given = [n for n, v in (("--config", config), ("--set", set_), ("--force", force),
+                                ("--torque", torque), ("--gravity", gravity),
+                                ("--duration", duration), ("--dt", dt), ("--motor", motor),
+                                ("--phases", phases), ("--perturb", perturb),
+                                ("--animate", animate_to)) if v]
+        if from_map is None or cell is None:
+            fail("--from-map and --cell go together: the map and the cell's index")
+        if given:
+            fail(f"--from-map reruns the cell as the map ran it: drop {', '.join(given)}")
+        _rerun_cell(from_map, cell, out, as_json)
+        return
     try:
         # the config first: the files it reads are inputs no output may replace
         cfg = config_from_options(preset, config, set_, gravity=gravity, torque=torque,
@@ -160,6 +177,39 @@ class _SimProgress:
 
 _DISPLAY_UNITS = {"m": ("mm", 1e3), "m/s": ("mm/s", 1e3)}
 """Units shown on the terminal (SI inside, millimetres for a robot this size)."""
+
+
+def _rerun_cell(path: Path, cell: str, out: Path | None, as_json: bool) -> None:
+    """``simulate --from-map MAP --cell I,J``: the cell run as the sweep ran it."""
+    from bimodal.sweep import load_map
+    from bimodal.sweep.rerun import cell_config, cell_task, parse_cell
+    from bimodal.util.outputs import OutputError, check_output
+
+    try:
+        ds = load_map(path)
+        task = cell_task(ds, parse_cell(cell))
+        cfg = cell_config(task)
+        if out is not None:
+            check_output(out, "--out", (".nc", ".csv"))
+    except BimodalError as exc:
+        fail_error(exc)
+    from bimodal.simulation.engine import SimulationDiverged
+    from bimodal.simulation.engine import simulate as run_sim
+
+    try:
+        result = run_sim(cfg, steady=task.policy.steady(cfg))
+    except SimulationDiverged as exc:
+        fail(f"the cell diverged as it did in the sweep: {exc}", code=1)
+    except BimodalError as exc:
+        fail_error(exc)
+    saved = None
+    if out is not None:
+        try:
+            result.save(out)
+            saved = out
+        except OutputError as exc:
+            fail(str(exc), code=1)
+    _print_metrics(result, cfg, as_json, saved, None)
 
 
 def _print_metrics(result, cfg, as_json: bool, out: Path | None, animation: Path | None) -> None:

@@ -263,23 +263,17 @@ function mapPage() {
       if (title) tr.title = title;
       table.append(tr);
     }
-    const args = [];
-    A.forEach((a, i) => {
-      const v = a.raw[idx[i]];
-      if (a.key === "command.F_Md") args.push(`--force ${v}`);
-      else if (a.key === "command.T_Md") args.push(`--torque ${v}`);
-      else if (a.key === "environment.gravity") args.push(`--gravity ${v}`);
-      else args.push(`--set ${a.key}=${typeof v === "string" ? JSON.stringify(v) : v}`);
-    });
-    if (P.members) args.push(`--phases ${P.members}`);
-    if (vars.duration && Number.isFinite(vars.duration.values[flat])) {
-      args.push(`--duration ${fmt(vars.duration.values[flat], 6)}`);
-    }
+    // the map's own record of how the cell ran (config, duration, hop tail, early stop)
+    // reruns it exactly; an ensemble map's cell is one member per run (the phase axis last)
+    const cellIndex = idx.join(",") + (P.members ? ",0" : "");
+    const source = P.source || "MAP.nc";
     cellBox.textContent = "";
     cellBox.append(el("h2", { text: `cell ${idx.join(", ")}`, style: "font-size:15px;margin:0" }), table,
       el("p", { class: "note", id: "velocity-note", text: velocityNote }),
-      el("p", { class: "note", text: "Run this cell alone (with the map's configuration saved as map-config.toml):" }),
-      el("pre", { class: "cmd", id: "cell-command", text: `bimodal simulate --config map-config.toml ${args.join(" ")} --out cell.nc` }));
+      el("p", { class: "note", text: P.members
+        ? `Run this cell again as the sweep ran it: member 0 of ${P.members} (the last index picks the initial phase, 0-${P.members - 1}):`
+        : "Run this cell again as the sweep ran it (its metrics are the cell's record):" }),
+      el("pre", { class: "cmd", id: "cell-command", text: `bimodal simulate --from-map ${source} --cell ${cellIndex} --out cell.nc` }));
     rebuildFacets();
     draw();
   }

@@ -102,7 +102,7 @@ def plot_motor_frequency(results: Sequence[SimulationResult], labels: Sequence[s
                          mark_hop: bool = True) -> Figure:
     """Motor rotational frequency omega_M / 2 pi against time (Fig. 11 and 16 style)."""
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 3.8))
+    fig, ax = plt.subplots(figsize=(6.4, 4.4))
     for r, label in zip(results, labels, strict=True):
         t = r.time
         line, = ax.plot(t, r["omega_M"].values / (2 * math.pi), lw=1.0, label=label)
@@ -117,7 +117,9 @@ def plot_motor_frequency(results: Sequence[SimulationResult], labels: Sequence[s
     if t_max is not None:
         ax.set_xlim(0, t_max)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
+    # below the axes: inside, it covered the end of a curve (the curves fill the plot)
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2,
+              frameon=False)
     fig.tight_layout()
     if out is not None:
         from bimodal.util.outputs import save_figure

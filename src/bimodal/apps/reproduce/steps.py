@@ -151,12 +151,15 @@ def fig9(ctx: Context) -> None:
         a2.plot(t, root * 1e3, color="tab:orange", label="root")
         a2.set_ylabel(f"root {label} (mm)", color="tab:orange")
         lines = a.get_lines() + a2.get_lines()
-        a.legend(lines, [x.get_label() for x in lines], fontsize=8, loc="upper left")
+        # above the axes, not on the traces (they fill the plot)
+        a.legend(lines, [x.get_label() for x in lines], fontsize=8, loc="lower left",
+                 bbox_to_anchor=(0.0, 1.0), ncol=2, frameon=False, borderaxespad=0.1)
     axes[2].plot(t, np.degrees(d["dphi1"].values[m]), label="joint 1, phi0 - phi1")
     axes[2].plot(t, np.degrees(d["dphi2"].values[m]), label="joint 2, phi2")
     axes[2].set_ylabel("deformation angle (deg)")
     axes[2].set_xlabel("time from the start of the steady state (s)")
-    axes[2].legend(fontsize=8, loc="upper left")
+    axes[2].legend(fontsize=8, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=2,
+                   frameon=False, borderaxespad=0.1)
     for a in axes:
         a.grid(alpha=0.3)
     fig.tight_layout()
@@ -336,6 +339,7 @@ def fig16(ctx: Context) -> None:
         ax.plot([r.time[-1]], [r["omega_M"].values[-1] / (2 * math.pi)], "|", color="k", ms=10)
     ax.set_title("each run ends 1 s after its ramp (J_M omega_Md / T_Md), at most 8 s:\nthe"
                  " ramps differ, so the curves end at different times (|)", fontsize=8)
+    fig.tight_layout()  # again: the two-line title came after the first layout (was clipped)
     ctx.save(fig, "fig16_motor_frequency_forces", "Fig. 16: motor frequency for the Sec. 5.1"
              " conditions", "r_e = 1 mm, F_Md set through omega_Md; PID control; g = 1.25e-3 G."
              " Each run lasts its ramp time J_M omega_Md / T_Md plus 1 s (at most 8 s), so the"

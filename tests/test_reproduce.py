@@ -1,5 +1,6 @@
 """bimodal reproduce: figures, claims and a report that a real browser renders."""
 
+import html
 import json
 import os
 import re
@@ -89,3 +90,34 @@ def test_claim_bands_open_and_closed():
     assert CLAIMS["hop_angle"].holds(77.3) and not CLAIMS["hop_angle"].holds(74.8)
     assert not CLAIMS["hop_angle"].holds(float("nan"))
     assert CLAIMS["hop_angle"].band == "74.904-79.696 deg"
+
+
+NEW_MAP_CLAIMS = ("map_regions_connected", "map_interior_agreement",
+                  "map_hopping_above_vibration", "exp_crawling_not_rising",
+                  "exp_crawling_at_0.37N", "exp_micro_hopping_at_5.86_9.16N")
+
+
+def test_fig17_reports_the_region_claims_and_draws_fig17a(tmp_path, monkeypatch):
+    """The map's region claims (issue 26) reach claims.json and the report, marked simulation
+    or experiment, and Fig. 17(a) is drawn beside the map. A 2 x 2 map and 2 phases (the
+    25 conditions from 1 phase in quick) keep it to a few seconds."""
+    from bimodal.analysis.paper import CLAIMS
+    from bimodal.apps.reproduce import steps
+
+    monkeypatch.setattr(steps, "QUICK_MAP_GRID", {"force": "0,6", "torque": "0.0015,0.024"})
+    summary = reproduce(tmp_path, quick=True, only=["fig17"], phases=2, executor="serial")
+    assert {p.stem for p in summary["figures"]} == {
+        "fig17b_mode_velocity_map", "fig17c_majority_probability", "fig17a_experiment_grid"}
+    assert (tmp_path / "fig17a_grid.nc").exists()
+    by = {c["statement"]: c for c in summary["claims"]}
+    page = (tmp_path / "report.html").read_text()
+    for key in NEW_MAP_CLAIMS:
+        c = by[CLAIMS[key].statement]
+        assert c["basis"] == CLAIMS[key].basis in ("simulation", "experiment")
+        assert c["ours"] and c["tolerance"] == CLAIMS[key].band
+        assert html.escape(CLAIMS[key].statement) in page
+    assert page.count("(experiment)") == 3 and page.count("(simulation)") >= 3
+    from bimodal.sweep import load_map
+
+    grid = load_map(tmp_path / "fig17a_grid.nc")
+    assert grid.sizes["force"] == grid.sizes["torque"] == 5 and grid.sizes["member"] == 1

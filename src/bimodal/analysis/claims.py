@@ -19,10 +19,13 @@ class Claim:
     ours: str
     tolerance: str
     passed: bool
+    basis: str = ""
+    """``simulation`` or ``experiment``: whose result the paper states (empty: not said)."""
 
     def to_dict(self) -> dict[str, object]:
         return {"figure": self.figure, "statement": self.statement, "paper": self.paper,
-                "ours": self.ours, "tolerance": self.tolerance, "passed": self.passed}
+                "ours": self.ours, "tolerance": self.tolerance, "passed": self.passed,
+                "basis": self.basis}
 
 
 def r_squared(x, y) -> float:
@@ -40,4 +43,4 @@ def r_squared(x, y) -> float:
 def check(key: str, value: float, ours: str) -> Claim:
     """The paper's claim ``key`` (:data:`~bimodal.analysis.paper.CLAIMS`) against ``value``."""
     c = CLAIMS[key]
-    return Claim(c.source, c.statement, c.paper, ours, c.band, c.holds(value))
+    return Claim(c.source, c.statement, c.paper, ours, c.band, c.holds(value), c.basis)

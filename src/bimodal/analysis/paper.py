@@ -37,6 +37,10 @@ class PaperClaim:
     hi: float = INF
     lo_open: bool = False
     hi_open: bool = False
+    basis: str = ""
+    """Whose result the claim states: ``"simulation"`` (the paper's simulation) or
+    ``"experiment"`` (its experiment); empty where the paper states it of both or of the
+    model (the older claims)."""
 
     def holds(self, value: float) -> bool:
         """Whether ``value`` (in :attr:`unit`) lies in the band; NaN never does."""
@@ -110,14 +114,44 @@ CLAIMS: dict[str, PaperClaim] = _claims(
     # --- Sec. 5: the map ---------------------------------------------------------------
     PaperClaim("map_vibration_below_5mNm", "Sec. 5.3.2",
                "vibration propulsion at every F_Md > 0 for T_Md <= 5 mN m", "all cells",
-               "fraction of those cells in a vibration mode", "-", lo=1.0),
+               "fraction of those cells in a vibration mode", "-", lo=1.0, basis="simulation"),
     PaperClaim("map_velocity_proportional", "Sec. 5.3.2",
                "vibration velocity proportional to F_Md (vibration cells of the T_Md = 1.5 mN m"
-               " row)", "proportional", "R^2 of a straight-line fit", "-", lo=0.95),
+               " row)", "proportional", "R^2 of a straight-line fit", "-", lo=0.95,
+               basis="simulation"),
     PaperClaim("map_hop_velocity_flat", "Sec. 5.3.2",
                "rotational-hopping velocity varies little (relative spread below the vibration"
                " modes')", "small", "CV of hopping velocities minus CV of vibration ones", "-",
                hi=0.0, hi_open=True),
+    # the map's regions (issue 26); measured by bimodal.analysis.map_claims
+    PaperClaim("map_regions_connected", "Sec. 5.3.2, Fig. 17(b)",
+               "a clear boundary: the vibration region and the rotational-hopping region are"
+               " each one connected set of cells (4-neighbour, majority map)", "clear boundary",
+               "|connected sets of the vibration region - 1| + |those of the hopping region"
+               " - 1|", "-", hi=0.0, basis="simulation"),
+    PaperClaim("map_interior_agreement", "Sec. 5.3.2, Fig. 17(b)",
+               "a clear boundary: away from it (cells whose 4 neighbours share their mode) at"
+               " least 75 % of the phases agree on the mode", "clear boundary",
+               "least mode probability over those cells", "-", lo=0.75, basis="simulation"),
+    PaperClaim("map_hopping_above_vibration", "Sec. 5.3.2, Fig. 17(b)",
+               "the rotational-hopping region lies above the vibration region in T_Md at every"
+               " F_Md > 0", "above",
+               "fraction of the forces F_Md > 0 with both regions and every hopping cell's"
+               " T_Md above every vibration cell's", "-", lo=1.0, basis="simulation"),
+    PaperClaim("exp_crawling_not_rising", "Sec. 5.3.1, Fig. 17(a)",
+               "in the vibration region crawling gives way to micro-hopping as F_Md grows: the"
+               " crawling fraction does not rise with F_Md along each T_Md (the 25 conditions)",
+               "shifted to micro-hopping", "largest rise of the crawling fraction from one"
+               " vibration cell to the next larger force's, each torque", "-", hi=0.0,
+               basis="experiment"),
+    PaperClaim("exp_crawling_at_0.37N", "Sec. 5.3.1, Fig. 17(a)",
+               "crawling is the majority mode at F_Md = 0.37 N (vibration cells of the 25"
+               " conditions)", "crawling", "fraction of those cells crawling by majority", "-",
+               lo=1.0, basis="experiment"),
+    PaperClaim("exp_micro_hopping_at_5.86_9.16N", "Sec. 5.3.1, Fig. 17(a)",
+               "micro-hopping under F_Md = 5.86, 9.16 N (vibration cells of the 25 conditions)",
+               "micro-hopping", "fraction of those cells micro-hopping by majority", "-",
+               lo=1.0, basis="experiment"),
     PaperClaim("damping_eq25", "Eq. 25", "normal damping from R_ey = 0.296", "150.2 N s/m",
                "d_y by Eq. 25 with d_0y = 2 sqrt(M k_y)", "N s/m", lo=150.15, hi=150.25),
 )

@@ -71,6 +71,14 @@ NOT_SCORED = {
                                  " phases); run bimodal reproduce on the result",
     "map_hop_velocity_flat": "needs the full Fig. 17 map per candidate; run bimodal"
                              " reproduce on the result",
+    **{k: "the map's regions (issue 26): need the full Fig. 17 map per candidate, and no"
+          " proxy has been validated for them yet; run bimodal reproduce on the result"
+       for k in ("map_regions_connected", "map_interior_agreement",
+                 "map_hopping_above_vibration")},
+    **{k: "the experiment's 25 conditions (issue 26): no proxy validated yet; run bimodal"
+          " reproduce on the result"
+       for k in ("exp_crawling_not_rising", "exp_crawling_at_0.37N",
+                 "exp_micro_hopping_at_5.86_9.16N")},
 }
 """Claims of the table left out of the objective, and why."""
 

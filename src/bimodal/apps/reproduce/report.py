@@ -93,8 +93,10 @@ def write_report(out: Path, figures: list[tuple[str, str, Path]], claims: list[C
     for c in claims:
         cls = "pass" if c.passed else "fail"
         verdict = "pass" if c.passed else 'fail (see <a href="#gaps">docs/model.md</a>)'
+        # whose result the paper states it of: its simulation or its experiment
+        basis = f" ({html.escape(c.basis)})" if c.basis else ""
         rows.append(
-            f"<tr><td>{html.escape(c.figure)}</td><td>{html.escape(c.statement)}</td>"
+            f"<tr><td>{html.escape(c.figure)}{basis}</td><td>{html.escape(c.statement)}</td>"
             f"<td>{html.escape(c.paper)}</td><td>{html.escape(c.ours)}</td>"
             f"<td>{html.escape(c.tolerance)}</td><td class='{cls}'>{verdict}</td></tr>")
     figs = []

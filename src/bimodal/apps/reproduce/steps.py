@@ -342,15 +342,25 @@ def fig16(ctx: Context) -> None:
              " curves end at different times.")
 
 
+MAP_GRID = {"force": "0:10:0.5", "torque": "0:0.03:0.0015"}
+"""The Fig. 17(b) map of Sec. 5.2 (N, N m)."""
+QUICK_MAP_GRID = {"force": "0:10:2",
+                  "torque": "0,0.0015,0.003,0.0045,0.006,0.012,0.018,0.024,0.03"}
+"""The map of ``--quick``."""
+
+
+def experiment_phases(ctx: Context) -> int:
+    """Initial phases of the Fig. 17(a) grid: those of the map, half of them in quick."""
+    return max(1, ctx.phases // 2) if ctx.quick else ctx.phases
+
+
 def fig17(ctx: Context) -> None:
-    """Fig. 17(b): the mode and velocity map over F_Md and T_Md."""
+    """Fig. 17(b): the mode and velocity map over F_Md and T_Md; Fig. 17(a): the experiment's
+    25 conditions simulated, beside it."""
     from bimodal.sweep import majority_view, save_map, sweep
     from bimodal.views.plotting_map import plot_map
 
-    if ctx.quick:
-        grid = {"force": "0:10:2", "torque": "0,0.0015,0.003,0.0045,0.006,0.012,0.018,0.024,0.03"}
-    else:
-        grid = {"force": "0:10:0.5", "torque": "0:0.03:0.0015"}
+    grid = QUICK_MAP_GRID if ctx.quick else MAP_GRID
     ds = sweep(hopping_preset(), grid, executor=ctx.executor, progress=ctx.progress,
                phases=ctx.phases)
     save_map(ds, ctx.out / "fig17_map.nc")
@@ -370,6 +380,143 @@ def fig17(ctx: Context) -> None:
              f"The fraction of the {ctx.phases} initial phases that end in the majority mode"
              " (markers) of each cell; 1 means every phase agrees.")
     _map_claims(ctx, view)
+    _region_claims(ctx, ds)
+    fig17a(ctx, view)
+
+
+def fig17a(ctx: Context, full=None) -> None:
+    """Fig. 17(a): the experiment's 5 x 5 conditions (Sec. 5.1) simulated, beside the full
+    map ``full`` (a majority view; drawn without it if None), with the paper's stated modes
+    marked, and the experiment's claims (Sec. 5.3.1)."""
+    from bimodal.analysis.map_claims import EXPERIMENT_FORCES, EXPERIMENT_TORQUES
+    from bimodal.sweep import majority_view, save_map, sweep
+
+    n = experiment_phases(ctx)
+    ds = sweep(hopping_preset(), {"force": list(EXPERIMENT_FORCES),
+                                  "torque": list(EXPERIMENT_TORQUES)},
+               executor=ctx.executor, progress=ctx.progress, phases=n)
+    save_map(ds, ctx.out / "fig17a_grid.nc")
+    fig = plot_experiment_grid(majority_view(ds), full)
+    ctx.save(fig, "fig17a_experiment_grid", "Fig. 17(a) from simulation: the experiment's 25"
+             " conditions", f"g = 1.25e-3 G; F_Md {', '.join(map(str, EXPERIMENT_FORCES))} N x"
+             f" T_Md {', '.join(f'{t * 1e3:g}' for t in EXPERIMENT_TORQUES)} mN m (Sec. 5.1);"
+             f" markers: the majority mode over {n} initial eccentric phases, number: the"
+             " fraction of the phases in it, colour: the mean velocity, heavy line: the"
+             " vibration region. Magenta letters: the modes the paper states for the"
+             " experiment (Sec. 5.3.1: C crawling at the smallest force, M micro-hopping"
+             " under F_Md = 5.86 and 9.16 N, V vibration propulsion, sub-mode not stated;"
+             " all at T_Md <= 5 mN m, the dashed line)."
+             + (" Right: the full map, the 25 conditions as magenta crosses."
+                if full is not None else ""))
+    _experiment_claims(ctx, ds)
+
+
+PAPER_MARKS = {0.37: "C", 1.47: "V", 3.30: "V", 5.86: "M", 9.16: "M"}
+"""The modes the paper states at the experiment's forces for T_Md <= 5 mN m (Sec. 5.3.1,
+5.3.2): C crawling (the smallest force: "the crawling motion was shifted to the
+micro-hopping motion while increasing the centrifugal force"), M micro-hopping ("under
+F_Md = 5.86, 9.16 N"), V vibration propulsion of a sub-mode the text does not name."""
+
+
+def plot_experiment_grid(grid, full=None):
+    """The 5 x 5 grid as evenly spaced cells (the conditions double in T_Md), beside the full
+    map on the same colour scale; both majority views."""
+    import matplotlib
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+
+    from bimodal.model.vocabulary import VIBRATION_MODES, decode
+    from bimodal.views.plotting_map import (
+        MODE_MARKERS,
+        _draw_map,
+        _marker_style,
+        _norm_and_cmap,
+        _outline,
+    )
+
+    g = grid.transpose("torque", "force", ...)
+    force, torque = g["force"].values, g["torque"].values
+    vel = g["velocity"].values * 1e3
+    values = vel if full is None else np.concatenate([vel.ravel(),
+                                                      full["velocity"].values.ravel() * 1e3])
+    norm, cmap_name = _norm_and_cmap(values)
+    cmap = matplotlib.colormaps[cmap_name].with_extremes(bad="0.75")
+    fig = Figure(figsize=(12.0 if full is not None else 6.4, 5.6), layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot(1, 2 if full is not None else 1, 1)
+    xe, ye = np.arange(len(force) + 1) - 0.5, np.arange(len(torque) + 1) - 0.5
+    mesh = ax.pcolormesh(xe, ye, np.ma.masked_invalid(vel), norm=norm, cmap=cmap)
+    modes = decode(g["mode"]).values.astype(str)
+    _outline(ax, xe, ye, np.isin(modes, VIBRATION_MODES))
+    X, Y = np.meshgrid(np.arange(len(force)), np.arange(len(torque)))
+    for name, mk in MODE_MARKERS.items():
+        sel = modes == name
+        if sel.any():
+            ax.scatter(X[sel], Y[sel], marker=mk, s=90, linewidths=0.8, label=name,
+                       **_marker_style(mk))
+    if "mode_probability" in g:
+        for (j, i), p in np.ndenumerate(g["mode_probability"].values):
+            ax.text(i + 0.3, j - 0.3, f"{p:.2f}", fontsize=6, ha="center", va="center")
+    for i, F in enumerate(force):
+        for j, T in enumerate(torque):
+            if T <= 0.005 and round(float(F), 2) in PAPER_MARKS:
+                ax.text(i - 0.3, j + 0.28, PAPER_MARKS[round(float(F), 2)], color="magenta",
+                        fontsize=9, fontweight="bold", ha="center", va="center")
+    ax.axhline(int((torque <= 0.005).sum()) - 0.5, color="magenta", ls="--", lw=1.0)
+    ax.set_xticks(range(len(force)), [f"{F:g}" for F in force])
+    ax.set_yticks(range(len(torque)), [f"{T * 1e3:g}" for T in torque])
+    ax.set_xlabel("F_Md (N)")
+    ax.set_ylabel("T_Md (mN m)")
+    ax.set_title("Fig. 17(a) conditions, simulated", fontsize="medium")
+    axes = [ax]
+    if full is not None:
+        ax2 = fig.add_subplot(1, 2, 2)
+        cells = full.sizes["force"] * full.sizes["torque"]
+        msize = float(np.clip(4000.0 / cells, 6.0, 60.0))
+        mesh = _draw_map(ax2, full, full, "velocity", "force", "torque", norm, cmap, 1e3,
+                         msize)
+        F2, T2 = np.meshgrid(force, torque * 1e3)
+        ax2.scatter(F2.ravel(), T2.ravel(), marker="+", s=40, color="magenta", linewidths=1.2)
+        ax2.axhline(5.0, color="magenta", ls="--", lw=1.0)
+        ax2.set_title("Fig. 17(b): the full map", fontsize="medium")
+        axes.append(ax2)
+    fig.colorbar(mesh, ax=axes, label="velocity along X (mm/s)", shrink=0.9)
+    seen = {}
+    for a in axes:
+        for h, lab in zip(*a.get_legend_handles_labels(), strict=True):
+            seen.setdefault(lab, h)
+    seen["vibration propulsion (outlined)"] = Line2D([], [], color="k", linewidth=2.5)
+    seen["paper (Sec. 5.3.1): C crawling, M micro-hopping, V vibration"] = Line2D(
+        [], [], color="magenta", marker="$C$", ls="")
+    seen["T_Md = 5 mN m"] = Line2D([], [], color="magenta", ls="--")
+    fig.legend(list(seen.values()), list(seen.keys()), loc="outside lower center",
+               ncols=min(len(seen), 4), fontsize="small", frameon=False)
+    fig.suptitle("g = 1.25e-3 G")
+    return fig
+
+
+def _region_claims(ctx: Context, ds) -> None:
+    """Sec. 5.3.2: the clear boundary and hopping above vibration, on the map
+    (:mod:`bimodal.analysis.map_claims`)."""
+    from bimodal.analysis import map_claims as mc
+
+    for key, fn in (("map_regions_connected", mc.regions_connected),
+                    ("map_interior_agreement", mc.interior_agreement),
+                    ("map_hopping_above_vibration", mc.hopping_above_vibration)):
+        m = fn(ds)
+        ctx.claims.append(check(key, m.value, m.text))
+
+
+def _experiment_claims(ctx: Context, ds) -> None:
+    """Sec. 5.3.1 on the simulated 25 conditions (:mod:`bimodal.analysis.map_claims`)."""
+    from bimodal.analysis import map_claims as mc
+
+    for key, fn in (("exp_crawling_not_rising", mc.crawling_not_rising),
+                    ("exp_crawling_at_0.37N", mc.crawling_at),
+                    ("exp_micro_hopping_at_5.86_9.16N", mc.micro_hopping_at)):
+        m = fn(ds)
+        ctx.claims.append(check(key, m.value, m.text))
 
 
 def _map_claims(ctx: Context, ds) -> None:

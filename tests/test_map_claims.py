@@ -134,8 +134,8 @@ def test_crawling_gives_way_to_micro_hopping():
            [H] * 5,
            [H] * 5]
     crawl = [[1.0, 0.75, 0.25, 0.0, 0.0],
-             [0.75, 0.5, 0.5, 0.0, 0.0],
-             [0.5, 0.0, 0.0, 0.0, 0.0],
+             [0.75, 0.25, 0.25, 0.0, 0.0],
+             [0.75, 0.0, 0.0, 0.0, 0.0],
              [0.0] * 5,
              [0.0] * 5]
     ds = _experiment(maj, crawl)
@@ -171,6 +171,19 @@ def test_crawling_that_rises_or_is_missing_fails():
     m = mc.micro_hopping_at(_experiment([[V, V, V, C, V]] + [[H] * 5] * 4,
                                         [[0, 0, 0, 1.0, 0]] + [[0.0] * 5] * 4))
     assert m.value == 0.5
+
+
+def test_a_tie_is_not_a_majority():
+    """mode_majority breaks a 50/50 tie by the mode's code (crawling before micro-hopping):
+    the experiment's claims do not count a tied cell as a majority."""
+    maj = [[C, V, V, V, V]] + [[H] * 5] * 4
+    crawl = [[0.5, 0.0, 0.0, 0.0, 0.5]] + [[0.0] * 5] * 4
+    ds = _experiment(maj, crawl)
+    assert mc.tied(ds)[:, 0].tolist() == [True, False, False, False, True]
+    c = mc.crawling_at(ds)
+    assert c.value == 0.0 and "crawling (a tie), crawling 50%" in c.text
+    assert mc.micro_hopping_at(ds).value == 0.5     # (9.16 N, 1.58 mN m) is a tie too
+    assert not mc.tied(_map(CLEAR)).any()
 
 
 def test_a_force_not_on_the_map_is_refused():

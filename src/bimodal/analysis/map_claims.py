@@ -258,6 +258,18 @@ def _vibration_rows(ds: Any):
     return force, torque, modes, np.isin(modes, VIBRATION_MODES), crawl, micro
 
 
+def tied(ds: Any) -> np.ndarray:
+    """Cells [force, torque] whose most frequent mode is shared by another mode (a tie, which
+    ``mode_majority`` breaks by the mode's code); all False for a map without members."""
+    fd = _dim(ds, "force", "command.F_Md")
+    td = _dim(ds, "torque", "command.T_Md")
+    ds = ds.sortby([fd, td])
+    if "mode_fraction" not in ds or ds.sizes.get("mode_class", 0) < 2:
+        return np.zeros((ds.sizes[fd], ds.sizes[td]), bool)
+    f = np.sort(ds["mode_fraction"].transpose(fd, td, "mode_class").values, axis=-1)
+    return np.isclose(f[..., -1], f[..., -2]) & (f[..., -1] > 0)
+
+
 def crawling_not_rising(ds: Any) -> MapMeasure:
     """Sec. 5.3.1: within the vibration region the crawling fraction does not rise with
     F_Md along each T_Md. The value is the largest rise of the crawling fraction from one
@@ -290,22 +302,24 @@ def _majority_at(ds: Any, forces: Sequence[float], name: str) -> MapMeasure:
     if not cells:
         return MapMeasure(float("nan"), "no vibration cell at "
                           + ", ".join(f"{F:g}" for F in forces) + " N", {"cells": 0})
-    hits = sum(modes[i, j] == name for i, j in cells)
+    tie = tied(ds)
+    hits = sum(modes[i, j] == name and not tie[i, j] for i, j in cells)
     text = f"{hits} of {len(cells)} vibration cells: " + "; ".join(
-        f"({force[i]:g} N, {torque[j] * 1e3:g} mN m) {modes[i, j]}, {name} {frac[i, j]:.0%}"
-        for i, j in cells)
+        f"({force[i]:g} N, {torque[j] * 1e3:g} mN m) {modes[i, j]}"
+        f"{' (a tie)' if tie[i, j] else ''}, {name} {frac[i, j]:.0%}" for i, j in cells)
     return MapMeasure(hits / len(cells), text, {"cells": len(cells), "hits": hits})
 
 
 def crawling_at(ds: Any, forces: Sequence[float] = (EXPERIMENT_FORCES[0],)) -> MapMeasure:
     """Sec. 5.3.1: crawling is the majority mode at the smallest force (0.37 N). The value is
-    the fraction of the vibration cells at ``forces`` whose majority mode is crawling (NaN if
-    none is in the vibration region)."""
+    the fraction of the vibration cells at ``forces`` whose majority mode is crawling, not
+    tied with another mode (:func:`tied`; NaN if no cell there is in the vibration
+    region)."""
     return _majority_at(ds, forces, CRAWLING)
 
 
 def micro_hopping_at(ds: Any, forces: Sequence[float] = EXPERIMENT_FORCES[3:]) -> MapMeasure:
     """Sec. 5.3.1: "the micro-hopping motion was observed under F_Md = 5.86, 9.16 N". The
     value is the fraction of the vibration cells at ``forces`` whose majority mode is
-    micro-hopping (NaN if none is in the vibration region)."""
+    micro-hopping, not tied (NaN if no cell there is in the vibration region)."""
     return _majority_at(ds, forces, MICRO_HOPPING)

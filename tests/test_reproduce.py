@@ -121,3 +121,24 @@ def test_fig17_reports_the_region_claims_and_draws_fig17a(tmp_path, monkeypatch)
 
     grid = load_map(tmp_path / "fig17a_grid.nc")
     assert grid.sizes["force"] == grid.sizes["torque"] == 5 and grid.sizes["member"] == 1
+
+
+def test_fig17a_is_drawn_alone_and_beside_a_map():
+    """plot_experiment_grid on hand-built majority views: alone (one panel) and beside a map."""
+    import numpy as np
+
+    from bimodal.analysis import map_claims as mc
+    from bimodal.apps.reproduce.steps import plot_experiment_grid
+
+    names = np.array([["crawling"] * 2 + ["rotational-hopping"] * 3] * 5, dtype=object)
+    grid = mc.mode_map(names, force=list(mc.EXPERIMENT_FORCES),
+                       torque=list(mc.EXPERIMENT_TORQUES), probability=0.75)
+    grid = grid.rename(mode_majority="mode").assign(
+        velocity=(("force", "torque"), np.linspace(0.0, 0.04, 25).reshape(5, 5),
+                  {"units": "m/s"}))
+    alone = plot_experiment_grid(grid)
+    assert len(alone.axes) == 2                        # the grid and its colour bar
+    texts = [t.get_text() for t in alone.axes[0].texts]
+    assert texts.count("C") == 2 and texts.count("M") == 4 and texts.count("0.75") == 25
+    full = grid.isel(force=[0, 4], torque=[0, 4])
+    assert len(plot_experiment_grid(grid, full).axes) == 3

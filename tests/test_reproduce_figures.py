@@ -160,3 +160,30 @@ def test_no_legend_covers_a_curve(figs):
                     bad.append(f"{name}: the legend covers {int(inside.sum())} points of"
                                f" {line.get_label()!r}")
     assert not bad, "\n".join(bad)
+
+
+def test_a_cell_an_earlier_ensemble_ran_is_reused_not_rerun(tmp_path, monkeypatch):
+    # issue 21: Fig. 9's and Fig. 10's ensembles are Fig. 8's cells: equal configs
+    import numpy as np
+
+    import bimodal.sweep
+    from bimodal.apps.reproduce.steps import _ensemble
+
+    ctx = Context(out=tmp_path, quick=True, executor="serial", phases=2)
+    grid = {"force": [0.164, 0.219], "gravity": [7.5e-4, 1.25e-3]}
+    first = _ensemble(ctx, vibration_preset(), grid, duration=0.3)
+    fresh = bimodal.sweep.sweep(vibration_preset(0.219), {"gravity": [7.5e-4]}, "serial",
+                                phases=2, duration=0.3, progress=False)
+
+    def no_sweep(*a, **kw):
+        raise AssertionError("the cell was run again")
+
+    monkeypatch.setattr(bimodal.sweep, "sweep", no_sweep)
+    again = _ensemble(ctx, vibration_preset(0.219), {"gravity": [7.5e-4]}, duration=0.3)
+    for var in ("velocity_x", "max_tip_height", "contact_fraction", "end_time"):
+        np.testing.assert_array_equal(again[var].values, fresh[var].values)
+    assert again.isel(gravity=0)["velocity_x"].shape == (2,)
+    assert first.sizes["force"] == 2
+    # another duration is another run
+    with pytest.raises(AssertionError, match="run again"):
+        _ensemble(ctx, vibration_preset(0.219), {"gravity": [7.5e-4]}, duration=0.4)

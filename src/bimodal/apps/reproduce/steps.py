@@ -34,6 +34,8 @@ class Context:
     """Initial eccentric phases per claim: every claim is checked on ensemble means."""
     figures: list[tuple[str, str, Path]] = field(default_factory=list)
     claims: list[Claim] = field(default_factory=list)
+    ensembles: list[tuple[float | None, object, dict[str, object]]] = field(default_factory=list)
+    """Ensembles run so far: (duration, dataset, cell config TOML -> index), for reuse."""
 
     @property
     def vib_duration(self) -> float:
@@ -55,11 +57,32 @@ def _vib(F: float, g: float, duration: float) -> Config:
 
 
 def _ensemble(ctx: Context, base: Config, grid: dict, duration: float | None = None):
-    """A sweep of ``grid`` with ``ctx.phases`` initial phases per cell (member dimension)."""
-    from bimodal.sweep import sweep
+    """A sweep of ``grid`` with ``ctx.phases`` initial phases per cell (member dimension).
 
-    return sweep(base, grid, executor=ctx.executor, phases=ctx.phases, duration=duration,
-                 progress=False)
+    A one-cell grid whose cell an earlier ensemble of this reproduction already ran (the
+    same configuration, duration and phases: Fig. 9's and Fig. 10's cells are Fig. 8's) is
+    that ensemble's cell, not a second run of the same members."""
+    import itertools
+
+    from bimodal.model.config_io import to_toml
+    from bimodal.sweep import sweep
+    from bimodal.sweep.grid import Grid, apply_assignments
+
+    g = Grid.from_mapping(grid)
+    if g.n_cells == 1:
+        key = to_toml(apply_assignments(base, g.assignments((0,) * len(g.axes))))
+        for dur, ds, index in ctx.ensembles:
+            if dur == duration and key in index:
+                cell = ds.isel(index[key])
+                return cell.expand_dims({a.name: list(a.values) for a in g.axes})
+    ds = sweep(base, grid, executor=ctx.executor, phases=ctx.phases, duration=duration,
+               progress=False)
+    index = {}
+    for idx in itertools.product(*(range(a.size) for a in g.axes)):
+        cfg = apply_assignments(base, g.assignments(idx))
+        index[to_toml(cfg)] = {a.name: i for a, i in zip(g.axes, idx, strict=True)}
+    ctx.ensembles.append((duration, ds, index))
+    return ds
 
 
 def _pm(da, scale: float = 1.0, fmt: str = ".2f") -> str:

@@ -70,7 +70,7 @@ def test_tip_force_is_gradient_of_potential(dx, dy):
 
 @pytest.mark.parametrize("h,phi", [(0.018, 1.2), (0.015, 1.0), (0.019, 1.3)])
 def test_rigid_limit_is_eqs_7_and_12(h, phi):
-    rp = rod_row(k_a=1e10)
+    rp = rod_row(rod="inextensible", k_rigid=1e10)
     th = 0.03
     chord = phi + th
     gx, gy, b, phi1, *_ = tip_force(0.0, h * math.cos(chord), h * math.sin(chord), th, rp, 0.3,

@@ -27,8 +27,8 @@ from bimodal.model.params import Config, hopping_preset, vibration_preset
 IDENTIFIED = Path(__file__).resolve().parents[1] / "docs" / "identification" / "geometry.toml"
 
 GAPS = {
-    "crawling_contact": "at 1.25e-3 G the robot micro-hops from all 8 phases (least contact"
-                        " fraction 0.79 +- 0.04, band >= 0.99)",
+    "decreasing_in_g_0.092": "under the printed model at 0.092 N the velocity rises from"
+                             " 1.25e-3 to 1.5e-3 G (3.00 against 3.12 mm/s): not monotonic",
     "micro_hop_height": "in the steady window the highest tip at 7.5e-4 G is 0.51 +- 0.11 mm,"
                         " below 1-3 mm; the 2-5 mm micro-hops come 3.7-4.9 s into a run, in"
                         " the start-up transient",

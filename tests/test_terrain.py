@@ -75,9 +75,11 @@ CRAWL = {"F_Md": 0.092, "environment.gravity": 1e-3, "motor.theta_M0": math.pi /
     ("micro-hopping", -8.0),
 ])
 def test_vibration_on_a_slope_equals_flat_with_tilted_gravity(vib, state, deg):
-    # crawling: 0.092 N at 1e-3 G from phase pi/2; micro-hopping: the preset at 1.25e-3 G
+    # crawling: 0.092 N at 1e-3 G from phase pi/2; micro-hopping: the preset at 7.5e-4 G (it
+    # crawls at 1.25e-3 G under the printed model)
     cfg = vib.with_force(CRAWL["F_Md"]).replace(
-        **{k: v for k, v in CRAWL.items() if k != "F_Md"}) if state == "crawling" else vib
+        **{k: v for k, v in CRAWL.items() if k != "F_Md"}) if state == "crawling" else \
+        vib.replace(**{"environment.gravity": 7.5e-4})
     cfg = cfg.replace(**{"sim.duration": 5.0})
     flat, slope = simulate(tilted(cfg, deg)), simulate(on_slope(cfg, deg))
     a = math.radians(deg)
@@ -93,10 +95,12 @@ def test_vibration_on_a_slope_equals_flat_with_tilted_gravity(vib, state, deg):
     # the tip lifts tens of micrometres only: relative 1e-6, or 1e-9 m
     assert abs(ms.max_tip_height - mf.max_tip_height) < max(1e-6 * mf.max_tip_height, 1e-9)
     assert ms.contact_fraction == pytest.approx(mf.contact_fraction, rel=1e-6)
-    # the rod forces in the local frame (sharp at touch-downs, so relative to their peak)
+    # the rod forces in the local frame (sharp at touch-downs, so relative to their peak): the
+    # inextensible rod's penalty (1e6 N/m) turns the frames' 1e-9 m of round-off into up to
+    # 4e-4 of the peak at a micro-hop's touch-down (measured); a frame error would be order 1
     for name in ("N", "F_f"):
         peak = float(np.abs(flat[name].values).max())
-        assert float(np.abs(slope[name].values - flat[name].values).max()) < 1e-4 * peak
+        assert float(np.abs(slope[name].values - flat[name].values).max()) < 1e-3 * peak
 
 
 @pytest.mark.parametrize("deg", [5.0, 12.0])

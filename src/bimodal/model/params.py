@@ -207,9 +207,17 @@ class Elastic(_Validated):
     d2: float = _num(1.20e-7, 0.0, 1.0, unit="N m s/rad", doc="joint 2 damping")
     mu_s: float = _num(0.54, 0.0, 10.0, unit="-", doc="static friction coefficient (Table 1)")
     mu_d: float = _num(0.19, 0.0, 10.0, unit="-", doc="kinetic friction coefficient (Table 1)")
+    rod: str = _choice("inextensible", ("inextensible", "extensible"),
+                       doc="inextensible: the two rigid links of Eqs. 7-12, held by the axial"
+                           " penalty elastic.k_rigid; extensible: a wire of axial stiffness"
+                           " elastic.k_a (docs/model.md)")
+    k_rigid: float = _num(1.0e6, 1.0e5, 1e12, unit="N/m",
+                          doc="axial penalty of the inextensible rod: at 10 times it every"
+                              " ensemble statistic changes by < 1 % (docs/model.md)")
     k_a: float = _num(1.5e4, 1.0, 1e12, unit="N/m",
-                      doc="axial stiffness EA/h0 (not in the paper; docs/model.md)")
-    friction: str = _choice("coulomb", names("elastic.friction"),
+                      doc="axial stiffness EA/h0 of the extensible wire (not in the paper;"
+                          " docs/model.md)")
+    friction: str = _choice("apparent-capped", names("elastic.friction"),
                             doc="friction law at the tip (Eqs. 13-16; docs/model.md)")
     apparent_cap: float = _num(1.0, 1.0, 1e6, unit="-",
                                doc="cap of the apparent coefficient, as a multiple of mu")

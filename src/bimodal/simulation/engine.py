@@ -117,7 +117,8 @@ def pack(config: Config) -> CoreInputs:
         rods[i, L.R_D2] = e.d2
         rods[i, L.R_MUS] = e.mu_s
         rods[i, L.R_MUD] = e.mu_d
-        rods[i, L.R_KA] = e.k_a
+        # the printed rod is inextensible: a stiff penalty; the wire its own EA/h0
+        rods[i, L.R_KA] = e.k_rigid if e.rod == "inextensible" else e.k_a
         rods[i, L.R_FRIC] = code("elastic.friction", e.friction)
         rods[i, L.R_CAP] = e.apparent_cap
         rods[i, L.R_C0] = math.cos(e.phi0)

@@ -1,0 +1,46 @@
+"""The claims table of two `bimodal reproduce` runs side by side (docs/model.md, "The printed
+model as the default").
+
+    bimodal reproduce --out reproduce-printed                # the defaults
+    git checkout f5a8a66 && bimodal reproduce --out reproduce-before   # coulomb, k_a 1.5e4
+    python benchmarks/claims_table.py reproduce-before reproduce-printed
+
+Prints a markdown table, one row per claim (statement shortened), each run's value and
+pass/fail, then the counts; the first line is the marker a doc carries above the table.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+
+def _short(text: str, n: int) -> str:
+    return text if len(text) <= n else text[: n - 3].rsplit(" ", 1)[0] + " ..."
+
+
+def main(argv: list[str]) -> int:
+    from bimodal.core import source_digest
+
+    if len(argv) != 2:
+        print(__doc__)
+        return 2
+    runs = [json.loads((Path(a) / "claims.json").read_text()) for a in argv]
+    print(f"<!-- measured: benchmarks/claims_table.py BEFORE PRINTED, core sha256"
+          f" {source_digest()[:12]} -->")
+    print("| claim | paper | coulomb, extensible (k_a 1.5e4) | apparent-capped, inextensible"
+          " (default) |")
+    print("|---|---|---|---|")
+    for a, b in zip(*runs, strict=True):
+        cells = [("pass " if c["passed"] else "**FAIL** ") + _short(c["ours"], 70)
+                 for c in (a, b)]
+        print(f"| {a['figure']}: {_short(a['statement'], 90)} | {a['paper']} | {cells[0]} |"
+              f" {cells[1]} |")
+    print()
+    print(" against ".join(f"{sum(c['passed'] for c in r)} of {len(r)}" for r in runs) + ".")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

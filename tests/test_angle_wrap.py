@@ -67,14 +67,18 @@ def test_a_turned_robot_moves_as_the_unturned_one(hop, k):
 
 @pytest.mark.parametrize("dt", [1e-4, 5e-5])
 def test_a_hop_that_lands_and_rolls_for_30_s_keeps_its_balance(hop, dt):
-    r = simulate(hop.replace(**{"sim.duration": 30.0, "sim.dt": dt, "sim.output_dt": 1e-2}))
+    # the whole 30 s, not the preset's stop 2 s after the landing
+    r = simulate(hop.replace(**{"sim.duration": 30.0, "sim.dt": dt, "sim.output_dt": 1e-2,
+                                "sim.stop_after_landing": "none"}))
+    assert float(r.time[-1]) == pytest.approx(30.0)
     th = r["theta"].values
     assert th.min() < -2.0 * math.pi   # it turned over more than once (the case that wrapped)
-    # no rod stores more than a few mJ (before: 0.42 J), the balance closes within 3 % of
-    # the losses (before: +1.26 J against 43 mJ of losses; measured now +1.9 % and +2.0 %)
+    # no rod stores more than a few mJ (before: 0.42 J), the balance closes within 1 % of
+    # the losses (issue 20's bar; before: +1.26 J against 43 mJ of losses; measured under the
+    # printed defaults +0.47 % at dt 1e-4 and +0.38 % at 5e-5)
     assert r["U"].values.max() < 5e-3
     b = energy_budget(r)
-    assert abs(b.residual_J) < 0.03 * b.total_loss_J, b
+    assert abs(b.residual_J) < 0.01 * b.total_loss_J, b
 
 
 def test_tipped_over_is_taken_modulo_a_turn():

@@ -279,7 +279,8 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
     records: dict[int, dict[str, Any]] = {}
     ck: Checkpoint | None = None
     if checkpoint is not None:
-        ck = Checkpoint.open(checkpoint, header, resume=resume, overwrite=overwrite)
+        ck = Checkpoint.open(checkpoint, header, resume=resume, overwrite=overwrite,
+                             rods=_rod_counts(config, g))
         records = dict(ck.records)
     try:
         index_of = {}
@@ -331,6 +332,15 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
                 Path(checkpoint).unlink(missing_ok=True)
     ds = build_dataset(g, records, config, policy, header["fingerprint"])
     return reduce_members(ds) if phases is not None else ds
+
+
+def _rod_counts(config: Config, g: Grid) -> Callable[[int], int]:
+    """Cell number -> its rod count (a checkpoint's records are checked against it)."""
+    if not any(a.key.startswith("elastic.") for a in g.axes):
+        return lambda flat: config.elastic.n
+    counts = {g.flat(idx): apply_assignments(config, g.assignments(idx)).elastic.n
+              for idx in g.indices()}
+    return counts.__getitem__
 
 
 def someone_watching() -> bool:

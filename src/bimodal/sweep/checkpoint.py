@@ -24,6 +24,7 @@ import hashlib
 import json
 import math
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -120,7 +121,8 @@ class Checkpoint:
     # --- opening ---------------------------------------------------------------
     @classmethod
     def open(cls, path: str | Path, header: dict[str, Any], *, resume: bool = False,
-             overwrite: bool = False) -> Checkpoint:
+             overwrite: bool = False,
+             rods: Callable[[int], int] | None = None) -> Checkpoint:
         """Create a checkpoint, or reopen it to resume.
 
         Parameters
@@ -133,6 +135,9 @@ class Checkpoint:
             Reuse the finished cells of an existing checkpoint of the same sweep.
         overwrite : bool
             Discard an existing checkpoint.
+        rods : callable, optional
+            Cell number -> the cell's rod count; each record's per-rod lists are checked
+            against it (None: only that they are lists of numbers).
 
         Raises
         ------
@@ -151,7 +156,7 @@ class Checkpoint:
             data = p.read_bytes()
             if data.strip():
                 # say what can work: --resume only for a readable checkpoint of this sweep
-                old, records, _ = cls._parse(p, data)
+                old, records, _ = cls._parse(p, data, rods)
                 if old.get("fingerprint") != header["fingerprint"]:
                     raise CheckpointError(
                         f"a checkpoint of a different sweep exists: {p}"
@@ -179,7 +184,7 @@ class Checkpoint:
                 cls._write_line(fh, header)
                 _fsync_dir(p.parent)
             else:
-                old, records, good = cls._parse(p, data)
+                old, records, good = cls._parse(p, data, rods)
                 if old.get("fingerprint") != header["fingerprint"]:
                     raise CheckpointError(
                         f"checkpoint {p} belongs to a different sweep"
@@ -196,7 +201,8 @@ class Checkpoint:
             raise
 
     @staticmethod
-    def _parse(p: Path, data: bytes) -> tuple[dict[str, Any], dict[int, dict[str, Any]], int]:
+    def _parse(p: Path, data: bytes, rods: Callable[[int], int] | None = None,
+               ) -> tuple[dict[str, Any], dict[int, dict[str, Any]], int]:
         """Header, records by cell and the byte length of the intact lines."""
         lines = data.split(b"\n")
         # the last piece lacks its newline: torn by a kill mid-write (or empty)
@@ -211,28 +217,25 @@ class Checkpoint:
         if not isinstance(header, dict) or header.get("format") != FORMAT:
             raise CheckpointError(f"{p} is not a bimodal sweep checkpoint: {fix}")
         try:
-            n_cells = math.prod(int(v) for v in header["shape"])
-        except (KeyError, TypeError, ValueError):
+            shape = tuple(int(v) for v in header["shape"])
+            n_cells = math.prod(shape)
+        except (KeyError, TypeError, ValueError, OverflowError):
             raise CheckpointError(f"checkpoint {p} has a damaged header (no grid shape):"
                                   f" {fix}") from None
         records: dict[int, dict[str, Any]] = {}
         for n, line in enumerate(complete[1:], start=2):
             try:
                 rec = json.loads(line)
-                flat = int(rec["flat"])
-                status = rec.get("status")
-            except (ValueError, KeyError, TypeError, AttributeError):
-                raise CheckpointError(f"checkpoint {p} line {n} is corrupt: {fix}") from None
-            if not 0 <= flat < n_cells:
-                raise CheckpointError(f"checkpoint {p} line {n}: cell {flat} is out of range"
-                                      f" (the grid has {n_cells} cells, 0 to {n_cells - 1}):"
-                                      f" the checkpoint is damaged; {fix}")
-            if status not in ("ok", "diverged", "error"):
-                raise CheckpointError(f"checkpoint {p} line {n}: status {status!r} is not"
-                                      f" ok, diverged or error: {fix}")
+            except ValueError:
+                raise CheckpointError(f"checkpoint {p} line {n} is corrupt (not JSON): {fix}")\
+                    from None
+            problem = check_record(rec, n_cells, shape, rods)
+            if problem:
+                raise CheckpointError(f"checkpoint {p} line {n}: {problem}: the checkpoint is"
+                                      f" damaged; {fix}")
             # one record per cell is written; should a duplicate ever appear, the
             # first (the one reported finished) wins
-            records.setdefault(flat, rec)
+            records.setdefault(rec["flat"], rec)
         return header, records, good
 
     # --- writing ---------------------------------------------------------------
@@ -254,6 +257,78 @@ class Checkpoint:
 
     def __exit__(self, *exc: Any) -> None:
         self.close()
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def check_record(rec: Any, n_cells: int, shape: tuple[int, ...],
+                 rods: Callable[[int], int] | None = None) -> str:
+    """What is wrong with a checkpoint record ('' when nothing): its cell number, index,
+    status, mode and every number it carries, checked before any cell runs, so that a
+    damaged record can neither fail the sweep after the missing cells were computed nor
+    end up in the map as data."""
+    from bimodal.model.vocabulary import Mode
+
+    from .cell import ROD_FIELDS, SCALAR_FIELDS, STATUSES
+
+    if not isinstance(rec, dict):
+        return f"the record is a JSON {type(rec).__name__}, not an object"
+    if "flat" not in rec:
+        return "the record has no cell number (flat)"
+    flat = rec["flat"]
+    if type(flat) is not int:  # true, 1.0, Infinity, "1": not a cell number
+        return f"cell number flat = {json.dumps(flat, allow_nan=True)} is not an integer"
+    if not 0 <= flat < n_cells:
+        return (f"cell {flat} is out of range (the grid has {n_cells} cells, 0 to"
+                f" {n_cells - 1})")
+    status = rec.get("status")
+    if status not in STATUSES:
+        return f"status {status!r} is not ok, diverged or error"
+    if "index" in rec:
+        want = [int(i) for i in _unravel(flat, shape)]
+        idx = rec["index"]
+        if not (isinstance(idx, list) and all(type(i) is int for i in idx) and idx == want):
+            return f"cell {flat}'s index {idx!r} is not its grid index {want}"
+    mode = rec.get("mode")
+    modes = [m.value for m in Mode]
+    if mode is not None and mode not in modes:
+        return f"cell {flat}'s mode {mode!r} is not a locomotion mode ({', '.join(modes)})"
+    for k, v in rec.items():
+        if (k in SCALAR_FIELDS or k.startswith("hop_")) and not _is_number(v):
+            return f"cell {flat}'s {k} = {json.dumps(v, allow_nan=True)[:40]} is not a number"
+    n_rod = rods(flat) if rods is not None else None
+    for k in ROD_FIELDS:
+        if k not in rec:
+            continue
+        v = rec[k]
+        if not (isinstance(v, list) and all(_is_number(x) for x in v)):
+            return f"cell {flat}'s {k} is not a list of numbers"
+        if n_rod is not None and v and len(v) != n_rod:
+            return f"cell {flat}'s {k} has {len(v)} rods; the cell has {n_rod}"
+    if "message" in rec and not isinstance(rec["message"], str):
+        return f"cell {flat}'s message is not text"
+    if "capped" in rec and not isinstance(rec["capped"], bool):
+        return f"cell {flat}'s capped = {rec['capped']!r} is not true or false"
+    if status == "ok":
+        missing = [k for k in (*SCALAR_FIELDS, *ROD_FIELDS) if k not in rec]
+        if mode is None:
+            missing.insert(0, "mode")
+        if missing:
+            return (f"cell {flat} is ok but has no {', '.join(missing[:4])}"
+                    + (" ..." if len(missing) > 4 else ""))
+        if n_rod is not None and any(len(rec[k]) != n_rod for k in ROD_FIELDS):
+            return f"cell {flat} is ok but its per-rod lists do not have its {n_rod} rods"
+    return ""
+
+
+def _unravel(flat: int, shape: tuple[int, ...]) -> tuple[int, ...]:
+    out = []
+    for size in reversed(shape):
+        flat, i = divmod(flat, max(size, 1))
+        out.append(i)
+    return tuple(reversed(out))
 
 
 def read_checkpoint(path: str | Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:

@@ -102,7 +102,7 @@ def _raise_interrupt(signum, frame):
 
 def _geometry_named(config: Path | None, sets: list[str] | None) -> bool:
     """Whether the user's --config or --set names a key the identification searches."""
-    import tomllib
+    from bimodal.model.config_io import loads_toml
 
     keys = {"body.com_x", "body.com_y", "motor.axis_x", "motor.axis_y", "elastic.roots"}
     named = {s.partition("=")[0].strip() for s in sets or []}
@@ -110,7 +110,7 @@ def _geometry_named(config: Path | None, sets: list[str] | None) -> bool:
         from bimodal.util.outputs import note_input
 
         note_input(config, "--config")
-        data = tomllib.loads(config.read_text())
+        data = loads_toml(config.read_text(), f"config file {str(config)!r}")
         named |= {f"{sec}.{k}" for sec, tab in data.items() if isinstance(tab, dict)
                   for k in tab}
     return bool(named & keys)

@@ -36,6 +36,8 @@ def plot_run_cmd(
     names = [v.strip() for v in vars_.split(",") if v.strip()]
     try:
         result = load_result(path)
+    except BimodalError as exc:
+        fail_error(exc)
     except (FileNotFoundError, ValueError, OSError, KeyError) as exc:
         fail(f"cannot read run {str(path)!r}: {exc}")
     try:

@@ -309,6 +309,9 @@ def animate(
         t = result.time
         if len(t) == 0:
             raise ConfigError(f"run {str(run)!r} has no samples")
+        from bimodal.simulation.result import check_drawable
+
+        check_drawable(result.data, f"run {str(run)!r}")
         try:
             check_frames(float(t[0]), float(t[-1]), speed)
         except ValueError as exc:

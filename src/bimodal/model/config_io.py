@@ -18,6 +18,41 @@ MAX_CONFIG_BYTES = 1 << 20
 HDF5_SIGNATURE = b"\x89HDF\r\n\x1a\n"
 
 
+MAX_TOML_DEPTH = 32
+"""Deepest nesting of arrays and tables in a config (a config nests 3 levels; the parser
+recurses, so a file of 100 000 brackets would overflow the stack)."""
+
+
+def loads_toml(text: str, what: str = "config") -> dict[str, Any]:
+    """``tomllib.loads`` with one clear error for text nested too deeply (the parser
+    recurses: 100 000 brackets overflow the stack)."""
+    try:
+        data = tomllib.loads(text)
+    except RecursionError:
+        raise ConfigError(f"{what} nests arrays or tables too deeply to read: at most"
+                          f" {MAX_TOML_DEPTH} levels are allowed (a config needs 4)") from None
+    depth = _depth(data)
+    if depth > MAX_TOML_DEPTH:
+        raise ConfigError(f"{what} nests arrays or tables {depth} levels deep: at most"
+                          f" {MAX_TOML_DEPTH} are allowed (a config needs 4)")
+    return data
+
+
+def _depth(v: Any) -> int:
+    """Nesting depth of parsed TOML (iterative: as deep as the parser allowed)."""
+    best, todo = 0, [(v, 0)]
+    while todo:
+        x, d = todo.pop()
+        if isinstance(x, dict):
+            todo.extend((y, d + 1) for y in x.values())
+        elif isinstance(x, list):
+            todo.extend((y, d + 1) for y in x)
+        else:
+            continue
+        best = max(best, d + 1)
+    return best
+
+
 def load_config(path: str | Path, base: Config | None = None) -> Config:
     """Read a TOML file; keys it does not name keep ``base`` (default: the plain defaults).
 
@@ -33,12 +68,12 @@ def load_config(path: str | Path, base: Config | None = None) -> Config:
                           " give a TOML file")
     stored = _stored_config(p)
     if stored is not None:
-        return Config.from_dict(tomllib.loads(stored), base)
+        return Config.from_dict(loads_toml(stored, f"config file {str(p)!r}"), base)
     try:
         if p.is_file() and p.stat().st_size > MAX_CONFIG_BYTES:
             raise ConfigError(f"config file {str(p)!r} is {p.stat().st_size} bytes: a TOML config"
                               f" is at most {MAX_CONFIG_BYTES} bytes")
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
+        data = loads_toml(p.read_text(encoding="utf-8"), f"config file {str(p)!r}")
     except FileNotFoundError:
         raise ConfigError(f"config file {str(p)!r} does not exist") from None
     except IsADirectoryError:
@@ -94,7 +129,7 @@ def to_toml(config: Config) -> str:
 
 def from_toml(text: str) -> Config:
     """Inverse of :func:`to_toml`."""
-    return Config.from_dict(tomllib.loads(text))
+    return Config.from_dict(loads_toml(text, "the stored config"))
 
 
 def save_config(config: Config, path: str | Path) -> None:
@@ -107,7 +142,7 @@ def save_config(config: Config, path: str | Path) -> None:
 def parse_value(text: str) -> Any:
     """A ``--set`` value: a TOML literal (``4.3``, ``"pid"``, ``[[0.06, -0.07]]``) or a string."""
     try:
-        return tomllib.loads(f"v = {text}")["v"]
+        return loads_toml(f"v = {text}", f"--set value {text[:20]!r}")["v"]
     except tomllib.TOMLDecodeError:
         return text
 

@@ -207,8 +207,11 @@ def load_result(path: str | Path) -> SimulationResult:
         if p.suffix == ".nc":
             ds = _open_netcdf(p)
             check_single_run(ds, p)
-            return SimulationResult(from_toml(ds.attrs["config"]), ds)
-        return _load_csv(p)
+            result = SimulationResult(from_toml(ds.attrs["config"]), ds)
+        else:
+            result = _load_csv(p)
+        check_series(result.data, p)
+        return result
     except BimodalError:
         raise
     except Exception as exc:  # any parser's complaint about a foreign file: one line
@@ -247,6 +250,80 @@ def check_single_run(ds: xr.Dataset, p: Path | str) -> None:
         raise InputFileError(f"{str(p)!r} is not a run saved by bimodal (no config or time series)")
 
 
+DRAWN_VARS = ("x", "y", "theta", "root_x", "root_y", "tip_x", "tip_y")
+"""Positions the plots, the viewer and the animation draw: never infinite; in a simulated
+run never NaN either (a measurement leaves what it did not see NaN)."""
+
+
+def check_series(ds: xr.Dataset, p: Path | str) -> None:
+    """Refuse a run the views cannot show, in one line: fewer than two samples, a time that
+    is not finite or does not increase, positions that are infinite (or NaN in a simulated
+    run)."""
+    from bimodal.errors import InputFileError
+
+    t = np.asarray(ds["time"].values, dtype=float)
+    where = f"run {str(p)!r}"
+    if t.size < 2:
+        raise InputFileError(f"{where} has {t.size} time sample{'s' * (t.size != 1)}: a run"
+                             " needs at least two")
+    bad = ~np.isfinite(t)
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise InputFileError(f"{where}: time {t[k]} at sample {k} is not a finite number")
+    back = np.diff(t) <= 0
+    if back.any():
+        k = int(np.argmax(back)) + 1
+        raise InputFileError(f"{where}: time does not increase at sample {k}"
+                             f" ({t[k - 1]:.9g} s, then {t[k]:.9g} s)")
+    measured = ds.attrs.get("source", "simulation") != "simulation"
+    for name in DRAWN_VARS:
+        if name not in ds.variables:
+            continue
+        v = np.asarray(ds[name].values, dtype=float)
+        bad = np.isinf(v) if measured else ~np.isfinite(v)
+        if bad.any():
+            k = np.unravel_index(int(np.argmax(bad)), v.shape)[0]
+            raise InputFileError(f"{where}: {name} = {v[bad].flat[0]} at t = {t[k]:.9g} s"
+                                 f" (sample {k}) is not a finite number")
+
+
+def check_drawable(ds: xr.Dataset, what: str = "the run") -> None:
+    """Refuse, in one line, to animate a run with NaN positions (a measurement's lost
+    frames): every frame draws the body and its rods."""
+    from bimodal.errors import InputFileError
+
+    t = np.asarray(ds["time"].values, dtype=float)
+    for name in DRAWN_VARS:
+        if name in ds.variables:
+            v = np.asarray(ds[name].values, dtype=float)
+            bad = ~np.isfinite(v)
+            if bad.any():
+                k = np.unravel_index(int(np.argmax(bad)), v.shape)[0]
+                raise InputFileError(f"cannot animate {what}: {name} is not known at"
+                                     f" t = {t[k]:.9g} s (sample {k}; "
+                                     f"{int(bad.any(axis=tuple(range(1, v.ndim))).sum())}"
+                                     " samples in all): every frame draws the body and rods")
+
+
+def _check_rows(text: str, p: Path) -> None:
+    """Refuse a CSV whose data rows are not whole (a file truncated mid-row): pandas would
+    read the missing fields as NaN, and contact codes as 0."""
+    from bimodal.errors import InputFileError
+
+    lines = [line for line in text.splitlines() if line and not line.startswith("#")]
+    if not lines:
+        return
+    width = lines[0].count(",")
+    for k, line in enumerate(lines[1:], start=1):
+        if line.count(",") != width:
+            raise InputFileError(f"result file {str(p)!r}: data row {k} has"
+                                 f" {line.count(',') + 1} fields, the header"
+                                 f" {width + 1} (a truncated or edited file)")
+    if not text.endswith("\n"):
+        raise InputFileError(f"result file {str(p)!r}: the last data row has no line end"
+                             " (a file truncated mid-row)")
+
+
 def _load_csv(p: Path) -> SimulationResult:
     from bimodal.util.outputs import note_input
 
@@ -270,6 +347,7 @@ def _load_csv(p: Path) -> SimulationResult:
         raise InputFileError(f"result file {str(p)!r} is not a run saved by bimodal (no"
                           " '# config:' header lines)")
     config = from_toml("\n".join(cfg_lines))
+    _check_rows(text, p)
     df = pd.read_csv(io.StringIO(text), comment="#", index_col="time")
     ds = _dataset_from_frame(df, config, status, message)
     ds.attrs["source"] = source

@@ -327,8 +327,10 @@ def animate(result: SimulationResult, out: str | Path, speed: float = 1.0, fps: 
     out = Path(out)
     if out.suffix not in (".mp4", ".gif"):
         raise ValueError(f"animation file {str(out)!r}: the suffix must be .mp4 or .gif")
+    from bimodal.simulation.result import check_drawable
     from bimodal.util.outputs import OutputError, atomic_path
 
+    check_drawable(result.data)
     width, height = max(16, width // 16 * 16), max(16, height // 16 * 16)
     t = result.time
     t0, t1 = (float(t[0]), float(t[-1])) if t_range is None else t_range

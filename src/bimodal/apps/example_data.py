@@ -21,6 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
+from bimodal.util.outputs import atomic_path, write_text
+
 MOCAP_RATE = 120.0
 """Sample rate of the motion-capture-like recording (Hz)."""
 
@@ -51,9 +53,9 @@ def _mocap(out: Path) -> dict[str, Path]:
     csv = out / "mocap_run.csv"
     header = (f"# {LABEL}\n# vibration preset, F_Md = {cfg.F_Md:.3g} N, g ="
               f" {cfg.environment.gravity:g} G, sampled at {MOCAP_RATE:g} Hz; SI units (m, rad)\n")
-    csv.write_text(header + pd.DataFrame(cols).to_csv(index=False, float_format="%.9g"))
+    write_text(csv, header + pd.DataFrame(cols).to_csv(index=False, float_format="%.9g"))
     toml = out / "mocap_run.toml"
-    toml.write_text(f"# {LABEL}: the configuration of mocap_run.csv\n" + to_toml(cfg))
+    write_text(toml, f"# {LABEL}: the configuration of mocap_run.csv\n" + to_toml(cfg))
     return {"mocap": csv, "config": toml}
 
 
@@ -78,8 +80,8 @@ def _video(out: Path) -> tuple[Path, str]:
     bg = (bg - bg.mean()) / bg.std() * 0.03 + 0.35
     yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
     path = out / "tip_video.mp4"
-    with imageio.get_writer(path, fps=VIDEO_FPS, codec="libx264", quality=9,
-                            macro_block_size=16) as wr:
+    with atomic_path(path) as tmp, imageio.get_writer(tmp, fps=VIDEO_FPS, codec="libx264",
+                                                      quality=9, macro_block_size=16) as wr:
         for cx, cy in zip(px, py, strict=True):
             u, v = xx - cx, yy - cy
             mask = np.exp(-(np.hypot(u, v) / 9.0) ** 6)[..., None]
@@ -120,7 +122,7 @@ def _drop(out: Path) -> Path:
     low = np.min([r["y"].values + cx * np.sin(th) + cy * np.cos(th)
                   for cx, cy in cfg.body.corners], axis=0)   # as a camera sees the body
     path = out / "drop.csv"
-    path.write_text(f"# {LABEL}\n# lowest corner of a body dropped from 0.3 m at"
+    write_text(path, f"# {LABEL}\n# lowest corner of a body dropped from 0.3 m at"
                     f" {cfg.environment.gravity:g} G, 960 Hz; y in m\n"
                     + pd.DataFrame({"time": r.time, "y": low}).to_csv(index=False,
                                                                       float_format="%.9g"))
@@ -140,7 +142,10 @@ class ExampleData:
 
 
 def write_example_data(out: str | Path) -> ExampleData:
-    """Write the sample files into ``out`` (created; files of the same names are replaced)."""
+    """Write the sample files into ``out`` (created; files of the same names are replaced).
+
+    Each file is written atomically (:mod:`bimodal.util.outputs`): a full disk leaves no
+    partial file under its name, and raises :class:`~bimodal.util.outputs.OutputError`."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     files = _mocap(out)
@@ -161,6 +166,6 @@ mocap_run.csv is a vibration run sampled at {MOCAP_RATE:g} Hz, so compare should
 sides identical; tip_video.mp4 follows rod 0's tip ({VIDEO_SCALE:g} m per px, the ground on
 row {VIDEO_GROUND_ROW}); drop.csv should give a restitution near 0.29 (two corners at once).
 """
-    (out / "README.txt").write_text(readme)
+    write_text(out / "README.txt", readme)
     return ExampleData(files["mocap"], files["config"], video, drop, out / "README.txt",
                        track_args)

@@ -254,6 +254,9 @@ def write_view(path: str | Path, out: str | Path | None = None) -> Path:
     dest = Path(out) if out is not None else p.with_suffix(".html")
     if dest.suffix != ".html":
         raise InputFileError(f"--out {str(dest)!r}: the suffix must be .html")
+    from bimodal.util.outputs import check_output, write_text
+
+    check_output(dest, "--out", (".html",))  # before the work: a missing folder, a long name
     if p.suffix == ".csv" and not p.read_text(errors="replace")[:10].startswith("# bimodal"):
         raise InputFileError(f"{str(p)!r} is not a run saved by bimodal (its first line is not"
                           " '# bimodal ...'); a motion-capture CSV can be viewed after"
@@ -269,10 +272,7 @@ def write_view(path: str | Path, out: str | Path | None = None) -> Path:
         payload = run_payload(load_result(p))
         payload["name"] = p.stem  # names the PNG of a frame
         title = f"bimodal run viewer: {p.name}"
-    text = page(payload, title)
-    tmp = dest.with_name(dest.name + ".tmp")
-    tmp.write_text(text)
-    tmp.replace(dest)
+    write_text(dest, page(payload, title))  # atomic: no partial page on a full disk
     return dest
 
 

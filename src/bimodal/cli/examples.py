@@ -17,13 +17,21 @@ def example_data(
     """Write small SIMULATED sample inputs (a motion-capture CSV, a tracking video, a drop
     recording) so that compare, track and identify can be tried at once."""
     from bimodal.apps.example_data import write_example_data
+    from bimodal.errors import BimodalError
+    from bimodal.util.outputs import OutputError, check_output, describe_os_error
 
     if out.exists() and not out.is_dir():
         fail(f"{str(out)!r} is a file: give a folder")
     try:
+        check_output(out, "OUT", directory=True)  # before the work
+    except BimodalError as exc:
+        fail(str(exc))
+    try:
         files = write_example_data(out)
+    except OutputError as exc:
+        fail(str(exc), code=1)
     except OSError as exc:
-        fail(f"cannot write into {str(out)!r}: {exc}")
+        fail(f"cannot write into {str(out)!r}: {describe_os_error(exc)}", code=1)
     for p in (files.mocap, files.config, files.video, files.drop, files.readme):
         typer.echo(f"saved {p}")
     typer.echo(f"(simulated, not measured) try: bimodal compare {files.mocap} --config {files.config}")

@@ -61,6 +61,10 @@ def geometry_cmd(
         hop = build_config("hopping", config, set_ or [])
         named = _geometry_named(config, set_)
         x0 = ig.geometry_of(vib) if named else None
+        from bimodal.util.outputs import check_name
+
+        check_name(ig.checkpoint_path(out), f"--out {str(out)!r} (its checkpoint"
+                   f" {ig.checkpoint_path(out).name!r})", extra=0)
     except (ConfigError, ValueError, TypeError) as exc:
         fail(str(exc))
     ck = ig.checkpoint_path(out)

@@ -14,6 +14,26 @@ from .sweep import plot_app
 
 DEFAULT_VARS = "x,y,theta,tip_y,N,omega_M"
 
+MAX_DPI = 2400
+"""Highest --dpi of a figure (as ``plot map``)."""
+
+MAX_PIXELS = 2.5e8
+"""Most pixels of a raster figure (1 GB of RGBA): a larger one exhausts memory."""
+
+
+def check_pixels(fig, dpi: int) -> None:
+    """ConfigError naming --dpi when the figure at ``dpi`` would be too large to draw."""
+    from bimodal.model.params import ConfigError
+
+    w, h = fig.get_size_inches()
+    px = w * dpi * h * dpi
+    if px > MAX_PIXELS or max(w, h) * dpi >= 2**16:
+        best = int((MAX_PIXELS / (w * h)) ** 0.5)
+        best = min(best, int((2**16 - 1) / max(w, h)))
+        raise ConfigError(f"--dpi = {dpi} is out of range: the {w:g} x {h:g} in figure would"
+                          f" be {w * dpi:.0f} x {h * dpi:.0f} pixels; use --dpi {best} or"
+                          " less")
+
 
 @plot_app.command("run")
 def plot_run_cmd(
@@ -30,10 +50,18 @@ def plot_run_cmd(
     corner_contacts, and per rod root_x root_y tip_x tip_y dphi1 dphi2 N F_f contact
     slip_count air_time friction_work U. Lengths in mm, angles in deg, motor speed in Hz.
     """
+    from bimodal.model.params import ConfigError
     from bimodal.simulation.result import load_result
+    from bimodal.util.outputs import FIGURE_SUFFIXES, OutputError, check_output, save_figure
 
     dest = out if out is not None else path.with_suffix(".png")
     names = [v.strip() for v in vars_.split(",") if v.strip()]
+    try:
+        if not 1 <= dpi <= MAX_DPI:
+            raise ConfigError(f"--dpi = {dpi} is out of range: must be between 1 and {MAX_DPI}")
+        check_output(dest, "--out", FIGURE_SUFFIXES)
+    except BimodalError as exc:
+        fail_error(exc)
     try:
         result = load_result(path)
     except BimodalError as exc:
@@ -42,7 +70,10 @@ def plot_run_cmd(
         fail(f"cannot read run {str(path)!r}: {exc}")
     try:
         fig = result.plot(names, rod=rod, shade_window=window)
-        fig.savefig(dest, dpi=dpi)
+        check_pixels(fig, dpi)
+        save_figure(fig, dest, dpi=dpi)
+    except OutputError as exc:
+        fail(str(exc), code=1)
     except BimodalError as exc:
         fail_error(exc)
     except ValueError as exc:  # matplotlib: unknown image format and the like

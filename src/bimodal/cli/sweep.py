@@ -77,6 +77,11 @@ def sweep(
         cfg = config_from_options(preset, config, set_, gravity=gravity, torque=torque,
                                   force=force, dt=dt, motor=motor)
         check_output(out, "--out", (".nc", ".zarr"))
+        from bimodal.sweep import checkpoint_path
+        from bimodal.util.outputs import check_name
+
+        check_name(checkpoint_path(out), f"--out {str(out)!r} (its checkpoint"
+                   f" {checkpoint_path(out).name!r})", extra=0)
         if out.suffix == ".zarr":
             from bimodal.sweep.dataset import require_zarr
 

@@ -50,7 +50,11 @@ def release_and_close(fh: Any) -> None:
     if fh is not None:
         with contextlib.suppress(OSError):
             fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
-        fh.close()
+        # close flushes what a failed write left in the buffer: that fails again (a full
+        # disk) and must not hide the error the sweep is reporting; every record that
+        # counts was flushed and fsynced when it was appended
+        with contextlib.suppress(OSError):
+            fh.close()
     return None
 
 
@@ -169,7 +173,14 @@ class Checkpoint:
                         f" done: {p}; pass --resume to finish it, or --overwrite to start"
                         " again")
             overwrite = True  # it holds no finished cell: nothing to lose
-        fh = open(p, "a+b")  # noqa: SIM115 - kept open for appends; closed by close()
+        try:
+            fh = open(p, "a+b")  # noqa: SIM115 - kept open for appends; closed by close()
+        except OSError as exc:
+            from bimodal.util.outputs import describe_os_error
+
+            raise CheckpointError(f"checkpoint {p}: cannot open it for writing"
+                                  f" ({describe_os_error(exc)}): choose another --out")\
+                from None
         try:
             try:
                 fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -244,8 +255,24 @@ class Checkpoint:
         write_durable_line(fh, obj)
 
     def append(self, record: dict[str, Any]) -> None:
-        """Write one finished cell's record durably (flushed and fsynced)."""
-        self._write_line(self._fh, record)
+        """Write one finished cell's record durably (flushed and fsynced).
+
+        Raises
+        ------
+        CheckpointError
+            The write failed (a full disk, a lost mount): one line naming the file and the
+            cause; the records before it are kept (a torn line is dropped on resume).
+        """
+        try:
+            self._write_line(self._fh, record)
+        except OSError as exc:
+            from bimodal.util.outputs import describe_os_error
+
+            raise CheckpointError(
+                f"cannot write checkpoint {self.path}: {describe_os_error(exc)}; the"
+                f" {len(self.records)} cells finished before are kept in it: once the cause"
+                " is fixed, run the same command with --resume to compute the rest")\
+                from None
         self.records.setdefault(int(record["flat"]), record)
 
     def close(self) -> None:

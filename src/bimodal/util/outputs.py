@@ -113,6 +113,8 @@ def check_output(path: str | Path, option: str = "--out", suffixes: Iterable[str
     allowed = tuple(suffixes) if suffixes is not None else ()
     if allowed and p.suffix.lower() not in allowed:
         raise ConfigError(f"{where}: the suffix must be {_or(allowed)}")
+    # first: a name beyond the file system's limit makes even is_dir() raise ENAMETOOLONG
+    check_name(p, where, extra=0 if directory else TEMP_EXTRA)
     if directory:
         if p.exists() and not p.is_dir():
             raise ConfigError(f"{where} exists and is not a folder")
@@ -131,6 +133,33 @@ def check_output(path: str | Path, option: str = "--out", suffixes: Iterable[str
         raise ConfigError(f"{where}: {str(folder)!r} is not a folder")
     _probe_writable(folder, where)
     return p
+
+
+TEMP_EXTRA = len(".") + len(".") + 8 + len(".tmp")
+"""Characters the temporary name of :func:`atomic_path` adds to the final name."""
+
+
+def name_max(folder: Path) -> int:
+    """Longest file name the folder's file system takes (255 on most)."""
+    try:
+        return int(os.pathconf(folder, "PC_NAME_MAX"))
+    except (OSError, ValueError):
+        return 255
+
+
+def check_name(path: str | Path, where: str | None = None, extra: int = TEMP_EXTRA) -> None:
+    """ConfigError if ``path``'s name, or the temporary name it is written through (``extra``
+    characters longer), is too long for its file system: found before the work, not by the
+    write after it (ENAMETOOLONG)."""
+    p = Path(path)
+    folder = p.parent if str(p.parent) else Path(".")
+    limit = name_max(folder)
+    n = len(os.fsencode(p.name))
+    if n + extra > limit:
+        where = where or f"output {str(p)!r}"
+        raise ConfigError(f"{where}: the file name is too long ({n} bytes; at most"
+                          f" {limit - extra} here, as it is written through a temporary name"
+                          f" {extra} bytes longer): choose a shorter name")
 
 
 def _or(items: tuple[str, ...]) -> str:

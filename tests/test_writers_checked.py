@@ -1,0 +1,162 @@
+"""Issue 22, class 6: every writer checks its output before the work and writes atomically.
+
+A missing folder, a --dpi that cannot be drawn, a name too long for its temporary twin
+(ENAMETOOLONG after the whole run) fail in one line before the work; a full disk during
+a checkpoint append gives the sweep's own one-line error, not the close's.
+"""
+
+import errno
+import time
+
+import pytest
+from typer.testing import CliRunner
+
+from bimodal.cli.app import app
+from bimodal.model.params import hopping_preset
+from bimodal.simulation import simulate
+
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    d = tmp_path_factory.mktemp("w")
+    simulate(hopping_preset().replace(**{"sim.duration": 0.02})).save(d / "run.nc")
+    return d / "run.nc"
+
+
+def _one_error(res, *words):
+    err = [line for line in res.output.splitlines() if line.startswith("error:")]
+    assert len(err) == 1, res.output
+    assert "internal error" not in res.output and "Traceback" not in res.output
+    for w in words:
+        assert w in err[0], res.output
+    return err[0]
+
+
+@pytest.mark.parametrize("n", [242, 245, 251, 256, 300])
+@pytest.mark.parametrize("command", ["plot", "view", "simulate", "config", "animate",
+                                     "sweep"])
+def test_too_long_names_fail_before_the_work(run, tmp_path, monkeypatch, n, command):
+    monkeypatch.chdir(tmp_path)
+    suffix = {"plot": ".png", "view": ".html", "simulate": ".nc", "config": ".toml",
+              "animate": ".gif", "sweep": ".nc"}[command]
+    name = "a" * (n - len(suffix)) + suffix
+    args = {"plot": ["plot", "run", str(run), "--out", name],
+            "view": ["view", str(run), "--out", name],
+            "simulate": ["simulate", "--duration", "5", "--out", name],
+            "config": ["config", "show", "--out", name],
+            "animate": ["animate", str(run), "--out", name],
+            "sweep": ["sweep", "--grid", "force=2,3", "--cap", "5", "--executor", "serial",
+                      "--no-progress", "--out", name]}[command]
+    t0 = time.perf_counter()
+    res = runner.invoke(app, args)
+    took = time.perf_counter() - t0
+    assert res.exit_code == 2, res.output
+    _one_error(res, "too long", "choose a shorter name")
+    assert took < 3.0, took  # refused up front: a 5 s run would take far longer
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_name_that_fits_is_written(run, tmp_path):
+    from bimodal.util.outputs import TEMP_EXTRA, name_max
+
+    name = "a" * (name_max(tmp_path) - TEMP_EXTRA - 5) + ".html"
+    res = runner.invoke(app, ["view", str(run), "--out", str(tmp_path / name)])
+    assert res.exit_code == 0, res.output
+    assert [p.name for p in tmp_path.iterdir()] == [name]
+
+
+@pytest.mark.parametrize("args,words", [
+    (["plot", "run", "{run}", "--out", "{d}/nodir/p.png"], ["nodir", "does not exist"]),
+    (["plot", "run", "{run}", "--out", "{d}/p.txt"], ["suffix"]),
+    (["plot", "run", "{run}", "--out", "{d}/p.png", "--dpi", "100000"], ["--dpi = 100000"]),
+    (["plot", "run", "{run}", "--out", "{d}/p.png", "--dpi", "0"], ["--dpi = 0"]),
+    (["plot", "run", "{run}", "--out", "{d}/p.png", "--dpi", "-3"], ["--dpi = -3"]),
+    (["plot", "run", "{run}", "--out", "{d}/p.png", "--dpi", "2400"], ["pixels", "--dpi"]),
+    (["view", "{run}", "--out", "{d}/nodir/v.html"], ["nodir", "does not exist"]),
+    (["view", "{run}", "--out", "{d}"], ["suffix must be .html"]),
+])
+def test_bad_outputs_fail_in_one_line(run, tmp_path, args, words):
+    args = [a.replace("{run}", str(run)).replace("{d}", str(tmp_path)) for a in args]
+    res = runner.invoke(app, args)
+    assert res.exit_code == 2, res.output
+    _one_error(res, *words)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_view_write_is_atomic_on_a_full_disk(run, tmp_path, monkeypatch):
+    import bimodal.util.outputs as outputs
+
+    real = outputs.os.fsync
+
+    def full(fd):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(outputs.os, "fsync", full)
+    res = runner.invoke(app, ["view", str(run), "--out", str(tmp_path / "v.html")])
+    monkeypatch.setattr(outputs.os, "fsync", real)
+    assert res.exit_code == 1, res.output
+    _one_error(res, "cannot write", "v.html", "No space left on device")
+    assert "cannot read" not in res.output  # the input is not to blame
+    assert list(tmp_path.iterdir()) == []
+
+
+class _FullDisk:
+    """A checkpoint file on a disk that fills up after ``room`` writes: later writes stay
+    in the buffer and every flush (close's too) fails with ENOSPC."""
+
+    def __init__(self, fh, room):
+        self._fh, self._room, self._buffered = fh, room, False
+
+    def write(self, data):
+        if self._room > 0:
+            self._room -= 1
+            return self._fh.write(data)
+        self._buffered = True
+        return len(data)
+
+    def flush(self):
+        if self._buffered:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return self._fh.flush()
+
+    def close(self):
+        try:
+            self.flush()
+        finally:
+            self._fh.close()
+
+    def __getattr__(self, name):
+        return getattr(self._fh, name)
+
+
+@pytest.mark.parametrize("room", [1, 2])
+def test_a_full_disk_during_a_checkpoint_append_is_the_sweeps_one_line(tmp_path, monkeypatch,
+                                                                       room):
+    import builtins
+
+    import bimodal.sweep.checkpoint as ckmod
+    from bimodal.sweep import checkpoint_path
+
+    def opener(path, mode="r", *a, **k):
+        fh = builtins.open(path, mode, *a, **k)  # noqa: SIM115 - the checkpoint keeps it
+        return _FullDisk(fh, room) if str(path).endswith(".checkpoint.jsonl") else fh
+
+    monkeypatch.setattr(ckmod, "open", opener, raising=False)
+    out = tmp_path / "m.nc"
+    res = runner.invoke(app, ["sweep", "--grid", "force=2,3,4", "--set", "sim.dt=2e-4",
+                              "--cap", "0.2", "--executor", "serial", "--no-progress",
+                              "--out", str(out)])
+    assert res.exit_code != 0, res.output
+    line = _one_error(res, "cannot write checkpoint", "No space left on device",
+                      f"{room - 1} cells finished before are kept", "--resume")
+    assert "m.nc.checkpoint.jsonl" in line
+    assert not out.exists()
+    monkeypatch.undo()
+    if room == 2:  # the kept cell resumes
+        assert checkpoint_path(out).exists()
+        res = runner.invoke(app, ["sweep", "--grid", "force=2,3,4", "--set", "sim.dt=2e-4",
+                                  "--cap", "0.2", "--executor", "serial", "--no-progress",
+                                  "--out", str(out), "--resume"])
+        assert res.exit_code == 0 and "3 ok" in res.output, res.output

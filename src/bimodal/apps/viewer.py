@@ -276,32 +276,103 @@ def write_view(path: str | Path, out: str | Path | None = None) -> Path:
     return dest
 
 
-def serve(path: str | Path, port: int = 0) -> None:  # pragma: no cover - interactive
-    """Serve this one page on http://127.0.0.1:PORT/ (loopback only, nothing else of its
-    folder) until Ctrl-C."""
-    import contextlib
+LOOPBACK = "127.0.0.1"
+"""The only address a viewer server binds to."""
+
+
+def allowed_host(host: str | None, port: int) -> bool:
+    """Whether a request's Host header names this loopback server (127.0.0.1 or localhost,
+    with or without its port): a page of another site that a DNS rebinding points at
+    127.0.0.1 sends its own name, and is refused."""
+    if not host:
+        return False
+    host = host.strip().lower()
+    return host in {f"{name}{suffix}" for name in (LOOPBACK, "localhost")
+                    for suffix in ("", f":{port}")}
+
+
+def make_server(path: str | Path, port: int = 0):
+    """A threading HTTP server of the one page on 127.0.0.1:``port`` (not started).
+
+    Only ``/`` and ``/PAGE.html`` are served, to requests whose Host is 127.0.0.1 or
+    localhost (403 otherwise); a page deleted since gives 404, never a traceback or a
+    reset connection.
+
+    Raises
+    ------
+    ConfigError
+        The port cannot be bound (in use, or a privileged port), in one line.
+    """
     import http.server
+
+    from bimodal.model.params import ConfigError
 
     page_path = Path(path).resolve()
     name = page_path.name
 
     class OnePage(http.server.BaseHTTPRequestHandler):
-        def do_GET(self) -> None:
-            if self.path.split("?")[0].split("#")[0] not in ("/", f"/{name}"):
-                self.send_error(404, "only the viewer page is served")
-                return
-            body = page_path.read_bytes()
-            self.send_response(200)
-            self.send_header("Content-Type", "text/html; charset=utf-8")
+        def _reply(self, code: int, body: bytes, kind: str = "text/plain; charset=utf-8",
+                   head: bool = False) -> None:
+            self.send_response(code)
+            self.send_header("Content-Type", kind)
             self.send_header("Content-Length", str(len(body)))
+            self.send_header("Cache-Control", "no-store")
             self.end_headers()
-            self.wfile.write(body)
+            if not head:
+                self.wfile.write(body)
+
+        def _answer(self, head: bool) -> None:
+            if not allowed_host(self.headers.get("Host"), self.server.server_address[1]):
+                self._reply(403, b"403: only http://127.0.0.1 and http://localhost are"
+                            b" served (the Host header names another site)\n", head=head)
+                return
+            if self.path.split("?")[0].split("#")[0] not in ("/", f"/{name}"):
+                self._reply(404, b"404: only the viewer page is served\n", head=head)
+                return
+            try:
+                body = page_path.read_bytes()
+            except OSError as exc:  # deleted, moved or unreadable since it was written
+                msg = f"404: the page {name} cannot be read ({exc.strerror}): write it again" \
+                      " with bimodal view\n"
+                self._reply(404, msg.encode(), head=head)
+                return
+            self._reply(200, body, "text/html; charset=utf-8", head=head)
+
+        def do_GET(self) -> None:
+            self._answer(head=False)
+
+        def do_HEAD(self) -> None:
+            self._answer(head=True)
 
         def log_message(self, format: str, *args: object) -> None:
             pass  # no request log on the terminal
 
-    with http.server.ThreadingHTTPServer(("127.0.0.1", port), OnePage) as httpd:
-        print(f"serving http://127.0.0.1:{httpd.server_address[1]}/{name}"
+    class Server(http.server.ThreadingHTTPServer):
+        daemon_threads = True
+
+        def handle_error(self, request, client_address) -> None:
+            pass  # a client that went away mid-reply: nothing to report
+
+    try:
+        return Server((LOOPBACK, port), OnePage)
+    except OSError as exc:
+        import os
+
+        cause = os.strerror(exc.errno) if exc.errno else str(exc)
+        hint = ("choose another --port, or --port 0 for any free one" if port else
+                "no free port")
+        raise ConfigError(f"--port = {port}: cannot serve on {LOOPBACK}:{port} ({cause}):"
+                          f" {hint}") from None
+
+
+def serve(path: str | Path, port: int = 0, server: Any = None) -> None:  # pragma: no cover
+    """Serve this one page on http://127.0.0.1:PORT/ (loopback only, nothing else of its
+    folder) until Ctrl-C (see :func:`make_server`; ``server``: one it made already)."""
+    import contextlib
+
+    name = Path(path).name
+    with server if server is not None else make_server(path, port) as httpd:
+        print(f"serving http://{LOOPBACK}:{httpd.server_address[1]}/{name}"
               " (loopback only; Ctrl-C stops)", flush=True)
         with contextlib.suppress(KeyboardInterrupt):
             httpd.serve_forever()

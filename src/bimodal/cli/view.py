@@ -26,17 +26,28 @@ def view(
     weight, the CoM trace, a time slider, play/pause and speed, a scale bar and linked
     time-series panels. A map: colours over two axes, click a cell to see its metrics.
     """
+    from bimodal.apps.viewer import make_server, write_view
     from bimodal.apps.viewer import serve as serve_page
-    from bimodal.apps.viewer import write_view
 
     if not 0 <= port <= 65535:
         fail(f"--port = {port} is out of range: must be between 0 and 65535")
+    server = None
+    if serve:  # the port first: a busy one is refused before the page is built
+        try:
+            server = make_server(out if out is not None else path.with_suffix(".html"), port)
+        except BimodalError as exc:
+            fail_error(exc)
     try:
-        page = write_view(path, out)
-    except BimodalError as exc:
-        fail_error(exc)
-    except (OSError, ValueError, KeyError) as exc:
-        fail(f"cannot read {str(path)!r}: {exc}")
+        try:
+            page = write_view(path, out)
+        except BimodalError as exc:
+            fail_error(exc)
+        except (OSError, ValueError, KeyError) as exc:
+            fail(f"cannot read {str(path)!r}: {exc}")
+    except BaseException:
+        if server is not None:
+            server.server_close()
+        raise
     typer.echo(f"saved {page}  (open it in a browser: {page.resolve().as_uri()})")
-    if serve:
-        serve_page(page, port)
+    if server is not None:
+        serve_page(page, port, server)

@@ -42,7 +42,13 @@ from .cell import (
     run_cell,
     run_cells,
 )
-from .checkpoint import Checkpoint, CheckpointError, make_header, read_checkpoint
+from .checkpoint import (
+    Checkpoint,
+    CheckpointError,
+    input_digests,
+    make_header,
+    read_checkpoint,
+)
 from .dataset import build_dataset, load_map, mode_names, save_map
 from .executors import EXECUTORS, iter_records
 from .grid import SHORT_NAMES, Axis, Grid, apply_assignments, check_cells
@@ -150,7 +156,7 @@ def sweep_fingerprint(config: Config, grid: Mapping[str, Any] | Grid,
     g = Grid.from_mapping(grid)
     pol = policy or DurationPolicy()
     return make_header(g.to_json(), to_toml(config), pol.to_json(), __version__,
-                       g.shape)["fingerprint"]
+                       g.shape, input_digests(config, g.to_json()))["fingerprint"]
 
 
 def _estimate(task: CellTask) -> float:
@@ -275,7 +281,8 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
     policy = DurationPolicy(cap=cap, window_min=window_min, window_periods=window_periods,
                             fixed=duration, hop_tail=hop_tail, steady_stop=steady_stop)
     check_grid_memory(g.n_cells)
-    header = make_header(g.to_json(), to_toml(config), policy.to_json(), __version__, g.shape)
+    header = make_header(g.to_json(), to_toml(config), policy.to_json(), __version__, g.shape,
+                         input_digests(config, g.to_json()))
     records: dict[int, dict[str, Any]] = {}
     ck: Checkpoint | None = None
     if checkpoint is not None:

@@ -10,7 +10,8 @@ The checkpoint is a JSON-lines file (``map.nc.checkpoint.jsonl`` beside ``map.nc
 Each line is written whole, flushed and fsynced before the next cell is counted as
 done, so after a crash, SIGKILL or power cut the file holds every cell reported
 finished; a torn last line (killed mid-write) is dropped on resume. The fingerprint
-(SHA-256 of grid, base config, duration policy, package version and the core's sources)
+(SHA-256 of grid, base config, duration policy, package version, the core's sources and
+the contents of every input file the config names, such as ``terrain.file``)
 must match for ``resume``; otherwise the checkpoint belongs to another sweep and is refused. Only
 the sweep's own process writes the file, under an exclusive ``flock``, so two sweeps
 cannot append to one checkpoint.
@@ -42,6 +43,8 @@ def fingerprint(header: dict[str, Any]) -> str:
     key = {k: header[k] for k in ("grid", "config", "policy", "bimodal_version")}
     if "core" in header:  # the kernels' sources (headers before it had none)
         key["core"] = header["core"]
+    if header.get("inputs"):  # the contents of the files the config names
+        key["inputs"] = header["inputs"]
     return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()
 
 
@@ -66,12 +69,56 @@ def write_durable_line(fh: Any, obj: dict[str, Any]) -> None:
     os.fsync(fh.fileno())
 
 
+def file_digest(path: str | Path) -> str:
+    """SHA-256 of a file's contents, or a word when it cannot be read (``missing``,
+    ``not a regular file``: the sweep's cells will say why)."""
+    p = Path(path)
+    try:
+        if not p.is_file():
+            return "missing" if not p.exists() else "not a regular file"
+        h = hashlib.sha256()
+        with open(p, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                h.update(block)
+        return h.hexdigest()
+    except OSError as exc:
+        return f"unreadable ({exc.strerror})"
+
+
+def input_digests(config: Any, grid_json: list[dict[str, Any]]) -> dict[str, str]:
+    """``"KEY = PATH"`` -> :func:`file_digest` of every input file of a sweep: each file
+    field (``terrain.file``) of the base config and every value of a grid axis over one.
+
+    In the fingerprint, so that a file edited between a sweep's interruption and its
+    resume refuses the resume: the cells before and after would use different inputs.
+    """
+    from .grid import field_meta
+
+    files: dict[str, str] = {}
+    for section, table in config.to_dict().items():
+        for name, value in table.items():
+            key = f"{section}.{name}"
+            if isinstance(value, str) and value and field_meta(key).get("kind") == "str":
+                files[f"{key} = {value}"] = file_digest(value)
+    for axis in grid_json:
+        key = axis.get("key", "")
+        if field_meta(key).get("kind") == "str":
+            for value in axis.get("values", []):
+                if isinstance(value, str) and value:
+                    files[f"{key} = {value}"] = file_digest(value)
+    return files
+
+
 def make_header(grid_json: list[dict[str, Any]], config_toml: str, policy: dict[str, Any],
-                version: str, shape: tuple[int, ...]) -> dict[str, Any]:
-    """Header of a new checkpoint (fingerprint included)."""
+                version: str, shape: tuple[int, ...],
+                inputs: dict[str, str] | None = None) -> dict[str, Any]:
+    """Header of a new checkpoint (fingerprint included); ``inputs`` from
+    :func:`input_digests`."""
     h: dict[str, Any] = {"format": FORMAT, "format_version": FORMAT_VERSION,
                          "bimodal_version": version, "grid": grid_json, "config": config_toml,
                          "policy": policy, "shape": list(shape)}
+    if inputs:
+        h["inputs"] = dict(inputs)
     from bimodal.core import source_digest
 
     h["core"] = source_digest()  # changed kernels, new cells: a resume must not mix them
@@ -104,6 +151,12 @@ def _differences(old: dict[str, Any], new: dict[str, Any]) -> str:
     if old.get("bimodal_version") != new["bimodal_version"]:
         parts.append(f"bimodal version {old.get('bimodal_version')} vs"
                      f" {new['bimodal_version']}")
+    if (old.get("inputs") or {}) != (new.get("inputs") or {}):
+        o, n = old.get("inputs") or {}, new.get("inputs") or {}
+        changed = [k for k in {**o, **n} if o.get(k) != n.get(k)]
+        parts.append("the contents of " + ", ".join(changed[:4])
+                     + (" ..." if len(changed) > 4 else "")
+                     + " (an input file changed since the checkpoint was written)")
     if old.get("core") != new.get("core"):
         parts.append("the compiled core's sources (the kernels changed since it was written)")
     return "; ".join(parts) or "fingerprint"

@@ -309,7 +309,7 @@ def animate(
         t = result.time
         if len(t) == 0:
             raise ConfigError(f"run {str(run)!r} has no samples")
-        from bimodal.simulation.result import check_drawable
+        from bimodal.views.animation import check_drawable
 
         check_drawable(result.data, f"run {str(run)!r}")
         try:

@@ -287,24 +287,6 @@ def check_series(ds: xr.Dataset, p: Path | str) -> None:
                                  f" (sample {k}) is not a finite number")
 
 
-def check_drawable(ds: xr.Dataset, what: str = "the run") -> None:
-    """Refuse, in one line, to animate a run with NaN positions (a measurement's lost
-    frames): every frame draws the body and its rods."""
-    from bimodal.errors import InputFileError
-
-    t = np.asarray(ds["time"].values, dtype=float)
-    for name in DRAWN_VARS:
-        if name in ds.variables:
-            v = np.asarray(ds[name].values, dtype=float)
-            bad = ~np.isfinite(v)
-            if bad.any():
-                k = np.unravel_index(int(np.argmax(bad)), v.shape)[0]
-                raise InputFileError(f"cannot animate {what}: {name} is not known at"
-                                     f" t = {t[k]:.9g} s (sample {k}; "
-                                     f"{int(bad.any(axis=tuple(range(1, v.ndim))).sum())}"
-                                     " samples in all): every frame draws the body and rods")
-
-
 def _check_rows(text: str, p: Path) -> None:
     """Refuse a CSV whose data rows are not whole (a file truncated mid-row): pandas would
     read the missing fields as NaN, and contact codes as 0."""

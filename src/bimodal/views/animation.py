@@ -14,7 +14,7 @@ import math
 import os
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -52,6 +52,28 @@ def check_frames(t0: float, t1: float, speed: float, fps: int = 30) -> int:
                          f" would take {span * fps / speed:.3g} frames (at most {MAX_FRAMES});"
                          f" use --speed {math.ceil(lo / unit) * unit:.3g} or more")
     return frame_count(t0, t1, speed, fps)
+
+
+DRAWN = ("x", "y", "theta", "root_x", "root_y", "tip_x", "tip_y")
+"""The positions every frame draws."""
+
+
+def check_drawable(ds: Any, what: str = "the run") -> None:
+    """Refuse, in one line, to animate a run with NaN positions (a measurement's lost
+    frames): every frame draws the body and its rods."""
+    from bimodal.errors import InputFileError
+
+    t = np.asarray(ds["time"].values, dtype=float)
+    for name in DRAWN:
+        if name in ds.variables:
+            v = np.asarray(ds[name].values, dtype=float)
+            bad = ~np.isfinite(v)
+            if bad.any():
+                k = np.unravel_index(int(np.argmax(bad)), v.shape)[0]
+                raise InputFileError(f"cannot animate {what}: {name} is not known at"
+                                     f" t = {t[k]:.9g} s (sample {k}; "
+                                     f"{int(bad.any(axis=tuple(range(1, v.ndim))).sum())}"
+                                     " samples in all): every frame draws the body and rods")
 
 
 def _rod_points(root, psi1, tip, l):
@@ -327,7 +349,6 @@ def animate(result: SimulationResult, out: str | Path, speed: float = 1.0, fps: 
     out = Path(out)
     if out.suffix not in (".mp4", ".gif"):
         raise ValueError(f"animation file {str(out)!r}: the suffix must be .mp4 or .gif")
-    from bimodal.simulation.result import check_drawable
     from bimodal.util.outputs import OutputError, atomic_path
 
     check_drawable(result.data)

@@ -10,21 +10,26 @@ from typing import Any
 
 __version__ = "0.1.0"
 
-from bimodal.model.params import (
-    G0,
-    Body,
-    Command,
-    Config,
-    ConfigError,
-    Elastic,
-    Environment,
-    Ground,
-    Motor,
-    Sim,
-    hopping_preset,
-    preset,
-    vibration_preset,
-)
+try:
+    from bimodal.model.params import (
+        G0,
+        Body,
+        Command,
+        Config,
+        ConfigError,
+        Elastic,
+        Environment,
+        Ground,
+        Motor,
+        Sim,
+        hopping_preset,
+        preset,
+        vibration_preset,
+    )
+except KeyboardInterrupt:  # Ctrl-C while the command line starts: "interrupted", status 130
+    from bimodal.util.startup import interrupted
+
+    interrupted()
 
 # name -> (module, attribute or None for the module itself); imported on first use, so
 # `import bimodal` stays light (no numba, xarray or matplotlib until a run needs them)

@@ -4,17 +4,22 @@ Layer 9 (top). :mod:`.app` holds the Typer app, the shared options and the one m
 errors to exit statuses; each command module registers its commands on import, here, once.
 """
 
-from . import (  # noqa: F401  (imported to register their commands)
-    config,
-    examples,
-    experiment,
-    help,
-    plan,
-    plot,
-    run,
-    sweep,
-    view,
-)
-from .app import app, exit_code, fail, fail_error, main
+try:
+    from . import (  # noqa: F401  (imported to register their commands)
+        config,
+        examples,
+        experiment,
+        help,
+        plan,
+        plot,
+        run,
+        sweep,
+        view,
+    )
+    from .app import app, exit_code, fail, fail_error, main
+except KeyboardInterrupt:  # Ctrl-C while the command line starts: no traceback
+    from bimodal.util.startup import interrupted
+
+    interrupted()
 
 __all__ = ["app", "exit_code", "fail", "fail_error", "main"]

@@ -106,16 +106,27 @@ def main() -> None:
     here as one line, never a traceback: bad input (2), a failed write (1), Ctrl-C
     (130), or an internal error (1; ``BIMODAL_DEBUG=1`` shows the traceback).
     """
-    import click
-
     try:
+        from bimodal.util import stopping
+
+        # Ctrl-C, SIGTERM and SIGHUP stop the command once (a second one while the first is
+        # handled, e.g. the partial run being saved, is only noted)
+        stopping.install()
+        import click
+
         try:
             app()
         except SystemExit as exc:
             # click turns Ctrl-C outside our handlers into "Aborted!" and status 1; the
             # shell convention (and the rest of this CLI) is 130
             if exc.code == 1 and isinstance(exc.__context__, click.Abort):
+                typer.echo("interrupted", err=True)
                 sys.exit(130)
+            # typer turns a KeyboardInterrupt no command handled into a silent status 130
+            stop = exc.__context__
+            if exc.code == 130 and isinstance(getattr(stop, "__cause__", None),
+                                              KeyboardInterrupt):
+                typer.echo("interrupted", err=True)
             raise
     except BimodalError as exc:
         typer.echo(f"error: {exc}", err=True)
@@ -130,3 +141,8 @@ def main() -> None:
         typer.echo(f"error: internal error: {type(exc).__name__}: {text} (please report it;"
                    " BIMODAL_DEBUG=1 shows the traceback)", err=True)
         sys.exit(1)
+    finally:
+        # done: a stop signal during the interpreter's shutdown (the second of two Ctrl-C)
+        # would otherwise kill it with SIGINT's default action and change the status
+        if "bimodal.util.stopping" in sys.modules:
+            sys.modules["bimodal.util.stopping"].quiet()

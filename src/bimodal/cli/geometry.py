@@ -43,6 +43,7 @@ def geometry_cmd(
 
     from bimodal.lab import identify_geometry as ig
     from bimodal.model.config_io import build_config, parse_value
+    from bimodal.util import stopping
 
     try:
         if out.suffix != ".toml":
@@ -71,7 +72,7 @@ def geometry_cmd(
     typer.echo(f"identify geometry: population {ig.population_size(popsize)}, budget {budget},"
                f" {phases} phases, executor {('dask ' + scheduler) if scheduler else executor},"
                f" checkpoint {ck}", err=True)
-    old = signal.signal(signal.SIGTERM, _raise_interrupt)
+    old = signal.signal(signal.SIGTERM, stopping.handler)
     t0 = _time.perf_counter()
     try:
         ident = ig.identify(vib, hop, seed=seed, budget=budget, popsize=popsize,
@@ -98,10 +99,6 @@ def geometry_cmd(
                    f"{n} = {v * 1e3:.3f} mm" for n, v in ident.geometry().items()))
     typer.echo(f"{len(ident.records)} candidates ({ident.evaluated_now} run now) in"
                f" {_time.perf_counter() - t0:.1f} s; saved {out} and {report}")
-
-
-def _raise_interrupt(signum, frame):
-    raise KeyboardInterrupt
 
 
 def _geometry_named(config: Path | None, sets: list[str] | None) -> bool:

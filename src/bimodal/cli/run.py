@@ -101,9 +101,12 @@ def simulate(
     problems = []
     saved = False
     if out is not None and result.data.sizes["time"] > 0:
+        from bimodal.util import stopping
+
         try:
-            result.save(out)
-            saved = True
+            with stopping.deferred():  # a signal now waits for the file to be whole
+                result.save(out)
+                saved = True
         except OutputError as exc:
             problems.append(str(exc))
     if isinstance(stopped, SimulationDiverged):

@@ -15,6 +15,7 @@ import typer
 
 from bimodal.errors import BimodalError
 from bimodal.model.params import ConfigError
+from bimodal.util import stopping
 
 from .app import app, config_from_options, fail, fail_error
 
@@ -31,11 +32,6 @@ def _plot_group() -> typer.Typer:
 
 
 plot_app = _plot_group()
-
-
-def _raise_interrupt(signum, frame):
-    # SIGTERM stops a sweep like Ctrl-C: finished cells stay, the message says --resume
-    raise KeyboardInterrupt
 
 
 @app.command()
@@ -140,7 +136,7 @@ def sweep(
     typer.echo(f"sweep: {g.n_cells} cells ({' x '.join(f'{a.size} {a.name}' for a in g.axes)}),"
                f" executor {('dask ' + scheduler) if scheduler else executor}, checkpoint {ck}",
                err=True)
-    old = signal.signal(signal.SIGTERM, _raise_interrupt)
+    old = signal.signal(signal.SIGTERM, stopping.handler)
     t0 = time.perf_counter()
     try:
         ds = run_sweep(cfg, g_axes, executor, max_workers=workers, scheduler=scheduler,
@@ -158,7 +154,8 @@ def sweep(
         signal.signal(signal.SIGTERM, old)
     wall = time.perf_counter() - t0
     try:
-        save_map(ds, out)
+        with stopping.deferred():  # a signal now waits for the map to be whole
+            save_map(ds, out)
     except (OutputError, ConfigError) as exc:
         fail(f"{exc} (the finished cells are kept in {ck}; run the same command with --resume"
              " once the cause is fixed to write them)", code=1)

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bimodal.core import layout as L
-from bimodal.core.integrator import run
+from bimodal.core.integrator import run as core_run
 from bimodal.core.rod import natural_tip, root_position, tip_force
 from bimodal.core.statics import rest_wrench
 from bimodal.core.terrain import height
@@ -26,6 +26,7 @@ from bimodal.model.params import Config, ConfigError, require_config
 from bimodal.model.registry import code
 from bimodal.model.terrain import build_terrain
 
+from .chunked import run
 from .result import SimulationResult
 from .steady import SteadyStop, continue_run
 
@@ -406,9 +407,22 @@ def simulate(config: Config, *, interruptible: bool = False,
         return finish_run(config, out, rows, status, step, window)
     out, rows, status, step, signum = _integrate(inp, q, rs, cs, n_steps, stride,
                                                  interruptible, progress)
-    if signum is None:
+    if signum is None and not interruptible:
         return finish_run(config, out, rows, status, step)
-    result = SimulationResult.from_core(config, out[:rows], status=int(status))
+    from bimodal.util import stopping
+
+    # a stop signal while the result is built does not lose the run: a finished run is
+    # then returned as interrupted (at its end), for the caller to save
+    with stopping.holding() as came:
+        if signum is None:
+            result = finish_run(config, out, rows, status, step)
+        else:
+            result = SimulationResult.from_core(config, out[:rows], status=int(status))
+    if signum is None:
+        if not came:
+            return result
+        signum = came[0]
+        stopping.note_stop()
     if signum is not None:
         t = step * dt
         msg = (f"interrupted at t = {t:.6g} s of sim.duration = {config.sim.duration:g} s"
@@ -446,7 +460,7 @@ def _integrate(inp: CoreInputs, q: np.ndarray, rs: np.ndarray, cs: np.ndarray, n
         from .interruptible import can_interrupt, run_core
 
         if can_interrupt():
-            return run_core(run, (inp.p, inp.rods, inp.corners, inp.prof, q, rs, cs, n_steps,
+            return run_core(core_run, (inp.p, inp.rods, inp.corners, inp.prof, q, rs, cs, n_steps,
                                   stride), n_rows, ncol, progress=progress)
     out = np.zeros((n_rows, ncol))
     rows, status, step = run(inp.p, inp.rods, inp.corners, inp.prof, q, rs, cs, n_steps, stride,

@@ -69,11 +69,14 @@ def run_core(run: Callable, args: tuple, n_rows: int, ncol: int, *,
     out = np.ndarray((n_rows, ncol), dtype=np.float64, buffer=buf, offset=head)
     caught: list[int] = []
 
+    from bimodal.util import stopping
+
     def handler(signum, frame):
         caught.append(signum)
+        stopping.note_stop()  # a second signal must not interrupt the saving of this part
 
     # a signal the caller ignores (nohup, a background job) stays ignored
-    old = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)
+    old = {s: signal.signal(s, handler) for s in stopping.SIGNALS
            if signal.getsignal(s) is not signal.SIG_IGN}
     pid = -1
     try:
@@ -83,6 +86,8 @@ def run_core(run: Callable, args: tuple, n_rows: int, ncol: int, *,
             try:
                 signal.signal(signal.SIGINT, signal.SIG_IGN)
                 signal.signal(signal.SIGTERM, signal.SIG_DFL)
+                if hasattr(signal, "SIGHUP"):
+                    signal.signal(signal.SIGHUP, signal.SIG_IGN)
                 from bimodal.util.lifeline import die_with_parent
 
                 die_with_parent()

@@ -26,8 +26,8 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from bimodal.core import layout as L
-from bimodal.core.integrator import run
 from bimodal.model.params import Config
+from bimodal.simulation.chunked import run
 
 from .engine import CoreInputs, SimulationDiverged, finish_run, initial_state, pack, simulate
 from .result import SimulationResult

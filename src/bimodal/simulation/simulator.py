@@ -30,9 +30,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from bimodal.core import layout as L
-from bimodal.core.integrator import run
 from bimodal.core.motor import ideal_speed
 from bimodal.model.params import Config, ConfigError, require_config
+from bimodal.simulation.chunked import run
 from bimodal.simulation.engine import (
     _STATUS_TEXT,
     CoreInputs,

@@ -43,6 +43,7 @@ def geometry_cmd(
 
     from bimodal.lab import identify_geometry as ig
     from bimodal.model.config_io import build_config, parse_value
+    from bimodal.util import stopping
 
     try:
         if out.suffix != ".toml":
@@ -61,13 +62,17 @@ def geometry_cmd(
         hop = build_config("hopping", config, set_ or [])
         named = _geometry_named(config, set_)
         x0 = ig.geometry_of(vib) if named else None
+        from bimodal.util.outputs import check_name
+
+        check_name(ig.checkpoint_path(out), f"--out {str(out)!r} (its checkpoint"
+                   f" {ig.checkpoint_path(out).name!r})", extra=0)
     except (ConfigError, ValueError, TypeError) as exc:
         fail(str(exc))
     ck = ig.checkpoint_path(out)
     typer.echo(f"identify geometry: population {ig.population_size(popsize)}, budget {budget},"
                f" {phases} phases, executor {('dask ' + scheduler) if scheduler else executor},"
                f" checkpoint {ck}", err=True)
-    old = signal.signal(signal.SIGTERM, _raise_interrupt)
+    old = signal.signal(signal.SIGTERM, stopping.handler)
     t0 = _time.perf_counter()
     try:
         ident = ig.identify(vib, hop, seed=seed, budget=budget, popsize=popsize,
@@ -96,13 +101,9 @@ def geometry_cmd(
                f" {_time.perf_counter() - t0:.1f} s; saved {out} and {report}")
 
 
-def _raise_interrupt(signum, frame):
-    raise KeyboardInterrupt
-
-
 def _geometry_named(config: Path | None, sets: list[str] | None) -> bool:
     """Whether the user's --config or --set names a key the identification searches."""
-    import tomllib
+    from bimodal.model.config_io import loads_toml
 
     keys = {"body.com_x", "body.com_y", "motor.axis_x", "motor.axis_y", "elastic.roots"}
     named = {s.partition("=")[0].strip() for s in sets or []}
@@ -110,7 +111,7 @@ def _geometry_named(config: Path | None, sets: list[str] | None) -> bool:
         from bimodal.util.outputs import note_input
 
         note_input(config, "--config")
-        data = tomllib.loads(config.read_text())
+        data = loads_toml(config.read_text(), f"config file {str(config)!r}")
         named |= {f"{sec}.{k}" for sec, tab in data.items() if isinstance(tab, dict)
                   for k in tab}
     return bool(named & keys)

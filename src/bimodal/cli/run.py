@@ -118,9 +118,12 @@ def simulate(
     problems = []
     saved = False
     if out is not None and result.data.sizes["time"] > 0:
+        from bimodal.util import stopping
+
         try:
-            result.save(out)
-            saved = True
+            with stopping.deferred():  # a signal now waits for the file to be whole
+                result.save(out)
+                saved = True
         except OutputError as exc:
             problems.append(str(exc))
     if isinstance(stopped, SimulationDiverged):
@@ -369,6 +372,9 @@ def animate(
         t = result.time
         if len(t) == 0:
             raise ConfigError(f"run {str(run)!r} has no samples")
+        from bimodal.views.animation import check_drawable
+
+        check_drawable(result.data, f"run {str(run)!r}")
         try:
             check_frames(float(t[0]), float(t[-1]), speed)
         except ValueError as exc:

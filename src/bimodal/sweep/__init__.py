@@ -42,7 +42,13 @@ from .cell import (
     run_cell,
     run_cells,
 )
-from .checkpoint import Checkpoint, CheckpointError, make_header, read_checkpoint
+from .checkpoint import (
+    Checkpoint,
+    CheckpointError,
+    input_digests,
+    make_header,
+    read_checkpoint,
+)
 from .dataset import build_dataset, load_map, mode_names, save_map
 from .executors import EXECUTORS, iter_records
 from .grid import SHORT_NAMES, Axis, Grid, apply_assignments, check_cells
@@ -150,7 +156,7 @@ def sweep_fingerprint(config: Config, grid: Mapping[str, Any] | Grid,
     g = Grid.from_mapping(grid)
     pol = policy or DurationPolicy()
     return make_header(g.to_json(), to_toml(config), pol.to_json(), __version__,
-                       g.shape)["fingerprint"]
+                       g.shape, input_digests(config, g.to_json()))["fingerprint"]
 
 
 def _estimate(task: CellTask) -> float:
@@ -275,11 +281,13 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
     policy = DurationPolicy(cap=cap, window_min=window_min, window_periods=window_periods,
                             fixed=duration, hop_tail=hop_tail, steady_stop=steady_stop)
     check_grid_memory(g.n_cells)
-    header = make_header(g.to_json(), to_toml(config), policy.to_json(), __version__, g.shape)
+    header = make_header(g.to_json(), to_toml(config), policy.to_json(), __version__, g.shape,
+                         input_digests(config, g.to_json()))
     records: dict[int, dict[str, Any]] = {}
     ck: Checkpoint | None = None
     if checkpoint is not None:
-        ck = Checkpoint.open(checkpoint, header, resume=resume, overwrite=overwrite)
+        ck = Checkpoint.open(checkpoint, header, resume=resume, overwrite=overwrite,
+                             rods=_rod_counts(config, g))
         records = dict(ck.records)
     try:
         index_of = {}
@@ -331,6 +339,15 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
                 Path(checkpoint).unlink(missing_ok=True)
     ds = build_dataset(g, records, config, policy, header["fingerprint"])
     return reduce_members(ds) if phases is not None else ds
+
+
+def _rod_counts(config: Config, g: Grid) -> Callable[[int], int]:
+    """Cell number -> its rod count (a checkpoint's records are checked against it)."""
+    if not any(a.key.startswith("elastic.") for a in g.axes):
+        return lambda flat: config.elastic.n
+    counts = {g.flat(idx): apply_assignments(config, g.assignments(idx)).elastic.n
+              for idx in g.indices()}
+    return counts.__getitem__
 
 
 def someone_watching() -> bool:

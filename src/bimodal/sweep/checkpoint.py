@@ -10,7 +10,8 @@ The checkpoint is a JSON-lines file (``map.nc.checkpoint.jsonl`` beside ``map.nc
 Each line is written whole, flushed and fsynced before the next cell is counted as
 done, so after a crash, SIGKILL or power cut the file holds every cell reported
 finished; a torn last line (killed mid-write) is dropped on resume. The fingerprint
-(SHA-256 of grid, base config, duration policy, package version and the core's sources)
+(SHA-256 of grid, base config, duration policy, package version, the core's sources and
+the contents of every input file the config names, such as ``terrain.file``)
 must match for ``resume``; otherwise the checkpoint belongs to another sweep and is refused. Only
 the sweep's own process writes the file, under an exclusive ``flock``, so two sweeps
 cannot append to one checkpoint.
@@ -24,6 +25,7 @@ import hashlib
 import json
 import math
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -41,6 +43,8 @@ def fingerprint(header: dict[str, Any]) -> str:
     key = {k: header[k] for k in ("grid", "config", "policy", "bimodal_version")}
     if "core" in header:  # the kernels' sources (headers before it had none)
         key["core"] = header["core"]
+    if header.get("inputs"):  # the contents of the files the config names
+        key["inputs"] = header["inputs"]
     return hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()
 
 
@@ -49,7 +53,11 @@ def release_and_close(fh: Any) -> None:
     if fh is not None:
         with contextlib.suppress(OSError):
             fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
-        fh.close()
+        # close flushes what a failed write left in the buffer: that fails again (a full
+        # disk) and must not hide the error the sweep is reporting; every record that
+        # counts was flushed and fsynced when it was appended
+        with contextlib.suppress(OSError):
+            fh.close()
     return None
 
 
@@ -61,12 +69,56 @@ def write_durable_line(fh: Any, obj: dict[str, Any]) -> None:
     os.fsync(fh.fileno())
 
 
+def file_digest(path: str | Path) -> str:
+    """SHA-256 of a file's contents, or a word when it cannot be read (``missing``,
+    ``not a regular file``: the sweep's cells will say why)."""
+    p = Path(path)
+    try:
+        if not p.is_file():
+            return "missing" if not p.exists() else "not a regular file"
+        h = hashlib.sha256()
+        with open(p, "rb") as fh:
+            for block in iter(lambda: fh.read(1 << 20), b""):
+                h.update(block)
+        return h.hexdigest()
+    except OSError as exc:
+        return f"unreadable ({exc.strerror})"
+
+
+def input_digests(config: Any, grid_json: list[dict[str, Any]]) -> dict[str, str]:
+    """``"KEY = PATH"`` -> :func:`file_digest` of every input file of a sweep: each file
+    field (``terrain.file``) of the base config and every value of a grid axis over one.
+
+    In the fingerprint, so that a file edited between a sweep's interruption and its
+    resume refuses the resume: the cells before and after would use different inputs.
+    """
+    from .grid import field_meta
+
+    files: dict[str, str] = {}
+    for section, table in config.to_dict().items():
+        for name, value in table.items():
+            key = f"{section}.{name}"
+            if isinstance(value, str) and value and field_meta(key).get("kind") == "str":
+                files[f"{key} = {value}"] = file_digest(value)
+    for axis in grid_json:
+        key = axis.get("key", "")
+        if field_meta(key).get("kind") == "str":
+            for value in axis.get("values", []):
+                if isinstance(value, str) and value:
+                    files[f"{key} = {value}"] = file_digest(value)
+    return files
+
+
 def make_header(grid_json: list[dict[str, Any]], config_toml: str, policy: dict[str, Any],
-                version: str, shape: tuple[int, ...]) -> dict[str, Any]:
-    """Header of a new checkpoint (fingerprint included)."""
+                version: str, shape: tuple[int, ...],
+                inputs: dict[str, str] | None = None) -> dict[str, Any]:
+    """Header of a new checkpoint (fingerprint included); ``inputs`` from
+    :func:`input_digests`."""
     h: dict[str, Any] = {"format": FORMAT, "format_version": FORMAT_VERSION,
                          "bimodal_version": version, "grid": grid_json, "config": config_toml,
                          "policy": policy, "shape": list(shape)}
+    if inputs:
+        h["inputs"] = dict(inputs)
     from bimodal.core import source_digest
 
     h["core"] = source_digest()  # changed kernels, new cells: a resume must not mix them
@@ -99,6 +151,12 @@ def _differences(old: dict[str, Any], new: dict[str, Any]) -> str:
     if old.get("bimodal_version") != new["bimodal_version"]:
         parts.append(f"bimodal version {old.get('bimodal_version')} vs"
                      f" {new['bimodal_version']}")
+    if (old.get("inputs") or {}) != (new.get("inputs") or {}):
+        o, n = old.get("inputs") or {}, new.get("inputs") or {}
+        changed = [k for k in {**o, **n} if o.get(k) != n.get(k)]
+        parts.append("the contents of " + ", ".join(changed[:4])
+                     + (" ..." if len(changed) > 4 else "")
+                     + " (an input file changed since the checkpoint was written)")
     if old.get("core") != new.get("core"):
         parts.append("the compiled core's sources (the kernels changed since it was written)")
     return "; ".join(parts) or "fingerprint"
@@ -120,7 +178,8 @@ class Checkpoint:
     # --- opening ---------------------------------------------------------------
     @classmethod
     def open(cls, path: str | Path, header: dict[str, Any], *, resume: bool = False,
-             overwrite: bool = False) -> Checkpoint:
+             overwrite: bool = False,
+             rods: Callable[[int], int] | None = None) -> Checkpoint:
         """Create a checkpoint, or reopen it to resume.
 
         Parameters
@@ -133,6 +192,9 @@ class Checkpoint:
             Reuse the finished cells of an existing checkpoint of the same sweep.
         overwrite : bool
             Discard an existing checkpoint.
+        rods : callable, optional
+            Cell number -> the cell's rod count; each record's per-rod lists are checked
+            against it (None: only that they are lists of numbers).
 
         Raises
         ------
@@ -151,7 +213,7 @@ class Checkpoint:
             data = p.read_bytes()
             if data.strip():
                 # say what can work: --resume only for a readable checkpoint of this sweep
-                old, records, _ = cls._parse(p, data)
+                old, records, _ = cls._parse(p, data, rods)
                 if old.get("fingerprint") != header["fingerprint"]:
                     raise CheckpointError(
                         f"a checkpoint of a different sweep exists: {p}"
@@ -164,7 +226,14 @@ class Checkpoint:
                         f" done: {p}; pass --resume to finish it, or --overwrite to start"
                         " again")
             overwrite = True  # it holds no finished cell: nothing to lose
-        fh = open(p, "a+b")  # noqa: SIM115 - kept open for appends; closed by close()
+        try:
+            fh = open(p, "a+b")  # noqa: SIM115 - kept open for appends; closed by close()
+        except OSError as exc:
+            from bimodal.util.outputs import describe_os_error
+
+            raise CheckpointError(f"checkpoint {p}: cannot open it for writing"
+                                  f" ({describe_os_error(exc)}): choose another --out")\
+                from None
         try:
             try:
                 fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -179,7 +248,7 @@ class Checkpoint:
                 cls._write_line(fh, header)
                 _fsync_dir(p.parent)
             else:
-                old, records, good = cls._parse(p, data)
+                old, records, good = cls._parse(p, data, rods)
                 if old.get("fingerprint") != header["fingerprint"]:
                     raise CheckpointError(
                         f"checkpoint {p} belongs to a different sweep"
@@ -196,7 +265,8 @@ class Checkpoint:
             raise
 
     @staticmethod
-    def _parse(p: Path, data: bytes) -> tuple[dict[str, Any], dict[int, dict[str, Any]], int]:
+    def _parse(p: Path, data: bytes, rods: Callable[[int], int] | None = None,
+               ) -> tuple[dict[str, Any], dict[int, dict[str, Any]], int]:
         """Header, records by cell and the byte length of the intact lines."""
         lines = data.split(b"\n")
         # the last piece lacks its newline: torn by a kill mid-write (or empty)
@@ -211,28 +281,25 @@ class Checkpoint:
         if not isinstance(header, dict) or header.get("format") != FORMAT:
             raise CheckpointError(f"{p} is not a bimodal sweep checkpoint: {fix}")
         try:
-            n_cells = math.prod(int(v) for v in header["shape"])
-        except (KeyError, TypeError, ValueError):
+            shape = tuple(int(v) for v in header["shape"])
+            n_cells = math.prod(shape)
+        except (KeyError, TypeError, ValueError, OverflowError):
             raise CheckpointError(f"checkpoint {p} has a damaged header (no grid shape):"
                                   f" {fix}") from None
         records: dict[int, dict[str, Any]] = {}
         for n, line in enumerate(complete[1:], start=2):
             try:
                 rec = json.loads(line)
-                flat = int(rec["flat"])
-                status = rec.get("status")
-            except (ValueError, KeyError, TypeError, AttributeError):
-                raise CheckpointError(f"checkpoint {p} line {n} is corrupt: {fix}") from None
-            if not 0 <= flat < n_cells:
-                raise CheckpointError(f"checkpoint {p} line {n}: cell {flat} is out of range"
-                                      f" (the grid has {n_cells} cells, 0 to {n_cells - 1}):"
-                                      f" the checkpoint is damaged; {fix}")
-            if status not in ("ok", "diverged", "error"):
-                raise CheckpointError(f"checkpoint {p} line {n}: status {status!r} is not"
-                                      f" ok, diverged or error: {fix}")
+            except ValueError:
+                raise CheckpointError(f"checkpoint {p} line {n} is corrupt (not JSON): {fix}")\
+                    from None
+            problem = check_record(rec, n_cells, shape, rods)
+            if problem:
+                raise CheckpointError(f"checkpoint {p} line {n}: {problem}: the checkpoint is"
+                                      f" damaged; {fix}")
             # one record per cell is written; should a duplicate ever appear, the
             # first (the one reported finished) wins
-            records.setdefault(flat, rec)
+            records.setdefault(rec["flat"], rec)
         return header, records, good
 
     # --- writing ---------------------------------------------------------------
@@ -241,8 +308,24 @@ class Checkpoint:
         write_durable_line(fh, obj)
 
     def append(self, record: dict[str, Any]) -> None:
-        """Write one finished cell's record durably (flushed and fsynced)."""
-        self._write_line(self._fh, record)
+        """Write one finished cell's record durably (flushed and fsynced).
+
+        Raises
+        ------
+        CheckpointError
+            The write failed (a full disk, a lost mount): one line naming the file and the
+            cause; the records before it are kept (a torn line is dropped on resume).
+        """
+        try:
+            self._write_line(self._fh, record)
+        except OSError as exc:
+            from bimodal.util.outputs import describe_os_error
+
+            raise CheckpointError(
+                f"cannot write checkpoint {self.path}: {describe_os_error(exc)}; the"
+                f" {len(self.records)} cells finished before are kept in it: once the cause"
+                " is fixed, run the same command with --resume to compute the rest")\
+                from None
         self.records.setdefault(int(record["flat"]), record)
 
     def close(self) -> None:
@@ -254,6 +337,78 @@ class Checkpoint:
 
     def __exit__(self, *exc: Any) -> None:
         self.close()
+
+
+def _is_number(v: Any) -> bool:
+    return isinstance(v, int | float) and not isinstance(v, bool)
+
+
+def check_record(rec: Any, n_cells: int, shape: tuple[int, ...],
+                 rods: Callable[[int], int] | None = None) -> str:
+    """What is wrong with a checkpoint record ('' when nothing): its cell number, index,
+    status, mode and every number it carries, checked before any cell runs, so that a
+    damaged record can neither fail the sweep after the missing cells were computed nor
+    end up in the map as data."""
+    from bimodal.model.vocabulary import Mode
+
+    from .cell import ROD_FIELDS, SCALAR_FIELDS, STATUSES
+
+    if not isinstance(rec, dict):
+        return f"the record is a JSON {type(rec).__name__}, not an object"
+    if "flat" not in rec:
+        return "the record has no cell number (flat)"
+    flat = rec["flat"]
+    if type(flat) is not int:  # true, 1.0, Infinity, "1": not a cell number
+        return f"cell number flat = {json.dumps(flat, allow_nan=True)} is not an integer"
+    if not 0 <= flat < n_cells:
+        return (f"cell {flat} is out of range (the grid has {n_cells} cells, 0 to"
+                f" {n_cells - 1})")
+    status = rec.get("status")
+    if status not in STATUSES:
+        return f"status {status!r} is not ok, diverged or error"
+    if "index" in rec:
+        want = [int(i) for i in _unravel(flat, shape)]
+        idx = rec["index"]
+        if not (isinstance(idx, list) and all(type(i) is int for i in idx) and idx == want):
+            return f"cell {flat}'s index {idx!r} is not its grid index {want}"
+    mode = rec.get("mode")
+    modes = [m.value for m in Mode]
+    if mode is not None and mode not in modes:
+        return f"cell {flat}'s mode {mode!r} is not a locomotion mode ({', '.join(modes)})"
+    for k, v in rec.items():
+        if (k in SCALAR_FIELDS or k.startswith("hop_")) and not _is_number(v):
+            return f"cell {flat}'s {k} = {json.dumps(v, allow_nan=True)[:40]} is not a number"
+    n_rod = rods(flat) if rods is not None else None
+    for k in ROD_FIELDS:
+        if k not in rec:
+            continue
+        v = rec[k]
+        if not (isinstance(v, list) and all(_is_number(x) for x in v)):
+            return f"cell {flat}'s {k} is not a list of numbers"
+        if n_rod is not None and v and len(v) != n_rod:
+            return f"cell {flat}'s {k} has {len(v)} rods; the cell has {n_rod}"
+    if "message" in rec and not isinstance(rec["message"], str):
+        return f"cell {flat}'s message is not text"
+    if "capped" in rec and not isinstance(rec["capped"], bool):
+        return f"cell {flat}'s capped = {rec['capped']!r} is not true or false"
+    if status == "ok":
+        missing = [k for k in (*SCALAR_FIELDS, *ROD_FIELDS) if k not in rec]
+        if mode is None:
+            missing.insert(0, "mode")
+        if missing:
+            return (f"cell {flat} is ok but has no {', '.join(missing[:4])}"
+                    + (" ..." if len(missing) > 4 else ""))
+        if n_rod is not None and any(len(rec[k]) != n_rod for k in ROD_FIELDS):
+            return f"cell {flat} is ok but its per-rod lists do not have its {n_rod} rods"
+    return ""
+
+
+def _unravel(flat: int, shape: tuple[int, ...]) -> tuple[int, ...]:
+    out = []
+    for size in reversed(shape):
+        flat, i = divmod(flat, max(size, 1))
+        out.append(i)
+    return tuple(reversed(out))
 
 
 def read_checkpoint(path: str | Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:

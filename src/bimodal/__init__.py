@@ -39,6 +39,8 @@ _LAZY: dict[str, tuple[str, str | None]] = {
     "Metrics": ("bimodal.analysis.metrics", "Metrics"),
     # the package, callable as the function: bimodal.sweep(...), bimodal.sweep.save_map(...)
     "sweep": ("bimodal.sweep", None),
+    # the same: bimodal.design(...) and bimodal.design.load_design(...)
+    "design": ("bimodal.design", None),
     "load_map": ("bimodal.sweep", "load_map"),
     "save_map": ("bimodal.sweep", "save_map"),
     "plan": ("bimodal.planning", "plan"),
@@ -64,6 +66,7 @@ __all__ = [
     "SimulationDiverged",
     "SimulationResult",
     "Simulator",
+    "design",
     "hopping_preset",
     "load_map",
     "load_result",

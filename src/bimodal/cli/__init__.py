@@ -6,6 +6,7 @@ errors to exit statuses; each command module registers its commands on import, h
 
 from . import (  # noqa: F401  (imported to register their commands)
     config,
+    design,
     examples,
     experiment,
     help,

@@ -1,0 +1,55 @@
+"""CLI command ``bimodal design``: a thin shell over :func:`bimodal.design.design`.
+
+Registered on :data:`bimodal.cli.app.app` once, by ``cli/__init__.py``. Every argument and
+the design file are checked before any run (bad input: one ``error:`` line, status 2);
+Ctrl-C stops after the current design and keeps what finished (status 130).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from bimodal.errors import BimodalError
+
+from .app import app, fail, fail_error
+
+
+@app.command()
+def design(
+    out: Annotated[Path, typer.Option(help="output folder (created): study.journal, trials.csv, pareto.csv, pareto.nc, designs/*.toml")],
+    body: Annotated[str | None, typer.Option(help="target body: ryugu, itokawa, bennu, 67p")] = None,
+    gravity: Annotated[str | None, typer.Option(help="target gravity in G (instead of --body)")] = None,
+    budget: Annotated[int, typer.Option(help="designs to evaluate in all (a resumed search counts the ones it has)")] = 12,
+    seed: Annotated[int, typer.Option(help="seed of the search: the same seed, budget and design file give the same designs")] = 0,
+    resume: Annotated[bool, typer.Option(help="continue the search in --out")] = False,
+    design_file: Annotated[Path | None, typer.Option("--design", help="design TOML: variables and bounds, objectives, run overrides (docs/design.md)")] = None,
+    objectives: Annotated[str | None, typer.Option(help="comma-separated: vibration_speed, hop_distance, vibration_cot (default: the design file's, else the first two)")] = None,
+    progress: Annotated[bool, typer.Option(help="progress bar on stderr")] = True,
+) -> None:
+    """Search designs (eccentric weight, rods, motor speed) for a target gravity: NSGA-II."""
+    from bimodal.design import design as run_design
+    from bimodal.design import prepare
+
+    kwargs = {"budget": budget, "seed": seed, "out": out, "resume": resume,
+              "design": design_file, "objectives": objectives}
+    try:
+        prepare(body, gravity, **kwargs)   # all of it, before any run
+        result = run_design(body, gravity, progress=progress, **kwargs)
+    except BimodalError as exc:
+        fail_error(exc)
+    except KeyboardInterrupt:   # a second Ctrl-C: the running design is redone on resume
+        fail(f"interrupted; the finished designs are in {out} (--resume continues)", code=130)
+    n, front = len(result.trials), result.pareto
+    feasible = sum(r["feasible"] for r in result.trials)
+    typer.echo(f"{n} designs ({result.new_trials} new), {feasible} feasible, {len(front)} on"
+               f" the Pareto front; saved {out}")
+    objs = result.spec.objectives
+    if front:
+        typer.echo("design  " + "  ".join(f"{o:>16}" for o in objs))
+        for r in front:
+            typer.echo(f"{r['design']:>6}  " + "  ".join(f"{r[o]:>16.6g}" for o in objs))
+    if result.interrupted:
+        fail(f"interrupted after {n} of {budget} designs; --resume continues", code=130)

@@ -1,0 +1,117 @@
+"""The objectives and constraints of a design, from its two runs (docs/design.md).
+
+- ``vibration_speed`` (m/s, maximised): the mean steady velocity along the ground of an
+  ensemble of the vibration run over ``phases`` initial eccentric phases.
+- ``hop_distance`` (m, maximised): progress along the ground from the hop run's lift-off to
+  its landing (``Metrics.hop_distance``); the run ends 2 s after the landing.
+- ``vibration_cot`` (J/m, minimised): the vibration ensemble's mean energy per metre.
+
+Constraints (optuna's convention: feasible when <= 0):
+
+- ``unbalance``: m_e r_e at most that of a steel half disc filling the 65 mm x 23 mm
+  envelope (:data:`~bimodal.design.space.MAX_UNBALANCE`), as a fraction above it;
+- ``vibration_mode``: the fraction of vibration members *not* in a vibration mode
+  (crawling, micro-hopping, wheelie);
+- ``hop_mode``: 0 when the hop run is ``rotational-hopping`` and landed, else 1.
+
+A design over the unbalance bound is not simulated; a run that diverges, or whose rods
+find no static equilibrium, fails its mode constraint (mode ``failed``). Both get the
+:data:`WORST` objective values, so every trial is complete.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+from bimodal.model.vocabulary import VIBRATION_MODES
+
+from .space import MAX_UNBALANCE, DesignSpec
+
+CONSTRAINTS = ("unbalance", "vibration_mode", "hop_mode")
+
+WORST = {"vibration_speed": 0.0, "hop_distance": 0.0, "vibration_cot": 1.0e6}
+"""Objective values of a design that was not simulated or whose run diverged."""
+
+
+@dataclass
+class Evaluation:
+    """The objective values, constraint values and what the runs showed, of one design."""
+
+    values: dict[str, float]
+    constraints: dict[str, float]
+    details: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def feasible(self) -> bool:
+        return all(c <= 0.0 for c in self.constraints.values())
+
+
+def _finite(x: Any, default: float) -> float:
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return default
+    return x if math.isfinite(x) else default
+
+
+def evaluate(spec: DesignSpec, params: dict[str, float]) -> Evaluation:
+    """Run the design ``params`` (variable name -> value) and score it."""
+    import bimodal
+    from bimodal.errors import ConvergenceError, SimulationError
+    from bimodal.simulation.engine import SimulationDiverged
+
+    # a run that diverges, or whose rods cannot carry the body (no static equilibrium)
+    failed = (SimulationDiverged, ConvergenceError, SimulationError)
+
+    t0 = time.perf_counter()
+    cfgs = spec.apply(params)
+    vib, hop = cfgs["vibration"], cfgs["hop"]
+    unb = vib.motor.m_e * vib.motor.r_e
+    details: dict[str, Any] = {"unbalance": unb, "F_Md_vibration": vib.F_Md,
+                               "F_Md_hop": hop.F_Md}
+    cons = {"unbalance": unb / MAX_UNBALANCE - 1.0, "vibration_mode": 1.0, "hop_mode": 1.0}
+    values = {k: WORST[k] for k in spec.objectives}
+    if cons["unbalance"] > 0:
+        details["note"] = "over the envelope's unbalance: not simulated"
+        details["wall_time"] = time.perf_counter() - t0
+        return Evaluation(values, cons, details)
+    # both runs always: the mode constraint needs them whatever the objectives
+    try:
+        ens = bimodal.simulate_ensemble(vib, phases=spec.phases)
+    except failed as exc:
+        details["vibration_mode"] = "failed"
+        details["note"] = f"vibration: {exc}"[:200]
+    else:
+        fr = ens.mode_fraction()
+        vibrating = sum(f for m, f in fr.items() if m in VIBRATION_MODES)
+        cons["vibration_mode"] = 1.0 - vibrating
+        s = ens.metric_stats()
+        details["vibration_mode"] = ens.mode
+        details["vibration_modes"] = ";".join(f"{m}:{f:g}" for m, f in fr.items())
+        details["vibration_speed_sd"] = _finite(s["velocity_ground"]["sd"], math.nan)
+        if "vibration_speed" in values:
+            values["vibration_speed"] = _finite(s["velocity_ground"]["mean"], 0.0)
+        if "vibration_cot" in values:
+            cot = [m.cost_of_transport for m in ens.metrics]
+            values["vibration_cot"] = _finite(sum(cot) / len(cot), WORST["vibration_cot"])
+    try:
+        m = bimodal.simulate(hop).metrics()
+    except failed as exc:
+        details["hop_mode"] = "failed"
+        details["note"] = f"hop: {exc}"[:200]
+    else:
+        landed = bool(m.hop) and m.hop.get("landing_time") is not None
+        details["hop_mode"] = m.mode
+        details["hop_landed"] = landed
+        if m.hop:
+            details["hop_velocity"] = _finite(m.hop.get("velocity"), math.nan)
+            details["hop_angle_deg"] = _finite(m.hop.get("angle_deg"), math.nan)
+            details["hop_landing_time"] = _finite(m.hop.get("landing_time"), math.nan)
+        cons["hop_mode"] = 0.0 if (m.mode == "rotational-hopping" and landed) else 1.0
+        if "hop_distance" in values:
+            values["hop_distance"] = _finite(m.hop_distance, 0.0)
+    details["wall_time"] = time.perf_counter() - t0
+    return Evaluation(values, cons, details)

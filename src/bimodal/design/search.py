@@ -1,0 +1,210 @@
+"""The multi-objective search: optuna's NSGA-II over a :class:`~.space.DesignSpec`.
+
+State lives in a JournalStorage file (``study.journal``) under the output folder, so
+``resume=True`` continues a search that stopped (Ctrl-C, a kill, a larger budget).
+
+Determinism: trials run one at a time (n_jobs = 1), and the sampler of the k-th trial is a
+fresh ``NSGAIISampler(seed=s_k)`` with ``s_k`` drawn from ``SeedSequence([seed, k])``, k
+counting the *completed* trials before it. NSGA-II keeps its generations in the storage, not
+in the sampler, so a resumed search asks exactly the trials an uninterrupted one would
+have asked, whatever interrupted it (a trial a kill left running is marked failed and
+asked again under the same k).
+
+Ctrl-C stops after the current trial, keeping what finished; a second Ctrl-C stops at once
+(the interrupted trial is redone on resume).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import signal
+import threading
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from bimodal.errors import ConfigError
+
+from .objectives import CONSTRAINTS, evaluate
+from .space import OBJECTIVES, DesignSpec
+
+JOURNAL = "study.journal"
+STUDY = "bimodal-design"
+_IDENTITY = "bimodal.design"
+
+
+@dataclass
+class SearchState:
+    """What a search did: its rows (one per completed trial, by trial order) and whether a
+    Ctrl-C stopped it before the budget."""
+
+    rows: list[dict[str, Any]]
+    interrupted: bool
+    new_trials: int
+    times: list[tuple[int, float]]
+
+
+def _storage(out: Path):
+    import optuna
+    from optuna.storages import JournalStorage
+    from optuna.storages.journal import JournalFileBackend
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return JournalStorage(JournalFileBackend(str(out / JOURNAL)))
+
+
+def trial_seed(seed: int, k: int) -> int:
+    """The sampler seed of the k-th completed trial (0-based)."""
+    import numpy as np
+
+    return int(np.random.SeedSequence([seed, k]).generate_state(1)[0])
+
+
+def _constraints(trial) -> list[float]:
+    return list(trial.user_attrs.get("constraints", [1.0] * len(CONSTRAINTS)))
+
+
+def _has_set_constraint() -> bool:
+    import optuna
+
+    return hasattr(optuna.trial.Trial, "set_constraint")   # optuna >= 5
+
+
+def _sampler(spec: DesignSpec, seed: int, k: int):
+    import optuna
+
+    # optuna 5 reads the constraints a trial sets; optuna 4 asks constraints_func for them
+    extra = {} if _has_set_constraint() else {"constraints_func": _constraints}
+    return optuna.samplers.NSGAIISampler(population_size=spec.population,
+                                         seed=trial_seed(seed, k), **extra)
+
+
+def _distributions(spec: DesignSpec) -> dict[str, Any]:
+    from optuna.distributions import FloatDistribution
+
+    return {v.name: FloatDistribution(v.lo, v.hi, log=v.log) for v in spec.variables}
+
+
+def open_study(spec: DesignSpec, seed: int, out: Path, resume: bool):
+    """Create the study under ``out`` or, with ``resume``, load it and check it is the same
+    search (gravity, variables and bounds, objectives, runs, seed)."""
+    import optuna
+    from optuna.trial import TrialState
+
+    journal = out / JOURNAL
+    identity = json.dumps({**spec.identity(), "seed": seed}, sort_keys=True)
+    if journal.exists() and not resume:
+        raise ConfigError(f"--out {str(out)!r} holds a search already ({JOURNAL}): pass --resume"
+                          " to continue it, or choose another folder")
+    storage = _storage(out)
+    directions = [OBJECTIVES[o][0] for o in spec.objectives]
+    if resume and journal.exists():
+        try:
+            study = optuna.load_study(study_name=STUDY, storage=storage)
+        except KeyError:
+            raise ConfigError(f"--out {str(out)!r}: {JOURNAL} holds no bimodal design study")\
+                from None
+        if study.user_attrs.get(_IDENTITY) != identity:
+            raise ConfigError(f"--resume: the search in {str(out)!r} was started with another"
+                              " target, design file, objectives or seed; give the same ones"
+                              " (or another --out)")
+        # a trial a kill left running is redone under the same k
+        for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,
+                                                          TrialState.WAITING)):
+            storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
+        return study
+    study = optuna.create_study(study_name=STUDY, storage=storage, directions=directions)
+    study.set_user_attr(_IDENTITY, identity)
+    return study
+
+
+def _row(trial) -> dict[str, Any]:
+    a = trial.user_attrs
+    # the design's index among the completed trials, not optuna's trial number: a trial a
+    # kill interrupted takes a number and is redone under the next one
+    return {"design": a["index"], **trial.params, **dict(zip(a["objectives"], trial.values,
+                                                              strict=True)),
+            **dict(zip(CONSTRAINTS, a["constraints"], strict=True)),
+            "feasible": all(c <= 0 for c in a["constraints"]), **a.get("details", {})}
+
+
+def completed_rows(study) -> list[dict[str, Any]]:
+    from optuna.trial import TrialState
+
+    return [_row(t) for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]
+
+
+class _StopFlag:
+    """Ctrl-C sets the flag (the trial finishes); a second one interrupts at once."""
+
+    def __init__(self) -> None:
+        self.set = False
+        self._old: Any = None
+
+    def _handler(self, signum, frame) -> None:
+        if self.set:
+            raise KeyboardInterrupt
+        self.set = True
+
+    def __enter__(self) -> _StopFlag:
+        if threading.current_thread() is threading.main_thread():
+            self._old = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._old is not None:
+            signal.signal(signal.SIGINT, self._old)
+
+
+def run_search(spec: DesignSpec, *, budget: int, seed: int, out: Path, resume: bool = False,
+               progress: bool = True, on_trial=None) -> SearchState:
+    """Run trials until ``budget`` trials are complete (or Ctrl-C); ``on_trial(rows)`` after
+    each trial (the outputs are rewritten there, so a kill loses at most the running trial)."""
+    from optuna.trial import TrialState
+    from tqdm.auto import tqdm
+
+    study = open_study(spec, seed, out, resume)
+    dists = _distributions(spec)
+    done = len(study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)))
+    new = 0
+    bar = tqdm(total=budget, initial=min(done, budget), disable=not progress, unit="design",
+               desc="design", dynamic_ncols=True)
+    try:
+        with _StopFlag() as stop:
+            while done < budget and not stop.set:
+                study.sampler = _sampler(spec, seed, done)
+                trial = study.ask(dists)
+                params = {v.name: trial.params[v.name] for v in spec.variables}
+                ev = evaluate(spec, params)
+                cons = [ev.constraints[c] for c in CONSTRAINTS]
+                trial.set_user_attr("index", done)
+                trial.set_user_attr("objectives", list(spec.objectives))
+                trial.set_user_attr("constraints", cons)
+                if _has_set_constraint():
+                    for name, value in zip(CONSTRAINTS, cons, strict=True):
+                        trial.set_constraint(name, value)
+                trial.set_user_attr("details", {k: v for k, v in ev.details.items()
+                                                if k != "wall_time"})
+                trial.set_user_attr("wall_time", ev.details.get("wall_time", math.nan))
+                study.tell(trial, [ev.values[o] for o in spec.objectives])
+                done += 1
+                new += 1
+                bar.update(1)
+                bar.set_postfix_str("feasible" if ev.feasible else "infeasible")
+                if on_trial is not None:
+                    on_trial(completed_rows(study), study)
+            interrupted = stop.set and done < budget
+    finally:
+        bar.close()
+    return SearchState(completed_rows(study), interrupted, new, wall_times(study))
+
+
+def wall_times(study) -> list[tuple[int, float]]:
+    from optuna.trial import TrialState
+
+    return [(t.user_attrs["index"], float(t.user_attrs.get("wall_time", math.nan)))
+            for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]

@@ -1,0 +1,170 @@
+"""bimodal design (issue 25): the design file's checks, a tiny search that writes its
+outputs and resumes to the same designs, and the command line.
+
+The searches run at the paper's gravity with a 4 s vibration run (the hop lands at 12 s
+and stops 2 s later), so a design takes about half a second.
+"""
+
+import filecmp
+import math
+
+import pytest
+from typer.testing import CliRunner
+
+import bimodal
+from bimodal.cli.app import app
+from bimodal.design import load_design, parse_design, prepare
+from bimodal.design.space import CATALOG, DEFAULT_VARIABLES, MAX_UNBALANCE
+from bimodal.errors import ConfigError
+
+G = 1.25e-3
+TINY = {"vibration": {"sim.duration": 4.0, "sim.settle_time": 1.0},
+        "search": {"population": 2}}
+TINY_TOML = """
+objectives = ["vibration_speed", "hop_distance"]
+[vibration]
+"sim.duration" = 4.0
+"sim.settle_time" = 1.0
+[search]
+population = 2
+"""
+
+
+# --- the design file ----------------------------------------------------------------------
+
+def test_defaults_and_a_file_that_chooses_variables(tmp_path):
+    spec = parse_design({}, gravity=G)
+    assert [v.name for v in spec.variables] == list(DEFAULT_VARIABLES)
+    assert spec.objectives == ("vibration_speed", "hop_distance")
+    f = tmp_path / "d.toml"
+    f.write_text('objectives = ["hop_distance", "vibration_cot"]\n[variables]\n'
+                 'k1 = [2e-3, 1e-2]\nomega_hop = true\n[hop]\ncommand.T_Md = 0.1\n'
+                 '[search]\nphases = 3\n')
+    spec = load_design(f, gravity=G)
+    assert [(v.name, v.lo, v.hi) for v in spec.variables] == [
+        ("k1", 2e-3, 1e-2), ("omega_hop", CATALOG["omega_hop"].lo, CATALOG["omega_hop"].hi)]
+    assert spec.objectives == ("hop_distance", "vibration_cot") and spec.phases == 3
+    cfgs = spec.apply({"k1": 5e-3, "omega_hop": 100.0})
+    assert cfgs["vibration"].elastic.k1 == cfgs["hop"].elastic.k1 == 5e-3
+    assert cfgs["hop"].command.omega_Md == 100.0
+    assert cfgs["vibration"].command.omega_Md == pytest.approx(4 * math.pi)  # not searched
+    assert cfgs["hop"].command.T_Md == 0.1 and cfgs["vibration"].command.T_Md == 0.0
+    assert cfgs["hop"].environment.gravity == G
+    # the command line's objectives win over the file's
+    assert load_design(f, gravity=G, objectives="vibration_speed").objectives == (
+        "vibration_speed",)
+
+
+@pytest.mark.parametrize("data, match", [
+    ({"variables": {"k3": [1, 2]}}, r"'k3' is not a design variable"),
+    ({"variables": {"k1": [1e-3, 2e3]}}, r"variables.k1 .* outside the physical range of"
+                                          r" elastic.k1"),
+    ({"variables": {"phi0": [0.5, 1.6]}}, r"outside the physical range of elastic.phi0"),
+    ({"variables": {"k1": [1e-2, 1e-3]}}, r"variables.k1 .* lower bound must be below"),
+    ({"variables": {"k1": [1e-3]}}, r"variables.k1 .* must be \[lo, hi\]"),
+    ({"variables": {"k1": ["a", 1.0]}}, r"variables.k1 lower bound .* wrong type"),
+    ({"variables": {"r_e": [1e-4, 0.2]}}, r"at every variable's hi bound .* motor.r_e"),
+    ({"objectives": ["speed"]}, r"'speed' is not an objective"),
+    ({"objectives": []}, r"at least one objective"),
+    ({"vairables": {}}, r"unknown table 'vairables' \(did you mean 'variables'\?\)"),
+    ({"vibration": {"motor.m_e": 0.1}}, r"\[vibration\] sets motor.m_e, which the search"),
+    ({"hop": {"sim.duraton": 1.0}}, r"\[hop\]: unknown key 'sim.duraton'"),
+    ({"search": {"population": 1}}, r"search.population = 1 is out of range"),
+])
+def test_bad_design_files_name_the_field(data, match):
+    with pytest.raises(ConfigError, match=match):
+        parse_design(data, gravity=G)
+
+
+def test_bad_arguments_before_any_work(tmp_path):
+    out = tmp_path / "o"
+    for kwargs, match in (({"body": "pluto"}, r"--body 'pluto' is not a known body"),
+                          ({}, r"give the target"),
+                          ({"body": "ryugu", "gravity": 1e-5}, r"not both"),
+                          ({"gravity": -1.0}, r"--gravity = -1.0 is out of range"),
+                          ({"body": "ryugu", "budget": 0}, r"--budget = 0 is out of range"),
+                          ({"body": "ryugu", "seed": -2}, r"--seed = -2")):
+        with pytest.raises(ConfigError, match=match):
+            prepare(out=out, **kwargs)
+    assert not out.exists()
+    spec, _ = prepare("Ryugu", out=out)
+    assert spec.gravity == pytest.approx(1.526e-5, rel=1e-3) and spec.body == "ryugu"
+    # the envelope's largest unbalance: a steel half disc, 65 mm across, 23 mm high
+    assert abs(MAX_UNBALANCE / 4.13e-3 - 1) < 1e-3
+
+
+# --- a tiny search ------------------------------------------------------------------------
+
+def test_tiny_search_writes_its_outputs_and_resumes_to_the_same_designs(tmp_path):
+    import optuna
+    import xarray as xr
+
+    from bimodal.design.search import STUDY, _storage
+    from bimodal.model.config_io import load_config
+
+    a = bimodal.design(gravity=G, budget=4, seed=3, out=tmp_path / "a", design=TINY)
+    assert len(a.trials) == 4 and a.new_trials == 4 and not a.interrupted
+    assert [r["design"] for r in a.trials] == [0, 1, 2, 3]
+    assert a.pareto, "no feasible design on the front"
+    for r in a.pareto:   # feasible: both modes at the target gravity
+        assert r["feasible"] and r["hop_mode"] == "rotational-hopping"
+        assert r["vibration_mode"] in ("crawling", "micro-hopping", "wheelie")
+        assert r["hop_distance"] > 0
+    with xr.open_dataset(tmp_path / "a" / "pareto.nc", engine="h5netcdf") as ds:
+        assert ds.sizes["design"] == len(a.pareto)
+        assert ds["hop_distance"].attrs["units"] == "m"
+        assert list(ds["design"].values) == [r["design"] for r in a.pareto]
+    lines = (tmp_path / "a" / "pareto.csv").read_text().splitlines()
+    assert lines[0].startswith("design,m_e,r_e,") and len(lines) == len(a.pareto) + 1
+    first = a.pareto[0]
+    cfg = load_config(tmp_path / "a" / "designs" / f"design_{first['design']:03d}_hop.toml")
+    assert cfg.motor.m_e == first["m_e"] and cfg.environment.gravity == G
+    assert cfg.sim.stop_after_landing == 2.0
+
+    # stopped after 2 designs, a kill leaving a third one running, then resumed to 4
+    bimodal.design(gravity=G, budget=2, seed=3, out=tmp_path / "b", design=TINY)
+    with pytest.raises(ConfigError, match="pass --resume"):
+        prepare(gravity=G, budget=4, seed=3, out=tmp_path / "b", design=TINY)
+    optuna.load_study(study_name=STUDY, storage=_storage(tmp_path / "b")).ask()
+    b = bimodal.design(gravity=G, budget=4, seed=3, out=tmp_path / "b", design=TINY,
+                       resume=True)
+    assert b.new_trials == 2 and b.trials == a.trials
+    for name in ("trials.csv", "pareto.csv", "pareto.nc"):
+        assert filecmp.cmp(tmp_path / "a" / name, tmp_path / "b" / name, shallow=False), name
+    assert sorted(p.name for p in (tmp_path / "b" / "designs").iterdir()) == sorted(
+        p.name for p in (tmp_path / "a" / "designs").iterdir())
+    # a resume with another seed is another search
+    with pytest.raises(ConfigError, match="another target, design file, objectives or seed"):
+        bimodal.design(gravity=G, budget=5, seed=4, out=tmp_path / "b", design=TINY,
+                       resume=True)
+
+
+# --- the command line ---------------------------------------------------------------------
+
+runner = CliRunner()
+
+
+def test_cli_bad_design_file_exits_2_before_any_work(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[variables]\nh0 = [0.04, 0.01]\n")
+    out = tmp_path / "o"
+    r = runner.invoke(app, ["design", "--body", "ryugu", "--design", str(bad), "--out",
+                            str(out)])
+    assert r.exit_code == 2
+    assert r.output.strip().splitlines() == [
+        f"error: --design {str(bad)!r} variables.h0 = [0.04, 0.01]: the lower bound must be"
+        " below the upper bound"]
+    assert not out.exists()
+    r = runner.invoke(app, ["design", "--body", "phobos", "--out", str(out)])
+    assert r.exit_code == 2 and "error: --body 'phobos' is not a known body" in r.output
+
+
+def test_cli_tiny_run(tmp_path):
+    f = tmp_path / "tiny.toml"
+    f.write_text(TINY_TOML)
+    out = tmp_path / "o"
+    r = runner.invoke(app, ["design", "--gravity", "1.25e-3", "--budget", "1", "--seed", "5",
+                            "--design", str(f), "--out", str(out), "--no-progress"])
+    assert r.exit_code == 0, r.output
+    assert r.output.startswith("1 designs (1 new), ")
+    assert (out / "pareto.nc").exists() and (out / "trials.csv").exists()

@@ -168,3 +168,24 @@ def test_cli_tiny_run(tmp_path):
     assert r.exit_code == 0, r.output
     assert r.output.startswith("1 designs (1 new), ")
     assert (out / "pareto.nc").exists() and (out / "trials.csv").exists()
+
+
+def test_a_design_scores_what_its_runs_give_exactly():
+    """The paper's robot (the presets' rods, the vibration preset's eccentric weight) at the
+    paper's gravity scores what bimodal.simulate_ensemble and bimodal.simulate give for the
+    same two configurations, bit for bit: the variables reach the right runs."""
+    from bimodal.design.objectives import evaluate
+
+    spec = parse_design({**TINY, "objectives": ["vibration_speed", "hop_distance"]},
+                        gravity=G)
+    v = bimodal.vibration_preset()
+    params = {"m_e": v.motor.m_e, "r_e": v.motor.r_e, "k1": v.elastic.k1, "k2": v.elastic.k2,
+              "h0": v.elastic.h0, "phi0": v.elastic.phi0, "omega_vib": v.command.omega_Md}
+    ev = evaluate(spec, params)
+    vib = v.replace(**{"command.T_Md": 0.0, "sim.duration": 4.0, "sim.settle_time": 1.0})
+    ens = bimodal.simulate_ensemble(vib, phases=2)
+    assert ev.values["vibration_speed"] == ens.metric_stats()["velocity_ground"]["mean"]
+    hop = bimodal.hopping_preset().replace(**{"motor.m_e": v.motor.m_e, "motor.r_e": v.motor.r_e,
+                                              "sim.duration": 60.0})
+    assert ev.values["hop_distance"] == bimodal.simulate(hop).metrics().hop_distance
+    assert ev.feasible and ev.details["hop_mode"] == "rotational-hopping"

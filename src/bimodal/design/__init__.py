@@ -35,8 +35,12 @@ class DesignResult:
         """``pareto`` or ``trials`` as a DataFrame indexed by design."""
         import pandas as pd
 
+        from .outputs import _columns
+
+        if which not in ("pareto", "trials"):
+            raise ValueError(f"which = {which!r}: choose pareto or trials")
         rows = self.pareto if which == "pareto" else self.trials
-        return pd.DataFrame(rows).set_index("design") if rows else pd.DataFrame()
+        return pd.DataFrame(rows, columns=_columns(rows, self.spec)).set_index("design")
 
 
 def prepare(body: str | None = None, gravity: float | str | None = None, *, budget: int = 12,

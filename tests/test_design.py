@@ -189,3 +189,16 @@ def test_a_design_scores_what_its_runs_give_exactly():
                                               "sim.duration": 60.0})
     assert ev.values["hop_distance"] == bimodal.simulate(hop).metrics().hop_distance
     assert ev.feasible and ev.details["hop_mode"] == "rotational-hopping"
+
+
+def test_the_design_file_in_the_docs_is_valid(tmp_path):
+    import re
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "design.md").read_text()
+    f = tmp_path / "ryugu.toml"
+    f.write_text(re.search(r"```toml\n(.*?)```", text, re.S).group(1))
+    spec = load_design(f, gravity=1.5e-5)
+    assert [v.name for v in spec.variables] == ["m_e", "r_e", "k1", "phi0", "omega_vib"]
+    assert spec.objectives == ("vibration_speed", "hop_distance", "vibration_cot")
+    assert spec.phases == 4 and spec.population == 8

@@ -19,7 +19,7 @@ LAYERS = [
     ("views",),
     ("simulation",),
     ("sweep",),
-    ("lab", "planning", "envs"),
+    ("lab", "planning", "envs", "design"),
     ("apps",),
     ("cli", "__main__", "__init__"),
 ]

@@ -59,9 +59,9 @@ def _finite(x: Any, default: float) -> float:
 
 def evaluate(spec: DesignSpec, params: dict[str, float]) -> Evaluation:
     """Run the design ``params`` (variable name -> value) and score it."""
-    import bimodal
     from bimodal.errors import ConvergenceError, SimulationError
-    from bimodal.simulation.engine import SimulationDiverged
+    from bimodal.simulation.engine import SimulationDiverged, simulate
+    from bimodal.simulation.ensemble import simulate_ensemble
 
     # a run that diverges, or whose rods cannot carry the body (no static equilibrium)
     failed = (SimulationDiverged, ConvergenceError, SimulationError)
@@ -80,7 +80,7 @@ def evaluate(spec: DesignSpec, params: dict[str, float]) -> Evaluation:
         return Evaluation(values, cons, details)
     # both runs always: the mode constraint needs them whatever the objectives
     try:
-        ens = bimodal.simulate_ensemble(vib, phases=spec.phases)
+        ens = simulate_ensemble(vib, phases=spec.phases)
     except failed as exc:
         details["vibration_mode"] = "failed"
         details["note"] = f"vibration: {exc}"[:200]
@@ -98,7 +98,7 @@ def evaluate(spec: DesignSpec, params: dict[str, float]) -> Evaluation:
             cot = [m.cost_of_transport for m in ens.metrics]
             values["vibration_cot"] = _finite(sum(cot) / len(cot), WORST["vibration_cot"])
     try:
-        m = bimodal.simulate(hop).metrics()
+        m = simulate(hop).metrics()
     except failed as exc:
         details["hop_mode"] = "failed"
         details["note"] = f"hop: {exc}"[:200]

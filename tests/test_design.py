@@ -99,7 +99,7 @@ def test_tiny_search_writes_its_outputs_and_resumes_to_the_same_designs(tmp_path
     import optuna
     import xarray as xr
 
-    from bimodal.design.search import STUDY, _storage
+    from bimodal.design.search import STUDY, _distributions, _sampler, _storage
     from bimodal.model.config_io import load_config
 
     a = bimodal.design(gravity=G, budget=4, seed=3, out=tmp_path / "a", design=TINY)
@@ -125,7 +125,14 @@ def test_tiny_search_writes_its_outputs_and_resumes_to_the_same_designs(tmp_path
     bimodal.design(gravity=G, budget=2, seed=3, out=tmp_path / "b", design=TINY)
     with pytest.raises(ConfigError, match="pass --resume"):
         prepare(gravity=G, budget=4, seed=3, out=tmp_path / "b", design=TINY)
-    optuna.load_study(study_name=STUDY, storage=_storage(tmp_path / "b")).ask()
+    # what a kill during design 2 leaves: a trial asked as the search asks it (the first of
+    # NSGA-II's second generation: it selected the parents and cached them), never told, and
+    # the journal's lock (a symlink) still there
+    spec = parse_design(TINY, gravity=G)
+    study = optuna.load_study(study_name=STUDY, storage=_storage(tmp_path / "b"))
+    study.sampler = _sampler(spec, 3, 2)
+    study.ask(_distributions(spec))
+    (tmp_path / "b" / "study.journal.lock").symlink_to("gone/study.journal")
     b = bimodal.design(gravity=G, budget=4, seed=3, out=tmp_path / "b", design=TINY,
                        resume=True)
     assert b.new_trials == 2 and b.trials == a.trials
@@ -202,3 +209,54 @@ def test_the_design_file_in_the_docs_is_valid(tmp_path):
     assert [v.name for v in spec.variables] == ["m_e", "r_e", "k1", "phi0", "omega_vib"]
     assert spec.objectives == ("vibration_speed", "hop_distance", "vibration_cot")
     assert spec.phases == 4 and spec.population == 8
+
+
+@pytest.mark.slow
+def test_ctrl_c_keeps_the_finished_designs_and_sigkill_resumes_identically(tmp_path):
+    """As a user runs it: SIGINT stops after the current design (status 130, the outputs of
+    the finished ones kept); a search killed with SIGKILL and resumed writes the outputs an
+    uninterrupted one does, byte for byte."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    src = str(Path(__file__).resolve().parents[1] / "src")
+    env = {**os.environ, "PYTHONPATH": src}
+    f = tmp_path / "tiny.toml"
+    f.write_text(TINY_TOML)
+
+    def cmd(out, budget, *extra):
+        return [sys.executable, "-m", "bimodal", "design", "--gravity", "1.25e-3", "--budget",
+                str(budget), "--seed", "7", "--design", str(f), "--out", str(out),
+                "--no-progress", *extra]
+
+    def wait_for(out, n):
+        for _ in range(600):
+            p = out / "trials.csv"
+            if p.exists() and len(p.read_text().splitlines()) - 1 >= n:
+                return
+            time.sleep(0.1)
+        raise AssertionError("no designs written")
+
+    proc = subprocess.Popen(cmd(tmp_path / "int", 40), env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    wait_for(tmp_path / "int", 1)
+    proc.send_signal(signal.SIGINT)
+    _out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    n = len((tmp_path / "int" / "trials.csv").read_text().splitlines()) - 1
+    assert 1 <= n < 40 and f"interrupted after {n} of 40 designs" in err
+
+    subprocess.run(cmd(tmp_path / "a", 6), env=env, check=True, capture_output=True)
+    proc = subprocess.Popen(cmd(tmp_path / "b", 6), env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    wait_for(tmp_path / "b", 2)
+    proc.kill()
+    proc.wait()
+    subprocess.run(cmd(tmp_path / "b", 6, "--resume"), env=env, check=True,
+                   capture_output=True)
+    for name in ("trials.csv", "pareto.csv", "pareto.nc"):
+        assert filecmp.cmp(tmp_path / "a" / name, tmp_path / "b" / name, shallow=False), name

@@ -8,7 +8,8 @@ fresh ``NSGAIISampler(seed=s_k)`` with ``s_k`` drawn from ``SeedSequence([seed, 
 counting the *completed* trials before it. NSGA-II keeps its generations in the storage, not
 in the sampler, so a resumed search asks exactly the trials an uninterrupted one would
 have asked, whatever interrupted it (a trial a kill left running is marked failed and
-asked again under the same k).
+asked again under the same k; the parents reach the children's strategy in trial order,
+whether NSGA-II has just selected them or reads them from the study's cache).
 
 Ctrl-C stops after the current trial, keeping what finished; a second Ctrl-C stops at once
 (the interrupted trial is redone on resume).
@@ -52,9 +53,28 @@ def _storage(out: Path):
     from optuna.storages.journal import JournalFileBackend
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+    # absolute: optuna's lock is a symlink to the journal's path as given, and a relative
+    # one dangles, so its grace period never frees a lock a kill left behind
+    path = (out / JOURNAL).resolve()
+    _clear_stale_lock(path)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return JournalStorage(JournalFileBackend(str(out / JOURNAL)))
+        return JournalStorage(JournalFileBackend(str(path)))
+
+
+def _clear_stale_lock(journal: Path, wait: float = 2.0) -> None:
+    """Remove the journal's lock if it outlives ``wait`` seconds: a writer holds it for
+    milliseconds, so it is a kill's leftover (one search per folder at a time)."""
+    import os
+    import time
+
+    lock = journal.with_name(journal.name + ".lock")
+    deadline = time.monotonic() + wait
+    while os.path.lexists(lock):
+        if time.monotonic() > deadline:
+            lock.unlink(missing_ok=True)
+            return
+        time.sleep(0.05)
 
 
 def trial_seed(seed: int, k: int) -> int:
@@ -79,8 +99,20 @@ def _sampler(spec: DesignSpec, seed: int, k: int):
 
     # optuna 5 reads the constraints a trial sets; optuna 4 asks constraints_func for them
     extra = {} if _has_set_constraint() else {"constraints_func": _constraints}
-    return optuna.samplers.NSGAIISampler(population_size=spec.population,
-                                         seed=trial_seed(seed, k), **extra)
+    sampler = optuna.samplers.NSGAIISampler(population_size=spec.population,
+                                            seed=trial_seed(seed, k), **extra)
+    # NSGA-II hands the children's strategy the parents in elite order when it has just
+    # selected them (the first trial of a generation) and in trial order when it reads them
+    # from the study's cache (every later one): a trial redone after a kill would read the
+    # cache and breed other children. In trial order always, the designs do not depend on
+    # which trial selected the parents.
+    inner = sampler._child_generation_strategy
+
+    def children(study, search_space, parents):
+        return inner(study, search_space, sorted(parents, key=lambda t: t.number))
+
+    sampler._child_generation_strategy = children
+    return sampler
 
 
 def _distributions(spec: DesignSpec) -> dict[str, Any]:

@@ -7,6 +7,7 @@ errors to exit statuses; each command module registers its commands on import, h
 try:
     from . import (  # noqa: F401  (imported to register their commands)
         config,
+        design,
         examples,
         experiment,
         help,

@@ -350,6 +350,9 @@ def make_server(path: str | Path, port: int = 0):
 
     class Server(http.server.ThreadingHTTPServer):
         daemon_threads = True
+        # Ctrl-C must not wait for a request thread (a client that holds its connection
+        # open kept server_close joining it): the daemon threads end with the process
+        block_on_close = False
 
         def handle_error(self, request, client_address) -> None:
             pass  # a client that went away mid-reply: nothing to report

@@ -241,8 +241,10 @@ def test_ctrl_c_keeps_the_finished_designs_and_sigkill_resumes_identically(tmp_p
             time.sleep(0.1)
         raise AssertionError("no designs written")
 
+    # Ctrl-C as in a terminal, even if this test run (an xdist worker) ignores SIGINT
     proc = subprocess.Popen(cmd(tmp_path / "int", 40), env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     wait_for(tmp_path / "int", 1)
     proc.send_signal(signal.SIGINT)
     _out, err = proc.communicate(timeout=120)

@@ -310,9 +310,16 @@ def test_serve_binds_loopback_and_stops_on_ctrl_c(run_file, tmp_path):
     import bimodal
 
     env = {**os.environ, "PYTHONPATH": str(Path(bimodal.__file__).resolve().parents[1])}
+
+    def sigint_as_in_a_terminal():
+        # a pytest-xdist worker ignores SIGINT and a child inherits that; the CLI keeps an
+        # ignored signal ignored (nohup, background jobs), so give the child a terminal's
+        signal.signal(signal.SIGINT, signal.SIG_DFL)
+
     proc = subprocess.Popen([sys.executable, "-m", "bimodal", "view", str(run_file), "--out",
                              str(tmp_path / "v.html"), "--serve"], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, env=env)
+                            stderr=subprocess.PIPE, text=True, env=env,
+                            preexec_fn=sigint_as_in_a_terminal)
     try:
         url = None
         for _ in range(5):

@@ -50,7 +50,7 @@ def test_track_runs_on_the_sample_video(data, tmp_path):
                 if "bimodal track" in line).split("tip_video.mp4", 1)[1]
     argv = [a for a in shlex.split(args) if a]
     argv[argv.index("--out") + 1] = str(tmp_path / "tip.csv")
-    res = runner.invoke(app, ["track", str(out / "tip_video.mp4"), *argv, "--quiet"])
+    res = runner.invoke(app, ["track", str(out / "tip_video.mp4"), *argv, "--no-progress"])
     assert res.exit_code == 0, res.output
     tr = pd.read_csv(tmp_path / "tip.csv", comment="#")
     mocap = pd.read_csv(out / "mocap_run.csv", comment="#")

@@ -108,7 +108,7 @@ def test_track_cli_writes_metres(video, tmp_path):
     ox, oy = video["origin"]
     r = runner.invoke(app, ["track", str(video["path"]), "--roi", f"{x},{y},{w},{h}",
                             "--scale", str(SCALE), "--origin", f"{ox!r},{oy!r}", "--out",
-                            str(out), "--quiet"])
+                            str(out), "--no-progress"])
     assert r.exit_code == 0, r.output
     df = pd.read_csv(out, comment="#")
     assert list(df.columns) == ["frame", "time", "px", "py", "tip_x_0", "tip_y_0"]

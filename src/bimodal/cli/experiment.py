@@ -208,7 +208,8 @@ def track(
     rod: Annotated[int, typer.Option(help="rod index for the tip_x_I, tip_y_I columns")] = 0,
     keep_lost: Annotated[bool, typer.Option(
         "--keep-lost", help="record lost frames as empty and go on")] = False,
-    quiet: Annotated[bool, typer.Option(help="no progress bar")] = False,
+    progress: Annotated[bool, typer.Option(help="progress bar on stderr")] = True,
+    quiet: Annotated[bool, typer.Option(hidden=True, help="the old name of --no-progress")] = False,
 ) -> None:
     """Follow a rod tip through a video with OpenCV's KCF tracker."""
     from bimodal.lab.mocap import MAX_ROD_INDEX
@@ -226,7 +227,7 @@ def track(
         box = parse_roi(roi)
         org = parse_origin(origin) if origin is not None else None
         tr = track_video(video, box, scale=scale, origin=org, fps=fps,
-                         on_lost="nan" if keep_lost else "raise", progress=not quiet)
+                         on_lost="nan" if keep_lost else "raise", progress=progress and not quiet)
     except TrackLost as exc:
         if not len(exc.track.frame):
             fail(f"{exc}; no frame was tracked, nothing saved", code=1)

@@ -22,7 +22,7 @@ def plan(
     gravity: Annotated[str | None, typer.Option(help="gravity in G (or a body name)")] = None,
     minimize: Annotated[str, typer.Option(help="objective: time or energy")] = "time",
     tolerance: Annotated[float, typer.Option(help="arrived within this many m of the target")] = 2e-3,
-    seed: Annotated[int, typer.Option(help="initial eccentric phase of the executed run")] = 0,
+    seed: Annotated[int, typer.Option(help="seed of the executed run's random initial eccentric phase (as everywhere, --seed seeds the command's random draws)")] = 0,
     compare: Annotated[bool, typer.Option("--compare", help="also run the naive policies (always crawl at the largest force, always hop at the largest torque)")] = False,
     out: Annotated[Path | None, typer.Option(help="write the plan as FILE.json and its figure as FILE.png beside it")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,

@@ -43,3 +43,13 @@ def test_options_with_values_keep_their_type():
     line = next(x for x in out.splitlines() if "--json" in x)
     assert "print one JSON object" in line and "<" not in line
     assert "<float>" in next(x for x in out.splitlines() if "--torque" in x)
+
+
+def test_plot_run_help_lists_every_variable_it_accepts():
+    # issue 23, item 8: the help page omitted about 15 of them
+    from bimodal.simulation.result import BODY_VARS, ROD_VARS
+
+    out = runner.invoke(app, ["plot", "run", "--help"], terminal_width=200).output
+    words = set(out.replace(",", " ").replace(".", " ").split())
+    missing = [v for v in [*BODY_VARS, *ROD_VARS] if v not in words]
+    assert not missing, missing

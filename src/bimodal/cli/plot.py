@@ -47,8 +47,11 @@ def plot_run_cmd(
     """Time series of one run, one panel per variable, the steady window shaded.
 
     Variables: x y theta vx vy omega theta_M omega_M F_Mx F_My T_react energy F_gx F_gy
-    corner_contacts, and per rod root_x root_y tip_x tip_y dphi1 dphi2 N F_f contact
-    slip_count air_time friction_work U. Lengths in mm, angles in deg, motor speed in Hz.
+    corner_contacts drive_work electrical_energy copper_loss rod_damping_loss
+    corner_damping_loss corner_slide_loss tip_friction_loss tip_friction_negative
+    energy_drawn s height edge_contacts, and per rod root_x root_y tip_x tip_y dphi1 dphi2
+    N F_f contact slip_count air_time friction_work U. Lengths in mm, angles in deg, motor
+    speed in Hz.
     """
     from bimodal.model.params import ConfigError
     from bimodal.simulation.result import load_result

@@ -12,7 +12,7 @@ from .app import app, fail
 
 @app.command("example-data")
 def example_data(
-    out: Annotated[Path, typer.Argument(help="folder to write into (created)")],
+    out: Annotated[Path, typer.Argument(metavar="DIR", help="folder to write into (created)")],
 ) -> None:
     """Write small SIMULATED sample inputs (a motion-capture CSV, a tracking video, a drop
     recording) so that compare, track and identify can be tried at once."""

@@ -112,7 +112,7 @@ def testbed(
 
 @app.command()
 def compare(
-    measured: Annotated[Path, typer.Argument(
+    measured: Annotated[Path, typer.Argument(metavar="MEASURED",
         help="motion-capture CSV: time, x, y, theta [, theta_M, tip_x_I, "
             "tip_y_I]")],
     config: Annotated[Path | None, typer.Option(
@@ -198,7 +198,7 @@ def compare(
 
 @app.command()
 def track(
-    video: Annotated[Path, typer.Argument(help="video file (.mp4, ...)")],
+    video: Annotated[Path, typer.Argument(metavar="VIDEO", help="video file (.mp4, ...)")],
     roi: Annotated[str, typer.Option(help="box around the tip in the first frame: x,y,w,h in px")],
     out: Annotated[Path, typer.Option(help="CSV of frame, time, px, py [, tip_x_I, tip_y_I in m]")],
     scale: Annotated[float | None, typer.Option(help="metres per pixel")] = None,
@@ -299,7 +299,7 @@ def damping(
 
 @identify_app.command("restitution")
 def restitution_cmd(
-    measured: Annotated[Path, typer.Argument(
+    measured: Annotated[Path, typer.Argument(metavar="MEASURED",
         help="CSV of time and height of a free fall and bounce")],
     contact_height: Annotated[float, typer.Option(
         help="height in m at which the body touches (0 for its lowest "

@@ -37,7 +37,7 @@ def check_pixels(fig, dpi: int) -> None:
 
 @plot_app.command("run")
 def plot_run_cmd(
-    path: Annotated[Path, typer.Argument(help="a saved run: RUN.nc or RUN.csv")],
+    path: Annotated[Path, typer.Argument(metavar="RUN", help="a saved run: RUN.nc or RUN.csv")],
     out: Annotated[Path | None, typer.Option(help="image file (.png, .pdf, .svg); default RUN.png")] = None,
     vars_: Annotated[str, typer.Option("--vars", help="comma-separated variables, one panel each (see 'bimodal plot run --help')")] = DEFAULT_VARS,
     rod: Annotated[int | None, typer.Option(help="only this rod for per-rod variables (default: all, one colour each)")] = None,

@@ -352,7 +352,7 @@ def _animate_with_progress(result, out: Path, speed: float) -> None:
 
 @app.command()
 def animate(
-    run: Annotated[Path, typer.Argument(help="a saved run: RUN.nc or RUN.csv")],
+    run: Annotated[Path, typer.Argument(metavar="RUN", help="a saved run: RUN.nc or RUN.csv")],
     out: Annotated[Path, typer.Option(help="FILE.mp4 or FILE.gif")],
     speed: Annotated[float, typer.Option(help="simulated seconds per video second")] = 1.0,
 ) -> None:

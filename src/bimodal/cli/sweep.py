@@ -214,7 +214,7 @@ def _summary(ds, wall: float, out: Path) -> None:
 
 @plot_app.command("map")
 def plot_map_cmd(
-    path: Annotated[Path, typer.Argument(help="sweep result (MAP.nc or MAP.zarr)")],
+    path: Annotated[Path, typer.Argument(metavar="MAP", help="sweep result (MAP.nc or MAP.zarr)")],
     out: Annotated[Path, typer.Option(help="image file, e.g. fig17.png (or .pdf, .svg)")],
     x: Annotated[str | None, typer.Option("--x", help="axis across (default: force)")] = None,
     y: Annotated[str | None, typer.Option("--y", help="axis up (default: torque)")] = None,

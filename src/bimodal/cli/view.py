@@ -14,7 +14,7 @@ from .app import app, fail, fail_error
 
 @app.command()
 def view(
-    path: Annotated[Path, typer.Argument(help="a saved run (RUN.nc, RUN.csv) or a sweep map (MAP.nc, MAP.zarr)")],
+    path: Annotated[Path, typer.Argument(metavar="FILE", help="a saved run (RUN.nc, RUN.csv) or a sweep map (MAP.nc, MAP.zarr)")],
     out: Annotated[Path | None, typer.Option(help="page to write (default: PATH with the suffix .html)")] = None,
     serve: Annotated[bool, typer.Option("--serve", help="also serve the page on http://127.0.0.1 (loopback only) until Ctrl-C")] = False,
     port: Annotated[int, typer.Option(help="port for --serve (0: any free port)")] = 0,

@@ -14,7 +14,7 @@ from .app import app, config_from_options, fail, fail_error
 
 config_app = typer.Typer(add_completion=False, no_args_is_help=True,
                          help="See configurations: the effective TOML, the key reference.")
-app.add_typer(config_app, name="config")
+app.add_typer(config_app, name="config", rich_help_panel="Configuration")
 
 
 @config_app.command("show")

@@ -17,7 +17,7 @@ from bimodal.errors import BimodalError
 from .app import app, fail, fail_error
 
 
-@app.command()
+@app.command(rich_help_panel="Beyond the paper")
 def design(
     out: Annotated[Path, typer.Option(help="output folder (created): study.journal, trials.csv, pareto.csv, pareto.nc, designs/*.toml")],
     body: Annotated[str | None, typer.Option(help="target body: ryugu, itokawa, bennu, 67p")] = None,

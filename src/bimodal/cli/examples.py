@@ -10,7 +10,7 @@ import typer
 from .app import app, fail
 
 
-@app.command("example-data")
+@app.command("example-data", rich_help_panel="The lab")
 def example_data(
     out: Annotated[Path, typer.Argument(metavar="DIR", help="folder to write into (created)")],
 ) -> None:

@@ -21,7 +21,7 @@ from .app import _clean, app, config_from_options, fail, fail_error
 
 identify_app = typer.Typer(add_completion=False, no_args_is_help=True,
                            help="Identify model parameters from measurements.")
-app.add_typer(identify_app, name="identify")
+app.add_typer(identify_app, name="identify", rich_help_panel="The lab")
 
 ColumnOpt = Annotated[list[str] | None, typer.Option(
     "--column", help="variable=CSV column, for columns named differently (repeatable)")]
@@ -46,7 +46,7 @@ def _config(preset: str | None, config: Path | None, sets: list[str] | None,
 
 # --- testbed ------------------------------------------------------------------------------
 
-@app.command()
+@app.command(rich_help_panel="The lab")
 def testbed(
     gravity: Annotated[str | None, typer.Option(
         help="target planar gravity in G, or a body: ryugu, itokawa, "
@@ -110,7 +110,7 @@ def testbed(
 
 # --- compare ------------------------------------------------------------------------------
 
-@app.command()
+@app.command(rich_help_panel="The lab")
 def compare(
     measured: Annotated[Path, typer.Argument(metavar="MEASURED",
         help="motion-capture CSV: time, x, y, theta [, theta_M, tip_x_I, "
@@ -196,7 +196,7 @@ def compare(
 
 # --- track --------------------------------------------------------------------------------
 
-@app.command()
+@app.command(rich_help_panel="The lab")
 def track(
     video: Annotated[Path, typer.Argument(metavar="VIDEO", help="video file (.mp4, ...)")],
     roi: Annotated[str, typer.Option(help="box around the tip in the first frame: x,y,w,h in px")],

@@ -13,7 +13,7 @@ from bimodal.cli.app import _clean, app, config_from_options, fail
 from bimodal.model.params import ConfigError
 
 
-@app.command()
+@app.command(rich_help_panel="Beyond the paper")
 def plan(
     distance: Annotated[float, typer.Option(help="target distance along +X in m")],
     preset: Annotated[str | None, typer.Option(help="robot preset (default: hopping, the Fig. 17 robot)")] = "hopping",

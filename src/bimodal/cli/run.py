@@ -19,7 +19,7 @@ from bimodal.model.vocabulary import ROD_QUANTITIES, RUN_QUANTITIES
 from .app import _clean, app, config_from_options, fail, fail_error
 
 
-@app.command()
+@app.command(rich_help_panel="Run the model")
 def simulate(
     preset: Annotated[str | None, typer.Option(help="vibration (Sec. 3.1.1) or hopping (Sec. 4.2.1)")] = "vibration",
     config: Annotated[Path | None, typer.Option(help="TOML config file (applied over the preset)")] = None,
@@ -350,7 +350,7 @@ def _animate_with_progress(result, out: Path, speed: float) -> None:
         bar.close()
 
 
-@app.command()
+@app.command(rich_help_panel="Look at results")
 def animate(
     run: Annotated[Path, typer.Argument(metavar="RUN", help="a saved run: RUN.nc or RUN.csv")],
     out: Annotated[Path, typer.Option(help="FILE.mp4 or FILE.gif")],
@@ -388,7 +388,7 @@ def animate(
     typer.echo(f"saved {out}")
 
 
-@app.command()
+@app.command(rich_help_panel="Run the model")
 def reproduce(
     out: Annotated[Path, typer.Option(help="output folder")] = Path("reproduce-out"),
     quick: Annotated[bool, typer.Option(help="coarser map, shorter runs (under 2 minutes)")] = False,

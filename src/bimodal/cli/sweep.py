@@ -27,14 +27,14 @@ def _plot_group() -> typer.Typer:
             return info.typer_instance
     group = typer.Typer(add_completion=False, no_args_is_help=True,
                         help="Plot results: run (time series of one run), map (the mode map of a sweep).")
-    app.add_typer(group, name="plot")
+    app.add_typer(group, name="plot", rich_help_panel="Look at results")
     return group
 
 
 plot_app = _plot_group()
 
 
-@app.command()
+@app.command(rich_help_panel="Run the model")
 def sweep(
     grid: Annotated[list[str], typer.Option("--grid", help="axis NAME=start:stop:step (inclusive) or NAME=v1,v2,...; NAME is force, torque, gravity or a dotted config key (repeatable)")],
     out: Annotated[Path, typer.Option(help="result file: MAP.nc (netCDF) or MAP.zarr (needs zarr)")],

@@ -12,7 +12,7 @@ from bimodal.errors import BimodalError
 from .app import app, fail, fail_error
 
 
-@app.command()
+@app.command(rich_help_panel="Look at results")
 def view(
     path: Annotated[Path, typer.Argument(metavar="FILE", help="a saved run (RUN.nc, RUN.csv) or a sweep map (MAP.nc, MAP.zarr)")],
     out: Annotated[Path | None, typer.Option(help="page to write (default: PATH with the suffix .html)")] = None,

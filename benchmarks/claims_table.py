@@ -27,8 +27,10 @@ def main(argv: list[str]) -> int:
         print(__doc__)
         return 2
     runs = [json.loads((Path(a) / "claims.json").read_text()) for a in argv]
+    from bimodal.model.params import presets_digest
+
     print(f"<!-- measured: benchmarks/claims_table.py BEFORE PRINTED, core sha256"
-          f" {source_digest()[:12]} -->")
+          f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
     print("| claim | paper | coulomb, extensible (k_a 1.5e4) | apparent-capped, inextensible"
           " (default) |")
     print("|---|---|---|---|")

@@ -19,9 +19,10 @@ from pathlib import Path
 def marker(argv: str) -> str:
     """The line a doc carries above a table this script printed (tests/test_doc_tables.py)."""
     from bimodal.core import source_digest
+    from bimodal.model.params import presets_digest
 
     return (f"<!-- measured: benchmarks/design_ryugu.py{argv},"
-            f" core sha256 {source_digest()[:12]} -->")
+            f" core sha256 {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
 
 
 def main() -> None:

@@ -33,9 +33,10 @@ DTS = (1e-4, 5e-5, 2.5e-5)
 def marker(argv: str = "") -> str:
     """The line a doc carries above a table this script printed (tests/test_doc_tables.py)."""
     from bimodal.core import source_digest
+    from bimodal.model.params import presets_digest
 
     return (f"<!-- measured: benchmarks/energy_residuals.py{argv},"
-            f" core sha256 {source_digest()[:12]} -->")
+            f" core sha256 {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
 
 
 def _negative(r):

@@ -75,8 +75,10 @@ def main(argv: list[str] | None = None) -> None:
         m, g = maps(a.map, a.phases, a.workers)
         how = f"--map {a.map} --phases {a.phases}"
     wall = time.perf_counter() - t0
+    from bimodal.model.params import presets_digest
+
     print(f"<!-- measured: benchmarks/map_region_claims.py {how}, core sha256"
-          f" {source_digest()[:12]} -->")
+          f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
     print("\n".join(table(m, g)))
     major = decode(g["mode_majority"]).transpose("torque", "force")
     prob = g["mode_probability"].transpose("torque", "force").values

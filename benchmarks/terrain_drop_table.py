@@ -38,9 +38,10 @@ ROWS = [("flat, 1 cm", {}, 0.01),
 def marker(argv: str) -> str:
     """The line a doc carries above a table this script printed (tests/test_doc_tables.py)."""
     from bimodal.core import source_digest
+    from bimodal.model.params import presets_digest
 
     return (f"<!-- measured: benchmarks/terrain_drop_table.py{argv},"
-            f" core sha256 {source_digest()[:12]} -->")
+            f" core sha256 {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
 
 
 def landing() -> None:

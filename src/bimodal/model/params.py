@@ -631,3 +631,15 @@ def require_config(config: object, where: str) -> Config:
     raise TypeError(f"{where}: config must be a bimodal.Config (for example"
                     f" bimodal.vibration_preset()), not {type(config).__name__}{hint}")
 
+
+def presets_digest() -> str:
+    """SHA-256 of both presets' full configurations (TOML): what a table measured on the presets
+    depends on besides the core (the defaults, the identified geometry). A doc's ``measured``
+    marker carries it with the core's digest (tests/test_doc_tables.py)."""
+    import hashlib
+
+    from .config_io import to_toml
+
+    text = to_toml(vibration_preset()) + to_toml(hopping_preset())
+    return hashlib.sha256(text.encode()).hexdigest()
+

@@ -38,7 +38,7 @@ import math
 
 from numba import njit
 
-from .ground import VERTEX_VREG, corner_depth, corner_energy, vertex_depth
+from .ground import VERTEX_VREG, body_extent, corner_depth, corner_energy, vertex_depth
 from .layout import (
     C_ON,
     C_SLIP,
@@ -317,15 +317,7 @@ def _edge_losses(vx_, vy_, x, y, c, s, vx, vy, w, corners, p):
 def _peak_losses(x, y, c, s, vx, vy, w, corners, p, prof):
     """Power (W) of the edges' dashpots and friction at the profile's peaks (the knots
     :func:`.ground.peak_contacts` visits)."""
-    xmin = 1e300
-    xmax = -1e300
-    ymin = 1e300
-    for j in range(corners.shape[0]):
-        ox = corners[j, 0] * c - corners[j, 1] * s
-        oy = corners[j, 0] * s + corners[j, 1] * c
-        xmin = min(xmin, x + ox)
-        xmax = max(xmax, x + ox)
-        ymin = min(ymin, y + oy)
+    xmin, xmax, ymin = body_extent(x, y, c, s, corners)
     ed = 0.0
     ef = 0.0
     if ymin > p[P_TTOP]:

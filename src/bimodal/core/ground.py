@@ -236,14 +236,8 @@ def vertex_force(vx_, vy_, x, y, c, s, vx, vy, w, corners, p):
 
 
 @njit(cache=True, error_model="numpy")
-def peak_contacts(x, y, c, s, vx, vy, w, corners, p, prof):
-    """The body's edges against the peaks of a grid profile (docs/terrain.md).
-
-    Each knot flagged in ``prof[:, 2]`` (a local maximum of the ground) inside the body's
-    square pushes on it as :func:`vertex_force` does. Only knots under the body's x-range
-    are visited, and none when the body is above the profile's highest point. Returns
-    (F_x, F_y, torque about the CoM, spring energy, number of peaks touching).
-    """
+def body_extent(x, y, c, s, corners):
+    """(x_min, x_max, y_min) of the body's corners at the pose (x, y, cos, sin)."""
     xmin = 1e300
     xmax = -1e300
     ymin = 1e300
@@ -253,6 +247,19 @@ def peak_contacts(x, y, c, s, vx, vy, w, corners, p, prof):
         xmin = min(xmin, x + ox)
         xmax = max(xmax, x + ox)
         ymin = min(ymin, y + oy)
+    return xmin, xmax, ymin
+
+
+@njit(cache=True, error_model="numpy")
+def peak_contacts(x, y, c, s, vx, vy, w, corners, p, prof):
+    """The body's edges against the peaks of a grid profile (docs/terrain.md).
+
+    Each knot flagged in ``prof[:, 2]`` (a local maximum of the ground) inside the body's
+    square pushes on it as :func:`vertex_force` does. Only knots under the body's x-range
+    are visited, and none when the body is above the profile's highest point. Returns
+    (F_x, F_y, torque about the CoM, spring energy, number of peaks touching).
+    """
+    xmin, xmax, ymin = body_extent(x, y, c, s, corners)
     fx = 0.0
     fy = 0.0
     tq = 0.0

@@ -296,18 +296,26 @@ def body_forces(p, rp, corners, q, rs, cs, dt, prof):
 
 
 @njit(cache=True, error_model="numpy")
-def _hop_finished(p, rs, cs, q, t):
-    """Track strike and lift-off; True once the body has flown ``P_STOPHOP`` seconds."""
+def _touching(rs, cs, q):
+    """Whether a corner or a rod tip touches the ground; a touching corner marks the strike
+    (``Q_STRUCK``) that the hop and landing stops wait for."""
     touching = False
     for j in range(cs.shape[0]):
         if cs[j, C_ON] != 0.0:
             touching = True
             q[Q_STRUCK] = 1.0
-    if q[Q_STRUCK] == 0.0:
-        return False
     for i in range(rs.shape[0]):
         if rs[i, S_MODE] != 0.0:
             touching = True
+    return touching
+
+
+@njit(cache=True, error_model="numpy")
+def _hop_finished(p, rs, cs, q, t):
+    """Track strike and lift-off; True once the body has flown ``P_STOPHOP`` seconds."""
+    touching = _touching(rs, cs, q)
+    if q[Q_STRUCK] == 0.0:
+        return False
     if touching:
         q[Q_TLIFT] = -1.0
         return False
@@ -330,16 +338,9 @@ def _landing_finished(p, rs, cs, q, t):
     """
     if q[Q_TLAND] >= 0.0:
         return t - q[Q_TLAND] >= p[P_STOPLAND]
-    touching = False
-    for j in range(cs.shape[0]):
-        if cs[j, C_ON] != 0.0:
-            touching = True
-            q[Q_STRUCK] = 1.0
+    touching = _touching(rs, cs, q)
     if q[Q_STRUCK] == 0.0:
         return False
-    for i in range(rs.shape[0]):
-        if rs[i, S_MODE] != 0.0:
-            touching = True
     if touching:
         if q[Q_TAIR] >= 0.0 and t - q[Q_TAIR] >= MIN_LAND_FLIGHT:
             q[Q_TLAND] = t

@@ -24,12 +24,15 @@ from bimodal.simulation.ensemble import simulate_ensemble
 runner = CliRunner()
 CLI = [sys.executable, "-c", "from bimodal.cli.app import main; main()"]
 
-# a feasible geometry: roots 50 mm out, CoM 15 mm low, axis 30 mm below the centre
-GOOD = (0.05, 0.002, -0.015, 0.0, -0.03)
-# cheap settings: one phase, short runs, one map cell (about 0.5 s a candidate)
-CHEAP = ig.Settings(phases=1, vib_duration=4.8, hop_duration=0.6, map_forces=(2.5,))
+# a feasible geometry: roots 50 mm out, CoM 15 mm low, axis 30 mm below the centre, the
+# paper's k_x / k_y = 0.5 and a lightly damped corner
+GOOD = (0.05, 0.002, -0.015, 0.0, -0.03, 0.5, 0.01)
+# cheap settings: one phase, short runs, a 2 x 2 map proxy (about 1.5 s a candidate)
+CHEAP = ig.Settings(phases=1, vib_duration=4.8, hop_duration=0.6,
+                    map_grid=("2,8", "0.0015,0.03"), map_phases=1)
 CHEAP_OPTS = ["--phases", "1", "--vib-duration", "4.8", "--hop-duration", "0.6",
-              "--map-forces", "2.5", "--popsize", "1", "--seed", "7", "--no-progress"]
+              "--map-grid", "2,8;0.0015,0.03", "--map-phases", "1", "--popsize", "1",
+              "--seed", "7", "--no-progress"]
 
 
 # --- constraints ------------------------------------------------------------------------
@@ -58,6 +61,32 @@ def test_roots_on_a_side_face_are_on_the_surface():
     cfg = ig.apply_geometry(vibration_preset(), GOOD).replace(
         **{"elastic.roots": ((0.075, -0.01), (-0.05, -0.075))})
     ig.check_geometry(cfg)
+
+
+def test_root_coordinate_runs_round_the_corner_onto_the_side_faces():
+    cfg = vibration_preset()
+    assert ig.roots_at(cfg, 0.05) == ((0.05, -0.075), (-0.05, -0.075))
+    assert ig.roots_at(cfg, 0.075) == ((0.075, -0.075), (-0.075, -0.075))  # the corner
+    up = ig.roots_at(cfg, 0.085)
+    assert up[0] == pytest.approx((0.075, -0.065)) and up[1] == pytest.approx((-0.075, -0.065))
+    # the box ends where the natural tip is 5 mm below the bottom face
+    hi = ig.bounds(cfg)[0][1]
+    e = cfg.elastic
+    assert hi - 0.075 == pytest.approx(e.h0 * math.sin(e.phi0) - 0.005)
+    for s in (0.03, 0.075, 0.08, hi):       # and the vector goes there and back
+        x = (s, *GOOD[1:])
+        assert ig.geometry_of(ig.apply_geometry(cfg, x)) == pytest.approx(x, abs=1e-15)
+
+
+def test_corner_numbers_set_k_x_and_d_x():
+    cfg = ig.apply_geometry(hopping_preset(), GOOD)
+    assert cfg.ground.k_x == 0.5 * cfg.ground.k_y
+    assert cfg.ground.d_x == pytest.approx(0.01 * 2 * math.sqrt(cfg.body.M * cfg.ground.k_x))
+    assert ig.bounds(cfg)[5:] == [(0.25, 1.0), (0.0, 1.0)]
+    # the presets' corner (Table 2: k_x = 5000 N/m, d_x = 0.5 N s/m) is a point of the box
+    x = ig.geometry_of(hopping_preset())
+    assert x[5] == 0.5 and 0.0 < x[6] < 0.01
+    ig.check_in_bounds(x, ig.bounds(hopping_preset()))
 
 
 def test_every_candidate_of_the_box_is_feasible():
@@ -99,7 +128,8 @@ def test_cli_checks_outputs_and_budget_first(tmp_path):
 # --- the score is the claims table on ensemble means --------------------------------------
 
 def test_score_equals_claims_computed_directly_from_ensembles():
-    s = ig.Settings(phases=2, vib_duration=4.8, hop_duration=0.6, map_forces=(2.5,))
+    s = ig.Settings(phases=2, vib_duration=4.8, hop_duration=0.6,
+                    map_grid=("2,8", "0.0015,0.03"), map_phases=1)
     rec = ig.evaluate(ig.CandidateTask(0, GOOD, vibration_preset(), hopping_preset(), s))
     assert rec["status"] == "ok", rec["errors"]
     c = rec["claims"]
@@ -124,9 +154,21 @@ def test_score_equals_claims_computed_directly_from_ensembles():
     h132 = simulate_ensemble(hop.replace(**{"command.T_Md": 0.132, "sim.duration": 0.6}), 2)
     assert c["contact_time"]["value"] == h132.hop_stats()["contact_time"]["mean"]
     assert c["contact_time"]["sd"] == h132.hop_stats()["contact_time"]["sd"]
-    modes = ig.map_cell_modes(hop, s)
-    assert len(modes) == 2
-    assert c["map_vibration_below_5mNm"]["value"] == sum(m in VIBRATION_MODES for m in modes) / 2
+    # the map claims: reproduce's own functions on the proxy map and the 25 conditions
+    from bimodal.analysis import map_claims as mc
+    from bimodal.sweep import majority_view, sweep
+
+    proxy = sweep(hop, {"force": "2,8", "torque": "0.0015,0.03"}, executor="serial",
+                  progress=False, phases=1)
+    assert proxy.sizes["member"] == 1 and proxy["mode"].size == 4
+    below = mc.vibration_below(majority_view(proxy))
+    assert c["map_vibration_below_5mNm"]["value"] == below.value
+    modes = proxy["mode"].sel(torque=0.0015).values.ravel()
+    assert below.value == sum(mc.MODES[m] in VIBRATION_MODES for m in modes) / 2
+    exp = sweep(hop, {"force": list(mc.EXPERIMENT_FORCES), "torque": list(mc.EXPERIMENT_TORQUES)},
+                executor="serial", progress=False, phases=1)
+    assert c["exp_crawling_at_0.37N"]["value"] == mc.crawling_at(exp).value
+    assert set(c) == set(ig.SCORED)
     # the objective: failed claims plus the mean squashed distance, below one claim's worth
     failed = sum(not c[k]["holds"] for k in ig.SCORED)
     assert failed <= rec["score"] < failed + 1
@@ -157,10 +199,11 @@ def test_objective_prefers_fewer_failed_claims():
 def test_identify_is_deterministic_and_writes_a_loadable_toml(tmp_path):
     runs = []
     for name in ("a", "b"):
-        ident = ig.identify(vibration_preset(), hopping_preset(), seed=5, budget=5, popsize=1,
+        ident = ig.identify(vibration_preset(), hopping_preset(), seed=5, budget=7, popsize=1,
                             settings=CHEAP, checkpoint=tmp_path / f"{name}.jsonl",
                             executor="serial", progress=False)
-        ig.write_outputs(ident, tmp_path / f"{name}.toml", tmp_path / f"{name}.json", 0.15)
+        ig.write_outputs(ident, tmp_path / f"{name}.toml", tmp_path / f"{name}.json",
+                         vibration_preset())
         runs.append(ident)
     a, b = ((tmp_path / f"{n}.toml").read_bytes() for n in "ab")
     assert a == b
@@ -170,16 +213,20 @@ def test_identify_is_deterministic_and_writes_a_loadable_toml(tmp_path):
     ig.check_geometry(cfg)
     assert cfg.command.omega_Md == hopping_preset().command.omega_Md   # only geometry keys
     assert (cfg.body.com_x, cfg.motor.axis_y) == (runs[0].best["x"][1], runs[0].best["x"][4])
+    assert ig.geometry_of(cfg) == pytest.approx(runs[0].best["x"], abs=1e-15)
     front = ig.non_dominated(runs[0].records)
     assert runs[0].best in front
     report = json.loads((tmp_path / "a.json").read_text())   # standard JSON (NaN as null)
     assert report["best"]["flat"] == runs[0].best["flat"]
     assert set(report["best"]["claims"]) == set(ig.SCORED)
+    u = report["uniqueness"]
+    assert u["passed"] == report["best"]["passed"] and runs[0].best["flat"] in u["flats"]
+    assert all(lo <= hi for lo, hi in u["ranges"].values())
 
 
 @pytest.mark.slow
 def test_dask_executor_gives_the_same_candidates(tmp_path):
-    a, b = (ig.identify(vibration_preset(), hopping_preset(), seed=5, budget=5, popsize=1,
+    a, b = (ig.identify(vibration_preset(), hopping_preset(), seed=5, budget=7, popsize=1,
                         settings=CHEAP, checkpoint=tmp_path / f"{ex}.jsonl", executor=ex,
                         max_workers=2, progress=False) for ex in ("serial", "dask"))
     assert [(r["x"], r["score"]) for r in a.records] == [(r["x"], r["score"]) for r in b.records]
@@ -196,7 +243,7 @@ def test_resume_after_sigkill_gives_the_same_result(tmp_path):
     ref.mkdir()
     cut.mkdir()
     env = dict(os.environ)
-    opts = [*CHEAP_OPTS, "--budget", "10"]
+    opts = [*CHEAP_OPTS, "--budget", "14"]
     # uninterrupted, on the process pool
     r = subprocess.run([*CLI, "identify", "geometry", "--out", str(ref / "g.toml"), *opts,
                         "--workers", "2"], env=env, capture_output=True, text=True, timeout=300)
@@ -213,13 +260,13 @@ def test_resume_after_sigkill_gives_the_same_result(tmp_path):
     os.killpg(p.pid, signal.SIGKILL)
     p.wait()
     done = _ck_records(ck)
-    assert 2 <= done < 10
+    assert 2 <= done < 14
     assert not (cut / "g.toml").exists()
     r = subprocess.run([*CLI, "identify", "geometry", "--out", str(cut / "g.toml"), *opts,
                         "--resume", "--workers", "2"], env=env, capture_output=True, text=True,
                        timeout=300)
     assert r.returncode == 0, r.stderr
-    assert f"({10 - done} run now)" in r.stdout
+    assert f"({14 - done} run now)" in r.stdout
     assert (cut / "g.toml").read_bytes() == (ref / "g.toml").read_bytes()
     assert (cut / "g.md").read_bytes() == (ref / "g.md").read_bytes()
     # a different seed is refused, not mixed in

@@ -75,6 +75,21 @@ def test_unknown_step_is_refused(tmp_path):
     assert set(STEPS) >= {"fig8", "fig9", "fig10", "fig11", "fig12", "fig15", "fig16", "fig17"}
 
 
+def test_config_and_overrides_go_over_every_preset(tmp_path):
+    from bimodal.model.params import ConfigError, damping_from_restitution, hopping_preset
+
+    summary = reproduce(tmp_path / "a", only=["eq25"], overrides=["ground.R_ey=0.5"])
+    (c,) = summary["claims"]
+    d = damping_from_restitution(0.5, hopping_preset().body.M, hopping_preset().ground.k_y)
+    assert c["ours"] == f"{d:.1f} N s/m" and not c["passed"]
+    (tmp_path / "g.toml").write_text("[ground]\nR_ey = 0.5\n")
+    assert reproduce(tmp_path / "b", only=["eq25"], config=tmp_path / "g.toml")["claims"] == [c]
+    # a bad value is one line naming the field, before the output folder exists
+    with pytest.raises(ConfigError, match=r"ground.k_x = -1.0 is out of range"):
+        reproduce(tmp_path / "c", only=["eq25"], overrides=["ground.k_x=-1"])
+    assert not (tmp_path / "c").exists()
+
+
 def test_claims_table_is_the_one_reproduce_checks(quick_run):
     from bimodal.analysis.paper import CLAIMS
     _out, summary = quick_run

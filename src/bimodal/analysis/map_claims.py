@@ -323,3 +323,96 @@ def micro_hopping_at(ds: Any, forces: Sequence[float] = EXPERIMENT_FORCES[3:]) -
     value is the fraction of the vibration cells at ``forces`` whose majority mode is
     micro-hopping, not tied (NaN if no cell there is in the vibration region)."""
     return _majority_at(ds, forces, MICRO_HOPPING)
+
+
+# --- the map's velocity claims (Sec. 5.3.2), on a majority view ----------------------------
+
+VIBRATION_TORQUE = 0.005
+"""Sec. 5.3.2: "vibration propulsion below 5 mN m" (N m)."""
+VELOCITY_ROW = 0.0015
+"""T_Md of the row the proportional-velocity claim is read on (N m)."""
+
+
+def _axes(view: Any) -> tuple[str, str, np.ndarray, Any]:
+    from bimodal.model.vocabulary import decode
+
+    fdim = _dim(view, "force", "command.F_Md")
+    tdim = _dim(view, "torque", "command.T_Md")
+    return fdim, tdim, view[tdim].values, decode(view["mode"])
+
+
+def vibration_below(view: Any, torque: float = VIBRATION_TORQUE) -> MapMeasure:
+    """Sec. 5.3.2: every cell with F_Md > 0 and T_Md <= ``torque`` is in a vibration mode.
+    The value is the fraction that is (F_Md = 0, no motor force, cannot propel at all)."""
+    fdim, tdim, tq, mode = _axes(view)
+    force = view[fdim].values
+    low = mode.sel({tdim: tq[tq <= torque + 1e-12], fdim: force[force > 0]})
+    vib = np.isin(low.values.astype(str), list(VIBRATION_MODES))
+    return MapMeasure(float(vib.mean()), f"{vib.sum()} of {vib.size} cells",
+                      {"cells": int(vib.size)})
+
+
+def velocity_proportional(view: Any, torque: float = VELOCITY_ROW) -> MapMeasure:
+    """Sec. 5.3.2: the vibration velocity grows in proportion to F_Md. The value is R^2 of a
+    straight line through the mean x velocity of the vibration cells (F_Md > 0) of the row
+    nearest ``torque``."""
+    from bimodal.analysis.claims import r_squared
+
+    fdim, tdim, _tq, mode = _axes(view)
+    row = view.sel({tdim: torque}, method="nearest")
+    f = row[fdim].values
+    vel = row["velocity_x"].values
+    vp = np.isin(mode.sel({tdim: torque}, method="nearest").values.astype(str),
+                 list(VIBRATION_MODES))
+    ok = np.isfinite(vel) & (f > 0) & vp
+    r2 = r_squared(f[ok], vel[ok])
+    return MapMeasure(r2, f"R^2 = {r2:.3f} over {int(ok.sum())} cells", {"cells": int(ok.sum())})
+
+
+def hop_velocity_flat(view: Any) -> MapMeasure:
+    """Sec. 5.3.2: the hop velocity varies less over the map than the vibration velocity.
+    The value is CV(hopping cells) - CV(vibration cells) of the mean speed (NaN with fewer
+    than two cells of either)."""
+    _f, _t, _tq, mode = _axes(view)
+    v = view["velocity"].values
+    names = mode.values.astype(str)
+    rh = v[(names == HOPPING) & np.isfinite(v)]
+    vp = v[np.isin(names, list(VIBRATION_MODES)) & np.isfinite(v)]
+    if rh.size < 2 or vp.size < 2:
+        return MapMeasure(float("nan"), f"{rh.size} hopping and {vp.size} vibration cells", {})
+    cv_rh = float(np.std(rh) / abs(np.mean(rh)))
+    cv_vp = float(np.std(vp) / abs(np.mean(vp)))
+    return MapMeasure(cv_rh - cv_vp, f"CV {cv_rh:.2f} (hopping) vs {cv_vp:.2f} (vibration)",
+                      {"cv_hopping": cv_rh, "cv_vibration": cv_vp})
+
+
+MAP_CLAIMS = {"map_vibration_below_5mNm": ("view", vibration_below),
+              "map_velocity_proportional": ("view", velocity_proportional),
+              "map_hop_velocity_flat": ("view", hop_velocity_flat),
+              "map_regions_connected": ("map", regions_connected),
+              "map_interior_agreement": ("map", interior_agreement),
+              "map_hopping_above_vibration": ("map", hopping_above_vibration)}
+"""The Fig. 17(b) map's claims: key -> (what the function reads: the majority ``view`` or the
+ensemble ``map``, the function)."""
+
+EXPERIMENT_CLAIMS = {"exp_crawling_not_rising": crawling_not_rising,
+                     "exp_crawling_at_0.37N": crawling_at,
+                     "exp_micro_hopping_at_5.86_9.16N": micro_hopping_at}
+"""The claims of the experiment's 25 conditions (Fig. 17(a)), on their ensemble map."""
+
+
+def measure_map(ds: Any, view: Any) -> dict[str, MapMeasure]:
+    """Every claim of :data:`MAP_CLAIMS` on an ensemble map ``ds`` and its majority ``view``
+    (a hop-velocity claim with too few cells is left out, as ``bimodal reproduce`` does)."""
+    out = {}
+    for key, (reads, fn) in MAP_CLAIMS.items():
+        m = fn(view if reads == "view" else ds)
+        if key == "map_hop_velocity_flat" and not np.isfinite(m.value):
+            continue
+        out[key] = m
+    return out
+
+
+def measure_experiment(ds: Any) -> dict[str, MapMeasure]:
+    """Every claim of :data:`EXPERIMENT_CLAIMS` on the 25 conditions' ensemble map."""
+    return {key: fn(ds) for key, fn in EXPERIMENT_CLAIMS.items()}

@@ -19,7 +19,7 @@ def geometry_cmd(
     seed: Annotated[int, typer.Option(help="seed of the differential evolution (required: same seed, same result)")],
     budget: Annotated[int, typer.Option(help="most candidates evaluated (whole generations)")] = 200,
     phases: Annotated[int, typer.Option(help="initial eccentric phases per condition (ensemble size)")] = 8,
-    popsize: Annotated[int, typer.Option(help="scipy popsize: population = popsize x 5")] = 4,
+    popsize: Annotated[int, typer.Option(help="scipy popsize: population = popsize x 7 (the searched numbers)")] = 3,
     report: Annotated[Path | None, typer.Option(help="report FILE.md or FILE.json (default: OUT with .md)")] = None,
     config: Annotated[Path | None, typer.Option(help="TOML applied over both presets; a geometry it names is checked and starts the search")] = None,
     set_: Annotated[list[str] | None, typer.Option("--set", help="override over both presets, section.key=value (repeatable)")] = None,
@@ -30,19 +30,21 @@ def geometry_cmd(
     overwrite: Annotated[bool, typer.Option(help="discard an existing checkpoint")] = False,
     vib_duration: Annotated[float, typer.Option(help="simulated time of a vibration run in s")] = 20.0,
     hop_duration: Annotated[float, typer.Option(help="simulated time of a hopping run in s")] = 1.5,
-    map_forces: Annotated[str, typer.Option(help="F_Md values (N) of the map-boundary cells at 4.5 mN m")] = "2.5,5,7.5,10",
+    map_grid: Annotated[str, typer.Option(help="the map proxy's grid, FORCES;TORQUES as sweep --grid writes them (N; N m)")] = ";".join(__import__("bimodal.lab.geometry_claims", fromlist=["PROXY_GRID"]).PROXY_GRID),
+    map_phases: Annotated[int, typer.Option(help="initial phases per cell of the map proxy and of the experiment's 25 conditions")] = 4,
     progress: Annotated[bool, typer.Option(help="progress bar on stderr")] = True,
 ) -> None:
-    """Identify the unpublished geometry (rod roots, CoM, motor axis) against the paper's claims.
+    """Identify the unpublished numbers (rod roots, CoM, motor axis, the corner's k_x/k_y and
+    d_x) against the paper's claims.
 
-    Differential evolution over five lengths, each candidate scored on ensemble means; see
+    Differential evolution over seven numbers, each candidate scored on ensemble means; see
     docs/identification.md.
     """
     import signal
     import time as _time
 
     from bimodal.lab import identify_geometry as ig
-    from bimodal.model.config_io import build_config, parse_value
+    from bimodal.model.config_io import build_config
     from bimodal.util import stopping
 
     try:
@@ -55,9 +57,14 @@ def geometry_cmd(
             if not p.parent.is_dir():
                 raise ConfigError(f"{name} {str(p)!r}: the folder {str(p.parent)!r} does not"
                                   " exist")
-        forces = tuple(float(parse_value(v)) for v in map_forces.split(",") if v.strip())
+        parts = tuple(p.strip() for p in map_grid.split(";"))
+        if len(parts) != 2 or not all(parts):
+            raise ConfigError(f"--map-grid {map_grid!r}: must be FORCES;TORQUES, e.g."
+                              " '0:10:2;0,0.0015,0.03'")
         settings = ig.Settings(phases=phases, vib_duration=vib_duration,
-                               hop_duration=hop_duration, map_forces=forces)
+                               hop_duration=hop_duration, map_grid=parts,  # type: ignore[arg-type]
+                               map_phases=map_phases)
+        settings.validate(build_config("vibration", config, set_ or []))
         vib = build_config("vibration", config, set_ or [])
         hop = build_config("hopping", config, set_ or [])
         named = _geometry_named(config, set_)
@@ -86,7 +93,7 @@ def geometry_cmd(
         fail_error(exc)
     finally:
         signal.signal(signal.SIGTERM, old)
-    ig.write_outputs(ident, out, report, vib.body.height)
+    ig.write_outputs(ident, out, report, vib)
     rows = ig.claims_rows(ident.best)
     w = [max(len(r[i]) for r in rows) for i in range(6)]
     head = ("claim", "source", "paper", "ours mean +- sd", "band", "pass")
@@ -95,17 +102,17 @@ def geometry_cmd(
         typer.echo("  ".join(c.ljust(n) for c, n in zip(r[:6], w, strict=True)))
     b = ident.best
     typer.echo(f"best #{b['flat']}: {len(ig.SCORED) - ig.n_failed(b)} of {len(ig.SCORED)} claims"
-               f" hold, score {b['score']:.6g}; " + ", ".join(
-                   f"{n} = {v * 1e3:.3f} mm" for n, v in ident.geometry().items()))
+               f" hold, score {b['score']:.6g}; " + ig.describe(b["x"]))
     typer.echo(f"{len(ident.records)} candidates ({ident.evaluated_now} run now) in"
                f" {_time.perf_counter() - t0:.1f} s; saved {out} and {report}")
 
 
 def _geometry_named(config: Path | None, sets: list[str] | None) -> bool:
     """Whether the user's --config or --set names a key the identification searches."""
+    from bimodal.lab.geometry_space import KEYS
     from bimodal.model.config_io import loads_toml
 
-    keys = {"body.com_x", "body.com_y", "motor.axis_x", "motor.axis_y", "elastic.roots"}
+    keys = set(KEYS.values())
     named = {s.partition("=")[0].strip() for s in sets or []}
     if config is not None:
         from bimodal.util.outputs import note_input

@@ -395,6 +395,8 @@ def reproduce(
     only: Annotated[str | None, typer.Option(help="comma-separated steps, e.g. fig8,fig15")] = None,
     executor: Annotated[str, typer.Option(help="executor of the map sweep: process, serial or dask")] = "process",
     phases: Annotated[int, typer.Option(help="initial eccentric phases behind every claim (ensemble means and sd)")] = 8,
+    config: Annotated[Path | None, typer.Option(help="TOML applied over every preset the figures use (e.g. a geometry from identify geometry)")] = None,
+    set_: Annotated[list[str] | None, typer.Option("--set", help="override over every preset, section.key=value (repeatable)")] = None,
 ) -> None:
     """Every simulated figure of the paper (PNG + SVG) and OUT/report.html."""
     from bimodal.apps.reproduce import reproduce as run_reproduce
@@ -403,7 +405,7 @@ def reproduce(
     steps = [s.strip() for s in only.split(",") if s.strip()] if only else None
     try:
         summary = run_reproduce(out, quick=quick, only=steps, executor=executor, progress=True,
-                                phases=phases)
+                                phases=phases, config=config, overrides=set_ or [])
     except BimodalError as exc:
         fail_error(exc)
     except OutputError as exc:

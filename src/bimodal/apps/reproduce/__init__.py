@@ -20,7 +20,8 @@ __all__ = ["STEPS", "reproduce"]
 
 def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
               only: Iterable[str] | None = None, executor: str = "process",
-              progress: bool = False, phases: int = 8) -> dict[str, Any]:
+              progress: bool = False, phases: int = 8, config: str | Path | None = None,
+              overrides: Iterable[str] = ()) -> dict[str, Any]:
     """Run the paper's simulations, write figures (PNG + SVG) and ``report.html`` to ``out``.
 
     Parameters
@@ -39,6 +40,10 @@ def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
     phases : int
         Initial eccentric phases, evenly spaced over a turn, behind every claim: each is
         checked on the ensemble mean (and reported with its sd).
+    config, overrides : optional
+        A TOML file and ``section.key=value`` items applied over every preset the figures
+        use (e.g. another geometry, or the paper's Table 2 corner: ``ground.k_x=5000``,
+        ``ground.d_x=0.5``); checked before anything runs.
 
     Returns
     -------
@@ -49,7 +54,7 @@ def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
 
     from bimodal import __version__
     from bimodal.model.config_io import to_toml
-    from bimodal.model.params import ConfigError, hopping_preset, vibration_preset
+    from bimodal.model.params import ConfigError
     from bimodal.util.outputs import check_output, write_text
 
     from .report import write_report
@@ -61,11 +66,14 @@ def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
                           f" {', '.join(STEPS)}")
     out = Path(out)
     check_output(out, "--out", directory=True)
-    out.mkdir(exist_ok=True)
     if isinstance(phases, bool) or not isinstance(phases, int) or not 1 <= phases <= 256:
         raise ConfigError(f"--phases = {phases!r} is out of range: must be an integer from 1 to"
                           " 256")
-    ctx = Context(out=out, quick=quick, executor=executor, progress=progress, phases=phases)
+    ctx = Context(out=out, quick=quick, executor=executor, progress=progress, phases=phases,
+                  config_file=None if config is None else Path(config),
+                  overrides=tuple(overrides))
+    vib, hop = ctx.vibration(), ctx.hopping()   # a bad file or value fails here, before work
+    out.mkdir(exist_ok=True)
     t0 = time.perf_counter()
     if progress:
         compile_core(announce=True)
@@ -75,8 +83,7 @@ def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
         STEPS[name](ctx)
     elapsed = time.perf_counter() - t0
     report = write_report(out / "report.html", ctx.figures, ctx.claims, __version__,
-                          {"vibration": to_toml(vibration_preset()),
-                           "hopping": to_toml(hopping_preset())}, elapsed, quick)
+                          {"vibration": to_toml(vib), "hopping": to_toml(hop)}, elapsed, quick)
     claims = [c.to_dict() for c in ctx.claims]
     write_text(out / "claims.json", json.dumps(claims, indent=1))
     return {"report": report, "figures": [p for _, _, p in ctx.figures], "claims": claims,

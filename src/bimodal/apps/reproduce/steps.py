@@ -36,6 +36,25 @@ class Context:
     claims: list[Claim] = field(default_factory=list)
     ensembles: list[tuple[float | None, object, dict[str, object]]] = field(default_factory=list)
     """Ensembles run so far: (duration, dataset, cell config TOML -> index), for reuse."""
+    config_file: Path | None = None
+    """A TOML applied over every preset the figures use (``bimodal reproduce --config``)."""
+    overrides: tuple[str, ...] = ()
+    """``section.key=value`` applied after it (``--set``)."""
+
+    def _over(self, cfg: Config) -> Config:
+        from bimodal.model.config_io import apply_overrides, load_config
+
+        if self.config_file is not None:
+            cfg = load_config(self.config_file, cfg)
+        return apply_overrides(cfg, list(self.overrides))
+
+    def vibration(self, F_Md: float = 0.219) -> Config:
+        """The vibration preset (Sec. 3) at ``F_Md``, with the user's config over it."""
+        return self._over(vibration_preset(F_Md))
+
+    def hopping(self, T_Md: float = 0.132) -> Config:
+        """The hopping preset (Sec. 4, 5) at ``T_Md``, with the user's config over it."""
+        return self._over(hopping_preset(T_Md))
 
     @property
     def vib_duration(self) -> float:
@@ -52,8 +71,8 @@ class Context:
         self.figures.append((title, conditions, png))
 
 
-def _vib(F: float, g: float, duration: float) -> Config:
-    return vibration_preset(F).replace(**{"environment.gravity": g, "sim.duration": duration})
+def _vib(ctx: Context, F: float, g: float, duration: float) -> Config:
+    return ctx.vibration(F).replace(**{"environment.gravity": g, "sim.duration": duration})
 
 
 def _ensemble(ctx: Context, base: Config, grid: dict, duration: float | None = None):
@@ -102,7 +121,7 @@ def _mode_text(modes) -> str:
 def fig8(ctx: Context) -> None:
     """Fig. 8 (and Fig. 3's three forces): steady velocity against gravity, ensemble means."""
     plt = pyplot()
-    ds = _ensemble(ctx, vibration_preset(), {"force": list(FORCES), "gravity": list(GRAVITIES)},
+    ds = _ensemble(ctx, ctx.vibration(), {"force": list(FORCES), "gravity": list(GRAVITIES)},
                    duration=ctx.vib_duration)
     vel = ds["velocity_x"]
     mean = vel.mean("member", skipna=True)
@@ -156,9 +175,9 @@ def _steady_slice(r, length: float = 5.0):
 def fig9(ctx: Context) -> None:
     """Fig. 9: the front rod while crawling at 1.25e-3 G."""
     plt = pyplot()
-    ens = _ensemble(ctx, vibration_preset(0.219), {"gravity": [1.25e-3]},
+    ens = _ensemble(ctx, ctx.vibration(0.219), {"gravity": [1.25e-3]},
                     duration=ctx.vib_duration).isel(gravity=0)
-    r = simulate(_vib(0.219, 1.25e-3, ctx.vib_duration).replace(**{"motor.theta_M0": 0.0}))
+    r = simulate(_vib(ctx, 0.219, 1.25e-3, ctx.vib_duration).replace(**{"motor.theta_M0": 0.0}))
     m, t = _steady_slice(r)
     d = r.data.isel(rod=0)
     fig, axes = plt.subplots(3, 1, figsize=(6.4, 7.0), sharex=True)
@@ -204,9 +223,9 @@ def fig9(ctx: Context) -> None:
 def fig10(ctx: Context) -> None:
     """Fig. 10: tip height while micro-hopping at 7.5e-4 G."""
     plt = pyplot()
-    ens = _ensemble(ctx, vibration_preset(0.219), {"gravity": [7.5e-4]},
+    ens = _ensemble(ctx, ctx.vibration(0.219), {"gravity": [7.5e-4]},
                     duration=ctx.vib_duration).isel(gravity=0)
-    r = simulate(_vib(0.219, 7.5e-4, ctx.vib_duration).replace(**{"motor.theta_M0": 0.0}))
+    r = simulate(_vib(ctx, 0.219, 7.5e-4, ctx.vib_duration).replace(**{"motor.theta_M0": 0.0}))
     m, t = _steady_slice(r)
     fig, ax = plt.subplots(figsize=(6.4, 3.4))
     for i, name in ((0, "front"), (1, "rear")):
@@ -244,14 +263,14 @@ def _worst(key: str, values: list[float]) -> float:
     return max(vals, key=lambda v: abs(v - mid))
 
 
-def _hop_run(T: float, model: str = "ideal", duration: float = 1.5):
-    cfg = hopping_preset(T).replace(**{"sim.duration": duration, "motor.model": model})
+def _hop_run(ctx: Context, T: float, model: str = "ideal", duration: float = 1.5):
+    cfg = ctx.hopping(T).replace(**{"sim.duration": duration, "motor.model": model})
     return simulate(cfg)
 
 
 def fig11(ctx: Context) -> None:
     """Fig. 11: motor frequency for the four reaction torques, hop marked."""
-    runs = [_hop_run(T, "pid") for T in TORQUES]
+    runs = [_hop_run(ctx, T, "pid") for T in TORQUES]
     fig = plot_motor_frequency(runs, [f"T_Md = {T} N m" for T in TORQUES], t_max=1.2)
     ax = fig.axes[0]
     ax.axhline(25.0, color="k", ls="--", lw=0.8, label="Sec. 4.2.1: target 25 Hz")
@@ -266,7 +285,7 @@ def fig12(ctx: Context) -> None:
     from bimodal.views.animation import FrameRenderer
 
     plt = pyplot()
-    r = _hop_run(0.132, duration=1.2)
+    r = _hop_run(ctx, 0.132, duration=1.2)
     frames = FrameRenderer(r, 320, 320, inset_zoom=0.0)
     times = (0.0, 0.15, 0.25, 0.272, 0.35, 0.5, 0.7, 1.0)
     fig, axes = plt.subplots(2, 4, figsize=(10, 5.8))
@@ -301,7 +320,7 @@ def fig12(ctx: Context) -> None:
 def fig15(ctx: Context) -> None:
     """Fig. 15: hop velocity and hop angle against the reaction torque."""
     plt = pyplot()
-    ens = _ensemble(ctx, hopping_preset(), {"torque": list(TORQUES)}, duration=1.5)
+    ens = _ensemble(ctx, ctx.hopping(), {"torque": list(TORQUES)}, duration=1.5)
 
     def stat(name):
         da = ens[name]
@@ -352,7 +371,7 @@ def fig16(ctx: Context) -> None:
     """Fig. 16: motor frequency for the inertial-force conditions of Sec. 5.1."""
     runs, labels = [], []
     for F, T in SEC51:
-        cfg = hopping_preset(T).with_force(F)
+        cfg = ctx.hopping(T).with_force(F)
         cfg = cfg.replace(**{"sim.duration": min(cfg.ramp_time + 1.0, 8.0), "motor.model": "pid"})
         runs.append(simulate(cfg))
         labels.append(f"F_Md = {F} N, T_Md = {T * 1e3:.2f} mN m")
@@ -388,7 +407,7 @@ def fig17(ctx: Context) -> None:
     from bimodal.views.plotting_map import plot_map
 
     grid = QUICK_MAP_GRID if ctx.quick else MAP_GRID
-    ds = sweep(hopping_preset(), grid, executor=ctx.executor, progress=ctx.progress,
+    ds = sweep(ctx.hopping(), grid, executor=ctx.executor, progress=ctx.progress,
                phases=ctx.phases)
     save_map(ds, ctx.out / "fig17_map.nc")
     view = majority_view(ds)
@@ -406,8 +425,7 @@ def fig17(ctx: Context) -> None:
     ctx.save(fig, "fig17c_majority_probability", "Fig. 17(b), ensemble: how sure each cell is",
              f"The fraction of the {ctx.phases} initial phases that end in the majority mode"
              " (markers) of each cell; 1 means every phase agrees.")
-    _map_claims(ctx, view)
-    _region_claims(ctx, ds)
+    _region_claims(ctx, ds, view)
     fig17a(ctx, view)
 
 
@@ -419,7 +437,7 @@ def fig17a(ctx: Context, full=None) -> None:
     from bimodal.sweep import majority_view, save_map, sweep
 
     n = experiment_phases(ctx)
-    ds = sweep(hopping_preset(), {"force": list(EXPERIMENT_FORCES),
+    ds = sweep(ctx.hopping(), {"force": list(EXPERIMENT_FORCES),
                                   "torque": list(EXPERIMENT_TORQUES)},
                executor=ctx.executor, progress=ctx.progress, phases=n)
     save_map(ds, ctx.out / "fig17a_grid.nc")
@@ -523,15 +541,12 @@ def plot_experiment_grid(grid, full=None):
     return fig
 
 
-def _region_claims(ctx: Context, ds) -> None:
-    """Sec. 5.3.2: the clear boundary and hopping above vibration, on the map
-    (:mod:`bimodal.analysis.map_claims`)."""
+def _region_claims(ctx: Context, ds, view) -> None:
+    """Sec. 5.3.2 on the map: vibration below 5 mN m, the velocities, the clear boundary and
+    hopping above vibration (:mod:`bimodal.analysis.map_claims`)."""
     from bimodal.analysis import map_claims as mc
 
-    for key, fn in (("map_regions_connected", mc.regions_connected),
-                    ("map_interior_agreement", mc.interior_agreement),
-                    ("map_hopping_above_vibration", mc.hopping_above_vibration)):
-        m = fn(ds)
+    for key, m in mc.measure_map(ds, view).items():
         ctx.claims.append(check(key, m.value, m.text))
 
 
@@ -539,49 +554,13 @@ def _experiment_claims(ctx: Context, ds) -> None:
     """Sec. 5.3.1 on the simulated 25 conditions (:mod:`bimodal.analysis.map_claims`)."""
     from bimodal.analysis import map_claims as mc
 
-    for key, fn in (("exp_crawling_not_rising", mc.crawling_not_rising),
-                    ("exp_crawling_at_0.37N", mc.crawling_at),
-                    ("exp_micro_hopping_at_5.86_9.16N", mc.micro_hopping_at)):
-        m = fn(ds)
+    for key, m in mc.measure_experiment(ds).items():
         ctx.claims.append(check(key, m.value, m.text))
-
-
-def _map_claims(ctx: Context, ds) -> None:
-    from bimodal.sweep import VIBRATION_MODES, decode
-
-    mode = decode(ds["mode"])
-    torque = ds["torque"].values if "torque" in ds.coords else ds["command.T_Md"].values
-    tdim = "torque" if "torque" in ds.dims else "command.T_Md"
-    fdim = "force" if "force" in ds.dims else "command.F_Md"
-    force = ds[fdim].values
-    # F_Md = 0 (no motor force) cannot propel at all: the claim is about F_Md > 0
-    low = mode.sel({tdim: torque[torque <= 0.005 + 1e-12], fdim: force[force > 0]})
-    vib = np.isin(low.values.astype(str), list(VIBRATION_MODES))
-    ctx.claims.append(check("map_vibration_below_5mNm", float(vib.mean()),
-                            f"{vib.sum()} of {vib.size} cells"))
-    row = ds.sel({tdim: 0.0015}, method="nearest")
-    f = row[fdim].values
-    vel = row["velocity_x"].values
-    row_vp = np.isin(mode.sel({tdim: 0.0015}, method="nearest").values.astype(str),
-                     list(VIBRATION_MODES))
-    ok = np.isfinite(vel) & (f > 0) & row_vp
-    r2 = r_squared(f[ok], vel[ok])
-    ctx.claims.append(check("map_velocity_proportional", r2,
-                            f"R^2 = {r2:.3f} over {int(ok.sum())} cells"))
-    v = ds["velocity"].values
-    names = mode.values.astype(str)
-    rh = v[(names == "rotational-hopping") & np.isfinite(v)]
-    vp = v[np.isin(names, list(VIBRATION_MODES)) & np.isfinite(v)]
-    if rh.size > 1 and vp.size > 1:
-        cv_rh = float(np.std(rh) / abs(np.mean(rh)))
-        cv_vp = float(np.std(vp) / abs(np.mean(vp)))
-        ctx.claims.append(check("map_hop_velocity_flat", cv_rh - cv_vp,
-                                f"CV {cv_rh:.2f} (hopping) vs {cv_vp:.2f} (vibration)"))
 
 
 def eq25(ctx: Context) -> None:
     """Eq. 25: d_y from the restitution coefficient."""
-    d = Config().d_y
+    d = ctx.hopping().d_y
     ctx.claims.append(check("damping_eq25", d, f"{d:.1f} N s/m"))
 
 

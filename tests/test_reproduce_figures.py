@@ -1,5 +1,5 @@
 """The reproduce figures show the paper's stated values, and the report's configuration is a
-table with units (the TOML stays downloadable)."""
+table with units (the TOML stays downloadable); the figures are laid out (tests/layout.py)."""
 
 import re
 from urllib.parse import unquote
@@ -10,6 +10,7 @@ from bimodal.apps.reproduce import reproduce
 from bimodal.apps.reproduce.steps import STEPS, Context
 from bimodal.model.config_io import from_toml
 from bimodal.model.params import hopping_preset, vibration_preset
+from layout import legend_problems, text_problems, tick_problems
 
 
 class Capture(Context):
@@ -84,81 +85,20 @@ def test_report_configuration_is_a_table_with_units_and_downloadable_toml(tmp_pa
     assert from_toml(unquote(links["hopping"])) == hopping_preset()
 
 
-def _text_boxes(fig):
-    """Window extents (px) of every visible, non-empty text of ``fig``, and of each legend as
-    one box (its own entries are laid out by the legend)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.legend import Legend
-    from matplotlib.text import Text
-
-    canvas = FigureCanvasAgg(fig)   # a closed figure keeps a plain canvas: draw it with Agg
-    canvas.draw()
-    renderer = canvas.get_renderer()
-    legends = [a for a in fig.findobj(Legend) if a.get_visible()]
-    inside = {id(t) for lg in legends for t in lg.findobj(Text)}
-    # tick labels exist for ticks outside the view too; only the drawn ones count
-    drawn = set()
-    for ax in fig.axes:
-        for axis in (ax.xaxis, ax.yaxis):
-            if not (ax.axison and axis.get_visible()):
-                continue  # an axis switched off draws no tick labels
-            for tick in axis._update_ticks():
-                drawn |= {id(tick.label1), id(tick.label2)}
-    inside |= {id(t) for ax in fig.axes for axis in (ax.xaxis, ax.yaxis)
-               for t in axis.get_ticklabels(which="both") if id(t) not in drawn}
-    boxes = [(repr(t.get_text())[:40], t.get_window_extent(renderer))
-             for t in fig.findobj(Text)
-             if t.get_visible() and t.get_text().strip() and id(t) not in inside
-             and t.get_window_extent(renderer).width > 0]
-    boxes += [(f"legend {i}", lg.get_window_extent(renderer)) for i, lg in enumerate(legends)]
-    return boxes
-
-
 def test_no_text_leaves_the_canvas_and_no_two_labels_overlap(figs):
     # issue 23, item 7: Fig. 16's title was clipped, legends sat on each other
-    bad = []
-    for name, (fig, _) in figs.items():
-        boxes = _text_boxes(fig)
-        w, h = fig.canvas.get_width_height()
-        for label, b in boxes:
-            if b.x0 < -1 or b.y0 < -1 or b.x1 > w + 1 or b.y1 > h + 1:
-                bad.append(f"{name}: {label} leaves the canvas ({b.x0:.0f}, {b.y0:.0f},"
-                           f" {b.x1:.0f}, {b.y1:.0f}) of {w} x {h}")
-        for i, (la, a) in enumerate(boxes):
-            for lb, b in boxes[i + 1:]:
-                # 1 px of slack: neighbouring tick labels may touch
-                if (min(a.x1, b.x1) - max(a.x0, b.x0) > 1
-                        and min(a.y1, b.y1) - max(a.y0, b.y0) > 1):
-                    bad.append(f"{name}: {la} overlaps {lb}")
+    bad = [p for name, (fig, _) in figs.items() for p in text_problems(name, fig)]
     assert not bad, "\n".join(bad)
 
 
 def test_no_legend_covers_a_curve(figs):
     # issue 23, item 7: Fig. 16's legend sat over the red curve's end, Fig. 9's on the tip trace
-    import numpy as np
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    bad = [p for name, (fig, _) in figs.items() for p in legend_problems(name, fig)]
+    assert not bad, "\n".join(bad)
 
-    bad = []
-    for name, (fig, _) in figs.items():
-        FigureCanvasAgg(fig).draw()
-        renderer = fig.canvas.get_renderer()
-        for ax in fig.axes:
-            legend = ax.get_legend()
-            if legend is None or not legend.get_visible():
-                continue
-            box = legend.get_window_extent(renderer)
-            # the curves of this axes and of its twins (they share the legend's place)
-            twins = [a for a in fig.axes if a.bbox.bounds == ax.bbox.bounds]
-            for line in (ln for a in twins for ln in a.lines):
-                xy = np.asarray(line.get_xydata(), float)
-                if not line.get_visible() or len(xy) < 2 or not np.isfinite(xy).any():
-                    continue
-                pts = line.get_transform().transform(xy[np.isfinite(xy).all(axis=1)])
-                inside = ((pts[:, 0] > box.x0) & (pts[:, 0] < box.x1)
-                          & (pts[:, 1] > box.y0) & (pts[:, 1] < box.y1))
-                if inside.any():
-                    bad.append(f"{name}: the legend covers {int(inside.sum())} points of"
-                               f" {line.get_label()!r}")
+
+def test_no_tick_reads_a_rounding_error(figs):
+    bad = [p for name, (fig, _) in figs.items() for p in tick_problems(name, fig)]
     assert not bad, "\n".join(bad)
 
 

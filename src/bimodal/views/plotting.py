@@ -56,13 +56,14 @@ def plot_result(result: SimulationResult, variables: Sequence[str] = ("x", "y", 
         window = steady_window(result)
     plt = pyplot()
     if ax is None:
-        fig, axes = plt.subplots(len(variables), 1, sharex=True,
+        fig, axes = plt.subplots(len(variables), 1, sharex=True, layout="constrained",
                                  figsize=(7, 1.6 * len(variables) + 0.9), squeeze=False)
         axes = axes[:, 0]
     else:
         axes = np.atleast_1d(ax)
         fig = axes[0].figure
     t = result.time
+    rod_lines: dict[str, Any] = {}
     for a, name in zip(axes, variables, strict=False):
         da = result[name]
         unit = da.attrs.get("units", "")
@@ -78,18 +79,24 @@ def plot_result(result: SimulationResult, variables: Sequence[str] = ("x", "y", 
         if "rod" in da.dims:
             rods = range(da.sizes["rod"]) if rod is None else [rod]
             for i in rods:
-                a.plot(t, da.values[:, i] * scale, lw=0.8, label=f"rod {i}",
-                       color=ROD_COLOURS[i % len(ROD_COLOURS)])
-            a.legend(loc="upper right", fontsize=7)
+                rod_lines[f"rod {i}"], = a.plot(t, da.values[:, i] * scale, lw=0.8,
+                                                label=f"rod {i}",
+                                                color=ROD_COLOURS[i % len(ROD_COLOURS)])
+            if ax is not None:
+                a.legend(loc="best", fontsize=7)
         else:
             a.plot(t, da.values * scale, lw=0.8, color="0.15")
         a.set_ylabel(f"{name} ({shown})" if shown and shown != "-" else name)
         a.grid(alpha=0.3)
     axes[-1].set_xlabel("time (s)")
-    if window is not None and ax is None:
-        fig.suptitle(f"steady window {window.start:.3g}-{window.end:.3g} s shaded",
-                     fontsize="small", color="0.3")
-    fig.tight_layout()
+    if ax is None:
+        # one legend of the rods above the panels: inside one, it covered the curves
+        if rod_lines:
+            fig.legend(list(rod_lines.values()), list(rod_lines), loc="outside upper right",
+                       ncols=len(rod_lines), fontsize=7, frameon=False)
+        if window is not None:
+            fig.suptitle(f"steady window {window.start:.3g}-{window.end:.3g} s shaded",
+                         fontsize="small", color="0.3")
     if out is not None:
         from bimodal.util.outputs import save_figure
 

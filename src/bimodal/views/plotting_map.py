@@ -37,6 +37,9 @@ _AXIS_DISPLAY = {
 
 _UNIT_DISPLAY = {"m/s": (1e3, "mm/s"), "m": (1e3, "mm")}
 
+ROUNDING = 1e-9
+"""A coloured value below this in display units (mm/s, mm, ...) is a rounding error: 0."""
+
 
 def _dim_for(ds: Any, name: str | None) -> str | None:
     """A dimension of ``ds`` named by its name, short name or dotted config key."""
@@ -103,12 +106,18 @@ def _marker_style(mk: str) -> dict[str, Any]:
 
 
 def _edges(v: np.ndarray) -> np.ndarray:
-    """Cell edges around centres ``v`` (midpoints; half a step beyond the ends)."""
+    """Cell edges around centres ``v`` (midpoints; half a step beyond the ends, but not past
+    0: an axis of positive values, T_Md = 1.5 and 15 mN m, is not drawn down to -5)."""
     if len(v) == 1:
         half = 0.5 * abs(v[0]) if v[0] != 0 else 0.5
         return np.array([v[0] - half, v[0] + half])
     mid = 0.5 * (v[1:] + v[:-1])
-    return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
+    edges = np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
+    if (v > 0).all():
+        edges = np.maximum(edges, 0.0)
+    elif (v < 0).all():
+        edges = np.minimum(edges, 0.0)
+    return edges
 
 
 def _outline(ax: Any, xe: np.ndarray, ye: np.ndarray, mask: np.ndarray, k: int = 16) -> None:
@@ -130,6 +139,8 @@ def _norm_and_cmap(values: np.ndarray) -> tuple[Any, str]:
     from matplotlib.colors import Normalize, TwoSlopeNorm
 
     finite = values[np.isfinite(values)]
+    # rounding errors are 0: a map at standstill has a colour bar of 0, not of 1e-14 mm/s
+    finite = np.where(np.abs(finite) < ROUNDING, 0.0, finite)
     if finite.size == 0:
         return Normalize(-1.0, 1.0), "viridis"
     lo, hi = float(finite.min()), float(finite.max())

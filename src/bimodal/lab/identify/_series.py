@@ -1,0 +1,20 @@
+"""Pieces of measured time series shared by the identifications: the runs of a mask (flight
+arcs, slides) and the finite-values check."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from bimodal.errors import IdentificationError
+
+
+def runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[start, stop) index ranges of the runs of True."""
+    d = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(d == 1), np.flatnonzero(d == -1), strict=True))
+
+
+def check_finite(name: str, values: np.ndarray) -> None:
+    if not np.isfinite(values).all():
+        i = int(np.flatnonzero(~np.isfinite(values))[0])
+        raise IdentificationError(f"{name}[{i}] = {values.flat[i]!r} is not finite")

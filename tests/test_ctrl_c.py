@@ -102,6 +102,40 @@ def test_importing_the_package_is_not_the_command_line():
     assert not is_cli()  # pytest imports it: a KeyboardInterrupt stays one
 
 
+def _python(args, tmp_path, **kw):
+    src = str(Path(__file__).resolve().parents[1] / "src")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), src])}
+    return subprocess.run([sys.executable, *args], cwd=tmp_path, env=env, capture_output=True,
+                          text=True, timeout=60, **kw)
+
+
+def test_the_startup_hook_ends_a_starting_command_line_with_130(tmp_path):
+    # what the .pth installs for SIGINT in the command line, before any import of its own
+    code = ("import os, signal, time, _bimodal_startup as s\n"
+            "assert not s.is_cli()\n"
+            "signal.signal(signal.SIGINT, s.interrupted)\n"
+            "os.kill(os.getpid(), signal.SIGINT)\n"
+            "time.sleep(10)\n")
+    res = _python(["-c", code], tmp_path)
+    assert res.returncode == 130 and res.stderr == "interrupted\n", res.stderr
+
+
+def test_a_caught_keyboard_interrupt_from_exec_code_does_not_end_python_m_by_sigint(tmp_path):
+    # issue 22: 'python -m bimodal' printed "interrupted" and ended by SIGINT (-2) when the
+    # KeyboardInterrupt had passed through code run by exec (CPython notes it there)
+    pkg = tmp_path / "startpkg"
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text(
+        "try:\n"
+        "    exec('raise KeyboardInterrupt')\n"
+        "except KeyboardInterrupt:\n"
+        "    from bimodal.util.startup import forget_keyboard_interrupt\n"
+        "    forget_keyboard_interrupt()\n"
+        "    raise SystemExit(130) from None\n")
+    (pkg / "__main__.py").write_text("")
+    assert _python(["-m", "startpkg"], tmp_path).returncode == 130
+
+
 # --- the command line, as a subprocess (slow: imports and the core's start each time) -----
 
 def _sigint_as_in_a_terminal():
@@ -220,22 +254,67 @@ def test_a_single_run_saves_its_part_on_two_sigints_or_sighup(tmp_path, signals)
     assert r.data.attrs["interrupted"] == 1 and 0 < r.time[-1] < 5000
 
 
+EARLY = (0.01, 0.02, 0.03, 0.05, 0.08, 0.12, 0.2)
+"""Processor time (s) of the command line at which it is interrupted while it starts: from
+the interpreter's site (0.01 s) through the package's imports (0.2 s)."""
+
+
+def _entry_points():
+    import shutil
+
+    script = shutil.which("bimodal", path=str(Path(sys.executable).parent))
+    return [CHILD] + ([[script]] if script else [])
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("delay", [0.05, 0.1, 0.15, 0.25, 0.4])
-def test_ctrl_c_while_the_command_line_imports_prints_interrupted(tmp_path, delay):
-    proc = subprocess.Popen([*CHILD, "simulate", "--duration", "0.2"], cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            preexec_fn=_sigint_as_in_a_terminal)
-    time.sleep(delay)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
-    text = err.decode(errors="replace")
-    if proc.returncode == 0:
-        pytest.skip("the command finished before the signal")
-    # the interpreter's own start (before the package loads) is outside our reach
-    if "frozen runpy" in text:
-        pytest.skip("the signal came while Python itself started")
-    # 130; now and then Python itself ends by SIGINT (-2) after "interrupted": the shell's
-    # two ways of saying Ctrl-C
-    assert proc.returncode in (130, -signal.SIGINT) and "Traceback" not in text, text
-    assert text.strip().splitlines()[-1] == "interrupted", text
+def test_ctrl_c_while_the_command_line_starts_prints_interrupted_and_exits_130(tmp_path):
+    # issue 22: a Ctrl-C during the imports gave a traceback, and now and then status -2
+    # after "interrupted" (CPython's note of a KeyboardInterrupt that passed through exec'd
+    # code, e.g. a dataclass being built, ended 'python -m' by SIGINT). The signal comes when
+    # the child has used so much processor time: a wall-clock delay lands anywhere on a
+    # loaded machine (50 ms can be before the interpreter has a handler at all)
+    hook = "_bimodal_startup" in sys.modules  # the installed .pth runs the startup hook
+    bad, seen, early = [], 0, 0
+    for entry in _entry_points():
+        for cpu in EARLY:
+            for _ in range(2):
+                proc = subprocess.Popen([*entry, "simulate", "--duration", "0.2"],
+                                        cwd=tmp_path, stdout=subprocess.PIPE,
+                                        stderr=subprocess.PIPE,
+                                        preexec_fn=_sigint_as_in_a_terminal)
+                while proc.poll() is None:
+                    try:
+                        if _cpu_seconds(proc.pid) >= cpu:
+                            break
+                    except (FileNotFoundError, ProcessLookupError):
+                        break
+                    time.sleep(0.0005)
+                proc.send_signal(signal.SIGINT)
+                _, err = proc.communicate(timeout=60)
+                text = err.decode(errors="replace")
+                if proc.returncode == 0:
+                    continue  # it finished before the signal
+                if _before_the_hook(proc.returncode, text, hook):
+                    early += 1
+                    continue
+                seen += 1
+                last = (text.strip().splitlines() or [""])[-1]
+                if proc.returncode != 130 or "Traceback" in text or last != "interrupted":
+                    bad.append(f"{Path(entry[-1]).name} at {cpu} s: exit {proc.returncode},"
+                               f" {text[-600:]!r}")
+    print(f"interrupted while starting: {seen} runs checked, {len(bad)} bad, {early} in the"
+          f" interpreter's own start (startup hook {'installed' if hook else 'not installed'})")
+    assert not bad, "\n".join(bad)
+    assert seen > early, "too few runs were interrupted after the interpreter's start"
+
+
+def _before_the_hook(rc, text, hook):
+    """The signal came while the interpreter itself started, where no code of the package
+    runs yet: before it has a SIGINT handler (killed by the signal, no output), in its site
+    (the .pth files, up to the startup hook's own import), or, without the hook, in runpy
+    or the console script's first lines."""
+    if rc == -signal.SIGINT and not text.strip():
+        return True
+    if "<frozen site>" in text:
+        return True
+    return not hook and "/bimodal/" not in text and "Traceback" in text

@@ -5,12 +5,12 @@ inertial forces with surface elastic bodies in microgravity", Robotica (2021).
 Every choice the paper leaves open is written down in ``docs/model.md``.
 """
 
-import importlib
-from typing import Any
-
 __version__ = "0.1.0"
 
-try:
+try:  # every import of this module: a Ctrl-C can come during any of them
+    import importlib
+    from typing import Any
+
     from bimodal.model.params import (
         G0,
         Body,

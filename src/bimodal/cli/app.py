@@ -146,3 +146,8 @@ def main() -> None:
         # would otherwise kill it with SIGINT's default action and change the status
         if "bimodal.util.stopping" in sys.modules:
             sys.modules["bimodal.util.stopping"].quiet()
+        # every KeyboardInterrupt was handled by now: one that passed through exec'd code
+        # must not end 'python -m bimodal' by SIGINT (-2) in place of its status
+        from bimodal.util.startup import forget_keyboard_interrupt
+
+        forget_keyboard_interrupt()

@@ -9,6 +9,12 @@ __version__ = "0.1.0"
 
 try:  # every import of this module: a Ctrl-C can come during any of them
     import importlib
+    import importlib.util
+
+    # the command line's startup hook, here too when the .pth has not run it (a checkout
+    # run from src/ or installed before the hook): SIGINT then ends the start in one word
+    if importlib.util.find_spec("_bimodal_startup") is not None:
+        import _bimodal_startup  # noqa: F401
     from typing import Any
 
     from bimodal.model.params import (

@@ -1,11 +1,21 @@
-"""Pieces of measured time series shared by the identifications: the runs of a mask (flight
-arcs, slides) and the finite-values check."""
+"""Pieces of measured time series shared by the identifications: two series as arrays of one
+shape, the runs of a mask (flight arcs, slides) and the finite-values check."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from bimodal.errors import IdentificationError
+
+
+def paired(first, second, least: int, message: str) -> tuple[np.ndarray, np.ndarray]:
+    """``first`` and ``second`` as float arrays, refused with ``message`` unless they have one
+    shape and at least ``least`` samples."""
+    a = np.asarray(first, dtype=float)
+    b = np.asarray(second, dtype=float)
+    if a.shape != b.shape or a.size < least:
+        raise IdentificationError(message)
+    return a, b
 
 
 def runs(mask: np.ndarray) -> list[tuple[int, int]]:

@@ -13,7 +13,7 @@ from bimodal.errors import IdentificationError
 from bimodal.model.gravity import G0, parse_gravity
 from bimodal.model.params import Config
 
-from ._series import check_finite, runs
+from ._series import check_finite, paired, runs
 
 
 @dataclass(frozen=True)
@@ -60,11 +60,8 @@ def static_friction(angle: np.ndarray, displacement: np.ndarray,
     -------
     StaticFriction
     """
-    a = np.asarray(angle, dtype=float)
-    d = np.asarray(displacement, dtype=float)
-    if a.shape != d.shape or a.size < 2:
-        raise IdentificationError("static friction needs at least two inclinations with a"
-                                  " displacement each")
+    a, d = paired(angle, displacement, 2, "static friction needs at least two inclinations"
+                  " with a displacement each")
     check_finite("displacement", d)
     check_finite("threshold", np.array([threshold]))
     if threshold <= 0:
@@ -132,10 +129,7 @@ def kinetic_friction(time: np.ndarray, position: np.ndarray, angle: float,
     -------
     KineticFriction
     """
-    t = np.asarray(time, dtype=float)
-    x = np.asarray(position, dtype=float)
-    if t.shape != x.shape or t.size < 5:
-        raise IdentificationError("a slide needs at least 5 samples of time and position")
+    t, x = paired(time, position, 5, "a slide needs at least 5 samples of time and position")
     check_finite("time", t)
     check_finite("position", x)
     # cos(beta) -> 0 at 90 deg: mu_k = .../cos would be 1e16, and no slope is steeper

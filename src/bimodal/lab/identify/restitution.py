@@ -22,7 +22,7 @@ from bimodal.errors import IdentificationError
 from bimodal.model.params import ConfigError
 from bimodal.model.params import damping_from_restitution as _eq25
 
-from ._series import runs
+from ._series import paired, runs
 
 
 def damping_from_restitution(restitution: float, mass: float, stiffness: float) -> float:
@@ -213,11 +213,8 @@ def restitution_from_bounce(time: np.ndarray, height: np.ndarray, contact_height
     -------
     Bounce
     """
-    t = np.asarray(time, dtype=float)
-    y = np.asarray(height, dtype=float)
-    if t.shape != y.shape or t.size < 2 * min_samples:
-        raise IdentificationError(f"a bounce needs time and height of the same length and at"
-                                  f" least {2 * min_samples} samples")
+    t, y = paired(time, height, 2 * min_samples, "a bounce needs time and height of the same"
+                  f" length and at least {2 * min_samples} samples")
     if not (np.isfinite(t).all() and np.isfinite(y).all()):
         raise IdentificationError("the bounce trajectory has missing values")
     if (np.diff(t) <= 0).any():

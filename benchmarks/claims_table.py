@@ -2,8 +2,10 @@
 model as the default").
 
     bimodal reproduce --out reproduce-printed                # the defaults
-    git checkout f5a8a66 && bimodal reproduce --out reproduce-before   # coulomb, k_a 1.5e4
+    bimodal reproduce --out reproduce-before --set elastic.friction=coulomb \
+        --set elastic.rod=extensible                         # coulomb, k_a 1.5e4
     python benchmarks/claims_table.py reproduce-before reproduce-printed
+    python benchmarks/claims_table.py A B --labels "label of A" "label of B"
 
 Prints a markdown table, one row per claim (statement shortened), each run's value and
 pass/fail, then the counts; the first line is the marker a doc carries above the table.
@@ -23,16 +25,19 @@ def _short(text: str, n: int) -> str:
 def main(argv: list[str]) -> int:
     from bimodal.core import source_digest
 
-    if len(argv) != 2:
+    labels = ["coulomb, extensible (k_a 1.5e4)", "apparent-capped, inextensible (default)"]
+    if "--labels" in argv:
+        i = argv.index("--labels")
+        labels, argv = argv[i + 1:i + 3], argv[:i] + argv[i + 3:]
+    if len(argv) != 2 or len(labels) != 2:
         print(__doc__)
         return 2
     runs = [json.loads((Path(a) / "claims.json").read_text()) for a in argv]
     from bimodal.model.params import presets_digest
 
-    print(f"<!-- measured: benchmarks/claims_table.py BEFORE PRINTED, core sha256"
+    print(f"<!-- measured: benchmarks/claims_table.py BEFORE AFTER, core sha256"
           f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
-    print("| claim | paper | coulomb, extensible (k_a 1.5e4) | apparent-capped, inextensible"
-          " (default) |")
+    print(f"| claim | paper | {labels[0]} | {labels[1]} |")
     print("|---|---|---|---|")
     for a, b in zip(*runs, strict=True):
         cells = [("pass " if c["passed"] else "**FAIL** ") + _short(c["ours"], 70)

@@ -27,13 +27,12 @@ from bimodal.model.params import Config, hopping_preset, vibration_preset
 IDENTIFIED = Path(__file__).resolve().parents[1] / "docs" / "identification" / "geometry.toml"
 
 GAPS = {
-    "decreasing_in_g_0.092": "under the printed model at 0.092 N the velocity rises from"
-                             " 1.25e-3 to 1.5e-3 G (3.00 against 3.12 mm/s): not monotonic",
-    "micro_hop_height": "in the steady window the highest tip at 7.5e-4 G is 0.51 +- 0.11 mm,"
-                        " below 1-3 mm; the 2-5 mm micro-hops come 3.7-4.9 s into a run, in"
-                        " the start-up transient",
-    "hop_angle": "mean hop angles 71.9-73.2 deg against 77.3 deg +- 3.1 %",
-    "contact_time": "the corner strikes at 0.259 +- 0.001 s, just below 0.26-0.30 s",
+    "hop_angle": "mean hop angles 71.1-72.6 deg against 77.3 deg +- 3.1 % (74.9-79.7 deg); the"
+                 " search found no robot that reaches the band and keeps the vibration claims",
+    "contact_angle": "the corner strikes at 59.1-60.1 deg against 53-58 deg (the paper's"
+                     " 55-56): the identified CoM and corner trade it for the other claims",
+    "exp_crawling_at_0.37N": "at 0.37 N every vibration cell of the 25 conditions micro-hops"
+                             " (crawling 0-25 % of the phases): no crawling majority",
 }
 
 
@@ -65,11 +64,13 @@ def test_one_robot_for_both_modes():
 
 
 def test_the_presets_are_the_committed_identification():
+    from bimodal.model.config_io import load_config
+
     data = tomllib.loads(IDENTIFIED.read_text())
-    (rx, ry), _ = data["elastic"]["roots"]
-    x = (rx, data["body"]["com_x"], data["body"]["com_y"], data["motor"]["axis_x"],
-         data["motor"]["axis_y"])
-    assert ry == -0.5 * Config().body.height
+    assert set(data) == {"body", "motor", "elastic", "ground"}   # only the identified keys
+    for preset in (vibration_preset(), hopping_preset()):
+        assert load_config(IDENTIFIED, preset) == preset
+    x = geometry_of(load_config(IDENTIFIED, Config()))
     assert geometry_of(vibration_preset()) == x
     assert apply_geometry(Config(), x) == Config()
 
@@ -78,3 +79,17 @@ def test_the_eccentric_weight_keeps_its_wall():
     m, b = Config().motor, Config().body
     room = 0.5 * b.width - 0.0325 - max(abs(m.axis_x), abs(m.axis_y))
     assert room >= 0.002 and math.isfinite(room)
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="documented gap (docs/model.md, 'Claims at a converged"
+                   " step'): the micro-hop height falls with dt (1.25, 1.15, 0.87 mm at dt, dt/2,"
+                   " dt/4) and leaves the 1-3 mm band at a quarter step")
+def test_micro_hop_height_holds_at_a_quarter_step():
+    from bimodal.simulation.ensemble import simulate_ensemble
+
+    s = Settings()   # the claim's condition as the score reads it: 0.219 N, 7.5e-4 G
+    cfg = vibration_preset(0.219).replace(**{"sim.dt": 2.5e-5, "sim.duration": s.vib_duration,
+                                             "environment.gravity": 7.5e-4})
+    h = simulate_ensemble(cfg, s.phases).metric_stats()["max_tip_height"]["mean"] * 1e3
+    assert 1.0 <= h <= 3.0, f"{h:.3f} mm"

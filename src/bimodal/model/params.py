@@ -140,9 +140,9 @@ class Body(_Validated):
     I: float = _num(0.0154, 1e-7, 1e4, unit="kg m^2", doc="moment of inertia (Table 1)")
     width: float = _num(0.15, 0.01, 10.0, unit="m", doc="square side along body X")
     height: float = _num(0.15, 0.01, 10.0, unit="m", doc="square side along body Y")
-    com_x: float = _num(-0.003416843135989802, -1.0, 1.0, unit="m",
+    com_x: float = _num(-0.0014965207084194575, -1.0, 1.0, unit="m",
                         doc="CoM position relative to the square's centre, body X")
-    com_y: float = _num(-0.012564670411069503, -1.0, 1.0, unit="m",
+    com_y: float = _num(-0.0042813587012323785, -1.0, 1.0, unit="m",
                         doc="CoM position relative to the square's centre, body Y")
 
     @property
@@ -165,9 +165,9 @@ class Motor(_Validated):
                       doc="rotor plus eccentric weight inertia (Table 1)")
     K_T: float = _num(0.0195, 1e-6, 1e2, unit="N m/A", doc="torque constant (Table 1)")
     R_M: float = _num(0.165, 1e-4, 1e4, unit="ohm", doc="armature resistance (Table 1)")
-    axis_x: float = _num(0.0040572995321076204, -1.0, 1.0, unit="m",
+    axis_x: float = _num(0.013533280400412422, -1.0, 1.0, unit="m",
                          doc="motor axis from the square's centre, body X (Eq. 3)")
-    axis_y: float = _num(0.0018733329784765386, -1.0, 1.0, unit="m",
+    axis_y: float = _num(-0.00891027821132906, -1.0, 1.0, unit="m",
                          doc="motor axis from the square's centre, body Y")
     theta_M0: float = _num(0.0, -10.0, 10.0, unit="rad",
                            doc="initial eccentric phase, from body +X, counter-clockwise")
@@ -221,8 +221,8 @@ class Elastic(_Validated):
                             doc="friction law at the tip (Eqs. 13-16; docs/model.md)")
     apparent_cap: float = _num(1.0, 1.0, 1e6, unit="-",
                                doc="cap of the apparent coefficient, as a multiple of mu")
-    roots: tuple[tuple[float, float], ...] = ((0.07110772160629084, -0.075),
-                                              (-0.07110772160629084, -0.075))
+    roots: tuple[tuple[float, float], ...] = ((0.06578858870318069, -0.075),
+                                              (-0.06578858870318069, -0.075))
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -269,8 +269,12 @@ class Ground(_Validated):
     d_y: float | str = _num_or("auto", 0.0, 1e6, unit="N s/m",
                                doc="normal damping; auto (default) derives it from R_ey by"
                                    " Eq. 25")
-    k_x: float = _num(5.0e3, 1.0, 1e9, unit="N/m", doc="tangential stiffness (Table 2)")
-    d_x: float = _num(0.5, 0.0, 1e6, unit="N s/m", doc="tangential damping (Table 2)")
+    k_x: float = _num(6308.143322188679, 1.0, 1e9, unit="N/m",
+                      doc="tangential stiffness: identified, 0.631 k_y (Table 2 assumes 0.5 k_y ="
+                          " 5000; docs/identification.md)")
+    d_x: float = _num(190.47397958868822, 0.0, 1e6, unit="N s/m",
+                      doc="tangential damping: identified, 0.577 of critical (Table 2: 0.5;"
+                          " docs/identification.md)")
     mu_es: float = _num(0.7, 0.0, 10.0, unit="-", doc="corner static friction (Table 2)")
     mu_ed: float = _num(0.3, 0.0, 10.0, unit="-", doc="corner kinetic friction (Table 2)")
     corner_slip: str = _choice(

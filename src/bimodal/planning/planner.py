@@ -2,8 +2,9 @@
 
 The state is the distance r still to go (the robot at rest between segments); an
 action is a segment (F_Md, T_Md, t_brake) of the surrogate, t_brake on a finer grid
-than the map's (linear interpolation between its points, and beyond the longest one
-the map's last slope: a longer drive at the same speed). Its outcome is Gaussian with
+than the map's (linear interpolation between its points; beyond the longest one only
+where the drive's steady window was measured: the map's last cell plus the measured
+long drive, the ramp as it ran and the steady speed after it). Its outcome is Gaussian with
 the surrogate's mean and spread, and with probability p_tip the robot ends tipped over
 (a failure). The value function
 
@@ -36,7 +37,8 @@ FAIL = 1.0e4
 STEP = 1.0e-3
 """Grid of the remaining distance (m)."""
 EXTRA_DRIVE = (24.0, 32.0, 48.0, 64.0, 96.0, 128.0, 192.0, 256.0)
-"""Drive times beyond the map (s), extrapolated at the map's last speed."""
+"""Drive times beyond the map (s): offered only for drives whose steady window was
+measured (:class:`~bimodal.planning.surrogate.SteadyDrive`), predicted from it."""
 REL_SD = 0.2
 """Least spread of a segment's displacement, as a fraction of its mean. The map's spread
 over a few phases from the static equilibrium understates how differently a segment
@@ -88,18 +90,17 @@ def actions(s: Surrogate) -> list[Action]:
                         em = (1 - w) * e[k] + w * e[k + 1]
                         p = max(pt[k], pt[k + 1]) if 0 < w < 1 else pt[k if w == 0 else k + 1]
                 else:
-                    if len(tb_map) < 2:
+                    # beyond the map: only with a measured steady drive (surrogate.steady):
+                    # the map's last cell plus what the long runs did from there (their
+                    # ramp as measured, the steady speed past the runs' end); none else
+                    sd_ = (s.steady or {}).get((i, j))
+                    if sd_ is None or not sd_.valid or tb_map[-1] < sd_.ramp_end:
                         continue
-                    # a longer drive at the last speed of the map; the spread grows with it
-                    dt_ = tb_map[-1] - tb_map[-2]
-                    v = (d[-1] - d[-2]) / dt_
-                    if not (np.isfinite(v) and v > 0):
-                        continue
-                    ext = tb - tb_map[-1]
-                    dm = d[-1] + v * ext
-                    dsd = sd[-1] + abs(sd[-1] - sd[-2]) / dt_ * ext
-                    em = e[-1] + max(0.0, (e[-1] - e[-2]) / dt_) * ext
-                    p = max(pt[-1], pt[-2])
+                    ddm, ddsd, dem = sd_.advance(float(tb_map[-1]), float(tb))
+                    dm = d[-1] + ddm
+                    dsd = math.hypot(sd[-1], ddsd)
+                    em = e[-1] + max(dem, 0.0)
+                    p = pt[-1]
                 if not (np.isfinite(dm) and np.isfinite(em)):
                     continue
                 dur = tb + stop_time(s.config, F, T, tb) + g.settle

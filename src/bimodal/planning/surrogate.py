@@ -39,6 +39,10 @@ PHASES = 4
 """Initial eccentric phases per cell (the ensemble behind each mean and spread)."""
 SETTLE = 3.0
 """Seconds after the rotor stops before the next segment (and at the end of a cell)."""
+STEADY_WINDOW = 24.0
+"""Seconds of drive after the motor ramp in the steady-drive runs (the window MSER cuts)."""
+STEADY_MIN = 8.0
+"""Least length of the steady window (s) for a steady speed to be used beyond the map."""
 @dataclass(frozen=True)
 class SurrogateGrid:
     """The axes of the planning map."""
@@ -130,12 +134,139 @@ class Surrogate:
     modes: np.ndarray
     key: str
     source: str
+    steady: dict[tuple[int, int], SteadyDrive] | None = None
+
+    def with_steady(self, steady: dict[tuple[int, int], SteadyDrive]) -> Surrogate:
+        """This surrogate with the steady-drive measurements (:func:`steady_drives`)."""
+        from dataclasses import replace
+
+        return replace(self, steady=steady)
 
     def kind(self, i: int, j: int) -> str:
         """``hop`` where most phases hop (rotational hopping or ballistic), else ``crawl``."""
         k = len(self.grid.brake_times) - 1
         return "hop" if str(self.modes[i, j, k]) in ("rotational-hopping", "ballistic") \
             else "crawl"
+
+
+@dataclass(frozen=True)
+class SteadyDrive:
+    """What one (F_Md, T_Md) drive does past the map's longest t_brake, measured.
+
+    From ``phases`` runs that drive for the ramp plus :data:`STEADY_WINDOW` s: the mean
+    displacement ``x`` and energy ``e`` on the time grid ``t`` (s from the start, 0.5 s
+    apart), the steady window's start ``t_steady`` (the latest MSER truncation of the
+    phases' block velocities, never before the ramp's end), and over that window the
+    steady speed ``v`` (m/s, the mean of the phases' speeds), its spread between phases
+    ``v_sd`` and the steady power ``power`` (W). ``valid`` is False when the window is
+    shorter than :data:`STEADY_MIN` or the speed is not positive: then nothing is
+    extrapolated for this drive.
+    """
+
+    t: tuple[float, ...]
+    x: tuple[float, ...]
+    x_sd: tuple[float, ...]
+    e: tuple[float, ...]
+    ramp_end: float
+    t_steady: float
+    v: float
+    v_sd: float
+    power: float
+    valid: bool
+
+    def to_json(self) -> dict[str, Any]:
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
+
+    @classmethod
+    def from_json(cls, d: dict[str, Any]) -> SteadyDrive:
+        return cls(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in d.items()})
+
+    def advance(self, t0: float, t1: float) -> tuple[float, float, float]:
+        """(mean, spread, energy) of the extra displacement of driving to ``t1`` instead
+        of ``t0`` (s): measured up to the runs' end, the steady speed beyond."""
+        t = np.array(self.t)
+
+        def at(tt: float) -> tuple[float, float, float]:
+            if tt <= t[-1]:
+                return (float(np.interp(tt, t, self.x)), float(np.interp(tt, t, self.x_sd)),
+                        float(np.interp(tt, t, self.e)))
+            ext = tt - t[-1]
+            return (self.x[-1] + self.v * ext, math.hypot(self.x_sd[-1], self.v_sd * ext),
+                    self.e[-1] + self.power * ext)
+
+        a, b = at(t0), at(t1)
+        return b[0] - a[0], math.sqrt(max(b[1] ** 2 - a[1] ** 2, 0.0)), b[2] - a[2]
+
+
+def steady_drive(config: Config, F: float, T: float, phases: int) -> SteadyDrive:
+    """Run ``phases`` drives at (F, T) from rest (initial phases 2 pi k / phases) for the
+    ramp plus :data:`STEADY_WINDOW` s and measure their steady window (MSER on block
+    velocities, analysis/steady_state.py)."""
+    from bimodal.analysis.steady_state import block_edges, mser_truncation
+    from bimodal.simulation.simulator import MotorCommand, Simulator
+
+    cfg = planning_config(config)
+    w = omega_of(cfg, F)
+    ramp_end = cfg.motor.J_M * w / T
+    end = ramp_end + STEADY_WINDOW
+    grid = np.arange(0.0, end + 1e-9, 0.5)
+    edges = block_edges(ramp_end, end, 2.0 * math.pi / w)
+    xs, es, vs, cuts, ps = [], [], [], [], []
+    for k in range(phases):
+        sim = Simulator(cfg.replace(**{"motor.theta_M0": 2.0 * math.pi * k / phases}))
+        sim.reset()
+        x0 = sim.state.x
+        sim.step(end, MotorCommand(F_Md=F, T_Md=T))
+        r = sim.result()
+        t = r.data["time"].values
+        x = r.data["x"].values - x0
+        e = r.data["energy_drawn"].values
+        e = e - e[0]
+        xs.append(np.interp(grid, t, x))
+        es.append(np.interp(grid, t, e))
+        xe = np.interp(edges, t, x)
+        vb = np.diff(xe) / np.diff(edges)
+        d = mser_truncation(vb)
+        cuts.append(float(edges[d]))
+        vs.append(vb)
+        ps.append(np.interp(edges, t, e))
+    t_ss = max(cuts)
+    k0 = int(np.searchsorted(edges, t_ss - 1e-9))
+    span = float(edges[-1] - edges[k0])
+    v_ph = np.array([(np.interp(edges[-1], grid, x) - np.interp(edges[k0], grid, x)) / span
+                     if span > 0 else np.nan for x in xs])
+    p_ph = np.array([(p[-1] - p[k0]) / span if span > 0 else np.nan for p in ps])
+    X = np.array(xs)
+    v = float(np.mean(v_ph))
+    valid = bool(span >= STEADY_MIN and np.isfinite(v) and v > 0)
+    return SteadyDrive(tuple(grid.tolist()), tuple(X.mean(0).tolist()),
+                       tuple(X.std(0, ddof=1).tolist()), tuple(np.array(es).mean(0).tolist()),
+                       float(ramp_end), float(t_ss), v, float(np.std(v_ph, ddof=1)),
+                       float(np.mean(p_ph)), valid)
+
+
+def steady_drives(s: Surrogate, *, cache: bool = True) -> dict[tuple[int, int], SteadyDrive]:
+    """The steady drive of every crawling (F_Md, T_Md) pair of ``s`` (hops have none),
+    cached beside the map (``plan-steady-<key>.json``)."""
+    path = cache_dir() / f"plan-steady-{s.key}.json"
+    if cache and path.exists():
+        try:
+            raw = json.loads(path.read_text())
+            return {(int(k.split(",")[0]), int(k.split(",")[1])): SteadyDrive.from_json(v)
+                    for k, v in raw.items()}
+        except (ValueError, TypeError, KeyError):
+            pass   # rebuilt below
+    out = {}
+    for i, F in enumerate(s.grid.forces):
+        for j, T in enumerate(s.grid.torques):
+            if s.kind(i, j) == "crawl":
+                out[(i, j)] = steady_drive(s.config, F, T, s.grid.phases)
+    if cache:
+        from bimodal.util.outputs import write_text
+
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_text(path, json.dumps({f"{i},{j}": v.to_json() for (i, j), v in out.items()}))
+    return out
 
 
 def build_map(config: Config, grid: SurrogateGrid, *, executor: str = "process",
@@ -195,13 +326,17 @@ def load_or_build(config: Config, grid: SurrogateGrid | None = None, *, rebuild:
         try:
             ds = load_map(path)
             return from_map(config, grid, ds, key, str(path))
+            s = from_map(config, grid, ds, key, str(path))
         except Exception:  # an unreadable cache file is rebuilt, not fatal
             from bimodal.util.outputs import forget_input
 
             forget_input(path)  # it is ours to replace
+        else:
+            return s.with_steady(steady_drives(s, cache=cache))
     ds = build_map(config, grid, executor=executor, max_workers=max_workers,
                    progress=progress)
     if cache:
         path.parent.mkdir(parents=True, exist_ok=True)
         save_map(ds, path)
-    return from_map(config, grid, ds, key, str(path) if cache else "built, not cached")
+    s = from_map(config, grid, ds, key, str(path) if cache else "built, not cached")
+    return s.with_steady(steady_drives(s, cache=cache))

@@ -325,7 +325,6 @@ def load_or_build(config: Config, grid: SurrogateGrid | None = None, *, rebuild:
     if cache and path.exists() and not rebuild:
         try:
             ds = load_map(path)
-            return from_map(config, grid, ds, key, str(path))
             s = from_map(config, grid, ds, key, str(path))
         except Exception:  # an unreadable cache file is rebuilt, not fatal
             from bimodal.util.outputs import forget_input

@@ -28,6 +28,9 @@ def plan(
     as_json: Annotated[bool, typer.Option("--json", help="print one JSON object")] = False,
     rebuild: Annotated[bool, typer.Option("--rebuild", help="rebuild the cached planning map")] = False,
     workers: Annotated[int | None, typer.Option(help="processes for building the planning map (default: usable cores)")] = None,
+    terrain: Annotated[Path | None, typer.Option(metavar="FILE", help="TOML file with a [terrain] table: plan over that ground, crawling where crawling passes and hopping over what it cannot (docs/planning.md, Terrain)")] = None,
+    policy: Annotated[str, typer.Option(help="with --terrain: planned, or a baseline: crawl-only, hop-only, scripted")] = "planned",
+    map_grid: Annotated[str | None, typer.Option(metavar="JSON", help='axes of the planning map, e.g. \'{"forces": [0.25, 1], "torques": [0.003], "brake_times": [0.5, 1, 2], "phases": 2}\' (default: the full map of docs/planning.md)')] = None,
 ) -> None:
     """Plan a trip of --distance metres and execute it in closed loop on the simulator.
 
@@ -47,15 +50,25 @@ def plan(
             check_output(out, "--out", (".json",))
             check_output(out.with_suffix(".png"), "--out (figure)", (".png",))
         cfg = config_from_options(preset, config, set_, gravity=gravity)
+        grid = _grid(map_grid)
+        if terrain is not None or policy != "planned":
+            from bimodal.planning.terrain_plan import check_course_inputs, load_terrain
+
+            check_course_inputs(distance, minimize, tolerance, policy)
+            if terrain is not None:
+                cfg = load_terrain(terrain, cfg)
     except ConfigError as exc:
         fail(str(exc))
+    if terrain is not None or policy != "planned":
+        _plan_course(cfg, grid, distance, minimize, tolerance, seed, policy, compare, out,
+                     as_json, rebuild, workers)
+        return
 
     from bimodal.planning import load_or_build, naive_crawl, naive_hop
     from bimodal.planning.executor import summary_row
     from bimodal.planning.planner import Policy
-    from bimodal.planning.surrogate import SurrogateGrid, cache_dir, map_key
+    from bimodal.planning.surrogate import cache_dir, map_key
 
-    grid = SurrogateGrid()
     cached = (cache_dir() / f"plan-map-{map_key(cfg, grid)}.nc").exists() and not rebuild
     if not cached and not as_json:
         typer.echo("building the planning map (once per configuration, about 2 min on 2 cores)...",
@@ -85,6 +98,84 @@ def plan(
                    f"  drive {sg.t_brake:6.2f} s  predicted {sg.predicted_m * 1e3:7.1f} +- {sg.predicted_sd_m * 1e3:5.1f} mm"
                    f"  moved {sg.advanced_m * 1e3:7.1f} mm")
     for row in payload.get("naive", []):
+        typer.echo(f"{row['policy']:15s} reached {row['reached_m']:.4f} m in {row['time_s']:.1f} s,"
+                   f" {row['energy_J']:.4g} J: {row['status']}")
+    typer.echo(f"planning map    {s.source}")
+    if out is not None:
+        typer.echo(f"saved {out} and {out.with_suffix('.png')}")
+
+
+def _grid(text: str | None):
+    """The planning map's axes from ``--map-grid`` (one-line errors naming the field)."""
+    from bimodal.planning.surrogate import SurrogateGrid
+
+    if text is None:
+        return SurrogateGrid()
+    try:
+        d = json.loads(text)
+    except ValueError as exc:
+        raise ConfigError(f"--map-grid = {text!r} is not JSON: {exc}") from None
+    fields = ("forces", "torques", "brake_times", "phases", "settle")
+    if not isinstance(d, dict) or set(d) - set(fields):
+        bad = sorted(set(d) - set(fields)) if isinstance(d, dict) else [type(d).__name__]
+        raise ConfigError(f"--map-grid has {bad[0]!r}: allowed keys are {', '.join(fields)}")
+    try:
+        kw = {k: (tuple(float(x) for x in v) if k in fields[:3] else v) for k, v in d.items()}
+    except (TypeError, ValueError):
+        raise ConfigError(f"--map-grid = {text!r}: forces, torques and brake_times must be"
+                          " lists of numbers") from None
+    return SurrogateGrid(**kw)
+
+
+def _plan_course(cfg, grid, distance: float, minimize: str, tolerance: float, seed: int, policy: str,
+                 compare: bool, out: Path | None, as_json: bool, rebuild: bool,
+                 workers: int | None) -> None:
+    """``bimodal plan --terrain``: analyse the ground ahead, then drive over it."""
+    from bimodal.planning import load_or_build
+    from bimodal.planning.executor import summary_row
+    from bimodal.planning.surrogate import cache_dir, map_key
+    from bimodal.planning.terrain_plan import MODES, analyse_course, ground_class, run_course
+
+    base = ground_class(cfg)
+    cached = (cache_dir() / f"plan-map-{map_key(base, grid)}.nc").exists() and not rebuild
+    if not cached and not as_json:
+        typer.echo("building the planning map of the ground class (once per configuration,"
+                   " about 2 min on 2 cores)...", err=True)
+    s = load_or_build(base, grid, rebuild=rebuild, max_workers=workers, progress=not as_json)
+    course = analyse_course(cfg, distance, s, minimize)
+    res = run_course(course, mode=policy, minimize=minimize, tolerance=tolerance, seed=seed)
+    payload = res.to_dict()
+    payload["course"] = course.to_dict()
+    if compare:
+        payload["baselines"] = [summary_row(run_course(course, mode=m, minimize=minimize,
+                                                       tolerance=tolerance, seed=seed))
+                                for m in MODES if m != policy]
+    if out is not None:
+        from bimodal.util.outputs import save_figure, write_text
+
+        write_text(out, json.dumps(_clean(payload), indent=1) + "\n")
+        save_figure(res.plot(), out.with_suffix(".png"), dpi=120)
+    if as_json:
+        typer.echo(json.dumps(_clean(payload)))
+        return
+    typer.echo(f"target          {distance:g} m over {cfg.terrain.kind} ground ({minimize}-minimal,"
+               f" policy {policy}), tolerance {tolerance * 1e3:g} mm")
+    for o in course.obstacles:
+        how = ("crawl across (forces " + ", ".join(f"{f:g}" for f in o.crawl_forces) + " N clear it)"
+               if o.passable else
+               f"hop {o.hop.F_Md:g} N, {o.hop.T_Md * 1e3:g} mN m from {o.hop.gap * 1e3:g} mm"
+               f" (cleared upright in {o.hop.p_success:.0%} of the probes)" if o.hop else "no way")
+        typer.echo(f"obstacle        {o.height * 1e3:+.1f} mm at x = {o.x:.3f} m: {how}")
+    if not course.obstacles:
+        typer.echo("obstacle        none ahead: crawl")
+    typer.echo(f"reached         {res.reached_m:.4f} m (error {res.error_m * 1e3:+.2f} mm): {res.status}")
+    typer.echo(f"time            {res.time_s:.1f} s")
+    typer.echo(f"energy          {res.energy_J:.4g} J")
+    for sg in res.segments:
+        typer.echo(f"  {sg.index:2d} {sg.kind:5s} F_Md {sg.F_Md:5.2f} N  T_Md {sg.T_Md * 1e3:6.2f} mN m"
+                   f"  drive {sg.t_brake:6.2f} s  predicted {sg.predicted_m * 1e3:7.1f} +- {sg.predicted_sd_m * 1e3:5.1f} mm"
+                   f"  moved {sg.advanced_m * 1e3:7.1f} mm")
+    for row in payload.get("baselines", []):
         typer.echo(f"{row['policy']:15s} reached {row['reached_m']:.4f} m in {row['time_s']:.1f} s,"
                    f" {row['energy_J']:.4g} J: {row['status']}")
     typer.echo(f"planning map    {s.source}")

@@ -1,0 +1,113 @@
+"""The course benchmark of docs/planning.md (issue 24): a step ahead, a goal beyond it.
+
+Run: python benchmarks/plan_course.py [--seeds 20] [--heights 0.01,0.03] [--workers 1]
+
+The hopping preset at 1.25e-3 G on flat ground with a step of each height whose face is
+0.3 m ahead of the start's CoM, goal 0.6 m beyond the face (0.9 m from the start).
+For each height and seed (the executed run's initial eccentric phase) it runs the
+terrain-aware planner (time-minimal) and its three baselines (bimodal.planning.
+terrain_plan.MODES): crawl-only, hop-only, scripted. Success: within 5 % of the distance
+(45 mm) and not tipped over. Prints a markdown table (its first line the measured
+marker of tests/test_doc_tables.py), then the wall time.
+
+Where the planner's analysis finds no obstacle that crawling cannot pass with every
+force of the crawl map, its plan is the crawl-only MDP with the same map and nothing
+removed, so its trips are those of crawl-only; they are not run twice (the table says so).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+
+DISTANCE = 0.9
+STEP_X = 0.3
+
+
+def sd(v) -> float:
+    import numpy as np
+
+    return float(np.std(v, ddof=1)) if len(v) > 1 else math.nan
+
+
+def main() -> None:
+    from bimodal import hopping_preset
+    from bimodal.core import source_digest
+    from bimodal.model.params import presets_digest
+    from bimodal.planning import load_or_build
+    from bimodal.planning.surrogate import tipped_over
+    from bimodal.planning.terrain_plan import MODES, analyse_course, ground_class, run_course
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--heights", default="0.01,0.03", help="step heights (m), comma-separated")
+    ap.add_argument("--workers", type=int, default=1, help="processes building the map")
+    args = ap.parse_args()
+    heights = [float(h) for h in args.heights.split(",")]
+    t_start = time.perf_counter()
+    rows = []
+    notes = []
+    rows_by: dict = {}
+    for H in heights:
+        cfg = hopping_preset().replace(**{"terrain.kind": "step", "terrain.step_height": H,
+                                          "terrain.step_x": STEP_X})
+        s = load_or_build(ground_class(cfg), max_workers=args.workers)
+        course = analyse_course(cfg, DISTANCE, s, "time")
+        same = all(o.passable and len(o.crawl_forces) == len(s.grid.forces)
+                   for o in course.obstacles)
+        for o in course.obstacles:
+            if o.passable:
+                notes.append(f"{H * 1e3:g} mm: crawling clears the step with every force of"
+                             " the map in every probe; the planner crawls across (its trips"
+                             " are crawl-only's)" if same else
+                             f"{H * 1e3:g} mm: crawling clears the step with"
+                             f" {', '.join(f'{f:g}' for f in o.crawl_forces)} N")
+            elif o.hop is not None:
+                h = o.hop
+                notes.append(f"{H * 1e3:g} mm: crawling clears it with no force; the planner"
+                             f" hops {h.F_Md:g} N, {h.T_Md * 1e3:g} mN m from a"
+                             f" {h.gap * 1e3:g} mm gap, which cleared it upright in"
+                             f" {h.p_success:.0%} of the probe's phases")
+        for mode in MODES:
+            res = []
+            for seed in range(args.seeds):
+                if mode == "planned" and same:
+                    res = rows_by[(H, "crawl-only")]
+                    break
+                r = run_course(course, mode=mode, minimize="time", tolerance=2e-3, seed=seed)
+                tipped = r.status == "tipped" or tipped_over(r.result.data["theta"].values[-1])
+                ok = (not tipped) and abs(r.reached_m - DISTANCE) <= 0.05 * DISTANCE
+                res.append((ok, tipped, r))
+                print(f"{H * 1e3:g} mm {mode} seed {seed}: reached {r.reached_m:.4f} m,"
+                      f" {r.status}, {r.time_s:.0f} s, {r.energy_J:.3f} J,"
+                      f" {len(r.segments)} segments", file=sys.stderr, flush=True)
+            rows_by[(H, mode)] = res
+            rows.append((H, mode, res))
+    print(f"<!-- measured: benchmarks/plan_course.py --seeds {args.seeds} --heights"
+          f" {args.heights}, core sha256 {source_digest()[:12]}, presets sha256"
+          f" {presets_digest()[:12]} -->")
+    print("| step | policy | success | tipped | error (mm), median [min, max] | time (s),"
+          " mean ± sd | energy (J), mean ± sd | hops per trip |")
+    print("|---|---|---|---|---|---|---|---|")
+    import numpy as np
+
+    for H, mode, res in rows:
+        n = len(res)
+        err = np.array([(r.reached_m - DISTANCE) * 1e3 for _, _, r in res])
+        t = np.array([r.time_s for _, _, r in res])
+        e = np.array([r.energy_J for _, _, r in res])
+        hops = np.mean([sum(s.kind == "hop" for s in r.segments) for _, _, r in res])
+        print(f"| {H * 1e3:g} mm | {mode} | {sum(o for o, _, _ in res)}/{n} |"
+              f" {sum(tp for _, tp, _ in res)}/{n} | {np.median(err):+.0f} [{err.min():+.0f},"
+              f" {err.max():+.0f}] | {t.mean():.0f} ± {sd(t):.0f} | {e.mean():.2f} ± {sd(e):.2f} |"
+              f" {hops:.1f} |")
+    print()
+    for n in notes:
+        print(f"- {n}")
+    print(f"\nwall time {time.perf_counter() - t_start:.0f} s")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,578 @@
+"""Planning over terrain (issue 24): crawl where crawling passes, hop where it stalls.
+
+The ground ahead is cut into **stretches** at its **obstacles** (a rise of more than
+:data:`MIN_RISE` over a body width: a step's face, or a step-like rise of a profile).
+For every obstacle the planner measures, on the obstacle alone (a step of its height on
+the stretch's ground class), two things by simulation, from :data:`PROBE_PHASES`
+initial eccentric phases:
+
+- **does crawling pass?** For each force of the crawl map, a drive at the map's gentlest
+  ramp torque from rest, :data:`PROBE_GAP` in front of the face, until both rod tips are
+  past the face (cleared) or the robot tips over or stalls. The obstacle is passable by
+  crawling when some force clears it from every phase; the stretch across it is then
+  crawled with the forces that did (the others are taken out of its crawl map).
+- **which hop clears it?** Each hop command of :data:`HOP_COMMANDS` (a full ramp at
+  F_Md, T_Md, then braking) from each take-off gap of :data:`HOP_GAPS` (front face to
+  the step's face): the fraction of phases that end with both rod tips past the face and
+  upright (success), and the advance, energy and duration. The best is the highest
+  success, then the cheapest (time or energy, the plan's objective).
+
+The plan is then, per stretch: crawl (the MDP of :mod:`.planner` on the crawl map of the
+stretch's ground class) to the take-off point of the next impassable obstacle, hop over
+it, and crawl on; the last stretch ends at the goal. After **every** executed segment the
+robot's position is measured and the plan re-made from there: the stretch it is in, the
+distance left to the take-off point or the goal, a hop again if a hop fell short of
+clearing, and the crawl maps corrected by what the executed crawl segments did (as in
+:func:`.executor.run_closed_loop`).
+
+The crawl map is built on the ground with its obstacles removed (for ``step``: flat; a
+``profile`` too, so its texture is not in the map; flat, slope and rough ground are their
+own class), cached like every planning map. The probes are cached beside it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from bimodal.model.params import Config, ConfigError, Terrain
+from bimodal.planning.executor import (
+    PlanResult,
+    SegmentRecord,
+    _energy,
+    _finish,
+    _segment,
+    _settle,
+)
+from bimodal.planning.planner import Policy, check_inputs
+from bimodal.planning.surrogate import (
+    Surrogate,
+    cache_dir,
+    omega_of,
+    planning_config,
+    stop_time,
+    tipped_over,
+)
+from bimodal.simulation.simulator import MotorCommand, Simulator
+
+MIN_RISE = 2.0e-3
+"""Least rise over a body width that makes an obstacle (m): below it, ground texture."""
+PROBE_PHASES = 4
+"""Initial eccentric phases of every probe."""
+PROBE_GAP = 0.03
+"""Front face to the step's face at the start of a crawl probe (m)."""
+HOP_COMMANDS = ((10.0, 0.132), (14.31, 0.132), (10.0, 0.08), (14.31, 0.08))
+"""(F_Md N, T_Md N m) of the hops tried at an impassable obstacle: a full ramp, then the
+brake (14.31 N and 132 mN m is the hopping preset of Sec. 4.2.1). Chosen from a scan of
+F_Md 1-14.31 N and T_Md 10-200 mN m against 10-30 mm steps (docs/planning.md): smaller
+hops do not get the body over a 20-30 mm step, and every hop that does tips the robot
+over in at least half of its phases."""
+HOP_GAPS = (0.02, 0.05)
+"""Take-off gaps tried: the front face's distance to the step's face (m)."""
+TAKEOFF_TOL = 5.0e-3
+"""How close to the take-off point the crawl stops (m)."""
+CLEAR_MARGIN = 5.0e-3
+"""A rod tip this far past the face is on the other side (m)."""
+MODES = ("planned", "crawl-only", "hop-only", "scripted")
+"""The policies :func:`run_course` runs: the planner and its three baselines."""
+
+
+# --- the ground ahead -------------------------------------------------------------
+
+def load_terrain(path: str | Path, base: Config) -> Config:
+    """``base`` with the ``[terrain]`` table of the TOML file ``path`` (nothing else may be
+    in it). One-line :class:`ConfigError` naming the file and the field."""
+    p = Path(path)
+    name = f"--terrain {str(p)!r}"
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ConfigError(f"{name} does not exist: give a TOML file with a [terrain] table")\
+            from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{name} cannot be read as text: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{name} is not valid TOML: {exc}") from None
+    if data and not any(isinstance(v, dict) for v in data.values()):
+        raise ConfigError(f"{name} has no [terrain] table: put its keys under [terrain]"
+                          " (e.g. kind = \"step\")")
+    other = sorted(set(data) - {"terrain"})
+    if other:
+        raise ConfigError(f"{name} has [{other[0]}]: a terrain file holds only a [terrain]"
+                          " table (use --config for the rest)")
+    if "terrain" not in data or not isinstance(data["terrain"], dict):
+        raise ConfigError(f"{name} has no [terrain] table: give e.g. kind = \"step\"")
+    return Config.from_dict({"terrain": data["terrain"]}, base)
+
+
+def _rise_points(t: Terrain, x0: float, x1: float, width: float) -> list[tuple[float, float]]:
+    """(x, rise) of step-like rises of a grid profile between x0 and x1 (m)."""
+    from bimodal.model.terrain import heights
+
+    dx = 1.0e-3
+    xs = np.arange(x0 - width, x1 + width + dx, dx)
+    h = heights(t, xs)
+    n = int(round(width / dx))
+    out = []
+    k = n
+    while k < xs.size - n:
+        rise = float(np.median(h[k:k + n]) - np.median(h[k - n:k]))
+        if abs(rise) > MIN_RISE:
+            # the face: the steepest point within the window ahead
+            j = k - n // 2 + int(np.argmax(np.abs(np.diff(h[k - n // 2:k + n // 2]))))
+            rise = float(np.median(h[j:j + n]) - np.median(h[j - n:j]))
+            out.append((float(xs[j]), rise))
+            k = j + n
+        else:
+            k += 1
+    return out
+
+
+def obstacles_ahead(config: Config, x_from: float, x_to: float) -> list[tuple[float, float]]:
+    """(x of the face, rise) of every obstacle between x_from and x_to (m, world x)."""
+    t = config.terrain
+    if t.kind == "step":
+        if abs(t.step_height) > MIN_RISE and x_from < t.step_x < x_to:
+            return [(t.step_x, t.step_height)]
+        return []
+    if t.kind == "profile":
+        return [(x, r) for x, r in _rise_points(t, x_from, x_to, config.body.width)
+                if x_from < x < x_to]
+    return []
+
+
+def ground_class(config: Config) -> Config:
+    """The config the crawl map is built on: the ground with its obstacles removed."""
+    if config.terrain.kind in ("step", "profile"):
+        return config.replace(**{"terrain.kind": "flat"})
+    return config
+
+
+def _front(config: Config) -> float:
+    """x of the body's front face relative to the CoM at rest (m)."""
+    return 0.5 * config.body.width - config.body.com_x
+
+
+def _tips_x(sim: Simulator) -> np.ndarray:
+    return np.asarray(sim.result(since=max(0.0, sim.t - 1.0)).data["tip_x"].values[-1], dtype=float)
+
+
+def _cleared(sim: Simulator, face: float, width: float) -> bool:
+    return bool(np.min(_tips_x(sim)) > face + 0.5 * width + CLEAR_MARGIN)
+
+
+# --- probes ------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class HopChoice:
+    """A hop command from a take-off gap and what the probe saw of it."""
+
+    F_Md: float
+    T_Md: float
+    t_brake: float
+    gap: float
+    p_success: float
+    advance_m: float
+    advance_sd_m: float
+    energy_J: float
+    duration_s: float
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """One obstacle ahead and the decision the probes gave."""
+
+    x: float
+    height: float
+    crawl_forces: tuple[float, ...]   # forces that cleared it from every phase
+    crawl_cleared: dict[str, float]   # per force, the fraction of phases that cleared
+    hop: HopChoice | None             # the best hop (None: probed none)
+    hops_tried: tuple[HopChoice, ...] = ()
+
+    @property
+    def passable(self) -> bool:
+        """Crawling clears it (some force from every probed phase)."""
+        return bool(self.crawl_forces)
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["passable"] = self.passable
+        return d
+
+
+def _probe_step(base: Config, height: float, face: float) -> Config:
+    return planning_config(base).replace(**{"terrain.kind": "step", "terrain.step_height": height,
+                                            "terrain.step_x": face, "terrain.step_width": 1e-3})
+
+
+def probe_crawl(base: Config, height: float, F: float, T: float, phases: int = PROBE_PHASES,
+                speed: float | None = None) -> float:
+    """Fraction of ``phases`` drives at (F, T) that get both rod tips past a step of
+    ``height`` from :data:`PROBE_GAP` in front of it, upright."""
+    face = _front(base) + PROBE_GAP
+    cfg = _probe_step(base, height, face)
+    ramp = cfg.motor.J_M * omega_of(cfg, F) / T
+    v = speed if speed and speed > 0 else 5e-3
+    t_max = min(ramp + 2.0 * (PROBE_GAP + base.body.width + 0.05) / v, 240.0)
+    ok = 0
+    for k in range(phases):
+        sim = Simulator(cfg.replace(**{"motor.theta_M0": 2.0 * math.pi * k / phases}))
+        sim.reset()
+        sim.step(0.5, MotorCommand(F_Md=F, T_Md=T))
+        while sim.t < t_max and not tipped_over(sim.state.theta):
+            sim.step(2.0)
+            if _cleared(sim, face, cfg.terrain.step_width):
+                break
+        ok += (not tipped_over(sim.state.theta)) and _cleared(sim, face, cfg.terrain.step_width)
+    return ok / phases
+
+
+def full_ramp(config: Config, F: float, T: float) -> float:
+    """t_brake of a full ramp to the speed of F at T (s)."""
+    return config.motor.J_M * omega_of(config, F) / T
+
+
+def probe_hops(base: Config, height: float, settle: float, phases: int = PROBE_PHASES,
+               commands: tuple[tuple[float, float], ...] = HOP_COMMANDS,
+               gaps: tuple[float, ...] = HOP_GAPS) -> list[HopChoice]:
+    """Every hop command from every take-off gap against a step of ``height``."""
+    out = []
+    for F, T in commands:
+        tb = full_ramp(base, F, T)
+        for gap in gaps:
+            face = _front(base) + gap
+            cfg = _probe_step(base, height, face)
+            adv, en, du, good = [], [], [], 0
+            for k in range(phases):
+                sim = Simulator(cfg.replace(**{"motor.theta_M0": 2.0 * math.pi * k / phases}))
+                sim.reset()
+                x0 = sim.state.x
+                _segment(sim, F, T, tb, settle)
+                adv.append(sim.state.x - x0)
+                en.append(_energy(sim.result()))
+                du.append(sim.t)
+                good += (not tipped_over(sim.state.theta)) and _cleared(
+                    sim, face, cfg.terrain.step_width)
+            out.append(HopChoice(F, T, tb, gap, good / phases, float(np.mean(adv)),
+                                 float(np.std(adv, ddof=1)), float(np.mean(en)),
+                                 float(np.mean(du))))
+    return out
+
+
+def _best_hop(hops: list[HopChoice], minimize: str) -> HopChoice | None:
+    if not hops:
+        return None
+    return min(hops, key=lambda h: (-h.p_success,
+                                    h.duration_s if minimize == "time" else h.energy_J))
+
+
+def analyse_obstacle(s: Surrogate, x: float, height: float, minimize: str,
+                     cache: bool = True) -> Obstacle:
+    """Probe one obstacle (cached beside the crawl map, by its height)."""
+    from bimodal import __version__
+
+    key = hashlib.sha256(json.dumps([s.key, round(height, 6), PROBE_PHASES, PROBE_GAP,
+                                     HOP_COMMANDS, HOP_GAPS, CLEAR_MARGIN, __version__,
+                                     "probe-1"]).encode()).hexdigest()[:16]
+    path = cache_dir() / f"plan-probe-{key}.json"
+    raw = None
+    if cache and path.exists():
+        try:
+            raw = json.loads(path.read_text())
+        except ValueError:
+            raw = None
+    if raw is None:
+        base = s.config
+        cleared = {}
+        T = s.grid.torques[0]
+        for i, F in enumerate(s.grid.forces):
+            sd = (s.steady or {}).get((i, 0))
+            cleared[f"{F:g}"] = probe_crawl(base, height, F, T,
+                                            speed=sd.v if sd is not None else None)
+        hops = probe_hops(base, height, s.grid.settle)
+        raw = {"cleared": cleared, "hops": [asdict(h) for h in hops]}
+        if cache:
+            from bimodal.util.outputs import write_text
+
+            path.parent.mkdir(parents=True, exist_ok=True)
+            write_text(path, json.dumps(raw))
+    hops = [HopChoice(**h) for h in raw["hops"]]
+    forces = tuple(float(f) for f, c in raw["cleared"].items() if c >= 1.0)
+    return Obstacle(x, height, forces, dict(raw["cleared"]), _best_hop(hops, minimize),
+                    tuple(hops))
+
+
+# --- the course ---------------------------------------------------------------------
+
+def _restrict(s: Surrogate, forces: tuple[float, ...] | None, crawl_only: bool) -> Surrogate:
+    """``s`` with the cells of other forces (and, with ``crawl_only``, its hops) taken out."""
+    d = s.d_mean.copy()
+    for i, F in enumerate(s.grid.forces):
+        for j in range(len(s.grid.torques)):
+            if (forces is not None and not any(math.isclose(F, f) for f in forces)) or \
+                    (crawl_only and s.kind(i, j) == "hop"):
+                d[i, j, :] = np.nan
+    return replace(s, d_mean=d)
+
+
+@dataclass
+class Course:
+    """The ground ahead of a trip: its obstacles (world x), the goal and the crawl map."""
+
+    config: Config
+    distance: float
+    x0: float
+    surrogate: Surrogate
+    obstacles: list[Obstacle]
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"distance_m": self.distance, "x0_m": self.x0,
+                "obstacles": [o.to_dict() for o in self.obstacles]}
+
+
+def start_x(config: Config) -> float:
+    """The CoM's x at the static start of ``config``'s ground (m)."""
+    sim = Simulator(planning_config(config))
+    return float(sim.reset(seed=0).x)
+
+
+def analyse_course(config: Config, distance: float, surrogate: Surrogate,
+                   minimize: str = "time", cache: bool = True) -> Course:
+    """The obstacles between the start and the goal, each probed (:func:`analyse_obstacle`)."""
+    x0 = start_x(config)
+    obs = [analyse_obstacle(surrogate, x, h, minimize, cache)
+           for x, h in obstacles_ahead(config, x0, x0 + distance + 0.5 * config.body.width)]
+    return Course(config, distance, x0, surrogate, obs)
+
+
+def check_course_inputs(distance: float, minimize: str, tolerance: float, mode: str) -> None:
+    """One-line errors for a bad target, objective, tolerance or policy name."""
+    check_inputs(distance, minimize, tolerance)
+    if mode not in MODES:
+        raise ConfigError(f"policy = {mode!r} is not known: choose one of {', '.join(MODES)}")
+
+
+class _Crawler:
+    """Crawl MDPs per stretch target, solved once per target and corrected after each
+    executed crawl segment (the closed-loop learning of :func:`.executor.run_closed_loop`)."""
+
+    def __init__(self, s: Surrogate, minimize: str, learn: bool = True):
+        self.s, self.minimize, self.learn = s, minimize, learn
+        self.ratios: dict[tuple[int, int], list[float]] = {}
+        self.corr: dict[tuple[int, int], tuple[float, float]] = {}
+        self.cache: dict[tuple, Policy] = {}
+        self.stalls = 0
+
+    def policy(self, forces: tuple[float, ...] | None, crawl_only: bool, reach: float,
+               tol: float) -> Policy:
+        key = (forces, crawl_only, tol)
+        pol = self.cache.get(key)
+        if pol is None or pol.distance < reach:
+            s = _restrict(self.s, forces, crawl_only)
+            pol = Policy(s, max(reach, 2 * tol + 1e-3), self.minimize, tol, self.corr)
+            self.cache[key] = pol
+        return pol
+
+    def observe(self, a, moved: float) -> None:
+        if not self.learn or a.d_mean <= 1e-4:
+            return
+        self.ratios.setdefault(a.key, []).append(moved / a.d_mean)
+        for key, v in self.ratios.items():
+            m = float(np.mean(v))
+            sd = float(np.std(v, ddof=1)) if len(v) > 1 else abs(m - 1.0)
+            self.corr[key] = (m, sd * a.d_mean if key == a.key else
+                              self.corr.get(key, (m, 0.0))[1])
+        self.cache.clear()   # the corrections change every policy: solve again when asked
+
+
+def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
+               tolerance: float = 2e-3, seed: int | None = 0, max_segments: int = 60,
+               learn: bool = True) -> PlanResult:
+    """Drive the robot over ``course`` to its goal with one of :data:`MODES`.
+
+    - ``planned``: crawl where crawling passes, hop over each impassable obstacle with
+      its best probed hop from its take-off gap, re-planning after every segment from
+      the measured position (a hop that fell short is tried again from where it left the
+      robot; a crawl is re-solved for the distance left to the take-off point or goal);
+    - ``crawl-only``: the crawl MDP (no hop segments) straight to the goal, obstacles or
+      not;
+    - ``hop-only``: the hopping preset's hop (14.31 N, 132 mN m, full ramp) again and
+      again until the goal is within the tolerance or passed;
+    - ``scripted``: a fixed rule without a model: crawl at the map's largest force with
+      its second ramp torque and brake when the coast (half the measured steady speed
+      times the stop time) would bring the front face to 2 cm from an obstacle, hop with
+      the hopping preset's hop, crawl again and brake the same way before the goal.
+    """
+    check_course_inputs(course.distance, minimize, tolerance, mode)
+    cfg = planning_config(course.config)
+    s = course.surrogate
+    sim = Simulator(cfg)
+    sim.reset(seed=seed)
+    x0 = sim.state.x
+    goal = x0 + course.distance
+    width = cfg.terrain.step_width
+    front = _front(cfg)
+    crawler = _Crawler(s, minimize, learn)
+    segs: list[SegmentRecord] = []
+    status = ""
+    e_prev = 0.0
+
+    def record(kind: str, F: float, T: float, tb: float, t0: float, xb: float,
+               pred: float, pred_sd: float) -> None:
+        nonlocal e_prev
+        e_now = _energy(sim.result())
+        segs.append(SegmentRecord(len(segs), kind, F, T, tb, t0, sim.t - t0, pred, pred_sd,
+                                  float(sim.state.x - xb), float(goal - sim.state.x),
+                                  float(e_now - e_prev)))
+        e_prev = e_now
+
+    def hop(F: float, T: float, pred: float = math.nan, sd: float = math.nan) -> None:
+        t0, xb = sim.t, sim.state.x
+        tb = full_ramp(cfg, F, T)
+        _segment(sim, F, T, tb, s.grid.settle)
+        record("hop", F, T, tb, t0, xb, pred, sd)
+
+    if mode == "scripted":
+        status = _scripted(course, sim, goal, record, hop, tolerance)
+        return _finish(mode, minimize, course.distance, tolerance, sim, x0, segs, status,
+                       s.source)
+
+    for _ in range(max_segments):
+        x = sim.state.x
+        if tipped_over(sim.state.theta):
+            status = "tipped"
+            break
+        if mode == "hop-only":
+            if x >= goal - tolerance:
+                break
+            hop(14.31, 0.132)
+            continue
+        ahead = [o for o in course.obstacles if np.min(_tips_x(sim)) <= o.x + 0.5 * width
+                 + CLEAR_MARGIN]
+        block = next((o for o in ahead if not o.passable), None) if mode == "planned" else None
+        if block is not None and block.hop is not None and block.hop.p_success > 0:
+            target = block.x - front - block.hop.gap
+            tol = min(TAKEOFF_TOL, 0.5 * block.hop.gap)
+            if x < target - tol:
+                forces = _forces_before(ahead, block)
+                pol = crawler.policy(forces, True, target - x, tol)
+                a, _ = pol.best(target - x)
+                if a is not None:
+                    if _crawl(sim, pol, a, record, crawler, s):
+                        status = "stalled"
+                        break
+                    continue
+            h = block.hop
+            hop(h.F_Md, h.T_Md, h.advance_m, h.advance_sd_m)
+            continue
+        if block is not None:
+            status = "blocked"   # no probed hop clears it: stop in front of it
+            break
+        forces = (None if mode == "crawl-only" else
+                  _forces_before(ahead, None))
+        r = goal - x
+        if r <= tolerance:
+            break
+        pol = crawler.policy(forces, True, r, tolerance)
+        a, _ = pol.best(r)
+        if a is None:
+            break
+        if _crawl(sim, pol, a, record, crawler, s):
+            status = "stalled"
+            break
+    else:
+        status = "max-segments"
+    if status == "" and tipped_over(sim.state.theta):
+        status = "tipped"
+    return _finish(mode, minimize, course.distance, tolerance, sim, x0, segs, status, s.source)
+
+
+def _forces_before(ahead: list[Obstacle], block: Obstacle | None) -> tuple[float, ...] | None:
+    """The crawl forces that clear every passable obstacle before ``block`` (None: any)."""
+    forces: set[float] | None = None
+    for o in ahead:
+        if o is block:
+            break
+        forces = set(o.crawl_forces) if forces is None else forces & set(o.crawl_forces)
+    return None if forces is None else tuple(sorted(forces))
+
+
+STALL_SEGMENTS = 3
+"""Crawl segments in a row that moved less than :data:`STALL_FRACTION` of their prediction
+end a trip as ``stalled``."""
+STALL_FRACTION = 0.1
+
+
+def _crawl(sim: Simulator, pol: Policy, a, record, crawler: _Crawler, s: Surrogate) -> bool:
+    """Run one crawl segment; True when the last few crawls all stalled."""
+    pred, sd = pol.predicted(a)
+    t0, xb = sim.t, sim.state.x
+    _segment(sim, a.F_Md, a.T_Md, a.t_brake, s.grid.settle)
+    record(a.kind, a.F_Md, a.T_Md, a.t_brake, t0, xb, pred, sd)
+    moved = sim.state.x - xb
+    crawler.observe(a, moved)
+    crawler.stalls = crawler.stalls + 1 if moved < STALL_FRACTION * max(pred, 1e-4) else 0
+    return crawler.stalls >= STALL_SEGMENTS
+
+
+def _scripted(course: Course, sim: Simulator, goal: float, record, hop, tol: float) -> str:
+    s = course.surrogate
+    g = s.grid
+    F, T = g.forces[-1], g.torques[min(1, len(g.torques) - 1)]
+    i, j = len(g.forces) - 1, min(1, len(g.torques) - 1)
+    sd = (s.steady or {}).get((i, j))
+    v = sd.v if sd is not None else 0.05
+    front = _front(sim.config)
+    check = 0.25
+
+    coast = 0.5 * v * stop_time(sim.config, F, T, 1e3)   # braking from full speed
+
+    def drive_until(stop_x: float) -> None:
+        # brake when the coast will about reach stop_x
+        t0, xb = sim.t, sim.state.x
+        sim.step(check, MotorCommand(F_Md=F, T_Md=T))
+        while (sim.state.x < stop_x - coast and sim.t - t0 < 600
+               and not tipped_over(sim.state.theta)):
+            sim.step(check)
+        tb = sim.t - t0
+        sim.step(stop_time(sim.config, F, T, tb) + g.settle, MotorCommand(brake=True, T_Md=T))
+        _settle(sim)
+        record("crawl", F, T, tb, t0, xb, math.nan, math.nan)
+
+    for o in course.obstacles:
+        if sim.state.x + front < o.x - 0.02:
+            drive_until(o.x - front - 0.02)
+        if tipped_over(sim.state.theta):
+            return "tipped"
+        hop(14.31, 0.132)
+        if tipped_over(sim.state.theta):
+            return "tipped"
+    if sim.state.x < goal - coast - tol:
+        drive_until(goal)
+    return "tipped" if tipped_over(sim.state.theta) else ""
+
+
+def plan_course(config: Config, distance: float, *, minimize: str = "time",
+                tolerance: float = 2e-3, seed: int | None = 0, mode: str = "planned",
+                surrogate: Surrogate | None = None, max_workers: int | None = None,
+                progress: bool = False) -> tuple[Course, PlanResult]:
+    """Analyse the ground ahead (:func:`analyse_course`) and drive over it (:func:`run_course`).
+
+    The crawl map is the one of the ground class (:func:`ground_class`), loaded from the
+    cache or built. Raises :class:`ConfigError` for bad input before any map is built.
+    """
+    from bimodal.planning.surrogate import load_or_build
+
+    check_course_inputs(distance, minimize, tolerance, mode)
+    s = surrogate or load_or_build(ground_class(config), max_workers=max_workers,
+                                   progress=progress)
+    course = analyse_course(config, distance, s, minimize)
+    return course, run_course(course, mode=mode, minimize=minimize, tolerance=tolerance,
+                              seed=seed)

@@ -11,9 +11,9 @@ initial eccentric phases:
   past the face (cleared) or the robot tips over or stalls. The obstacle is passable by
   crawling when some force clears it from every phase; the stretch across it is then
   crawled with the forces that did (the others are taken out of its crawl map).
-- **which hop clears it?** Each hop command of :data:`HOP_COMMANDS` (a full ramp at
-  F_Md, T_Md, then braking) from each take-off gap of :data:`HOP_GAPS` (front face to
-  the step's face): the fraction of phases that end with both rod tips past the face and
+- **which hop clears it?** (only where crawling cannot pass) Each hop command of
+  :data:`HOP_COMMANDS` (a full ramp at F_Md, T_Md, then braking) from each take-off gap
+  of :data:`HOP_GAPS` (front face to the step's face): the fraction of phases that end with both rod tips past the face and
   upright (success), and the advance, energy and duration. The best is the highest
   success, then the cheapest (time or energy, the plan's objective).
 
@@ -193,7 +193,7 @@ class Obstacle:
     height: float
     crawl_forces: tuple[float, ...]   # forces that cleared it from every phase
     crawl_cleared: dict[str, float]   # per force, the fraction of phases that cleared
-    hop: HopChoice | None             # the best hop (None: probed none)
+    hop: HopChoice | None             # the best hop (None: none probed, as where passable)
     hops_tried: tuple[HopChoice, ...] = ()
 
     @property
@@ -296,7 +296,9 @@ def analyse_obstacle(s: Surrogate, x: float, height: float, minimize: str,
             sd = (s.steady or {}).get((i, 0))
             cleared[f"{F:g}"] = probe_crawl(base, height, F, T,
                                             speed=sd.v if sd is not None else None)
-        hops = probe_hops(base, height, s.grid.settle)
+        # hops are probed only where crawling cannot pass (the plan crawls elsewhere)
+        passable = any(c >= 1.0 for c in cleared.values())
+        hops = [] if passable else probe_hops(base, height, s.grid.settle)
         raw = {"cleared": cleared, "hops": [asdict(h) for h in hops]}
         if cache:
             from bimodal.util.outputs import write_text

@@ -13,9 +13,10 @@ initial eccentric phases:
   crawled with the forces that did (the others are taken out of its crawl map).
 - **which hop clears it?** (only where crawling cannot pass) Each hop command of
   :data:`HOP_COMMANDS` (a full ramp at F_Md, T_Md, then braking) from each take-off gap
-  of :data:`HOP_GAPS` (front face to the step's face): the fraction of phases that end with both rod tips past the face and
-  upright (success), and the advance, energy and duration. The best is the highest
-  success, then the cheapest (time or energy, the plan's objective).
+  of :data:`HOP_GAPS` (front face to the step's face): the fraction of phases that end
+  with both rod tips past the face and upright (success), and the advance, energy and
+  duration. The best is the highest success, then the cheapest (time or energy, the
+  plan's objective).
 
 The plan is then, per stretch: crawl (the MDP of :mod:`.planner` on the crawl map of the
 stretch's ground class) to the take-off point of the next impassable obstacle, hop over

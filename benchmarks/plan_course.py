@@ -1,6 +1,7 @@
 """The course benchmark of docs/planning.md (issue 24): a step ahead, a goal beyond it.
 
 Run: python benchmarks/plan_course.py [--seeds 20] [--heights 0.01,0.03] [--workers 1]
+     [--max-wall S]
 
 The hopping preset at 1.25e-3 G on flat ground with a step of each height whose face is
 0.3 m ahead of the start's CoM, goal 0.6 m beyond the face (0.9 m from the start).
@@ -44,12 +45,14 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--heights", default="0.01,0.03", help="step heights (m), comma-separated")
     ap.add_argument("--workers", type=int, default=1, help="processes building the map")
+    ap.add_argument("--max-wall", type=float, default=0.0,
+                    help="start no new seed after this many s (0: no limit); the marker"
+                         " then names the seeds run")
     args = ap.parse_args()
     heights = [float(h) for h in args.heights.split(",")]
     t_start = time.perf_counter()
-    rows = []
     notes = []
-    rows_by: dict = {}
+    courses = {}
     for H in heights:
         cfg = hopping_preset().replace(**{"terrain.kind": "step", "terrain.step_height": H,
                                           "terrain.step_x": STEP_X})
@@ -57,6 +60,7 @@ def main() -> None:
         course = analyse_course(cfg, DISTANCE, s, "time")
         same = all(o.passable and len(o.crawl_forces) == len(s.grid.forces)
                    for o in course.obstacles)
+        courses[H] = (course, same)
         for o in course.obstacles:
             if o.passable:
                 notes.append(f"{H * 1e3:g} mm: crawling clears the step with every force of"
@@ -70,22 +74,31 @@ def main() -> None:
                              f" hops {h.F_Md:g} N, {h.T_Md * 1e3:g} mN m from a"
                              f" {h.gap * 1e3:g} mm gap, which cleared it upright in"
                              f" {h.p_success:.0%} of the probe's phases")
-        for mode in MODES:
-            res = []
-            for seed in range(args.seeds):
+        print(f"{H * 1e3:g} mm analysed ({time.perf_counter() - t_start:.0f} s)",
+              file=sys.stderr, flush=True)
+    done: dict = {(H, m): [] for H in heights for m in MODES}
+    seeds = 0
+    for seed in range(args.seeds):
+        if args.max_wall and time.perf_counter() - t_start > args.max_wall:
+            break
+        for H in heights:
+            course, same = courses[H]
+            for mode in MODES:
                 if mode == "planned" and same:
-                    res = rows_by[(H, "crawl-only")]
-                    break
+                    continue
                 r = run_course(course, mode=mode, minimize="time", tolerance=2e-3, seed=seed)
                 tipped = r.status == "tipped" or tipped_over(r.result.data["theta"].values[-1])
                 ok = (not tipped) and abs(r.reached_m - DISTANCE) <= 0.05 * DISTANCE
-                res.append((ok, tipped, r))
+                done[(H, mode)].append((ok, tipped, r))
                 print(f"{H * 1e3:g} mm {mode} seed {seed}: reached {r.reached_m:.4f} m,"
                       f" {r.status}, {r.time_s:.0f} s, {r.energy_J:.3f} J,"
-                      f" {len(r.segments)} segments", file=sys.stderr, flush=True)
-            rows_by[(H, mode)] = res
-            rows.append((H, mode, res))
-    print(f"<!-- measured: benchmarks/plan_course.py --seeds {args.seeds} --heights"
+                      f" {len(r.segments)} segments"
+                      f" [{time.perf_counter() - t_start:.0f} s]", file=sys.stderr, flush=True)
+            if same:
+                done[(H, "planned")] = done[(H, "crawl-only")]
+        seeds += 1
+    rows = [(H, m, done[(H, m)]) for H in heights for m in MODES]
+    print(f"<!-- measured: benchmarks/plan_course.py --seeds {seeds} --heights"
           f" {args.heights}, core sha256 {source_digest()[:12]}, presets sha256"
           f" {presets_digest()[:12]} -->")
     print("| step | policy | success | tipped | error (mm), median [min, max] | time (s),"

@@ -1,6 +1,6 @@
 """The course benchmark of docs/planning.md (issue 24): a step ahead, a goal beyond it.
 
-Run: python benchmarks/plan_course.py [--seeds 20] [--heights 0.01,0.03] [--workers 1]
+Run: python benchmarks/plan_course.py [--seeds 20] [--heights 0.03 0.01] [--workers 1]
      [--max-wall S]
 
 The hopping preset at 1.25e-3 G on flat ground with a step of each height whose face is
@@ -43,13 +43,14 @@ def main() -> None:
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--seeds", type=int, default=20)
-    ap.add_argument("--heights", default="0.01,0.03", help="step heights (m), comma-separated")
+    ap.add_argument("--heights", type=float, nargs="+", default=[0.03, 0.01],
+                    help="step heights (m), space-separated")
     ap.add_argument("--workers", type=int, default=1, help="processes building the map")
     ap.add_argument("--max-wall", type=float, default=0.0,
                     help="start no new seed after this many s (0: no limit); the marker"
                          " then names the seeds run")
     args = ap.parse_args()
-    heights = [float(h) for h in args.heights.split(",")]
+    heights = list(args.heights)
     t_start = time.perf_counter()
     notes = []
     courses = {}
@@ -98,8 +99,9 @@ def main() -> None:
                 done[(H, "planned")] = done[(H, "crawl-only")]
         seeds += 1
     rows = [(H, m, done[(H, m)]) for H in heights for m in MODES]
-    print(f"<!-- measured: benchmarks/plan_course.py --seeds {seeds} --heights"
-          f" {args.heights}, core sha256 {source_digest()[:12]}, presets sha256"
+    hs = " ".join(f"{h:g}" for h in heights)
+    print(f"<!-- measured: benchmarks/plan_course.py --seeds {seeds} --heights {hs},"
+          f" core sha256 {source_digest()[:12]}, presets sha256"
           f" {presets_digest()[:12]} -->")
     print("| step | policy | success | tipped | error (mm), median [min, max] | time (s),"
           " mean ± sd | energy (J), mean ± sd | hops per trip |")

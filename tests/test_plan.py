@@ -80,8 +80,8 @@ def test_closed_loop_plan_runs_and_reports(tiny):
     assert len(df) == len(res.segments) and {"F_Md", "T_Md", "advanced_m"} <= set(df)
     d = json.loads(json.dumps(res.to_dict()))
     assert {"reached_m", "time_s", "energy_J", "segments"} <= set(d)
-    fig = res.plot()
-    assert len(fig.axes) == 3
+    fig = res.plot()   # views/plotting_plan.plot_plan: four panels and the legend's axes
+    assert len(fig.axes) == 5
 
 
 def test_replanning_uses_the_measured_state(tiny):

@@ -87,32 +87,11 @@ class PlanResult:
         return pd.DataFrame([asdict(s) for s in self.segments])
 
     def plot(self) -> Figure:
-        """Trajectory (distance, attitude) and the commands (motor speed) over time."""
-        from matplotlib.figure import Figure
+        """Trajectory (distance, attitude), motor speed and the commands over time
+        (:func:`bimodal.views.plotting_plan.plot_plan`)."""
+        from bimodal.views.plotting_plan import plot_plan
 
-        d = self.result.data
-        t = d["time"].values
-        x = d["x"].values - d["x"].values[0]
-        fig = Figure(figsize=(8, 6.5), layout="constrained")
-        ax1, ax2, ax3 = fig.subplots(3, 1, sharex=True)
-        ax1.plot(t, x, color="C0", label="distance travelled")
-        ax1.axhline(self.distance_m, color="k", ls="--", lw=0.8, label="target")
-        for s in self.segments:
-            ax1.axvline(s.t_start, color="0.8", lw=0.6)
-        ax1.set_ylabel("x - x0 (m)")
-        ax1.legend(loc="lower right", fontsize=8)
-        ax1.set_title(f"{self.policy} ({self.minimize}): {self.reached_m:.4g} m of"
-                      f" {self.distance_m:g} m in {self.time_s:.1f} s, {self.energy_J:.3g} J,"
-                      f" {len(self.segments)} segments, {self.status}", fontsize=9)
-        ax2.plot(t, d["theta"].values, color="C1")
-        ax2.set_ylabel("theta (rad)")
-        ax3.plot(t, d["omega_M"].values, color="C2", label="motor speed")
-        for s in self.segments:
-            ax3.annotate(f"{s.kind}\n{s.F_Md:g} N\n{s.T_Md * 1e3:g} mN m",
-                         (s.t_start, 0), fontsize=6, va="bottom")
-        ax3.set_ylabel("omega_M (rad/s)")
-        ax3.set_xlabel("time (s)")
-        return fig
+        return plot_plan(self)
 
 
 REST_SPEED = 2.0e-4

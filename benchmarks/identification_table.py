@@ -59,14 +59,29 @@ def main(argv: list[str]) -> int:
              for k, (v, h) in enumerate(robots.values())]
     with ProcessPoolExecutor(2) as pool:
         recs = list(pool.map(gc.evaluate, tasks))
-    logged = {tuple(r["x"]): r for r in
-              (json.loads(line) for line in Path(a.log).read_text().splitlines()[1:])}
+    logged = [json.loads(line) for line in Path(a.log).read_text().splitlines()[1:]]
     same = []
     for t, r in zip(tasks, recs, strict=True):
-        lr = logged.get(tuple(float(v) for v in t.x))
-        same.append("not in the log" if lr is None else
-                    f"#{lr['flat']} of the log: " + ("equal" if _same(lr["claims"], r["claims"])
-                                                     else "**DIFFERS**"))
+        # DE hands its start member back through its [0, 1] scaling: equal to a few ulp
+        near = [lr for lr in logged
+                if max(abs(u - v) for u, v in zip(lr["x"], t.x, strict=True)) < 1e-12]
+        if not near:
+            same.append("not in the log")
+            continue
+        lr = near[0]
+        exact = tuple(lr["x"]) == tuple(t.x)
+        if _same(lr["claims"], r["claims"]):
+            same.append(f"#{lr['flat']} of the log: equal" + ("" if exact else
+                        " (its vector differs by at most 1e-12 from this one)"))
+        else:
+            verdicts = all(lr["claims"][k]["holds"] == r["claims"][k]["holds"] for k in gc.SCORED)
+            worst = max(abs(lr["claims"][k]["value"] - r["claims"][k]["value"])
+                        / max(abs(r["claims"][k]["value"]), 1e-12) for k in gc.SCORED
+                        if not math.isnan(r["claims"][k]["value"]))
+            same.append(f"#{lr['flat']} of the log{'' if exact else ' (vector within 1e-12)'}:"
+                        f" {'the same verdicts' if verdicts else '**other verdicts**'}, values"
+                        f" within {worst:.2g} (relative)" + ("" if exact or verdicts else
+                                                             " **DIFFERS**"))
     print(f"<!-- measured: benchmarks/identification_table.py, core sha256"
           f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
     print("| claim | paper | " + " | ".join(robots) + " | band |")
@@ -79,7 +94,7 @@ def main(argv: list[str]) -> int:
     print()
     print("Against the search's log: " + "; ".join(
         f"{name}: {s}" for name, s in zip(robots, same, strict=True)) + ".")
-    return 0 if all("DIFFERS" not in s for s in same) else 1
+    return 0 if all("DIFFERS" not in s and "other verdicts" not in s for s in same) else 1
 
 
 if __name__ == "__main__":

@@ -71,7 +71,7 @@ def main() -> None:
                              f" {', '.join(f'{f:g}' for f in o.crawl_forces)} N")
             elif o.hop is not None:
                 h = o.hop
-                notes.append(f"{H * 1e3:g} mm: crawling clears it with no force; the planner"
+                notes.append(f"{H * 1e3:g} mm: no force of the map crawls over it; the planner"
                              f" hops {h.F_Md:g} N, {h.T_Md * 1e3:g} mN m from a"
                              f" {h.gap * 1e3:g} mm gap, which cleared it upright in"
                              f" {h.p_success:.0%} of the probe's phases")

@@ -83,10 +83,13 @@ def test_corner_numbers_set_k_x_and_d_x():
     assert cfg.ground.k_x == 0.5 * cfg.ground.k_y
     assert cfg.ground.d_x == pytest.approx(0.01 * 2 * math.sqrt(cfg.body.M * cfg.ground.k_x))
     assert ig.bounds(cfg)[5:] == [(0.25, 1.0), (0.0, 1.0)]
-    # the presets' corner (Table 2: k_x = 5000 N/m, d_x = 0.5 N s/m) is a point of the box
-    x = ig.geometry_of(hopping_preset())
+    # Table 2's corner (k_x = 5000 N/m, d_x = 0.5 N s/m) is a point of the box, and so is
+    # the presets' own (identified) corner
+    table2 = hopping_preset().replace(**{"ground.k_x": 5000.0, "ground.d_x": 0.5})
+    x = ig.geometry_of(table2)
     assert x[5] == 0.5 and 0.0 < x[6] < 0.01
-    ig.check_in_bounds(x, ig.bounds(hopping_preset()))
+    for cfg in (table2, hopping_preset()):
+        ig.check_in_bounds(ig.geometry_of(cfg), ig.bounds(cfg))
 
 
 def test_every_candidate_of_the_box_is_feasible():

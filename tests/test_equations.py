@@ -127,7 +127,8 @@ def test_eq6_ideal_motor_ramp():
 
 
 def test_eqs_23_24_corner_contact():
-    p = pack(Config()).p
+    # Table 2's corner (the presets' k_x and d_x are identified: docs/identification.md)
+    p = pack(Config().replace(**{"ground.k_x": 5e3, "ground.d_x": 0.5})).p
     cs = np.zeros(L.NCS)
     assert corner_force(0.0, 1e-3, 0.0, -1.0, p, cs) == (0.0, 0.0)
     fx, fy = corner_force(0.01, -1e-4, 0.0, -0.01, p, cs)

@@ -86,7 +86,7 @@ def _block():
     """A wide, low, stiff-legged robot with plain Coulomb tips: it slides as a block."""
     return vibration_preset().replace(**{
         "command.omega_Md": 0.0, "elastic.friction": "coulomb", "body.com_x": 0.0,
-        "body.com_y": 0.0, "body.height": 0.01, "body.width": 1.82,
+        "body.com_y": 0.0, "motor.axis_x": 0.0, "motor.axis_y": 0.0, "body.height": 0.01, "body.width": 1.82,
         "elastic.roots": ((0.9, -0.005), (-0.9, -0.005)), "elastic.phi0": 1.55,
         "elastic.k1": 1.0, "elastic.k2": 1 / 6, "elastic.d1": 1e-4, "elastic.d2": 1e-4 / 6,
         "sim.duration": 1.0})
@@ -176,7 +176,7 @@ def test_damping_uses_the_striking_corners_effective_mass():
     assert contact_restitution(m_eff, 1e4, 150.2) == pytest.approx(0.309, abs=0.002)
     r = runner.invoke(app, ["identify", "damping", "--restitution", "0.296"])
     assert r.exit_code == 0, r.output
-    assert "effective normal mass is 2.19 kg" in r.output and "R = 0.294" in r.output
+    assert "effective normal mass is 2.4 kg" in r.output and "R = 0.307" in r.output
 
 
 def test_the_default_lever_arm_is_the_presets_strike():

@@ -34,7 +34,8 @@ def _frame(bg, cx, cy):
         return (np.clip(bg, 0, 1) * 255).astype(np.uint8)
     u, v = _X - cx, _Y - cy
     mask = np.exp(-(np.hypot(u, v) / BLOB) ** 6)[..., None]
-    pat = 0.5 + 0.5 * np.sin(0.9 * u + 0.3) * np.cos(0.7 * v)
+    # a marker texture coarser than a frame's motion (a 7 px period aliased at 2.5 px a frame)
+    pat = 0.5 + 0.5 * np.sin(0.35 * u + 0.3) * np.cos(0.27 * v)
     col = np.stack([pat, 1 - pat, 0.5 + 0.5 * np.cos(0.5 * (u + v))], -1) * 0.8 + 0.1
     return (np.clip(bg * (1 - mask) + col * mask, 0, 1) * 255).astype(np.uint8)
 

@@ -21,15 +21,15 @@ def phase(k, n=8):
 
 def test_crawling_from_every_initial_eccentric_phase():
     # at 0.092 N, 1e-3 G every phase settles into crawling (docs/model.md, "Identified
-    # geometry"); some phases lift the rear rod for a few seconds after the ramp (under the
-    # printed model phase 7: least contact 0.976 in a window opened at a fixed 2 s settle),
-    # which that fixed window takes for micro-hopping: the steady window opens after it
+    # geometry"). On the edition-1 robot some phases lifted the rear rod for a few seconds
+    # after the ramp, which a window opened at a fixed 2 s settle took for micro-hopping; on
+    # the presets' robot (edition 2) no phase does: both windows see crawling
     runs = [metrics(0.092, 1e-3, **phase(k)) for k in range(8)]
     assert {m.mode for m in runs} == {"crawling"}
     fixed = [simulate(vibration_preset(0.092).replace(**{
         "environment.gravity": 1e-3, "sim.duration": 20.0, **phase(k)})).metrics(
         settle_time=2.0).mode for k in range(8)]
-    assert "micro-hopping" in fixed    # the transient, in a fixed window
+    assert set(fixed) == {"crawling"}
 
 
 @pytest.mark.parametrize("k", [2, 4])

@@ -85,7 +85,9 @@ def _video(out: Path) -> tuple[Path, str]:
         for cx, cy in zip(px, py, strict=True):
             u, v = xx - cx, yy - cy
             mask = np.exp(-(np.hypot(u, v) / 9.0) ** 6)[..., None]
-            pat = 0.5 + 0.5 * np.sin(0.9 * u + 0.3) * np.cos(0.7 * v)
+            # coarser than a frame's motion: a 7 px period aliased at 2.5 px a frame, and
+            # KCF lost the marker
+            pat = 0.5 + 0.5 * np.sin(0.35 * u + 0.3) * np.cos(0.27 * v)
             col = np.stack([pat, 1 - pat, 0.5 + 0.5 * np.cos(0.5 * (u + v))], -1) * 0.8 + 0.1
             frame = (np.clip(bg * (1 - mask) + col * mask, 0, 1) * 255).astype(np.uint8)
             cv2.putText(frame, "SIMULATED", (6, 16), cv2.FONT_HERSHEY_SIMPLEX, 0.45,

@@ -55,10 +55,11 @@ def _check_positive(**values: float) -> None:
             raise ConfigError(f"{name} = {v!r} is out of range: must be > 0")
 
 
-STRIKE_LEVER_ARM = 0.0589
+STRIKE_LEVER_ARM = 0.0535
 """Horizontal distance (m) from the CoM to the striking corner at first edge contact in the
-hopping preset (0.132 N m, phase 0; 58.9 mm for the identified robot, 52.8 mm for the
-previous geometry): the lever arm of the corner's effective normal mass."""
+hopping preset (0.132 N m, phase 0; 53.5 mm for the presets' robot, identification edition 2;
+58.9 mm for edition 1, 52.8 mm for the geometry before it): the lever arm of the corner's
+effective normal mass."""
 
 
 def effective_normal_mass(mass: float, inertia: float, lever_arm: float) -> float:
@@ -66,7 +67,7 @@ def effective_normal_mass(mass: float, inertia: float, lever_arm: float) -> floa
 
     1 / m_eff = 1 / M + a^2 / I, with a the horizontal distance from the CoM to the
     contact point: a corner that strikes off-centre turns the body as it stops, so it
-    decelerates less mass than M (2.19 kg for the hopping strike, a = 58.9 mm).
+    decelerates less mass than M (2.39 kg for the hopping strike, a = 53.5 mm).
     """
     _check_positive(mass=mass, inertia=inertia)
     return 1.0 / (1.0 / mass + lever_arm * lever_arm / inertia)

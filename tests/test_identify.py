@@ -86,7 +86,8 @@ def _block():
     """A wide, low, stiff-legged robot with plain Coulomb tips: it slides as a block."""
     return vibration_preset().replace(**{
         "command.omega_Md": 0.0, "elastic.friction": "coulomb", "body.com_x": 0.0,
-        "body.com_y": 0.0, "motor.axis_x": 0.0, "motor.axis_y": 0.0, "body.height": 0.01, "body.width": 1.82,
+        "body.com_y": 0.0, "motor.axis_x": 0.0, "motor.axis_y": 0.0, "body.height": 0.01,
+        "body.width": 1.82,
         "elastic.roots": ((0.9, -0.005), (-0.9, -0.005)), "elastic.phi0": 1.55,
         "elastic.k1": 1.0, "elastic.k2": 1 / 6, "elastic.d1": 1e-4, "elastic.d2": 1e-4 / 6,
         "sim.duration": 1.0})

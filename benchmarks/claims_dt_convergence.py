@@ -26,16 +26,13 @@ def main(argv: list[str]) -> int:
     from bimodal.core import source_digest
     from bimodal.lab import geometry_claims as gc
     from bimodal.lab import geometry_space as gs
-    from bimodal.model.config_io import load_config
-    from bimodal.model.params import hopping_preset, presets_digest, vibration_preset
+    from bimodal.model.params import presets_digest
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("geometry", nargs="?")
     ap.add_argument("--workers", type=int, default=3)
     a = ap.parse_args(argv)
-    vib, hop = vibration_preset(), hopping_preset()
-    if a.geometry:
-        vib, hop = load_config(a.geometry, vib), load_config(a.geometry, hop)
+    vib, hop = gc.presets_with(a.geometry)
     x = gs.geometry_of(vib)
     tasks = [gc.CandidateTask(k, x, vib.replace(**{"sim.dt": dt}),
                               hop.replace(**{"sim.dt": dt}), gc.Settings())

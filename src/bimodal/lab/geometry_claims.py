@@ -118,6 +118,18 @@ class CandidateTask:
     settings: Settings
 
 
+def presets_with(geometry: str | None = None) -> tuple[Config, Config]:
+    """The vibration and hopping presets, with a geometry TOML (``identify geometry --out``)
+    over both when one is given: the two bases a candidate is put into."""
+    from bimodal.model.config_io import load_config
+    from bimodal.model.params import hopping_preset, vibration_preset
+
+    vib, hop = vibration_preset(), hopping_preset()
+    if geometry:
+        vib, hop = load_config(geometry, vib), load_config(geometry, hop)
+    return vib, hop
+
+
 def _vib_config(base: Config, F: float, g: float, duration: float) -> Config:
     return base.with_force(F).replace(**{"environment.gravity": g, "sim.duration": duration})
 

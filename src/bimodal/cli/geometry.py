@@ -9,6 +9,7 @@ from typing import Annotated
 import typer
 
 from bimodal.errors import BimodalError
+from bimodal.lab.geometry_claims import PROXY_GRID
 from bimodal.model.params import ConfigError
 
 from .app import fail, fail_error
@@ -30,7 +31,7 @@ def geometry_cmd(
     overwrite: Annotated[bool, typer.Option(help="discard an existing checkpoint")] = False,
     vib_duration: Annotated[float, typer.Option(help="simulated time of a vibration run in s")] = 20.0,
     hop_duration: Annotated[float, typer.Option(help="simulated time of a hopping run in s")] = 1.5,
-    map_grid: Annotated[str, typer.Option(help="the map proxy's grid, FORCES;TORQUES as sweep --grid writes them (N; N m)")] = ";".join(__import__("bimodal.lab.geometry_claims", fromlist=["PROXY_GRID"]).PROXY_GRID),
+    map_grid: Annotated[str, typer.Option(help="the map proxy's grid, FORCES;TORQUES as sweep --grid writes them (N; N m)")] = ";".join(PROXY_GRID),
     map_phases: Annotated[int, typer.Option(help="initial phases per cell of the map proxy and of the experiment's 25 conditions")] = 4,
     progress: Annotated[bool, typer.Option(help="progress bar on stderr")] = True,
 ) -> None:

@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from bimodal.util.outputs import note_input
+from bimodal.util.outputs import note_input, plain_json
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -43,19 +43,6 @@ _SCRIPTS = ("viewer.js", "viewer_run.js", "viewer_map.js")
 def _b64(values: np.ndarray) -> str:
     """float32 little-endian bytes in base64: a quarter of the size of JSON numbers."""
     return base64.b64encode(np.ascontiguousarray(values, dtype="<f4").tobytes()).decode()
-
-
-def _clean(o: Any) -> Any:
-    """Plain JSON values: NaN and inf become None, numpy scalars Python ones."""
-    if isinstance(o, np.generic):
-        o = o.item()
-    if isinstance(o, float):
-        return o if math.isfinite(o) else None
-    if isinstance(o, dict):
-        return {str(k): _clean(v) for k, v in o.items()}
-    if isinstance(o, list | tuple):
-        return [_clean(v) for v in o]
-    return o
 
 
 def _knees(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
@@ -103,7 +90,7 @@ def run_payload(result: SimulationResult, max_samples: int = MAX_SAMPLES) -> dic
                    "hop": m.hop}
     except Exception as exc:  # a partial (diverged) run still plays
         metrics = {"mode": "n/a", "error": f"{type(exc).__name__}: {exc}"}
-    return _clean({
+    return plain_json({
         "kind": "run",
         "n": len(idx), "n_full": n, "stride": stride,
         "source": d.attrs.get("source", "simulation"),
@@ -170,7 +157,7 @@ def map_payload(ds: xr.Dataset) -> dict[str, Any]:
                 "gravity": cfg.environment.gravity}
     except Exception:  # a map without a readable config still opens
         base = {}
-    return _clean({
+    return plain_json({
         "kind": "map", "members": members,
         "title": str(ds.attrs.get("title", "sweep")),
         "dims": dims, "axes": [_axis_entry(ds, d) for d in dims],

@@ -8,7 +8,6 @@ Errors in the input exit with status 2 and a one-line message, no traceback.
 
 from __future__ import annotations
 
-import math
 import os
 import sys
 from pathlib import Path
@@ -17,6 +16,7 @@ from typing import Annotated, NoReturn
 import typer
 
 from bimodal.errors import BimodalError
+from bimodal.util.outputs import plain_json
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="Simulate, analyse and show the bimodal mobility of a microgravity robot.")
@@ -61,15 +61,7 @@ def fail_error(exc: BaseException) -> NoReturn:
     fail(str(exc), exit_code(exc))
 
 
-def _clean(o):
-    """Replace non-finite floats by None so the JSON is standard."""
-    if isinstance(o, float):
-        return o if math.isfinite(o) else None
-    if isinstance(o, dict):
-        return {k: _clean(v) for k, v in o.items()}
-    if isinstance(o, list | tuple):
-        return [_clean(v) for v in o]
-    return o
+_clean = plain_json  # the package's one JSON cleaner (util/outputs.py)
 
 
 def config_from_options(preset: str | None, config: Path | None, set_: list[str] | None, *,

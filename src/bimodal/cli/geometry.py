@@ -65,9 +65,9 @@ def geometry_cmd(
         settings = ig.Settings(phases=phases, vib_duration=vib_duration,
                                hop_duration=hop_duration, map_grid=parts,  # type: ignore[arg-type]
                                map_phases=map_phases)
-        settings.validate(build_config("vibration", config, set_ or []))
         vib = build_config("vibration", config, set_ or [])
         hop = build_config("hopping", config, set_ or [])
+        settings.validate(vib)
         named = _geometry_named(config, set_)
         x0 = ig.geometry_of(vib) if named else None
         from bimodal.util.outputs import check_name

@@ -93,14 +93,20 @@ def plan(
     typer.echo(f"reached         {res.reached_m:.4f} m (error {res.error_m * 1e3:+.2f} mm): {res.status}")
     typer.echo(f"time            {res.time_s:.1f} s")
     typer.echo(f"energy          {res.energy_J:.4g} J ({'mechanical, ideal motor' if cfg.motor.model == 'ideal' else 'electrical'})")
+    _echo_trip(res, payload.get("naive", []), s.source, out, torque_width=5)
+
+
+def _echo_trip(res, rows, source, out: Path | None, *, torque_width: int) -> None:
+    """The executed segments, the comparison rows and where things went (both plans)."""
     for sg in res.segments:
-        typer.echo(f"  {sg.index:2d} {sg.kind:5s} F_Md {sg.F_Md:5.2f} N  T_Md {sg.T_Md * 1e3:5.2f} mN m"
-                   f"  drive {sg.t_brake:6.2f} s  predicted {sg.predicted_m * 1e3:7.1f} +- {sg.predicted_sd_m * 1e3:5.1f} mm"
+        typer.echo(f"  {sg.index:2d} {sg.kind:5s} F_Md {sg.F_Md:5.2f} N  T_Md"
+                   f" {sg.T_Md * 1e3:{torque_width}.2f} mN m  drive {sg.t_brake:6.2f} s  predicted"
+                   f" {sg.predicted_m * 1e3:7.1f} +- {sg.predicted_sd_m * 1e3:5.1f} mm"
                    f"  moved {sg.advanced_m * 1e3:7.1f} mm")
-    for row in payload.get("naive", []):
+    for row in rows:
         typer.echo(f"{row['policy']:15s} reached {row['reached_m']:.4f} m in {row['time_s']:.1f} s,"
                    f" {row['energy_J']:.4g} J: {row['status']}")
-    typer.echo(f"planning map    {s.source}")
+    typer.echo(f"planning map    {source}")
     if out is not None:
         typer.echo(f"saved {out} and {out.with_suffix('.png')}")
 
@@ -171,13 +177,4 @@ def _plan_course(cfg, grid, distance: float, minimize: str, tolerance: float, se
     typer.echo(f"reached         {res.reached_m:.4f} m (error {res.error_m * 1e3:+.2f} mm): {res.status}")
     typer.echo(f"time            {res.time_s:.1f} s")
     typer.echo(f"energy          {res.energy_J:.4g} J")
-    for sg in res.segments:
-        typer.echo(f"  {sg.index:2d} {sg.kind:5s} F_Md {sg.F_Md:5.2f} N  T_Md {sg.T_Md * 1e3:6.2f} mN m"
-                   f"  drive {sg.t_brake:6.2f} s  predicted {sg.predicted_m * 1e3:7.1f} +- {sg.predicted_sd_m * 1e3:5.1f} mm"
-                   f"  moved {sg.advanced_m * 1e3:7.1f} mm")
-    for row in payload.get("baselines", []):
-        typer.echo(f"{row['policy']:15s} reached {row['reached_m']:.4f} m in {row['time_s']:.1f} s,"
-                   f" {row['energy_J']:.4g} J: {row['status']}")
-    typer.echo(f"planning map    {s.source}")
-    if out is not None:
-        typer.echo(f"saved {out} and {out.with_suffix('.png')}")
+    _echo_trip(res, payload.get("baselines", []), s.source, out, torque_width=6)

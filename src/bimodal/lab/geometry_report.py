@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -200,37 +199,14 @@ def report_markdown(ident: Identification) -> str:
     return "\n".join(lines)
 
 
-def _finite(o: Any) -> Any:
-    """NaN and infinities as null, so the JSON report is standard JSON."""
-    if isinstance(o, float):
-        return o if math.isfinite(o) else None
-    if isinstance(o, dict):
-        return {k: _finite(v) for k, v in o.items()}
-    if isinstance(o, list | tuple):
-        return [_finite(v) for v in o]
-    return o
-
-
-def write_atomic(path: str | Path, text: str) -> None:
-    """Write ``text`` through a temporary file in the same folder and ``os.replace``."""
-    p = Path(path)
-    tmp = p.with_name(f".{p.name}.{os.getpid()}.tmp")
-    try:
-        with open(tmp, "w") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, p)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
 def write_outputs(ident: Identification, out: str | Path, report: str | Path,
                   config: Any) -> None:
     """The geometry TOML and the report (``.md`` or ``.json``), each written atomically
     (``config``: either preset, for the body's size and k_y)."""
-    write_atomic(out, geometry_toml(ident, config))
+    from bimodal.util.outputs import plain_json, write_text
+
+    write_text(out, geometry_toml(ident, config))
     if Path(report).suffix == ".json":
-        write_atomic(report, json.dumps(_finite(report_data(ident)), indent=1) + "\n")
+        write_text(report, json.dumps(plain_json(report_data(ident)), indent=1) + "\n")
     else:
-        write_atomic(report, report_markdown(ident))
+        write_text(report, report_markdown(ident))

@@ -381,6 +381,5 @@ from bimodal.lab.geometry_report import (  # noqa: E402,F401 - results of an Ide
     report_data,
     report_markdown,
     uniqueness,
-    write_atomic,
     write_outputs,
 )

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import errno
+import math
 import os
 import shutil
 import tempfile
@@ -247,6 +248,20 @@ def write_bytes(path: str | Path, data: bytes | memoryview) -> Path:
         fh.flush()
         os.fsync(fh.fileno())
     return p
+
+
+def plain_json(o):
+    """Plain JSON values: NaN and infinities become None, numpy scalars Python ones, dict keys
+    strings (so ``json.dumps`` writes standard JSON)."""
+    if type(o).__module__ == "numpy" and hasattr(o, "item"):
+        o = o.item()
+    if isinstance(o, float):
+        return o if math.isfinite(o) else None
+    if isinstance(o, dict):
+        return {str(k): plain_json(v) for k, v in o.items()}
+    if isinstance(o, list | tuple):
+        return [plain_json(v) for v in o]
+    return o
 
 
 def write_text(path: str | Path, text: str) -> Path:

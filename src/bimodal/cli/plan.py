@@ -81,6 +81,18 @@ def plan(
     if compare:
         payload["naive"] = [summary_row(naive_crawl(s, distance, tolerance, seed=seed)),
                             summary_row(naive_hop(s, distance, tolerance, seed=seed))]
+    if _save_and_print_json(res, payload, out, as_json):
+        return
+    typer.echo(f"target          {distance:g} m ({minimize}-minimal), tolerance {tolerance * 1e3:g} mm")
+    typer.echo(f"reached         {res.reached_m:.4f} m (error {res.error_m * 1e3:+.2f} mm): {res.status}")
+    typer.echo(f"time            {res.time_s:.1f} s")
+    typer.echo(f"energy          {res.energy_J:.4g} J ({'mechanical, ideal motor' if cfg.motor.model == 'ideal' else 'electrical'})")
+    _echo_trip(res, payload.get("naive", []), s.source, out, torque_width=5)
+
+
+def _save_and_print_json(res, payload: dict, out: Path | None, as_json: bool) -> bool:
+    """Write the plan's JSON and figure to ``out``; print the JSON with ``--json`` (True: the
+    command's output is done)."""
     if out is not None:
         from bimodal.util.outputs import save_figure, write_text
 
@@ -88,12 +100,7 @@ def plan(
         save_figure(res.plot(), out.with_suffix(".png"), dpi=120)
     if as_json:
         typer.echo(json.dumps(_clean(payload)))
-        return
-    typer.echo(f"target          {distance:g} m ({minimize}-minimal), tolerance {tolerance * 1e3:g} mm")
-    typer.echo(f"reached         {res.reached_m:.4f} m (error {res.error_m * 1e3:+.2f} mm): {res.status}")
-    typer.echo(f"time            {res.time_s:.1f} s")
-    typer.echo(f"energy          {res.energy_J:.4g} J ({'mechanical, ideal motor' if cfg.motor.model == 'ideal' else 'electrical'})")
-    _echo_trip(res, payload.get("naive", []), s.source, out, torque_width=5)
+    return as_json
 
 
 def _echo_trip(res, rows, source, out: Path | None, *, torque_width: int) -> None:
@@ -156,13 +163,7 @@ def _plan_course(cfg, grid, distance: float, minimize: str, tolerance: float, se
         payload["baselines"] = [summary_row(run_course(course, mode=m, minimize=minimize,
                                                        tolerance=tolerance, seed=seed))
                                 for m in MODES if m != policy]
-    if out is not None:
-        from bimodal.util.outputs import save_figure, write_text
-
-        write_text(out, json.dumps(_clean(payload), indent=1) + "\n")
-        save_figure(res.plot(), out.with_suffix(".png"), dpi=120)
-    if as_json:
-        typer.echo(json.dumps(_clean(payload)))
+    if _save_and_print_json(res, payload, out, as_json):
         return
     typer.echo(f"target          {distance:g} m over {cfg.terrain.kind} ground ({minimize}-minimal,"
                f" policy {policy}), tolerance {tolerance * 1e3:g} mm")

@@ -14,8 +14,9 @@ from .app import app, fail
 def example_data(
     out: Annotated[Path, typer.Argument(metavar="DIR", help="folder to write into (created)")],
 ) -> None:
-    """Write small SIMULATED sample inputs (a motion-capture CSV, a tracking video, a drop
-    recording) so that compare, track and identify can be tried at once."""
+    """Write small SIMULATED sample inputs to try compare, track and identify at once.
+
+    A motion-capture CSV, a tracking video and a drop recording, all simulated."""
     from bimodal.apps.example_data import write_example_data
     from bimodal.errors import BimodalError
     from bimodal.util.outputs import OutputError, check_output, describe_os_error

@@ -414,8 +414,10 @@ def fig17(ctx: Context) -> None:
     fig = plot_map(view)
     ax = fig.axes[0]
     ax.axhline(5.0, color="magenta", ls="--", lw=1.2)  # the map's T_Md axis is in mN m
-    ax.text(ax.get_xlim()[1], 5.0, " Sec. 5.3.2: vibration\n propulsion below 5 mN m",
-            color="magenta", fontsize=7, va="center", ha="left", clip_on=False)
+    # inside the axes: a label outside them makes the layout push the colour bar away
+    ax.text(0.99, 5.0, "Sec. 5.3.2: vibration propulsion below 5 mN m",
+            transform=ax.get_yaxis_transform(), color="magenta", fontsize=7, va="bottom",
+            ha="right", bbox={"facecolor": "white", "alpha": 0.7, "pad": 1, "lw": 0})
     ctx.save(fig, "fig17b_mode_velocity_map", "Fig. 17(b): locomotion mode and velocity map",
              f"g = 1.25e-3 G; grid {grid['force']} N x {grid['torque']} N m; markers: the"
              f" majority mode over {ctx.phases} initial eccentric phases, colour: the mean"

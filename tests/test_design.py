@@ -70,6 +70,17 @@ def test_defaults_and_a_file_that_chooses_variables(tmp_path):
     ({"vibration": {"motor.m_e": 0.1}}, r"\[vibration\] sets motor.m_e, which the search"),
     ({"hop": {"sim.duraton": 1.0}}, r"\[hop\]: unknown key 'sim.duraton'"),
     ({"search": {"population": 1}}, r"search.population = 1 is out of range"),
+    ({"robustness": {"draws": 3}}, r"robustness.draws = 3 needs robustness.perturb"),
+    ({"robustness": {"perturb": {"body.mass": 1e-3}}},
+     r"\[robustness\]: --perturb 'body.mass': unknown key; body has I, M, com_x"),
+    ({"robustness": {"perturb": {"body.com_x": -1e-3}}},
+     r"\[robustness\]: --perturb body.com_x=-0.001: the standard deviation must be"),
+    ({"robustness": {"perturb": {"body.com_x": "a"}}},
+     r"robustness.perturb.body.com_x = 'a' has the wrong type"),
+    ({"robustness": {"perturb": {"body.com_x": 1e-3}, "draws": 0}},
+     r"robustness.draws = 0 is out of range"),
+    ({"robustness": {"perturb": {"body.com_x": 1e-3}, "sd": 1}},
+     r"robustness.sd: unknown key"),
 ])
 def test_bad_design_files_name_the_field(data, match):
     with pytest.raises(ConfigError, match=match):
@@ -138,6 +149,10 @@ def test_tiny_search_writes_its_outputs_and_resumes_to_the_same_designs(tmp_path
     assert b.new_trials == 2 and b.trials == a.trials
     for name in ("trials.csv", "pareto.csv", "pareto.nc"):
         assert filecmp.cmp(tmp_path / "a" / name, tmp_path / "b" / name, shallow=False), name
+    # the report too, but for the folder its rerun command names
+    assert (tmp_path / "b" / "report.html").read_text() == (
+        tmp_path / "a" / "report.html").read_text().replace(str(tmp_path / "a"),
+                                                             str(tmp_path / "b"))
     assert sorted(p.name for p in (tmp_path / "b" / "designs").iterdir()) == sorted(
         p.name for p in (tmp_path / "a" / "designs").iterdir())
     # a resume with another seed is another search
@@ -196,6 +211,67 @@ def test_a_design_scores_what_its_runs_give_exactly():
                                               "sim.duration": 60.0})
     assert ev.values["hop_distance"] == bimodal.simulate(hop).metrics().hop_distance
     assert ev.feasible and ev.details["hop_mode"] == "rotational-hopping"
+
+
+def test_hop_cot_and_robustness_are_what_the_runs_give():
+    """hop_cot is the hop run's energy over its hop distance; robustness counts the members
+    (phases x draws, the ensemble's own plan) that give their mode, the two commands alike."""
+    from bimodal.design.objectives import evaluate
+    from bimodal.simulation.ensemble import member_config, plan_members
+
+    spec = parse_design({**TINY, "objectives": ["hop_cot", "robustness"],
+                         "robustness": {"perturb": {"body.com_x": 2e-3}, "draws": 2,
+                                        "seed": 7}}, gravity=G)
+    v = bimodal.vibration_preset()
+    params = {"m_e": v.motor.m_e, "r_e": v.motor.r_e, "k1": v.elastic.k1, "k2": v.elastic.k2,
+              "h0": v.elastic.h0, "phi0": v.elastic.phi0, "omega_vib": v.command.omega_Md}
+    ev = evaluate(spec, params)
+    cfgs = spec.apply(params)
+    m = bimodal.simulate(cfgs["hop"]).metrics()
+    assert ev.values["hop_cot"] == m.energy_J / m.hop_distance > 0
+    fractions = []
+    for run, good in (("vibration", lambda m: m.mode in ("crawling", "micro-hopping",
+                                                          "wheelie")),
+                      ("hop", lambda m: m.mode == "rotational-hopping"
+                       and m.hop.get("landing_time") is not None)):
+        plan = plan_members(cfgs[run], 2, {"body.com_x": 2e-3}, 2, 7)
+        assert len(plan) == 4
+        fractions.append(sum(good(bimodal.simulate(member_config(cfgs[run], p)).metrics())
+                             for p in plan) / 4)
+    assert (ev.details["robust_vibration"], ev.details["robust_hop"]) == tuple(fractions)
+    assert ev.values["robustness"] == 0.5 * sum(fractions)
+
+
+def test_the_report_is_a_self_contained_page_of_the_search(tmp_path):
+    import re
+
+    a = bimodal.design(gravity=G, budget=3, seed=5, out=tmp_path / "a", design=TINY,
+                       objectives="vibration_speed,hop_cot")
+    page = (tmp_path / "a" / "report.html").read_text()
+    assert not re.search(r"""(src|href)=["'](?!data:)""", page)   # nothing fetched
+    assert page.count("data:image/png;base64,") == 2
+    assert (f"bimodal design --gravity 0.00125 --budget 3 --seed 5 --out {tmp_path / 'a'}"
+            " --design FILE") in page
+    for r in a.pareto:
+        assert f"designs/design_{r['design']:03d}_hop.toml" in page
+    assert len(a.trials) == 3 and f"{len(a.trials)} designs" in page
+    b = bimodal.design(gravity=G, budget=3, seed=5, out=tmp_path / "b", design=TINY,
+                       objectives="vibration_speed,hop_cot")
+    assert b.trials == a.trials
+    assert (tmp_path / "b" / "report.html").read_text() == page.replace(
+        str(tmp_path / "a"), str(tmp_path / "b"))
+
+
+def test_cli_perturb_is_checked_before_any_work(tmp_path):
+    out = tmp_path / "o"
+    r = runner.invoke(app, ["design", "--gravity", "1.25e-3", "--out", str(out),
+                            "--objectives", "robustness", "--perturb", "body.com_x"])
+    assert r.exit_code == 2 and r.output.startswith("error: --perturb 'body.com_x': expected"
+                                                    " KEY=SD"), r.output
+    r = runner.invoke(app, ["design", "--gravity", "1.25e-3", "--out", str(out),
+                            "--draws", "2"])
+    assert r.exit_code == 2 and "robustness.draws = 2 needs robustness.perturb" in r.output
+    assert not out.exists()
 
 
 def test_the_design_file_in_the_docs_is_valid(tmp_path):
@@ -262,3 +338,7 @@ def test_ctrl_c_keeps_the_finished_designs_and_sigkill_resumes_identically(tmp_p
                    capture_output=True)
     for name in ("trials.csv", "pareto.csv", "pareto.nc"):
         assert filecmp.cmp(tmp_path / "a" / name, tmp_path / "b" / name, shallow=False), name
+    # the report too, but for the folder its rerun command names
+    assert (tmp_path / "b" / "report.html").read_text() == (
+        tmp_path / "a" / "report.html").read_text().replace(str(tmp_path / "a"),
+                                                             str(tmp_path / "b"))

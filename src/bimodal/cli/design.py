@@ -15,27 +15,31 @@ import typer
 from bimodal.errors import BimodalError
 
 from .app import app, fail, fail_error
+from .run import parse_perturb
 
 
 @app.command(rich_help_panel="Beyond the paper")
 def design(
-    out: Annotated[Path, typer.Option(help="output folder (created): study.journal, trials.csv, pareto.csv, pareto.nc, designs/*.toml")],
+    out: Annotated[Path, typer.Option(help="output folder (created): study.journal, trials.csv, pareto.csv, pareto.nc, designs/*.toml, report.html")],
     body: Annotated[str | None, typer.Option(help="target body: ryugu, itokawa, bennu, 67p")] = None,
     gravity: Annotated[str | None, typer.Option(help="target gravity in G (instead of --body)")] = None,
     budget: Annotated[int, typer.Option(help="designs to evaluate in all (a resumed search counts the ones it has)")] = 12,
     seed: Annotated[int, typer.Option(help="seed of the search: the same seed, budget and design file give the same designs")] = 0,
     resume: Annotated[bool, typer.Option(help="continue the search in --out")] = False,
     design_file: Annotated[Path | None, typer.Option("--design", help="design TOML: variables and bounds, objectives, run overrides (docs/design.md)")] = None,
-    objectives: Annotated[str | None, typer.Option(help="comma-separated: vibration_speed, hop_distance, vibration_cot (default: the design file's, else the first two)")] = None,
+    objectives: Annotated[str | None, typer.Option(help="comma-separated: vibration_speed, hop_distance, vibration_cot, hop_cot, robustness (default: the design file's, else the first two)")] = None,
+    perturb: Annotated[list[str] | None, typer.Option(help="robustness draws KEY=SD, e.g. body.com_x=1e-3 (repeatable; overrides the design file's [robustness])")] = None,
+    draws: Annotated[int | None, typer.Option(help="parameter draws of the robustness objective (default 4 with --perturb)")] = None,
     progress: Annotated[bool, typer.Option(help="progress bar on stderr")] = True,
 ) -> None:
     """Search designs (eccentric weight, rods, motor speed) for a target gravity: NSGA-II."""
     from bimodal.design import design as run_design
     from bimodal.design import prepare
 
-    kwargs = {"budget": budget, "seed": seed, "out": out, "resume": resume,
-              "design": design_file, "objectives": objectives}
     try:
+        kwargs = {"budget": budget, "seed": seed, "out": out, "resume": resume,
+                  "design": design_file, "objectives": objectives,
+                  "perturb": parse_perturb(perturb) if perturb else None, "draws": draws}
         prepare(body, gravity, **kwargs)   # all of it, before any run
         result = run_design(body, gravity, progress=progress, **kwargs)
     except BimodalError as exc:

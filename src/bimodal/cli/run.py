@@ -270,7 +270,7 @@ def _print_metrics(result, cfg, as_json: bool, out: Path | None, animation: Path
         typer.echo(f"saved {animation}")
 
 
-def _parse_perturb(items: list[str]) -> dict[str, float]:
+def parse_perturb(items: list[str]) -> dict[str, float]:
     out: dict[str, float] = {}
     for item in items:
         key, sep, value = item.partition("=")
@@ -297,7 +297,7 @@ def _simulate_ensemble(cfg, phases: int, perturb: list[str], members: int, seed:
         if out is not None or animate_to is not None:
             raise ConfigError("--out and --animate save one run: drop them with --phases or"
                               " --perturb (or save members with the Python API)")
-        spec = _parse_perturb(perturb)
+        spec = parse_perturb(perturb)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", AccuracyWarning)   # printed above
             ens = simulate_ensemble(cfg, phases=phases, perturb=spec, members=members,

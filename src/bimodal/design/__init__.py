@@ -45,7 +45,8 @@ class DesignResult:
 
 def prepare(body: str | None = None, gravity: float | str | None = None, *, budget: int = 12,
             seed: int = 0, out: str | Path = "design", resume: bool = False,
-            design: str | Path | dict | None = None, objectives: Any = None
+            design: str | Path | dict | None = None, objectives: Any = None,
+            perturb: dict[str, float] | None = None, draws: int | None = None
             ) -> tuple[DesignSpec, Path]:
     """Check every argument (and the output folder) before any work; ConfigError if bad."""
     from bimodal.errors import ConfigError
@@ -56,10 +57,17 @@ def prepare(body: str | None = None, gravity: float | str | None = None, *, budg
         raise ConfigError(f"--budget = {budget!r} is out of range: must be an integer >= 1")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ConfigError(f"--seed = {seed!r} is out of range: must be an integer >= 0")
+    robustness = None
+    if perturb is not None or draws is not None:
+        robustness = {"perturb": dict(perturb or {})}
+        if draws is not None:
+            robustness["draws"] = draws
     if isinstance(design, dict):
-        spec = parse_design(design, gravity=g, body=name, objectives=objectives)
+        spec = parse_design(design, gravity=g, body=name, objectives=objectives,
+                            robustness=robustness)
     else:
-        spec = load_design(design, gravity=g, body=name, objectives=objectives)
+        spec = load_design(design, gravity=g, body=name, objectives=objectives,
+                           robustness=robustness)
     p = Path(out)
     check_output(p, "--out", directory=True)
     if (p / "study.journal").exists() and not resume:
@@ -71,6 +79,7 @@ def prepare(body: str | None = None, gravity: float | str | None = None, *, budg
 def design(body: str | None = None, gravity: float | str | None = None, *, budget: int = 12,
            seed: int = 0, out: str | Path = "design", resume: bool = False,
            design: str | Path | dict | None = None, objectives: Any = None,
+           perturb: dict[str, float] | None = None, draws: int | None = None,
            progress: bool = False) -> DesignResult:
     """Search designs for a target gravity with NSGA-II; write the outputs in ``out``.
 
@@ -84,21 +93,28 @@ def design(body: str | None = None, gravity: float | str | None = None, *, budge
         Seed of the search; the same seed, budget and design file give the same designs.
     out : path
         Output folder (created; its parent must exist): ``study.journal``, ``trials.csv``,
-        ``pareto.csv``, ``pareto.nc``, ``designs/*.toml``, ``timing.csv``.
+        ``pareto.csv``, ``pareto.nc``, ``designs/*.toml``, ``report.html``, ``timing.csv``.
     resume : bool
         Continue the search in ``out``.
     design : path or dict, optional
         A design TOML (or its tables): variables and bounds, objectives, run overrides.
     objectives : list of str or comma-separated str, optional
-        Overrides the design file's: vibration_speed, hop_distance, vibration_cot.
+        Overrides the design file's: vibration_speed, hop_distance, vibration_cot, hop_cot,
+        robustness.
+    perturb : mapping of str to float, optional
+        The robustness draws' standard deviations (``{"body.com_x": 1e-3}``); overrides the
+        design file's ``[robustness]`` (with ``draws``, default 4; seed 0).
+    draws : int, optional
+        Parameter draws for the robustness objective (needs ``perturb``).
     progress : bool
         A progress bar on stderr.
     """
     from .outputs import write_outputs
+    from .report import write_report
     from .search import run_search, wall_times
 
     spec, p = prepare(body, gravity, budget=budget, seed=seed, out=out, resume=resume,
-                      design=design, objectives=objectives)
+                      design=design, objectives=objectives, perturb=perturb, draws=draws)
     p.mkdir(exist_ok=True)
 
     def save(rows, study):
@@ -108,7 +124,32 @@ def design(body: str | None = None, gravity: float | str | None = None, *, budge
                        progress=progress, on_trial=save)
     # once more: a resume with nothing left to run still writes them
     front = write_outputs(p, state.rows, spec, seed, state.times)
+    write_report(p, state.rows, front, spec, seed,
+                 rerun_command(spec, budget, seed, p, design, objectives, perturb, draws))
     return DesignResult(spec, p, state.rows, front, state.interrupted, state.new_trials)
+
+
+def rerun_command(spec: DesignSpec, budget: int, seed: int, out: Path,
+                  design: str | Path | dict | None, objectives: Any,
+                  perturb: dict[str, float] | None = None, draws: int | None = None) -> str:
+    """The ``bimodal design`` line that runs this search again (the report prints it)."""
+    import shlex
+
+    target = f"--body {spec.body}" if spec.body else f"--gravity {spec.gravity!r}"
+    parts = [f"bimodal design {target} --budget {budget} --seed {seed}",
+             f"--out {shlex.quote(str(out))}"]
+    from_file = isinstance(design, str | Path)
+    if from_file:
+        parts.append(f"--design {shlex.quote(str(design))}")
+    elif isinstance(design, dict):
+        parts.append("--design FILE (the tables given to bimodal.design)")
+    if objectives is not None:
+        parts.append(f"--objectives {','.join(spec.objectives)}")
+    if perturb:   # as given; a design file's [robustness] travels with the file
+        parts += [f"--perturb {k}={float(v)!r}" for k, v in sorted(perturb.items())]
+    if draws is not None:
+        parts.append(f"--draws {draws}")
+    return " ".join(parts)
 
 
 class _CallableModule(types.ModuleType):

@@ -5,6 +5,12 @@
 - ``hop_distance`` (m, maximised): progress along the ground from the hop run's lift-off to
   its landing (``Metrics.hop_distance``); the run ends 2 s after the landing.
 - ``vibration_cot`` (J/m, minimised): the vibration ensemble's mean energy per metre.
+- ``hop_cot`` (J/m, minimised): the energy the hop run draws (the whole run: ramp, strike,
+  flight) over its hop distance; a hop that does not land has the worst value.
+- ``robustness`` (1, maximised): of the runs over the ``phases`` initial phases (times the
+  ``[robustness]`` parameter draws, when ``perturb`` is given), the fraction of the
+  vibration runs in a vibration mode and the fraction of the hop runs that hop and land,
+  averaged (the two commands weigh alike whatever their run counts).
 
 Constraints (optuna's convention: feasible when <= 0):
 
@@ -21,6 +27,7 @@ find no static equilibrium, fails its mode constraint (mode ``failed``). Both ge
 
 from __future__ import annotations
 
+import contextlib
 import math
 import time
 from dataclasses import dataclass, field
@@ -32,7 +39,8 @@ from .space import MAX_UNBALANCE, DesignSpec
 
 CONSTRAINTS = ("unbalance", "vibration_mode", "hop_mode")
 
-WORST = {"vibration_speed": 0.0, "hop_distance": 0.0, "vibration_cot": 1.0e6}
+WORST = {"vibration_speed": 0.0, "hop_distance": 0.0, "vibration_cot": 1.0e6,
+         "hop_cot": 1.0e6, "robustness": 0.0}
 """Objective values of a design that was not simulated or whose run diverged."""
 
 
@@ -113,5 +121,40 @@ def evaluate(spec: DesignSpec, params: dict[str, float]) -> Evaluation:
         cons["hop_mode"] = 0.0 if (m.mode == "rotational-hopping" and landed) else 1.0
         if "hop_distance" in values:
             values["hop_distance"] = _finite(m.hop_distance, 0.0)
+        if "hop_cot" in values and landed and _finite(m.hop_distance, 0.0) > 0:
+            values["hop_cot"] = _finite(m.energy_J / m.hop_distance, WORST["hop_cot"])
+    if "robustness" in values:
+        # without draws the vibration members are the ensemble's: not run twice
+        known = None if spec.perturb else 1.0 - cons["vibration_mode"]
+        values["robustness"], details["robust_vibration"], details["robust_hop"] = \
+            robustness(spec, vib, hop, failed, known)
     details["wall_time"] = time.perf_counter() - t0
     return Evaluation(values, cons, details)
+
+
+def _hopped(m) -> bool:
+    return m.mode == "rotational-hopping" and bool(m.hop) and \
+        m.hop.get("landing_time") is not None
+
+
+def robustness(spec: DesignSpec, vib, hop, failed: tuple[type[BaseException], ...],
+               vibration_fraction: float | None = None) -> tuple[float, float, float]:
+    """(robustness, vibration fraction, hop fraction) over phases x draws; a run that fails
+    counts as not giving its mode. ``vibration_fraction``: already known (no draws)."""
+    from bimodal.simulation.engine import simulate
+    from bimodal.simulation.ensemble import member_config, plan_members
+
+    draws = {"perturb": spec.perturb or None, "members": spec.draws if spec.perturb else 1,
+             "seed": spec.draw_seed if spec.perturb else None}
+    fractions = []
+    for cfg, intended in ((vib, lambda m: m.mode in VIBRATION_MODES), (hop, _hopped)):
+        if cfg is vib and vibration_fraction is not None:
+            fractions.append(vibration_fraction)
+            continue
+        plan = plan_members(cfg, spec.phases, **draws)
+        ok = 0
+        for member in plan:
+            with contextlib.suppress(*failed):   # a failed run does not give its mode
+                ok += bool(intended(simulate(member_config(cfg, member)).metrics()))
+        fractions.append(ok / len(plan))
+    return 0.5 * (fractions[0] + fractions[1]), fractions[0], fractions[1]

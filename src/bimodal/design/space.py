@@ -100,6 +100,11 @@ OBJECTIVES: dict[str, tuple[str, str, str]] = {
                      " landing"),
     "vibration_cot": ("minimize", "J/m", "energy drawn per metre of the vibration run (ensemble"
                       " mean)"),
+    "hop_cot": ("minimize", "J/m", "energy drawn by the hop run over its hop distance (lift-off"
+                " to landing)"),
+    "robustness": ("maximize", "1", "fraction of the runs over initial phases (and [robustness]"
+                   " parameter draws) that give the intended mode, the two commands weighted"
+                   " alike"),
 }
 """Objective name -> (direction, unit, meaning)."""
 
@@ -156,6 +161,12 @@ class DesignSpec:
     overrides: dict[str, dict[str, Any]] = field(default_factory=dict)
     phases: int = 2
     population: int = 6
+    perturb: dict[str, float] = field(default_factory=dict)
+    """``[robustness]``: standard deviation of each drawn parameter (the key's unit)."""
+    draws: int = 1
+    """``[robustness]``: parameter draws, each run at every phase (needs ``perturb``)."""
+    draw_seed: int = 0
+    """``[robustness]``: seed of the draws."""
 
     def configs(self) -> dict[str, Config]:
         return base_configs(self.gravity, self.overrides)
@@ -171,10 +182,14 @@ class DesignSpec:
 
     def identity(self) -> dict[str, Any]:
         """What a resumed search must share with the one it continues (JSON-ready)."""
-        return {"gravity": self.gravity,
-                "variables": [[v.name, v.lo, v.hi, v.log] for v in self.variables],
-                "objectives": list(self.objectives), "overrides": self.overrides,
-                "phases": self.phases, "population": self.population}
+        out = {"gravity": self.gravity,
+               "variables": [[v.name, v.lo, v.hi, v.log] for v in self.variables],
+               "objectives": list(self.objectives), "overrides": self.overrides,
+               "phases": self.phases, "population": self.population}
+        if self.perturb:   # absent otherwise, so that older searches still resume
+            out["robustness"] = {"perturb": self.perturb, "draws": self.draws,
+                                 "seed": self.draw_seed}
+        return out
 
 
 def _number(value: Any, where: str) -> float:
@@ -254,17 +269,19 @@ def resolve_gravity(body: str | None, gravity: float | str | None) -> tuple[floa
     return g, None
 
 
-_TOP_KEYS = ("variables", "objectives", "vibration", "hop", "search")
+_TOP_KEYS = ("variables", "objectives", "vibration", "hop", "search", "robustness")
 
 
 def parse_design(data: dict[str, Any], *, gravity: float, body: str | None = None,
-                 objectives: Any = None, where: str = "design") -> DesignSpec:
+                 objectives: Any = None, where: str = "design",
+                 robustness: dict[str, Any] | None = None) -> DesignSpec:
     """A :class:`DesignSpec` from the design file's tables (see docs/design.md).
 
     ``[variables]``: ``name = [lo, hi]`` (or ``name = true`` for the default bounds);
     ``objectives = [...]``; ``[vibration]`` / ``[hop]``: dotted config keys that override the
-    run's base; ``[search]``: ``phases``, ``population``. ``objectives`` given here (the
-    command line) wins over the file's.
+    run's base; ``[search]``: ``phases``, ``population``; ``[robustness]``: ``perturb =
+    {KEY = SD}``, ``draws``, ``seed``. ``objectives`` and ``robustness`` given here (the
+    command line) win over the file's.
     """
     if not isinstance(data, dict):
         raise ConfigError(f"{where} must be a table")
@@ -322,17 +339,56 @@ def parse_design(data: dict[str, Any], *, gravity: float, body: str | None = Non
         if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
             raise ConfigError(f"{where} search.{name} = {value!r} is out of range: must be an"
                               f" integer from {lo} to {hi}")
+    if robustness is not None:
+        perturb, draws, draw_seed = _robustness(robustness, "--perturb/--draws")
+    else:
+        perturb, draws, draw_seed = _robustness(data.get("robustness", {}), where)
     spec = DesignSpec(gravity=gravity, body=body, variables=vars_, objectives=objs,
-                      overrides=overrides, phases=phases, population=population)
+                      overrides=overrides, phases=phases, population=population,
+                      perturb=perturb, draws=draws, draw_seed=draw_seed)
     # the runs must build, at both corners of the box, before anything runs
     spec.configs()
     for corner in ("lo", "hi"):
         try:
-            spec.apply({v.name: getattr(v, corner) for v in vars_})
+            cfgs = spec.apply({v.name: getattr(v, corner) for v in vars_})
         except ConfigError as exc:
             raise ConfigError(f"{where}: the design at every variable's {corner} bound is not a"
                               f" valid configuration: {exc}") from None
+        if perturb:   # the draws' keys and values, checked as the ensemble checks them
+            from bimodal.simulation.ensemble import plan_members
+
+            for run in RUNS:
+                try:
+                    plan_members(cfgs[run], spec.phases, perturb, draws, draw_seed)
+                except ConfigError as exc:
+                    raise ConfigError(f"{where} [robustness]: {exc}") from None
     return spec
+
+
+def _robustness(table: Any, where: str) -> tuple[dict[str, float], int, int]:
+    """``[robustness]``: ``perturb = {KEY = SD, ...}``, ``draws``, ``seed``."""
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where} [robustness] must be a table")
+    for k in table:
+        if k not in ("perturb", "draws", "seed"):
+            raise ConfigError(f"{where} robustness.{k}: unknown key: [robustness] has perturb,"
+                              " draws, seed")
+    perturb = _flatten(table.get("perturb", {})) if isinstance(table.get("perturb", {}), dict) \
+        else None
+    if perturb is None:
+        raise ConfigError(f"{where} robustness.perturb must be a table of KEY = SD")
+    for key, sd in perturb.items():
+        _number(sd, f"{where} robustness.perturb.{key}")
+    draws = table.get("draws", 4 if perturb else 1)
+    seed = table.get("seed", 0)
+    for name, value, lo, hi in (("draws", draws, 1, 64), ("seed", seed, 0, 2**63 - 1)):
+        if isinstance(value, bool) or not isinstance(value, int) or not lo <= value <= hi:
+            raise ConfigError(f"{where} robustness.{name} = {value!r} is out of range: must be"
+                              f" an integer from {lo} to {hi}")
+    if draws > 1 and not perturb:
+        raise ConfigError(f"{where} robustness.draws = {draws} needs robustness.perturb to draw"
+                          " from")
+    return {k: float(v) for k, v in perturb.items()}, draws, seed
 
 
 def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
@@ -348,10 +404,12 @@ def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 
 
 def load_design(path: str | Path | None, *, gravity: float, body: str | None = None,
-                objectives: Any = None) -> DesignSpec:
+                objectives: Any = None, robustness: dict[str, Any] | None = None
+                ) -> DesignSpec:
     """Read and check a design TOML (None: the defaults)."""
     if path is None:
-        return parse_design({}, gravity=gravity, body=body, objectives=objectives)
+        return parse_design({}, gravity=gravity, body=body, objectives=objectives,
+                            robustness=robustness)
     p = Path(path)
     where = f"--design {str(p)!r}"
     try:
@@ -362,4 +420,5 @@ def load_design(path: str | Path | None, *, gravity: float, body: str | None = N
         raise ConfigError(f"{where} cannot be read: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{where} is not valid TOML: {exc}") from None
-    return parse_design(data, gravity=gravity, body=body, objectives=objectives, where=where)
+    return parse_design(data, gravity=gravity, body=body, objectives=objectives, where=where,
+                        robustness=robustness)

@@ -242,6 +242,57 @@ def test_hop_cot_and_robustness_are_what_the_runs_give():
     assert ev.values["robustness"] == 0.5 * sum(fractions)
 
 
+def test_derived_variables_read_the_designs_own_mass_and_rod():
+    from bimodal.lab.geometry_space import roots_at, side_limit
+
+    spec = parse_design({"variables": {"M": True, "I_ratio": True, "root_s": True,
+                                       "h0": True, "J_M": True, "T_hop": True}}, gravity=G)
+    cfgs = spec.apply({"M": 3.0, "I_ratio": 1.5, "root_s": 0.085, "h0": 0.012, "J_M": 3e-4,
+                       "T_hop": 0.1})
+    for run in ("vibration", "hop"):
+        c = cfgs[run]
+        assert c.body.M == 3.0 and c.motor.J_M == 3e-4
+        assert abs(c.body.I - 1.5 * 3.0 * (0.15 ** 2 + 0.15 ** 2) / 12) <= 1e-15
+        # 85 mm is up the side face, above what a 12 mm rod allows: clipped to its limit
+        top = 0.075 + side_limit(c)
+        assert top < 0.085 and c.elastic.roots == roots_at(c, top)
+        assert c.elastic.roots[0][0] == 0.075 and c.elastic.roots[0][1] < -0.075 + 0.012
+    assert cfgs["hop"].command.T_Md == 0.1 and cfgs["vibration"].command.T_Md == 0.0
+    low = spec.apply({"M": 3.0, "I_ratio": 1.5, "root_s": 0.03, "h0": 0.012, "J_M": 3e-4,
+                      "T_hop": 0.1})["hop"]
+    assert low.elastic.roots == ((0.03, -0.075), (-0.03, -0.075))
+
+
+@pytest.mark.parametrize("data, match", [
+    ({"variables": {"I_ratio": [0.5, 3.5]}}, r"I_ratio .* physical range of body.I: > 0 and"
+                                             r" <= 3"),
+    ({"variables": {"root_s": [0.0, 0.05]}}, r"root_s .* physical range of elastic.roots"),
+    ({"variables": {"M": [0.5, 2e4]}}, r"variables.M .* physical range of body.M"),
+])
+def test_derived_and_new_variables_are_bounded(data, match):
+    with pytest.raises(ConfigError, match=match):
+        parse_design(data, gravity=G)
+
+
+def test_controllability_is_the_span_of_the_vibrating_levels():
+    from bimodal.design.objectives import CONTROL_LEVELS, evaluate
+
+    spec = parse_design({**TINY, "objectives": ["controllability"]}, gravity=G)
+    v = bimodal.vibration_preset()
+    params = {"m_e": v.motor.m_e, "r_e": v.motor.r_e, "k1": v.elastic.k1, "k2": v.elastic.k2,
+              "h0": v.elastic.h0, "phi0": v.elastic.phi0, "omega_vib": v.command.omega_Md}
+    ev = evaluate(spec, params)
+    vib = spec.apply(params)["vibration"]
+    speeds = []
+    for level in CONTROL_LEVELS:
+        cfg = vib.replace(**{"command.omega_Md": vib.command.omega_Md * math.sqrt(level)})
+        ens = bimodal.simulate_ensemble(cfg, phases=2)
+        if all(m.mode in ("crawling", "micro-hopping", "wheelie") for m in ens.metrics):
+            speeds.append(ens.metric_stats()["velocity_ground"]["mean"])
+    assert len(speeds) >= 2, ev.details["control_speeds"]   # the case the test is about
+    assert ev.values["controllability"] == max(speeds) - min(speeds) > 0
+
+
 def test_the_report_is_a_self_contained_page_of_the_search(tmp_path):
     import re
 

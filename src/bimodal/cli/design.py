@@ -27,7 +27,7 @@ def design(
     seed: Annotated[int, typer.Option(help="seed of the search: the same seed, budget and design file give the same designs")] = 0,
     resume: Annotated[bool, typer.Option(help="continue the search in --out")] = False,
     design_file: Annotated[Path | None, typer.Option("--design", help="design TOML: variables and bounds, objectives, run overrides (docs/design.md)")] = None,
-    objectives: Annotated[str | None, typer.Option(help="comma-separated: vibration_speed, hop_distance, vibration_cot, hop_cot, robustness (default: the design file's, else the first two)")] = None,
+    objectives: Annotated[str | None, typer.Option(help="comma-separated: vibration_speed, hop_distance, vibration_cot, hop_cot, controllability, robustness (default: the design file's, else the first two)")] = None,
     perturb: Annotated[list[str] | None, typer.Option(help="robustness draws KEY=SD, e.g. body.com_x=1e-3 (repeatable; overrides the design file's [robustness])")] = None,
     draws: Annotated[int | None, typer.Option(help="parameter draws of the robustness objective (default 4 with --perturb)")] = None,
     progress: Annotated[bool, typer.Option(help="progress bar on stderr")] = True,

@@ -100,7 +100,7 @@ def design(body: str | None = None, gravity: float | str | None = None, *, budge
         A design TOML (or its tables): variables and bounds, objectives, run overrides.
     objectives : list of str or comma-separated str, optional
         Overrides the design file's: vibration_speed, hop_distance, vibration_cot, hop_cot,
-        robustness.
+        controllability, robustness.
     perturb : mapping of str to float, optional
         The robustness draws' standard deviations (``{"body.com_x": 1e-3}``); overrides the
         design file's ``[robustness]`` (with ``draws``, default 4; seed 0).

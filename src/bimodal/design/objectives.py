@@ -7,6 +7,11 @@
 - ``vibration_cot`` (J/m, minimised): the vibration ensemble's mean energy per metre.
 - ``hop_cot`` (J/m, minimised): the energy the hop run draws (the whole run: ramp, strike,
   flight) over its hop distance; a hop that does not land has the worst value.
+- ``controllability`` (m/s, maximised): the span (largest minus smallest) of the vibration
+  ensemble's mean speed over the vibration command at :data:`CONTROL_LEVELS` of its
+  centrifugal force (the motor speed times the square root of each), counting the levels
+  whose members all vibrate; 0 when fewer than two do. How far the speed can be set by the
+  command while the robot keeps vibrating.
 - ``robustness`` (1, maximised): of the runs over the ``phases`` initial phases (times the
   ``[robustness]`` parameter draws, when ``perturb`` is given), the fraction of the
   vibration runs in a vibration mode and the fraction of the hop runs that hop and land,
@@ -40,7 +45,10 @@ from .space import MAX_UNBALANCE, DesignSpec
 CONSTRAINTS = ("unbalance", "vibration_mode", "hop_mode")
 
 WORST = {"vibration_speed": 0.0, "hop_distance": 0.0, "vibration_cot": 1.0e6,
-         "hop_cot": 1.0e6, "robustness": 0.0}
+         "hop_cot": 1.0e6, "robustness": 0.0, "controllability": 0.0}
+
+CONTROL_LEVELS = (0.25, 0.5, 1.0)
+"""Fractions of the vibration command's F_Md (through omega_Md) that controllability runs."""
 """Objective values of a design that was not simulated or whose run diverged."""
 
 
@@ -123,6 +131,12 @@ def evaluate(spec: DesignSpec, params: dict[str, float]) -> Evaluation:
             values["hop_distance"] = _finite(m.hop_distance, 0.0)
         if "hop_cot" in values and landed and _finite(m.hop_distance, 0.0) > 0:
             values["hop_cot"] = _finite(m.energy_J / m.hop_distance, WORST["hop_cot"])
+    if "controllability" in values and details.get("vibration_mode") != "failed":
+        # the full command's level is the ensemble above (None: not every member vibrated)
+        speeds = {1.0: _finite(s["velocity_ground"]["mean"], math.nan)
+                  if cons["vibration_mode"] <= 0 else None}
+        values["controllability"], details["control_speeds"] = controllability(
+            spec, vib, speeds, failed)
     if "robustness" in values:
         # without draws the vibration members are the ensemble's: not run twice
         known = None if spec.perturb else 1.0 - cons["vibration_mode"]
@@ -130,6 +144,30 @@ def evaluate(spec: DesignSpec, params: dict[str, float]) -> Evaluation:
             robustness(spec, vib, hop, failed, known)
     details["wall_time"] = time.perf_counter() - t0
     return Evaluation(values, cons, details)
+
+
+def controllability(spec: DesignSpec, vib, known: dict[float, float | None],
+                    failed: tuple[type[BaseException], ...]) -> tuple[float, str]:
+    """(span of the vibrating levels' mean speeds, the speeds as text); ``known``: levels
+    already run (None: it did not vibrate)."""
+    from bimodal.simulation.ensemble import simulate_ensemble
+
+    speeds = dict(known)
+    for level in CONTROL_LEVELS:
+        if level in speeds:
+            continue
+        cfg = vib.replace(**{"command.omega_Md": vib.command.omega_Md * math.sqrt(level)})
+        try:
+            ens = simulate_ensemble(cfg, phases=spec.phases)
+        except failed:
+            speeds[level] = None
+            continue
+        vibrating = all(m.mode in VIBRATION_MODES for m in ens.metrics)
+        speeds[level] = (_finite(ens.metric_stats()["velocity_ground"]["mean"], math.nan)
+                         if vibrating else None)
+    good = [v for v in speeds.values() if v is not None and math.isfinite(v)]
+    text = ";".join(f"{k:g}:{'-' if v is None else f'{v:.6g}'}" for k, v in sorted(speeds.items()))
+    return (max(good) - min(good) if len(good) >= 2 else 0.0), text
 
 
 def _hopped(m) -> bool:

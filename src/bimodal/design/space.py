@@ -49,6 +49,10 @@ HALF_DISC_RADIUS = 4.0 * (ENVELOPE_DIAMETER / 2) / (3.0 * math.pi)
 MAX_UNBALANCE = 0.5 * ENVELOPE_MASS * HALF_DISC_RADIUS
 """m_e r_e of a steel half disc filling the envelope, 4.14e-3 kg m: no weight that fits the
 envelope (in steel) has a larger unbalance; a design above it is infeasible (kg m)."""
+MIN_J_M = 0.5 * ENVELOPE_MASS * HALF_DISC_RADIUS ** 2
+"""The half disc's point-mass inertia m_e r_e^2, 5.7e-5 kg m^2, the largest of any weight
+within :data:`MAX_UNBALANCE`: the least J_M searched, so that no design's rotor is lighter
+than its own weight (kg m^2)."""
 
 
 @dataclass(frozen=True)
@@ -64,6 +68,11 @@ class Variable:
     log: bool
     unit: str
     doc: str
+    kind: str = "value"
+    """How the value reaches the key: ``value`` sets it; ``inertia_ratio`` sets body.I to the
+    value times M (w^2 + h^2) / 12 of the run's own mass; ``root_s`` places both roots at
+    that outline distance (:func:`bimodal.lab.geometry_space.roots_at`), clipped to the
+    highest side-face root the run's rod allows."""
 
     def with_bounds(self, lo: float, hi: float) -> Variable:
         return dataclasses.replace(self, lo=float(lo), hi=float(hi))
@@ -87,6 +96,21 @@ CATALOG: dict[str, Variable] = {v.name: v for v in (
     Variable("omega_hop", "command.omega_Md", ("hop",), 2 * math.pi * 10.0,
              2 * math.pi * 40.0, False, "rad/s",
              "motor speed of the hop command: 10 to 40 Hz (the paper's 25 Hz)"),
+    Variable("T_hop", "command.T_Md", ("hop",), 0.02, 0.3, True, "N m",
+             "motor torque of the hop command (the motor's torque limit): 0.15 to 2.3 times"
+             " the preset's 0.132 N m"),
+    Variable("J_M", "motor.J_M", RUNS, MIN_J_M, 1.0e-3, True, "kg m^2",
+             "rotor and eccentric weight inertia: from the point-mass inertia of the largest"
+             " unbalance the envelope allows (5.7e-5) to 3.6 times the presets' 2.75e-4"),
+    Variable("M", "body.M", RUNS, 2.0, 8.0, False, "kg",
+             "robot mass: about half to twice the paper's 4.32 kg"),
+    Variable("I_ratio", "body.I", RUNS, 0.5, 2.0, False, "1",
+             "moment of inertia over a uniform square's M (w^2 + h^2) / 12 (the paper's 0.95);"
+             " 3 is all the mass at the corners", kind="inertia_ratio"),
+    Variable("root_s", "elastic.roots", RUNS, 0.02, 0.0888, False, "m",
+             "root placement: outline distance from the bottom face's middle, 20 mm to the"
+             " corner (75 mm) and up a side face to 13.8 mm (clipped per design to"
+             " h0 sin(phi0) - 5 mm)", kind="root_s"),
 )}
 """Every variable a design may search, with its default bounds (docs/design.md)."""
 
@@ -102,6 +126,9 @@ OBJECTIVES: dict[str, tuple[str, str, str]] = {
                       " mean)"),
     "hop_cot": ("minimize", "J/m", "energy drawn by the hop run over its hop distance (lift-off"
                 " to landing)"),
+    "controllability": ("maximize", "m/s", "span of the vibration speeds over the vibration"
+                        " command at 1/4, 1/2 and all of its centrifugal force (the levels"
+                        " that vibrate)"),
     "robustness": ("maximize", "1", "fraction of the runs over initial phases (and [robustness]"
                    " parameter draws) that give the intended mode, the two commands weighted"
                    " alike"),
@@ -175,9 +202,15 @@ class DesignSpec:
         """The two run configurations of a design (variable name -> value)."""
         cfgs = self.configs()
         for run in RUNS:
-            changes = {v.key: params[v.name] for v in self.variables if run in v.runs}
+            mine = [v for v in self.variables if run in v.runs]
+            changes = {v.key: params[v.name] for v in mine if v.kind == "value"}
             if changes:
                 cfgs[run] = cfgs[run].replace(**changes)
+            # derived keys after the plain ones: they read the run's mass and rod
+            derived = {v.key: derived_value(v, params[v.name], cfgs[run])
+                       for v in mine if v.kind != "value"}
+            if derived:
+                cfgs[run] = cfgs[run].replace(**derived)
         return cfgs
 
     def identity(self) -> dict[str, Any]:
@@ -190,6 +223,18 @@ class DesignSpec:
             out["robustness"] = {"perturb": self.perturb, "draws": self.draws,
                                  "seed": self.draw_seed}
         return out
+
+
+def derived_value(var: Variable, x: float, cfg: Config) -> Any:
+    """The config value a derived variable gives in the run ``cfg`` (its plain keys set)."""
+    b = cfg.body
+    if var.kind == "inertia_ratio":
+        return x * b.M * (b.width ** 2 + b.height ** 2) / 12.0
+    if var.kind == "root_s":
+        from bimodal.lab.geometry_space import roots_at, side_limit
+
+        return roots_at(cfg, min(x, 0.5 * b.width + side_limit(cfg)))
+    raise ValueError(f"unknown variable kind {var.kind!r}")
 
 
 def _number(value: Any, where: str) -> float:
@@ -206,6 +251,12 @@ def _schema_range(key: str) -> tuple[float, float, bool, bool]:
     return m["lo"], m["hi"], m["lo_open"], m["hi_open"]
 
 
+KIND_RANGE = {"inertia_ratio": (0.0, 3.0, True, False), "root_s": (0.0, 0.15, True, False)}
+"""Physical ranges of the derived variables (lo, hi, lo open, hi open): an inertia ratio of 3
+puts all the mass at the square's corners; a root at outline distance 0.15 m sits at the top
+corner of the 150 mm square (the per-design clip keeps it lower)."""
+
+
 def check_bounds(var: Variable, lo: Any, hi: Any, where: str) -> Variable:
     """``var`` with bounds [lo, hi], checked: numbers, lo < hi, inside the schema's range."""
     lo = _number(lo, f"{where} lower bound")
@@ -213,7 +264,8 @@ def check_bounds(var: Variable, lo: Any, hi: Any, where: str) -> Variable:
     if not lo < hi:
         raise ConfigError(f"{where} = [{lo!r}, {hi!r}]: the lower bound must be below the upper"
                           " bound")
-    s_lo, s_hi, lo_open, hi_open = _schema_range(var.key)
+    s_lo, s_hi, lo_open, hi_open = (KIND_RANGE[var.kind] if var.kind in KIND_RANGE
+                                    else _schema_range(var.key))
     for b in (lo, hi):
         bad = (b <= s_lo if lo_open else b < s_lo) or (b >= s_hi if hi_open else b > s_hi)
         if bad:

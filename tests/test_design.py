@@ -313,6 +313,27 @@ def test_the_report_is_a_self_contained_page_of_the_search(tmp_path):
         str(tmp_path / "a"), str(tmp_path / "b"))
 
 
+def test_terrain_reaches_both_runs_and_its_file_is_in_the_identity(tmp_path):
+    prof = tmp_path / "ground.csv"
+    prof.write_text("x,y\n-0.5,0.0\n1.0,0.0\n2.5,0.01\n")
+    t = tmp_path / "ground.toml"
+    t.write_text('[terrain]\nkind = "profile"\nfile = "ground.csv"\n')
+    spec, _ = prepare(gravity=G, out=tmp_path / "o", design=TINY, terrain=t)
+    for cfg in spec.configs().values():
+        assert cfg.terrain.kind == "profile" and cfg.terrain.file == str(prof.resolve())
+    before = spec.identity()
+    assert any("terrain.file" in k for k in before["inputs"])
+    prof.write_text("x,y\n-0.5,0.0\n1.0,0.0\n2.5,0.02\n")   # the same name, other ground
+    assert prepare(gravity=G, out=tmp_path / "o", design=TINY, terrain=t)[0].identity() \
+        != before
+    # without input files the identity is what older searches stored
+    assert "inputs" not in parse_design(TINY, gravity=G).identity()
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[terrain]\nkind = "slope"\nslope_deg = 95.0\n')
+    with pytest.raises(ConfigError, match="terrain.slope_deg = 95.0"):
+        prepare(gravity=G, out=tmp_path / "o", terrain=bad)
+
+
 def test_cli_perturb_is_checked_before_any_work(tmp_path):
     out = tmp_path / "o"
     r = runner.invoke(app, ["design", "--gravity", "1.25e-3", "--out", str(out),

@@ -30,6 +30,7 @@ def design(
     objectives: Annotated[str | None, typer.Option(help="comma-separated: vibration_speed, hop_distance, vibration_cot, hop_cot, controllability, robustness (default: the design file's, else the first two)")] = None,
     perturb: Annotated[list[str] | None, typer.Option(help="robustness draws KEY=SD, e.g. body.com_x=1e-3 (repeatable; overrides the design file's [robustness])")] = None,
     draws: Annotated[int | None, typer.Option(help="parameter draws of the robustness objective (default 4 with --perturb)")] = None,
+    terrain: Annotated[Path | None, typer.Option(metavar="FILE", help="TOML file with a [terrain] table: the ground of both runs (docs/terrain.md)")] = None,
     progress: Annotated[bool, typer.Option(help="progress bar on stderr")] = True,
 ) -> None:
     """Search designs (eccentric weight, rods, motor speed) for a target gravity: NSGA-II."""
@@ -39,7 +40,8 @@ def design(
     try:
         kwargs = {"budget": budget, "seed": seed, "out": out, "resume": resume,
                   "design": design_file, "objectives": objectives,
-                  "perturb": parse_perturb(perturb) if perturb else None, "draws": draws}
+                  "perturb": parse_perturb(perturb) if perturb else None, "draws": draws,
+                  "terrain": terrain}
         prepare(body, gravity, **kwargs)   # all of it, before any run
         result = run_design(body, gravity, progress=progress, **kwargs)
     except BimodalError as exc:

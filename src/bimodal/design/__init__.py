@@ -46,8 +46,8 @@ class DesignResult:
 def prepare(body: str | None = None, gravity: float | str | None = None, *, budget: int = 12,
             seed: int = 0, out: str | Path = "design", resume: bool = False,
             design: str | Path | dict | None = None, objectives: Any = None,
-            perturb: dict[str, float] | None = None, draws: int | None = None
-            ) -> tuple[DesignSpec, Path]:
+            perturb: dict[str, float] | None = None, draws: int | None = None,
+            terrain: str | Path | None = None) -> tuple[DesignSpec, Path]:
     """Check every argument (and the output folder) before any work; ConfigError if bad."""
     from bimodal.errors import ConfigError
     from bimodal.util.outputs import check_output
@@ -62,12 +62,13 @@ def prepare(body: str | None = None, gravity: float | str | None = None, *, budg
         robustness = {"perturb": dict(perturb or {})}
         if draws is not None:
             robustness["draws"] = draws
+    ground = terrain_table(terrain) if terrain is not None else None
     if isinstance(design, dict):
         spec = parse_design(design, gravity=g, body=name, objectives=objectives,
-                            robustness=robustness)
+                            robustness=robustness, terrain=ground)
     else:
         spec = load_design(design, gravity=g, body=name, objectives=objectives,
-                           robustness=robustness)
+                           robustness=robustness, terrain=ground)
     p = Path(out)
     check_output(p, "--out", directory=True)
     if (p / "study.journal").exists() and not resume:
@@ -76,11 +77,27 @@ def prepare(body: str | None = None, gravity: float | str | None = None, *, budg
     return spec, p
 
 
+def terrain_table(path: str | Path) -> dict[str, Any]:
+    """The ``[terrain]`` table of a terrain TOML (``--terrain``), checked as ``bimodal plan
+    --terrain`` checks it; a relative profile ``file`` is taken from the TOML's folder."""
+    import tomllib
+
+    from bimodal.model.params import Config
+    from bimodal.planning.terrain_plan import load_terrain
+
+    load_terrain(path, Config())   # one-line errors naming the file and the field
+    table = dict(tomllib.loads(Path(path).read_text(encoding="utf-8"))["terrain"])
+    f = table.get("file")
+    if isinstance(f, str) and f and not Path(f).is_absolute():
+        table["file"] = str((Path(path).parent / f).resolve())
+    return table
+
+
 def design(body: str | None = None, gravity: float | str | None = None, *, budget: int = 12,
            seed: int = 0, out: str | Path = "design", resume: bool = False,
            design: str | Path | dict | None = None, objectives: Any = None,
            perturb: dict[str, float] | None = None, draws: int | None = None,
-           progress: bool = False) -> DesignResult:
+           terrain: str | Path | None = None, progress: bool = False) -> DesignResult:
     """Search designs for a target gravity with NSGA-II; write the outputs in ``out``.
 
     Parameters
@@ -106,6 +123,9 @@ def design(body: str | None = None, gravity: float | str | None = None, *, budge
         design file's ``[robustness]`` (with ``draws``, default 4; seed 0).
     draws : int, optional
         Parameter draws for the robustness objective (needs ``perturb``).
+    terrain : path, optional
+        A TOML file with a ``[terrain]`` table (as ``bimodal plan --terrain``): the ground of
+        both runs; speeds and hop distances are then measured along it.
     progress : bool
         A progress bar on stderr.
     """
@@ -114,7 +134,8 @@ def design(body: str | None = None, gravity: float | str | None = None, *, budge
     from .search import run_search, wall_times
 
     spec, p = prepare(body, gravity, budget=budget, seed=seed, out=out, resume=resume,
-                      design=design, objectives=objectives, perturb=perturb, draws=draws)
+                      design=design, objectives=objectives, perturb=perturb, draws=draws,
+                      terrain=terrain)
     p.mkdir(exist_ok=True)
 
     def save(rows, study):
@@ -125,13 +146,15 @@ def design(body: str | None = None, gravity: float | str | None = None, *, budge
     # once more: a resume with nothing left to run still writes them
     front = write_outputs(p, state.rows, spec, seed, state.times)
     write_report(p, state.rows, front, spec, seed,
-                 rerun_command(spec, budget, seed, p, design, objectives, perturb, draws))
+                 rerun_command(spec, budget, seed, p, design, objectives, perturb, draws,
+                               terrain))
     return DesignResult(spec, p, state.rows, front, state.interrupted, state.new_trials)
 
 
 def rerun_command(spec: DesignSpec, budget: int, seed: int, out: Path,
                   design: str | Path | dict | None, objectives: Any,
-                  perturb: dict[str, float] | None = None, draws: int | None = None) -> str:
+                  perturb: dict[str, float] | None = None, draws: int | None = None,
+                  terrain: str | Path | None = None) -> str:
     """The ``bimodal design`` line that runs this search again (the report prints it)."""
     import shlex
 
@@ -149,6 +172,8 @@ def rerun_command(spec: DesignSpec, budget: int, seed: int, out: Path,
         parts += [f"--perturb {k}={float(v)!r}" for k, v in sorted(perturb.items())]
     if draws is not None:
         parts.append(f"--draws {draws}")
+    if terrain is not None:
+        parts.append(f"--terrain {shlex.quote(str(terrain))}")
     return " ".join(parts)
 
 

@@ -219,6 +219,13 @@ class DesignSpec:
                "variables": [[v.name, v.lo, v.hi, v.log] for v in self.variables],
                "objectives": list(self.objectives), "overrides": self.overrides,
                "phases": self.phases, "population": self.population}
+        from bimodal.sweep.checkpoint import input_digests
+
+        # the contents of every input file (a terrain profile), not only its name
+        inputs = {f"{run}: {k}": d for run, cfg in self.configs().items()
+                  for k, d in input_digests(cfg, []).items()}
+        if inputs:
+            out["inputs"] = inputs
         if self.perturb:   # absent otherwise, so that older searches still resume
             out["robustness"] = {"perturb": self.perturb, "draws": self.draws,
                                  "seed": self.draw_seed}
@@ -326,14 +333,16 @@ _TOP_KEYS = ("variables", "objectives", "vibration", "hop", "search", "robustnes
 
 def parse_design(data: dict[str, Any], *, gravity: float, body: str | None = None,
                  objectives: Any = None, where: str = "design",
-                 robustness: dict[str, Any] | None = None) -> DesignSpec:
+                 robustness: dict[str, Any] | None = None,
+                 terrain: dict[str, Any] | None = None) -> DesignSpec:
     """A :class:`DesignSpec` from the design file's tables (see docs/design.md).
 
     ``[variables]``: ``name = [lo, hi]`` (or ``name = true`` for the default bounds);
     ``objectives = [...]``; ``[vibration]`` / ``[hop]``: dotted config keys that override the
     run's base; ``[search]``: ``phases``, ``population``; ``[robustness]``: ``perturb =
     {KEY = SD}``, ``draws``, ``seed``. ``objectives`` and ``robustness`` given here (the
-    command line) win over the file's.
+    command line) win over the file's; ``terrain`` (a ``[terrain]`` table, ``--terrain``)
+    sets the ground of both runs over the file's.
     """
     if not isinstance(data, dict):
         raise ConfigError(f"{where} must be a table")
@@ -375,6 +384,8 @@ def parse_design(data: dict[str, Any], *, gravity: float, body: str | None = Non
         if not isinstance(t, dict):
             raise ConfigError(f"{where} [{run}] must be a table of config keys")
         overrides[run] = _flatten(t)
+        if terrain:
+            overrides[run].update({f"terrain.{k}": v for k, v in terrain.items()})
         searched = {v.key for v in vars_ if run in v.runs}
         for key in overrides[run]:
             if key in searched:
@@ -456,12 +467,12 @@ def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 
 
 def load_design(path: str | Path | None, *, gravity: float, body: str | None = None,
-                objectives: Any = None, robustness: dict[str, Any] | None = None
-                ) -> DesignSpec:
+                objectives: Any = None, robustness: dict[str, Any] | None = None,
+                terrain: dict[str, Any] | None = None) -> DesignSpec:
     """Read and check a design TOML (None: the defaults)."""
     if path is None:
         return parse_design({}, gravity=gravity, body=body, objectives=objectives,
-                            robustness=robustness)
+                            robustness=robustness, terrain=terrain)
     p = Path(path)
     where = f"--design {str(p)!r}"
     try:
@@ -473,4 +484,4 @@ def load_design(path: str | Path | None, *, gravity: float, body: str | None = N
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{where} is not valid TOML: {exc}") from None
     return parse_design(data, gravity=gravity, body=body, objectives=objectives, where=where,
-                        robustness=robustness)
+                        robustness=robustness, terrain=terrain)

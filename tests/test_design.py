@@ -297,7 +297,7 @@ def test_the_report_is_a_self_contained_page_of_the_search(tmp_path):
     import re
 
     a = bimodal.design(gravity=G, budget=3, seed=5, out=tmp_path / "a", design=TINY,
-                       objectives="vibration_speed,hop_cot")
+                       objectives="vibration_speed,hop_cot", executor="serial")
     page = (tmp_path / "a" / "report.html").read_text()
     assert not re.search(r"""(src|href)=["'](?!data:)""", page)   # nothing fetched
     assert page.count("data:image/png;base64,") == 2
@@ -307,7 +307,7 @@ def test_the_report_is_a_self_contained_page_of_the_search(tmp_path):
         assert f"designs/design_{r['design']:03d}_hop.toml" in page
     assert len(a.trials) == 3 and f"{len(a.trials)} designs" in page
     b = bimodal.design(gravity=G, budget=3, seed=5, out=tmp_path / "b", design=TINY,
-                       objectives="vibration_speed,hop_cot")
+                       objectives="vibration_speed,hop_cot", executor="serial")
     assert b.trials == a.trials
     assert (tmp_path / "b" / "report.html").read_text() == page.replace(
         str(tmp_path / "a"), str(tmp_path / "b"))
@@ -332,6 +332,17 @@ def test_terrain_reaches_both_runs_and_its_file_is_in_the_identity(tmp_path):
     bad.write_text('[terrain]\nkind = "slope"\nslope_deg = 95.0\n')
     with pytest.raises(ConfigError, match="terrain.slope_deg = 95.0"):
         prepare(gravity=G, out=tmp_path / "o", terrain=bad)
+
+
+@pytest.mark.parametrize("executor", ["process", pytest.param("dask", marks=pytest.mark.slow)])
+def test_a_generation_at_a_time_on_workers_gives_the_same_designs(executor, tmp_path):
+    # NSGA-II's generation of 2 asked together, run on 2 workers, told in order
+    kw = {"gravity": G, "budget": 5, "seed": 11, "design": TINY}
+    a = bimodal.design(out=tmp_path / "a", executor="serial", **kw)
+    b = bimodal.design(out=tmp_path / "b", executor=executor, max_workers=2, **kw)
+    assert b.trials == a.trials and b.new_trials == 5
+    for name in ("trials.csv", "pareto.csv", "pareto.nc"):
+        assert filecmp.cmp(tmp_path / "a" / name, tmp_path / "b" / name, shallow=False), name
 
 
 def test_cli_perturb_is_checked_before_any_work(tmp_path):

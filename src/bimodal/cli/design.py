@@ -2,7 +2,8 @@
 
 Registered on :data:`bimodal.cli.app.app` once, by ``cli/__init__.py``. Every argument and
 the design file are checked before any run (bad input: one ``error:`` line, status 2);
-Ctrl-C stops after the current design and keeps what finished (status 130).
+Ctrl-C keeps what finished (status 130): one at a time it stops after the current design, on
+a pool at once (the rest of the generation is redone on --resume).
 """
 
 from __future__ import annotations
@@ -31,6 +32,9 @@ def design(
     perturb: Annotated[list[str] | None, typer.Option(help="robustness draws KEY=SD, e.g. body.com_x=1e-3 (repeatable; overrides the design file's [robustness])")] = None,
     draws: Annotated[int | None, typer.Option(help="parameter draws of the robustness objective (default 4 with --perturb)")] = None,
     terrain: Annotated[Path | None, typer.Option(metavar="FILE", help="TOML file with a [terrain] table: the ground of both runs (docs/terrain.md)")] = None,
+    executor: Annotated[str, typer.Option(help="process (default: a generation at a time on a pool), serial (one design at a time) or dask")] = "process",
+    workers: Annotated[int | None, typer.Option(help="worker processes (default: usable cores)")] = None,
+    scheduler: Annotated[str | None, typer.Option(help="use a running Dask cluster, tcp://HOST:PORT")] = None,
     progress: Annotated[bool, typer.Option(help="progress bar on stderr")] = True,
 ) -> None:
     """Search designs (eccentric weight, rods, motor speed) for a target gravity: NSGA-II."""
@@ -41,7 +45,8 @@ def design(
         kwargs = {"budget": budget, "seed": seed, "out": out, "resume": resume,
                   "design": design_file, "objectives": objectives,
                   "perturb": parse_perturb(perturb) if perturb else None, "draws": draws,
-                  "terrain": terrain}
+                  "terrain": terrain, "executor": executor, "max_workers": workers,
+                  "scheduler": scheduler}
         prepare(body, gravity, **kwargs)   # all of it, before any run
         result = run_design(body, gravity, progress=progress, **kwargs)
     except BimodalError as exc:

@@ -47,10 +47,16 @@ def prepare(body: str | None = None, gravity: float | str | None = None, *, budg
             seed: int = 0, out: str | Path = "design", resume: bool = False,
             design: str | Path | dict | None = None, objectives: Any = None,
             perturb: dict[str, float] | None = None, draws: int | None = None,
-            terrain: str | Path | None = None) -> tuple[DesignSpec, Path]:
+            terrain: str | Path | None = None, executor: Any = "process",
+            max_workers: int | None = None, scheduler: str | None = None
+            ) -> tuple[DesignSpec, Path]:
     """Check every argument (and the output folder) before any work; ConfigError if bad."""
     from bimodal.errors import ConfigError
+    from bimodal.sweep.executors import check_executor
     from bimodal.util.outputs import check_output
+
+    if isinstance(executor, str):
+        check_executor(executor, max_workers, scheduler)
 
     g, name = resolve_gravity(body, gravity)
     if isinstance(budget, bool) or not isinstance(budget, int) or budget < 1:
@@ -97,7 +103,9 @@ def design(body: str | None = None, gravity: float | str | None = None, *, budge
            seed: int = 0, out: str | Path = "design", resume: bool = False,
            design: str | Path | dict | None = None, objectives: Any = None,
            perturb: dict[str, float] | None = None, draws: int | None = None,
-           terrain: str | Path | None = None, progress: bool = False) -> DesignResult:
+           terrain: str | Path | None = None, executor: Any = "process",
+           max_workers: int | None = None, scheduler: str | None = None,
+           progress: bool = False) -> DesignResult:
     """Search designs for a target gravity with NSGA-II; write the outputs in ``out``.
 
     Parameters
@@ -126,6 +134,14 @@ def design(body: str | None = None, gravity: float | str | None = None, *, budge
     terrain : path, optional
         A TOML file with a ``[terrain]`` table (as ``bimodal plan --terrain``): the ground of
         both runs; speeds and hop distances are then measured along it.
+    executor : {"process", "serial", "dask"} or Executor or distributed.Client
+        Where the designs run: ``process`` (default) and ``dask`` evaluate a generation of
+        NSGA-II at a time in parallel, ``serial`` one design at a time in this process. The
+        designs are the same whichever runs them.
+    max_workers : int, optional
+        Worker processes (default: usable cores).
+    scheduler : str, optional
+        Address of a running Dask scheduler (implies ``dask``).
     progress : bool
         A progress bar on stderr.
     """
@@ -135,14 +151,16 @@ def design(body: str | None = None, gravity: float | str | None = None, *, budge
 
     spec, p = prepare(body, gravity, budget=budget, seed=seed, out=out, resume=resume,
                       design=design, objectives=objectives, perturb=perturb, draws=draws,
-                      terrain=terrain)
+                      terrain=terrain, executor=executor, max_workers=max_workers,
+                      scheduler=scheduler)
     p.mkdir(exist_ok=True)
 
     def save(rows, study):
         write_outputs(p, rows, spec, seed, wall_times(study))
 
     state = run_search(spec, budget=budget, seed=seed, out=p, resume=resume,
-                       progress=progress, on_trial=save)
+                       progress=progress, on_trial=save, executor=executor,
+                       max_workers=max_workers, scheduler=scheduler)
     # once more: a resume with nothing left to run still writes them
     front = write_outputs(p, state.rows, spec, seed, state.times)
     write_report(p, state.rows, front, spec, seed,

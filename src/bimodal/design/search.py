@@ -13,10 +13,18 @@ whether NSGA-II has just selected them or reads them from the study's cache).
 
 Ctrl-C stops after the current trial, keeping what finished; a second Ctrl-C stops at once
 (the interrupted trial is redone on resume).
+
+On a pool or Dask (``executor="process"`` / ``"dask"``, ``scheduler``) the trials of one
+NSGA-II generation are asked together, evaluated in parallel on the sweep executors
+(:func:`bimodal.sweep.executors.iter_records`) and told in order. That asks the same designs
+as one at a time: a trial's generation and parents depend only on the completed trials of
+the generations before it, and each trial's sampler is seeded by its k. Ctrl-C stops at once
+there: the finished prefix of the generation is told, the rest is redone on resume.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import signal
@@ -192,10 +200,44 @@ class _StopFlag:
             signal.signal(signal.SIGINT, self._old)
 
 
+@dataclass(frozen=True)
+class DesignTask:
+    """One design for a worker (picklable): its k, the search and the variables' values."""
+
+    flat: int
+    spec: DesignSpec
+    params: dict[str, float]
+
+
+def evaluate_task(task: DesignTask) -> dict[str, Any]:
+    """A worker's evaluation of one design, as a JSON-ready record (``flat`` = k)."""
+    ev = evaluate(task.spec, task.params)
+    return {"flat": task.flat, "values": ev.values, "constraints": ev.constraints,
+            "details": ev.details}
+
+
+def _tell(study, spec: DesignSpec, seed: int, trial, k: int, values: dict[str, float],
+          constraints: dict[str, float], details: dict[str, Any]) -> None:
+    study.sampler = _sampler(spec, seed, k)   # the trial's own, as one at a time
+    cons = [constraints[c] for c in CONSTRAINTS]
+    trial.set_user_attr("index", k)
+    trial.set_user_attr("objectives", list(spec.objectives))
+    trial.set_user_attr("constraints", cons)
+    if _has_set_constraint():
+        for name, value in zip(CONSTRAINTS, cons, strict=True):
+            trial.set_constraint(name, value)
+    trial.set_user_attr("details", {a: b for a, b in details.items() if a != "wall_time"})
+    trial.set_user_attr("wall_time", details.get("wall_time", math.nan))
+    study.tell(trial, [values[o] for o in spec.objectives])
+
+
 def run_search(spec: DesignSpec, *, budget: int, seed: int, out: Path, resume: bool = False,
-               progress: bool = True, on_trial=None) -> SearchState:
+               progress: bool = True, on_trial=None, executor: Any = "serial",
+               max_workers: int | None = None, scheduler: str | None = None) -> SearchState:
     """Run trials until ``budget`` trials are complete (or Ctrl-C); ``on_trial(rows)`` after
-    each trial (the outputs are rewritten there, so a kill loses at most the running trial)."""
+    each trial (the outputs are rewritten there, so a kill loses at most the running trial).
+    ``executor``: ``serial`` (one trial at a time, in this process), ``process`` or ``dask``
+    (a generation at a time on the sweep executors), or an Executor / Dask client."""
     from optuna.trial import TrialState
     from tqdm.auto import tqdm
 
@@ -205,6 +247,15 @@ def run_search(spec: DesignSpec, *, budget: int, seed: int, out: Path, resume: b
     new = 0
     bar = tqdm(total=budget, initial=min(done, budget), disable=not progress, unit="design",
                desc="design", dynamic_ncols=True)
+    if not (executor == "serial" and scheduler is None):
+        try:
+            with _WaitInterrupt() as stop:
+                done, new, interrupted = _run_generations(
+                    study, spec, dists, seed, done, budget, bar, on_trial, executor,
+                    max_workers, scheduler, stop)
+        finally:
+            bar.close()
+        return SearchState(completed_rows(study), interrupted, new, wall_times(study))
     try:
         with _StopFlag() as stop:
             while done < budget and not stop.set:
@@ -212,17 +263,7 @@ def run_search(spec: DesignSpec, *, budget: int, seed: int, out: Path, resume: b
                 trial = study.ask(dists)
                 params = {v.name: trial.params[v.name] for v in spec.variables}
                 ev = evaluate(spec, params)
-                cons = [ev.constraints[c] for c in CONSTRAINTS]
-                trial.set_user_attr("index", done)
-                trial.set_user_attr("objectives", list(spec.objectives))
-                trial.set_user_attr("constraints", cons)
-                if _has_set_constraint():
-                    for name, value in zip(CONSTRAINTS, cons, strict=True):
-                        trial.set_constraint(name, value)
-                trial.set_user_attr("details", {k: v for k, v in ev.details.items()
-                                                if k != "wall_time"})
-                trial.set_user_attr("wall_time", ev.details.get("wall_time", math.nan))
-                study.tell(trial, [ev.values[o] for o in spec.objectives])
+                _tell(study, spec, seed, trial, done, ev.values, ev.constraints, ev.details)
                 done += 1
                 new += 1
                 bar.update(1)
@@ -233,6 +274,72 @@ def run_search(spec: DesignSpec, *, budget: int, seed: int, out: Path, resume: b
     finally:
         bar.close()
     return SearchState(completed_rows(study), interrupted, new, wall_times(study))
+
+
+class _WaitInterrupt(_StopFlag):
+    """Ctrl-C interrupts the wait for a generation at once (KeyboardInterrupt while
+    ``waiting``) and is only noted while trials are asked or told, which then stop cleanly."""
+
+    waiting = False
+
+    def _handler(self, signum, frame) -> None:
+        self.set = True
+        if self.waiting:
+            raise KeyboardInterrupt
+
+
+def _run_generations(study, spec: DesignSpec, dists, seed: int, done: int, budget: int, bar,
+                     on_trial, executor: Any, max_workers: int | None,
+                     scheduler: str | None, stop: _WaitInterrupt) -> tuple[int, int, bool]:
+    """The parallel path of :func:`run_search`: (completed, new, interrupted)."""
+    from optuna.trial import TrialState
+
+    from bimodal.sweep.executors import iter_records
+
+    new = 0
+    while done < budget and not stop.set:
+        # up to the end of the current generation: its parents are all complete
+        n = min(spec.population - done % spec.population, budget - done)
+        trials = []
+        for i in range(n):
+            study.sampler = _sampler(spec, seed, done + i)
+            trials.append(study.ask(dists))
+        tasks = [DesignTask(done + i, spec, {v.name: t.params[v.name] for v in spec.variables})
+                 for i, t in enumerate(trials)]
+        got: dict[int, dict[str, Any]] = {}
+        gen = iter_records(tasks, executor, max_workers=max_workers, scheduler=scheduler,
+                           fn=evaluate_task)
+        try:
+            with contextlib.closing(gen):
+                stop.waiting = True
+                for rec in gen:
+                    got[rec["flat"]] = rec
+                    bar.update(1)
+                    if stop.set:
+                        break
+                stop.waiting = False
+        except KeyboardInterrupt:
+            stop.set = True
+        finally:
+            stop.waiting = False
+        interrupted = stop.set
+        # told in order; after the first gap nothing is told (redone on resume under its k)
+        for i, trial in enumerate(trials):
+            rec = got.get(done)
+            if rec is None:
+                for t in trials[i:]:
+                    study.tell(t, state=TrialState.FAIL)
+                interrupted = True
+                break
+            _tell(study, spec, seed, trial, done, rec["values"], rec["constraints"],
+                  rec["details"])
+            done += 1
+            new += 1
+            if on_trial is not None:
+                on_trial(completed_rows(study), study)
+        if interrupted:
+            return done, new, done < budget
+    return done, new, stop.set and done < budget
 
 
 def wall_times(study) -> list[tuple[int, float]]:

@@ -39,7 +39,7 @@ def main() -> None:
         out = a.out if a.out is not None else Path(tmp) / "ryugu-design"
         t0 = time.perf_counter()
         res = bimodal.design(body="ryugu", budget=a.budget, seed=a.seed, out=out,
-                             progress=True)
+                             progress=True, executor="serial")   # as documented: one core
         wall = time.perf_counter() - t0
         times = [float(x.split(",")[1]) for x in
                  (out / "timing.csv").read_text().splitlines()[1:]]

@@ -425,3 +425,38 @@ def test_ctrl_c_keeps_the_finished_designs_and_sigkill_resumes_identically(tmp_p
     assert (tmp_path / "b" / "report.html").read_text() == (
         tmp_path / "a" / "report.html").read_text().replace(str(tmp_path / "a"),
                                                              str(tmp_path / "b"))
+
+
+def test_the_search_recovers_a_known_front(tmp_path, monkeypatch):
+    """NSGA-II as the search runs it (samplers, seeds, constraints) on a ZDT1-like problem
+    with two variables (g = 1 + v instead of ZDT1's 1 + 9 v), where the front is known:
+    f2 = 1 - sqrt(f1) at v = 0. The designs' scores are replaced by the synthetic ones, so
+    nothing is simulated."""
+    from bimodal.design import search
+    from bimodal.design.objectives import Evaluation
+    from bimodal.design.outputs import pareto_front
+
+    spec = parse_design({"variables": {"h0": [0.01, 0.04], "phi0": [0.8, 1.4]},
+                         "objectives": ["vibration_cot", "hop_distance"],
+                         "search": {"population": 10}}, gravity=G)
+
+    def zdt1(spec, params):
+        u = (params["h0"] - 0.01) / 0.03
+        v = (params["phi0"] - 0.8) / 0.6
+        g = 1.0 + v
+        f2 = g * (1.0 - math.sqrt(u / g))
+        # f1 minimised as a cost, f2 minimised as minus a distance
+        return Evaluation({"vibration_cot": u, "hop_distance": -f2},
+                          {"unbalance": -1.0, "vibration_mode": 0.0, "hop_mode": 0.0})
+
+    monkeypatch.setattr(search, "evaluate", zdt1)
+    state = search.run_search(spec, budget=100, seed=0, out=tmp_path, progress=False)
+    front = pareto_front(state.rows, spec)
+    f1 = [r["vibration_cot"] for r in front]
+    f2 = [-r["hop_distance"] for r in front]
+    # on the true front within 0.05 of f2 (mean; 0.046 measured, and 0.039-0.043 with seeds
+    # 1-2, where 100 uniform random designs give 0.047-0.19), spread over most of f1's range
+    err = [abs(b - (1.0 - math.sqrt(a))) for a, b in zip(f1, f2, strict=True)]
+    assert len(front) >= 10
+    assert sum(err) / len(err) < 0.05, (sum(err) / len(err), len(front))
+    assert min(f1) < 0.05 and max(f1) > 0.9

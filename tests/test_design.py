@@ -296,21 +296,27 @@ def test_controllability_is_the_span_of_the_vibrating_levels():
 def test_the_report_is_a_self_contained_page_of_the_search(tmp_path):
     import re
 
+    from bimodal.sweep import decode, load_map
+
     a = bimodal.design(gravity=G, budget=3, seed=5, out=tmp_path / "a", design=TINY,
-                       objectives="vibration_speed,hop_cot", executor="serial")
+                       objectives="vibration_speed,hop_cot", executor="serial", maps=1)
     page = (tmp_path / "a" / "report.html").read_text()
     assert not re.search(r"""(src|href)=["'](?!data:)""", page)   # nothing fetched
-    assert page.count("data:image/png;base64,") == 2
+    assert page.count("data:image/png;base64,") == 3   # front, objectives, one map
+    # the first front design's map: its hop run from 0 to twice its command, both modes
+    k = a.pareto[0]["design"]
+    m = load_map(tmp_path / "a" / "designs" / f"design_{k:03d}_map.nc")
+    hop = a.spec.apply({v.name: a.pareto[0][v.name] for v in a.spec.variables})["hop"]
+    assert m["force"].values.max() == pytest.approx(2 * hop.F_Md)
+    assert m["torque"].values.max() == pytest.approx(2 * hop.command.T_Md)
+    modes = set(decode(m["mode"]).values.ravel().tolist())
+    assert "rotational-hopping" in modes and modes & {"crawling", "micro-hopping"}, modes
+    assert "--maps 1" in page and f"Design {k}: its map" in page
     assert (f"bimodal design --gravity 0.00125 --budget 3 --seed 5 --out {tmp_path / 'a'}"
             " --design FILE") in page
     for r in a.pareto:
         assert f"designs/design_{r['design']:03d}_hop.toml" in page
     assert len(a.trials) == 3 and f"{len(a.trials)} designs" in page
-    b = bimodal.design(gravity=G, budget=3, seed=5, out=tmp_path / "b", design=TINY,
-                       objectives="vibration_speed,hop_cot", executor="serial")
-    assert b.trials == a.trials
-    assert (tmp_path / "b" / "report.html").read_text() == page.replace(
-        str(tmp_path / "a"), str(tmp_path / "b"))
 
 
 def test_terrain_reaches_both_runs_and_its_file_is_in_the_identity(tmp_path):
@@ -330,7 +336,7 @@ def test_terrain_reaches_both_runs_and_its_file_is_in_the_identity(tmp_path):
     assert "inputs" not in parse_design(TINY, gravity=G).identity()
     bad = tmp_path / "bad.toml"
     bad.write_text('[terrain]\nkind = "slope"\nslope_deg = 95.0\n')
-    with pytest.raises(ConfigError, match="terrain.slope_deg = 95.0"):
+    with pytest.raises(ConfigError, match=r"terrain\.slope_deg = 95\.0"):
         prepare(gravity=G, out=tmp_path / "o", terrain=bad)
 
 

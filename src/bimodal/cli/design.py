@@ -35,6 +35,7 @@ def design(
     executor: Annotated[str, typer.Option(help="process (default: a generation at a time on a pool), serial (one design at a time) or dask")] = "process",
     workers: Annotated[int | None, typer.Option(help="worker processes (default: usable cores)")] = None,
     scheduler: Annotated[str | None, typer.Option(help="use a running Dask cluster, tcp://HOST:PORT")] = None,
+    maps: Annotated[int, typer.Option(help="build and draw in report.html the map of the first N designs of the front")] = 0,
     progress: Annotated[bool, typer.Option(help="progress bar on stderr")] = True,
 ) -> None:
     """Search designs (eccentric weight, rods, motor speed) for a target gravity: NSGA-II."""
@@ -46,7 +47,7 @@ def design(
                   "design": design_file, "objectives": objectives,
                   "perturb": parse_perturb(perturb) if perturb else None, "draws": draws,
                   "terrain": terrain, "executor": executor, "max_workers": workers,
-                  "scheduler": scheduler}
+                  "scheduler": scheduler, "maps": maps}
         prepare(body, gravity, **kwargs)   # all of it, before any run
         result = run_design(body, gravity, progress=progress, **kwargs)
     except BimodalError as exc:

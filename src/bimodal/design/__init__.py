@@ -48,7 +48,7 @@ def prepare(body: str | None = None, gravity: float | str | None = None, *, budg
             design: str | Path | dict | None = None, objectives: Any = None,
             perturb: dict[str, float] | None = None, draws: int | None = None,
             terrain: str | Path | None = None, executor: Any = "process",
-            max_workers: int | None = None, scheduler: str | None = None
+            max_workers: int | None = None, scheduler: str | None = None, maps: int = 0
             ) -> tuple[DesignSpec, Path]:
     """Check every argument (and the output folder) before any work; ConfigError if bad."""
     from bimodal.errors import ConfigError
@@ -63,6 +63,9 @@ def prepare(body: str | None = None, gravity: float | str | None = None, *, budg
         raise ConfigError(f"--budget = {budget!r} is out of range: must be an integer >= 1")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ConfigError(f"--seed = {seed!r} is out of range: must be an integer >= 0")
+    if isinstance(maps, bool) or not isinstance(maps, int) or not 0 <= maps <= 100:
+        raise ConfigError(f"--maps = {maps!r} is out of range: must be an integer from 0 to"
+                          " 100")
     robustness = None
     if perturb is not None or draws is not None:
         robustness = {"perturb": dict(perturb or {})}
@@ -104,7 +107,7 @@ def design(body: str | None = None, gravity: float | str | None = None, *, budge
            design: str | Path | dict | None = None, objectives: Any = None,
            perturb: dict[str, float] | None = None, draws: int | None = None,
            terrain: str | Path | None = None, executor: Any = "process",
-           max_workers: int | None = None, scheduler: str | None = None,
+           max_workers: int | None = None, scheduler: str | None = None, maps: int = 0,
            progress: bool = False) -> DesignResult:
     """Search designs for a target gravity with NSGA-II; write the outputs in ``out``.
 
@@ -142,17 +145,21 @@ def design(body: str | None = None, gravity: float | str | None = None, *, budge
         Worker processes (default: usable cores).
     scheduler : str, optional
         Address of a running Dask scheduler (implies ``dask``).
+    maps : int
+        Build the map of the first ``maps`` designs of the front (their hop run over F_Md
+        and T_Md from 0 to twice its command, at the target gravity; ``designs/*_map.nc``)
+        and draw them in ``report.html``.
     progress : bool
         A progress bar on stderr.
     """
     from .outputs import write_outputs
-    from .report import write_report
+    from .report import design_maps, write_report
     from .search import run_search, wall_times
 
     spec, p = prepare(body, gravity, budget=budget, seed=seed, out=out, resume=resume,
                       design=design, objectives=objectives, perturb=perturb, draws=draws,
                       terrain=terrain, executor=executor, max_workers=max_workers,
-                      scheduler=scheduler)
+                      scheduler=scheduler, maps=maps)
     p.mkdir(exist_ok=True)
 
     def save(rows, study):
@@ -163,16 +170,18 @@ def design(body: str | None = None, gravity: float | str | None = None, *, budge
                        max_workers=max_workers, scheduler=scheduler)
     # once more: a resume with nothing left to run still writes them
     front = write_outputs(p, state.rows, spec, seed, state.times)
+    drawn = (design_maps(p, front, spec, maps, executor=executor, max_workers=max_workers,
+                         scheduler=scheduler) if maps and not state.interrupted else None)
     write_report(p, state.rows, front, spec, seed,
                  rerun_command(spec, budget, seed, p, design, objectives, perturb, draws,
-                               terrain))
+                               terrain, maps), drawn)
     return DesignResult(spec, p, state.rows, front, state.interrupted, state.new_trials)
 
 
 def rerun_command(spec: DesignSpec, budget: int, seed: int, out: Path,
                   design: str | Path | dict | None, objectives: Any,
                   perturb: dict[str, float] | None = None, draws: int | None = None,
-                  terrain: str | Path | None = None) -> str:
+                  terrain: str | Path | None = None, maps: int = 0) -> str:
     """The ``bimodal design`` line that runs this search again (the report prints it)."""
     import shlex
 
@@ -192,6 +201,8 @@ def rerun_command(spec: DesignSpec, budget: int, seed: int, out: Path,
         parts.append(f"--draws {draws}")
     if terrain is not None:
         parts.append(f"--terrain {shlex.quote(str(terrain))}")
+    if maps:
+        parts.append(f"--maps {maps}")
     return " ".join(parts)
 
 

@@ -19,8 +19,21 @@ from typing import Any
 from .objectives import CONSTRAINTS, WORST
 from .space import OBJECTIVES, DesignSpec
 
-MAP_GRID = "--grid force=0:10:1 --grid torque=0:0.03:0.003"
-"""The map command's grid in the report (the Fig. 17 axes, coarser than reproduce's)."""
+MAP_STEPS = 6
+"""Cells along each axis of a chosen design's map."""
+
+
+def map_grid(f_hop: float, t_hop: float, steps: int = MAP_STEPS) -> dict[str, list[float]]:
+    """A design's map: F_Md and T_Md from 0 to twice its hop command's, ``steps`` each (the
+    hop command sits inside it; the paper's Fig. 17 spans 0-10 N, 0-30 mN m around its)."""
+    return {"force": [round(2.0 * f_hop * i / (steps - 1), 12) for i in range(steps)],
+            "torque": [round(2.0 * t_hop * i / (steps - 1), 12) for i in range(steps)]}
+
+
+def map_command(name: str, grid: dict[str, list[float]], out: str) -> str:
+    axes = " ".join(f"--grid {k}={','.join(f'{v:.6g}' for v in vals)}"
+                    for k, vals in grid.items())
+    return f"bimodal sweep --config {name} {axes} --out {out}"
 
 
 def _png(fig) -> str:
@@ -48,8 +61,9 @@ def _table(head: list[str], rows: list[list[Any]]) -> str:
 
 
 def report_html(rows: list[dict[str, Any]], front: list[dict[str, Any]], spec: DesignSpec,
-                seed: int, command: str) -> str:
-    """The page's HTML for the completed designs ``rows`` and their front."""
+                seed: int, command: str, maps: dict[int, Any] | None = None) -> str:
+    """The page's HTML for the completed designs ``rows`` and their front; ``maps``: design
+    -> its map (a sweep dataset), drawn below the table."""
     from bimodal.views.plotting_design import plot_front, plot_objectives_vs_variables
 
     target = spec.body or f"{spec.gravity:g} G"
@@ -92,16 +106,24 @@ def report_html(rows: list[dict[str, Any]], front: list[dict[str, Any]], spec: D
         for r in front:
             k = r["design"]
             vib, hop = f"designs/design_{k:03d}_vibration.toml", f"designs/design_{k:03d}_hop.toml"
+            grid = map_grid(float(r["F_Md_hop"]), _hop_torque(spec, r))
             table.append([k, *(r[n] for n in names), *(r[o] for o in spec.objectives),
                           r.get("vibration_mode", ""), r.get("hop_mode", ""),
                           f"bimodal simulate --config {vib} --phases {spec.phases}",
                           f"bimodal simulate --config {hop}",
-                          f"bimodal sweep --config {hop} {MAP_GRID} --out design_{k:03d}_map.nc"])
+                          map_command(hop, grid, f"designs/design_{k:03d}_map.nc")])
         parts += ["<h2>The designs on the front</h2>",
                   _table(["design", *names, *spec.objectives, "vibration mode", "hop mode",
                           "rerun the vibration run", "rerun the hop", "its map"], table),
                   "<p>The map command sweeps the hop run's configuration over F_Md and T_Md"
-                  " (as Fig. 17); it is not run by the search.</p>"]
+                  " (as Fig. 17) from 0 to twice the design's hop command;"
+                  " <code>--maps N</code> runs it for the first N designs of the front.</p>"]
+        for k, ds in sorted((maps or {}).items()):
+            from bimodal.views.plotting_map import plot_map
+
+            fig = plot_map(ds, title=f"design {k} at {target}")
+            parts += [f"<h3>Design {k}: its map at {html.escape(target)}</h3>",
+                      f'<img alt="map of design {k}" src="data:image/png;base64,{_png(fig)}">']
     else:
         parts.append("<p>No feasible design yet: raise the budget or widen the bounds.</p>")
     style = ("body{font-family:sans-serif;max-width:1100px;margin:1em auto;padding:0 1em}"
@@ -112,11 +134,39 @@ def report_html(rows: list[dict[str, Any]], front: list[dict[str, Any]], spec: D
             + "\n".join(parts) + "</body></html>\n")
 
 
+def _hop_torque(spec: DesignSpec, row: dict[str, Any]) -> float:
+    return float(spec.apply({v.name: row[v.name] for v in spec.variables})["hop"].command.T_Md)
+
+
+def design_maps(out: Path, front: list[dict[str, Any]], spec: DesignSpec, n: int, *,
+                executor: Any = "process", max_workers: int | None = None,
+                scheduler: str | None = None) -> dict[int, Any]:
+    """Sweep the hop run of the first ``n`` front designs over :func:`map_grid` at the target
+    gravity (one phase a cell), saved as ``designs/design_NNN_map.nc``; design -> map."""
+    from bimodal.sweep import load_map, save_map, sweep
+
+    maps = {}
+    for r in front[:n]:
+        k = r["design"]
+        path = out / "designs" / f"design_{k:03d}_map.nc"
+        hop = spec.apply({v.name: r[v.name] for v in spec.variables})["hop"]
+        grid = map_grid(hop.F_Md, hop.command.T_Md)
+        if path.exists():   # a resumed search: the design's map is a pure function of it
+            maps[k] = load_map(path)
+            continue
+        ds = sweep(hop.replace(**{"sim.stop_after_landing": "none"}), grid, executor,
+                   max_workers=max_workers, scheduler=scheduler, progress=False)
+        save_map(ds, path)
+        maps[k] = ds
+    return maps
+
+
 def write_report(out: Path, rows: list[dict[str, Any]], front: list[dict[str, Any]],
-                 spec: DesignSpec, seed: int, command: str) -> Path:
+                 spec: DesignSpec, seed: int, command: str,
+                 maps: dict[int, Any] | None = None) -> Path:
     """Write ``out/report.html`` atomically."""
     from bimodal.util.outputs import write_text
 
     path = out / "report.html"
-    write_text(path, report_html(rows, front, spec, seed, command))
+    write_text(path, report_html(rows, front, spec, seed, command, maps))
     return path

@@ -113,7 +113,8 @@ def test_tiny_search_writes_its_outputs_and_resumes_to_the_same_designs(tmp_path
     from bimodal.design.search import STUDY, _distributions, _sampler, _storage
     from bimodal.model.config_io import load_config
 
-    a = bimodal.design(gravity=G, budget=4, seed=3, out=tmp_path / "a", design=TINY)
+    a = bimodal.design(gravity=G, budget=4, seed=3, out=tmp_path / "a", design=TINY,
+                       executor="serial")
     assert len(a.trials) == 4 and a.new_trials == 4 and not a.interrupted
     assert [r["design"] for r in a.trials] == [0, 1, 2, 3]
     assert a.pareto, "no feasible design on the front"
@@ -133,9 +134,11 @@ def test_tiny_search_writes_its_outputs_and_resumes_to_the_same_designs(tmp_path
     assert cfg.sim.stop_after_landing == 2.0
 
     # stopped after 2 designs, a kill leaving a third one running, then resumed to 4
-    bimodal.design(gravity=G, budget=2, seed=3, out=tmp_path / "b", design=TINY)
+    bimodal.design(gravity=G, budget=2, seed=3, out=tmp_path / "b", design=TINY,
+                       executor="serial")
     with pytest.raises(ConfigError, match="pass --resume"):
-        prepare(gravity=G, budget=4, seed=3, out=tmp_path / "b", design=TINY)
+        prepare(gravity=G, budget=4, seed=3, out=tmp_path / "b", design=TINY,
+                       executor="serial")
     # what a kill during design 2 leaves: a trial asked as the search asks it (the first of
     # NSGA-II's second generation: it selected the parents and cached them), never told, and
     # the journal's lock (a symlink) still there
@@ -145,7 +148,7 @@ def test_tiny_search_writes_its_outputs_and_resumes_to_the_same_designs(tmp_path
     study.ask(_distributions(spec))
     (tmp_path / "b" / "study.journal.lock").symlink_to("gone/study.journal")
     b = bimodal.design(gravity=G, budget=4, seed=3, out=tmp_path / "b", design=TINY,
-                       resume=True)
+                       resume=True, executor="serial")
     assert b.new_trials == 2 and b.trials == a.trials
     for name in ("trials.csv", "pareto.csv", "pareto.nc"):
         assert filecmp.cmp(tmp_path / "a" / name, tmp_path / "b" / name, shallow=False), name
@@ -158,7 +161,7 @@ def test_tiny_search_writes_its_outputs_and_resumes_to_the_same_designs(tmp_path
     # a resume with another seed is another search
     with pytest.raises(ConfigError, match="another target, design file, objectives or seed"):
         bimodal.design(gravity=G, budget=5, seed=4, out=tmp_path / "b", design=TINY,
-                       resume=True)
+                       resume=True, executor="serial")
 
 
 # --- the command line ---------------------------------------------------------------------

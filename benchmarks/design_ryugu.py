@@ -1,12 +1,15 @@
 """The Ryugu example of docs/design.md: a design search and the paper's robot beside it.
 
 Run: python benchmarks/design_ryugu.py [--out DIR] [--budget 12] [--seed 0]
+         [--objectives a,b,c] [--maps N]
 ``bimodal.design(body="ryugu", budget=12, seed=0)`` with the default design file (7
 variables, vibration_speed and hop_distance, population 6, 2 phases), trials one after
 another on one core; then the paper's robot scored the same way (the presets' rods, the 2 Hz
 vibration command, the vibration and the hopping presets' eccentric weights). Prints the
 wall time, the feasible count, the front table and the paper's robot table, each table under
-the marker docs carry above it (tests/test_doc_tables.py). No asserts: figures.
+the marker docs carry above it (tests/test_doc_tables.py). ``--objectives`` chooses others
+(their values join the front table); ``--maps N`` builds the first N front designs' maps at
+Ryugu (``bimodal design --maps``) and prints each map's modes. No asserts: figures.
 """
 
 import argparse
@@ -30,20 +33,35 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=None)
     ap.add_argument("--budget", type=int, default=12)
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--objectives", default=None)
+    ap.add_argument("--maps", type=int, default=0)
     a = ap.parse_args()
     import bimodal
     from bimodal.design.objectives import evaluate
 
     argv = "" if (a.budget, a.seed) == (12, 0) else f" --budget {a.budget} --seed {a.seed}"
+    if a.objectives:
+        argv += f" --objectives {a.objectives}"
+    if a.maps:
+        argv += f" --maps {a.maps}"
     with tempfile.TemporaryDirectory() as tmp:
         out = a.out if a.out is not None else Path(tmp) / "ryugu-design"
         t0 = time.perf_counter()
         res = bimodal.design(body="ryugu", budget=a.budget, seed=a.seed, out=out,
-                             progress=True, executor="serial")   # as documented: one core
+                             progress=True, executor="serial",   # as documented: one core
+                             objectives=a.objectives, maps=a.maps)
+        maps = {}
+        for path in sorted((out / "designs").glob("design_*_map.nc")):
+            from bimodal.sweep import decode, load_map
+
+            m = load_map(path)
+            names = decode(m["mode"]).transpose("torque", "force").values.astype(str)
+            maps[path.name] = (m, names)
         wall = time.perf_counter() - t0
         times = [float(x.split(",")[1]) for x in
                  (out / "timing.csv").read_text().splitlines()[1:]]
     feas = [r for r in res.trials if r["feasible"]]
+    extra = [o for o in res.spec.objectives if o not in ("vibration_speed", "hop_distance")]
     print(f"{len(res.trials)} designs in {wall:.0f} s ({sum(times) / len(times):.1f} s per"
           f" design, {min(times):.1f} to {max(times):.1f} s); {len(feas)} feasible, vibration"
           " F_Md " + ", ".join(f"{r['F_Md_vibration'] * 1e3:.3g}" for r in feas) + " mN")
@@ -55,15 +73,16 @@ def main() -> None:
     print(marker(argv))
     print("| design | m_e (kg) | r_e (mm) | k1 (N m/rad) | k2 (N m/rad) | h0 (mm) | phi0 (deg) |"
           " omega_vib (Hz) | F_Md vib (mN) | vibration | speed (mm/s) | hop | hop distance"
-          " (m) |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+          " (m) |" + "".join(f" {o} |" for o in extra))
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|" + "---|" * len(extra))
     for r in res.pareto:
         print(f"| {r['design']} | {r['m_e']:.3f} | {r['r_e'] * 1e3:.3g} | {r['k1']:.3g} |"
               f" {r['k2']:.3g} | {r['h0'] * 1e3:.1f} | {math.degrees(r['phi0']):.1f} |"
               f" {r['omega_vib'] / (2 * math.pi):.2f} | {r['F_Md_vibration'] * 1e3:.3g} |"
               f" {r['vibration_mode']} | {r['vibration_speed'] * 1e3:.3g} |"
               f" {r['hop_velocity'] * 1e3:.1f} mm/s at {r['hop_angle_deg']:.1f} deg, lands at"
-              f" {r['hop_landing_time']:.0f} s | {r['hop_distance']:.2f} |")
+              f" {r['hop_landing_time']:.0f} s | {r['hop_distance']:.2f} |"
+              + "".join(f" {r[o]:.4g} |" for o in extra))
     print()
     v, h = bimodal.vibration_preset(), bimodal.hopping_preset()
     rods = {"k1": v.elastic.k1, "k2": v.elastic.k2, "h0": v.elastic.h0,
@@ -81,6 +100,12 @@ def main() -> None:
               f" {d['unbalance']:.3g} | {d['F_Md_vibration']:.3g} N | {modes} |"
               f" {d['hop_velocity'] * 1e3:.1f} mm/s at {d['hop_angle_deg']:.1f} deg, lands at"
               f" {d['hop_landing_time']:.0f} s | {ev.values['hop_distance']:.2f} m |")
+
+    for name, (m, names) in maps.items():
+        print(f"\n{name}: majority of 1 phase per cell (rows T_Md mN m, columns F_Md mN "
+              + " ".join(f"{f * 1e3:.3g}" for f in m["force"].values) + ")")
+        for t, row in zip(m["torque"].values[::-1], names[::-1], strict=True):
+            print(f"{t * 1e3:7.2f} | " + " ".join(f"{x:>18}" for x in row))
 
 
 if __name__ == "__main__":

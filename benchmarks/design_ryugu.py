@@ -56,7 +56,7 @@ def main() -> None:
 
             m = load_map(path)
             names = decode(m["mode"]).transpose("torque", "force").values.astype(str)
-            maps[path.name] = (m, names)
+            maps[path.name] = (m["force"].values.copy(), m["torque"].values.copy(), names)
         wall = time.perf_counter() - t0
         times = [float(x.split(",")[1]) for x in
                  (out / "timing.csv").read_text().splitlines()[1:]]
@@ -101,10 +101,10 @@ def main() -> None:
               f" {d['hop_velocity'] * 1e3:.1f} mm/s at {d['hop_angle_deg']:.1f} deg, lands at"
               f" {d['hop_landing_time']:.0f} s | {ev.values['hop_distance']:.2f} m |")
 
-    for name, (m, names) in maps.items():
-        print(f"\n{name}: majority of 1 phase per cell (rows T_Md mN m, columns F_Md mN "
-              + " ".join(f"{f * 1e3:.3g}" for f in m["force"].values) + ")")
-        for t, row in zip(m["torque"].values[::-1], names[::-1], strict=True):
+    for name, (force, torque, names) in maps.items():
+        print(f"\n{name}: mode of 1 phase per cell (rows T_Md mN m, columns F_Md mN "
+              + " ".join(f"{f * 1e3:.3g}" for f in force) + ")")
+        for t, row in zip(torque[::-1], names[::-1], strict=True):
             print(f"{t * 1e3:7.2f} | " + " ".join(f"{x:>18}" for x in row))
 
 

@@ -206,3 +206,19 @@ def test_the_map_viewer_marks_every_mode():
     assert marks == MODE_MARKERS
     for m in set(marks.values()) - {".", "x"}:   # "x" is drawMarker's fallback
         assert f'm === "{m}"' in js, m
+
+
+def test_motion_without_drive_is_said_not_to_be_locomotion():
+    """Soft, long, shallow rods (a design the design search met) cannot hold the body at
+    rest: with the motor off it creeps and turns. The mode names the contacts (both tips
+    touch), and a note says nothing drives it; the presets' robot stays at rest."""
+    from bimodal import simulate, vibration_preset
+
+    off = {"command.omega_Md": 0.0, "sim.duration": 6.0}
+    soft = vibration_preset().replace(**off, **{"elastic.h0": 0.0329, "elastic.phi0": 1.03,
+                                                "elastic.k1": 0.0026, "elastic.k2": 0.00245})
+    m = simulate(soft).metrics()
+    assert abs(m.velocity_ground) > 1e-3   # 3 mm/s: the case the note is for
+    assert any("the motor did not turn in the window" in n for n in m.extra["notes"])
+    rest = simulate(vibration_preset().replace(**off)).metrics()
+    assert rest.mode == "stationary" and "notes" not in rest.extra

@@ -381,6 +381,12 @@ def _analyse_complete(result: SimulationResult, settle_time: float | None = None
             if mode == Mode.WHEELIE.value:
                 extra["lifted_rod"] = front
                 notes.append(f"the front rod (rod {front}) held off the ground")
+            if mode != Mode.STATIONARY.value and m.any() and not np.any(
+                    result["omega_M"].values[m] != 0.0):
+                # nothing drives it: the body slides or topples off an unstable rest
+                notes.append(f"the motor did not turn in the window, yet the robot moved at"
+                             f" {vg * 1e3:.3g} mm/s: that is not locomotion (it is not at"
+                             f" rest on its rods: it slides or topples)")
         unfinished = next(((s, e) for s, e in flights(result) if e is None), None)
         t = result.time
         if unfinished is not None and t[unfinished[0]] <= w.start:

@@ -3,7 +3,7 @@
 Run: python docs/make_screenshots.py [OUT_DIR]       (default: docs/img/)
 
 Writes ``viewer_run.png`` (the Quick tour's hop, ``bimodal simulate --preset hopping
---torque 0.132 --duration 3``, opened at ``#t=1.2``: in flight, 0.64 s after lift-off) and
+--torque 0.132 --duration 3``, opened at ``#t=1.2``: in flight, 0.67 s after lift-off) and
 ``viewer_map.png`` (the Quick tour's Fig. 17 sweep, 21 x 21 cells, one cell clicked with
 ``#cell=``). The sweep takes about 15 s on 2 cores. ``--quick`` uses a 5 x 5 map (the test
 ``tests/test_viewer.py`` runs it so). Needs a ``chromium`` or ``chromium-browser`` on PATH.
@@ -18,7 +18,8 @@ import tempfile
 from pathlib import Path
 
 RUN_TIME = 1.2
-"""The run screenshot's time (s): the hop lifts off at 0.565 s."""
+"""The run screenshot's time (s): the hop lifts off at 0.529 s (README.md says so; a test
+holds the caption to the run)."""
 
 MAP_GRID = {"force": "0:10:0.5", "torque": "0:0.03:0.0015"}
 QUICK_GRID = {"force": "0:10:2.5", "torque": "0:0.03:0.0075"}

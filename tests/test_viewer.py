@@ -353,3 +353,15 @@ def test_the_screenshot_script_reruns(chromium, tmp_path):
     assert [p.name for p in shots] == ["viewer_run.png", "viewer_map.png"]
     assert imageio.imread(shots[0]).shape[:2] == (800, 1280)
     assert imageio.imread(shots[1]).shape[:2] == (900, 1280)
+
+
+def test_the_readme_screenshot_caption_is_the_runs_lift_off():
+    # the caption's lift-off time is what the screenshot's run (make_screenshots.py) gives
+    from bimodal import hopping_preset, simulate
+
+    readme = Path(__file__).resolve().parents[1] / "README.md"
+    caption = re.search(r"\(lift-off at ([0-9.]+) s\)\]\(docs/img/viewer_run.png\)",
+                        readme.read_text())
+    assert caption, "the README's run screenshot has no lift-off time in its caption"
+    hop = simulate(hopping_preset(0.132).replace(**{"sim.duration": 3.0})).metrics().hop
+    assert f"{hop['time']:.3f}" == caption.group(1)

@@ -306,12 +306,15 @@ def test_the_report_is_a_self_contained_page_of_the_search(tmp_path):
     page = (tmp_path / "a" / "report.html").read_text()
     assert not re.search(r"""(src|href)=["'](?!data:)""", page)   # nothing fetched
     assert page.count("data:image/png;base64,") == 3   # front, objectives, one map
-    # the first front design's map: its hop run from 0 to twice its command, both modes
+    # the first front design's map: its hop run from 0 to twice its hop command, both
+    # commands inside, both modes
     k = a.pareto[0]["design"]
     m = load_map(tmp_path / "a" / "designs" / f"design_{k:03d}_map.nc")
-    hop = a.spec.apply({v.name: a.pareto[0][v.name] for v in a.spec.variables})["hop"]
-    assert m["force"].values.max() == pytest.approx(2 * hop.F_Md)
-    assert m["torque"].values.max() == pytest.approx(2 * hop.command.T_Md)
+    cfgs = a.spec.apply({v.name: a.pareto[0][v.name] for v in a.spec.variables})
+    hop, vib = cfgs["hop"], cfgs["vibration"]
+    f, t = m["force"].values, m["torque"].values
+    assert f.max() == pytest.approx(2 * hop.F_Md, rel=1e-5) and f[0] == t[0] == 0.0
+    assert f[1] <= vib.F_Md and t.max() == pytest.approx(2 * hop.command.T_Md, rel=1e-5)
     modes = set(decode(m["mode"]).values.ravel().tolist())
     assert "rotational-hopping" in modes and modes & {"crawling", "micro-hopping"}, modes
     assert "--maps 1" in page and f"Design {k}: its map" in page

@@ -19,15 +19,23 @@ from typing import Any
 from .objectives import CONSTRAINTS, WORST
 from .space import OBJECTIVES, DesignSpec
 
-MAP_STEPS = 6
-"""Cells along each axis of a chosen design's map."""
+MAP_STEPS = 7
+"""Cells along each axis of a chosen design's map (0, then geometric steps)."""
 
 
-def map_grid(f_hop: float, t_hop: float, steps: int = MAP_STEPS) -> dict[str, list[float]]:
-    """A design's map: F_Md and T_Md from 0 to twice its hop command's, ``steps`` each (the
-    hop command sits inside it; the paper's Fig. 17 spans 0-10 N, 0-30 mN m around its)."""
-    return {"force": [round(2.0 * f_hop * i / (steps - 1), 12) for i in range(steps)],
-            "torque": [round(2.0 * t_hop * i / (steps - 1), 12) for i in range(steps)]}
+def _geometric(lo: float, hi: float, n: int) -> list[float]:
+    return [float(f"{lo * (hi / lo) ** (i / (n - 1)):.6g}") for i in range(n)]
+
+
+def map_grid(f_vib: float, f_hop: float, t_hop: float, steps: int = MAP_STEPS
+             ) -> dict[str, list[float]]:
+    """A design's map: F_Md from 0 and then geometrically from half its vibration command's
+    to twice its hop command's, T_Md from 0 and then geometrically from 1/50 of its hop
+    command's to twice it: both commands lie inside (the vibration command at T_Md = 0, the
+    motor at speed from the start), however far apart they are at the target gravity."""
+    lo = min(0.5 * f_vib, 0.5 * f_hop)
+    return {"force": [0.0, *_geometric(lo, 2.0 * max(f_hop, f_vib), steps - 1)],
+            "torque": [0.0, *_geometric(t_hop / 50.0, 2.0 * t_hop, steps - 1)]}
 
 
 def map_command(name: str, grid: dict[str, list[float]], out: str) -> str:
@@ -106,7 +114,8 @@ def report_html(rows: list[dict[str, Any]], front: list[dict[str, Any]], spec: D
         for r in front:
             k = r["design"]
             vib, hop = f"designs/design_{k:03d}_vibration.toml", f"designs/design_{k:03d}_hop.toml"
-            grid = map_grid(float(r["F_Md_hop"]), _hop_torque(spec, r))
+            grid = map_grid(float(r["F_Md_vibration"]), float(r["F_Md_hop"]),
+                            _hop_torque(spec, r))
             table.append([k, *(r[n] for n in names), *(r[o] for o in spec.objectives),
                           r.get("vibration_mode", ""), r.get("hop_mode", ""),
                           f"bimodal simulate --config {vib} --phases {spec.phases}",
@@ -116,7 +125,8 @@ def report_html(rows: list[dict[str, Any]], front: list[dict[str, Any]], spec: D
                   _table(["design", *names, *spec.objectives, "vibration mode", "hop mode",
                           "rerun the vibration run", "rerun the hop", "its map"], table),
                   "<p>The map command sweeps the hop run's configuration over F_Md and T_Md"
-                  " (as Fig. 17) from 0 to twice the design's hop command;"
+                  " (as Fig. 17): from 0, then geometrically from below its vibration command"
+                  " to twice its hop command;"
                   " <code>--maps N</code> runs it for the first N designs of the front.</p>"]
         for k, ds in sorted((maps or {}).items()):
             from bimodal.views.plotting_map import plot_map
@@ -149,8 +159,9 @@ def design_maps(out: Path, front: list[dict[str, Any]], spec: DesignSpec, n: int
     for r in front[:n]:
         k = r["design"]
         path = out / "designs" / f"design_{k:03d}_map.nc"
-        hop = spec.apply({v.name: r[v.name] for v in spec.variables})["hop"]
-        grid = map_grid(hop.F_Md, hop.command.T_Md)
+        cfgs = spec.apply({v.name: r[v.name] for v in spec.variables})
+        hop = cfgs["hop"]
+        grid = map_grid(cfgs["vibration"].F_Md, hop.F_Md, hop.command.T_Md)
         if path.exists():   # a resumed search: the design's map is a pure function of it
             maps[k] = load_map(path)
             continue

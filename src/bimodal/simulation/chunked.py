@@ -10,7 +10,8 @@ between two chunks Python runs any pending signal handler: Ctrl-C raises
 (sweep cells, ensemble members, identification runs, :class:`~.simulator.Simulator`).
 
 The chunk length adapts to the measured speed (:data:`CHUNK_SECONDS` of wall time each);
-a chunk costs one call (microseconds), so the run is not slower.
+a chunk costs one call (microseconds), so the run is not slower. Each call's steps and CPU
+time are counted in :mod:`.kernel_work`.
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ import numpy as np
 
 from bimodal.core import layout as L
 from bimodal.core.integrator import run as core_run
+
+from . import kernel_work
 
 CHUNK_SECONDS = 0.1
 """Wall time of a chunk (s): the longest a signal waits for the core."""
@@ -45,8 +48,10 @@ def run(p: np.ndarray, rp: np.ndarray, corners: np.ndarray, prof: np.ndarray, q:
         while n_steps - done > chunk:
             p[L.P_CHUNK] = 1.0
             t0 = time.perf_counter()
+            c0 = time.thread_time()
             rows, status, step = core_run(p, rp, corners, prof, q, rs, cs, chunk, stride,
                                           out[k:])
+            kernel_work.add(step, time.thread_time() - c0)
             k += int(rows)
             done += int(step)
             if status != L.ST_OK or step < chunk:  # diverged, or a hop's tail ended it
@@ -56,8 +61,10 @@ def run(p: np.ndarray, rp: np.ndarray, corners: np.ndarray, prof: np.ndarray, q:
             grow = CHUNK_SECONDS / wall if wall > 0 else 8.0
             chunk = int(min(MAX_CHUNK, max(FIRST_CHUNK, chunk * min(8.0, grow))))
         p[L.P_CHUNK] = last
+        c0 = time.thread_time()
         rows, status, step = core_run(p, rp, corners, prof, q, rs, cs, n_steps - done, stride,
                                       out[k:])
+        kernel_work.add(step, time.thread_time() - c0)
         return k + int(rows), int(status), done + int(step)
     finally:
         p[L.P_CHUNK] = last

@@ -13,6 +13,7 @@ import math
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Literal, overload
 
 import numpy as np
 
@@ -28,6 +29,7 @@ from bimodal.model.terrain import build_terrain
 
 from .chunked import run
 from .result import SimulationResult
+from .run_arrays import RunArrays
 from .steady import SteadyStop, continue_run
 
 DT_TESTED = (2.5e-5, 1.0e-4)
@@ -375,9 +377,23 @@ class SimulationInterrupted(KeyboardInterrupt):
         return str(self.args[0])
 
 
+@overload
 def simulate(config: Config, *, interruptible: bool = False,
              progress: Callable[[float], None] | None = None,
-             steady: SteadyStop | None = None) -> SimulationResult:
+             steady: SteadyStop | None = None, arrays: Literal[False] = False
+             ) -> SimulationResult: ...
+
+
+@overload
+def simulate(config: Config, *, interruptible: bool = False,
+             progress: Callable[[float], None] | None = None,
+             steady: SteadyStop | None = None, arrays: Literal[True]) -> RunArrays: ...
+
+
+def simulate(config: Config, *, interruptible: bool = False,
+             progress: Callable[[float], None] | None = None,
+             steady: SteadyStop | None = None, arrays: bool = False
+             ) -> SimulationResult | RunArrays:
     """Run one simulation of ``config`` and return its time series.
 
     With ``interruptible`` (the CLI), Ctrl-C or SIGTERM stops the run within
@@ -388,6 +404,11 @@ def simulate(config: Config, *, interruptible: bool = False,
     With ``steady`` (sweeps, :mod:`.steady`) the run ends at the first motor period at which
     its steady state has converged; the result then carries that analysis window in its
     ``steady_window`` attribute. Not with ``interruptible``.
+
+    With ``arrays`` (sweeps, which analyse a run once and keep only its record) a finished
+    run is returned as :class:`~.run_arrays.RunArrays`, the same series without the
+    Dataset, which the analysis reads alike (a diverged one still carries a full result).
+    Not with ``interruptible``.
 
     Raises :class:`SimulationDiverged` (with the partial result) if the state
     becomes impossible; warns (:class:`AccuracyWarning`) when ``sim.dt`` is above
@@ -405,11 +426,11 @@ def simulate(config: Config, *, interruptible: bool = False,
         out = np.zeros((n_steps // stride + 2, L.NO_BASE + L.NOR * inp.rods.shape[0]))
         rows, status, step, window = continue_run(run, inp, q, rs, cs, out, 0, n_steps, stride,
                                                   steady)
-        return finish_run(config, out, rows, status, step, window)
+        return finish_run(config, out, rows, status, step, window, arrays=arrays)
     out, rows, status, step, signum = _integrate(inp, q, rs, cs, n_steps, stride,
                                                  interruptible, progress)
     if signum is None and not interruptible:
-        return finish_run(config, out, rows, status, step)
+        return finish_run(config, out, rows, status, step, arrays=arrays)
     from bimodal.util import stopping
 
     # a stop signal while the result is built does not lose the run: a finished run is
@@ -435,10 +456,17 @@ def simulate(config: Config, *, interruptible: bool = False,
 
 
 def finish_run(config: Config, out: np.ndarray, rows: int, status: int, step: int,
-               window: tuple[float, float] | None = None) -> SimulationResult:
+               window: tuple[float, float] | None = None, *, arrays: bool = False
+               ) -> SimulationResult | RunArrays:
     """The result of a run from the core's output (its first ``rows`` rows), with the
     converged analysis ``window`` if it stopped at one; raises :class:`SimulationDiverged`
-    for a run the core stopped as impossible."""
+    for a run the core stopped as impossible. With ``arrays``, a finished run's result is
+    :class:`~.run_arrays.RunArrays` (no Dataset)."""
+    if arrays and status == L.ST_OK:
+        light = RunArrays.from_core(config, out[:rows], status=int(status))
+        if window is not None:
+            light.data.attrs["steady_window"] = np.array(window)
+        return light
     result = SimulationResult.from_core(config, out[:rows], status=int(status))
     if window is not None:
         result.data.attrs["steady_window"] = np.array(window)

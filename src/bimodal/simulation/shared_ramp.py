@@ -31,6 +31,7 @@ from bimodal.simulation.chunked import run
 
 from .engine import CoreInputs, SimulationDiverged, finish_run, initial_state, pack, simulate
 from .result import SimulationResult
+from .run_arrays import RunArrays
 from .steady import SteadyStop, continue_run
 
 SPLIT_MARGIN = 3
@@ -43,7 +44,7 @@ longer hop tail to go on from when the shared run ends in a hop."""
 
 _FREE_SLOTS = [L.P_WD, L.P_STOPHOP]
 
-Outcome = SimulationResult | SimulationDiverged
+Outcome = SimulationResult | RunArrays | SimulationDiverged
 
 
 def _split_step(config: Config) -> int:
@@ -66,16 +67,16 @@ def _share_key(config: Config, inp: CoreInputs, state: tuple) -> tuple | None:
 
 
 def _outcome(config: Config, out: np.ndarray, rows: int, status: int, step: int,
-             window: tuple[float, float] | None) -> Outcome:
+             window: tuple[float, float] | None, arrays: bool = False) -> Outcome:
     try:
-        return finish_run(config, out, rows, status, step, window)
+        return finish_run(config, out, rows, status, step, window, arrays=arrays)
     except SimulationDiverged as exc:
         return exc
 
 
 def simulate_shared(configs: Sequence[Config], steady: Sequence[SteadyStop | None],
-                    on_result: Callable[[int, Outcome, float], None] | None = None
-                    ) -> list[tuple[Outcome, float]]:
+                    on_result: Callable[[int, Outcome, float], None] | None = None,
+                    arrays: bool = False) -> list[tuple[Outcome, float]]:
     """Run each config (with its steady-stop rule), sharing ramps where they are the same.
 
     Returns, per config and in order, its result or the :class:`~.engine.SimulationDiverged`
@@ -83,7 +84,8 @@ def simulate_shared(configs: Sequence[Config], steady: Sequence[SteadyStop | Non
     leaves the shared one at its end). Any other error propagates, as from ``simulate``.
     With ``on_result``, each is handed to ``on_result(index, outcome, seconds)`` as soon as
     it is done instead (and not kept: a group's results need not all be in memory at once);
-    the list returned is then empty.
+    the list returned is then empty. With ``arrays`` a finished run is
+    :class:`~.run_arrays.RunArrays` (``simulate(..., arrays=True)``).
     """
     done: _Done = _Done(len(configs), on_result)
     groups: dict[tuple, list[int]] = {}
@@ -100,12 +102,12 @@ def simulate_shared(configs: Sequence[Config], steady: Sequence[SteadyStop | Non
             for i in members:
                 t0 = time.perf_counter()
                 try:
-                    res: Outcome = simulate(configs[i], steady=steady[i])
+                    res: Outcome = simulate(configs[i], steady=steady[i], arrays=arrays)
                 except SimulationDiverged as exc:
                     res = exc
                 done[i] = (res, time.perf_counter() - t0)
         else:
-            _run_group(members, configs, packs, states, steady, done)
+            _run_group(members, configs, packs, states, steady, done, arrays)
     return done.results()
 
 
@@ -128,7 +130,7 @@ class _Done:
 
 def _run_group(members: list[int], configs: Sequence[Config], packs: list[CoreInputs],
                states: list[tuple], steady: Sequence[SteadyStop | None],
-               done: _Done) -> None:
+               done: _Done, arrays: bool = False) -> None:
     dt = configs[members[0]].sim.dt
     stride = max(1, round(configs[members[0]].sim.output_dt / dt))
     n_steps = {i: round(configs[i].sim.duration / dt) for i in members}
@@ -153,7 +155,7 @@ def _run_group(members: list[int], configs: Sequence[Config], packs: list[CoreIn
         own[:rows] = out[:rows]
         r, status, step, window = continue_run(run, packs[i], q0, rs0, cs0, own, rows,
                                                n_steps[i], stride, steady[i])
-        res = _outcome(configs[i], own, r, status, step, window)
+        res = _outcome(configs[i], own, r, status, step, window, arrays)
         now = time.perf_counter()
         done[i] = (res, now - t_mark)
         t_mark = now
@@ -171,7 +173,7 @@ def _run_group(members: list[int], configs: Sequence[Config], packs: list[CoreIn
             # each run alone ends here too, unless its own hop tail is longer
             for i in pending:
                 if status != L.ST_OK or tail[i] == p[L.P_STOPHOP]:
-                    res = _outcome(configs[i], out, k, status, s, None)
+                    res = _outcome(configs[i], out, k, status, s, None, arrays)
                     now = time.perf_counter()
                     done[i] = (res, now - t_mark)
                     t_mark = now

@@ -343,7 +343,8 @@ def run_cell(task: CellTask) -> dict[str, Any]:
     rec["flat"] = task.flat
     try:
         cfg = _prepared(task, rec)
-        outcome: Any = simulate(cfg, steady=task.policy.steady(cfg))
+        # analysed from the arrays, without a Dataset (the same record bit for bit)
+        outcome: Any = simulate(cfg, steady=task.policy.steady(cfg), arrays=True)
     except Exception as exc:
         outcome = exc
     rec = _finished(rec, outcome)
@@ -380,7 +381,7 @@ def run_cells(group: CellGroup) -> list[dict[str, Any]]:
         recs[todo[j]] = rec
 
     try:
-        simulate_shared(configs, steady, on_result=analysed)
+        simulate_shared(configs, steady, on_result=analysed, arrays=True)
     except Exception:   # a cell that fails to start: each on its own, as run_cell does
         for i in todo:
             recs[i] = run_cell(group.cells[i])

@@ -31,6 +31,7 @@ from collections.abc import Callable, Iterator, Sequence
 from typing import Any
 
 from bimodal.model.params import ConfigError
+from bimodal.simulation import kernel_work
 
 from .cell import CellTask, run_cell
 from .guard import mark_sweep_process, protect_worker
@@ -112,6 +113,20 @@ def _main_not_rerun() -> Iterator[None]:
             del main.__spec__
 
 
+def _counted(fn: Callable, task: Any) -> tuple[Any, kernel_work.KernelWork]:
+    """``fn(task)`` in a worker process, with the kernel work it took there (the parent adds
+    it to its own count, :mod:`bimodal.simulation.kernel_work`)."""
+    before = kernel_work.totals()
+    result = fn(task)
+    return result, kernel_work.totals() - before
+
+
+def _credited(item: tuple[Any, kernel_work.KernelWork]) -> Any:
+    result, work = item
+    kernel_work.credit(work)
+    return result
+
+
 def _each(result: Any) -> list[dict[str, Any]]:
     """The records of a task's result: a :class:`~.cell.CellGroup` gives a list."""
     return result if isinstance(result, list) else [result]
@@ -145,9 +160,9 @@ def _iter_process(tasks: Sequence[Any], max_workers: int | None,
                                 mp_context=_mp_context(), initializer=_worker_init)
     try:
         with _main_not_rerun():  # the pool starts its workers as cells are submitted
-            futures = [ex.submit(fn, t) for t in tasks]
+            futures = [ex.submit(_counted, fn, t) for t in tasks]
         for f in cf.as_completed(futures):
-            yield from _each(f.result())
+            yield from _each(_credited(f.result()))
         finished = True
     finally:
         if finished:
@@ -167,8 +182,10 @@ def _iter_process(tasks: Sequence[Any], max_workers: int | None,
                     p.join(timeout=5)
 
 
-def _iter_dask_client(client: Any, tasks: Sequence[Any],
-                      fn: Callable = run_cell) -> Iterator[dict[str, Any]]:
+def _iter_dask_client(client: Any, tasks: Sequence[Any], fn: Callable = run_cell,
+                      counted: bool = False) -> Iterator[dict[str, Any]]:
+    """The tasks on a Dask client; ``counted``: its workers are other processes than this
+    one, whose kernel work is added to this process's count."""
     from distributed import as_completed
 
     futures = []
@@ -178,10 +195,11 @@ def _iter_dask_client(client: Any, tasks: Sequence[Any],
             client.run(warm_up)
         for rank, t in enumerate(tasks):
             # tasks come longest first; keep that order on the cluster
-            futures.append(client.submit(fn, t, pure=False, priority=len(tasks) - rank,
+            args = (_counted, fn, t) if counted else (fn, t)
+            futures.append(client.submit(*args, pure=False, priority=len(tasks) - rank,
                                          key=f"bimodal-cell-{t.flat}-{uuid.uuid4().hex}"))
         for f in as_completed(futures):
-            yield from _each(f.result())
+            yield from _each(_credited(f.result()) if counted else f.result())
         finished = True
     finally:
         if not finished:
@@ -196,7 +214,7 @@ def _iter_dask(tasks: Sequence[Any], max_workers: int | None, scheduler: str | N
     if scheduler:
         client = Client(scheduler)
         try:
-            yield from _iter_dask_client(client, tasks, fn)
+            yield from _iter_dask_client(client, tasks, fn, counted=True)
         finally:
             client.close()
         return
@@ -219,7 +237,7 @@ def _iter_dask(tasks: Sequence[Any], max_workers: int | None, scheduler: str | N
     try:
         client = Client(cluster)
         try:
-            yield from _iter_dask_client(client, tasks, fn)
+            yield from _iter_dask_client(client, tasks, fn, counted=True)
             finished = True
         finally:
             client.close()

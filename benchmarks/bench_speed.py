@@ -170,6 +170,8 @@ def child(name: str) -> None:
         raise SystemExit(f"unknown child {name}")
     if not out.pop("no_count", False):
         out.update(_kernel())
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    out["self_cpu_s"] = me.ru_utime + me.ru_stime   # this process alone, not its workers
     print("BENCH " + json.dumps(out), flush=True)
 
 

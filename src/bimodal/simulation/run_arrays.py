@@ -4,7 +4,8 @@ A sweep analyses each run once and keeps only its record, so the
 :class:`xarray.Dataset` of :class:`~.result.SimulationResult` (about 40 variables, their
 metadata and the configuration as TOML) would be built for nothing: it was a tenth of a
 map's CPU time (issue 21). :class:`RunArrays` holds the same arrays the dataset would hold
-(the same column copies, ``contact`` as int8, the same attributes but the TOML) behind the
+(the same column copies, each made when the analysis first reads it, ``contact`` as int8,
+the same attributes but the TOML) behind the
 few accessors the analysis reads (``time``, ``config``, ``n_rods``, ``result[name]``,
 ``result.data.variables[name].values``, ``name in result.data``, ``result.data.attrs``),
 so :func:`bimodal.analysis.analyse` gives the same numbers bit for bit
@@ -13,6 +14,7 @@ so :func:`bimodal.analysis.analyse` gives the same numbers bit for bit
 
 from __future__ import annotations
 
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -32,11 +34,42 @@ class Series:
     values: np.ndarray
 
 
+class Columns(Mapping[str, Series]):
+    """The variables of a run, each copied out of the core's output when first read (the
+    analysis reads a third of them): the same contiguous copy the dataset holds."""
+
+    def __init__(self, out: np.ndarray):
+        self._out = out
+        n_rods = (out.shape[1] - L.NO_BASE) // L.NOR
+        self._cols: dict[str, int | list[int]] = {
+            name: col for name, (col, _u, _d) in BODY_VARS.items()}
+        self._cols.update({name: [L.NO_BASE + i * L.NOR + col for i in range(n_rods)]
+                           for name, (col, _u, _d) in ROD_VARS.items()})
+        self._cols["time"] = L.O_T
+        self._done: dict[str, Series] = {"rod": Series(np.arange(n_rods))}
+
+    def __getitem__(self, name: str) -> Series:
+        got = self._done.get(name)
+        if got is None:
+            arr = self._out[:, self._cols[name]].copy()   # KeyError for an unknown name
+            got = self._done[name] = Series(arr.astype(np.int8) if name == "contact" else arr)
+        return got
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._cols or name in self._done
+
+    def __iter__(self) -> Iterator[str]:
+        return iter([*self._cols, "rod"])
+
+    def __len__(self) -> int:
+        return len(self._cols) + 1
+
+
 @dataclass
 class Frame:
     """The dataset's face towards the analysis: variables by name and the attributes."""
 
-    variables: dict[str, Series]
+    variables: Mapping[str, Series]
     attrs: dict[str, Any] = field(default_factory=dict)
 
     def __contains__(self, name: object) -> bool:
@@ -63,18 +96,12 @@ class RunArrays:
 
     @classmethod
     def from_core(cls, config: Config, out: np.ndarray, status: int = 0) -> RunArrays:
-        """The arrays :meth:`SimulationResult.from_core` puts into its dataset."""
-        n_rods = (out.shape[1] - L.NO_BASE) // L.NOR
-        variables = {name: Series(out[:, col].copy())
-                     for name, (col, _u, _d) in BODY_VARS.items()}
-        for name, (col, _u, _d) in ROD_VARS.items():
-            arr = out[:, [L.NO_BASE + i * L.NOR + col for i in range(n_rods)]].copy()
-            variables[name] = Series(arr.astype(np.int8) if name == "contact" else arr)
-        variables["time"] = Series(out[:, L.O_T].copy())
-        variables["rod"] = Series(np.arange(n_rods))
+        """The arrays :meth:`SimulationResult.from_core` puts into its dataset (``out``: the
+        run's rows, which the caller no longer writes into)."""
         attrs = {"bimodal_version": __version__, "status": status, "message": "",
                  "source": "simulation"}
-        return cls(config, Frame(variables, attrs))
+        # a view of the rows: the caller hands the buffer over and writes no more into it
+        return cls(config, Frame(Columns(out), attrs))
 
     def __getitem__(self, name: str) -> Series:
         return self.data.variables[name]

@@ -79,8 +79,9 @@ def _mp_context() -> Any:
     # every worker importing numpy, numba and xarray anew (takes effect if this process
     # has not started its fork server yet; only adds modules to its preload list)
     # (not "__main__": the workers run only bimodal's functions, _main_not_rerun)
+    # and loads the compiled core there once, which every worker then inherits
     ctx.set_forkserver_preload(["bimodal.sweep.guard", "bimodal.simulation.engine",
-                                "bimodal.analysis.metrics"])
+                                "bimodal.analysis.metrics", "bimodal.sweep.worker_preload"])
     return ctx
 
 

@@ -163,7 +163,7 @@ def child(name: str) -> None:
     elif name in ("reproduce", "quick"):
         out = child_reproduce(name == "quick")
     elif name == "tiny":
-        out = child_tiny()
+        out = {**child_tiny(), "no_count": True}   # 100 steps: start-up is the point
     elif name == "terrain":
         out = child_terrain()
     else:
@@ -363,9 +363,14 @@ def main() -> None:
         return
     reaper = _subreaper()
     import bimodal
+    from bimodal.core import source_digest
+    from bimodal.model.params import presets_digest
 
     print(f"bimodal from {Path(bimodal.__file__).resolve().parent}, cores {os.cpu_count()},"
           f" subreaper {reaper}")
+    args = "" if a.rows == ",".join(ROWS) else f" --rows {a.rows}"
+    print(f"<!-- measured: benchmarks/bench_speed.py{args}, core sha256 {source_digest()[:12]},"
+          f" presets sha256 {presets_digest()[:12]} -->")
     print(HEADER, flush=True)
     results = {}
     for name in a.rows.split(","):

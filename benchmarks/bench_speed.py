@@ -16,7 +16,9 @@ Rows (each in a fresh Python process, so its numbers are its own):
   compiles the core), then from a second copy at another path with that cache (it must
   load it: the cache is keyed by the core's source digest, not the checkout's path);
 - ``terrain``: the kernel's per-step cost on the flat motion with each profile kind's code
-  (a 0 deg slope, a rough ground of RMS 0, a level CSV profile) against flat ground.
+  (a 0 deg slope, a rough ground of RMS 0, a level CSV profile) against flat ground;
+- ``kernel``: for reference, the kernel's rate (steps per CPU-s inside its calls) on a
+  micro-hopping cell of the map, the run type of most of its steps.
 
 Columns: wall time; CPU time of the whole process tree (user + system of the child and
 every descendant, the fork server's workers included: this process makes itself the
@@ -53,7 +55,7 @@ CORES = 2
 """Cores the limit is computed for (issue 21's machine)."""
 
 FULL = {"force": "0:10:0.5", "torque": "0:0.03:0.0015"}
-ROWS = ("map8", "reproduce", "quick", "import", "help", "clone", "terrain")
+ROWS = ("map8", "reproduce", "quick", "import", "help", "clone", "terrain", "kernel")
 GOALS = {
     "map8": "<= 40 s wall; CPU <= 1.2x kernel",
     "reproduce": "<= 80 s wall",
@@ -62,6 +64,7 @@ GOALS = {
     "help": "<= 0.3 s",
     "clone": "compile once per machine and core",
     "terrain": "<= +25 % per step",
+    "kernel": "(reference)",
 }
 
 
@@ -156,6 +159,24 @@ def child_terrain() -> dict[str, Any]:
     return {"rates": rates, "cost": cost, "worst": max(cost.values()), "no_count": True}
 
 
+def child_kernel() -> dict[str, Any]:
+    """The kernel alone (its CPU time inside its calls, by the counter) on a micro-hopping
+    cell of the map, best of 3."""
+    from bimodal.model.params import hopping_preset
+    from bimodal.simulation import kernel_work
+    from bimodal.simulation.engine import simulate
+
+    cfg = hopping_preset().replace(**{"environment.gravity": 1.25e-3, "command.T_Md": 0.0045,
+                                      "sim.duration": 10.0}).with_force(5.0)
+    simulate(cfg.replace(**{"sim.duration": 0.01}))   # load the core
+    best = 0.0
+    for _ in range(3):
+        w0 = kernel_work.totals()
+        simulate(cfg)
+        best = max(best, (kernel_work.totals() - w0).rate)
+    return {"rate": best, "no_count": True}
+
+
 def child(name: str) -> None:
     out: dict[str, Any]
     if name == "map8":
@@ -166,6 +187,8 @@ def child(name: str) -> None:
         out = {**child_tiny(), "no_count": True}   # 100 steps: start-up is the point
     elif name == "terrain":
         out = child_terrain()
+    elif name == "kernel":
+        out = child_kernel()
     else:
         raise SystemExit(f"unknown child {name}")
     if not out.pop("no_count", False):
@@ -301,7 +324,7 @@ def row_clone() -> dict[str, Any]:
 
 
 def run_row(name: str) -> dict[str, Any]:
-    if name in ("map8", "reproduce", "quick", "terrain"):
+    if name in ("map8", "reproduce", "quick", "terrain", "kernel"):
         return measure(_self(name))
     if name == "import":
         r = _best([sys.executable, "-c", "import bimodal"])
@@ -337,6 +360,9 @@ def table_line(name: str, r: dict[str, Any]) -> str:
         extra += f"; worst {r.get('worst', float('nan')):+.1%}"
     elif name == "import":
         extra = f"numba imported: {r.get('numba_imported')}"
+    elif name == "kernel":
+        extra = (f"kernel alone, micro-hopping cell (F_Md 5 N, T_Md 4.5 mN m, 10 s):"
+                 f" {r.get('rate', float('nan')) / 1e6:.2f} M steps per CPU-s")
     elif "digest" in r:
         extra = f"digest {r['digest']}"
     if r.get("returncode"):

@@ -60,14 +60,9 @@ def test_balance_closes_over_a_hop_and_its_landing(hop):
 
 def test_cumulative_terms_never_decrease(hop):
     for var in [*LOSS_VARS.values(), "energy_drawn"]:
-        if var == "corner_slide_loss":
-            continue   # a documented gap with the identified corner: the next test
         assert np.all(np.diff(hop[var].values) >= 0.0), var
 
 
-@pytest.mark.xfail(strict=True, reason="documented gap (docs/energy.md, 'Limits'): with the"
-                   " identified corner (d_x = 190 N s/m) the corner-slider loss falls by 0.16 mJ"
-                   " at the touch-down at 5.24 s; with Table 2's corner it never falls")
 def test_corner_slide_loss_never_decreases(hop):
     assert np.all(np.diff(hop["corner_slide_loss"].values) >= 0.0)
 

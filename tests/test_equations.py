@@ -130,17 +130,23 @@ def test_eqs_23_24_corner_contact():
     # Table 2's corner (the presets' k_x and d_x are identified: docs/identification.md)
     p = pack(Config().replace(**{"ground.k_x": 5e3, "ground.d_x": 0.5})).p
     cs = np.zeros(L.NCS)
-    assert corner_force(0.0, 1e-3, 0.0, -1.0, p, cs) == (0.0, 0.0)
-    fx, fy = corner_force(0.01, -1e-4, 0.0, -0.01, p, cs)
+    assert corner_force(0.0, 1e-3, 0.0, -1.0, p, cs, 1e-4) == (0.0, 0.0)
+    fx, fy = corner_force(0.01, -1e-4, 0.0, -0.01, p, cs, 1e-4)
     assert fy == pytest.approx(1e4 * 1e-4 + p[L.P_DY] * 0.01)     # Eq. 23
     assert fx == 0.0 and cs[L.C_XC] == 0.01                       # anchor at first contact
-    fx, fy = corner_force(0.0101, -1e-4, 0.001, 0.0, p, cs)
+    fx, fy = corner_force(0.0101, -1e-4, 0.001, 0.0, p, cs, 1e-4)
     assert fx == pytest.approx(-5e3 * 1e-4 - 0.5 * 0.001)          # Eq. 24a
-    fx, fy = corner_force(0.02, -1e-4, 0.1, 0.0, p, cs)
+    xc = cs[L.C_XC]
+    fx, fy = corner_force(0.02, -1e-4, 0.1, 0.0, p, cs, 1e-4)
     assert fx == pytest.approx(-0.3 * fy)                          # Eq. 24c: slips forward
-    assert -5e3 * (0.02 - cs[L.C_XC]) == pytest.approx(fx)         # slider followed
-    fx, fy = corner_force(0.02, -1e-4, 0.0, 10.0, p, cs)           # pulling: no force
+    # the slider followed: forward, so far that the spring-dashpot, the dashpot at the
+    # corner's speed relative to the anchor, carries the kinetic force
+    slip = cs[L.C_XC] - xc
+    assert slip > 0.0
+    assert -5e3 * (0.02 - cs[L.C_XC]) - 0.5 * (0.1 - slip / 1e-4) == pytest.approx(fx)
+    fx, fy = corner_force(0.02, -1e-4, 0.0, 10.0, p, cs, 1e-4)     # pulling: no force
     assert (fx, fy) == (0.0, 0.0) and cs[L.C_ON] == 0.0
+    assert cs[L.C_PRESSED] == 1.0                                  # ... though pressed in
 
 
 def test_ideal_motor_braking_phase():

@@ -158,11 +158,7 @@ def test_straight_csv_profile_equals_the_analytic_slope(vib, tmp_path):
 
 @pytest.mark.parametrize(("rms", "ell", "height", "corners"), [
     (1e-3, 1e-2, 0.01, False),
-    pytest.param(3e-3, 5e-3, 0.1, True, marks=pytest.mark.xfail(strict=True, reason=(
-        "documented gap (docs/energy.md, 'Limits'): on the presets' robot (identification"
-        " edition 2) this 100 mm drop onto 3 mm RMS ground, corners touching, gains 4.9e-5 J"
-        " (0.9 % of its drop energy) at a body-edge contact on a peak; the edition-1 robot"
-        " did not")))])
+    (3e-3, 5e-3, 0.1, True)])
 def test_motor_off_drop_onto_rough_ground_never_gains_energy(vib, rms, ell, height, corners):
     cfg = vib.replace(**{"command.omega_Md": 0.0, "terrain.kind": "rough", "terrain.rms": rms,
                          "terrain.correlation_length": ell, "sim.drop_height": height,
@@ -202,7 +198,7 @@ def test_corner_spring_force_is_the_gradient_of_its_energy_on_a_curved_profile(x
     cs = np.zeros(L.NCS)
     cs[L.C_ON] = 1.0
     cs[L.C_XC] = xc
-    fx, fy = corner_force_on(x, ye, 0.0, 0.0, p, cs, h, dh, d2h)
+    fx, fy = corner_force_on(x, ye, 0.0, 0.0, p, cs, h, dh, d2h, 1e-4)
     eps = 1e-9
     gx = -(energy(x + eps, ye) - energy(x - eps, ye)) / (2 * eps)
     gy = -(energy(x, ye + eps) - energy(x, ye - eps)) / (2 * eps)

@@ -38,12 +38,15 @@ import math
 
 from numba import njit
 
-from .ground import VERTEX_VREG, body_extent, corner_depth, corner_energy, vertex_depth
+from .ground import VERTEX_VREG, body_extent, corner_depth, vertex_depth
 from .layout import (
+    C_FX,
     C_ON,
+    C_PRESSED,
     C_SLIP,
     C_XC,
     CONTACT_AIR,
+    CSLIP_SUSTAINED,
     INERTIAL_EQ4,
     O_ECOPPER,
     O_EDRAWN,
@@ -56,6 +59,7 @@ from .layout import (
     O_LROD,
     P_AXX,
     P_AXY,
+    P_CSLIP,
     P_DX,
     P_DY,
     P_G,
@@ -160,13 +164,12 @@ def save_contacts(rs, cs, pre, cpre):
 
 @njit(cache=True, error_model="numpy")
 def contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt, prof):
-    """Energy dissipated by the rods and corners in this step's contact update (J).
+    """Energy let go in this step's contact update, at the current pose (J, J).
 
-    Returns (rod joints + released rod energy, corner dashpots, corner sliders +
-    released corner energy). On a ground profile the corner terms are taken along the
-    local normal and tangent, as :func:`.ground.corner_force_on` applies them, and the
-    body's edges against the terrain's corners (a step's edge, a rough profile's peaks)
-    add their dashpot and friction to the corner dashpot and slider terms.
+    Returns (rod joints + tip slips' friction (in ``rs``) + released rod energy, corner
+    sliders + released corner energy). The dashpots work over the step that follows:
+    :func:`dashpot_losses`. On a ground profile the corner terms are taken along the local
+    normal and tangent, as :func:`.ground.corner_force_on` applies them.
     """
     lrod = 0.0
     for i in range(rp.shape[0]):
@@ -196,64 +199,12 @@ def contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt, prof):
                     rs[i, S_WNEG] += fric
         elif pre[i, PR_MODE] != CONTACT_AIR:
             lrod += pre[i, PR_U]  # lift-off: the stored energy is released
-    if p[P_TKIND] != TERRAIN_FLAT:
-        ldamp, lslide = _profile_corner_losses(p, corners, q, cs, cpre, dt, prof)
-        return lrod, ldamp, lslide
     x = q[Q_X]
     y = q[Q_Y]
     th = q[Q_TH]
     c = math.cos(th)
     s = math.sin(th)
-    vx = q[Q_VX]
-    vy = q[Q_VY]
-    w = q[Q_W]
-    ldamp = 0.0
-    lslide = 0.0
-    kx = p[P_KX]
-    ky = p[P_KY]
-    for j in range(corners.shape[0]):
-        ox = corners[j, 0] * c - corners[j, 1] * s
-        oy = corners[j, 0] * s + corners[j, 1] * c
-        xe = x + ox
-        ye = y + oy
-        if cs[j, C_ON] != 0.0:
-            vye = vy + w * ox
-            vxe = vx - w * oy
-            ldamp += p[P_DY] * vye * vye * dt
-            if cs[j, C_SLIP] == 0.0:
-                ldamp += p[P_DX] * vxe * vxe * dt
-            else:
-                # the slider moved the anchor at this pose: the spring energy it let go
-                # (-f dx_c for a small move; exact for the jump at the onset of a slip).
-                # A contact that starts slipping had its anchor at x_e.
-                xc0 = cpre[j, PC_XC] if cpre[j, PC_ON] != 0.0 else xe
-                lslide += 0.5 * kx * ((xe - xc0) ** 2 - (xe - cs[j, C_XC]) ** 2)
-        elif cpre[j, PC_ON] != 0.0:
-            # the contact ended: the spring energy it held at this pose is released
-            lslide += 0.5 * ky * ye * ye + 0.5 * kx * (xe - cpre[j, PC_XC]) ** 2
-    return lrod, ldamp, lslide
-
-
-@njit(cache=True, error_model="numpy")
-def _profile_corner_losses(p, corners, q, cs, cpre, dt, prof):
-    """The corner terms of :func:`contact_losses` on a ground profile (J, J).
-
-    The same three terms as on flat ground, in the local frame of
-    :func:`.ground.corner_force_on`: the dashpots on the normal and tangential speeds
-    v_n, v_t; the slider's anchor move as the change of 1/2 k_x u_t^2 at this pose; a
-    corner that leaves releases 1/2 k_y g^2 + 1/2 k_x u_t^2 (:func:`.ground.corner_energy`).
-    Then the edges against the terrain's corners: their dashpot d_y v_n^2 and the
-    power of their friction, -F_t v_t (both >= 0), over the step.
-    """
-    x = q[Q_X]
-    y = q[Q_Y]
-    th = q[Q_TH]
-    c = math.cos(th)
-    s = math.sin(th)
-    vx = q[Q_VX]
-    vy = q[Q_VY]
-    w = q[Q_W]
-    ldamp = 0.0
+    flat = p[P_TKIND] == TERRAIN_FLAT
     lslide = 0.0
     for j in range(corners.shape[0]):
         if cs[j, C_ON] == 0.0 and cpre[j, PC_ON] == 0.0:
@@ -262,81 +213,164 @@ def _profile_corner_losses(p, corners, q, cs, cpre, dt, prof):
         oy = corners[j, 0] * s + corners[j, 1] * c
         xe = x + ox
         ye = y + oy
-        h, dh, d2h = surface(xe, p, prof)
+        h, dh, d2h = (0.0, 0.0, 0.0) if flat else surface(xe, p, prof)
+        gn, cc, nx, _ny, _gc = corner_depth(xe, ye, h, dh, d2h)
         if cs[j, C_ON] != 0.0:
-            gn, cc, nx, ny, _gc = corner_depth(xe, ye, h, dh, d2h)
-            vxe = vx - w * oy
-            vye = vy + w * ox
-            vn = vxe * nx + vye * ny
-            vt = vxe * ny - vye * nx
-            ldamp += p[P_DY] * vn * vn * dt
-            if cs[j, C_SLIP] == 0.0:
-                ldamp += p[P_DX] * vt * vt * dt
-            else:
-                # a contact that starts slipping had its anchor at the corner's foot point
+            if cs[j, C_SLIP] != 0.0:
+                # the slider moved the anchor at this pose; a contact that starts slipping
+                # had its anchor at the corner's foot point
                 xc0 = cpre[j, PC_XC] if cpre[j, PC_ON] != 0.0 else xe - gn * nx
                 u0 = (xe - xc0) / cc - (ye - h) * nx
                 u1 = (xe - cs[j, C_XC]) / cc - (ye - h) * nx
-                lslide += 0.5 * p[P_KX] * (u0 * u0 - u1 * u1)
+                if p[P_CSLIP] == CSLIP_SUSTAINED:
+                    lslide += slide_loss(u0, u1, cs[j, C_FX], p)
+                else:
+                    lslide += 0.5 * p[P_KX] * (u0 * u0 - u1 * u1)
         else:
-            lslide += corner_energy(xe, ye, cpre[j, PC_XC], p, h, dh, d2h)
-    if p[P_TKIND] == TERRAIN_GRID_VERTEX:
-        ed, ef = _edge_losses(p[P_TVX], p[P_TVY], x, y, c, s, vx, vy, w, corners, p)
-        ldamp += ed * dt
-        lslide += ef * dt
-    elif p[P_TKIND] == TERRAIN_GRID:
-        ed, ef = _peak_losses(x, y, c, s, vx, vy, w, corners, p, prof)
-        ldamp += ed * dt
-        lslide += ef * dt
-    return ldamp, lslide
+            # the contact ended: the tangential spring's energy at this pose is released
+            # (its anchor is cleared). The normal spring's is not: the corner is out (it
+            # was spent on the body), or it is still pressed in with no force and its
+            # energy is still recorded (dashpot_losses books it as it relaxes).
+            ut = (xe - cpre[j, PC_XC]) / cc - (ye - h) * nx
+            lslide += 0.5 * p[P_KX] * ut * ut
+    return lrod, lslide
 
 
 @njit(cache=True, error_model="numpy")
-def _edge_losses(vx_, vy_, x, y, c, s, vx, vy, w, corners, p):
-    """Power (W) of an edge's dashpot and friction at the terrain corner (vx_, vy_), as
-    :func:`.ground.vertex_force` applies them."""
+def slide_loss(u0, u1, f, p):
+    """Loss (J) of a corner whose anchor slid this step under the kinetic force f, the
+    spring's stretch going from u0 to u1 at this pose (:func:`.ground.slider_force`,
+    ``CSLIP_SUSTAINED``): -f s + 1/2 k_x s^2 with s = u0 - u1.
+
+    The anchor moves the way the slip goes, so the friction's work -f s = |f| |s| is >= 0.
+    At this pose the spring lets go 1/2 k_x (u0^2 - u1^2) = -f s + 1/2 k_x s^2 - d_x r s,
+    r = v - s / dt the dashpot's rate; the dashpot's force is booked on its own over the
+    step (:func:`dashpot_losses`, d_x r times the step's mean of r), and its share d_x r s
+    of the release goes there with it. What is left to the slide is the friction's work and
+    1/2 k_x s^2 >= 0, the spring energy the anchor's jump lets go beyond it: second order
+    in a sliding step, and at the onset of a slip under a light dashpot the energy of the
+    force's drop from the static to the kinetic value (docs/energy.md, "Corner slides").
+    """
+    sl = u0 - u1
+    return -f * sl + 0.5 * p[P_KX] * sl * sl
+
+
+@njit(cache=True, error_model="numpy")
+def dashpot_losses(p, corners, q, vx0, vy0, w0, cs, cpre, dt, prof):
+    """Work of the contacts' dashpots over the step just integrated (J, J).
+
+    :func:`.integrator.run` calls it after the velocity update, with q still at the pose
+    of the contact update and its velocities the new ones, (vx0, vy0, w0) the old. Each
+    dashpot's force as the step applied it (at the old velocity), times its rate averaged
+    over the step: the energy the update took from the body through it, so that the
+    recorded energy after the step closes against it (the semi-implicit Euler update
+    changes a rigid body's kinetic energy by F (v_n + v_n+1) / 2 dt).
+
+    Corners (Eqs. 23, 24a): d_y v_n times the mean v_n; while sticking d_x v_t times the
+    mean v_t; while sliding (``CSLIP_SUSTAINED``) the dashpot works at the rate of the
+    corner relative to the anchor, r = v_t - s / dt (:func:`slide_loss`). A corner pressed
+    in with no force (``C_PRESSED``) still has its normal spring's energy recorded, which
+    falls at -k_y g dg/dt (> 0: F_gy <= 0 needs the corner to leave faster than
+    k_y |g| / d_y). The body's edges against the terrain's corners (a step's edge, a rough
+    profile's peaks): d_y u_n times the mean u_n, the same relaxation while they leave
+    faster than their spring, and the friction's force times the mean sliding speed.
+    Returns (dashpots, edge friction).
+    """
+    x = q[Q_X]
+    y = q[Q_Y]
+    th = q[Q_TH]
+    c = math.cos(th)
+    s = math.sin(th)
+    vx1 = q[Q_VX]
+    vy1 = q[Q_VY]
+    w1 = q[Q_W]
+    flat = p[P_TKIND] == TERRAIN_FLAT
+    ldamp = 0.0
+    lfric = 0.0
+    for j in range(corners.shape[0]):
+        if cs[j, C_ON] == 0.0 and cs[j, C_PRESSED] == 0.0:
+            continue
+        ox = corners[j, 0] * c - corners[j, 1] * s
+        oy = corners[j, 0] * s + corners[j, 1] * c
+        xe = x + ox
+        ye = y + oy
+        h, dh, d2h = (0.0, 0.0, 0.0) if flat else surface(xe, p, prof)
+        gn, cc, nx, ny, gc = corner_depth(xe, ye, h, dh, d2h)
+        vxe0 = vx0 - w0 * oy
+        vye0 = vy0 + w0 * ox
+        vxe1 = vx1 - w1 * oy
+        vye1 = vy1 + w1 * ox
+        if cs[j, C_ON] == 0.0:
+            # pressed in, no force: the recorded 1/2 k_y g^2 relaxes as the corner moves,
+            # dg/dt = (n + (dg_dx, 0)) . v at the velocity the positions move with
+            ldamp -= p[P_KY] * gn * ((nx + gc) * vxe1 + ny * vye1) * dt
+            continue
+        vn0 = vxe0 * nx + vye0 * ny
+        vn1 = vxe1 * nx + vye1 * ny
+        ldamp += p[P_DY] * vn0 * 0.5 * (vn0 + vn1) * dt
+        vt0 = vxe0 * ny - vye0 * nx
+        vt1 = vxe1 * ny - vye1 * nx
+        if cs[j, C_SLIP] == 0.0:
+            ldamp += p[P_DX] * vt0 * 0.5 * (vt0 + vt1) * dt
+        elif p[P_CSLIP] == CSLIP_SUSTAINED:
+            xc0 = cpre[j, PC_XC] if cpre[j, PC_ON] != 0.0 else xe - gn * nx
+            rs_ = (cs[j, C_XC] - xc0) / cc / dt     # the anchor's speed along the ground
+            ldamp += p[P_DX] * (vt0 - rs_) * (0.5 * (vt0 + vt1) - rs_) * dt
+    if p[P_TKIND] == TERRAIN_GRID_VERTEX:
+        ed, ef = _edge_losses(p[P_TVX], p[P_TVY], x, y, c, s, vx0, vy0, w0, vx1, vy1, w1,
+                              corners, p)
+        ldamp += ed * dt
+        lfric += ef * dt
+    elif p[P_TKIND] == TERRAIN_GRID:
+        xmin, xmax, ymin = body_extent(x, y, c, s, corners)
+        if ymin <= p[P_TTOP]:
+            x0 = p[P_TX0]
+            dx = p[P_TDX]
+            n = prof.shape[0]
+            k0 = max(0, int(math.floor((xmin - x0) / dx)))
+            k1 = min(n - 1, int(math.ceil((xmax - x0) / dx)))
+            for k in range(k0, k1 + 1):
+                # the knots :func:`.ground.peak_contacts` visits
+                if prof[k, 2] == 0.0:
+                    continue
+                py_ = prof[k, 0]
+                if py_ < ymin:
+                    continue
+                ed, ef = _edge_losses(x0 + k * dx, py_, x, y, c, s, vx0, vy0, w0, vx1, vy1,
+                                      w1, corners, p)
+                ldamp += ed * dt
+                lfric += ef * dt
+    return ldamp, lfric
+
+
+@njit(cache=True, error_model="numpy")
+def _edge_losses(vx_, vy_, x, y, c, s, vx0, vy0, w0, vx1, vy1, w1, corners, p):
+    """Power (W) of an edge's dashpot and friction at the terrain corner (vx_, vy_) over the
+    step, as :func:`.ground.vertex_force` applied them at the old velocity (vx0, vy0, w0):
+    its force times the mean of the old and the new velocity."""
     depth, nx, ny, tx, ty = vertex_depth(vx_, vy_, x, y, c, s, corners)
     if depth <= 0.0:
         return 0.0, 0.0
-    ux = vx - w * (vy_ - y)
-    uy = vy + w * (vx_ - x)
-    un = ux * nx + uy * ny
-    fn = p[P_KY] * depth + p[P_DY] * un
+    ux0 = vx0 - w0 * (vy_ - y)
+    uy0 = vy0 + w0 * (vx_ - x)
+    ux1 = vx1 - w1 * (vy_ - y)
+    uy1 = vy1 + w1 * (vx_ - x)
+    un0 = ux0 * nx + uy0 * ny
+    un1 = ux1 * nx + uy1 * ny
+    fn = p[P_KY] * depth + p[P_DY] * un0
     if fn <= 0.0:
-        return 0.0, 0.0
-    vt = ux * tx + uy * ty
-    r = vt / VERTEX_VREG
+        # the edge leaves faster than the spring relaxes (k_y depth < -d_y u_n): no force,
+        # but the recorded energy keeps 1/2 k_y depth^2 while depth > 0, and that falls at
+        # -k_y depth u_n (> 0 here) with nothing on the body: the spring's energy is let go
+        return -p[P_KY] * depth * un1, 0.0
+    vt0 = ux0 * tx + uy0 * ty
+    vt1 = ux1 * tx + uy1 * ty
+    r = vt0 / VERTEX_VREG
     if r > 1.0:
         r = 1.0
     elif r < -1.0:
         r = -1.0
-    return p[P_DY] * un * un, p[P_MUED] * fn * r * vt
-
-
-@njit(cache=True, error_model="numpy")
-def _peak_losses(x, y, c, s, vx, vy, w, corners, p, prof):
-    """Power (W) of the edges' dashpots and friction at the profile's peaks (the knots
-    :func:`.ground.peak_contacts` visits)."""
-    xmin, xmax, ymin = body_extent(x, y, c, s, corners)
-    ed = 0.0
-    ef = 0.0
-    if ymin > p[P_TTOP]:
-        return ed, ef
-    x0 = p[P_TX0]
-    dx = p[P_TDX]
-    n = prof.shape[0]
-    k0 = max(0, int(math.floor((xmin - x0) / dx)))
-    k1 = min(n - 1, int(math.ceil((xmax - x0) / dx)))
-    for k in range(k0, k1 + 1):
-        if prof[k, 2] == 0.0:
-            continue
-        py_ = prof[k, 0]
-        if py_ < ymin:
-            continue
-        a, b = _edge_losses(x0 + k * dx, py_, x, y, c, s, vx, vy, w, corners, p)
-        ed += a
-        ef += b
-    return ed, ef
+    return p[P_DY] * un0 * 0.5 * (un0 + un1), p[P_MUED] * fn * r * 0.5 * (vt0 + vt1)
 
 
 @njit(cache=True, error_model="numpy")

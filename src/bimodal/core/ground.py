@@ -26,6 +26,7 @@ from .layout import (
     C_FX,
     C_FY,
     C_ON,
+    C_PRESSED,
     C_SLIP,
     C_XC,
     CSLIP_SUSTAINED,
@@ -43,11 +44,14 @@ from .layout import (
 
 
 @njit(cache=True, error_model="numpy")
-def _no_contact(cs):
+def no_contact(cs, pressed=0.0):
+    """No force on the corner: it is above the ground, or (``pressed`` = 1) below it with
+    the dashpot pulling harder than the spring pushes (F_gy <= 0)."""
     cs[C_ON] = 0.0
     cs[C_FX] = 0.0
     cs[C_FY] = 0.0
     cs[C_SLIP] = 0.0
+    cs[C_PRESSED] = pressed
     return 0.0, 0.0
 
 
@@ -58,39 +62,71 @@ def corner_normal_force(ye, vye, p):
 
 
 @njit(cache=True, error_model="numpy")
-def corner_force(xe, ye, vxe, vye, p, cs):
+def corner_force(xe, ye, vxe, vye, p, cs, dt):
     """Ground force (F_gx, F_gy) on a corner at (xe, ye) moving at (vxe, vye); updates cs."""
     if ye >= 0.0:
-        return _no_contact(cs)
+        return no_contact(cs)
     fy = corner_normal_force(ye, vye, p)        # Eq. 23
     if fy <= 0.0:
-        return _no_contact(cs)                  # Eq. 24: F_gy < 0 gives no force at all
+        return no_contact(cs, 1.0)              # Eq. 24: F_gy < 0 gives no force at all
     if cs[C_ON] == 0.0:
         cs[C_ON] = 1.0
         cs[C_XC] = xe
         cs[C_SLIP] = 0.0
-    kx = p[P_KX]
-    kinetic = p[P_MUED] * fy
-    sustained = p[P_CSLIP] == CSLIP_SUSTAINED
-    direction = cs[C_SLIP]
-    if sustained and direction != 0.0 and vxe * direction > 0.0:
-        # still sliding the same way: kinetic friction against the motion (Eqs. 24b, 24c)
-        fx = -direction * kinetic
-        cs[C_XC] = xe + fx / kx                 # the spring holds the kinetic force
-    else:
-        trial = -kx * (xe - cs[C_XC]) - p[P_DX] * vxe  # Eq. 24a
-        if abs(trial) < p[P_MUES] * fy:
-            fx = trial
-            cs[C_SLIP] = 0.0
-        else:
-            direction = 1.0 if vxe > 0.0 else -1.0
-            fx = -direction * kinetic           # Eq. 24b (vxe <= 0), 24c (vxe > 0)
-            cs[C_SLIP] = direction
-            if sustained:
-                cs[C_XC] = xe + fx / kx
+        cs[C_PRESSED] = 0.0
+    fx, slip = slider_force(xe - cs[C_XC], vxe, fy, p, cs, dt)
+    cs[C_XC] += slip
     cs[C_FX] = fx
     cs[C_FY] = fy
     return fx, fy
+
+
+@njit(cache=True, error_model="numpy")
+def slider_force(u, v, fn, p, cs, dt):
+    """Eq. 24's tangential force on a corner whose spring is stretched by u = x_e - x_c and
+    which moves at v along the ground, under the normal force fn > 0: (F, s), the force and
+    the anchor's move s along the ground in this step (u -> u - s; 0 unless it slides).
+    Updates the slider state ``cs[C_SLIP]`` (docs/model.md, "Corner contact").
+
+    ``CSLIP_SUSTAINED``: the spring and the dashpot act in parallel between the corner and
+    the anchor, and the anchor is a Coulomb slider. Their force, the trial of Eq. 24a, holds
+    while it is below mu_es F_gy; above it the anchor slips, the way that force pushes it
+    (Eqs. 24b, 24c: against the corner's velocity, wherever the dashpot carries the force),
+    and the force is the kinetic mu_ed F_gy. It slides on while the spring-dashpot pushes it
+    harder than that, and sticks again once it does not. While it slides, the anchor moves
+    by s in the step such that the spring-dashpot carries exactly the kinetic force, the
+    dashpot at the rate the corner moves relative to the anchor (backward Euler):
+
+        -k_x (u - s) - d_x (v - s / dt) = F,   s = (F - trial) / (k_x + d_x / dt)
+
+    so s has the sign of the slip and the slip dissipates |F| |s| >= 0
+    (:func:`.energy.contact_losses`). With d_x -> 0 the spring alone holds the kinetic
+    force, as before; with a heavy dashpot (the identified corner) the spring stretches only
+    as the corner moves, and never gains energy it was not given.
+
+    ``CSLIP_LITERAL``: Eq. 24 as printed, the stick test every step against the anchor fixed
+    at first contact, the kinetic force against the corner's velocity.
+    """
+    kx = p[P_KX]
+    kinetic = p[P_MUED] * fn
+    trial = -kx * u - p[P_DX] * v               # Eq. 24a
+    if p[P_CSLIP] != CSLIP_SUSTAINED:
+        if abs(trial) < p[P_MUES] * fn:
+            cs[C_SLIP] = 0.0
+            return trial, 0.0
+        direction = 1.0 if v > 0.0 else -1.0
+        cs[C_SLIP] = direction
+        return -direction * kinetic, 0.0        # Eq. 24b (v <= 0), 24c (v > 0)
+    direction = cs[C_SLIP]
+    if direction == 0.0 or -direction * trial <= kinetic:
+        # sticking, or the slide has stopped: the stick test of Eq. 24a
+        if abs(trial) < p[P_MUES] * fn:
+            cs[C_SLIP] = 0.0
+            return trial, 0.0
+        direction = 1.0 if trial < 0.0 else -1.0
+        cs[C_SLIP] = direction
+    f = -direction * kinetic                    # Eqs. 24b, 24c
+    return f, (f - trial) / (kx + p[P_DX] / dt)
 
 
 @njit(cache=True, error_model="numpy")
@@ -109,7 +145,7 @@ def corner_depth(xe, ye, h, dh, d2h):
 
 
 @njit(cache=True, error_model="numpy")
-def corner_force_on(xe, ye, vxe, vye, p, cs, h, dh, d2h):
+def corner_force_on(xe, ye, vxe, vye, p, cs, h, dh, d2h, dt):
     """Eqs. 23-24 on the local ground line: (F_x, F_y) in the world frame; updates cs.
 
     The normal spring-dashpot acts along the local normal n, the slider along the
@@ -118,39 +154,25 @@ def corner_force_on(xe, ye, vxe, vye, p, cs, h, dh, d2h):
     h = h' = h'' = 0 every operation reduces exactly to :func:`corner_force`.
     """
     if ye - h >= 0.0:
-        return _no_contact(cs)                  # above the ground (the sign of g), no sqrt
+        return no_contact(cs)                   # above the ground (the sign of g), no sqrt
     gn, c, nx, ny, gcurv = corner_depth(xe, ye, h, dh, d2h)
     if gn >= 0.0:
-        return _no_contact(cs)
+        return no_contact(cs)
     vn = vxe * nx + vye * ny
     vt = vxe * ny - vye * nx
     fn = corner_normal_force(gn, vn, p)         # Eq. 23 along n
     if fn <= 0.0:
-        return _no_contact(cs)                  # Eq. 24: F_gy < 0 gives no force at all
+        return no_contact(cs, 1.0)              # Eq. 24: F_gy < 0 gives no force at all
     if cs[C_ON] == 0.0:
         cs[C_ON] = 1.0
         cs[C_XC] = xe - gn * nx                 # the corner's foot point on the ground
         cs[C_SLIP] = 0.0
-    kx = p[P_KX]
+        cs[C_PRESSED] = 0.0
     # tangential spring stretch, the anchor's height taken on the local line (exact on a line)
     ut = (xe - cs[C_XC]) / c - (ye - h) * nx
-    kinetic = p[P_MUED] * fn
-    sustained = p[P_CSLIP] == CSLIP_SUSTAINED
-    direction = cs[C_SLIP]
-    if sustained and direction != 0.0 and vt * direction > 0.0:
-        ft = -direction * kinetic               # Eqs. 24b, 24c along t
-        cs[C_XC] = xe - c * (-ft / kx + (ye - h) * nx)
-    else:
-        trial = -kx * ut - p[P_DX] * vt         # Eq. 24a
-        if abs(trial) < p[P_MUES] * fn:
-            ft = trial
-            cs[C_SLIP] = 0.0
-        else:
-            direction = 1.0 if vt > 0.0 else -1.0
-            ft = -direction * kinetic
-            cs[C_SLIP] = direction
-            if sustained:
-                cs[C_XC] = xe - c * (-ft / kx + (ye - h) * nx)
+    # Eq. 24 along t; the slider moves the anchor by s along the ground, u_t -> u_t - s
+    ft, slip = slider_force(ut, vt, fn, p, cs, dt)
+    cs[C_XC] += c * slip
     cs[C_FX] = ft
     cs[C_FY] = fn
     # the spring's force is -k_y g grad(g), grad(g) = n + (dg_dx, 0): the curvature part

@@ -17,11 +17,21 @@ import numpy as np
 from numba import njit
 
 from .eccentric import accelerations, gravity_potential, kinetic_energy
-from .energy import NPC, NPR, contact_losses, drive_torque, record_energy, save_contacts
+from .energy import (
+    NPC,
+    NPR,
+    contact_losses,
+    dashpot_losses,
+    drive_torque,
+    record_energy,
+    save_contacts,
+)
 from .ground import (
+    corner_depth,
     corner_energy,
     corner_force,
     corner_force_on,
+    no_contact,
     peak_contacts,
     vertex_depth,
     vertex_force,
@@ -30,7 +40,7 @@ from .layout import (
     C_FX,
     C_FY,
     C_ON,
-    C_SLIP,
+    C_PRESSED,
     C_XC,
     INERTIAL_EQ4,
     LOAD_COUPLED,
@@ -169,12 +179,17 @@ def _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, treact, prof):
     gfy = 0.0
     non = 0.0
     for j in range(corners.shape[0]):
-        if cs[j, C_ON] != 0.0:
+        if cs[j, C_ON] != 0.0 or cs[j, C_PRESSED] != 0.0:
             ox = corners[j, 0] * c - corners[j, 1] * s
             oy = corners[j, 0] * s + corners[j, 1] * c
             h, dh, d2h = surface(x + ox, p, prof)
-            e += corner_energy(x + ox, y + oy, cs[j, C_XC], p, h, dh, d2h)
-            non += 1.0
+            if cs[j, C_ON] != 0.0:
+                e += corner_energy(x + ox, y + oy, cs[j, C_XC], p, h, dh, d2h)
+                non += 1.0
+            else:
+                # below the ground with no force: the normal spring keeps its energy
+                gn, _c, _nx, _ny, _gc = corner_depth(x + ox, y + oy, h, dh, d2h)
+                e += 0.5 * p[P_KY] * gn * gn
         gfx += cs[j, C_FX]
         gfy += cs[j, C_FY]
     out[k, O_GFX] = gfx
@@ -262,18 +277,14 @@ def body_forces(p, rp, corners, q, rs, cs, dt, prof):
         ox = corners[j, 0] * c - corners[j, 1] * s
         oy = corners[j, 0] * s + corners[j, 1] * c
         if flat:
-            gfx, gfy = corner_force(x + ox, y + oy, vx - w * oy, vy + w * ox, p, cs[j])
+            gfx, gfy = corner_force(x + ox, y + oy, vx - w * oy, vy + w * ox, p, cs[j], dt)
         elif p[P_TKIND] != TERRAIN_SLOPE and y + oy > p[P_TTOP]:
             # above the highest point of a grid profile: no contact, no evaluation
-            gfx, gfy = 0.0, 0.0
-            cs[j, C_ON] = 0.0
-            cs[j, C_FX] = 0.0
-            cs[j, C_FY] = 0.0
-            cs[j, C_SLIP] = 0.0
+            gfx, gfy = no_contact(cs[j])
         else:
             h, dh, d2h = surface(x + ox, p, prof)
             gfx, gfy = corner_force_on(x + ox, y + oy, vx - w * oy, vy + w * ox, p, cs[j], h, dh,
-                                       d2h)
+                                       d2h, dt)
         # Eqs. 20-22
         fx += gfx
         fy += gfy
@@ -376,9 +387,8 @@ def run(p, rp, corners, prof, q, rs, cs, n_steps, stride, out):
         fx, fy, tq, status = body_forces(p, rp, corners, q, rs, cs, dt, prof)
         if status != ST_OK:
             return k, status, n
-        lrod, ldamp, lslide = contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt, prof)
+        lrod, lslide = contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt, prof)
         q[Q_LROD] += lrod
-        q[Q_LCDAMP] += ldamp
         q[Q_LCSLIDE] += lslide
         t = q[Q_T]
         wm = q[Q_WM]
@@ -430,6 +440,11 @@ def run(p, rp, corners, prof, q, rs, cs, n_steps, stride, out):
         for i in range(rp.shape[0]):
             rs[i, S_WB] = -0.5 * dt * (rs[i, S_GX] * (vx0 + q[Q_VX]) + rs[i, S_GY] * (vy0 + q[Q_VY])
                                        + rs[i, S_TQ] * (w0 + q[Q_W]))
+        # the dashpots (and the edges' friction) work over this step in the same way: their
+        # force of step n on the mean velocity (energy.dashpot_losses)
+        ldamp, lfric = dashpot_losses(p, corners, q, vx0, vy0, w0, cs, cpre, dt, prof)
+        q[Q_LCDAMP] += ldamp
+        q[Q_LCSLIDE] += lfric
         q[Q_X] += q[Q_VX] * dt
         q[Q_Y] += q[Q_VY] * dt
         q[Q_TH] += q[Q_W] * dt

@@ -127,7 +127,9 @@ C_XC = 1         # slider anchor x_c (m)
 C_FX = 2         # last F_gx (N)
 C_FY = 3         # last F_gy (N)
 C_SLIP = 4       # while slipping: the sign of the corner's sliding velocity; 0 stuck
-NCS = 5
+C_PRESSED = 5    # 1 while below the ground with no force (F_gy <= 0): the normal spring's
+                 # energy is still recorded, and booked as it relaxes (core/energy.py)
+NCS = 6
 
 # --- body / motor state vector q -----------------------------------------------
 Q_X = 0

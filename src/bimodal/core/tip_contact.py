@@ -26,6 +26,8 @@ from .layout import (
     CONTACT_SLIP_FWD,
     CONTACT_STICK,
     R_C0,
+    R_D1,
+    R_D2,
     R_H0,
     R_MUD,
     R_MUS,
@@ -67,6 +69,16 @@ def _slip_balance(p, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt):
 
 
 @njit(cache=True, error_model="numpy")
+def incremental_potential(u, phi1, b, phi1p, bp, rp, dt):
+    """The rod's incremental potential (J): U plus the implicit dampers' 1/2 (d_j / dt)
+    (Delta phi_j)^2, phi_2 = 2 b. Its gradient in the tip position is the ground-on-tip
+    force, so a quasi-static slip, which moves the tip only while the rod's push beats
+    friction, can only lower it."""
+    return (u + 0.5 * rp[R_D1] / dt * (phi1 - phi1p) ** 2
+            + 2.0 * rp[R_D2] / dt * (b - bp) ** 2)
+
+
+@njit(cache=True, error_model="numpy")
 def slip_tip(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
              gx, gy, b0, phi1, u, psi2):
     """Move the tip from p0 in direction s until the elastic force balances friction.
@@ -76,12 +88,33 @@ def slip_tip(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
     length (m), e.g. the last step's slip, and ``slope`` the last solve's df/dd
     (N/m, <= 0 if unknown); (gx ... psi2) is the rod's state at p0,
     which the caller has already computed.
+
+    The slip ends at the first balance in direction s. A first step taken from the last
+    solve (a secant prediction, which after a touch-down comes from another contact) can
+    bracket a farther root beyond a stretch where the rod sticks; the tip would then pass
+    through it, and the rod end with more energy than it had (docs/energy.md, "Limits").
+    So a result whose incremental potential is above the start's is searched again from
+    p0 with no prediction: the bracket then widens from 1e-10 m and closes at the first
+    sign change.
     """
     m0 = apparent_mu(mu, psi2, s, rp) if mu > 0.0 else 0.0
     f0 = s * gx + m0 * (gy if gy > 0.0 else 0.0)
-    ok = True
     if f0 >= 0.0:
-        return p0, False, gx, gy, b0, phi1, u, ok, slope
+        return p0, False, gx, gy, b0, phi1, u, True, slope
+    r = _slip_search(p0, f0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
+                     gx, gy, b0, phi1, u)
+    if r[1] and r[7] and (incremental_potential(r[6], r[5], r[4], phi1p, bp, rp, dt)
+                          > incremental_potential(u, phi1, b0, phi1p, bp, rp, dt)):
+        r = _slip_search(p0, f0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, 0.0, 0.0,
+                         gx, gy, b0, phi1, u)
+    return r
+
+
+@njit(cache=True, error_model="numpy")
+def _slip_search(p0, f0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
+                 gx, gy, b0, phi1, u):
+    """The bracket and regula falsi of :func:`slip_tip`, from p0 where the balance is f0 < 0."""
+    ok = True
     h0 = rp[R_H0]
     lo = p0
     flo = f0

@@ -53,7 +53,7 @@ from .layout import (
 )
 from .rod import apparent_mu, tip_force
 from .terrain import height, surface
-from .tip_contact import FORCE_TOL, SLIP_TOL, _leave_ground
+from .tip_contact import FORCE_TOL, SLIP_TOL, _leave_ground, incremental_potential
 
 
 @njit(cache=True, error_model="numpy")
@@ -115,12 +115,32 @@ def slip_tip_on(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
     length (m, in x), e.g. the last step's slip, and ``slope`` the last solve's df/dd
     (N/m, <= 0 if unknown); (ft ... psi2) is the rod's state at p0 (:func:`tip_on_ground`),
     which the caller has already computed.
+
+    The slip ends at the first balance in direction s, as on flat ground
+    (:func:`.tip_contact.slip_tip`): a result whose incremental potential is above the
+    start's passed a stretch of ground where the rod sticks (on a bump's flank the balance
+    is not monotone, and the last solve's prediction can step far beyond the first root),
+    so it is searched again from p0 with no prediction.
     """
     m0 = apparent_mu(mu, psi2, s, rp) if mu > 0.0 else 0.0
     f0 = s * ft + m0 * (n if n > 0.0 else 0.0)
-    ok = True
     if f0 >= 0.0:
-        return p0, False, ft, n, gx, gy, b0, phi1, u, ok, slope
+        return p0, False, ft, n, gx, gy, b0, phi1, u, True, slope
+    r = _slip_search_on(p0, f0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
+                        ft, n, gx, gy, b0, phi1, u, pg, prof)
+    if r[1] and r[9] and (incremental_potential(r[8], r[7], r[6], phi1p, bp, rp, dt)
+                          > incremental_potential(u, phi1, b0, phi1p, bp, rp, dt)):
+        r = _slip_search_on(p0, f0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, 0.0, 0.0,
+                            ft, n, gx, gy, b0, phi1, u, pg, prof)
+    return r
+
+
+@njit(cache=True, error_model="numpy")
+def _slip_search_on(p0, f0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
+                    ft, n, gx, gy, b0, phi1, u, pg, prof):
+    """The bracket and regula falsi of :func:`slip_tip_on`, from p0 where the balance is
+    f0 < 0."""
+    ok = True
     # the position tolerance is along the ground, as on flat ground, not along x: so a
     # uniform slope stops its iterations where tilted gravity does (1 on level ground)
     _h, dh0, _d2h = surface(p0, pg, prof)

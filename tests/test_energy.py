@@ -8,7 +8,9 @@ import pytest
 
 from bimodal import hopping_preset, vibration_preset
 from bimodal.analysis.energy import LOSS_VARS, energy_budget
-from bimodal.simulation import simulate
+from bimodal.core import layout as L
+from bimodal.core.ground import corner_force
+from bimodal.simulation import pack, simulate
 from bimodal.sweep import VIBRATION_MODES
 
 TOL = 0.01  # the issue's 1 %
@@ -63,8 +65,54 @@ def test_cumulative_terms_never_decrease(hop):
         assert np.all(np.diff(hop[var].values) >= 0.0), var
 
 
-def test_corner_slide_loss_never_decreases(hop):
-    assert np.all(np.diff(hop["corner_slide_loss"].values) >= 0.0)
+@pytest.mark.parametrize("corner", ["identified", "table-2"])
+def test_every_step_of_a_strike_and_a_landing_only_loses(corner):
+    # every step, not every output sample: with the identified corner (d_x = 190 N s/m) the
+    # corner's touch-down at 5.24 s used to slide its anchor so that the spring held the
+    # kinetic force at once, charging it with 0.2 mJ from nothing (booked as a negative
+    # slide loss); now the spring-dashpot carries the force and the anchor slides as it must
+    cfg = hopping_preset().with_force(4.0).replace(**{"command.T_Md": 0.01, "sim.duration": 5.6,
+                                                       "sim.output_dt": 1e-4})
+    if corner == "table-2":
+        cfg = cfg.replace(**{"ground.k_x": 5e3, "ground.d_x": 0.5})
+    r = simulate(cfg)
+    assert r["corner_contacts"].values[r["time"].values > 5.0].max() > 0   # it landed
+    for var in LOSS_VARS.values():
+        assert np.all(np.diff(r[var].values) >= 0.0), var
+    b = energy_budget(r)
+    assert b.losses["corner_slide"] > 0 and b.losses["corner_damping"] > 0
+    assert abs(b.residual_J) <= 0.003 * b.total_loss_J, b    # 0.57 % before issue 24's fix
+
+
+def test_a_heavy_tangential_dashpot_slides_the_anchor_without_charging_the_spring():
+    # the presets' corner: a touch-down at 27 mm/s along the ground gives a trial force
+    # d_x v = 5.2 N above mu_es F_gy: it slips at once, with the kinetic force, and the
+    # spring-dashpot carries it, the dashpot at the corner's speed relative to the anchor
+    p = pack(hopping_preset()).p
+    kx, dx, dt = p[L.P_KX], p[L.P_DX], 1e-4
+    assert dx > 100.0
+    cs = np.zeros(L.NCS)
+    xe, v = 0.01, -0.0275
+    fx, fy = corner_force(xe, -5e-7, v, -0.035, p, cs, dt)
+    assert fy > 0 and fx == pytest.approx(p[L.P_MUED] * fy)      # Eq. 24b: sliding backward
+    slip = cs[L.C_XC] - xe
+    assert slip < 0.0 and -fx * slip > 0.0                      # it dissipates |F| |s|
+    u = xe - cs[L.C_XC]
+    assert -kx * u - dx * (v - slip / dt) == pytest.approx(fx)
+    # the spring holds 1e-8 J after the step (a stretch of 2 um), not the 0.2 mJ of a spring
+    # holding the kinetic force (0.25 mm)
+    assert 0.5 * kx * u * u < 1e-4 * 0.5 * fx * fx / kx
+    # sliding on: the anchor keeps moving the way the slip goes while the spring-dashpot
+    # pushes harder than the kinetic force, and sticks once the corner stops
+    for _ in range(50):
+        xe += v * dt
+        xc = cs[L.C_XC]
+        fx, fy = corner_force(xe, -5e-7, v, -0.035, p, cs, dt)
+        assert cs[L.C_SLIP] == -1.0 and cs[L.C_XC] - xc < 0.0
+    xc = cs[L.C_XC]
+    fx, fy = corner_force(xe, -5e-7, 0.0, -0.035, p, cs, dt)
+    assert cs[L.C_SLIP] == 0.0 and cs[L.C_XC] == xc
+    assert fx == pytest.approx(-kx * (xe - xc))                   # Eq. 24a again
 
 
 def test_corner_slide_loss_never_decreases_with_table_2s_corner():

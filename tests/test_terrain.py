@@ -12,6 +12,7 @@ import math
 import numpy as np
 import pytest
 
+from bimodal.analysis.energy import LOSS_VARS
 from bimodal.core import layout as L
 from bimodal.core.ground import corner_energy, corner_force_on, vertex_depth, vertex_force
 from bimodal.core.terrain import surface
@@ -156,21 +157,50 @@ def test_straight_csv_profile_equals_the_analytic_slope(vib, tmp_path):
 
 # --- energy ----------------------------------------------------------------------------
 
-@pytest.mark.parametrize(("rms", "ell", "height", "corners"), [
-    (1e-3, 1e-2, 0.01, False),
-    (3e-3, 5e-3, 0.1, True)])
-def test_motor_off_drop_onto_rough_ground_never_gains_energy(vib, rms, ell, height, corners):
+def _drop_onto_rough_ground(vib, seed, rms, ell, height):
+    """A motor-off drop onto rough ground, 40 s: the run, the drop energy M g h, the total
+    losses booked and the residual E + losses - E(0) at every sample."""
     cfg = vib.replace(**{"command.omega_Md": 0.0, "terrain.kind": "rough", "terrain.rms": rms,
-                         "terrain.correlation_length": ell, "sim.drop_height": height,
-                         "sim.duration": 40.0, "sim.output_dt": 1e-2})
+                         "terrain.seed": seed, "terrain.correlation_length": ell,
+                         "sim.drop_height": height, "sim.duration": 40.0, "sim.output_dt": 1e-2})
     r = simulate(cfg)
-    e = r["energy"].values
     drop = cfg.body.M * cfg.environment.g * height
-    losses = r["friction_work"].values.sum(axis=1)
-    assert (r["corner_contacts"].values.max() > 0) == corners   # the case it is meant to be
-    assert (e - np.minimum.accumulate(e)).max() < 1e-3 * drop
-    assert (e + losses - e[0]).max() < 1e-3 * drop
+    e = r["energy"].values
+    losses = sum(r[v].values for v in LOSS_VARS.values()) + r["tip_friction_negative"].values
+    return r, drop, losses, e + losses - e[0]
+
+
+def _check_drop(r, drop, losses, residual):
+    e = r["energy"].values
+    assert (e - np.minimum.accumulate(e)).max() < 1e-3 * drop      # never gains energy
+    friction = r["friction_work"].values.sum(axis=1)
+    assert (e + friction - e[0]).max() < 1e-3 * drop
     assert e[-1] < e[0] - 0.5 * drop
+    # and the losses account for what it lost, at every sample (before the corner and edge
+    # fixes of issue 20/24 the 10 cm drops missed 2-8 % of their losses, and a 3 cm drop onto
+    # 5 mm RMS ground (seed 1) gained 1700 times its drop energy)
+    assert np.abs(residual).max() < 0.01 * losses[-1]
+
+
+@pytest.mark.parametrize(("seed", "rms", "ell", "height", "corners"), [
+    (0, 1e-3, 1e-2, 0.01, False),
+    # a rod touching down on a bump's flank slipped 3.3 mm past the first balance, through
+    # ground where it sticks, and gained 4.9e-5 J (0.9 % of the drop energy) at 35.43 s
+    (0, 3e-3, 5e-3, 0.1, True),
+    (1, 5e-3, 5e-3, 0.03, True),
+    (2, 2e-3, 1e-2, 0.1, True)])
+def test_motor_off_drop_onto_rough_ground_never_gains_energy(vib, seed, rms, ell, height, corners):
+    r, drop, losses, residual = _drop_onto_rough_ground(vib, seed, rms, ell, height)
+    assert (r["corner_contacts"].values.max() > 0) == corners   # the case it is meant to be
+    _check_drop(r, drop, losses, residual)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+@pytest.mark.parametrize(("rms", "ell"), [(3e-3, 5e-3), (2e-3, 1e-2), (5e-3, 5e-3)])
+@pytest.mark.parametrize("height", [0.03, 0.1])
+def test_motor_off_drops_onto_rough_ground_never_gain_energy(vib, seed, rms, ell, height):
+    _check_drop(*_drop_onto_rough_ground(vib, seed, rms, ell, height))
 
 
 def _curved():

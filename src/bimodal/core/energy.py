@@ -44,6 +44,7 @@ from .layout import (
     C_ON,
     C_PRESSED,
     C_SLIP,
+    C_U,
     C_XC,
     CONTACT_AIR,
     CSLIP_SUSTAINED,
@@ -118,7 +119,8 @@ NPR = 5
 # scratch columns: corners
 PC_ON = 0
 PC_XC = 1
-NPC = 2
+PC_U = 2
+NPC = 3
 
 
 @njit(cache=True, error_model="numpy")
@@ -160,6 +162,7 @@ def save_contacts(rs, cs, pre, cpre):
     for j in range(cs.shape[0]):
         cpre[j, PC_ON] = cs[j, C_ON]
         cpre[j, PC_XC] = cs[j, C_XC]
+        cpre[j, PC_U] = cs[j, C_U]
 
 
 @njit(cache=True, error_model="numpy")
@@ -223,7 +226,9 @@ def contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt, prof):
                 u0 = (xe - xc0) / cc - (ye - h) * nx
                 u1 = (xe - cs[j, C_XC]) / cc - (ye - h) * nx
                 if p[P_CSLIP] == CSLIP_SUSTAINED:
-                    lslide += slide_loss(u0, u1, cs[j, C_FX], p)
+                    # the stretch the step's motion added to the spring since the last update
+                    du = u0 - cpre[j, PC_U] if cpre[j, PC_ON] != 0.0 else 0.0
+                    lslide += slide_loss(u0, u1, du, cs[j, C_FX], p)
                 else:
                     lslide += 0.5 * p[P_KX] * (u0 * u0 - u1 * u1)
         else:
@@ -237,22 +242,32 @@ def contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt, prof):
 
 
 @njit(cache=True, error_model="numpy")
-def slide_loss(u0, u1, f, p):
-    """Loss (J) of a corner whose anchor slid this step under the kinetic force f, the
-    spring's stretch going from u0 to u1 at this pose (:func:`.ground.slider_force`,
-    ``CSLIP_SUSTAINED``): -f s + 1/2 k_x s^2 with s = u0 - u1.
+def _pos(e):
+    """A step's loss term, never a gain: a term that comes out negative (a discretization
+    error, e.g. a velocity that reverses within the step) is not booked and so shows in
+    the balance's residual, as a stick step's spring error does."""
+    return e if e > 0.0 else 0.0
 
-    The anchor moves the way the slip goes, so the friction's work -f s = |f| |s| is >= 0.
-    At this pose the spring lets go 1/2 k_x (u0^2 - u1^2) = -f s + 1/2 k_x s^2 - d_x r s,
-    r = v - s / dt the dashpot's rate; the dashpot's force is booked on its own over the
-    step (:func:`dashpot_losses`, d_x r times the step's mean of r), and its share d_x r s
-    of the release goes there with it. What is left to the slide is the friction's work and
-    1/2 k_x s^2 >= 0, the spring energy the anchor's jump lets go beyond it: second order
-    in a sliding step, and at the onset of a slip under a light dashpot the energy of the
-    force's drop from the static to the kinetic value (docs/energy.md, "Corner slides").
+
+@njit(cache=True, error_model="numpy")
+def slide_loss(u0, u1, du, f, p):
+    """Loss (J) of a corner whose anchor slid this step under the kinetic force f, the
+    spring's stretch going from u0 to u1 at this pose, du of u0 put in by the body's motion
+    since the last update (:func:`.ground.slider_force`, ``CSLIP_SUSTAINED``):
+
+        -f s + 1/2 k_x (s^2 - du^2),   s = u0 - u1
+
+    The anchor moves the way the slip goes, so the friction's work -f s = |f| |s| is >= 0;
+    in a steady slide (s = du) that is all. The second term is the spring's share, exact to
+    the integrator's order: the step's motion stretched the spring by du under the force of
+    the step before (it gained 1/2 k_x du^2 more than that force's work, recorded in the
+    energy), and the anchor's move lets go 1/2 k_x s^2 more than the friction's work. At the
+    onset of a slip under a light dashpot (s >> du) it is the energy of the force's drop
+    from the static to the kinetic value. The dashpot's share of the release, d_x r s with
+    r = v - s / dt its rate, is booked with the dashpot (:func:`dashpot_losses`).
     """
     sl = u0 - u1
-    return -f * sl + 0.5 * p[P_KX] * sl * sl
+    return -f * sl + _pos(0.5 * p[P_KX] * (sl * sl - du * du))
 
 
 @njit(cache=True, error_model="numpy")
@@ -303,19 +318,19 @@ def dashpot_losses(p, corners, q, vx0, vy0, w0, cs, cpre, dt, prof):
         if cs[j, C_ON] == 0.0:
             # pressed in, no force: the recorded 1/2 k_y g^2 relaxes as the corner moves,
             # dg/dt = (n + (dg_dx, 0)) . v at the velocity the positions move with
-            ldamp -= p[P_KY] * gn * ((nx + gc) * vxe1 + ny * vye1) * dt
+            ldamp += _pos(-p[P_KY] * gn * ((nx + gc) * vxe1 + ny * vye1) * dt)
             continue
         vn0 = vxe0 * nx + vye0 * ny
         vn1 = vxe1 * nx + vye1 * ny
-        ldamp += p[P_DY] * vn0 * 0.5 * (vn0 + vn1) * dt
+        ldamp += _pos(p[P_DY] * vn0 * 0.5 * (vn0 + vn1) * dt)
         vt0 = vxe0 * ny - vye0 * nx
         vt1 = vxe1 * ny - vye1 * nx
         if cs[j, C_SLIP] == 0.0:
-            ldamp += p[P_DX] * vt0 * 0.5 * (vt0 + vt1) * dt
+            ldamp += _pos(p[P_DX] * vt0 * 0.5 * (vt0 + vt1) * dt)
         elif p[P_CSLIP] == CSLIP_SUSTAINED:
             xc0 = cpre[j, PC_XC] if cpre[j, PC_ON] != 0.0 else xe - gn * nx
             rs_ = (cs[j, C_XC] - xc0) / cc / dt     # the anchor's speed along the ground
-            ldamp += p[P_DX] * (vt0 - rs_) * (0.5 * (vt0 + vt1) - rs_) * dt
+            ldamp += _pos(p[P_DX] * (vt0 - rs_) * (0.5 * (vt0 + vt1) - rs_) * dt)
     if p[P_TKIND] == TERRAIN_GRID_VERTEX:
         ed, ef = _edge_losses(p[P_TVX], p[P_TVY], x, y, c, s, vx0, vy0, w0, vx1, vy1, w1,
                               corners, p)
@@ -362,7 +377,7 @@ def _edge_losses(vx_, vy_, x, y, c, s, vx0, vy0, w0, vx1, vy1, w1, corners, p):
         # the edge leaves faster than the spring relaxes (k_y depth < -d_y u_n): no force,
         # but the recorded energy keeps 1/2 k_y depth^2 while depth > 0, and that falls at
         # -k_y depth u_n (> 0 here) with nothing on the body: the spring's energy is let go
-        return -p[P_KY] * depth * un1, 0.0
+        return _pos(-p[P_KY] * depth * un1), 0.0
     vt0 = ux0 * tx + uy0 * ty
     vt1 = ux1 * tx + uy1 * ty
     r = vt0 / VERTEX_VREG
@@ -370,7 +385,7 @@ def _edge_losses(vx_, vy_, x, y, c, s, vx0, vy0, w0, vx1, vy1, w1, corners, p):
         r = 1.0
     elif r < -1.0:
         r = -1.0
-    return p[P_DY] * un0 * 0.5 * (un0 + un1), p[P_MUED] * fn * r * 0.5 * (vt0 + vt1)
+    return _pos(p[P_DY] * un0 * 0.5 * (un0 + un1)), _pos(p[P_MUED] * fn * r * 0.5 * (vt0 + vt1))
 
 
 @njit(cache=True, error_model="numpy")

@@ -28,6 +28,7 @@ from .layout import (
     C_ON,
     C_PRESSED,
     C_SLIP,
+    C_U,
     C_XC,
     CSLIP_SUSTAINED,
     P_CSLIP,
@@ -52,6 +53,7 @@ def no_contact(cs, pressed=0.0):
     cs[C_FY] = 0.0
     cs[C_SLIP] = 0.0
     cs[C_PRESSED] = pressed
+    cs[C_U] = 0.0
     return 0.0, 0.0
 
 
@@ -74,8 +76,10 @@ def corner_force(xe, ye, vxe, vye, p, cs, dt):
         cs[C_XC] = xe
         cs[C_SLIP] = 0.0
         cs[C_PRESSED] = 0.0
-    fx, slip = slider_force(xe - cs[C_XC], vxe, fy, p, cs, dt)
+    u = xe - cs[C_XC]
+    fx, slip = slider_force(u, vxe, fy, p, cs, dt)
     cs[C_XC] += slip
+    cs[C_U] = u - slip
     cs[C_FX] = fx
     cs[C_FY] = fy
     return fx, fy
@@ -173,6 +177,7 @@ def corner_force_on(xe, ye, vxe, vye, p, cs, h, dh, d2h, dt):
     # Eq. 24 along t; the slider moves the anchor by s along the ground, u_t -> u_t - s
     ft, slip = slider_force(ut, vt, fn, p, cs, dt)
     cs[C_XC] += c * slip
+    cs[C_U] = ut - slip
     cs[C_FX] = ft
     cs[C_FY] = fn
     # the spring's force is -k_y g grad(g), grad(g) = n + (dg_dx, 0): the curvature part

@@ -129,7 +129,8 @@ C_FY = 3         # last F_gy (N)
 C_SLIP = 4       # while slipping: the sign of the corner's sliding velocity; 0 stuck
 C_PRESSED = 5    # 1 while below the ground with no force (F_gy <= 0): the normal spring's
                  # energy is still recorded, and booked as it relaxes (core/energy.py)
-NCS = 6
+C_U = 6          # the tangential spring's stretch after the last update (m, along the ground)
+NCS = 7
 
 # --- body / motor state vector q -----------------------------------------------
 Q_X = 0

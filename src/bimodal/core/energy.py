@@ -25,11 +25,18 @@ can be checked against the recorded energy ``O_ENERGY`` (docs/energy.md):
   not store is dissipated: W - (U_n - U_n-1), the dampers' part above, the rest the tip's
   friction. The friction force after the slip times the distance misses most of what a
   break from stick releases (the quasi-static tip jumps up to a millimetre in one step).
-- **Corners** (Eqs. 23-24): dashpots d_y v_y^2 dt and d_x v_x^2 dt while sticking;
-  when the slider moves its anchor, the spring energy that move lets go at the
-  current pose is dissipated (about -f Delta x_c; the onset of a slip drops the
-  force from the static to the kinetic value at once); a corner that leaves the
-  ground releases its spring energy.
+- **Corners** (Eqs. 23-24): the dashpots, d_y on the normal speed and d_x on the
+  tangential one (while sliding, on the corner's speed relative to the sliding anchor),
+  are booked over the step as the update applies them: their force times the step's
+  mean speed (:func:`dashpot_losses`, called after the velocity update). A sliding
+  anchor dissipates the friction's work |F| |s| >= 0 and, when its move lets go more
+  spring energy than the step's motion put in (the onset of a slip), that excess
+  (:func:`slide_loss`). A corner that leaves the ground releases its tangential
+  spring's energy (its anchor is cleared); its normal spring's energy is either spent
+  on the body or, for a corner still pressed in with no force, recorded until it is out
+  and booked as it relaxes. The body's edges against the terrain's corners are booked
+  the same way (dashpot, the relaxation while they leave faster than their spring, and
+  the friction's force times the mean sliding speed). No term is ever booked negative.
 """
 
 from __future__ import annotations
@@ -255,16 +262,18 @@ def slide_loss(u0, u1, du, f, p):
     spring's stretch going from u0 to u1 at this pose, du of u0 put in by the body's motion
     since the last update (:func:`.ground.slider_force`, ``CSLIP_SUSTAINED``):
 
-        -f s + 1/2 k_x (s^2 - du^2),   s = u0 - u1
+        -f s + max(0, 1/2 k_x (s^2 - du^2)),   s = u0 - u1
 
     The anchor moves the way the slip goes, so the friction's work -f s = |f| |s| is >= 0;
-    in a steady slide (s = du) that is all. The second term is the spring's share, exact to
-    the integrator's order: the step's motion stretched the spring by du under the force of
-    the step before (it gained 1/2 k_x du^2 more than that force's work, recorded in the
-    energy), and the anchor's move lets go 1/2 k_x s^2 more than the friction's work. At the
-    onset of a slip under a light dashpot (s >> du) it is the energy of the force's drop
-    from the static to the kinetic value. The dashpot's share of the release, d_x r s with
-    r = v - s / dt its rate, is booked with the dashpot (:func:`dashpot_losses`).
+    in a steady slide (s = du) that is all. The second term is what the anchor's move lets
+    go beyond it when the anchor moves more than the step stretched the spring (s > du): at
+    the onset of a slip under a light dashpot, the energy of the force's drop from the
+    static to the kinetic value. (The step's motion stretched the spring by du under the
+    force of the step before: the recorded energy gained 1/2 k_x du^2 more than that
+    force's work, and the move lets go 1/2 k_x s^2 more than the friction's work; when
+    s < du the rest of that integration error stays in the balance's residual, as in a
+    stick step.) The dashpot's share of the release, d_x r s with r = v - s / dt its rate,
+    is booked with the dashpot (:func:`dashpot_losses`).
     """
     sl = u0 - u1
     return -f * sl + _pos(0.5 * p[P_KX] * (sl * sl - du * du))

@@ -7,13 +7,21 @@ corner leaves or the normal force would pull (F_gy <= 0).
 
 Slider rule (``P_CSLIP``, docs/model.md "Corner contact"):
 
-- ``CSLIP_SUSTAINED`` (default): once the stick test of Eq. 24a fails, the corner
-  slides with kinetic friction opposing its tangential velocity (Eqs. 24b, 24c)
-  until that velocity reverses (or the contact ends); only then does the stick
-  test run again. The anchor follows so that the spring holds the kinetic force,
-  which makes the force continuous when the corner sticks again.
+- ``CSLIP_SUSTAINED`` (default): the spring k_x and the dashpot d_x act in parallel
+  between the corner and its anchor, and the anchor is a Coulomb slider
+  (:func:`slider_force`). Once the stick test of Eq. 24a fails, the anchor slips the way
+  the spring-dashpot pushes it, with kinetic friction (Eqs. 24b, 24c), and keeps sliding
+  while the spring-dashpot pushes it harder than that; only then does the stick test
+  run again. While it slides the anchor moves so that the spring-dashpot carries the
+  kinetic force, which makes the force continuous when the corner sticks again, and it
+  never charges the spring beyond what the corner's motion puts in.
 - ``CSLIP_LITERAL``: Eq. 24 as printed, the stick test every step against the
   anchor fixed at first contact.
+
+A corner below the ground whose dashpot pulls harder than its spring pushes (F_gy <= 0)
+gets no force, and ``C_PRESSED`` says so: the recorded energy keeps its normal spring's
+1/2 k_y g^2 until it is out (:mod:`.energy` books it as it relaxes), so a corner that
+presses again before it is out takes up no energy from nothing.
 """
 
 from __future__ import annotations

@@ -279,8 +279,9 @@ class Ground(_Validated):
     mu_ed: float = _num(0.3, 0.0, 10.0, unit="-", doc="corner kinetic friction (Table 2)")
     corner_slip: str = _choice(
         "sustained", names("ground.corner_slip"),
-        doc="sustained: a sliding corner keeps kinetic friction until its velocity reverses;"
-            " literal: Eq. 24 as printed, anchor fixed at first contact (docs/model.md)")
+        doc="sustained: the spring-dashpot in series with a Coulomb slider, which slides on"
+            " while they push it harder than kinetic friction; literal: Eq. 24 as printed,"
+            " anchor fixed at first contact (docs/model.md)")
 
     def damping_y(self, M: float) -> float:
         """Normal damping d_y (N s/m): as given, or Eq. 25 from R_ey with d_0y = 2 sqrt(M k_y)."""

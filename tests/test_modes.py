@@ -134,13 +134,20 @@ def test_pitched_onto_the_front_rod_is_tilted_not_a_wheelie():
     """At 1.47 N, 12.6 mN m (one of the experiment's 25 conditions) the body pitches nose-down
     onto its front rod, the rear rod held up: the paper's wheelie lifts the front (Sec. 5.3.2),
     so this is ``tilted``. (Measured on the presets' robot: 3 of 4 phases keep the front rod
-    down all the time, the fourth bounces on it, 43 % contact.)"""
+    down all the time, the fourth bounces on it, 43 % contact. Since issue 24's corner slider
+    the phase-0 member, on its way there, leaves the ground from a corner at 4.24 s at
+    4.9 mm/s and 23 deg, a small rotational hop the classifier counts; the other three are
+    tilted, as before.)"""
     ds = sweep(hopping_preset(), {"force": [1.47], "torque": [0.0126]}, phases=4,
                progress=False, executor="serial")
     c, modes = _cell(ds, 1.47, 0.0126)
-    assert set(modes) == {"tilted"}
+    assert np.sum(modes == "tilted") >= 3
+    hopped = modes != "tilted"
+    assert set(modes[hopped]) <= {"rotational-hopping"}
+    assert np.all(c["hop_from_corner"].values[hopped] == 1.0)
+    assert np.all(c["hop_velocity"].values[hopped] < 0.01)      # a small hop, not a launch
     cf = c["contact_fraction"].values          # (member, rod)
-    assert np.all(cf[:, 1] <= WHEELIE_CONTACT)
+    assert np.all(cf[:, 1] <= WHEELIE_CONTACT)                  # the rear rod held up: no wheelie
     assert np.sum(cf[:, 0] > 1.0 - AIR_FRACTION) >= 3 and np.all(cf[:, 0] > 0.25)
 
 

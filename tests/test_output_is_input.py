@@ -25,11 +25,12 @@ def _unchanged(p, before):
     assert p.read_text() == before
 
 
-@pytest.mark.parametrize("spell", ["g.csv", "./sub/../g.csv", "link.csv"])
+@pytest.mark.parametrize("spell", ["g.csv", "./sub/../g.csv", "link.csv", "hard.csv"])
 def test_simulate_refuses_an_output_that_is_its_terrain(ground, tmp_path, monkeypatch, spell):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "sub").mkdir()
     os.symlink(ground, tmp_path / "link.csv")
+    os.link(ground, tmp_path / "hard.csv")  # another name of the same file (issue 22 rel4)
     before = ground.read_text()
     res = runner.invoke(app, ["simulate", "--duration", "0.05", "--set", "terrain.kind=profile",
                               "--set", "terrain.file=g.csv", "--out", spell])

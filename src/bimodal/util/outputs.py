@@ -65,6 +65,9 @@ def note_input(path: str | Path, what: str) -> None:
         return
     with contextlib.suppress(OSError, ValueError):
         _INPUTS.setdefault(os.path.realpath(path), what)
+    with contextlib.suppress(OSError, ValueError):  # a hard link is another name of it
+        st = os.stat(path)
+        _INPUTS.setdefault(f"inode:{st.st_dev}:{st.st_ino}", what)
 
 
 def forget_input(path: str | Path) -> None:
@@ -74,15 +77,22 @@ def forget_input(path: str | Path) -> None:
         return
     with contextlib.suppress(OSError, ValueError):
         _INPUTS.pop(os.path.realpath(path), None)
+        st = os.stat(path)
+        _INPUTS.pop(f"inode:{st.st_dev}:{st.st_ino}", None)
 
 
 def refuse_input(path: str | Path, option: str = "--out") -> None:
-    """ConfigError if ``path`` (resolved: links, ``..``) is a file this process reads."""
+    """ConfigError if ``path`` (resolved: links, ``..``; or a hard link: the same inode) is
+    a file this process reads."""
     what = None
     if _INPUTS is None:
         return
     with contextlib.suppress(OSError, ValueError):  # ConfigError is a ValueError: raised below
         what = _INPUTS.get(os.path.realpath(path))
+    if what is None:
+        with contextlib.suppress(OSError, ValueError):  # a hard link to an input
+            st = os.stat(path)
+            what = _INPUTS.get(f"inode:{st.st_dev}:{st.st_ino}")
     if what is not None:
         raise ConfigError(f"{option} {str(path)!r} is an input of this command ({what}):"
                           " writing it would destroy it; choose another name")

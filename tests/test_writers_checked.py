@@ -160,3 +160,60 @@ def test_a_full_disk_during_a_checkpoint_append_is_the_sweeps_one_line(tmp_path,
                                   "--cap", "0.2", "--executor", "serial", "--no-progress",
                                   "--out", str(out), "--resume"])
         assert res.exit_code == 0 and "3 ok" in res.output, res.output
+
+
+# --- a real full disk (a 64 KiB tmpfs, root only), every writer (issue 22, rel4) ----------
+FULL_DISK = {
+    "plot run": (["plot", "run", "{run}", "--out", "{d}/p.png"], False),
+    "plot map": (["plot", "map", "{map}", "--out", "{d}/m.png"], False),
+    "view run": (["view", "{run}", "--out", "{d}/v.html"], False),
+    "view map": (["view", "{map}", "--out", "{d}/vm.html"], False),
+    "animate": (["animate", "{run}", "--out", "{d}/a.gif"], False),
+    "example-data": (["example-data", "{d}/ex"], False),
+    "simulate --out": (["simulate", "--duration", "0.3", "--out", "{d}/r.nc"], False),
+    "reproduce": (["reproduce", "--quick", "--only", "eq25", "--out", "{d}/rep"],
+                  True),
+    "compare": (["compare", "{ex}/mocap_run.csv", "--config", "{ex}/mocap_run.toml",
+                 "--duration", "0.3", "--out", "{d}/c.png"], True),
+}
+
+
+@pytest.fixture(scope="module")
+def small_map(tmp_path_factory):
+    d = tmp_path_factory.mktemp("m")
+    res = runner.invoke(app, ["sweep", "--grid", "force=2,3", "--cap", "0.2", "--executor",
+                              "serial", "--no-progress", "--out", str(d / "m.nc")])
+    assert res.exit_code == 0, res.output
+    return d / "m.nc"
+
+
+@pytest.mark.parametrize("name", [pytest.param(k, marks=pytest.mark.slow) if slow else k
+                                  for k, (_, slow) in FULL_DISK.items()])
+def test_a_real_full_disk_leaves_nothing_under_any_writers_names(run, small_map, tmp_path,
+                                                                 name):
+    from test_faults import tmpfs
+
+    args, _ = FULL_DISK[name]
+    ex = tmp_path / "ex-in"
+    if "{ex}" in " ".join(args):
+        assert runner.invoke(app, ["example-data", str(ex)]).exit_code == 0
+    with tmpfs(tmp_path / "full") as d:
+        (d / "filler").write_bytes(b"\0" * (52 * 1024))   # 12 KiB left: not enough
+        args = [a.replace("{run}", str(run)).replace("{map}", str(small_map))
+                .replace("{ex}", str(ex)).replace("{d}", str(d)) for a in args]
+        res = runner.invoke(app, args)
+        left = sorted(p.name for p in d.iterdir())
+    assert res.exit_code == 1, res.output
+    _one_error(res, "cannot write", "No space left on device")
+    assert left == ["filler"], left      # no partial file, temporary or empty folder
+
+
+@pytest.mark.parametrize("command", ["example-data", "reproduce"])
+def test_a_folder_name_too_long_is_refused_up_front(tmp_path, command):
+    name = str(tmp_path / ("d" * 300))
+    args = (["example-data", name] if command == "example-data" else
+            ["reproduce", "--quick", "--only", "eq25", "--out", name])
+    res = runner.invoke(app, args)
+    assert res.exit_code == 2, res.output
+    _one_error(res, "too long")
+    assert list(tmp_path.iterdir()) == []

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from bimodal.util.outputs import atomic_path, write_text
+from bimodal.util.outputs import atomic_path, made_folder, write_text
 
 MOCAP_RATE = 120.0
 """Sample rate of the motion-capture-like recording (Hz)."""
@@ -149,7 +149,11 @@ def write_example_data(out: str | Path) -> ExampleData:
     Each file is written atomically (:mod:`bimodal.util.outputs`): a full disk leaves no
     partial file under its name, and raises :class:`~bimodal.util.outputs.OutputError`."""
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
+    with made_folder(out, parents=True):
+        return _write_all(out)
+
+
+def _write_all(out: Path) -> ExampleData:
     files = _mocap(out)
     video, track_args = _video(out)
     drop = _drop(out)

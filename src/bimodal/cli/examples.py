@@ -20,10 +20,9 @@ def example_data(
     from bimodal.errors import BimodalError
     from bimodal.util.outputs import OutputError, check_output, describe_os_error
 
-    if out.exists() and not out.is_dir():
-        fail(f"{str(out)!r} is a file: give a folder")
     try:
-        check_output(out, "OUT", directory=True)  # before the work
+        # before the work; first the name's length (a name too long made exists() raise)
+        check_output(out, "OUT", directory=True)
     except BimodalError as exc:
         fail(str(exc))
     try:

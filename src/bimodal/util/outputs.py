@@ -128,7 +128,7 @@ def check_output(path: str | Path, option: str = "--out", suffixes: Iterable[str
     check_name(p, where, extra=0 if directory else TEMP_EXTRA)
     if directory:
         if p.exists() and not p.is_dir():
-            raise ConfigError(f"{where} exists and is not a folder")
+            raise ConfigError(f"{where} is a file, not a folder: give a folder")
         folder = p if p.is_dir() else p.parent
     else:
         if p.is_dir() and p.suffix.lower() != ".zarr":
@@ -144,6 +144,28 @@ def check_output(path: str | Path, option: str = "--out", suffixes: Iterable[str
         raise ConfigError(f"{where}: {str(folder)!r} is not a folder")
     _probe_writable(folder, where)
     return p
+
+
+@contextlib.contextmanager
+def made_folder(path: str | Path, *, parents: bool = False) -> Iterator[Path]:
+    """Create the output folder ``path`` (if missing) for the block's writes; if the block
+    fails and this call created the folder, remove it again when it is still empty (a full
+    disk or a Ctrl-C then leaves nothing behind, not an empty folder under the final name).
+    Files the block finished are whole (each written atomically) and are kept."""
+    p = Path(path)
+    created = not p.exists()
+    try:
+        p.mkdir(parents=parents, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"cannot create the folder {str(p)!r}:"
+                          f" {describe_os_error(exc)}") from None
+    try:
+        yield p
+    except BaseException:
+        if created:
+            with contextlib.suppress(OSError):
+                p.rmdir()  # only if empty
+        raise
 
 
 TEMP_EXTRA = len(".") + len(".") + 8 + len(".tmp")

@@ -55,7 +55,7 @@ def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
     from bimodal import __version__
     from bimodal.model.config_io import to_toml
     from bimodal.model.params import ConfigError
-    from bimodal.util.outputs import check_output, write_text
+    from bimodal.util.outputs import check_output, made_folder, write_text
 
     from .report import write_report
 
@@ -73,19 +73,20 @@ def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
                   config_file=None if config is None else Path(config),
                   overrides=tuple(overrides))
     vib, hop = ctx.vibration(), ctx.hopping()   # a bad file or value fails here, before work
-    out.mkdir(exist_ok=True)
-    t0 = time.perf_counter()
-    if progress:
-        compile_core(announce=True)
-    bar = tqdm(names, disable=not progress, unit="step", desc="reproduce")
-    for name in bar:
-        bar.set_postfix_str(name)
-        STEPS[name](ctx)
-    elapsed = time.perf_counter() - t0
-    report = write_report(out / "report.html", ctx.figures, ctx.claims, __version__,
-                          {"vibration": to_toml(vib), "hopping": to_toml(hop)}, elapsed, quick)
-    claims = [c.to_dict() for c in ctx.claims]
-    write_text(out / "claims.json", json.dumps(claims, indent=1))
+    with made_folder(out):
+        t0 = time.perf_counter()
+        if progress:
+            compile_core(announce=True)
+        bar = tqdm(names, disable=not progress, unit="step", desc="reproduce")
+        for name in bar:
+            bar.set_postfix_str(name)
+            STEPS[name](ctx)
+        elapsed = time.perf_counter() - t0
+        report = write_report(out / "report.html", ctx.figures, ctx.claims, __version__,
+                              {"vibration": to_toml(vib), "hopping": to_toml(hop)}, elapsed,
+                              quick)
+        claims = [c.to_dict() for c in ctx.claims]
+        write_text(out / "claims.json", json.dumps(claims, indent=1))
     return {"report": report, "figures": [p for _, _, p in ctx.figures], "claims": claims,
             "elapsed": elapsed}
 

@@ -40,3 +40,52 @@ def test_numpy_numbers_are_numbers(value):
     cfg = bimodal.vibration_preset().replace(**{"sim.duration": np.float32(0.5),
                                                "body.M": np.float64(2.0)})
     assert type(cfg.sim.duration) is float and cfg.body.M == 2.0
+
+
+# --- rel4: the same kinds of input, other values ------------------------------------------
+@pytest.mark.parametrize("grid, words", [
+    ({"force": None}, "the values must be text"), ({"force": {1: 2}}, "not dict"),
+    ({"force": object()}, "not object"), ({3: [1.0]}, "axis name must be text")])
+def test_grid_axes_of_the_wrong_type_are_type_errors_in_one_sentence(grid, words):
+    with pytest.raises(TypeError, match=words) as err:
+        bimodal.sweep(bimodal.hopping_preset(), grid, "serial", duration=0.01)
+    assert len(str(err.value).splitlines()) == 1
+
+
+@pytest.mark.parametrize("text", ["0:10:1e-6", "0:1:0", "1,,2", "1:2:x"])
+def test_a_bad_axis_text_names_its_axis(text):
+    from bimodal.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"^grid axis 'force': "):
+        bimodal.sweep(bimodal.hopping_preset(), {"force": text}, "serial", duration=0.01)
+
+
+def test_the_api_raises_the_packages_errors_not_raw_ones(tmp_path):
+    from bimodal.errors import BimodalError, ConfigError, MissingFileError, SimulationError
+
+    with pytest.raises(MissingFileError, match="does not exist") as err:
+        bimodal.load_result(tmp_path / "nofile.nc")
+    assert isinstance(err.value, FileNotFoundError) and err.value.exit_code == 2
+    res = bimodal.simulate(bimodal.vibration_preset().replace(**{"sim.duration": 0.01}))
+    with pytest.raises(ConfigError, match="suffix must be .nc or .csv"):
+        res.save(tmp_path / "x.txt")
+    with pytest.raises(TypeError, match="plot_map: ds must be a sweep map"):
+        bimodal.plot_map(None)
+    from bimodal.views.animation import check_frames
+
+    with pytest.raises(ConfigError, match="--speed"):
+        check_frames(0.0, 1.0, 0.0)
+    assert issubclass(SimulationError, RuntimeError) and issubclass(ConfigError, ValueError)
+    assert issubclass(MissingFileError, BimodalError)
+
+
+def test_a_gym_action_that_is_not_numbers_is_refused_in_one_line():
+    pytest.importorskip("gymnasium")
+    from bimodal.envs.bimodal_env import BimodalEnv
+    from bimodal.errors import ConfigError
+
+    env = BimodalEnv()
+    env.reset(seed=0)
+    for bad in ("go", [1.0, None, 0.0], [[1.0], [2.0, 3.0]]):
+        with pytest.raises(ConfigError, match="is not allowed: expected 3 finite numbers"):
+            env.step(bad)

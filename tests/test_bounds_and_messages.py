@@ -51,3 +51,23 @@ def test_a_step_whose_history_would_not_fit_is_refused_and_the_simulator_goes_on
         sim.step(1e5)
     sim.step(0.01)
     assert sim.t == pytest.approx(0.01)
+
+
+@pytest.mark.parametrize("args, words", [
+    (["identify", "geometry", "--seed", "1", "--budget", str(10**12), "--out", "g.toml"],
+     "budget = 1000000000000 is out of range: must be an integer from 21"),
+    (["design", "--body", "ryugu", "--budget", str(10**12), "--out", "des"],
+     "--budget = 1000000000000 is out of range: must be an integer from 1 to 100000"),
+])
+def test_a_search_budget_beyond_any_use_is_refused_before_work(tmp_path, monkeypatch, args,
+                                                               words):
+    # identify geometry --budget 10**12 used to start a search of 10**12 candidates
+    monkeypatch.chdir(tmp_path)
+    assert words in _error(args)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("grid", ["force=0:10:1e-6", "torque=0:1:0", "force=1,,2"])
+def test_a_grid_range_that_is_wrong_names_its_axis(tmp_path, grid):
+    line = _error(["sweep", "--grid", grid, "--out", str(tmp_path / "m.nc")])
+    assert line.startswith(f"error: grid axis '{grid.split('=')[0]}': "), line

@@ -33,6 +33,12 @@ class InputFileError(BimodalError, ValueError):
     exit_code = 2
 
 
+class MissingFileError(BimodalError, FileNotFoundError):
+    """An input file does not exist (names it); also a ``FileNotFoundError``."""
+
+    exit_code = 2
+
+
 class MeasurementError(InputFileError):
     """A measurement file or array is unusable; the message names the file and the problem."""
 

@@ -38,7 +38,9 @@ class DesignResult:
         from .outputs import _columns
 
         if which not in ("pareto", "trials"):
-            raise ValueError(f"which = {which!r}: choose pareto or trials")
+            from bimodal.errors import ConfigError
+
+            raise ConfigError(f"which = {which!r}: choose pareto or trials")
         rows = self.pareto if which == "pareto" else self.trials
         return pd.DataFrame(rows, columns=_columns(rows, self.spec)).set_index("design")
 
@@ -52,8 +54,10 @@ def prepare(body: str | None = None, gravity: float | str | None = None, *, budg
     from bimodal.util.outputs import check_output
 
     g, name = resolve_gravity(body, gravity)
-    if isinstance(budget, bool) or not isinstance(budget, int) or budget < 1:
-        raise ConfigError(f"--budget = {budget!r} is out of range: must be an integer >= 1")
+    if isinstance(budget, bool) or not isinstance(budget, int) or not 1 <= budget <= 100_000:
+        # each design runs simulations and its trial is kept: more is a typo (issue 22, class 7)
+        raise ConfigError(f"--budget = {budget!r} is out of range: must be an integer from 1"
+                          " to 100000")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ConfigError(f"--seed = {seed!r} is out of range: must be an integer >= 0")
     if isinstance(design, dict):

@@ -144,7 +144,10 @@ class BimodalEnv(gym.Env):
     def physical_action(self, action: Any) -> tuple[float, float, bool]:
         """``(F_Md (N), T_Md (N m), brake)`` of an action of this environment's space,
         clipped to the space first."""
-        raw = np.asarray(action, dtype=np.float64)
+        try:
+            raw = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):   # text, None inside a list, ragged lists
+            raw = np.full(1, np.nan)
         # a scalar or a short action would broadcast ([5.0] -> [5, 5, 5] clipped: a brake)
         if raw.shape != self.action_space.shape or not np.isfinite(raw).all():
             what = ("[F_Md (N), T_Md (N m), brake (> 0.5 brakes)]"

@@ -276,6 +276,11 @@ def _objective_unused(x: Any) -> float:  # DE's func; the map callable never cal
     raise RuntimeError("identify geometry evaluates candidates through its workers map")
 
 
+MAX_BUDGET = 100_000
+"""Most candidates a search may be asked for: each runs an ensemble of simulations, so more
+is a typo, and the scores it keeps grow with it (issue 22, class 7)."""
+
+
 def identify(vib_base: Config, hop_base: Config, *, seed: int, budget: int = 200,
              popsize: int = 4, settings: Settings | None = None,
              x0: Sequence[float] | None = None, checkpoint: str | Path,
@@ -329,10 +334,11 @@ def identify(vib_base: Config, hop_base: Config, *, seed: int, budget: int = 200
         raise ConfigError(f"popsize = {popsize!r} is out of range: must be an integer from 1"
                           " to 100")
     pop = population_size(popsize)
-    if isinstance(budget, bool) or not isinstance(budget, int) or budget < pop:
-        raise ConfigError(f"budget = {budget!r} is out of range: must be an integer >= {pop}"
+    if (isinstance(budget, bool) or not isinstance(budget, int)
+            or not pop <= budget <= MAX_BUDGET):
+        raise ConfigError(f"budget = {budget!r} is out of range: must be an integer from {pop}"
                           f" (one generation of the population, popsize {popsize} x"
-                          f" {len(NAMES)})")
+                          f" {len(NAMES)}) to {MAX_BUDGET}")
     if resume and overwrite:
         raise ConfigError("--resume and --overwrite exclude each other")
     from bimodal.sweep.executors import check_executor

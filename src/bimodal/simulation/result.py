@@ -180,7 +180,9 @@ class SimulationResult:
                 # streamed by pandas: a long run's text is never held in memory whole
                 self.to_dataframe().to_csv(fh, float_format="%.17g", lineterminator="\n")
         else:
-            raise ValueError(f"output file {str(p)!r}: the suffix must be .nc or .csv")
+            from bimodal.errors import ConfigError
+
+            raise ConfigError(f"output file {str(p)!r}: the suffix must be .nc or .csv")
         return p
 
 
@@ -189,16 +191,16 @@ def load_result(path: str | Path) -> SimulationResult:
 
     Raises
     ------
-    FileNotFoundError
-        The file does not exist.
+    bimodal.errors.MissingFileError
+        The file does not exist (a ``FileNotFoundError`` too).
     bimodal.errors.InputFileError
         It is not a saved run (not netCDF/CSV, a sweep map, no config), in one line.
     """
-    from bimodal.errors import BimodalError, InputFileError
+    from bimodal.errors import BimodalError, InputFileError, MissingFileError
 
     p = Path(path)
     if not p.exists():
-        raise FileNotFoundError(f"result file {str(p)!r} does not exist")
+        raise MissingFileError(f"result file {str(p)!r} does not exist")
     if p.is_dir():
         raise InputFileError(f"result file {str(p)!r} is a folder, not a saved run")
     if p.suffix not in (".nc", ".csv"):

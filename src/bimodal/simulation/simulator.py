@@ -235,7 +235,9 @@ class Simulator:
             raise ConfigError(f"duration = {duration!r} is out of range: must be between 0 and"
                               " 1e5 s")
         if self._status != L.ST_OK:
-            raise RuntimeError("the run has diverged: reset() before stepping again")
+            from bimodal.errors import SimulationError
+
+            raise SimulationError("the run has diverged: reset() before stepping again")
         n = round(duration / self._dt)
         self._check_history(n, duration)
         if command is not None:

@@ -198,10 +198,22 @@ def _coerce(key: str, value: Any) -> Any:
 def make_axis(name: str, values: str | Sequence[Any]) -> Axis:
     """An :class:`Axis` from a name and its values (text as on the command line, or a
     sequence). Values must be distinct."""
+    if not isinstance(name, str):
+        raise TypeError(f"a grid axis name must be text (force, torque, gravity or a dotted"
+                        f" config key), not {type(name).__name__}: {name!r}")
+    if not isinstance(values, str) and (isinstance(values, Mapping | set | frozenset | bytes)
+                                        or not (isinstance(values, Sequence)
+                                                or hasattr(values, "__array__"))):
+        raise TypeError(f"grid axis {name!r}: the values must be text such as '0:10:0.5' or a"
+                        f" sequence such as [0.5, 1.0], not {type(values).__name__}")
     key = canonical_key(name)
     items = ([v.strip() for v in values.split(",")] if isinstance(values, str)
              else list(values))
-    vals = parse_values(values, key) if isinstance(values, str) else list(values)
+    try:
+        vals = parse_values(values, key) if isinstance(values, str) else list(values)
+    except ConfigError as exc:
+        # the axis is named, whatever part of its text is wrong
+        raise ConfigError(f"grid axis {name!r}: {exc}") from None
     if not vals:
         raise ConfigError(f"grid axis {name!r} has no values")
     labels: tuple[str, ...] = ()

@@ -18,6 +18,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from bimodal.errors import ConfigError
+
 if TYPE_CHECKING:
     from bimodal.simulation.result import SimulationResult
 
@@ -43,12 +45,12 @@ def frame_count(t0: float, t1: float, speed: float, fps: int = 30) -> int:
 def check_frames(t0: float, t1: float, speed: float, fps: int = 30) -> int:
     """:func:`frame_count`, or ValueError naming ``speed`` when above :data:`MAX_FRAMES`."""
     if not (speed > 0 and math.isfinite(speed)):
-        raise ValueError(f"--speed = {speed!r} is out of range: must be a finite number > 0")
+        raise ConfigError(f"--speed = {speed!r} is out of range: must be a finite number > 0")
     span = max(0.0, t1 - t0)
     if span * fps / speed + 1 > MAX_FRAMES:
         lo = span * fps / (MAX_FRAMES - 1)
         unit = 10.0 ** (math.floor(math.log10(lo)) - 1)
-        raise ValueError(f"--speed = {speed:g} is out of range: {span:g} s of simulated time"
+        raise ConfigError(f"--speed = {speed:g} is out of range: {span:g} s of simulated time"
                          f" would take {span * fps / speed:.3g} frames (at most {MAX_FRAMES});"
                          f" use --speed {math.ceil(lo / unit) * unit:.3g} or more")
     return frame_count(t0, t1, speed, fps)
@@ -348,7 +350,7 @@ def animate(result: SimulationResult, out: str | Path, speed: float = 1.0, fps: 
 
     out = Path(out)
     if out.suffix not in (".mp4", ".gif"):
-        raise ValueError(f"animation file {str(out)!r}: the suffix must be .mp4 or .gif")
+        raise ConfigError(f"animation file {str(out)!r}: the suffix must be .mp4 or .gif")
     from bimodal.util.outputs import OutputError, atomic_path
 
     check_drawable(result.data)

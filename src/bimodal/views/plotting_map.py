@@ -237,6 +237,11 @@ def plot_map(ds: xr.Dataset, out: str | Path | None = None, *, x: str | None = N
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    import xarray as xr
+
+    if not isinstance(ds, xr.Dataset):
+        raise TypeError(f"plot_map: ds must be a sweep map (an xarray.Dataset from"
+                        f" bimodal.sweep or bimodal.load_map), not {type(ds).__name__}")
     if var not in ds.data_vars:
         raise ConfigError(f"variable {var!r} is not in the map: choose one of"
                           f" {', '.join(v for v in ds.data_vars if 'rod' not in ds[v].dims)}")

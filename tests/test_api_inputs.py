@@ -67,7 +67,7 @@ def test_the_api_raises_the_packages_errors_not_raw_ones(tmp_path):
         bimodal.load_result(tmp_path / "nofile.nc")
     assert isinstance(err.value, FileNotFoundError) and err.value.exit_code == 2
     res = bimodal.simulate(bimodal.vibration_preset().replace(**{"sim.duration": 0.01}))
-    with pytest.raises(ConfigError, match="suffix must be .nc or .csv"):
+    with pytest.raises(ConfigError, match=r"suffix must be \.nc or \.csv"):
         res.save(tmp_path / "x.txt")
     with pytest.raises(TypeError, match="plot_map: ds must be a sweep map"):
         bimodal.plot_map(None)

@@ -234,10 +234,9 @@ def plot_map(ds: xr.Dataset, out: str | Path | None = None, *, x: str | None = N
     -------
     matplotlib.figure.Figure
     """
+    import xarray as xr
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
-
-    import xarray as xr
 
     if not isinstance(ds, xr.Dataset):
         raise TypeError(f"plot_map: ds must be a sweep map (an xarray.Dataset from"

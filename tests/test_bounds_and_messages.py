@@ -71,3 +71,19 @@ def test_a_search_budget_beyond_any_use_is_refused_before_work(tmp_path, monkeyp
 def test_a_grid_range_that_is_wrong_names_its_axis(tmp_path, grid):
     line = _error(["sweep", "--grid", grid, "--out", str(tmp_path / "m.nc")])
     assert line.startswith(f"error: grid axis '{grid.split('=')[0]}': "), line
+
+
+@pytest.fixture(scope="module")
+def video(tmp_path_factory):
+    d = tmp_path_factory.mktemp("v")
+    assert runner.invoke(app, ["example-data", str(d)]).exit_code == 0
+    return d / "tip_video.mp4"
+
+
+@pytest.mark.parametrize("fps", ["0", "-1", "nan", "inf", "1e-300", "1e9"])
+def test_track_names_the_fps_it_was_given_not_the_videos(video, tmp_path, fps):
+    # --fps 0 used to say the video "has no frame rate"; 1e-300 was accepted
+    line = _error(["track", str(video), "--roi", "60,60,20,20", "--fps", fps, "--quiet",
+                   "--out", str(tmp_path / "t.csv")])
+    assert f"--fps = {float(fps)!r} is out of range" in line and "no frame rate" not in line
+    assert list(tmp_path.iterdir()) == []

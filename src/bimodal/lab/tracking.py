@@ -15,6 +15,7 @@ frame number and the frames tracked so far; it is never filled in. With
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -23,6 +24,10 @@ import pandas as pd
 
 from bimodal.errors import TrackingError
 from bimodal.util.outputs import note_input
+
+FPS_RANGE = (1e-3, 1e6)
+"""Frame rates a video may have (frames per second): a frame every 1000 s to a million a
+second; outside it is a typo, not a camera."""
 
 
 class TrackLost(TrackingError):
@@ -176,6 +181,11 @@ def track_video(path: str | Path, roi: tuple[int, int, int, int], scale: float |
         raise TrackingError(f"on_lost = {on_lost!r}: choose raise or nan")
     if scale is not None and not (math.isfinite(scale) and scale > 0):
         raise TrackingError(f"scale = {scale!r} must be > 0 (m/px)")
+    if fps is not None and (isinstance(fps, bool) or not isinstance(fps, numbers.Real)
+                            or not FPS_RANGE[0] <= fps <= FPS_RANGE[1]):
+        # the frame rate given, not the video's: "has no frame rate" would mislead
+        raise TrackingError(f"--fps = {fps!r} is out of range: must be a number from"
+                          f" {FPS_RANGE[0]:g} to {FPS_RANGE[1]:g} (frames per second)")
     cap, frame = _open(p)
     try:
         h_img, w_img = frame.shape[:2]
@@ -184,8 +194,9 @@ def track_video(path: str | Path, roi: tuple[int, int, int, int], scale: float |
             raise TrackingError(f"ROI {x},{y},{w},{h} (x,y,w,h in px) is not inside the"
                                 f" {w_img} x {h_img} px frame of video {str(p)!r}")
         rate = fps if fps is not None else float(cap.get(cv2.CAP_PROP_FPS) or 0.0)
-        if not (math.isfinite(rate) and rate > 0):
-            raise TrackingError(f"video {str(p)!r} has no frame rate: give fps")
+        if not (math.isfinite(rate) and FPS_RANGE[0] <= rate <= FPS_RANGE[1]):
+            raise TrackingError(f"video {str(p)!r} has no usable frame rate ({rate:g}): give"
+                                " --fps")
         org = origin if origin is not None else (0.0, float(h_img))
         total = int(cap.get(cv2.CAP_PROP_FRAME_COUNT) or 0) or None
         if max_frames is not None and total is not None:

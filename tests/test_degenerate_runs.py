@@ -44,6 +44,8 @@ def runs(tmp_path_factory):
     put("thetanan", "theta", 7, np.nan)
     put("tipnan", "tip_y", (3, 0), np.nan)
     put("rootinf", "root_x", (4, 1), -np.inf)
+    put("yhuge", "y", 3, 1e300)      # finite, but beyond float32: the viewer overflowed
+    put("thetahuge", "theta", 2, -1e12)
     text = (d / "base.csv").read_text()
     lines = text.splitlines(keepends=True)
     (d / "cut.csv").write_text(text[:-200])  # mid-row, no line end
@@ -60,13 +62,14 @@ BAD = {
     "tsame.nc": "time does not increase at sample 3", "reversed.nc": "does not increase",
     "xnan.nc": "x = nan", "yinf.nc": "y = inf", "thetanan.nc": "theta = nan",
     "tipnan.nc": "tip_y = nan", "rootinf.nc": "root_x = -inf",
+    "yhuge.nc": "y = 1e+300 at t", "thetahuge.nc": "theta = -1e+12 at t",
     "cut.csv": "truncated", "cut_nl.csv": "truncated", "cut_field.csv": "truncated",
     "short_row.csv": "data row",
 }
 
 
 # every file through the viewer; a few through the plot and the animation (one loader)
-FEW = ["zero.nc", "one.nc", "tinf.nc", "reversed.nc", "xnan.nc", "cut.csv"]
+FEW = ["zero.nc", "one.nc", "tinf.nc", "reversed.nc", "xnan.nc", "cut.csv", "yhuge.nc"]
 CASES = ([("view", n) for n in BAD] + [("plot", n) for n in FEW]
          + [("animate", n) for n in FEW])
 
@@ -125,3 +128,73 @@ def test_deeply_nested_set_value_is_one_line():
     res = runner.invoke(app, ["simulate", "--set", "body.M=" + "[" * 5000 + "]" * 5000,
                               "--duration", "0.01"])
     assert res.exit_code == 2 and "nests arrays or tables" in res.output, res.output
+
+
+# --- every reader of a user's file: no FIFO, no device, a bounded size (rel4) ---------------
+READERS = {
+    "terrain.file": ["simulate", "--duration", "0.02", "--set", "terrain.kind=profile",
+                     "--set", "terrain.file={f}"],
+    "--config": ["simulate", "--duration", "0.02", "--config", "{f}"],
+    "plot run": ["plot", "run", "{f}", "--out", "{d}/p.png"],
+    "plot map": ["plot", "map", "{f}", "--out", "{d}/p.png"],
+    "view": ["view", "{f}", "--out", "{d}/v.html"],
+    "animate": ["animate", "{f}", "--out", "{d}/a.gif"],
+    "compare": ["compare", "{f}", "--duration", "0.1"],
+    "identify restitution": ["identify", "restitution", "{f}"],
+    "identify friction": ["identify", "friction", "--onset", "{f}"],
+    "track": ["track", "{f}", "--roi", "1,1,2,2", "--out", "{d}/t.csv"],
+    "plan --terrain": ["plan", "--distance", "0.01", "--terrain", "{f}"],
+    "design --design": ["design", "--body", "ryugu", "--design", "{f}", "--out", "{d}/des"],
+}
+SUFFIX = {"terrain.file": ".csv", "--config": ".toml", "plot run": ".nc", "plot map": ".nc",
+          "view": ".nc", "animate": ".nc", "compare": ".csv", "identify restitution": ".csv",
+          "identify friction": ".csv", "track": ".mp4", "plan --terrain": ".toml",
+          "design --design": ".toml"}
+
+
+@pytest.mark.parametrize("kind", ["fifo", "/dev/zero"])
+@pytest.mark.parametrize("reader", sorted(READERS))
+def test_no_reader_blocks_on_a_fifo_or_reads_a_device_forever(tmp_path, reader, kind):
+    import os
+    import signal
+
+    if kind == "fifo":
+        f = tmp_path / f"in{SUFFIX[reader]}"
+        os.mkfifo(f)
+    else:
+        f = tmp_path / f"zero{SUFFIX[reader]}"
+        os.symlink("/dev/zero", f)          # a device behind a name with the right suffix
+    out = tmp_path / "out"
+    out.mkdir()
+    args = [a.replace("{f}", str(f)).replace("{d}", str(out)) for a in READERS[reader]]
+
+    def hang(signum, frame):
+        raise TimeoutError(f"{reader} blocked on a {kind}")
+
+    old = signal.signal(signal.SIGALRM, hang)
+    signal.alarm(60)                       # generous: a loaded machine; a block is forever
+    try:
+        res = runner.invoke(app, args)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+    assert res.exit_code == 2, res.output
+    err = [line for line in res.output.splitlines() if line.startswith("error:")]
+    assert len(err) == 1 and "internal error" not in err[0], res.output
+    assert "not a regular file" in err[0] or "does not exist" not in err[0], err[0]
+    assert list(out.iterdir()) == []
+
+
+@pytest.mark.parametrize("reader, size", [("terrain.file", 64 * 2**20 + 1),
+                                          ("plan --terrain", 2**20 + 1),
+                                          ("design --design", 2**20 + 1)])
+def test_a_file_beyond_its_readers_size_cap_is_refused_unread(tmp_path, reader, size):
+    f = tmp_path / f"big{SUFFIX[reader]}"
+    with open(f, "wb") as fh:
+        fh.truncate(size)                  # sparse: no disk used
+    out = tmp_path / "out"
+    out.mkdir()
+    args = [a.replace("{f}", str(f)).replace("{d}", str(out)) for a in READERS[reader]]
+    res = runner.invoke(app, args)
+    assert res.exit_code == 2, res.output
+    assert f"is {size} bytes: at most" in res.output, res.output

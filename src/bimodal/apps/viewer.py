@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from bimodal.util.outputs import note_input, plain_json
+from bimodal.util.outputs import check_input, plain_json
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -237,7 +237,7 @@ def write_view(path: str | Path, out: str | Path | None = None) -> Path:
     if p.suffix not in (".nc", ".csv", ".zarr"):
         raise InputFileError(f"{str(p)!r}: the suffix must be .nc or .csv (a run) or .nc or .zarr"
                           " (a sweep map)")
-    note_input(p, "the viewed file")
+    check_input(p, "the viewed file", where=f"{str(p)!r}", hint="give a saved run or map")
     dest = Path(out) if out is not None else p.with_suffix(".html")
     if dest.suffix != ".html":
         raise InputFileError(f"--out {str(dest)!r}: the suffix must be .html")

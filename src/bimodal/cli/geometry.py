@@ -116,9 +116,11 @@ def _geometry_named(config: Path | None, sets: list[str] | None) -> bool:
     keys = set(KEYS.values())
     named = {s.partition("=")[0].strip() for s in sets or []}
     if config is not None:
-        from bimodal.util.outputs import note_input
+        from bimodal.model.config_io import MAX_CONFIG_BYTES
+        from bimodal.util.outputs import check_input
 
-        note_input(config, "--config")
+        check_input(config, "--config", where=f"config file {str(config)!r}",
+                    max_bytes=MAX_CONFIG_BYTES, error=ConfigError, hint="give a TOML file")
         data = loads_toml(config.read_text(), f"config file {str(config)!r}")
         named |= {f"{sec}.{k}" for sec, tab in data.items() if isinstance(tab, dict)
                   for k in tab}

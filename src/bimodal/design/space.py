@@ -352,10 +352,15 @@ def load_design(path: str | Path | None, *, gravity: float, body: str | None = N
     """Read and check a design TOML (None: the defaults)."""
     if path is None:
         return parse_design({}, gravity=gravity, body=body, objectives=objectives)
+    from bimodal.model.config_io import MAX_CONFIG_BYTES, loads_toml
+    from bimodal.util.outputs import check_input
+
     p = Path(path)
     where = f"--design {str(p)!r}"
+    check_input(p, "--design", where=where, max_bytes=MAX_CONFIG_BYTES, error=ConfigError,
+                hint="give a design TOML file")
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
+        data = loads_toml(p.read_text(encoding="utf-8"), where)
     except FileNotFoundError:
         raise ConfigError(f"{where}: no such file") from None
     except (OSError, UnicodeDecodeError) as exc:

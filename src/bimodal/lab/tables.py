@@ -16,8 +16,10 @@ import numpy as np
 import pandas as pd
 
 from bimodal.errors import MeasurementError
-from bimodal.util.outputs import note_input
+from bimodal.util.outputs import check_input
 
+MAX_TABLE_BYTES = 2**30
+"""Largest measurement CSV read (1 GiB): more is not a recording of this robot."""
 LENGTH_UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "px": math.nan}
 TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6, "min": 60.0}
 ANGLE_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
@@ -57,7 +59,8 @@ def check_time(t: np.ndarray, where: str) -> None:
 
 def read_csv(p: Path, where: str, delimiter: str | None) -> pd.DataFrame:
     """Read a CSV file, or raise MeasurementError naming ``where``."""
-    note_input(p, where)
+    check_input(p, where, where=where, max_bytes=MAX_TABLE_BYTES, error=MeasurementError,
+                hint="give a CSV file")
     if p.is_dir():
         raise MeasurementError(f"{where} is a folder, not a CSV file")
     if not p.is_file():

@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 
 from bimodal.errors import TrackingError
-from bimodal.util.outputs import note_input
+from bimodal.util.outputs import check_input
 
 FPS_RANGE = (1e-3, 1e6)
 """Frame rates a video may have (frames per second): a frame every 1000 s to a million a
@@ -127,9 +127,9 @@ def _open(path: Path):
 
     if path.is_dir():
         raise TrackingError(f"video {str(path)!r} is a folder: give the video file in it")
+    check_input(path, "video", error=TrackingError, hint="give a video file")
     if not path.is_file():
         raise TrackingError(f"video {str(path)!r} does not exist")
-    note_input(path, "video")
     cap = cv2.VideoCapture(str(path))
     if not cap.isOpened():
         raise TrackingError(f"video {str(path)!r} cannot be opened (not a video OpenCV can"

@@ -8,7 +8,7 @@ from typing import Any
 
 import tomli_w
 
-from bimodal.util.outputs import note_input
+from bimodal.util.outputs import check_input
 
 from .params import Config, ConfigError, preset
 
@@ -62,10 +62,8 @@ def load_config(path: str | Path, base: Config | None = None) -> Config:
     :data:`MAX_CONFIG_BYTES` of TOML.
     """
     p = Path(path)
-    note_input(p, "--config")
-    if p.exists() and not p.is_dir() and not p.is_file():
-        raise ConfigError(f"config file {str(p)!r} is not a regular file (a FIFO or a device):"
-                          " give a TOML file")
+    check_input(p, "--config", where=f"config file {str(p)!r}", error=ConfigError,
+                hint="give a TOML file")
     stored = _stored_config(p)
     if stored is not None:
         return Config.from_dict(loads_toml(stored, f"config file {str(p)!r}"), base)

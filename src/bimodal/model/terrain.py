@@ -31,8 +31,10 @@ import numpy as np
 
 from bimodal.core import layout as L
 from bimodal.model.params import ConfigError, Terrain
-from bimodal.util.outputs import note_input
+from bimodal.util.outputs import check_input
 
+MAX_PROFILE_BYTES = 64 * 2**20
+"""Largest terrain.file read (64 MiB: about 2 million x,y rows, MAX_KNOTS)."""
 MAX_KNOTS = 2_000_000
 """Largest grid a profile may need (about 32 MB)."""
 
@@ -65,7 +67,8 @@ def load_profile_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     """
     p = Path(path)
     name = f"terrain.file = {str(path)!r}"
-    note_input(p, "terrain.file")
+    check_input(p, "terrain.file", where=name, max_bytes=MAX_PROFILE_BYTES, error=ConfigError,
+                hint="give a CSV file of x,y points")
     try:
         text = p.read_text(encoding="utf-8")
     except FileNotFoundError:
@@ -98,8 +101,8 @@ def load_profile_csv(path: str | Path) -> tuple[np.ndarray, np.ndarray]:
     bad = np.flatnonzero(np.diff(xa) <= 0.0)
     if bad.size:
         i = int(bad[0]) + 1
-        raise ConfigError(f"{name}: x = {xa[i]!r} after x = {xa[i - 1]!r} is out of order:"
-                          " x must be strictly increasing")
+        raise ConfigError(f"{name}: x = {float(xa[i])!r} after x = {float(xa[i - 1])!r} is"
+                          " out of order: x must be strictly increasing")
     if abs(xa).max() > 1e3 or abs(ya).max() > 1e3:
         raise ConfigError(f"{name} is out of range: |x| and |y| must be <= 1000 (m)")
     return xa, ya

@@ -90,10 +90,15 @@ MODES = ("planned", "crawl-only", "hop-only", "scripted")
 def load_terrain(path: str | Path, base: Config) -> Config:
     """``base`` with the ``[terrain]`` table of the TOML file ``path`` (nothing else may be
     in it). One-line :class:`ConfigError` naming the file and the field."""
+    from bimodal.model.config_io import MAX_CONFIG_BYTES, loads_toml
+    from bimodal.util.outputs import check_input
+
     p = Path(path)
     name = f"--terrain {str(p)!r}"
+    check_input(p, "--terrain", where=name, max_bytes=MAX_CONFIG_BYTES, error=ConfigError,
+                hint="give a TOML file with a [terrain] table")
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
+        data = loads_toml(p.read_text(encoding="utf-8"), name)
     except FileNotFoundError:
         raise ConfigError(f"{name} does not exist: give a TOML file with a [terrain] table")\
             from None

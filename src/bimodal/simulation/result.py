@@ -229,9 +229,9 @@ def _first_line(exc: BaseException) -> str:
 def _open_netcdf(p: Path) -> xr.Dataset:
     """A netCDF file loaded into memory, or InputFileError if it is not netCDF/HDF5."""
     from bimodal.errors import InputFileError
-    from bimodal.util.outputs import note_input
+    from bimodal.util.outputs import check_input
 
-    note_input(p, "run")
+    check_input(p, "run", where=f"result file {str(p)!r}", hint="give a saved run")
     with open(p, "rb") as fh:
         magic = fh.read(8)
     if magic != b"\x89HDF\r\n\x1a\n":
@@ -255,6 +255,9 @@ def check_single_run(ds: xr.Dataset, p: Path | str) -> None:
 DRAWN_VARS = ("x", "y", "theta", "root_x", "root_y", "tip_x", "tip_y")
 """Positions the plots, the viewer and the animation draw: never infinite; in a simulated
 run never NaN either (a measurement leaves what it did not see NaN)."""
+MAX_POSITION = {name: 1e9 if name == "theta" else 1e6 for name in DRAWN_VARS}
+"""Largest magnitude of each drawn position (m; theta in rad, unwrapped): a run beyond 1000
+km (or a billion radians) is a damaged file, and the viewer's float32 would overflow."""
 
 
 def check_series(ds: xr.Dataset, p: Path | str) -> None:
@@ -287,6 +290,13 @@ def check_series(ds: xr.Dataset, p: Path | str) -> None:
             k = np.unravel_index(int(np.argmax(bad)), v.shape)[0]
             raise InputFileError(f"{where}: {name} = {v[bad].flat[0]} at t = {t[k]:.9g} s"
                                  f" (sample {k}) is not a finite number")
+        with np.errstate(invalid="ignore"):
+            far = np.abs(v) > MAX_POSITION[name]
+        if far.any():  # finite but beyond any run: the views would overflow (float32)
+            k = np.unravel_index(int(np.argmax(far)), v.shape)[0]
+            raise InputFileError(f"{where}: {name} = {v[far].flat[0]:.6g} at t = {t[k]:.9g} s"
+                                 f" (sample {k}) is out of range: must be within"
+                                 f" +-{MAX_POSITION[name]:g} ({'rad' if 'theta' in name else 'm'})")
 
 
 def _check_rows(text: str, p: Path) -> None:
@@ -309,9 +319,9 @@ def _check_rows(text: str, p: Path) -> None:
 
 
 def _load_csv(p: Path) -> SimulationResult:
-    from bimodal.util.outputs import note_input
+    from bimodal.util.outputs import check_input
 
-    note_input(p, "run")
+    check_input(p, "run", where=f"result file {str(p)!r}", hint="give a saved run")
     text = p.read_text()
     cfg_lines, status, message, source = [], 0, "", "simulation"
     for line in text.splitlines():

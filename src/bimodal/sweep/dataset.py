@@ -22,7 +22,7 @@ from bimodal.errors import BimodalError, InputFileError, MissingDependencyError
 from bimodal.model.config_io import to_toml
 from bimodal.model.params import Config, ConfigError
 from bimodal.model.vocabulary import MODES, VIBRATION_MODES, flag_names
-from bimodal.util.outputs import note_input
+from bimodal.util.outputs import check_input
 
 from .cell import HOP_FIELDS, ROD_FIELDS, SCALAR_FIELDS, STATUSES, DurationPolicy
 from .grid import Grid
@@ -179,7 +179,7 @@ def load_map(path: str | Path) -> xr.Dataset:
     p = Path(path)
     if not p.exists():
         raise InputFileError(f"map file {str(p)!r} does not exist")
-    note_input(p, "map")
+    check_input(p, "map", where=f"map file {str(p)!r}", hint="give a map file (.nc or .zarr)")
     try:
         if p.suffix == ".zarr" or (p.is_dir() and (p / ".zgroup").exists()):
             with xr.open_zarr(p) as ds:

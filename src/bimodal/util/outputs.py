@@ -18,6 +18,7 @@ import errno
 import math
 import os
 import shutil
+import stat
 import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
@@ -68,6 +69,39 @@ def note_input(path: str | Path, what: str) -> None:
     with contextlib.suppress(OSError, ValueError):  # a hard link is another name of it
         st = os.stat(path)
         _INPUTS.setdefault(f"inode:{st.st_dev}:{st.st_ino}", what)
+
+
+def check_input(path: str | Path, what: str, *, where: str | None = None,
+                max_bytes: int | None = None, error: type[Exception] | None = None,
+                hint: str = "give a file") -> Path:
+    """Note ``path`` as an input of the command (:func:`note_input`) and refuse, before it is
+    read, what cannot be read safely: a FIFO, a device or a socket (reading blocks forever,
+    or never ends: ``/dev/zero``) and, with ``max_bytes``, a file larger than that. The one
+    check every reader of a user's file makes (issue 22, class 9).
+
+    ``what`` is what it is read as (``terrain.file``, ``--config``, ``run``), ``where`` how
+    the message names it (default ``what 'path'``); ``error`` is the exception raised
+    (default :class:`~bimodal.errors.InputFileError`). A missing file or a folder is left to
+    the reader, which says so in its own words.
+    """
+    from bimodal.errors import InputFileError
+
+    err = error or InputFileError
+    p = Path(path)
+    where = where or f"{what} {str(p)!r}"
+    note_input(p, what)
+    try:
+        st = os.stat(p)
+    except (OSError, ValueError):
+        return p   # missing, or a name the reader reports
+    if stat.S_ISDIR(st.st_mode):
+        return p
+    if not stat.S_ISREG(st.st_mode):
+        raise err(f"{where} is not a regular file (a FIFO, a device or a socket): {hint}")
+    if max_bytes is not None and st.st_size > max_bytes:
+        raise err(f"{where} is {st.st_size} bytes: at most {max_bytes} bytes are read"
+                  f" ({max_bytes / 2**20:g} MiB)")
+    return p
 
 
 def forget_input(path: str | Path) -> None:

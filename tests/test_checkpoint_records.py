@@ -55,6 +55,17 @@ CASES = {
     "status": (lambda r: r.update(status="fine"), "status 'fine' is not"),
     "capped text": (lambda r: r.update(capped="yes"), "capped = 'yes'"),
     "message number": (lambda r: r.update(message=3), "message is not text"),
+    # rel4: the same kinds, other values
+    "ok, velocity NaN": (lambda r: r.update(velocity=float("nan")),
+                         "is ok but its velocity = NaN is not a finite number"),
+    "ok, energy inf": (lambda r: r.update(energy_J=float("inf")),
+                       "is ok but its energy_J = Infinity"),
+    "fraction 5": (lambda r: r.update(contact_fraction=[5.0, 0.5]),
+                   "contact_fraction holds 5.0: must be finite, >= 0 and <= 1"),
+    "fraction -0.1": (lambda r: r.update(contact_fraction=[0.5, -0.1]), "holds -0.1"),
+    "rate NaN": (lambda r: r.update(stick_rate_hz=[float("nan"), 1.0]),
+                 "stick_rate_hz holds NaN"),
+    "message 20 000": (lambda r: r.update(message="x" * 20_000), "20000 characters"),
 }
 
 
@@ -91,3 +102,20 @@ def test_the_records_sweeps_write_pass_and_resume(finished, tmp_path):
     res = runner.invoke(app, [*SWEEP, "--out", str(tmp_path / "m.nc"), "--resume"])
     assert res.exit_code == 0, res.output
     assert "1 ok, 0 diverged, 1 error" in res.output
+
+
+def test_a_cell_recorded_twice_with_other_data_is_refused(finished, tmp_path):
+    rec = json.loads(finished[1])
+    ck = tmp_path / "m.nc.checkpoint.jsonl"
+    again = dict(rec, wall_time=rec["wall_time"] + 5.0)   # computed twice: only the clock
+    ck.write_text("\n".join([finished[0], finished[1], json.dumps(again)]) + "\n")
+    res = runner.invoke(app, [*SWEEP, "--out", str(tmp_path / "m.nc"), "--resume"])
+    assert res.exit_code == 0, res.output                  # the same cell, the same data
+    other = dict(rec, velocity=rec["velocity"] + 1.0)
+    text = "\n".join([finished[0], finished[1], json.dumps(other)]) + "\n"
+    ck.write_text(text)
+    (tmp_path / "m.nc").unlink()
+    res = runner.invoke(app, [*SWEEP, "--out", str(tmp_path / "m.nc"), "--resume"])
+    assert res.exit_code == 2, res.output
+    assert "line 3: cell 0 is recorded a second time with other data" in res.output
+    assert not (tmp_path / "m.nc").exists() and ck.read_text() == text

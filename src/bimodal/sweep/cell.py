@@ -42,6 +42,8 @@ WINDOW_MIN = 1.0
 WINDOW_PERIODS = 10.0
 """The steady window spans at least this many motor periods."""
 
+MESSAGE_CHARS = 2000
+"""A cell's message is cut to this many characters (an exception may print an array)."""
 STATUSES = ("ok", "diverged", "error")
 """Run status codes 0, 1, 2."""
 
@@ -311,10 +313,10 @@ def _finished(rec: dict[str, Any], outcome: Any) -> dict[str, Any]:
         rec["status"] = "ok"
     except SimulationDiverged as exc:
         rec["status"] = "diverged"
-        rec["message"] = str(exc)
+        rec["message"] = str(exc)[:MESSAGE_CHARS]
     except Exception as exc:  # a failing cell must not stop the sweep
         rec["status"] = "error"
-        rec["message"] = f"{type(exc).__name__}: {exc}"
+        rec["message"] = f"{type(exc).__name__}: {exc}"[:MESSAGE_CHARS]
     return rec
 
 

@@ -297,9 +297,14 @@ class Checkpoint:
             if problem:
                 raise CheckpointError(f"checkpoint {p} line {n}: {problem}: the checkpoint is"
                                       f" damaged; {fix}")
-            # one record per cell is written; should a duplicate ever appear, the
-            # first (the one reported finished) wins
-            records.setdefault(rec["flat"], rec)
+            # one record per cell is written; should a duplicate ever appear, the first (the
+            # one reported finished) wins, but only if it says the same (a cell computed
+            # twice differs in its wall-clock time alone): else which one is the data?
+            first = records.setdefault(rec["flat"], rec)
+            if first is not rec and _without_clock(first) != _without_clock(rec):
+                raise CheckpointError(f"checkpoint {p} line {n}: cell {rec['flat']} is recorded"
+                                      " a second time with other data: the checkpoint is"
+                                      f" damaged; {fix}")
         return header, records, good
 
     # --- writing ---------------------------------------------------------------
@@ -337,6 +342,11 @@ class Checkpoint:
 
     def __exit__(self, *exc: Any) -> None:
         self.close()
+
+
+def _without_clock(rec: dict[str, Any]) -> str:
+    return json.dumps({k: v for k, v in rec.items() if k != "wall_time"}, sort_keys=True,
+                      allow_nan=True)
 
 
 def _is_number(v: Any) -> bool:
@@ -400,7 +410,31 @@ def check_record(rec: Any, n_cells: int, shape: tuple[int, ...],
                     + (" ..." if len(missing) > 4 else ""))
         if n_rod is not None and any(len(rec[k]) != n_rod for k in ROD_FIELDS):
             return f"cell {flat} is ok but its per-rod lists do not have its {n_rod} rods"
+        # a finished run's measures are finite (NaN only where a quantity is absent: no hop,
+        # no cost of transport at standstill); a fraction is a fraction, a rate not negative
+        for k in OK_FINITE:
+            if not math.isfinite(rec[k]):
+                return f"cell {flat} is ok but its {k} = {json.dumps(rec[k], allow_nan=True)}"\
+                    " is not a finite number"
+        for k in ROD_FIELDS:
+            lo, hi = (0.0, 1.0) if k == "contact_fraction" else (0.0, math.inf)
+            bad = [x for x in rec[k] if not (math.isfinite(x) and lo <= x <= hi)]
+            if bad:
+                top = f" and <= {hi:g}" if hi < math.inf else ""
+                return (f"cell {flat} is ok but its {k} holds"
+                        f" {json.dumps(bad[0], allow_nan=True)}: must be finite, >= {lo:g}{top}")
+    if len(rec.get("message", "")) > MAX_MESSAGE:
+        return (f"cell {flat}'s message is {len(rec['message'])} characters: at most"
+                f" {MAX_MESSAGE}")
     return ""
+
+
+OK_FINITE = ("velocity", "velocity_x", "velocity_ground", "max_tip_height", "energy_J",
+             "duration", "end_time", "window_start", "window_end", "F_Md", "T_Md",
+             "displacement", "theta_end")
+"""Fields an ok cell always has as finite numbers (checked on every map of the docs)."""
+MAX_MESSAGE = 10_000
+"""Longest cell message read back (a one-line error is far shorter)."""
 
 
 def _unravel(flat: int, shape: tuple[int, ...]) -> tuple[int, ...]:

@@ -175,6 +175,10 @@ FULL_DISK = {
                   True),
     "compare": (["compare", "{ex}/mocap_run.csv", "--config", "{ex}/mocap_run.toml",
                  "--duration", "0.3", "--out", "{d}/c.png"], True),
+    # the JSON fits, the figure does not: neither is left (all_or_none)
+    "plan": (["plan", "--distance", "0.01", "--map-grid",
+              '{"forces": [0.25, 1], "torques": [0.003], "brake_times": [0.5], "phases": 2}',
+              "--out", "{d}/plan.json"], True),
 }
 
 
@@ -204,6 +208,10 @@ def test_a_real_full_disk_leaves_nothing_under_any_writers_names(run, small_map,
         res = runner.invoke(app, args)
         left = sorted(p.name for p in d.iterdir())
     assert res.exit_code == 1, res.output
+    from bimodal.errors import OutputError
+
+    if isinstance(res.exception, OutputError):   # reported by main(), which the runner skips
+        res.output_bytes += f"error: {res.exception}\n".encode()
     _one_error(res, "cannot write", "No space left on device")
     assert left == ["filler"], left      # no partial file, temporary or empty folder
 
@@ -217,3 +225,23 @@ def test_a_folder_name_too_long_is_refused_up_front(tmp_path, command):
     assert res.exit_code == 2, res.output
     _one_error(res, "too long")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_outputs_that_belong_together_are_written_both_or_neither(tmp_path):
+    from bimodal.util.outputs import OutputError, all_or_none, write_text
+
+    old = tmp_path / "old.png"
+    old.write_text("an earlier figure")
+    new, keep = tmp_path / "plan.json", tmp_path / "other.txt"
+    keep.write_text("not part of it")
+    with pytest.raises(OutputError), all_or_none(new, old):
+        write_text(new, "{}")
+        raise OutputError("cannot write 'old.png': No space left on device")
+    assert not new.exists() and old.read_text() == "an earlier figure"   # untouched: kept
+    with pytest.raises(OutputError), all_or_none(new, old):
+        write_text(old, "replaced")
+        raise OutputError("the second one failed")
+    assert not old.exists() and keep.exists()   # the half written is not left as the whole
+    with all_or_none(new, old):
+        write_text(new, "{}")
+    assert new.read_text() == "{}"

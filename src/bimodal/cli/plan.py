@@ -94,10 +94,11 @@ def _save_and_print_json(res, payload: dict, out: Path | None, as_json: bool) ->
     """Write the plan's JSON and figure to ``out``; print the JSON with ``--json`` (True: the
     command's output is done)."""
     if out is not None:
-        from bimodal.util.outputs import save_figure, write_text
+        from bimodal.util.outputs import all_or_none, save_figure, write_text
 
-        write_text(out, json.dumps(_clean(payload), indent=1) + "\n")
-        save_figure(res.plot(), out.with_suffix(".png"), dpi=120)
+        with all_or_none(out, out.with_suffix(".png")):  # the pair, or neither of them
+            write_text(out, json.dumps(_clean(payload), indent=1) + "\n")
+            save_figure(res.plot(), out.with_suffix(".png"), dpi=120)
     if as_json:
         typer.echo(json.dumps(_clean(payload)))
     return as_json

@@ -203,10 +203,11 @@ def write_outputs(ident: Identification, out: str | Path, report: str | Path,
                   config: Any) -> None:
     """The geometry TOML and the report (``.md`` or ``.json``), each written atomically
     (``config``: either preset, for the body's size and k_y)."""
-    from bimodal.util.outputs import plain_json, write_text
+    from bimodal.util.outputs import all_or_none, plain_json, write_text
 
-    write_text(out, geometry_toml(ident, config))
-    if Path(report).suffix == ".json":
-        write_text(report, json.dumps(plain_json(report_data(ident)), indent=1) + "\n")
-    else:
-        write_text(report, report_markdown(ident))
+    with all_or_none(out, report):  # the geometry and its report, or neither
+        write_text(out, geometry_toml(ident, config))
+        if Path(report).suffix == ".json":
+            write_text(report, json.dumps(plain_json(report_data(ident)), indent=1) + "\n")
+        else:
+            write_text(report, report_markdown(ident))

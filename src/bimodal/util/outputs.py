@@ -202,6 +202,31 @@ def made_folder(path: str | Path, *, parents: bool = False) -> Iterator[Path]:
         raise
 
 
+@contextlib.contextmanager
+def all_or_none(*paths: str | Path) -> Iterator[None]:
+    """Outputs that belong together (a plan's JSON and its figure): if the block fails, the
+    ones it already wrote are removed again, so that no half of a pair is left to be taken
+    for the whole (each file is written atomically; this makes the pair so)."""
+    def ident(p: Path) -> tuple[int, int] | None:
+        try:
+            st = os.stat(p)
+        except OSError:
+            return None
+        return (st.st_ino, st.st_mtime_ns)
+
+    ps = [Path(p) for p in paths]
+    before = {p: ident(p) for p in ps}
+    try:
+        yield
+    except BaseException:
+        for p in ps:
+            now = ident(p)
+            if now is not None and now != before[p]:
+                with contextlib.suppress(OSError):
+                    p.unlink()
+        raise
+
+
 TEMP_EXTRA = len(".") + len(".") + 8 + len(".tmp")
 """Characters the temporary name of :func:`atomic_path` adds to the final name."""
 

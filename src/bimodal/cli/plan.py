@@ -64,7 +64,7 @@ def plan(
                      as_json, rebuild, workers)
         return
 
-    from bimodal.planning import load_or_build, naive_crawl, naive_hop
+    from bimodal.planning import naive_crawl, naive_hop
     from bimodal.planning.executor import summary_row
     from bimodal.planning.planner import Policy
     from bimodal.planning.surrogate import cache_dir, map_key
@@ -73,7 +73,7 @@ def plan(
     if not cached and not as_json:
         typer.echo("building the planning map (once per configuration, about 2 min on 2 cores)...",
                    err=True)
-    s = load_or_build(cfg, grid, rebuild=rebuild, max_workers=workers, progress=not as_json)
+    s = _load_map(cfg, grid, rebuild, workers, as_json)
     from bimodal.planning import run_closed_loop
 
     res = run_closed_loop(Policy(s, distance, minimize, tolerance), distance, seed=seed)
@@ -88,6 +88,19 @@ def plan(
     typer.echo(f"time            {res.time_s:.1f} s")
     typer.echo(f"energy          {res.energy_J:.4g} J ({'mechanical, ideal motor' if cfg.motor.model == 'ideal' else 'electrical'})")
     _echo_trip(res, payload.get("naive", []), s.source, out, torque_width=5)
+
+
+def _load_map(cfg, grid, rebuild: bool, workers: int | None, as_json: bool):
+    """The planning map (cached, or built); Ctrl-C during the build says what it kept."""
+    from bimodal.planning import load_or_build
+    from bimodal.sweep import SweepInterrupted
+
+    try:
+        return load_or_build(cfg, grid, rebuild=rebuild, max_workers=workers,
+                             progress=not as_json)
+    except SweepInterrupted as exc:
+        typer.echo(f"\n{exc}", err=True)
+        raise typer.Exit(130) from None
 
 
 def _save_and_print_json(res, payload: dict, out: Path | None, as_json: bool) -> bool:
@@ -145,7 +158,6 @@ def _plan_course(cfg, grid, distance: float, minimize: str, tolerance: float, se
                  compare: bool, out: Path | None, as_json: bool, rebuild: bool,
                  workers: int | None) -> None:
     """``bimodal plan --terrain``: analyse the ground ahead, then drive over it."""
-    from bimodal.planning import load_or_build
     from bimodal.planning.executor import summary_row
     from bimodal.planning.surrogate import cache_dir, map_key
     from bimodal.planning.terrain_plan import MODES, analyse_course, ground_class, run_course
@@ -155,7 +167,7 @@ def _plan_course(cfg, grid, distance: float, minimize: str, tolerance: float, se
     if not cached and not as_json:
         typer.echo("building the planning map of the ground class (once per configuration,"
                    " about 2 min on 2 cores)...", err=True)
-    s = load_or_build(base, grid, rebuild=rebuild, max_workers=workers, progress=not as_json)
+    s = _load_map(base, grid, rebuild, workers, as_json)
     course = analyse_course(cfg, distance, s, minimize)
     res = run_course(course, mode=policy, minimize=minimize, tolerance=tolerance, seed=seed)
     payload = res.to_dict()

@@ -16,10 +16,12 @@ changed config (terrain, gravity, robot) builds a new one.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import math
 import os
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -262,23 +264,57 @@ def steady_drives(s: Surrogate, *, cache: bool = True) -> dict[tuple[int, int], 
             if s.kind(i, j) == "crawl":
                 out[(i, j)] = steady_drive(s.config, F, T, s.grid.phases)
     if cache:
+        from bimodal.errors import OutputError
         from bimodal.util.outputs import write_text
 
-        path.parent.mkdir(parents=True, exist_ok=True)
-        write_text(path, json.dumps({f"{i},{j}": v.to_json() for (i, j), v in out.items()}))
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            write_text(path, json.dumps({f"{i},{j}": v.to_json() for (i, j), v in out.items()}))
+        except (OSError, OutputError) as exc:  # computed: used, only not cached
+            warnings.warn(f"bimodal: the steady drives were computed but not cached: {exc}",
+                          RuntimeWarning, stacklevel=2)
     return out
 
 
 def build_map(config: Config, grid: SurrogateGrid, *, executor: str = "process",
-              max_workers: int | None = None, progress: bool = False):
-    """Run the segment sweep (an xarray Dataset with ``*_mean`` and ``*_sd``)."""
+              max_workers: int | None = None, progress: bool = False,
+              checkpoint: Path | None = None):
+    """Run the segment sweep (an xarray Dataset with ``*_mean`` and ``*_sd``).
+
+    With ``checkpoint`` the build is resumable: the cells finished by a build that was
+    stopped (Ctrl-C, a kill) are taken from it, and only the rest are run."""
     from bimodal import sweep as sw
+    from bimodal.errors import CheckpointError
 
     cfg = planning_config(config)
     axes = {"force": list(grid.forces), "torque": list(grid.torques),
             "command.t_brake": list(grid.brake_times)}
-    return sw.sweep(cfg, axes, executor, max_workers=max_workers, progress=progress,
-                    duration=cell_duration_fixed(cfg, grid), phases=grid.phases, hop_tail=-1.0)
+    kw = dict(max_workers=max_workers, progress=progress, phases=grid.phases, hop_tail=-1.0,
+              duration=cell_duration_fixed(cfg, grid))
+    if checkpoint is None:
+        return sw.sweep(cfg, axes, executor, **kw)
+    try:
+        return sw.sweep(cfg, axes, executor, checkpoint=checkpoint, resume=True, **kw)
+    except CheckpointError:
+        # ours, and of another build (another version) or damaged: start the build again
+        return sw.sweep(cfg, axes, executor, checkpoint=checkpoint, overwrite=True, **kw)
+
+
+def _cache_writable(folder: Path) -> str:
+    """'' when the cache folder can be written (created if missing), else why not."""
+    import tempfile
+
+    from bimodal.util.outputs import describe_os_error
+
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, name = tempfile.mkstemp(prefix=".bimodal-probe-", dir=folder)
+    except OSError as exc:
+        return describe_os_error(exc)
+    os.close(fd)
+    with contextlib.suppress(OSError):
+        os.unlink(name)
+    return ""
 
 
 def from_map(config: Config, grid: SurrogateGrid, ds: Any, key: str, source: str) -> Surrogate:
@@ -332,10 +368,37 @@ def load_or_build(config: Config, grid: SurrogateGrid | None = None, *, rebuild:
             forget_input(path)  # it is ours to replace
         else:
             return s.with_steady(steady_drives(s, cache=cache))
-    ds = build_map(config, grid, executor=executor, max_workers=max_workers,
-                   progress=progress)
     if cache:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        save_map(ds, path)
+        # checked before the build, not found by the save after it: a cache that cannot be
+        # written costs the caching, never the map (issue 22, class 1)
+        why = _cache_writable(path.parent)
+        if why:
+            warnings.warn(f"bimodal: the planning map cannot be cached in {path.parent}"
+                          f" ({why}); building it without caching", RuntimeWarning,
+                          stacklevel=2)
+            cache = False
+    ckpt = path.with_name(path.name + ".checkpoint.jsonl") if cache else None
+    from bimodal.sweep import SweepInterrupted
+
+    try:
+        ds = build_map(config, grid, executor=executor, max_workers=max_workers,
+                       progress=progress, checkpoint=ckpt)
+    except SweepInterrupted as exc:
+        if ckpt is not None and exc.done:
+            exc.args = (f"planning map interrupted: {exc.done} of {exc.total} cells finished"
+                        f" and kept in {ckpt}; the same command again builds only the other"
+                        f" {exc.total - exc.done}",)
+        raise
+    if cache:
+        from bimodal.errors import OutputError
+
+        try:
+            save_map(ds, path)
+        except OutputError as exc:  # a full disk: the map built is used all the same
+            warnings.warn(f"bimodal: the planning map was built but not cached: {exc}",
+                          RuntimeWarning, stacklevel=2)
+            cache = False
+        else:
+            ckpt.unlink(missing_ok=True)
     s = from_map(config, grid, ds, key, str(path) if cache else "built, not cached")
     return s.with_steady(steady_drives(s, cache=cache))

@@ -85,3 +85,41 @@ def test_the_cli_refuses_the_resume_in_one_line(tmp_path, base):
     err = [line for line in res.output.splitlines() if line.startswith("error:")]
     assert len(err) == 1 and "contents of terrain.file" in err[0], res.output
     assert not out.exists()
+
+
+def test_a_file_edited_while_an_uninterrupted_sweep_runs_stops_it(tmp_path, base):
+    # the cells read terrain.file as they run: an edit after the first cell used to give
+    # cells on two grounds in one map, with status 0 (rel4)
+    from bimodal.sweep import read_checkpoint
+
+    cfg, f = base
+    ck = tmp_path / "m.nc.checkpoint.jsonl"
+    text = f.read_text()
+    grid = {"torque": "0.10,0.11,0.12"}      # cells that run one by one (no shared ramp)
+
+    def edit(rec):
+        if f.read_text() == text:
+            _ground(f, 0.01)
+
+    with pytest.raises(CheckpointError, match=r"the contents of terrain\.file = .*g\.csv"
+                                              r" changed while the sweep ran: .*1 cells"
+                                              r" finished before are kept"):
+        sweep(cfg, grid, "serial", cap=0.2, checkpoint=ck, on_record=edit, progress=False)
+    _, recs = read_checkpoint(ck)
+    assert len(recs) == 1                    # only the cell that ran on the first ground
+    f.write_text(text)
+    ds = sweep(cfg, grid, "serial", cap=0.2, checkpoint=ck, resume=True, progress=False)
+    assert int(ds.attrs["n_ok"]) == 3
+
+
+def test_a_file_touched_but_not_changed_goes_on(tmp_path, base):
+    import os
+
+    cfg, f = base
+
+    def touch(rec):
+        os.utime(f)                          # a new time, the same contents
+
+    ds = sweep(cfg, {"torque": "0.10,0.11"}, "serial", cap=0.2, on_record=touch,
+               progress=False)
+    assert int(ds.attrs["n_ok"]) == 2

@@ -45,6 +45,7 @@ from .cell import (
 from .checkpoint import (
     Checkpoint,
     CheckpointError,
+    InputWatch,
     input_digests,
     make_header,
     read_checkpoint,
@@ -281,8 +282,10 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
     policy = DurationPolicy(cap=cap, window_min=window_min, window_periods=window_periods,
                             fixed=duration, hop_tail=hop_tail, steady_stop=steady_stop)
     check_grid_memory(g.n_cells)
+    inputs = input_digests(config, g.to_json())
     header = make_header(g.to_json(), to_toml(config), policy.to_json(), __version__, g.shape,
-                         input_digests(config, g.to_json()))
+                         inputs)
+    watch = InputWatch(inputs) if inputs else None
     records: dict[int, dict[str, Any]] = {}
     ck: Checkpoint | None = None
     if checkpoint is not None:
@@ -312,6 +315,14 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
                                                  scheduler=scheduler, fn=run_cells)) as it:
                 for rec in it:
                     rec["index"] = list(index_of[rec["flat"]])
+                    changed = watch.changed() if watch is not None else None
+                    if changed is not None:   # this cell may have read the new contents
+                        where = (f"; the {len(records)} cells finished before are kept in"
+                                 f" {checkpoint}: restore the file and --resume, or"
+                                 " --overwrite" if ck is not None and records else "")
+                        raise CheckpointError(f"the contents of {changed} changed while the"
+                                              " sweep ran: its cells would mix two inputs"
+                                              + where)
                     if ck is not None:
                         ck.append(rec)
                     records[rec["flat"]] = rec

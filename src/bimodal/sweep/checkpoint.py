@@ -109,6 +109,37 @@ def input_digests(config: Any, grid_json: list[dict[str, Any]]) -> dict[str, str
     return files
 
 
+class InputWatch:
+    """The sweep's input files as they were when it started (:func:`input_digests`), checked
+    again before each finished cell is kept: the cells read their files as they run, so an
+    edit during an uninterrupted sweep would give cells on two grounds (issue 22, class 4).
+    A file's size and modification time are compared first; it is hashed again only when
+    they changed."""
+
+    def __init__(self, digests: dict[str, str]):
+        self.digests = dict(digests)
+        self._stat = {k: self._sig(k) for k in self.digests}
+
+    @staticmethod
+    def _sig(label: str) -> tuple[int, int] | None:
+        try:
+            st = os.stat(label.split(" = ", 1)[1])
+        except (OSError, IndexError):
+            return None
+        return (st.st_size, st.st_mtime_ns)
+
+    def changed(self) -> str | None:
+        """``"KEY = PATH"`` of the first input whose contents changed, else None."""
+        for label, digest in self.digests.items():
+            sig = self._sig(label)
+            if sig == self._stat[label]:
+                continue
+            if file_digest(label.split(" = ", 1)[1]) != digest:
+                return label
+            self._stat[label] = sig   # touched, same contents
+        return None
+
+
 def make_header(grid_json: list[dict[str, Any]], config_toml: str, policy: dict[str, Any],
                 version: str, shape: tuple[int, ...],
                 inputs: dict[str, str] | None = None) -> dict[str, Any]:

@@ -300,3 +300,21 @@ def test_checkpoint_fingerprint_follows_the_physics_not_the_config_text():
     # different physics
     assert fp(vib.replace(**{"body.M": vib.body.M * 1.01})) != base
     assert fp(vib.replace(**{"elastic.friction": "apparent"})) != base
+
+
+def test_checkpoint_fingerprint_covers_the_contents_of_the_terrain_file(tmp_path):
+    # issue 22, class 4: the physics fingerprint packs the ground profile itself, so a
+    # terrain.file edited between an interruption and --resume refuses the resume (rel4)
+    f = tmp_path / "g.csv"
+    f.write_text("x,y\n-1,0\n0,0\n1,0.001\n")
+    vib = vibration_preset().replace(**{"terrain.kind": "profile", "terrain.file": str(f)})
+    hop, settings, box = hopping_preset(), ig.Settings(), ig.bounds(vib)
+
+    def fp():
+        return ig.make_header(vib, hop, settings, 1, 4, box, None, "x")["fingerprint"]
+
+    before = fp()
+    f.write_text("x,y\n-1,0\n0,0\n1,0.002\n")      # the same name, another ground
+    assert fp() != before
+    f.write_text("x,y\n-1,0\n0,0\n1,0.001\n")
+    assert fp() == before

@@ -262,3 +262,34 @@ def test_ctrl_c_keeps_the_finished_designs_and_sigkill_resumes_identically(tmp_p
                    capture_output=True)
     for name in ("trials.csv", "pareto.csv", "pareto.nc"):
         assert filecmp.cmp(tmp_path / "a" / name, tmp_path / "b" / name, shallow=False), name
+
+
+def test_ctrl_c_during_a_design_stops_it_at_once_and_the_resume_asks_the_same(tmp_path,
+                                                                           monkeypatch):
+    # issue 22, class 2: the first Ctrl-C used to let the running design finish (25 s at a
+    # load of 10); now it interrupts the evaluation, which --resume redoes under the same k
+    import os
+    import signal
+    import time
+
+    import bimodal.design.search as search
+
+    real, calls, sent = search.evaluate, [], []
+
+    def evaluate(spec, params):
+        calls.append(1)
+        if len(calls) == 3:                        # during the third design's runs
+            sent.append(time.monotonic())
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(30)                         # stands for minutes of simulation
+        return real(spec, params)
+
+    monkeypatch.setattr(search, "evaluate", evaluate)
+    b = bimodal.design(gravity=G, budget=4, seed=3, out=tmp_path / "b", design=TINY)
+    took = time.monotonic() - sent[0]
+    assert b.interrupted and len(b.trials) == 2 and took < 20, took   # not the 30 s sleep
+    monkeypatch.setattr(search, "evaluate", real)
+    b = bimodal.design(gravity=G, budget=4, seed=3, out=tmp_path / "b", design=TINY,
+                       resume=True)
+    a = bimodal.design(gravity=G, budget=4, seed=3, out=tmp_path / "a", design=TINY)
+    assert b.new_trials == 2 and b.trials == a.trials

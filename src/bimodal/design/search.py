@@ -171,16 +171,21 @@ def completed_rows(study) -> list[dict[str, Any]]:
 
 
 class _StopFlag:
-    """Ctrl-C sets the flag (the trial finishes); a second one interrupts at once."""
+    """Ctrl-C sets the flag; while a design is being evaluated (its simulations, which can
+    take minutes) it also interrupts the evaluation at once: the trial is then marked failed
+    and is asked again under the same k on --resume, as after a kill (issue 22, class 2:
+    stop within a second). Outside an evaluation (recording a trial, writing the outputs)
+    the loop stops after that step; a second Ctrl-C interrupts at once."""
 
     def __init__(self) -> None:
         self.set = False
+        self.evaluating = False
         self._old: Any = None
 
     def _handler(self, signum, frame) -> None:
-        if self.set:
+        first, self.set = not self.set, True
+        if not first or self.evaluating:
             raise KeyboardInterrupt
-        self.set = True
 
     def __enter__(self) -> _StopFlag:
         if threading.current_thread() is threading.main_thread():
@@ -211,7 +216,16 @@ def run_search(spec: DesignSpec, *, budget: int, seed: int, out: Path, resume: b
                 study.sampler = _sampler(spec, seed, done)
                 trial = study.ask(dists)
                 params = {v.name: trial.params[v.name] for v in spec.variables}
-                ev = evaluate(spec, params)
+                stop.evaluating = True
+                try:
+                    ev = evaluate(spec, params)
+                except KeyboardInterrupt:
+                    stop.evaluating = False
+                    if not stop.set:   # not ours (SIGTERM through the CLI's handler): as a kill
+                        raise
+                    study.tell(trial, state=TrialState.FAIL)   # redone under the same k
+                    break
+                stop.evaluating = False
                 cons = [ev.constraints[c] for c in CONSTRAINTS]
                 trial.set_user_attr("index", done)
                 trial.set_user_attr("objectives", list(spec.objectives))

@@ -183,7 +183,9 @@ def test_sigint_stops_a_long_simulate_keeps_and_marks_the_partial_run(tmp_path, 
                                  + err.read_text(errors="replace")[-2000:]) from None
         stopped = time.monotonic() - t0
     assert rc == 130
-    assert stopped < 5.0  # about 0.1 s to stop, the rest is writing the file
+    # about 0.1 s to stop, the rest is writing the file: 1.3-1.8 s at a load of 8-10, but
+    # 5.9-6.8 s seen under a parallel test run (a bound that allows for a loaded machine)
+    assert stopped < 20.0
     text = err.read_text()
     assert "Traceback" not in text and "interrupted at t =" in text
     assert "marked interrupted" in text

@@ -5,7 +5,9 @@ simulation and its metrics) or are refused with the package's error (exit status
 CLI; a diverged run is a SimulationError, status 1): never an "internal error", a raw
 exception, a traceback or a hang (each example has a generous alarm). A fixed, seeded
 corpus goes through the CLI's ``main()`` and counts the catch-all's "internal error"
-uses: zero. Bounded examples here; ``-m slow`` runs many more.
+uses: zero. The options of every command (but those whose valid values start minutes of
+work: plan, design, reproduce, identify geometry and fit) take odd values the same way.
+Bounded examples here; ``-m slow`` runs many more.
 """
 
 from __future__ import annotations
@@ -298,6 +300,154 @@ def short_cases(n: int, seed: int = 0) -> list[list[str]]:
     return cases
 
 
+# --- the options of every command --------------------------------------------------------
+OPTION_VALUES = ["0", "-1", "1", "2", "1e-300", "1e300", "1e400", "nan", "inf", "-inf", "", " ",
+                 "x", "x" * 300, "1000000000000", "-0", "1,2", "1,2,3,4", "a=b", "{d}/nodir/x",
+                 "/dev/zero", ".", "{d}", "ryugu", "none", "auto", "[1]", "{}", "0:1:0",
+                 "force=1", "serial", "dask", "tcp://127.0.0.1:1"]
+"""Odd values typed after any option or as any argument: numbers at and beyond every range,
+text, paths that do not exist or are not files, and words other options take."""
+
+SLOW_COMMANDS = ("plan", "design", "reproduce", "identify geometry", "identify fit")
+"""Commands whose valid values start minutes of work (a planning map, a search, the paper's
+figures): their bad input is tested in their own files (test_plan, test_design, ...)."""
+
+
+def _commands() -> dict:
+    import typer.main
+
+    import bimodal.cli  # noqa: F401  (registers the commands)
+    from bimodal.cli.app import app
+
+    out: dict = {}
+
+    def walk(c, pre):
+        subs = getattr(c, "commands", None)
+        if subs:
+            for n, sub in subs.items():
+                walk(sub, [*pre, n])
+        else:
+            out[" ".join(pre)] = c
+
+    walk(typer.main.get_command(app), [])
+    return out
+
+
+@pytest.fixture(scope="module")
+def inputs(tmp_path_factory) -> dict[str, str]:
+    """Small valid inputs (a run, a map, the example data) the commands' base cases read."""
+    from bimodal.simulation import simulate
+
+    d = tmp_path_factory.mktemp("fuzz-in")
+    simulate(vibration_preset().replace(**{"sim.duration": 0.05})).save(d / "run.nc")
+    code, _, err = run_main(["example-data", str(d / "ex")])
+    assert code == 0, err
+    code, _, err = run_main(["sweep", "--grid", "force=0.2,0.3", "--duration", "0.02",
+                             "--executor", "serial", "--no-progress", "--out", str(d / "map.nc")])
+    assert code == 0, err
+    return {"run": str(d / "run.nc"), "map": str(d / "map.nc"), "ex": str(d / "ex")}
+
+
+def base_args(command: str, inp: dict[str, str], d: str) -> list[str]:
+    """A cheap, valid invocation of ``command`` (a fuzzed option is added or replaced)."""
+    ex = inp["ex"]
+    return {
+        "simulate": ["simulate", "--duration", str(SMALL), "--json"],
+        "animate": ["animate", inp["run"], "--out", f"{d}/a.gif"],
+        "sweep": ["sweep", "--grid", "force=1", "--duration", str(SMALL), "--executor", "serial",
+                  "--no-progress", "--out", f"{d}/m.nc"],
+        "view": ["view", inp["run"], "--out", f"{d}/v.html"],
+        "example-data": ["example-data", f"{d}/ex"],
+        "testbed": ["testbed", "--gravity", "1e-3"],
+        "compare": ["compare", f"{ex}/mocap_run.csv", "--config", f"{ex}/mocap_run.toml",
+                    "--duration", "0.1"],
+        "track": ["track", f"{ex}/tip_video.mp4", "--roi", "60,60,20,20", "--out", f"{d}/t.csv",
+                  "--no-progress"],
+        "plot map": ["plot", "map", inp["map"], "--out", f"{d}/m.png"],
+        "plot run": ["plot", "run", inp["run"], "--out", f"{d}/p.png"],
+        "identify damping": ["identify", "damping", "--restitution", "0.3"],
+        "identify restitution": ["identify", "restitution", f"{ex}/drop.csv", "--contact-height",
+                                 "0"],
+        "identify friction": ["identify", "friction", "--slide", f"{ex}/mocap_run.csv",
+                              "--angle", "10"],
+        "config show": ["config", "show"],
+        "config docs": ["config", "docs"],
+    }[command]
+
+
+def option_case(command: str, param, value: str, inp: dict[str, str], d: str) -> list[str]:
+    """``command``'s base case with ``param`` (an option or an argument) set to ``value``."""
+    args = base_args(command, inp, d)
+    value = value.replace("{d}", d)
+    words = command.split()
+    if param.param_type_name == "argument":
+        # the first positional after the command words
+        if len(args) > len(words) and not args[len(words)].startswith("--"):
+            args[len(words)] = value
+        else:
+            args.insert(len(words), value)
+        return args
+    opt = param.opts[0]
+    if getattr(param, "is_flag", False):
+        return [a for a in args if a != opt] + [opt]
+    if opt in args and not param.multiple:
+        args[args.index(opt) + 1] = value
+        return args
+    return [*args, opt, value]
+
+
+def option_cases(n: int, seed: int = 0) -> list[list[str]]:
+    """A seeded corpus: one option (or argument) of one cheap command at an odd value."""
+    rng = random.Random(seed)
+    cmds = {k: c for k, c in _commands().items() if k not in SLOW_COMMANDS}
+    cases = []
+    while len(cases) < n:
+        name = rng.choice(sorted(cmds))
+        params = [p for p in cmds[name].params if p.name != "help"]
+        if not params:
+            continue
+        cases.append((name, rng.choice(params).name, rng.choice(OPTION_VALUES)))
+    return cases
+
+
+def _option_argv(case, inp, d) -> list[str]:
+    name, pname, value = case
+    param = next(p for p in _commands()[name].params if p.name == pname)
+    return option_case(name, param, value, inp, d)
+
+
+def check_option_outcome(args: list[str]) -> str:
+    """Like :func:`outcome` for any command: anything on stdout is allowed when it ran."""
+    code, out, err = run_main(args)
+    assert "internal error" not in err, (args, err)
+    assert "Traceback" not in err and "Traceback" not in out, (args, err)
+    if code == 0:
+        return "ran"
+    if code == 2 and err.startswith("Usage:"):
+        return "refused"                             # click's own parse error
+    lines = [x for x in err.splitlines() if x.startswith("error:")]
+    assert lines and code in (1, 2), (args, code, err[-500:])
+    assert len(lines) == 1, (args, err[-500:])
+    return "refused" if code == 2 else "failed"
+
+
+@settings(max_examples=15, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_any_option_of_any_command_runs_or_exits_2(inputs, tmp_path, data):
+    cmds = {k: c for k, c in _commands().items() if k not in SLOW_COMMANDS}
+    name = data.draw(st.sampled_from(sorted(cmds)))
+    params = [p for p in cmds[name].params if p.name != "help"]
+    if not params:
+        return
+    param = data.draw(st.sampled_from(params))
+    value = data.draw(st.sampled_from(OPTION_VALUES))
+    import tempfile
+
+    d = tempfile.mkdtemp(dir=tmp_path)             # a fresh folder for each example
+    check_option_outcome(option_case(name, param, value, inputs, d))
+
+
 def _count(cases: list[list[str]]) -> tuple[dict[str, int], list]:
     """Outcomes of ``cases`` and the breaches (the catch-all's uses among them)."""
     seen = {"ran": 0, "refused": 0, "failed": 0, "internal": 0, "bad": 0}
@@ -310,12 +460,37 @@ def _count(cases: list[list[str]]) -> tuple[dict[str, int], list]:
     return seen, breaches
 
 
-def test_the_catch_all_is_never_used_on_the_corpus():
+def _count_options(cases, inputs, tmp_path) -> tuple[dict[str, int], list]:
+    seen = {"ran": 0, "refused": 0, "failed": 0, "internal": 0, "bad": 0}
+    breaches = []
+    for k, case in enumerate(cases):
+        d = tmp_path / f"c{k}"
+        d.mkdir()
+        args = _option_argv(case, inputs, str(d))
+        code, out, err = run_main(args)
+        lines = [x for x in err.splitlines() if x.startswith("error:")]
+        if "internal error" in err:
+            kind = "internal"
+        elif ("Traceback" in err or "Traceback" in out or code not in (0, 1, 2)
+              or (code != 0 and not err.startswith("Usage:") and len(lines) != 1)):
+            kind = "bad"
+        else:
+            kind = "ran" if code == 0 else "refused" if code == 2 else "failed"
+        seen[kind] += 1
+        if kind in ("internal", "bad"):
+            breaches.append((args, err[-300:]))
+    return seen, breaches
+
+
+def test_the_catch_all_is_never_used_on_the_corpus(inputs, tmp_path):
     cases = corpus(30) + short_cases(20)
     seen, breaches = _count(cases)
-    assert seen["internal"] == 0 and breaches == [], breaches
-    assert sum(seen.values()) == len(cases)
+    opts, more = _count_options(option_cases(12), inputs, tmp_path)
+    assert seen["internal"] == 0 and opts["internal"] == 0, breaches + more
+    assert breaches == [] and more == [], breaches + more
+    assert sum(seen.values()) == len(cases) and sum(opts.values()) == 12
     assert seen["ran"] > 0 and seen["refused"] > 0           # the corpus reaches both
+    assert opts["ran"] > 0 and opts["refused"] > 0
 
 
 @pytest.mark.slow
@@ -335,8 +510,20 @@ def test_slow_coupled_pairs_many(preset, pair, data):
 
 
 @pytest.mark.slow
-def test_slow_catch_all_on_a_large_corpus():
+def test_slow_catch_all_on_a_large_corpus(inputs, tmp_path):
     cases = corpus(1000, seed=1) + short_cases(300, seed=1)
     seen, breaches = _count(cases)
-    assert seen["internal"] == 0 and breaches == [], breaches
+    opts, more = _count_options(option_cases(600, seed=1), inputs, tmp_path)
+    print(f"catch-all corpus: {len(cases)} --set/short-option cases {seen}; {600} option"
+          f" cases {opts}")
+    assert seen["internal"] == 0 and opts["internal"] == 0, breaches + more
+    assert breaches == [] and more == [], breaches + more
     assert sum(seen.values()) == len(cases)
+
+
+@pytest.mark.slow
+@settings(max_examples=400, deadline=None, database=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@given(data=st.data())
+def test_slow_any_option_many(inputs, tmp_path, data):
+    test_any_option_of_any_command_runs_or_exits_2.hypothesis.inner_test(inputs, tmp_path, data)

@@ -472,3 +472,36 @@ def test_the_search_recovers_a_known_front(tmp_path, monkeypatch):
     assert len(front) >= 10
     assert sum(err) / len(err) < 0.05, (sum(err) / len(err), len(front))
     assert min(f1) < 0.05 and max(f1) > 0.9
+
+
+def test_ctrl_c_during_a_design_stops_it_at_once_and_the_resume_asks_the_same(tmp_path,
+                                                                           monkeypatch):
+    # issue 22, class 2: the first Ctrl-C used to let the running design finish (25 s at a
+    # load of 10); now it interrupts the evaluation, which --resume redoes under the same k
+    import os
+    import signal
+    import time
+
+    import bimodal.design.search as search
+
+    real, calls, sent = search.evaluate, [], []
+
+    def evaluate(spec, params):
+        calls.append(1)
+        if len(calls) == 3:                        # during the third design's runs
+            sent.append(time.monotonic())
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(30)                         # stands for minutes of simulation
+        return real(spec, params)
+
+    monkeypatch.setattr(search, "evaluate", evaluate)
+    b = bimodal.design(gravity=G, budget=4, seed=3, out=tmp_path / "b", design=TINY,
+                       executor="serial")   # one at a time, in this process
+    took = time.monotonic() - sent[0]
+    assert b.interrupted and len(b.trials) == 2 and took < 20, took   # not the 30 s sleep
+    monkeypatch.setattr(search, "evaluate", real)
+    b = bimodal.design(gravity=G, budget=4, seed=3, out=tmp_path / "b", design=TINY,
+                       resume=True, executor="serial")
+    a = bimodal.design(gravity=G, budget=4, seed=3, out=tmp_path / "a", design=TINY,
+                       executor="serial")
+    assert b.new_trials == 2 and b.trials == a.trials

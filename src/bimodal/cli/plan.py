@@ -64,7 +64,7 @@ def plan(
                      as_json, rebuild, workers)
         return
 
-    from bimodal.planning import load_or_build, naive_crawl, naive_hop
+    from bimodal.planning import naive_crawl, naive_hop
     from bimodal.planning.executor import summary_row
     from bimodal.planning.planner import Policy
     from bimodal.planning.surrogate import cache_dir, map_key
@@ -73,7 +73,7 @@ def plan(
     if not cached and not as_json:
         typer.echo("building the planning map (once per configuration, about 2 min on 2 cores)...",
                    err=True)
-    s = load_or_build(cfg, grid, rebuild=rebuild, max_workers=workers, progress=not as_json)
+    s = _load_map(cfg, grid, rebuild, workers, as_json)
     from bimodal.planning import run_closed_loop
 
     res = run_closed_loop(Policy(s, distance, minimize, tolerance), distance, seed=seed)
@@ -90,14 +90,28 @@ def plan(
     _echo_trip(res, payload.get("naive", []), s.source, out, torque_width=5)
 
 
+def _load_map(cfg, grid, rebuild: bool, workers: int | None, as_json: bool):
+    """The planning map (cached, or built); Ctrl-C during the build says what it kept."""
+    from bimodal.planning import load_or_build
+    from bimodal.sweep import SweepInterrupted
+
+    try:
+        return load_or_build(cfg, grid, rebuild=rebuild, max_workers=workers,
+                             progress=not as_json)
+    except SweepInterrupted as exc:
+        typer.echo(f"\n{exc}", err=True)
+        raise typer.Exit(130) from None
+
+
 def _save_and_print_json(res, payload: dict, out: Path | None, as_json: bool) -> bool:
     """Write the plan's JSON and figure to ``out``; print the JSON with ``--json`` (True: the
     command's output is done)."""
     if out is not None:
-        from bimodal.util.outputs import save_figure, write_text
+        from bimodal.util.outputs import all_or_none, save_figure, write_text
 
-        write_text(out, json.dumps(_clean(payload), indent=1) + "\n")
-        save_figure(res.plot(), out.with_suffix(".png"), dpi=120)
+        with all_or_none(out, out.with_suffix(".png")):  # the pair, or neither of them
+            write_text(out, json.dumps(_clean(payload), indent=1) + "\n")
+            save_figure(res.plot(), out.with_suffix(".png"), dpi=120)
     if as_json:
         typer.echo(json.dumps(_clean(payload)))
     return as_json
@@ -126,6 +140,9 @@ def _grid(text: str | None):
         return SurrogateGrid()
     try:
         d = json.loads(text)
+    except RecursionError:   # the parser recurses: 50 000 brackets overflow the stack
+        raise ConfigError(f"--map-grid = {text[:20]!r}... nests too deeply: give one JSON"
+                          " object of lists") from None
     except ValueError as exc:
         raise ConfigError(f"--map-grid = {text!r} is not JSON: {exc}") from None
     fields = ("forces", "torques", "brake_times", "phases", "settle")
@@ -144,7 +161,6 @@ def _plan_course(cfg, grid, distance: float, minimize: str, tolerance: float, se
                  compare: bool, out: Path | None, as_json: bool, rebuild: bool,
                  workers: int | None) -> None:
     """``bimodal plan --terrain``: analyse the ground ahead, then drive over it."""
-    from bimodal.planning import load_or_build
     from bimodal.planning.executor import summary_row
     from bimodal.planning.surrogate import cache_dir, map_key
     from bimodal.planning.terrain_plan import MODES, analyse_course, ground_class, run_course
@@ -154,7 +170,7 @@ def _plan_course(cfg, grid, distance: float, minimize: str, tolerance: float, se
     if not cached and not as_json:
         typer.echo("building the planning map of the ground class (once per configuration,"
                    " about 2 min on 2 cores)...", err=True)
-    s = load_or_build(base, grid, rebuild=rebuild, max_workers=workers, progress=not as_json)
+    s = _load_map(base, grid, rebuild, workers, as_json)
     course = analyse_course(cfg, distance, s, minimize)
     res = run_course(course, mode=policy, minimize=minimize, tolerance=tolerance, seed=seed)
     payload = res.to_dict()

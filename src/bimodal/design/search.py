@@ -11,8 +11,8 @@ have asked, whatever interrupted it (a trial a kill left running is marked faile
 asked again under the same k; the parents reach the children's strategy in trial order,
 whether NSGA-II has just selected them or reads them from the study's cache).
 
-Ctrl-C stops after the current trial, keeping what finished; a second Ctrl-C stops at once
-(the interrupted trial is redone on resume).
+Ctrl-C stops at once, keeping what finished: one at a time it interrupts the design being
+evaluated, which is told failed and redone under its k on resume (as after a kill).
 
 On a pool or Dask (``executor="process"`` / ``"dask"``, ``scheduler``) the trials of one
 NSGA-II generation are asked together, evaluated in parallel on the sweep executors
@@ -179,16 +179,21 @@ def completed_rows(study) -> list[dict[str, Any]]:
 
 
 class _StopFlag:
-    """Ctrl-C sets the flag (the trial finishes); a second one interrupts at once."""
+    """Ctrl-C sets the flag; while a design is being evaluated (its simulations, which can
+    take minutes) it also interrupts the evaluation at once: the trial is then marked failed
+    and is asked again under the same k on --resume, as after a kill (issue 22, class 2:
+    stop within a second). Outside an evaluation (recording a trial, writing the outputs)
+    the loop stops after that step; a second Ctrl-C interrupts at once."""
 
     def __init__(self) -> None:
         self.set = False
+        self.evaluating = False
         self._old: Any = None
 
     def _handler(self, signum, frame) -> None:
-        if self.set:
+        first, self.set = not self.set, True
+        if not first or self.evaluating:
             raise KeyboardInterrupt
-        self.set = True
 
     def __enter__(self) -> _StopFlag:
         if threading.current_thread() is threading.main_thread():
@@ -262,7 +267,16 @@ def run_search(spec: DesignSpec, *, budget: int, seed: int, out: Path, resume: b
                 study.sampler = _sampler(spec, seed, done)
                 trial = study.ask(dists)
                 params = {v.name: trial.params[v.name] for v in spec.variables}
-                ev = evaluate(spec, params)
+                stop.evaluating = True
+                try:
+                    ev = evaluate(spec, params)
+                except KeyboardInterrupt:
+                    stop.evaluating = False
+                    if not stop.set:   # not ours (SIGTERM through the CLI's handler): as a kill
+                        raise
+                    study.tell(trial, state=TrialState.FAIL)   # redone under the same k
+                    break
+                stop.evaluating = False
                 _tell(study, spec, seed, trial, done, ev.values, ev.constraints, ev.details)
                 done += 1
                 new += 1
@@ -283,8 +297,8 @@ class _WaitInterrupt(_StopFlag):
     waiting = False
 
     def _handler(self, signum, frame) -> None:
-        self.set = True
-        if self.waiting:
+        first, self.set = not self.set, True
+        if not first or self.waiting:   # a second one interrupts wherever it lands
             raise KeyboardInterrupt
 
 

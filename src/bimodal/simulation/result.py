@@ -180,7 +180,9 @@ class SimulationResult:
                 # streamed by pandas: a long run's text is never held in memory whole
                 self.to_dataframe().to_csv(fh, float_format="%.17g", lineterminator="\n")
         else:
-            raise ValueError(f"output file {str(p)!r}: the suffix must be .nc or .csv")
+            from bimodal.errors import ConfigError
+
+            raise ConfigError(f"output file {str(p)!r}: the suffix must be .nc or .csv")
         return p
 
 
@@ -189,16 +191,19 @@ def load_result(path: str | Path) -> SimulationResult:
 
     Raises
     ------
-    FileNotFoundError
-        The file does not exist.
+    bimodal.errors.MissingFileError
+        The file does not exist (a ``FileNotFoundError`` too).
     bimodal.errors.InputFileError
         It is not a saved run (not netCDF/CSV, a sweep map, no config), in one line.
     """
-    from bimodal.errors import BimodalError, InputFileError
+    from bimodal.errors import BimodalError, InputFileError, MissingFileError
+    from bimodal.util.outputs import check_input
 
     p = Path(path)
+    # first: a name too long for the file system makes exists() itself raise
+    check_input(p, "run", where=f"result file {str(p)!r}", hint="give a saved run")
     if not p.exists():
-        raise FileNotFoundError(f"result file {str(p)!r} does not exist")
+        raise MissingFileError(f"result file {str(p)!r} does not exist")
     if p.is_dir():
         raise InputFileError(f"result file {str(p)!r} is a folder, not a saved run")
     if p.suffix not in (".nc", ".csv"):
@@ -227,9 +232,9 @@ def _first_line(exc: BaseException) -> str:
 def _open_netcdf(p: Path) -> xr.Dataset:
     """A netCDF file loaded into memory, or InputFileError if it is not netCDF/HDF5."""
     from bimodal.errors import InputFileError
-    from bimodal.util.outputs import note_input
+    from bimodal.util.outputs import check_input
 
-    note_input(p, "run")
+    check_input(p, "run", where=f"result file {str(p)!r}", hint="give a saved run")
     with open(p, "rb") as fh:
         magic = fh.read(8)
     if magic != b"\x89HDF\r\n\x1a\n":
@@ -253,6 +258,9 @@ def check_single_run(ds: xr.Dataset, p: Path | str) -> None:
 DRAWN_VARS = ("x", "y", "theta", "root_x", "root_y", "tip_x", "tip_y")
 """Positions the plots, the viewer and the animation draw: never infinite; in a simulated
 run never NaN either (a measurement leaves what it did not see NaN)."""
+MAX_POSITION = {name: 1e9 if name == "theta" else 1e6 for name in DRAWN_VARS}
+"""Largest magnitude of each drawn position (m; theta in rad, unwrapped): a run beyond 1000
+km (or a billion radians) is a damaged file, and the viewer's float32 would overflow."""
 
 
 def check_series(ds: xr.Dataset, p: Path | str) -> None:
@@ -285,6 +293,13 @@ def check_series(ds: xr.Dataset, p: Path | str) -> None:
             k = np.unravel_index(int(np.argmax(bad)), v.shape)[0]
             raise InputFileError(f"{where}: {name} = {v[bad].flat[0]} at t = {t[k]:.9g} s"
                                  f" (sample {k}) is not a finite number")
+        with np.errstate(invalid="ignore"):
+            far = np.abs(v) > MAX_POSITION[name]
+        if far.any():  # finite but beyond any run: the views would overflow (float32)
+            k = np.unravel_index(int(np.argmax(far)), v.shape)[0]
+            raise InputFileError(f"{where}: {name} = {v[far].flat[0]:.6g} at t = {t[k]:.9g} s"
+                                 f" (sample {k}) is out of range: must be within"
+                                 f" +-{MAX_POSITION[name]:g} ({'rad' if 'theta' in name else 'm'})")
 
 
 def _check_rows(text: str, p: Path) -> None:
@@ -307,9 +322,9 @@ def _check_rows(text: str, p: Path) -> None:
 
 
 def _load_csv(p: Path) -> SimulationResult:
-    from bimodal.util.outputs import note_input
+    from bimodal.util.outputs import check_input
 
-    note_input(p, "run")
+    check_input(p, "run", where=f"result file {str(p)!r}", hint="give a saved run")
     text = p.read_text()
     cfg_lines, status, message, source = [], 0, "", "simulation"
     for line in text.splitlines():

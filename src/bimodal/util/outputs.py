@@ -18,6 +18,7 @@ import errno
 import math
 import os
 import shutil
+import stat
 import tempfile
 from collections.abc import Iterable, Iterator
 from pathlib import Path
@@ -65,6 +66,44 @@ def note_input(path: str | Path, what: str) -> None:
         return
     with contextlib.suppress(OSError, ValueError):
         _INPUTS.setdefault(os.path.realpath(path), what)
+    with contextlib.suppress(OSError, ValueError):  # a hard link is another name of it
+        st = os.stat(path)
+        _INPUTS.setdefault(f"inode:{st.st_dev}:{st.st_ino}", what)
+
+
+def check_input(path: str | Path, what: str, *, where: str | None = None,
+                max_bytes: int | None = None, error: type[Exception] | None = None,
+                hint: str = "give a file") -> Path:
+    """Note ``path`` as an input of the command (:func:`note_input`) and refuse, before it is
+    read, what cannot be read safely: a FIFO, a device or a socket (reading blocks forever,
+    or never ends: ``/dev/zero``) and, with ``max_bytes``, a file larger than that. The one
+    check every reader of a user's file makes (issue 22, class 9).
+
+    ``what`` is what it is read as (``terrain.file``, ``--config``, ``run``), ``where`` how
+    the message names it (default ``what 'path'``); ``error`` is the exception raised
+    (default :class:`~bimodal.errors.InputFileError`). A missing file or a folder is left to
+    the reader, which says so in its own words.
+    """
+    from bimodal.errors import InputFileError
+
+    err = error or InputFileError
+    p = Path(path)
+    where = where or f"{what} {str(p)!r}"
+    note_input(p, what)
+    try:
+        st = os.stat(p)
+    except FileNotFoundError:
+        return p   # missing: the reader says so in its own words
+    except (OSError, ValueError) as exc:   # a name too long, a loop of links, a NUL byte
+        raise err(f"{where} cannot be read: {describe_os_error(exc)}") from None
+    if stat.S_ISDIR(st.st_mode):
+        return p
+    if not stat.S_ISREG(st.st_mode):
+        raise err(f"{where} is not a regular file (a FIFO, a device or a socket): {hint}")
+    if max_bytes is not None and st.st_size > max_bytes:
+        raise err(f"{where} is {st.st_size} bytes: at most {max_bytes} bytes are read"
+                  f" ({max_bytes / 2**20:g} MiB)")
+    return p
 
 
 def forget_input(path: str | Path) -> None:
@@ -74,15 +113,22 @@ def forget_input(path: str | Path) -> None:
         return
     with contextlib.suppress(OSError, ValueError):
         _INPUTS.pop(os.path.realpath(path), None)
+        st = os.stat(path)
+        _INPUTS.pop(f"inode:{st.st_dev}:{st.st_ino}", None)
 
 
 def refuse_input(path: str | Path, option: str = "--out") -> None:
-    """ConfigError if ``path`` (resolved: links, ``..``) is a file this process reads."""
+    """ConfigError if ``path`` (resolved: links, ``..``; or a hard link: the same inode) is
+    a file this process reads."""
     what = None
     if _INPUTS is None:
         return
     with contextlib.suppress(OSError, ValueError):  # ConfigError is a ValueError: raised below
         what = _INPUTS.get(os.path.realpath(path))
+    if what is None:
+        with contextlib.suppress(OSError, ValueError):  # a hard link to an input
+            st = os.stat(path)
+            what = _INPUTS.get(f"inode:{st.st_dev}:{st.st_ino}")
     if what is not None:
         raise ConfigError(f"{option} {str(path)!r} is an input of this command ({what}):"
                           " writing it would destroy it; choose another name")
@@ -118,7 +164,7 @@ def check_output(path: str | Path, option: str = "--out", suffixes: Iterable[str
     check_name(p, where, extra=0 if directory else TEMP_EXTRA)
     if directory:
         if p.exists() and not p.is_dir():
-            raise ConfigError(f"{where} exists and is not a folder")
+            raise ConfigError(f"{where} is a file, not a folder: give a folder")
         folder = p if p.is_dir() else p.parent
     else:
         if p.is_dir() and p.suffix.lower() != ".zarr":
@@ -134,6 +180,53 @@ def check_output(path: str | Path, option: str = "--out", suffixes: Iterable[str
         raise ConfigError(f"{where}: {str(folder)!r} is not a folder")
     _probe_writable(folder, where)
     return p
+
+
+@contextlib.contextmanager
+def made_folder(path: str | Path, *, parents: bool = False) -> Iterator[Path]:
+    """Create the output folder ``path`` (if missing) for the block's writes; if the block
+    fails and this call created the folder, remove it again when it is still empty (a full
+    disk or a Ctrl-C then leaves nothing behind, not an empty folder under the final name).
+    Files the block finished are whole (each written atomically) and are kept."""
+    p = Path(path)
+    created = not p.exists()
+    try:
+        p.mkdir(parents=parents, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"cannot create the folder {str(p)!r}:"
+                          f" {describe_os_error(exc)}") from None
+    try:
+        yield p
+    except BaseException:
+        if created:
+            with contextlib.suppress(OSError):
+                p.rmdir()  # only if empty
+        raise
+
+
+@contextlib.contextmanager
+def all_or_none(*paths: str | Path) -> Iterator[None]:
+    """Outputs that belong together (a plan's JSON and its figure): if the block fails, the
+    ones it already wrote are removed again, so that no half of a pair is left to be taken
+    for the whole (each file is written atomically; this makes the pair so)."""
+    def ident(p: Path) -> tuple[int, int] | None:
+        try:
+            st = os.stat(p)
+        except OSError:
+            return None
+        return (st.st_ino, st.st_mtime_ns)
+
+    ps = [Path(p) for p in paths]
+    before = {p: ident(p) for p in ps}
+    try:
+        yield
+    except BaseException:
+        for p in ps:
+            now = ident(p)
+            if now is not None and now != before[p]:
+                with contextlib.suppress(OSError):
+                    p.unlink()
+        raise
 
 
 TEMP_EXTRA = len(".") + len(".") + 8 + len(".tmp")

@@ -82,14 +82,21 @@ def test_the_eccentric_weight_keeps_its_wall():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="documented gap (docs/model.md, 'Claims at a converged"
-                   " step'): the micro-hop height falls with dt (1.25, 1.15, 0.87 mm at dt, dt/2,"
-                   " dt/4) and leaves the 1-3 mm band at a quarter step")
-def test_micro_hop_height_holds_at_a_quarter_step():
+def test_micro_hop_height_is_converged_in_the_step_within_its_spread():
+    # docs/model.md, "Claims at a converged step": with 32 phases the quarter step's mean is
+    # inside the 1-3 mm band and within two combined standard errors of the default step's
+    # (8 phases could not tell: their standard error is as large as the moves)
+    import numpy as np
+
     from bimodal.simulation.ensemble import simulate_ensemble
 
     s = Settings()   # the claim's condition as the score reads it: 0.219 N, 7.5e-4 G
-    cfg = vibration_preset(0.219).replace(**{"sim.dt": 2.5e-5, "sim.duration": s.vib_duration,
-                                             "environment.gravity": 7.5e-4})
-    h = simulate_ensemble(cfg, s.phases).metric_stats()["max_tip_height"]["mean"] * 1e3
-    assert 1.0 <= h <= 3.0, f"{h:.3f} mm"
+    stats = []
+    for dt in (1e-4, 2.5e-5):
+        cfg = vibration_preset(0.219).replace(**{"sim.dt": dt, "sim.duration": s.vib_duration,
+                                                 "environment.gravity": 7.5e-4})
+        h = np.array([m.max_tip_height for m in simulate_ensemble(cfg, 32).metrics]) * 1e3
+        stats.append((h.mean(), h.std(ddof=1) / np.sqrt(h.size)))
+    (m1, se1), (m4, se4) = stats
+    assert 1.0 <= m4 <= 3.0, f"{m4:.3f} mm"
+    assert abs(m4 - m1) <= 2.0 * np.hypot(se1, se4), (stats, "a step effect beyond sampling")

@@ -1,0 +1,250 @@
+"""Landing attitude control: the eccentric motor's rotor as a reaction wheel in flight.
+
+In flight the only actuator is the motor. No external torque acts about the robot's true
+centre of mass G (gravity is uniform and acts there), so the angular momentum about G is
+conserved, and changing the rotor's speed hands angular momentum between rotor and body.
+From the kinetic energy of docs/model.md ("Eccentric weight"),
+
+    T = 1/2 M |C'|^2 + 1/2 (I - J_M) w^2 + 1/2 J_M Omega^2 + s Omega (C'.u_p + w (v.u)),
+
+with w = theta', Omega = w + omega_M, s = m_e r_e, v = R(theta) v_M and
+G = C + (s / M) u, the angular momentum about G is (the C' terms cancel)
+
+    L_G = (I + 2 s (v.u) - s^2 / M) w + (J_M + s (v.u) - s^2 / M) omega_M.        (L)
+
+So at a fixed L_G a change of rotor speed d omega_M changes the body's rate by
+
+    dw = -(J_M + s (v.u) - s^2 / M) / (I + 2 s (v.u) - s^2 / M) d omega_M,
+
+whose mean over a turn of the weight (v.u averages to zero) is
+-(J_M - s^2 / M) / (I - s^2 / M) (:func:`rate_per_rotor_speed`): 0.0163 rad/s per rad/s on
+the hopping preset's robot, so stopping its rotor from 157 rad/s turns the body by
+2.56 rad/s the other way (counter-clockwise: the rotor turns counter-clockwise).
+
+**The controller** (:class:`LandingControl`, :func:`controlled_hop`). Every ``period`` s of
+a flight (no corner and no rod tip on the ground) it measures the attitude theta, the rate
+w, the rotor speed omega_M and the height, computes L_G by (L), the time left to touch-down
+(the CoM falling ballistically to its rest height above the ground under it) and asks for
+a body rate that brings the attitude to upright on the local ground (theta = ground angle
++ 2 pi k, the nearest k) with a time constant of a quarter of the time left (clipped to
+``tau_min``-``tau_max``)::
+
+    w_des = -wrap(theta - theta_up) / tau,
+    omega_cmd = (L_G - (I - s^2/M) w_des) / (J_M - s^2/M),  clipped to [0, omega_max],
+
+a command the motor follows at ``T_max`` (its ramp and braking torque). On the ground it
+brakes the rotor to rest at ``ground_T`` (a gentle torque: braking is a reaction torque
+the contacts must hold); a later flight (a bounce) is controlled again.
+
+Limits: the rotor turns one way only (omega_M >= 0), so the reachable body rates are
+(L_G - (J_M - s^2/M) omega_M) / (I - s^2/M) for omega_M in [0, omega_max]; a
+body that must turn faster than that cannot be brought upright. The rotor at landing
+holds the angular momentum the body does not, so it lands spinning (its eccentric force
+s omega_M^2 shakes the robot on the ground until the gentle brake has stopped it).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from bimodal.core import layout as L
+from bimodal.model.params import Config, ConfigError
+from bimodal.simulation.simulator import MotorCommand, SimState, Simulator
+
+__all__ = ["LandingControl", "LandingRecord", "angular_momentum_G", "controlled_hop",
+           "rate_per_rotor_speed", "rotor_speed_for_rate"]
+
+
+def _s(config: Config) -> float:
+    return config.motor.m_e * config.motor.r_e
+
+
+def _vu(config: Config, theta: float, theta_M: float) -> float:
+    """v.u: the motor axis offset (world frame) along the eccentric weight's direction (m)."""
+    ax, ay = config.motor_axis
+    phi = theta + theta_M
+    c, sn = math.cos(theta), math.sin(theta)
+    return (ax * c - ay * sn) * math.cos(phi) + (ax * sn + ay * c) * math.sin(phi)
+
+
+def angular_momentum_G(config: Config, state: SimState) -> float:
+    """Angular momentum of body, rotor and eccentric weight about the true CoM (N m s),
+    Eq. (L) of the module docstring, from the state's attitude, rate and rotor speed."""
+    s, m = _s(config), config.body.M
+    vu = _vu(config, state.theta, float(state.q[L.Q_THM]))
+    w = state.velocity[2]
+    wm = state.omega_M
+    return ((config.body.I + 2.0 * s * vu - s * s / m) * w
+            + (config.motor.J_M + s * vu - s * s / m) * wm)
+
+
+def rate_per_rotor_speed(config: Config, vu: float = 0.0) -> float:
+    """dw / d omega_M at a fixed angular momentum about the true CoM (dimensionless,
+    negative): -(J_M + s vu - s^2/M) / (I + 2 s vu - s^2/M); ``vu`` = 0 is its mean over a
+    turn of the eccentric weight."""
+    s, m = _s(config), config.body.M
+    return -(config.motor.J_M + s * vu - s * s / m) / (config.body.I + 2.0 * s * vu - s * s / m)
+
+
+def rotor_speed_for_rate(config: Config, L_G: float, rate: float) -> float:
+    """The rotor speed (rad/s) at which the body turns at ``rate`` (rad/s) with angular
+    momentum ``L_G`` about the true CoM (mean over a turn of the weight; unclipped)."""
+    s, m = _s(config), config.body.M
+    return (L_G - (config.body.I - s * s / m) * rate) / (config.motor.J_M - s * s / m)
+
+
+def wrap(a: float) -> float:
+    """An angle modulo a turn, in [-pi, pi)."""
+    return float(np.remainder(a + math.pi, 2.0 * math.pi) - math.pi)
+
+
+@dataclass(frozen=True)
+class LandingControl:
+    """Parameters of the in-flight attitude controller (module docstring).
+
+    ``T_max`` (N m) and ``omega_max`` (rad/s) bound the motor: None takes the hop's own
+    T_Md and omega_Md. ``rest_height`` (m): the CoM's height above the ground at
+    touch-down for the time-to-go (None: the config's static rest height).
+    """
+
+    period: float = 0.02
+    tau_min: float = 0.25
+    tau_max: float = 2.0
+    ground_T: float = 1.5e-3
+    T_max: float | None = None
+    omega_max: float | None = None
+    rest_height: float | None = None
+
+    def __post_init__(self) -> None:
+        for name in ("period", "tau_min", "tau_max", "ground_T"):
+            v = getattr(self, name)
+            if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ConfigError(f"LandingControl.{name} = {v!r} is not allowed: expected a"
+                                  " positive number")
+        if self.tau_min > self.tau_max:
+            raise ConfigError(f"LandingControl.tau_min = {self.tau_min!r} is above tau_max ="
+                              f" {self.tau_max!r}")
+
+
+@dataclass
+class LandingRecord:
+    """What a controlled hop did: lift-off and first touch-down (time, attitude, rate and
+    rotor speed), and the final attitude."""
+
+    lifted: bool = False
+    t_liftoff: float = math.nan
+    theta_liftoff: float = math.nan
+    rate_liftoff: float = math.nan
+    omega_M_liftoff: float = math.nan
+    L_G_liftoff: float = math.nan
+    t_touchdown: float = math.nan
+    theta_touchdown: float = math.nan
+    rate_touchdown: float = math.nan
+    omega_M_touchdown: float = math.nan
+    flights: int = 0
+    commands: list[tuple[float, float]] = field(default_factory=list, repr=False)
+
+
+def _airborne(state: SimState) -> bool:
+    return bool((state.rod_contact == 0).all() and (state.corner_contact == 0).all())
+
+
+def _ground(config: Config, x: float) -> tuple[float, float]:
+    """(height, angle) of the ground under x."""
+    t = config.terrain
+    if t.kind == "flat":
+        return 0.0, 0.0
+    from bimodal.model.terrain import ground_angle, heights
+
+    return float(heights(t, np.array([x]))[0]), float(ground_angle(t, x))
+
+
+def time_to_touchdown(config: Config, state: SimState, rest_height: float) -> float:
+    """Seconds until the CoM, falling ballistically, is ``rest_height`` above the ground
+    under its present x (0 when it already is below)."""
+    g = config.environment.g
+    h, _ = _ground(config, state.x)
+    dy = state.y - (h + rest_height)
+    vy = state.velocity[1]
+    if g <= 0.0:
+        return math.inf if vy >= 0 else max(dy, 0.0) / -vy
+    disc = vy * vy + 2.0 * g * dy
+    return max((vy + math.sqrt(disc)) / g, 0.0) if disc > 0 else 0.0
+
+
+def flight_command(config: Config, state: SimState, ctl: LandingControl, omega_max: float,
+                   T_max: float, rest_height: float) -> MotorCommand:
+    """The motor command for one control period in flight (module docstring)."""
+    L_G = angular_momentum_G(config, state)
+    _, up = _ground(config, state.x)
+    e = wrap(state.theta - up)
+    tau = min(max(0.25 * time_to_touchdown(config, state, rest_height), ctl.tau_min),
+              ctl.tau_max)
+    w_cmd = rotor_speed_for_rate(config, L_G, -e / tau)
+    w_cmd = min(max(w_cmd, 0.0), omega_max)
+    if w_cmd <= 0.0:
+        return MotorCommand(brake=True, T_Md=T_max)
+    return MotorCommand(omega_Md=w_cmd, T_Md=T_max)
+
+
+def controlled_hop(sim: Simulator, F: float, T: float, t_brake: float, settle: float,
+                   ctl: LandingControl | None = None, lift_wait: float = 2.0,
+                   max_time: float = 60.0) -> LandingRecord:
+    """A hop segment from rest with the landing controller: the ramp at (F, T) for
+    ``t_brake`` s and then the speed held until lift-off (at most ``lift_wait`` s more:
+    without a lift-off the rotor is braked at T, as an uncontrolled segment); in flight the
+    controller of :class:`LandingControl`; on the ground the rotor braked at ``ground_T``.
+    Ends ``settle`` s after the rotor has stopped on the ground with the body at rest (or
+    after ``max_time`` s). Deterministic: the same state and arguments give the same run."""
+    from bimodal.planning.executor import _settle
+    from bimodal.planning.surrogate import omega_of, stop_time
+
+    ctl = ctl or LandingControl()
+    cfg = sim.config
+    omega_max = ctl.omega_max if ctl.omega_max is not None else omega_of(cfg, F)
+    T_max = ctl.T_max if ctl.T_max is not None else T
+    if ctl.rest_height is not None:
+        rest_h = ctl.rest_height
+    else:
+        h0, _ = _ground(cfg, sim.state.x)
+        rest_h = sim.state.y - h0
+    rec = LandingRecord()
+    t0 = sim.t
+    dt = ctl.period
+    st = sim.step(t_brake, MotorCommand(F_Md=F, T_Md=T)) if t_brake > 0 else sim.state
+    # hold the speed until lift-off
+    while not _airborne(st) and sim.t < t0 + t_brake + lift_wait:
+        st = sim.step(dt)
+    if not _airborne(st):
+        sim.step(stop_time(cfg, F, T, t_brake) + settle, MotorCommand(brake=True, T_Md=T))
+        _settle(sim)
+        return rec
+    rec.lifted = True
+    rec.t_liftoff, rec.theta_liftoff = st.t, st.theta
+    rec.rate_liftoff, rec.omega_M_liftoff = st.velocity[2], st.omega_M
+    rec.L_G_liftoff = angular_momentum_G(cfg, st)
+    air = True
+    rec.flights = 1
+    ground_cmd = MotorCommand(brake=True, T_Md=ctl.ground_T)
+    while sim.t < t0 + max_time:
+        if air:
+            cmd = flight_command(cfg, st, ctl, omega_max, T_max, rest_h)
+            rec.commands.append((st.t, cmd.speed(cfg)))
+            st = sim.step(dt, cmd)
+        else:
+            st = sim.step(dt, ground_cmd)
+        now = _airborne(st)
+        if air and not now and math.isnan(rec.t_touchdown):
+            rec.t_touchdown, rec.theta_touchdown = st.t, st.theta
+            rec.rate_touchdown, rec.omega_M_touchdown = st.velocity[2], st.omega_M
+        if now and not air:
+            rec.flights += 1
+        air = now
+        if not air and st.omega_M <= 0.0:
+            break
+    sim.step(settle, ground_cmd)
+    _settle(sim)
+    return rec

@@ -1,13 +1,15 @@
 """The course benchmark of docs/planning.md (issue 24): a step ahead, a goal beyond it.
 
 Run: python benchmarks/plan_course.py [--seeds 20] [--heights 0.03 0.01] [--workers 1]
-     [--max-wall S]
+     [--max-wall S] [--no-landing-control]
 
 The hopping preset at 1.25e-3 G on flat ground with a step of each height whose face is
 0.3 m ahead of the start's CoM, goal 0.6 m beyond the face (0.9 m from the start).
 For each height and seed (the executed run's initial eccentric phase) it runs the
 terrain-aware planner (time-minimal) and its three baselines (bimodal.planning.
-terrain_plan.MODES): crawl-only, hop-only, scripted. Success: within 5 % of the distance
+terrain_plan.MODES): crawl-only, hop-only, scripted. The planner's hops land with the
+landing controller (planning/landing.py; ``--no-landing-control``: without it, the ramp and
+the brake as the baselines' hops). Success: within 5 % of the distance
 (45 mm) and not tipped over. Prints a markdown table (its first line the measured
 marker of tests/test_doc_tables.py), then the wall time.
 
@@ -49,7 +51,10 @@ def main() -> None:
     ap.add_argument("--max-wall", type=float, default=0.0,
                     help="start no new seed after this many s (0: no limit); the marker"
                          " then names the seeds run")
+    ap.add_argument("--no-landing-control", action="store_true",
+                    help="the planner's hops without the landing controller")
     args = ap.parse_args()
+    landing = not args.no_landing_control
     heights = list(args.heights)
     t_start = time.perf_counter()
     notes = []
@@ -58,7 +63,7 @@ def main() -> None:
         cfg = hopping_preset().replace(**{"terrain.kind": "step", "terrain.step_height": H,
                                           "terrain.step_x": STEP_X})
         s = load_or_build(ground_class(cfg), max_workers=args.workers)
-        course = analyse_course(cfg, DISTANCE, s, "time")
+        course = analyse_course(cfg, DISTANCE, s, "time", landing=landing)
         same = all(o.passable and len(o.crawl_forces) == len(s.grid.forces)
                    for o in course.obstacles)
         courses[H] = (course, same)
@@ -73,8 +78,9 @@ def main() -> None:
                 h = o.hop
                 notes.append(f"{H * 1e3:g} mm: no force of the map crawls over it; the planner"
                              f" hops {h.F_Md:g} N, {h.T_Md * 1e3:g} mN m from a"
-                             f" {h.gap * 1e3:g} mm gap, which cleared it upright in"
-                             f" {h.p_success:.0%} of the probe's phases")
+                             f" {h.gap * 1e3:g} mm gap"
+                             f"{' with the landing controller' if landing else ''}, which"
+                             f" cleared it upright in {h.p_success:.0%} of the probe's phases")
         print(f"{H * 1e3:g} mm analysed ({time.perf_counter() - t_start:.0f} s)",
               file=sys.stderr, flush=True)
     done: dict = {(H, m): [] for H in heights for m in MODES}
@@ -100,7 +106,8 @@ def main() -> None:
         seeds += 1
     rows = [(H, m, done[(H, m)]) for H in heights for m in MODES]
     hs = " ".join(f"{h:g}" for h in heights)
-    print(f"<!-- measured: benchmarks/plan_course.py --seeds {seeds} --heights {hs},"
+    flag = "" if landing else " --no-landing-control"
+    print(f"<!-- measured: benchmarks/plan_course.py --seeds {seeds} --heights {hs}{flag},"
           f" core sha256 {source_digest()[:12]}, presets sha256"
           f" {presets_digest()[:12]} -->")
     print("| step | policy | success | tipped | error (mm), median [min, max] | time (s),"

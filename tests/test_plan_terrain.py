@@ -118,6 +118,26 @@ def test_replanning_uses_the_reached_state(tiny, monkeypatch):
                    for p in positions), r
 
 
+@pytest.mark.parametrize("landing", [True, False])
+def test_the_planned_hop_lands_with_the_controller_and_the_baselines_without(tiny, monkeypatch,
+                                                                            landing):
+    calls = []
+
+    def spy(sim, F, T, t_brake, settle, ctl=None):
+        calls.append((F, T))
+        tp._segment(sim, F, T, t_brake, settle)   # fast stand-in: the hop itself is not tested
+
+    monkeypatch.setattr(tp, "controlled_hop", spy)
+    course = _course(tiny, _step(), 0.25, passable=False)
+    course.landing = landing
+    res = tp.run_course(course, mode="planned", tolerance=5e-3, max_segments=6)
+    hops = [(s.F_Md, s.T_Md) for s in res.segments if s.kind == "hop"]
+    assert hops and calls == (hops if landing else [])
+    calls.clear()
+    res = tp.run_course(course, mode="hop-only", tolerance=5e-3, max_segments=1)
+    assert [s.kind for s in res.segments] == ["hop"] and calls == []
+
+
 def test_baselines_run(tiny):
     course = _course(tiny, _step(), 0.05, passable=False)
     for mode in ("crawl-only", "hop-only", "scripted"):

@@ -55,7 +55,8 @@ from bimodal.model.params import Config, ConfigError
 from bimodal.simulation.simulator import MotorCommand, SimState, Simulator
 
 __all__ = ["LandingControl", "LandingRecord", "angular_momentum_G", "controlled_hop",
-           "rate_per_rotor_speed", "rotor_speed_for_rate"]
+           "flight_command", "rate_for_rotor_speed", "rate_per_rotor_speed",
+           "rotor_speed_for_rate", "time_to_touchdown"]
 
 
 def _s(config: Config) -> float:
@@ -94,6 +95,21 @@ def rotor_speed_for_rate(config: Config, L_G: float, rate: float) -> float:
     momentum ``L_G`` about the true CoM (mean over a turn of the weight; unclipped)."""
     s, m = _s(config), config.body.M
     return (L_G - (config.body.I - s * s / m) * rate) / (config.motor.J_M - s * s / m)
+
+
+def rate_for_rotor_speed(config: Config, L_G: float, omega_M: float) -> float:
+    """The body's rate (rad/s) at rotor speed ``omega_M`` with angular momentum ``L_G``
+    about the true CoM (mean over a turn of the weight): the inverse of
+    :func:`rotor_speed_for_rate`."""
+    s, m = _s(config), config.body.M
+    return (L_G - (config.motor.J_M - s * s / m) * omega_M) / (config.body.I - s * s / m)
+
+
+FLIP_ANGLE = 0.3
+"""An attitude error beyond this (rad) that the body cannot turn to (the rate it needs has
+a sign no rotor speed gives) is approached the other way round, through a turn."""
+RATE_EPS = 0.05
+"""Body rates (rad/s) smaller than this do not count as a direction the body can turn."""
 
 
 def wrap(a: float) -> float:
@@ -181,6 +197,14 @@ def flight_command(config: Config, state: SimState, ctl: LandingControl, omega_m
     L_G = angular_momentum_G(config, state)
     _, up = _ground(config, state.x)
     e = wrap(state.theta - up)
+    # the body rates the rotor's speeds [0, omega_max] allow: turn the other way round to
+    # the next upright when the nearest one needs a rate of a sign it cannot have
+    w_lo = rate_for_rotor_speed(config, L_G, omega_max)
+    w_hi = rate_for_rotor_speed(config, L_G, 0.0)
+    if e < -FLIP_ANGLE and w_hi < RATE_EPS:
+        e += 2.0 * math.pi
+    elif e > FLIP_ANGLE and w_lo > -RATE_EPS:
+        e -= 2.0 * math.pi
     tau = min(max(0.25 * time_to_touchdown(config, state, rest_height), ctl.tau_min),
               ctl.tau_max)
     w_cmd = rotor_speed_for_rate(config, L_G, -e / tau)

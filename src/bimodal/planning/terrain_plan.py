@@ -12,11 +12,12 @@ initial eccentric phases:
   crawling when some force clears it from every phase; the stretch across it is then
   crawled with the forces that did (the others are taken out of its crawl map).
 - **which hop clears it?** (only where crawling cannot pass) Each hop command of
-  :data:`HOP_COMMANDS` (a full ramp at F_Md, T_Md, then braking) from each take-off gap
-  of :data:`HOP_GAPS` (front face to the step's face): the fraction of phases that end
-  with both rod tips past the face and upright (success), and the advance, energy and
-  duration. The best is the highest success, then the cheapest (time or energy, the
-  plan's objective).
+  :data:`HOP_COMMANDS` (a full ramp at F_Md, T_Md; with ``landing`` (default) the speed
+  held to lift-off and the landing controller of :mod:`.landing` in flight, else braking
+  from the ramp's end) from each take-off gap of :data:`HOP_GAPS` (front face to the
+  step's face): the fraction of phases that end with both rod tips past the face and
+  upright (success), and the advance, energy and duration. The best is the highest
+  success, then the cheapest (time or energy, the plan's objective).
 
 The plan is then, per stretch: crawl (the MDP of :mod:`.planner` on the crawl map of the
 stretch's ground class) to the take-off point of the next impassable obstacle, hop over
@@ -52,6 +53,7 @@ from bimodal.planning.executor import (
     _segment,
     _settle,
 )
+from bimodal.planning.landing import controlled_hop
 from bimodal.planning.planner import Policy, check_inputs
 from bimodal.planning.surrogate import (
     Surrogate,
@@ -240,10 +242,21 @@ def full_ramp(config: Config, F: float, T: float) -> float:
     return config.motor.J_M * omega_of(config, F) / T
 
 
+def hop_segment(sim: Simulator, F: float, T: float, t_brake: float, settle: float,
+                landing: bool = True) -> None:
+    """One hop segment from rest: with ``landing`` the controlled hop of
+    :func:`.landing.controlled_hop`, else the ramp and the brake (:func:`.executor._segment`)."""
+    if landing:
+        controlled_hop(sim, F, T, t_brake, settle)
+    else:
+        _segment(sim, F, T, t_brake, settle)
+
+
 def probe_hops(base: Config, height: float, settle: float, phases: int = PROBE_PHASES,
                commands: tuple[tuple[float, float], ...] = HOP_COMMANDS,
-               gaps: tuple[float, ...] = HOP_GAPS) -> list[HopChoice]:
-    """Every hop command from every take-off gap against a step of ``height``."""
+               gaps: tuple[float, ...] = HOP_GAPS, landing: bool = True) -> list[HopChoice]:
+    """Every hop command from every take-off gap against a step of ``height`` (with the
+    landing controller unless ``landing`` is False)."""
     out = []
     for F, T in commands:
         tb = full_ramp(base, F, T)
@@ -255,7 +268,7 @@ def probe_hops(base: Config, height: float, settle: float, phases: int = PROBE_P
                 sim = Simulator(cfg.replace(**{"motor.theta_M0": 2.0 * math.pi * k / phases}))
                 sim.reset()
                 x0 = sim.state.x
-                _segment(sim, F, T, tb, settle)
+                hop_segment(sim, F, T, tb, settle, landing)
                 adv.append(sim.state.x - x0)
                 en.append(_energy(sim.result()))
                 du.append(sim.t)
@@ -275,13 +288,18 @@ def _best_hop(hops: list[HopChoice], minimize: str) -> HopChoice | None:
 
 
 def analyse_obstacle(s: Surrogate, x: float, height: float, minimize: str,
-                     cache: bool = True) -> Obstacle:
-    """Probe one obstacle (cached beside the crawl map, by its height)."""
+                     cache: bool = True, landing: bool = True) -> Obstacle:
+    """Probe one obstacle (cached beside the crawl map, by its height and whether the hops
+    are controlled)."""
     from bimodal import __version__
 
-    key = hashlib.sha256(json.dumps([s.key, round(height, 6), PROBE_PHASES, PROBE_GAP,
-                                     HOP_COMMANDS, HOP_GAPS, CLEAR_MARGIN, __version__,
-                                     "probe-1"]).encode()).hexdigest()[:16]
+    parts: list[Any] = [s.key, round(height, 6), PROBE_PHASES, PROBE_GAP, HOP_COMMANDS,
+                        HOP_GAPS, CLEAR_MARGIN, __version__, "probe-1"]
+    if landing:
+        from bimodal.planning.landing import LandingControl
+
+        parts.append(["landing-1", asdict(LandingControl())])
+    key = hashlib.sha256(json.dumps(parts).encode()).hexdigest()[:16]
     path = cache_dir() / f"plan-probe-{key}.json"
     raw = None
     if cache and path.exists():
@@ -299,7 +317,7 @@ def analyse_obstacle(s: Surrogate, x: float, height: float, minimize: str,
                                             speed=sd.v if sd is not None else None)
         # hops are probed only where crawling cannot pass (the plan crawls elsewhere)
         passable = any(c >= 1.0 for c in cleared.values())
-        hops = [] if passable else probe_hops(base, height, s.grid.settle)
+        hops = [] if passable else probe_hops(base, height, s.grid.settle, landing=landing)
         raw = {"cleared": cleared, "hops": [asdict(h) for h in hops]}
         if cache:
             from bimodal.util.outputs import write_text
@@ -334,9 +352,10 @@ class Course:
     x0: float
     surrogate: Surrogate
     obstacles: list[Obstacle]
+    landing: bool = True   # the planner's hops are controlled (planning/landing.py)
 
     def to_dict(self) -> dict[str, Any]:
-        return {"distance_m": self.distance, "x0_m": self.x0,
+        return {"distance_m": self.distance, "x0_m": self.x0, "landing_control": self.landing,
                 "obstacles": [o.to_dict() for o in self.obstacles]}
 
 
@@ -347,12 +366,13 @@ def start_x(config: Config) -> float:
 
 
 def analyse_course(config: Config, distance: float, surrogate: Surrogate,
-                   minimize: str = "time", cache: bool = True) -> Course:
-    """The obstacles between the start and the goal, each probed (:func:`analyse_obstacle`)."""
+                   minimize: str = "time", cache: bool = True, landing: bool = True) -> Course:
+    """The obstacles between the start and the goal, each probed (:func:`analyse_obstacle`;
+    the hops with the landing controller unless ``landing`` is False)."""
     x0 = start_x(config)
-    obs = [analyse_obstacle(surrogate, x, h, minimize, cache)
+    obs = [analyse_obstacle(surrogate, x, h, minimize, cache, landing)
            for x, h in obstacles_ahead(config, x0, x0 + distance + 0.5 * config.body.width)]
-    return Course(config, distance, x0, surrogate, obs)
+    return Course(config, distance, x0, surrogate, obs, landing)
 
 
 def check_course_inputs(distance: float, minimize: str, tolerance: float, mode: str) -> None:
@@ -401,7 +421,8 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
     """Drive the robot over ``course`` to its goal with one of :data:`MODES`.
 
     - ``planned``: crawl where crawling passes, hop over each impassable obstacle with
-      its best probed hop from its take-off gap, re-planning after every segment from
+      its best probed hop from its take-off gap (with the landing controller when
+      ``course.landing``, as probed), re-planning after every segment from
       the measured position (a hop that fell short is tried again from where it left the
       robot; a crawl is re-solved for the distance left to the take-off point or goal);
     - ``crawl-only``: the crawl MDP (no hop segments) straight to the goal, obstacles or
@@ -436,10 +457,11 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
                                   float(e_now - e_prev)))
         e_prev = e_now
 
-    def hop(F: float, T: float, pred: float = math.nan, sd: float = math.nan) -> None:
+    def hop(F: float, T: float, pred: float = math.nan, sd: float = math.nan,
+            landing: bool = False) -> None:
         t0, xb = sim.t, sim.state.x
         tb = full_ramp(cfg, F, T)
-        _segment(sim, F, T, tb, s.grid.settle)
+        hop_segment(sim, F, T, tb, s.grid.settle, landing)
         record("hop", F, T, tb, t0, xb, pred, sd)
 
     if mode == "scripted":
@@ -473,7 +495,7 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
                         break
                     continue
             h = block.hop
-            hop(h.F_Md, h.T_Md, h.advance_m, h.advance_sd_m)
+            hop(h.F_Md, h.T_Md, h.advance_m, h.advance_sd_m, course.landing)
             continue
         if block is not None:
             status = "blocked"   # no probed hop clears it: stop in front of it
@@ -565,8 +587,9 @@ def _scripted(course: Course, sim: Simulator, goal: float, record, hop, tol: flo
 def plan_course(config: Config, distance: float, *, minimize: str = "time",
                 tolerance: float = 2e-3, seed: int | None = 0, mode: str = "planned",
                 surrogate: Surrogate | None = None, max_workers: int | None = None,
-                progress: bool = False) -> tuple[Course, PlanResult]:
-    """Analyse the ground ahead (:func:`analyse_course`) and drive over it (:func:`run_course`).
+                progress: bool = False, landing: bool = True) -> tuple[Course, PlanResult]:
+    """Analyse the ground ahead (:func:`analyse_course`) and drive over it (:func:`run_course`);
+    ``landing`` False plans with uncontrolled hops (the ramp, then the brake).
 
     The crawl map is the one of the ground class (:func:`ground_class`), loaded from the
     cache or built. Raises :class:`ConfigError` for bad input before any map is built.
@@ -576,6 +599,6 @@ def plan_course(config: Config, distance: float, *, minimize: str = "time",
     check_course_inputs(distance, minimize, tolerance, mode)
     s = surrogate or load_or_build(ground_class(config), max_workers=max_workers,
                                    progress=progress)
-    course = analyse_course(config, distance, s, minimize)
+    course = analyse_course(config, distance, s, minimize, landing=landing)
     return course, run_course(course, mode=mode, minimize=minimize, tolerance=tolerance,
                               seed=seed)

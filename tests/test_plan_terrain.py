@@ -138,6 +138,18 @@ def test_the_planned_hop_lands_with_the_controller_and_the_baselines_without(tin
     assert [s.kind for s in res.segments] == ["hop"] and calls == []
 
 
+def test_the_best_hop_stops_short_of_the_goal():
+    # two hops that clear the step from every phase: the quicker one would carry the
+    # robot past the goal (take-off 0.2 m + 0.7 +- 0.05 m > 0.8 m), so the other is chosen
+    far = tp.HopChoice(14.31, 0.132, 0.3, 0.02, 1.0, 0.7, 0.05, 3.0, 50.0)
+    near = tp.HopChoice(10.0, 0.08, 0.3, 0.02, 1.0, 0.4, 0.05, 3.0, 60.0)
+    ob = tp.Obstacle(0.3, 0.03, (), {}, far, (far, near))
+    front = 0.08
+    assert tp._short_of_goal(ob, 0.8, front, "time").hop == near
+    assert tp._short_of_goal(ob, 1.2, front, "time").hop == far       # both fit: quicker
+    assert tp._short_of_goal(ob, 0.5, front, "time").hop == far       # none fits: as probed
+
+
 def test_baselines_run(tiny):
     course = _course(tiny, _step(), 0.05, passable=False)
     for mode in ("crawl-only", "hop-only", "scripted"):

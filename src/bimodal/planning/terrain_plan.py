@@ -372,7 +372,19 @@ def analyse_course(config: Config, distance: float, surrogate: Surrogate,
     x0 = start_x(config)
     obs = [analyse_obstacle(surrogate, x, h, minimize, cache, landing)
            for x, h in obstacles_ahead(config, x0, x0 + distance + 0.5 * config.body.width)]
+    front = _front(planning_config(config))
+    obs = [_short_of_goal(o, x0 + distance, front, minimize) for o in obs]
     return Course(config, distance, x0, surrogate, obs, landing)
+
+
+def _short_of_goal(o: Obstacle, goal: float, front: float, minimize: str) -> Obstacle:
+    """``o`` with its best hop chosen among those that stop short of the goal: take-off
+    point + advance + 2 sd <= goal (the robot cannot back up); all of them if none does."""
+    fits = [h for h in o.hops_tried
+            if o.x - front - h.gap + h.advance_m + 2.0 * h.advance_sd_m <= goal]
+    if not fits or o.hop is None:
+        return o
+    return replace(o, hop=_best_hop(fits, minimize))
 
 
 def check_course_inputs(distance: float, minimize: str, tolerance: float, mode: str) -> None:

@@ -123,10 +123,15 @@ class LandingControl:
 
     ``T_max`` (N m) and ``omega_max`` (rad/s) bound the motor: None takes the hop's own
     T_Md and omega_Md. ``rest_height`` (m): the CoM's height above the ground at
-    touch-down for the time-to-go (None: the config's static rest height).
+    touch-down for the time-to-go (None: the height at the start of the hop). A new speed
+    within ``deadband`` (rad/s) of the one in force is not commanded: the body's attitude
+    wobbles with the eccentric weight's turn (about 5e-4 rad on the preset), and following
+    it re-spins the rotor every period (measured on the preset's hop: +-0.15 rad/s of
+    command at the weight's period, 1.4 J of positive work in one flight).
     """
 
     period: float = 0.02
+    deadband: float = 0.5
     tau_min: float = 0.25
     tau_max: float = 2.0
     ground_T: float = 1.5e-3
@@ -135,7 +140,7 @@ class LandingControl:
     rest_height: float | None = None
 
     def __post_init__(self) -> None:
-        for name in ("period", "tau_min", "tau_max", "ground_T"):
+        for name in ("period", "deadband", "tau_min", "tau_max", "ground_T"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise ConfigError(f"LandingControl.{name} = {v!r} is not allowed: expected a"
@@ -253,12 +258,19 @@ def controlled_hop(sim: Simulator, F: float, T: float, t_brake: float, settle: f
     air = True
     rec.flights = 1
     ground_cmd = MotorCommand(brake=True, T_Md=ctl.ground_T)
+    held = math.nan     # the speed commanded in flight and still in force
     while sim.t < t0 + max_time:
         if air:
             cmd = flight_command(cfg, st, ctl, omega_max, T_max, rest_h)
-            rec.commands.append((st.t, cmd.speed(cfg)))
+            w = cmd.speed(cfg)
+            if abs(w - held) < ctl.deadband:
+                cmd = None
+            else:
+                held = w
+                rec.commands.append((st.t, w))
             st = sim.step(dt, cmd)
         else:
+            held = math.nan
             st = sim.step(dt, ground_cmd)
         now = _airborne(st)
         if air and not now and math.isnan(rec.t_touchdown):

@@ -336,6 +336,12 @@ def _commands() -> dict:
     return out
 
 
+@pytest.fixture(autouse=True)
+def _in_a_temporary_folder(tmp_path, monkeypatch):
+    # a fuzzed positional argument ("x", "1e400") is a relative path: keep it out of the tree
+    monkeypatch.chdir(tmp_path)
+
+
 @pytest.fixture(scope="module")
 def inputs(tmp_path_factory) -> dict[str, str]:
     """Small valid inputs (a run, a map, the example data) the commands' base cases read."""

@@ -198,3 +198,22 @@ def test_a_file_beyond_its_readers_size_cap_is_refused_unread(tmp_path, reader, 
     res = runner.invoke(app, args)
     assert res.exit_code == 2, res.output
     assert f"is {size} bytes: at most" in res.output, res.output
+
+
+def test_deeply_nested_json_is_one_line(tmp_path):
+    # plan --map-grid with 50 000 brackets was an internal RecursionError (rel4); a
+    # checkpoint line nested as deeply is a damaged checkpoint, not an internal error
+    deep = "[" * 50_000 + "]" * 50_000
+    res = runner.invoke(app, ["plan", "--distance", "0.01", "--map-grid", deep])
+    assert res.exit_code == 2 and "nests too deeply" in res.output, res.output
+    ok = runner.invoke(app, ["sweep", "--grid", "force=2,3", "--cap", "0.2", "--executor",
+                             "serial", "--no-progress", "--out", str(tmp_path / "m.nc"),
+                             "--keep-checkpoint"])
+    assert ok.exit_code == 0, ok.output
+    ck = tmp_path / "m.nc.checkpoint.jsonl"
+    ck.write_text(ck.read_text().splitlines()[0] + "\n" + deep + "\n")
+    (tmp_path / "m.nc").unlink()
+    res = runner.invoke(app, ["sweep", "--grid", "force=2,3", "--cap", "0.2", "--executor",
+                              "serial", "--no-progress", "--out", str(tmp_path / "m.nc"),
+                              "--resume"])
+    assert res.exit_code == 2 and "line 2 is corrupt" in res.output, res.output

@@ -140,6 +140,9 @@ def _grid(text: str | None):
         return SurrogateGrid()
     try:
         d = json.loads(text)
+    except RecursionError:   # the parser recurses: 50 000 brackets overflow the stack
+        raise ConfigError(f"--map-grid = {text[:20]!r}... nests too deeply: give one JSON"
+                          " object of lists") from None
     except ValueError as exc:
         raise ConfigError(f"--map-grid = {text!r} is not JSON: {exc}") from None
     fields = ("forces", "torques", "brake_times", "phases", "settle")

@@ -157,7 +157,7 @@ class Checkpoint:
                 try:
                     old = json.loads(lines[0])
                     recs = [json.loads(line) for line in lines[1:-1]]
-                except (json.JSONDecodeError, IndexError):
+                except (json.JSONDecodeError, IndexError, RecursionError):
                     raise ConfigError(f"checkpoint {p} is corrupt: delete it, or pass"
                                       " --overwrite") from None
                 if old.get("format") != FORMAT:

@@ -256,7 +256,7 @@ def steady_drives(s: Surrogate, *, cache: bool = True) -> dict[tuple[int, int], 
             raw = json.loads(path.read_text())
             return {(int(k.split(",")[0]), int(k.split(",")[1])): SteadyDrive.from_json(v)
                     for k, v in raw.items()}
-        except (ValueError, TypeError, KeyError):
+        except (ValueError, TypeError, KeyError, RecursionError):
             pass   # rebuilt below
     out = {}
     for i, F in enumerate(s.grid.forces):

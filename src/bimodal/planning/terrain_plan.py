@@ -292,7 +292,7 @@ def analyse_obstacle(s: Surrogate, x: float, height: float, minimize: str,
     if cache and path.exists():
         try:
             raw = json.loads(path.read_text())
-        except ValueError:
+        except (ValueError, RecursionError):
             raw = None
     if raw is None:
         base = s.config

@@ -306,7 +306,7 @@ class Checkpoint:
         fix = "delete it, or pass --overwrite to start the sweep again"
         try:
             header = json.loads(complete[0])
-        except (IndexError, ValueError):  # JSONDecodeError and binary (UnicodeDecodeError)
+        except (IndexError, ValueError, RecursionError):  # JSONDecodeError, binary, too deep
             raise CheckpointError(f"checkpoint {p} has no readable header (not a bimodal"
                                   f" sweep checkpoint, or damaged): {fix}") from None
         if not isinstance(header, dict) or header.get("format") != FORMAT:
@@ -321,7 +321,7 @@ class Checkpoint:
         for n, line in enumerate(complete[1:], start=2):
             try:
                 rec = json.loads(line)
-            except ValueError:
+            except (ValueError, RecursionError):   # not JSON, or nested beyond the parser
                 raise CheckpointError(f"checkpoint {p} line {n} is corrupt (not JSON): {fix}")\
                     from None
             problem = check_record(rec, n_cells, shape, rods)

@@ -45,7 +45,7 @@ def cell_task(ds: xr.Dataset, index: Sequence[int]) -> CellTask:
         axes = json.loads(ds.attrs["grid"])
         policy = DurationPolicy(**json.loads(ds.attrs["duration_policy"]))
         base = Config.from_dict(tomllib.loads(ds.attrs["config"]))
-    except (KeyError, TypeError, ValueError) as exc:
+    except (KeyError, TypeError, ValueError, RecursionError) as exc:
         raise InputFileError(f"the map does not record how its cells were run ({exc}): it was"
                              " not written by bimodal sweep") from None
     grid = Grid.from_mapping({a["name"]: a["values"] for a in axes})

@@ -311,6 +311,9 @@ text, paths that do not exist or are not files, and words other options take."""
 SLOW_COMMANDS = ("plan", "design", "reproduce", "identify geometry", "identify fit")
 """Commands whose valid values start minutes of work (a planning map, a search, the paper's
 figures): their bad input is tested in their own files (test_plan, test_design, ...)."""
+NOT_FUZZED = {"serve"}
+"""Parameters that make a valid command wait by design: ``view --serve`` serves until
+Ctrl-C (tests/test_view_serve.py tests it)."""
 
 
 def _commands() -> dict:
@@ -403,7 +406,7 @@ def option_cases(n: int, seed: int = 0) -> list[list[str]]:
     cases = []
     while len(cases) < n:
         name = rng.choice(sorted(cmds))
-        params = [p for p in cmds[name].params if p.name != "help"]
+        params = [p for p in cmds[name].params if p.name not in ("help", *NOT_FUZZED)]
         if not params:
             continue
         cases.append((name, rng.choice(params).name, rng.choice(OPTION_VALUES)))
@@ -437,7 +440,7 @@ def check_option_outcome(args: list[str]) -> str:
 def test_any_option_of_any_command_runs_or_exits_2(inputs, tmp_path, data):
     cmds = {k: c for k, c in _commands().items() if k not in SLOW_COMMANDS}
     name = data.draw(st.sampled_from(sorted(cmds)))
-    params = [p for p in cmds[name].params if p.name != "help"]
+    params = [p for p in cmds[name].params if p.name not in ("help", *NOT_FUZZED)]
     if not params:
         return
     param = data.draw(st.sampled_from(params))
@@ -527,3 +530,14 @@ def test_slow_catch_all_on_a_large_corpus(inputs, tmp_path):
 @given(data=st.data())
 def test_slow_any_option_many(inputs, tmp_path, data):
     test_any_option_of_any_command_runs_or_exits_2.hypothesis.inner_test(inputs, tmp_path, data)
+
+
+@pytest.mark.parametrize("changes", [
+    {"command.F_Md": 10**400},                                   # OverflowError in isfinite
+    {"command.F_Md": 5e-324, "command.force_via": "omega_Md"},   # a period of 1e160 s
+])
+def test_what_the_slow_fuzz_found_runs_or_is_refused(changes):
+    # found by the -m slow run (rel4): an internal OverflowError, a ZeroDivisionError in the
+    # steady-state blocks
+    for preset in PRESETS:
+        assert api_case(preset, changes) in ("ran", "refused", "diverged")

@@ -88,6 +88,8 @@ def block_edges(start: float, end: float, period: float) -> np.ndarray:
         length = math.ceil(BLOCK_MIN / period - 1e-9) * period
     else:
         length = BLOCK_MIN
+    if not length > 0:   # a period beyond 1e9 blocks (a motor at 1e-160 rad/s): no periods
+        length = BLOCK_MIN
     n = math.floor((end - start) / length + 1e-9)
     return start + length * np.arange(max(n, 0) + 1)
 

@@ -504,8 +504,14 @@ class Config:
 
     def with_force(self, F_Md: float) -> Config:
         """Set F_Md (N) as the paper does: through m_e (Sec. 3.1.1) or omega_Md (Sec. 5)."""
-        if isinstance(F_Md, bool) or not isinstance(F_Md, numbers.Real) \
-                or not math.isfinite(F_Md):
+        if isinstance(F_Md, bool) or not isinstance(F_Md, numbers.Real):
+            raise ConfigError(f"command.F_Md = {_short(F_Md)} is not allowed: expected a finite"
+                              " number (N)")
+        try:
+            finite = math.isfinite(F_Md)
+        except OverflowError:   # an int beyond any float (10**400): finite, but out of range
+            finite = True
+        if not finite:
             raise ConfigError(f"command.F_Md = {_short(F_Md)} is not allowed: expected a finite"
                               " number (N)")
         if F_Md > MAX_F_MD:

@@ -353,3 +353,25 @@ def test_the_screenshot_script_reruns(chromium, tmp_path):
     assert [p.name for p in shots] == ["viewer_run.png", "viewer_map.png"]
     assert imageio.imread(shots[0]).shape[:2] == (800, 1280)
     assert imageio.imread(shots[1]).shape[:2] == (900, 1280)
+
+
+def test_a_measurement_with_unseen_positions_says_so_and_passes_its_check(chromium, tmp_path):
+    # issue 22, class 9 (rel4): a measurement keeps NaN where it did not see the robot; the
+    # page drew nothing there and its own check counted those frames as "outside"
+    from bimodal.model.params import vibration_preset
+    from bimodal.simulation.result import SimulationResult
+
+    r = simulate(vibration_preset().replace(**{"sim.duration": 1.0}))
+    ds = r.data.copy()
+    ds.attrs["source"] = "measurement"
+    for v in ("x", "y", "theta", "root_x", "root_y", "tip_x", "tip_y"):
+        a = ds[v].values.copy()
+        a[100:300] = np.nan
+        ds[v] = (ds[v].dims, a, ds[v].attrs)
+    SimulationResult(r.config, ds).save(tmp_path / "m.nc")
+    out = write_view(tmp_path / "m.nc", tmp_path / "m.html")
+    rep = selfcheck(chromium, out, tmp_path, "#t=0.2")
+    failed = [c for c in rep["checks"] if not c["ok"]]
+    assert rep["status"] == "pass", failed or rep
+    cam = next(c for c in rep["checks"] if c["name"] == "camera keeps the robot on the canvas")
+    assert "not seen" in cam["detail"], cam

@@ -220,6 +220,13 @@ function runPage() {
       page_x: canvasRect.left + window.scrollX, page_y: canvasRect.top + window.scrollY },
       robot, forces: boundsOf(arrowPts, 0), arrows, readout: place.readout, insets: place.insets,
       insets_hidden: place.insetsHidden, scale_bar: SCALE_BAR };
+    // a measurement leaves NaN where it did not see the robot: nothing is drawn, say why
+    layout.unseen = ![S.x[k], S.y[k], th].every(Number.isFinite);
+    if (layout.unseen) {
+      ctx.fillStyle = "#a00"; ctx.font = "bold 14px system-ui, sans-serif";
+      ctx.fillText(`not seen at t = ${t[k].toFixed(3)} s:`, 16, H / 2);
+      ctx.fillText("the measurement has no position here", 16, H / 2 + 20);
+    }
     window.bimodalLayout = layout;
     return layout;
   }
@@ -493,16 +500,18 @@ function runPage() {
     `${INFO.scale_bar_m} m = ${INFO.scale_bar_px.toFixed(0)} px`);
   // the default view over the whole run (200 frames): the camera keeps the robot on the
   // canvas and no overlay covers it or its force arrows
-  let outside = 0, covered = 0, hidden = 0;
+  let outside = 0, covered = 0, hidden = 0, unseen = 0;
   const frames = Math.min(n, 200);
   for (let f = 0; f < frames; f++) {
     const lay = drawScene(Math.round(f * (n - 1) / Math.max(frames - 1, 1)));
+    if (lay.unseen) { unseen++; continue; }   // labelled "not seen": no robot to keep
     const av = unionRect(lay.robot, lay.forces);
     if (!lay.robot || !rectInside(lay.robot, W, H)) outside++;
     if ([lay.readout, ...lay.insets].some((b) => b && av && rectsOverlap(b, av, 0))) covered++;
     if (lay.insets_hidden || !lay.readout) hidden++;
   }
-  check("camera keeps the robot on the canvas", outside === 0, `${outside} of ${frames} frames outside`);
+  check("camera keeps the robot on the canvas", outside === 0,
+    `${outside} of ${frames} frames outside` + (unseen ? `, ${unseen} not seen` : ""));
   check("overlays never cover the robot", covered === 0 && hidden === 0,
     `${covered} of ${frames} frames covered, ${hidden} with an overlay hidden`);
   // wheel zoom about the cursor (following off), drag pan, reset

@@ -217,3 +217,25 @@ def test_deeply_nested_json_is_one_line(tmp_path):
                               "serial", "--no-progress", "--out", str(tmp_path / "m.nc"),
                               "--resume"])
     assert res.exit_code == 2 and "line 2 is corrupt" in res.output, res.output
+
+
+@pytest.mark.parametrize("reader", sorted(READERS))
+def test_an_input_name_too_long_is_one_line(tmp_path, reader):
+    # animate with a 300-byte RUN name was an internal OSError (ENAMETOOLONG from exists()),
+    # found by the option fuzz (rel4)
+    f = tmp_path / ("x" * 300 + SUFFIX[reader])
+    out = tmp_path / "out"
+    out.mkdir()
+    args = [a.replace("{f}", str(f)).replace("{d}", str(out)) for a in READERS[reader]]
+    res = runner.invoke(app, args)
+    assert res.exit_code == 2, res.output
+    err = [line for line in res.output.splitlines() if line.startswith("error:")]
+    assert len(err) == 1 and "File name too long" in err[0], res.output
+
+
+def test_plot_dpi_below_what_fonts_need_is_refused():
+    # --dpi 1 to 5 gave an internal FreeType error (invalid ppem), found by the option fuzz
+    for cmd in (["plot", "run"], ["plot", "map"]):
+        res = runner.invoke(app, [*cmd, "x.nc", "--out", "p.png", "--dpi", "5"])
+        assert res.exit_code == 2 and "--dpi = 5 is out of range: must be between 20" in \
+            res.output, res.output

@@ -232,12 +232,12 @@ def write_view(path: str | Path, out: str | Path | None = None) -> Path:
     from bimodal.errors import InputFileError
 
     p = Path(path)
+    check_input(p, "the viewed file", where=f"{str(p)!r}", hint="give a saved run or map")
     if not p.exists():
         raise InputFileError(f"{str(p)!r} does not exist")
     if p.suffix not in (".nc", ".csv", ".zarr"):
         raise InputFileError(f"{str(p)!r}: the suffix must be .nc or .csv (a run) or .nc or .zarr"
                           " (a sweep map)")
-    check_input(p, "the viewed file", where=f"{str(p)!r}", hint="give a saved run or map")
     dest = Path(out) if out is not None else p.with_suffix(".html")
     if dest.suffix != ".html":
         raise InputFileError(f"--out {str(dest)!r}: the suffix must be .html")

@@ -16,6 +16,8 @@ DEFAULT_VARS = "x,y,theta,tip_y,N,omega_M"
 
 MAX_DPI = 2400
 """Highest --dpi of a figure (as ``plot map``)."""
+MIN_DPI = 20
+"""Lowest --dpi: below about 6 the fonts get no pixel at all (FreeType: invalid ppem)."""
 
 MAX_PIXELS = 2.5e8
 """Most pixels of a raster figure (1 GB of RGBA): a larger one exhausts memory."""
@@ -60,8 +62,9 @@ def plot_run_cmd(
     dest = out if out is not None else path.with_suffix(".png")
     names = [v.strip() for v in vars_.split(",") if v.strip()]
     try:
-        if not 1 <= dpi <= MAX_DPI:
-            raise ConfigError(f"--dpi = {dpi} is out of range: must be between 1 and {MAX_DPI}")
+        if not MIN_DPI <= dpi <= MAX_DPI:
+            raise ConfigError(f"--dpi = {dpi} is out of range: must be between {MIN_DPI} and"
+                              f" {MAX_DPI}")
         check_output(dest, "--out", FIGURE_SUFFIXES)
     except BimodalError as exc:
         fail_error(exc)

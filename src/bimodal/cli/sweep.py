@@ -236,8 +236,11 @@ def plot_map_cmd(
 
     try:
         check_output(out, "--out", FIGURE_SUFFIXES)
-        if not 1 <= dpi <= 2400:
-            raise ConfigError(f"--dpi = {dpi} is out of range: must be between 1 and 2400")
+        from bimodal.cli.plot import MAX_DPI, MIN_DPI
+
+        if not MIN_DPI <= dpi <= MAX_DPI:
+            raise ConfigError(f"--dpi = {dpi} is out of range: must be between {MIN_DPI} and"
+                              f" {MAX_DPI}")
         ds = load_map(path)
     except BimodalError as exc:
         fail_error(exc)

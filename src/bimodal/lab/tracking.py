@@ -125,9 +125,9 @@ def parse_origin(text: str) -> tuple[float, float]:
 def _open(path: Path):
     import cv2
 
+    check_input(path, "video", error=TrackingError, hint="give a video file")
     if path.is_dir():
         raise TrackingError(f"video {str(path)!r} is a folder: give the video file in it")
-    check_input(path, "video", error=TrackingError, hint="give a video file")
     if not path.is_file():
         raise TrackingError(f"video {str(path)!r} does not exist")
     cap = cv2.VideoCapture(str(path))

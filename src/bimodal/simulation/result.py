@@ -197,8 +197,11 @@ def load_result(path: str | Path) -> SimulationResult:
         It is not a saved run (not netCDF/CSV, a sweep map, no config), in one line.
     """
     from bimodal.errors import BimodalError, InputFileError, MissingFileError
+    from bimodal.util.outputs import check_input
 
     p = Path(path)
+    # first: a name too long for the file system makes exists() itself raise
+    check_input(p, "run", where=f"result file {str(p)!r}", hint="give a saved run")
     if not p.exists():
         raise MissingFileError(f"result file {str(p)!r} does not exist")
     if p.is_dir():

@@ -177,9 +177,9 @@ def load_map(path: str | Path) -> xr.Dataset:
     netCDF/zarr, a single run or any other dataset that is not a sweep map.
     """
     p = Path(path)
+    check_input(p, "map", where=f"map file {str(p)!r}", hint="give a map file (.nc or .zarr)")
     if not p.exists():
         raise InputFileError(f"map file {str(p)!r} does not exist")
-    check_input(p, "map", where=f"map file {str(p)!r}", hint="give a map file (.nc or .zarr)")
     try:
         if p.suffix == ".zarr" or (p.is_dir() and (p / ".zgroup").exists()):
             with xr.open_zarr(p) as ds:

@@ -92,8 +92,10 @@ def check_input(path: str | Path, what: str, *, where: str | None = None,
     note_input(p, what)
     try:
         st = os.stat(p)
-    except (OSError, ValueError):
-        return p   # missing, or a name the reader reports
+    except FileNotFoundError:
+        return p   # missing: the reader says so in its own words
+    except (OSError, ValueError) as exc:   # a name too long, a loop of links, a NUL byte
+        raise err(f"{where} cannot be read: {describe_os_error(exc)}") from None
     if stat.S_ISDIR(st.st_mode):
         return p
     if not stat.S_ISREG(st.st_mode):

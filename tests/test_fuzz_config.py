@@ -448,7 +448,8 @@ def test_any_option_of_any_command_runs_or_exits_2(inputs, tmp_path, data):
     import tempfile
 
     d = tempfile.mkdtemp(dir=tmp_path)             # a fresh folder for each example
-    check_option_outcome(option_case(name, param, value, inputs, d))
+    with contextlib.chdir(d):  # a value such as "." names the current folder: not the checkout
+        check_option_outcome(option_case(name, param, value, inputs, d))
 
 
 def _count(cases: list[list[str]]) -> tuple[dict[str, int], list]:
@@ -470,7 +471,8 @@ def _count_options(cases, inputs, tmp_path) -> tuple[dict[str, int], list]:
         d = tmp_path / f"c{k}"
         d.mkdir()
         args = _option_argv(case, inputs, str(d))
-        code, out, err = run_main(args)
+        with contextlib.chdir(d):  # a value such as "." names the current folder
+            code, out, err = run_main(args)
         lines = [x for x in err.splitlines() if x.startswith("error:")]
         if "internal error" in err:
             kind = "internal"

@@ -123,9 +123,9 @@ def write_outputs(out: Path, rows: list[dict[str, Any]], spec: DesignSpec, seed:
                       ", ".join(f"{o} = {r[o]:.6g}" for o in spec.objectives),
                       f"rerun: bimodal simulate --config {name}{flags}"]
             write_text(folder / name, design_toml(cfgs[run], header))
+    keep |= {f"design_{r['design']:03d}_map.nc" for r in front}   # --maps' files
     for old in [*folder.glob("design_*.toml"), *folder.glob("design_*_map.nc")]:
-        if old.name not in keep and old.name.removesuffix("_map.nc") not in {
-                f"design_{r['design']:03d}" for r in front}:   # no longer on the front
+        if old.name not in keep:   # no longer on the front
             old.unlink()
     if times is not None:
         write_text(out / "timing.csv", "design,wall_time_s\n" + "".join(

@@ -114,8 +114,7 @@ def report_html(rows: list[dict[str, Any]], front: list[dict[str, Any]], spec: D
         for r in front:
             k = r["design"]
             vib, hop = f"designs/design_{k:03d}_vibration.toml", f"designs/design_{k:03d}_hop.toml"
-            grid = map_grid(float(r["F_Md_vibration"]), float(r["F_Md_hop"]),
-                            _hop_torque(spec, r))
+            grid = design_grid(spec, r)[1]
             table.append([k, *(r[n] for n in names), *(r[o] for o in spec.objectives),
                           r.get("vibration_mode", ""), r.get("hop_mode", ""),
                           f"bimodal simulate --config {vib} --phases {spec.phases}",
@@ -144,8 +143,11 @@ def report_html(rows: list[dict[str, Any]], front: list[dict[str, Any]], spec: D
             + "\n".join(parts) + "</body></html>\n")
 
 
-def _hop_torque(spec: DesignSpec, row: dict[str, Any]) -> float:
-    return float(spec.apply({v.name: row[v.name] for v in spec.variables})["hop"].command.T_Md)
+def design_grid(spec: DesignSpec, row: dict[str, Any]) -> tuple[Any, dict[str, list[float]]]:
+    """A front design's hop run and the grid of its map (:func:`map_grid`)."""
+    cfgs = spec.apply({v.name: row[v.name] for v in spec.variables})
+    hop = cfgs["hop"]
+    return hop, map_grid(cfgs["vibration"].F_Md, hop.F_Md, hop.command.T_Md)
 
 
 def design_maps(out: Path, front: list[dict[str, Any]], spec: DesignSpec, n: int, *,
@@ -159,9 +161,7 @@ def design_maps(out: Path, front: list[dict[str, Any]], spec: DesignSpec, n: int
     for r in front[:n]:
         k = r["design"]
         path = out / "designs" / f"design_{k:03d}_map.nc"
-        cfgs = spec.apply({v.name: r[v.name] for v in spec.variables})
-        hop = cfgs["hop"]
-        grid = map_grid(cfgs["vibration"].F_Md, hop.F_Md, hop.command.T_Md)
+        hop, grid = design_grid(spec, r)
         if path.exists():   # a resumed search: the design's map is a pure function of it
             maps[k] = load_map(path)
             continue

@@ -79,7 +79,10 @@ def test_closed_loop_plan_runs_and_reports(tiny):
     df = res.to_pandas()
     assert len(df) == len(res.segments) and {"F_Md", "T_Md", "advanced_m"} <= set(df)
     d = json.loads(json.dumps(res.to_dict()))
-    assert {"reached_m", "time_s", "energy_J", "segments"} <= set(d)
+    assert {"reached_m", "time_s", "energy_J", "segments", "forecast"} <= set(d)
+    fc = d["forecast"]   # the predicted arrival of the plan the trip started with
+    assert 0.0 <= fc["p_reached"] <= 1.0 and len(fc["error_m"]) == len(fc["quantiles"])
+    assert fc["error_m"] == sorted(fc["error_m"])
     fig = res.plot()   # views/plotting_plan.plot_plan: four panels and the legend's axes
     assert len(fig.axes) == 5
 
@@ -146,7 +149,7 @@ def test_one_metre_within_5_percent(full, seed):
 @pytest.mark.slow
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_five_centimetres_within_2_mm_energy_minimal(full, seed):
-    # the time-minimal plan misses 2 mm for 1 of these 3 seeds (docs/planning.md, Limits)
+    # the time-minimal plan: tests/test_plan_tail.py (10 held-out seeds)
     res = run_closed_loop(Policy(full, 0.05, "energy", 2e-3), 0.05, seed=seed)
     assert abs(res.error_m) <= 2e-3, res.to_dict()
 
@@ -177,7 +180,7 @@ def test_cli_plan_json_and_out(full, tmp_path):
                                  "--out", str(out)])
     assert r.exit_code == 0, r.output
     payload = json.loads(r.output.strip().splitlines()[-1])
-    assert {"reached_m", "time_s", "energy_J", "segments"} <= set(payload)
+    assert {"reached_m", "time_s", "energy_J", "segments", "forecast"} <= set(payload)
     assert abs(payload["reached_m"] - 0.05) <= 2e-3
     assert json.loads(out.read_text())["reached_m"] == payload["reached_m"]
     assert out.with_suffix(".png").stat().st_size > 10000

@@ -87,6 +87,12 @@ def plan(
     typer.echo(f"reached         {res.reached_m:.4f} m (error {res.error_m * 1e3:+.2f} mm): {res.status}")
     typer.echo(f"time            {res.time_s:.1f} s")
     typer.echo(f"energy          {res.energy_J:.4g} J ({'mechanical, ideal motor' if cfg.motor.model == 'ideal' else 'electrical'})")
+    fc = res.forecast
+    if fc is not None:
+        lo, hi = fc.interval()
+        typer.echo(f"forecast        P(within the tolerance) {fc.p_reached:.2f}, overshoot {fc.p_overshot:.2f},"
+                   f" tip-over {fc.p_tipped:.2f}; arrival error 90 % in [{lo * 1e3:+.2f}, {hi * 1e3:+.2f}] mm"
+                   f" (the plan's segment models, before the trip)")
     _echo_trip(res, payload.get("naive", []), s.source, out, torque_width=5)
 
 

@@ -22,6 +22,7 @@ if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.figure import Figure
 
+    from bimodal.planning.forecast import ArrivalForecast
     from bimodal.planning.planner import Action, Policy
     from bimodal.planning.surrogate import Surrogate
     from bimodal.simulation.result import SimulationResult
@@ -64,6 +65,9 @@ class PlanResult:
     segments: list[SegmentRecord]
     result: SimulationResult = field(repr=False)
     surrogate_source: str = ""
+    forecast: ArrivalForecast | None = None
+    """The predicted arrival distribution of the plan the trip started with
+    (planning/forecast.py); None for the naive policies."""
 
     @property
     def error_m(self) -> float:
@@ -78,7 +82,8 @@ class PlanResult:
                 "time_s": self.time_s, "energy_J": self.energy_J, "status": self.status,
                 "n_segments": len(self.segments),
                 "segments": [asdict(s) for s in self.segments],
-                "surrogate": self.surrogate_source}
+                "surrogate": self.surrogate_source,
+                "forecast": None if self.forecast is None else self.forecast.to_dict()}
 
     def to_pandas(self) -> pd.DataFrame:
         """The segments as a table, one row each."""
@@ -133,13 +138,19 @@ def _finish(name: str, minimize: str, distance: float, tol: float, sim: Simulato
 
 
 def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
-                    max_segments: int = 40, learn: bool = True) -> PlanResult:
+                    max_segments: int = 40, learn: bool = True,
+                    with_forecast: bool = True) -> PlanResult:
     """Execute ``policy`` from rest toward ``distance`` m, re-planning after every segment.
 
     With ``learn`` the policy is solved again after each segment with the surrogate
     corrected by the segments run so far (:class:`~.planner.Policy` ``corrections``).
+    With ``with_forecast`` the result carries the predicted arrival distribution of the
+    plan it starts with (:func:`~.forecast.forecast`).
     """
+    from bimodal.planning.forecast import forecast
     from bimodal.planning.planner import Policy
+
+    fc = forecast(policy, distance, max_segments=max_segments) if with_forecast else None
 
     s = policy.surrogate
     sim = Simulator(planning_config(s.config))
@@ -176,11 +187,14 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
                 # the extra spread is the ratio's, at this family's typical displacement
                 corr[key] = (m, sd * a.d_mean if key == a.key else
                              policy.corrections.get(key, (m, 0.0))[1])
-            policy = Policy(s, policy.distance, policy.minimize, policy.tolerance, corr)
+            policy = Policy(s, policy.distance, policy.minimize, policy.tolerance, corr,
+                            tail=policy.tail)
     else:
         status = "max-segments" if abs(distance - (sim.state.x - x0)) > policy.tolerance else ""
-    return _finish("planned", policy.minimize, distance, policy.tolerance, sim, x0, segs,
-                   status, s.source)
+    res = _finish("planned", policy.minimize, distance, policy.tolerance, sim, x0, segs,
+                  status, s.source)
+    res.forecast = fc
+    return res
 
 
 def _record(k: int, a: Action, t0: float, dur: float, adv: float, remaining: float,

@@ -44,6 +44,11 @@ REL_SD = 0.2
 over a few phases from the static equilibrium understates how differently a segment
 does from the state the last one left (measured in closed loop: 15-35 % for short
 pulses); the executor's corrections raise it further where that is seen."""
+TAILS = ("ensemble", "gauss")
+"""Outcome models: ``ensemble``, short segments from the map's ensembles (planning/tail.py),
+the rest Gaussian; ``gauss``, every segment Gaussian (the planner before issue 24's tail)."""
+TAIL = "ensemble"
+"""The default outcome model."""
 _GH_X, _GH_W = np.polynomial.hermite_e.hermegauss(3)
 _GH_W = _GH_W / _GH_W.sum()
 
@@ -131,12 +136,16 @@ class Policy:
 
     def __init__(self, s: Surrogate, distance: float, minimize: str = "time",
                  tolerance: float = 2e-3,
-                 corrections: dict[tuple[int, int], tuple[float, float]] | None = None):
+                 corrections: dict[tuple[int, int], tuple[float, float]] | None = None,
+                 tail: str = TAIL):
         check_inputs(distance, minimize, tolerance)
+        if tail not in TAILS:
+            raise ConfigError(f"tail = {tail!r} is not known: choose {' or '.join(TAILS)}")
         self.surrogate = s
         self.distance = distance
         self.minimize = minimize
         self.tolerance = tolerance
+        self.tail = tail
         self.actions = actions(s)
         if not self.actions:
             raise ConfigError("the surrogate map has no usable segment (every cell failed)")
@@ -149,6 +158,7 @@ class Policy:
         self._mu = scale * np.array([x.d_mean for x in a])
         base = np.maximum(np.array([x.d_sd for x in a]), REL_SD * np.abs(self._mu))
         self._sd = np.sqrt((scale * np.maximum(base, 1e-4)) ** 2 + extra ** 2)
+        self._nodes, self._w, self._ratio = self._outcomes(extra)
         self._p = np.array([x.p_tip for x in a])
         self._c = np.array([x.duration if minimize == "time" else x.energy for x in a])
         # a tiny time weight breaks ties between equally cheap segments
@@ -158,23 +168,61 @@ class Policy:
         self.r = np.arange(lo, hi + STEP, STEP)
         self.V = self._solve()
 
+    def _outcomes(self, extra: np.ndarray) -> tuple[np.ndarray, np.ndarray, list]:
+        """(actions, K) displacement nodes and weights of each action's outcome, and per
+        action the tail model's scores (None: Gaussian). Gaussian: 3-point Gauss-Hermite
+        (the other nodes weigh 0); short segments with ``tail="ensemble"``: the predicted
+        mean times the ratio nodes of planning/tail.py, widened about their mean by the
+        learnt extra spread."""
+        from bimodal.planning.tail import BINS, tail_model
+
+        k = max(len(_GH_X), len(BINS))
+        n_a = len(self.actions)
+        nodes = np.repeat(self._mu[:, None], k, axis=1)
+        nodes[:, :len(_GH_X)] = self._mu[:, None] + self._sd[:, None] * _GH_X[None, :]
+        w = np.zeros((n_a, k))
+        w[:, :len(_GH_X)] = _GH_W[None, :]
+        ratio: list = [None] * n_a
+        if self.tail == "gauss":
+            return nodes, w, ratio
+        tm = tail_model(self.surrogate)
+        on_map = set(self.surrogate.grid.brake_times)
+        for idx, x in enumerate(self.actions):
+            if not (0.0 < x.d_mean < tm.short_m and x.kind == "crawl"):
+                continue
+            on = x.t_brake in on_map
+            got = tm.nodes(on)
+            if got is None:
+                continue
+            q, qw = got
+            nd = self._mu[idx] * q
+            m = float((qw * nd).sum())
+            var = float((qw * (nd - m) ** 2).sum())
+            if extra[idx] > 0 and var > 0:
+                nd = m + (nd - m) * math.sqrt(1.0 + extra[idx] ** 2 / var)
+            nodes[idx, :len(q)] = nd
+            w[idx] = 0.0
+            w[idx, :len(q)] = qw
+            ratio[idx] = tm.scores(on)
+        return nodes, w, ratio
+
     def _terminal(self, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         done = np.abs(r) <= self.tolerance
         over = r < -self.tolerance
         return done, over
 
-    def _gauss(self, V: np.ndarray, r: np.ndarray, mu: np.ndarray) -> np.ndarray:
-        pts = (r[None, None, :] - mu[:, None, None]
-               - self._sd[:, None, None] * _GH_X[None, :, None])
+    def _outcome_values(self, V: np.ndarray, r: np.ndarray) -> np.ndarray:
+        """(actions, len(r)) expectation of V(r - d) over each action's outcome nodes."""
+        pts = r[None, None, :] - self._nodes[:, :, None]
         vals = np.interp(pts.ravel(), self.r, V, left=np.nan, right=np.nan).reshape(pts.shape)
         # outside the grid: below it an overshoot, above it further than planned
         vals = np.where(np.isnan(vals) & (pts < self.r[0]), FAIL * (1 - pts), vals)
         vals = np.where(np.isnan(vals), V[-1], vals)
-        return (vals * _GH_W[None, :, None]).sum(axis=1)
+        return (vals * self._w[:, :, None]).sum(axis=1)
 
     def _expect(self, V: np.ndarray, r: np.ndarray) -> np.ndarray:
         """(actions, len(r)) matrix of c + p FAIL + (1 - p) E[V(r - d)]."""
-        ev = self._gauss(V, r, self._mu)
+        ev = self._outcome_values(V, r)
         return self._c[:, None] + self._p[:, None] * FAIL + (1 - self._p[:, None]) * ev
 
     def _solve(self) -> np.ndarray:
@@ -204,9 +252,11 @@ class Policy:
         return self.actions[k], float(q[k])
 
     def predicted(self, a: Action) -> tuple[float, float]:
-        """(mean, spread) of ``a``'s displacement with the corrections applied (m)."""
+        """(mean, spread) of ``a``'s displacement with the corrections applied (m): of its
+        outcome nodes (the Gaussian's mean and spread, or the tail model's)."""
         k = self.actions.index(a)
-        return float(self._mu[k]), float(self._sd[k])
+        m = float((self._w[k] * self._nodes[k]).sum())
+        return m, float(math.sqrt(max((self._w[k] * (self._nodes[k] - m) ** 2).sum(), 0.0)))
 
     def expected_cost(self, r: float) -> float:
         """V(r): the expected cost to go from r (s or J)."""

@@ -137,6 +137,9 @@ class Surrogate:
     key: str
     source: str
     steady: dict[tuple[int, int], SteadyDrive] | None = None
+    members: np.ndarray | None = None
+    """Each phase's displacement, shape (forces, torques, brake_times, phases), NaN where
+    the phase tipped over or failed (the tail model's scores, planning/tail.py)."""
 
     def with_steady(self, steady: dict[tuple[int, int], SteadyDrive]) -> Surrogate:
         """This surrogate with the steady-drive measurements (:func:`steady_drives`)."""
@@ -345,7 +348,7 @@ def from_map(config: Config, grid: SurrogateGrid, ds: Any, key: str, source: str
     e_mean = np.nanmean(np.where(np.isfinite(energy), energy, np.nan), axis=-1)
     modes = np.asarray(decode(ds["mode_majority"]).values)
     return Surrogate(config, grid, d_mean, np.nan_to_num(d_sd, nan=0.0), e_mean, p_tip,
-                     modes, key, source)
+                     modes, key, source, members=np.where(ok, disp, np.nan))
 
 
 def load_or_build(config: Config, grid: SurrogateGrid | None = None, *, rebuild: bool = False,

@@ -159,6 +159,8 @@ class Policy:
         base = np.maximum(np.array([x.d_sd for x in a]), REL_SD * np.abs(self._mu))
         self._sd = np.sqrt((scale * np.maximum(base, 1e-4)) ** 2 + extra ** 2)
         self._nodes, self._w, self._ratio = self._outcomes(extra)
+        self._tail_rows = np.array([k for k, q in enumerate(self._ratio) if q is not None],
+                                   dtype=np.int64)
         self._p = np.array([x.p_tip for x in a])
         self._c = np.array([x.duration if minimize == "time" else x.energy for x in a])
         # a tiny time weight breaks ties between equally cheap segments
@@ -212,13 +214,26 @@ class Policy:
         return done, over
 
     def _outcome_values(self, V: np.ndarray, r: np.ndarray) -> np.ndarray:
-        """(actions, len(r)) expectation of V(r - d) over each action's outcome nodes."""
-        pts = r[None, None, :] - self._nodes[:, :, None]
+        """(actions, len(r)) expectation of V(r - d) over each action's outcome nodes.
+
+        V is linear between the points of the grid ``self.r``; below the grid a
+        point is an overshoot (``FAIL * (1 - r)``), above it further than planned (V at
+        the grid's top). The Gaussian actions' nodes past the third weigh 0 and are
+        skipped."""
+        n3 = len(_GH_X)
+        out = self._interp_sum(V, r, self._nodes[:, :n3], self._w[:, :n3])
+        if self._nodes.shape[1] > n3 and self._tail_rows.size:
+            k = self._tail_rows
+            out[k] += self._interp_sum(V, r, self._nodes[k, n3:], self._w[k, n3:])
+        return out
+
+    def _interp_sum(self, V: np.ndarray, r: np.ndarray, nodes: np.ndarray,
+                    w: np.ndarray) -> np.ndarray:
+        pts = r[None, None, :] - nodes[:, :, None]
         vals = np.interp(pts.ravel(), self.r, V, left=np.nan, right=np.nan).reshape(pts.shape)
-        # outside the grid: below it an overshoot, above it further than planned
         vals = np.where(np.isnan(vals) & (pts < self.r[0]), FAIL * (1 - pts), vals)
         vals = np.where(np.isnan(vals), V[-1], vals)
-        return (vals * self._w[:, :, None]).sum(axis=1)
+        return (vals * w[:, :, None]).sum(axis=1)
 
     def _expect(self, V: np.ndarray, r: np.ndarray) -> np.ndarray:
         """(actions, len(r)) matrix of c + p FAIL + (1 - p) E[V(r - d)]."""

@@ -81,6 +81,12 @@ def test_defaults_and_a_file_that_chooses_variables(tmp_path):
      r"robustness.draws = 0 is out of range"),
     ({"robustness": {"perturb": {"body.com_x": 1e-3}, "sd": 1}},
      r"robustness.sd: unknown key"),
+    ({"constraints": {"margin": 0.95}}, r"constraints.margin = 0.95 is out of range: must be"
+                                        r" a number from 0 to 0.9"),
+    ({"constraints": {"margin": -0.1}}, r"constraints.margin = -0.1 is out of range"),
+    ({"constraints": {"margin": "a"}}, r"constraints.margin = 'a' is out of range"),
+    ({"constraints": {"band": 0.1}}, r"constraints.band: unknown key: \[constraints\] has"
+                                     r" margin"),
 ])
 def test_bad_design_files_name_the_field(data, match):
     with pytest.raises(ConfigError, match=match):
@@ -193,6 +199,15 @@ def test_cli_tiny_run(tmp_path):
     assert r.exit_code == 0, r.output
     assert r.output.startswith("1 designs (1 new), ")
     assert (out / "pareto.nc").exists() and (out / "trials.csv").exists()
+    # with the both-modes band: its constraint is a column, its rerun line carries it
+    out = tmp_path / "band"
+    r = runner.invoke(app, ["design", "--gravity", "1.25e-3", "--budget", "1", "--seed", "5",
+                            "--design", str(f), "--out", str(out), "--no-progress",
+                            "--margin", "0.25"])
+    assert r.exit_code == 0, r.output
+    head = (out / "trials.csv").read_text().splitlines()[0].split(",")
+    assert head.index("mode_margin") == head.index("hop_mode") + 1
+    assert "--margin 0.25" in (out / "report.html").read_text()
 
 
 def test_a_design_scores_what_its_runs_give_exactly():
@@ -296,6 +311,43 @@ def test_controllability_is_the_span_of_the_vibrating_levels():
     assert ev.values["controllability"] == max(speeds) - min(speeds) > 0
 
 
+def test_the_both_modes_band_is_what_its_four_edges_give():
+    """mode_margin: the fraction of the band's four edges (vibration F_Md x 1 -+ m as an
+    ensemble, the hop's T_Md x 1 -+ m as a run) that fail their mode, from the very runs
+    bimodal.simulate_ensemble / simulate give; without a margin there is no such
+    constraint and no band run. The design hops at 5.5 N with 20 mN m: at 4 mN m (the band's
+    low edge at m = 0.8) it only micro-hops, so one edge of four fails."""
+    from bimodal.design.objectives import evaluate
+
+    v = bimodal.vibration_preset()
+    params = {"m_e": v.motor.m_e, "r_e": v.motor.r_e, "omega_vib": v.command.omega_Md,
+              "T_hop": 0.02, "omega_hop": 2 * math.pi * 10.0}
+    tables = {**TINY, "objectives": ["vibration_speed"],
+              "variables": {n: True for n in params}}
+    plain = parse_design(tables, gravity=G)
+    assert plain.constraints == ("unbalance", "vibration_mode", "hop_mode")
+    assert "margin" not in plain.identity()
+    assert "mode_margin" not in evaluate(plain, params).constraints
+    spec = parse_design({**tables, "constraints": {"margin": 0.8}}, gravity=G)
+    assert spec.constraints[-1] == "mode_margin" and spec.identity()["margin"] == 0.8
+    ev = evaluate(spec, params)
+    cfgs = spec.apply(params)
+    vib, hop = cfgs["vibration"], cfgs["hop"]
+    ok = []
+    for f in (0.2, 1.8):
+        cfg = vib.replace(**{"command.omega_Md": vib.command.omega_Md * math.sqrt(f)})
+        assert abs(cfg.F_Md / vib.F_Md - f) < 1e-12
+        ens = bimodal.simulate_ensemble(cfg, phases=2)
+        ok.append(all(m.mode in ("crawling", "micro-hopping", "wheelie") for m in ens.metrics))
+    for f in (0.2, 1.8):
+        m = bimodal.simulate(hop.replace(**{"command.T_Md": hop.command.T_Md * f})).metrics()
+        ok.append(m.mode == "rotational-hopping" and m.hop.get("landing_time") is not None)
+    assert ok == [True, True, False, True], ev.details["margin_modes"]
+    assert ev.constraints["mode_margin"] == 0.25
+    assert ev.constraints["vibration_mode"] == ev.constraints["hop_mode"] == 0.0
+    assert not ev.feasible   # the commands' modes hold, the band's do not
+
+
 def test_the_report_is_a_self_contained_page_of_the_search(tmp_path):
     import re
 
@@ -366,6 +418,10 @@ def test_cli_perturb_is_checked_before_any_work(tmp_path):
     r = runner.invoke(app, ["design", "--gravity", "1.25e-3", "--out", str(out),
                             "--draws", "2"])
     assert r.exit_code == 2 and "robustness.draws = 2 needs robustness.perturb" in r.output
+    r = runner.invoke(app, ["design", "--gravity", "1.25e-3", "--out", str(out),
+                            "--margin", "1.5"])
+    assert r.exit_code == 2 and r.output.startswith("error: --margin = 1.5 is out of range:"
+                                                    " must be a number from 0 to 0.9"), r.output
     assert not out.exists()
 
 
@@ -379,7 +435,7 @@ def test_the_design_file_in_the_docs_is_valid(tmp_path):
     spec = load_design(f, gravity=1.5e-5)
     assert [v.name for v in spec.variables] == ["m_e", "r_e", "k1", "phi0", "omega_vib"]
     assert spec.objectives == ("vibration_speed", "hop_distance", "vibration_cot")
-    assert spec.phases == 4 and spec.population == 8
+    assert spec.phases == 4 and spec.population == 8 and spec.margin == 0.25
 
 
 @pytest.mark.slow

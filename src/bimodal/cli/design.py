@@ -36,6 +36,7 @@ def design(
     workers: Annotated[int | None, typer.Option(help="worker processes (default: usable cores)")] = None,
     scheduler: Annotated[str | None, typer.Option(help="use a running Dask cluster, tcp://HOST:PORT")] = None,
     maps: Annotated[int, typer.Option(help="build and draw in report.html the map of the first N designs of the front")] = 0,
+    margin: Annotated[float | None, typer.Option(help="both-modes band 0-0.9: each mode must also hold at its command's F_Md (vibration) or T_Md (hop) times 1 -+ margin (overrides the design file's [constraints])")] = None,
     progress: Annotated[bool, typer.Option(help="progress bar on stderr")] = True,
 ) -> None:
     """Search designs (eccentric weight, rods, motor speed) for a target gravity: NSGA-II."""
@@ -47,7 +48,7 @@ def design(
                   "design": design_file, "objectives": objectives,
                   "perturb": parse_perturb(perturb) if perturb else None, "draws": draws,
                   "terrain": terrain, "executor": executor, "max_workers": workers,
-                  "scheduler": scheduler, "maps": maps}
+                  "scheduler": scheduler, "maps": maps, "margin": margin}
         prepare(body, gravity, **kwargs)   # all of it, before any run
         result = run_design(body, gravity, progress=progress, **kwargs)
     except BimodalError as exc:

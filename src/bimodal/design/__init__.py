@@ -50,8 +50,8 @@ def prepare(body: str | None = None, gravity: float | str | None = None, *, budg
             design: str | Path | dict | None = None, objectives: Any = None,
             perturb: dict[str, float] | None = None, draws: int | None = None,
             terrain: str | Path | None = None, executor: Any = "process",
-            max_workers: int | None = None, scheduler: str | None = None, maps: int = 0
-            ) -> tuple[DesignSpec, Path]:
+            max_workers: int | None = None, scheduler: str | None = None, maps: int = 0,
+            margin: float | None = None) -> tuple[DesignSpec, Path]:
     """Check every argument (and the output folder) before any work; ConfigError if bad."""
     from bimodal.errors import ConfigError
     from bimodal.sweep.executors import check_executor
@@ -78,10 +78,10 @@ def prepare(body: str | None = None, gravity: float | str | None = None, *, budg
     ground = terrain_table(terrain) if terrain is not None else None
     if isinstance(design, dict):
         spec = parse_design(design, gravity=g, body=name, objectives=objectives,
-                            robustness=robustness, terrain=ground)
+                            robustness=robustness, terrain=ground, margin=margin)
     else:
         spec = load_design(design, gravity=g, body=name, objectives=objectives,
-                           robustness=robustness, terrain=ground)
+                           robustness=robustness, terrain=ground, margin=margin)
     p = Path(out)
     check_output(p, "--out", directory=True)
     if (p / "study.journal").exists() and not resume:
@@ -112,7 +112,7 @@ def design(body: str | None = None, gravity: float | str | None = None, *, budge
            perturb: dict[str, float] | None = None, draws: int | None = None,
            terrain: str | Path | None = None, executor: Any = "process",
            max_workers: int | None = None, scheduler: str | None = None, maps: int = 0,
-           progress: bool = False) -> DesignResult:
+           margin: float | None = None, progress: bool = False) -> DesignResult:
     """Search designs for a target gravity with NSGA-II; write the outputs in ``out``.
 
     Parameters
@@ -153,6 +153,12 @@ def design(body: str | None = None, gravity: float | str | None = None, *, budge
         Build the map of the first ``maps`` designs of the front (their hop run over F_Md
         and T_Md from 0 to twice its command, at the target gravity; ``designs/*_map.nc``)
         and draw them in ``report.html``.
+    margin : float, optional
+        The both-modes band (overrides the design file's ``[constraints] margin``; 0 to
+        0.9): the vibration mode must also hold at the vibration command's F_Md times
+        1 - margin and 1 + margin, and the hop at the hop command's T_Md times the same
+        (constraint ``mode_margin``: the fraction of those four that fail). Default 0: the
+        two commands only.
     progress : bool
         A progress bar on stderr.
     """
@@ -163,7 +169,7 @@ def design(body: str | None = None, gravity: float | str | None = None, *, budge
     spec, p = prepare(body, gravity, budget=budget, seed=seed, out=out, resume=resume,
                       design=design, objectives=objectives, perturb=perturb, draws=draws,
                       terrain=terrain, executor=executor, max_workers=max_workers,
-                      scheduler=scheduler, maps=maps)
+                      scheduler=scheduler, maps=maps, margin=margin)
     p.mkdir(exist_ok=True)
 
     def save(rows, study):
@@ -178,14 +184,15 @@ def design(body: str | None = None, gravity: float | str | None = None, *, budge
                          scheduler=scheduler) if maps and not state.interrupted else None)
     write_report(p, state.rows, front, spec, seed,
                  rerun_command(spec, budget, seed, p, design, objectives, perturb, draws,
-                               terrain, maps), drawn)
+                               terrain, maps, margin), drawn)
     return DesignResult(spec, p, state.rows, front, state.interrupted, state.new_trials)
 
 
 def rerun_command(spec: DesignSpec, budget: int, seed: int, out: Path,
                   design: str | Path | dict | None, objectives: Any,
                   perturb: dict[str, float] | None = None, draws: int | None = None,
-                  terrain: str | Path | None = None, maps: int = 0) -> str:
+                  terrain: str | Path | None = None, maps: int = 0,
+                  margin: float | None = None) -> str:
     """The ``bimodal design`` line that runs this search again (the report prints it)."""
     import shlex
 
@@ -207,6 +214,8 @@ def rerun_command(spec: DesignSpec, budget: int, seed: int, out: Path,
         parts.append(f"--terrain {shlex.quote(str(terrain))}")
     if maps:
         parts.append(f"--maps {maps}")
+    if margin is not None:   # as given; a design file's [constraints] travels with the file
+        parts.append(f"--margin {float(margin)!r}")
     return " ".join(parts)
 
 

@@ -23,7 +23,12 @@ Constraints (optuna's convention: feasible when <= 0):
   envelope (:data:`~bimodal.design.space.MAX_UNBALANCE`), as a fraction above it;
 - ``vibration_mode``: the fraction of vibration members *not* in a vibration mode
   (crawling, micro-hopping, wheelie);
-- ``hop_mode``: 0 when the hop run is ``rotational-hopping`` and landed, else 1.
+- ``hop_mode``: 0 when the hop run is ``rotational-hopping`` and landed, else 1;
+- ``mode_margin`` (with ``[constraints] margin = m`` > 0): both modes over a band of the
+  (F_Md, T_Md) map around the commands, not only at them: the fraction of the four band
+  edges that fail their mode, the vibration ensemble at the vibration command's F_Md times
+  1 - m and 1 + m (every member vibrating, as ``vibration_mode``) and the hop run at the hop
+  command's T_Md times 1 - m and 1 + m (hops and lands, as ``hop_mode``).
 
 A design over the unbalance bound is not simulated; a run that diverges, or whose rods
 find no static equilibrium, fails its mode constraint (mode ``failed``). Both get the
@@ -137,6 +142,9 @@ def evaluate(spec: DesignSpec, params: dict[str, float]) -> Evaluation:
                   if cons["vibration_mode"] <= 0 else None}
         values["controllability"], details["control_speeds"] = controllability(
             spec, vib, speeds, failed)
+    if spec.margin > 0:
+        cons["mode_margin"], details["margin_modes"] = mode_margin(spec, vib, hop, failed) \
+            if cons["vibration_mode"] <= 0 and cons["hop_mode"] <= 0 else (1.0, "-")
     if "robustness" in values:
         # without draws the vibration members are the ensemble's: not run twice
         known = None if spec.perturb else 1.0 - cons["vibration_mode"]
@@ -168,6 +176,42 @@ def controllability(spec: DesignSpec, vib, known: dict[float, float | None],
     good = [v for v in speeds.values() if v is not None and math.isfinite(v)]
     text = ";".join(f"{k:g}:{'-' if v is None else f'{v:.6g}'}" for k, v in sorted(speeds.items()))
     return (max(good) - min(good) if len(good) >= 2 else 0.0), text
+
+
+def band_configs(spec: DesignSpec, vib, hop) -> list[tuple[str, Any]]:
+    """The four edges of the both-modes band: (label, config), vibration then hop."""
+    m = spec.margin
+    out = []
+    for f in (1.0 - m, 1.0 + m):   # F_Md = m_e r_e omega^2: through the motor speed
+        out.append((f"vibration F x {f:g}",
+                    vib.replace(**{"command.omega_Md": vib.command.omega_Md * math.sqrt(f)})))
+    for f in (1.0 - m, 1.0 + m):
+        out.append((f"hop T x {f:g}", hop.replace(**{"command.T_Md": hop.command.T_Md * f})))
+    return out
+
+
+def mode_margin(spec: DesignSpec, vib, hop,
+                failed: tuple[type[BaseException], ...]) -> tuple[float, str]:
+    """(fraction of the band's four edges that fail their mode, each edge's mode as text)."""
+    from bimodal.errors import ConfigError
+    from bimodal.simulation.engine import simulate
+    from bimodal.simulation.ensemble import simulate_ensemble
+
+    bad, text = 0, []
+    for label, cfg in band_configs(spec, vib, hop):
+        try:
+            if label.startswith("vibration"):
+                ens = simulate_ensemble(cfg, phases=spec.phases)
+                ok = all(m.mode in VIBRATION_MODES for m in ens.metrics)
+                mode = ens.mode
+            else:
+                m = simulate(cfg).metrics()
+                ok, mode = _hopped(m), m.mode
+        except (*failed, ConfigError):   # an edge outside the motor's range does not hold
+            ok, mode = False, "failed"
+        bad += not ok
+        text.append(f"{label}:{mode}")
+    return bad / 4.0, ";".join(text)
 
 
 def _hopped(m) -> bool:

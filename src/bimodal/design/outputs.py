@@ -20,7 +20,6 @@ import math
 from pathlib import Path
 from typing import Any
 
-from .objectives import CONSTRAINTS
 from .space import CATALOG, OBJECTIVES, RUNS, DesignSpec
 
 DESIGNS = "designs"
@@ -46,7 +45,7 @@ def pareto_front(rows: list[dict[str, Any]], spec: DesignSpec) -> list[dict[str,
 
 
 def _columns(rows: list[dict[str, Any]], spec: DesignSpec) -> list[str]:
-    head = ["design", *(v.name for v in spec.variables), *spec.objectives, *CONSTRAINTS,
+    head = ["design", *(v.name for v in spec.variables), *spec.objectives, *spec.constraints,
             "feasible"]
     rest = sorted({k for r in rows for k in r} - set(head))
     return head + rest
@@ -90,7 +89,8 @@ def to_dataset(front: list[dict[str, Any]], spec: DesignSpec, seed: int):
     ds.attrs.update({"title": "bimodal design: Pareto front", "gravity_G": spec.gravity,
                      "body": spec.body or "", "seed": seed, "phases": spec.phases,
                      "population": spec.population, "objectives": ",".join(spec.objectives),
-                     "constraints": ",".join(CONSTRAINTS)})
+                     "constraints": ",".join(spec.constraints),
+                     "margin": spec.margin})
     return ds
 
 

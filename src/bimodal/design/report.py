@@ -16,7 +16,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from .objectives import CONSTRAINTS, WORST
+from .objectives import WORST
 from .space import OBJECTIVES, DesignSpec
 
 MAP_STEPS = 7
@@ -88,7 +88,9 @@ def report_html(rows: list[dict[str, Any]], front: list[dict[str, Any]], spec: D
              "<h2>Objectives and constraints</h2>",
              _table(["objective", "direction", "unit", "meaning"],
                     [[o, *OBJECTIVES[o]] for o in spec.objectives]),
-             "<p>Constraints (feasible when &lt;= 0): " + ", ".join(CONSTRAINTS) + ".</p>",
+             "<p>Constraints (feasible when &lt;= 0): " + ", ".join(spec.constraints) + (
+                 f" (both-modes band: F_Md and T_Md x (1 -+ {spec.margin:g}))" if spec.margin
+                 else "") + ".</p>",
              "<h2>Variables</h2>",
              _table(["variable", "config key", "runs", "low", "high", "unit", "scale"],
                     [[v.name, v.key, ", ".join(v.runs), v.lo, v.hi, v.unit,

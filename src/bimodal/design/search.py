@@ -168,7 +168,7 @@ def _row(trial) -> dict[str, Any]:
     # kill interrupted takes a number and is redone under the next one
     return {"design": a["index"], **trial.params, **dict(zip(a["objectives"], trial.values,
                                                               strict=True)),
-            **dict(zip(CONSTRAINTS, a["constraints"], strict=True)),
+            **dict(zip(a.get("constraint_names", CONSTRAINTS), a["constraints"], strict=True)),
             "feasible": all(c <= 0 for c in a["constraints"]), **a.get("details", {})}
 
 
@@ -224,12 +224,14 @@ def evaluate_task(task: DesignTask) -> dict[str, Any]:
 def _tell(study, spec: DesignSpec, seed: int, trial, k: int, values: dict[str, float],
           constraints: dict[str, float], details: dict[str, Any]) -> None:
     study.sampler = _sampler(spec, seed, k)   # the trial's own, as one at a time
-    cons = [constraints[c] for c in CONSTRAINTS]
+    cons = [constraints[c] for c in spec.constraints]
     trial.set_user_attr("index", k)
     trial.set_user_attr("objectives", list(spec.objectives))
     trial.set_user_attr("constraints", cons)
+    if spec.constraints != CONSTRAINTS:   # absent otherwise: older journals read the same
+        trial.set_user_attr("constraint_names", list(spec.constraints))
     if _has_set_constraint():
-        for name, value in zip(CONSTRAINTS, cons, strict=True):
+        for name, value in zip(spec.constraints, cons, strict=True):
             trial.set_constraint(name, value)
     trial.set_user_attr("details", {a: b for a, b in details.items() if a != "wall_time"})
     trial.set_user_attr("wall_time", details.get("wall_time", math.nan))

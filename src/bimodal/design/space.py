@@ -194,6 +194,17 @@ class DesignSpec:
     """``[robustness]``: parameter draws, each run at every phase (needs ``perturb``)."""
     draw_seed: int = 0
     """``[robustness]``: seed of the draws."""
+    margin: float = 0.0
+    """``[constraints]``: the relative band around each command over which its mode must hold
+    (0: at the commands only)."""
+
+    @property
+    def constraints(self) -> tuple[str, ...]:
+        """The constraint names of this search, in their order (``mode_margin`` with a
+        margin)."""
+        from .objectives import CONSTRAINTS
+
+        return CONSTRAINTS + (("mode_margin",) if self.margin > 0 else ())
 
     def configs(self) -> dict[str, Config]:
         return base_configs(self.gravity, self.overrides)
@@ -229,6 +240,8 @@ class DesignSpec:
         if self.perturb:   # absent otherwise, so that older searches still resume
             out["robustness"] = {"perturb": self.perturb, "draws": self.draws,
                                  "seed": self.draw_seed}
+        if self.margin > 0:   # likewise
+            out["margin"] = self.margin
         return out
 
 
@@ -328,21 +341,27 @@ def resolve_gravity(body: str | None, gravity: float | str | None) -> tuple[floa
     return g, None
 
 
-_TOP_KEYS = ("variables", "objectives", "vibration", "hop", "search", "robustness")
+_TOP_KEYS = ("variables", "objectives", "vibration", "hop", "search", "robustness",
+             "constraints")
+
+MAX_MARGIN = 0.9
+"""The largest band: the vibration command's F_Md at 1 - 0.9 of itself is still a force."""
 
 
 def parse_design(data: dict[str, Any], *, gravity: float, body: str | None = None,
                  objectives: Any = None, where: str = "design",
                  robustness: dict[str, Any] | None = None,
-                 terrain: dict[str, Any] | None = None) -> DesignSpec:
+                 terrain: dict[str, Any] | None = None,
+                 margin: float | None = None) -> DesignSpec:
     """A :class:`DesignSpec` from the design file's tables (see docs/design.md).
 
     ``[variables]``: ``name = [lo, hi]`` (or ``name = true`` for the default bounds);
     ``objectives = [...]``; ``[vibration]`` / ``[hop]``: dotted config keys that override the
     run's base; ``[search]``: ``phases``, ``population``; ``[robustness]``: ``perturb =
-    {KEY = SD}``, ``draws``, ``seed``. ``objectives`` and ``robustness`` given here (the
-    command line) win over the file's; ``terrain`` (a ``[terrain]`` table, ``--terrain``)
-    sets the ground of both runs over the file's.
+    {KEY = SD}``, ``draws``, ``seed``; ``[constraints]``: ``margin``. ``objectives``,
+    ``robustness`` and ``margin`` given here (the command line) win over the file's;
+    ``terrain`` (a ``[terrain]`` table, ``--terrain``) sets the ground of both runs over the
+    file's.
     """
     if not isinstance(data, dict):
         raise ConfigError(f"{where} must be a table")
@@ -406,9 +425,13 @@ def parse_design(data: dict[str, Any], *, gravity: float, body: str | None = Non
         perturb, draws, draw_seed = _robustness(robustness, "--perturb/--draws")
     else:
         perturb, draws, draw_seed = _robustness(data.get("robustness", {}), where)
+    if margin is not None:
+        band = check_margin(margin, "--margin")
+    else:
+        band = _margin_table(data.get("constraints", {}), where)
     spec = DesignSpec(gravity=gravity, body=body, variables=vars_, objectives=objs,
                       overrides=overrides, phases=phases, population=population,
-                      perturb=perturb, draws=draws, draw_seed=draw_seed)
+                      perturb=perturb, draws=draws, draw_seed=draw_seed, margin=band)
     # the runs must build, at both corners of the box, before anything runs
     spec.configs()
     for corner in ("lo", "hi"):
@@ -426,6 +449,26 @@ def parse_design(data: dict[str, Any], *, gravity: float, body: str | None = Non
                 except ConfigError as exc:
                     raise ConfigError(f"{where} [robustness]: {exc}") from None
     return spec
+
+
+def check_margin(value: Any, where: str) -> float:
+    """The both-modes band's relative half-width, 0 to :data:`MAX_MARGIN`."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or \
+            not 0.0 <= float(value) <= MAX_MARGIN:
+        raise ConfigError(f"{where} = {value!r} is out of range: must be a number from 0 to"
+                          f" {MAX_MARGIN:g} (the band F_Md and T_Md x (1 -+ margin) around the"
+                          " commands)")
+    return float(value)
+
+
+def _margin_table(table: Any, where: str) -> float:
+    """``[constraints]``: ``margin``."""
+    if not isinstance(table, dict):
+        raise ConfigError(f"{where} [constraints] must be a table")
+    for k in table:
+        if k != "margin":
+            raise ConfigError(f"{where} constraints.{k}: unknown key: [constraints] has margin")
+    return check_margin(table.get("margin", 0.0), f"{where} constraints.margin")
 
 
 def _robustness(table: Any, where: str) -> tuple[dict[str, float], int, int]:
@@ -468,11 +511,12 @@ def _flatten(table: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 
 def load_design(path: str | Path | None, *, gravity: float, body: str | None = None,
                 objectives: Any = None, robustness: dict[str, Any] | None = None,
-                terrain: dict[str, Any] | None = None) -> DesignSpec:
+                terrain: dict[str, Any] | None = None,
+                margin: float | None = None) -> DesignSpec:
     """Read and check a design TOML (None: the defaults)."""
     if path is None:
         return parse_design({}, gravity=gravity, body=body, objectives=objectives,
-                            robustness=robustness, terrain=terrain)
+                            robustness=robustness, terrain=terrain, margin=margin)
     from bimodal.model.config_io import MAX_CONFIG_BYTES, loads_toml
     from bimodal.util.outputs import check_input
 
@@ -489,4 +533,4 @@ def load_design(path: str | Path | None, *, gravity: float, body: str | None = N
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{where} is not valid TOML: {exc}") from None
     return parse_design(data, gravity=gravity, body=body, objectives=objectives, where=where,
-                        robustness=robustness, terrain=terrain)
+                        robustness=robustness, terrain=terrain, margin=margin)

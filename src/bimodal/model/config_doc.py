@@ -13,7 +13,8 @@ from typing import Any
 
 import tomli_w
 
-from .params import INF, SECTIONS, Config
+from .fields import INF
+from .params import SECTIONS, Config
 
 SYMBOLS: dict[str, str] = {
     "body.M": "M (Table 1)", "body.I": "I (Table 1)",

@@ -21,114 +21,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from bimodal.errors import ConfigError
-from bimodal.model.gravity import G0, SMALL_BODIES, parse_gravity
+from bimodal.model.gravity import G0
 from bimodal.model.registry import names
 
 from . import physical
-
-INF = math.inf
-
-
-def _num(default: float, lo: float = -INF, hi: float = INF, *, lo_open: bool = False,
-         hi_open: bool = False, unit: str = "-", doc: str = "") -> Any:
-    return field(default=default, metadata={
-        "kind": "float", "lo": lo, "hi": hi, "lo_open": lo_open, "hi_open": hi_open,
-        "unit": unit, "doc": doc})
-
-
-def _int(default: int, lo: int, hi: int, *, doc: str = "") -> Any:
-    return field(default=default, metadata={"kind": "int", "lo": lo, "hi": hi, "doc": doc})
-
-
-def _num_or(keyword: str, lo: float = -INF, hi: float = INF, *, unit: str = "-",
-            doc: str = "") -> Any:
-    """A number, or the word ``keyword`` (its default): TOML has no null, and -1 was
-    easy to misread. -1 is still accepted and read as ``keyword`` (older files)."""
-    return field(default=keyword, metadata={
-        "kind": "float_or", "keyword": keyword, "lo": lo, "hi": hi, "lo_open": False,
-        "hi_open": False, "unit": unit, "doc": doc})
-
-
-def _choice(default: str, choices: tuple[str, ...], *, doc: str = "") -> Any:
-    return field(default=default, metadata={"kind": "choice", "choices": choices, "doc": doc})
-
-
-def _text(default: str, *, doc: str = "") -> Any:
-    return field(default=default, metadata={"kind": "str", "doc": doc})
-
-
-def _range_text(m: dict) -> str:
-    lo, hi = m["lo"], m["hi"]
-    left = f"{'>' if m['lo_open'] else '>='} {lo:g}" if lo != -INF else ""
-    right = f"{'<' if m['hi_open'] else '<='} {hi:g}" if hi != INF else ""
-    if left and right:
-        return f"must be {left} and {right}"
-    return f"must be {left or right}" if (left or right) else "must be finite"
-
-
-def _short(value: Any) -> str:
-    """repr of a value, a huge integer abbreviated (the message stays one short line)."""
-    text = repr(value)
-    return text if len(text) <= 40 else f"{text[:12]}...{text[-6:]} ({len(text)} characters)"
-
-
-class _Validated:
-    """Mixin: check each field against the metadata declared with it."""
-
-    _section = ""
-
-    def __post_init__(self) -> None:
-        for f in dataclasses.fields(self):  # type: ignore[arg-type]
-            m = f.metadata
-            if not m:
-                continue
-            name = f"{self._section}.{f.name}"
-            value = getattr(self, f.name)
-            kind = m["kind"]
-            if kind == "float_or":
-                kw = m["keyword"]
-                if value == kw or (not isinstance(value, bool) and value == -1):
-                    object.__setattr__(self, f.name, kw)
-                    continue
-                if isinstance(value, bool) or not isinstance(value, numbers.Real):
-                    raise ConfigError(f"{name} = {value!r} has the wrong type: expected a number"
-                                      f" ({m['unit']}) or {kw!r}")
-                kind = "float"
-            if kind == "float" and m.get("bodies") and isinstance(value, str):
-                try:  # a body's name, as on the command line
-                    value = parse_gravity(value)
-                except ConfigError:
-                    raise ConfigError(f"{name} = {value!r} is not a number in G nor a known"
-                                      f" body: choose one of {', '.join(SMALL_BODIES)}") from None
-            if kind == "float":
-                if isinstance(value, bool) or not isinstance(value, numbers.Real):
-                    raise ConfigError(f"{name} = {value!r} has the wrong type: expected a number"
-                                      f" ({m['unit']})")
-                try:
-                    value = float(value)
-                except OverflowError:  # a 400-digit integer: no float holds it
-                    raise ConfigError(f"{name} = {_short(value)} is out of range:"
-                                      f" {_range_text(m)} ({m['unit']})") from None
-                object.__setattr__(self, f.name, value)
-                lo, hi = m["lo"], m["hi"]
-                bad = (not math.isfinite(value)
-                       or (value <= lo if m["lo_open"] else value < lo)
-                       or (value >= hi if m["hi_open"] else value > hi))
-                if bad:
-                    raise ConfigError(f"{name} = {value!r} is out of range: {_range_text(m)}"
-                                      f" ({m['unit']})")
-            elif kind == "int":
-                if isinstance(value, bool) or not isinstance(value, int):
-                    raise ConfigError(f"{name} = {value!r} has the wrong type: expected an integer")
-                if not m["lo"] <= value <= m["hi"]:
-                    raise ConfigError(f"{name} = {_short(value)} is out of range: must be between"
-                                      f" {m['lo']} and {m['hi']}")
-            elif kind == "str" and not isinstance(value, str):
-                raise ConfigError(f"{name} = {_short(value)} has the wrong type: expected a"
-                                  " string (a file path)")
-            elif kind == "choice" and value not in m["choices"]:
-                raise ConfigError(f"{name} = {value!r} is not allowed: choose one of"
-                                  f" {', '.join(m['choices'])}")
+from .fields import _choice, _int, _num, _num_or, _short, _text, _Validated
 
 
 @dataclass(frozen=True)
@@ -584,47 +481,6 @@ def did_you_mean(key: str, choices: list[str] | tuple[str, ...] | None = None) -
     return f" (did you mean {near[0]!r}?)" if near else ""
 
 
-def vibration_preset(F_Md: float = 0.219) -> Config:
-    """Sec. 3.1.1: omega_Md = 4 pi rad/s, T_Md = 0.002 N m, F_Md set through m_e.
-
-    The robot is the same as :func:`hopping_preset`'s (the identified geometry,
-    docs/model.md); the initial eccentric phase is the default 0, and the paper's claims
-    are checked on ensembles over initial phases, never on one chosen phase."""
-    cfg = Config(command=Command(omega_Md=4 * math.pi, T_Md=0.002, force_via="m_e"),
-                 environment=Environment(gravity=1.25e-3))
-    return cfg.with_force(F_Md)
-
-
-HOP_CAP = 30.0
-"""sim.duration of the hopping preset (s): the cap of a run that ends after the landing.
-At 1.25e-3 G the preset's hop flies for 12.7 s (lift-off 0.57 s, landing 13.2 s)."""
-HOP_AFTER_LANDING = 2.0
-"""sim.stop_after_landing of the hopping preset (s): the landing's strikes and what follows."""
-
-
-def hopping_preset(T_Md: float = 0.132) -> Config:
-    """Sec. 4.2.1: r_e = 1 mm, rotating inertia 2.51e-4 kg m^2, 25 Hz, F_Md = 14.31 N."""
-    omega = 2 * math.pi * 25.0
-    motor = Motor(r_e=1.0e-3, J_M=2.51e-4, m_e=14.31 / (1.0e-3 * omega**2))
-    cfg = Config(motor=motor,
-                 command=Command(omega_Md=omega, T_Md=T_Md, force_via="omega_Md"),
-                 environment=Environment(gravity=1.25e-3),
-                 sim=Sim(duration=HOP_CAP, stop_after_landing=HOP_AFTER_LANDING))
-    return cfg
-
-
-PRESETS = {"vibration": vibration_preset, "hopping": hopping_preset}
-
-
-def preset(name: str) -> Config:
-    """A named preset: ``vibration`` (Sec. 3.1.1) or ``hopping`` (Sec. 4.2.1)."""
-    try:
-        return PRESETS[name]()
-    except KeyError:
-        raise ConfigError(f"preset = {name!r} is not known: choose one of"
-                          f" {', '.join(PRESETS)}") from None
-
-
 MAX_F_MD = 1.0e4
 """Largest centrifugal force amplitude accepted (N): the Fig. 17 map spans 0-10 N for a
 4.32 kg body; 1e4 N is 200 times the body's weight at 1 G."""
@@ -643,14 +499,11 @@ def require_config(config: object, where: str) -> Config:
                     f" bimodal.vibration_preset()), not {type(config).__name__}{hint}")
 
 
-def presets_digest() -> str:
-    """SHA-256 of both presets' full configurations (TOML): what a table measured on the presets
-    depends on besides the core (the defaults, the identified geometry). A doc's ``measured``
-    marker carries it with the core's digest (tests/test_doc_tables.py)."""
-    import hashlib
-
-    from .config_io import to_toml
-
-    text = to_toml(vibration_preset()) + to_toml(hopping_preset())
-    return hashlib.sha256(text.encode()).hexdigest()
-
+# the presets live in .presets; they are re-exported here, where most callers find them
+from .presets import HOP_AFTER_LANDING as HOP_AFTER_LANDING  # noqa: E402
+from .presets import HOP_CAP as HOP_CAP  # noqa: E402
+from .presets import PRESETS as PRESETS  # noqa: E402
+from .presets import hopping_preset as hopping_preset  # noqa: E402
+from .presets import preset as preset  # noqa: E402
+from .presets import presets_digest as presets_digest  # noqa: E402
+from .presets import vibration_preset as vibration_preset  # noqa: E402

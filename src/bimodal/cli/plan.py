@@ -67,20 +67,22 @@ def plan(
     from bimodal.planning import naive_crawl, naive_hop
     from bimodal.planning.executor import summary_row
     from bimodal.planning.planner import Policy
-    from bimodal.planning.surrogate import cache_dir, map_key
+    from bimodal.planning.surrogate import cache_dir, class_map_inputs, map_key
 
-    cached = (cache_dir() / f"plan-map-{map_key(cfg, grid)}.nc").exists() and not rebuild
+    mcfg, mgrid = class_map_inputs(cfg, grid)   # rough ground: its terrain class's map
+    cached = (cache_dir() / f"plan-map-{map_key(mcfg, mgrid)}.nc").exists() and not rebuild
     if not cached and not as_json:
         typer.echo("building the planning map (once per configuration, about 2 min on 2 cores)...",
                    err=True)
-    s = _load_map(cfg, grid, rebuild, workers, as_json)
+    s = _load_map(mcfg, mgrid, rebuild, workers, as_json)
     from bimodal.planning import run_closed_loop
 
-    res = run_closed_loop(Policy(s, distance, minimize, tolerance), distance, seed=seed)
+    res = run_closed_loop(Policy(s, distance, minimize, tolerance), distance, seed=seed,
+                          config=cfg)
     payload = res.to_dict()
     if compare:
-        payload["naive"] = [summary_row(naive_crawl(s, distance, tolerance, seed=seed)),
-                            summary_row(naive_hop(s, distance, tolerance, seed=seed))]
+        payload["naive"] = [summary_row(naive_crawl(s, distance, tolerance, seed=seed, config=cfg)),
+                            summary_row(naive_hop(s, distance, tolerance, seed=seed, config=cfg))]
     if _save_and_print_json(res, payload, out, as_json):
         return
     typer.echo(f"target          {distance:g} m ({minimize}-minimal), tolerance {tolerance * 1e3:g} mm")

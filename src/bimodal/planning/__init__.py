@@ -48,7 +48,8 @@ def plan(config: Config, distance: float, *, minimize: str = "time", tolerance: 
         Initial eccentric phase of the executed run (:meth:`Simulator.reset`).
     grid, surrogate
         The planning map's axes, or a ready surrogate (else loaded from the cache or
-        built: about 2 min on 2 cores for the default grid).
+        built: about 2 min on 2 cores for the default grid; on rough ground the map of
+        its terrain class, built on other realizations, surrogate.class_map_inputs).
     max_segments : int
         Stop after this many segments.
     executor, max_workers, progress
@@ -65,8 +66,13 @@ def plan(config: Config, distance: float, *, minimize: str = "time", tolerance: 
     bimodal.params.ConfigError
         For a bad distance, objective or tolerance, before any map is built.
     """
+    from bimodal.planning.surrogate import class_map_inputs
+
     check_inputs(distance, minimize, tolerance)  # before the map is built
-    s = surrogate or load_or_build(config, grid, executor=executor, max_workers=max_workers,
-                                   progress=progress)
-    policy = Policy(s, distance, minimize, tolerance)
-    return run_closed_loop(policy, distance, seed=seed, max_segments=max_segments)
+    if surrogate is None:
+        mcfg, mgrid = class_map_inputs(config, grid)
+        surrogate = load_or_build(mcfg, mgrid, executor=executor, max_workers=max_workers,
+                                  progress=progress)
+    policy = Policy(surrogate, distance, minimize, tolerance)
+    return run_closed_loop(policy, distance, seed=seed, max_segments=max_segments,
+                           config=config)

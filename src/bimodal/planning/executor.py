@@ -24,6 +24,7 @@ if TYPE_CHECKING:
 
     from bimodal.planning.forecast import ArrivalForecast
     from bimodal.planning.planner import Action, Policy
+    from bimodal.model.params import Config
     from bimodal.planning.surrogate import Surrogate
     from bimodal.simulation.result import SimulationResult
 
@@ -139,13 +140,15 @@ def _finish(name: str, minimize: str, distance: float, tol: float, sim: Simulato
 
 def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
                     max_segments: int = 40, learn: bool = True,
-                    with_forecast: bool = True) -> PlanResult:
+                    with_forecast: bool = True, config: Config | None = None) -> PlanResult:
     """Execute ``policy`` from rest toward ``distance`` m, re-planning after every segment.
 
     With ``learn`` the policy is solved again after each segment with the surrogate
     corrected by the segments run so far (:class:`~.planner.Policy` ``corrections``).
     With ``with_forecast`` the result carries the predicted arrival distribution of the
-    plan it starts with (:func:`~.forecast.forecast`).
+    plan it starts with (:func:`~.forecast.forecast`). ``config``: the robot and ground
+    the trip runs on (default the surrogate's; a terrain class's map is built on other
+    realizations of the ground than the trip's, surrogate.class_map_inputs).
     """
     from bimodal.planning.forecast import forecast
     from bimodal.planning.planner import Policy
@@ -153,7 +156,7 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
     fc = forecast(policy, distance, max_segments=max_segments) if with_forecast else None
 
     s = policy.surrogate
-    sim = Simulator(planning_config(s.config))
+    sim = Simulator(planning_config(config if config is not None else s.config))
     sim.reset(seed=seed)
     x0 = sim.state.x
     segs: list[SegmentRecord] = []
@@ -205,14 +208,14 @@ def _record(k: int, a: Action, t0: float, dur: float, adv: float, remaining: flo
 
 def naive_crawl(surrogate: Surrogate, distance: float, tolerance: float, *, seed: int | None = 0,
                 torque: float | None = None, check: float = 0.1,
-                max_time: float = 2000.0) -> PlanResult:
+                max_time: float = 2000.0, config: Config | None = None) -> PlanResult:
     """Always crawl at the largest force of the map (ramp torque ``torque``, default the
     map's gentlest): drive until the target is reached, then brake and settle."""
     from bimodal.planning.planner import Action
 
     g = surrogate.grid
     F, T = g.forces[-1], (g.torques[0] if torque is None else float(torque))
-    sim = Simulator(planning_config(surrogate.config))
+    sim = Simulator(planning_config(config if config is not None else surrogate.config))
     sim.reset(seed=seed)
     x0 = sim.state.x
     sim.step(check, MotorCommand(F_Md=F, T_Md=T))
@@ -232,14 +235,14 @@ def naive_crawl(surrogate: Surrogate, distance: float, tolerance: float, *, seed
 
 
 def naive_hop(surrogate: Surrogate, distance: float, tolerance: float, *, seed: int | None = 0,
-              max_segments: int = 40) -> PlanResult:
+              max_segments: int = 40, config: Config | None = None) -> PlanResult:
     """Always hop at the largest torque of the map (at its largest force): full ramp,
     brake, settle, again, until the target is passed or the robot tips over."""
     from bimodal.planning.planner import Action
 
     g = surrogate.grid
     F, T = g.forces[-1], g.torques[-1]
-    cfg = planning_config(surrogate.config)
+    cfg = planning_config(config if config is not None else surrogate.config)
     tb = cfg.motor.J_M * math.sqrt(F / (cfg.motor.m_e * cfg.motor.r_e)) / T  # the full ramp
     sim = Simulator(cfg)
     sim.reset(seed=seed)

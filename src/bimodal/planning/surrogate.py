@@ -45,6 +45,11 @@ STEADY_WINDOW = 24.0
 """Seconds of drive after the motor ramp in the steady-drive runs (the window MSER cuts)."""
 STEADY_MIN = 8.0
 """Least length of the steady window (s) for a steady speed to be used beyond the map."""
+CLASS_SEEDS = (100, 101)
+"""Terrain realizations of a rough ground's class map (:func:`class_map_inputs`): not the
+seeds a trip is measured on (0, 1, ...), so every trip runs on ground the map never saw."""
+CLASS_PHASES = 2
+"""Initial eccentric phases per realization in a class map (members = seeds x phases)."""
 @dataclass(frozen=True)
 class SurrogateGrid:
     """The axes of the planning map."""
@@ -54,6 +59,9 @@ class SurrogateGrid:
     brake_times: tuple[float, ...] = BRAKE_TIMES
     phases: int = PHASES
     settle: float = SETTLE
+    terrain_seeds: tuple[int, ...] = ()
+    """Terrain realizations the map's members run on (a terrain class's map; empty: the
+    config's own ground only). Each cell's members are the phases on every seed."""
 
     def __post_init__(self) -> None:
         for name in ("forces", "torques", "brake_times"):
@@ -62,14 +70,41 @@ class SurrogateGrid:
                 raise ConfigError(f"surrogate grid {name} = {v!r}: must be positive numbers")
             if list(v) != sorted(set(v)):
                 raise ConfigError(f"surrogate grid {name} = {v!r}: must be increasing")
+        s = self.terrain_seeds
+        if any(isinstance(x, bool) or not isinstance(x, int) or x < 0 for x in s) or \
+                list(s) != sorted(set(s)):
+            raise ConfigError(f"surrogate grid terrain_seeds = {s!r}: must be increasing"
+                              " integers >= 0")
         if not (isinstance(self.phases, int) and 2 <= self.phases <= 64):
             raise ConfigError(f"surrogate grid phases = {self.phases!r}: must be 2 to 64"
                               " (a spread needs two)")
 
     def to_json(self) -> dict[str, Any]:
-        return {"forces": list(self.forces), "torques": list(self.torques),
-                "brake_times": list(self.brake_times), "phases": self.phases,
-                "settle": self.settle}
+        d = {"forces": list(self.forces), "torques": list(self.torques),
+             "brake_times": list(self.brake_times), "phases": self.phases,
+             "settle": self.settle}
+        if self.terrain_seeds:   # absent for a map of one ground (its key is unchanged)
+            d["terrain_seeds"] = list(self.terrain_seeds)
+        return d
+
+
+def class_map_inputs(config: Config, grid: SurrogateGrid | None = None
+                     ) -> tuple[Config, SurrogateGrid]:
+    """The (config, grid) of the map a trip on ``config``'s ground is planned with.
+
+    Rough ground is a terrain *class* (kind, RMS, correlation length): a segment's outcome
+    depends on where on the ground it starts, so its map is built over the realizations
+    :data:`CLASS_SEEDS` with :data:`CLASS_PHASES` phases each (the same four members per
+    cell as the default map), the config's own ``terrain.seed`` replaced by the first of
+    them: every seed of one class shares the map, and no trip's ground is in it. Other
+    grounds (and a grid that names its own seeds) are returned as they are."""
+    from dataclasses import replace
+
+    grid = grid or SurrogateGrid()
+    if config.terrain.kind != "rough" or grid.terrain_seeds:
+        return config, grid
+    g = replace(grid, phases=CLASS_PHASES, terrain_seeds=CLASS_SEEDS)
+    return config.replace(**{"terrain.seed": CLASS_SEEDS[0]}), g
 
 
 def planning_config(config: Config) -> Config:
@@ -203,10 +238,11 @@ class SteadyDrive:
         return b[0] - a[0], math.sqrt(max(b[1] ** 2 - a[1] ** 2, 0.0)), b[2] - a[2]
 
 
-def steady_drive(config: Config, F: float, T: float, phases: int) -> SteadyDrive:
-    """Run ``phases`` drives at (F, T) from rest (initial phases 2 pi k / phases) for the
-    ramp plus :data:`STEADY_WINDOW` s and measure their steady window (MSER on block
-    velocities, analysis/steady_state.py)."""
+def steady_drive(config: Config, F: float, T: float, phases: int,
+                 terrain_seeds: tuple[int, ...] = ()) -> SteadyDrive:
+    """Run ``phases`` drives at (F, T) from rest (initial phases 2 pi k / phases; on each
+    of ``terrain_seeds``, if given) for the ramp plus :data:`STEADY_WINDOW` s and measure
+    their steady window (MSER on block velocities, analysis/steady_state.py)."""
     from bimodal.analysis.steady_state import block_edges, mser_truncation
     from bimodal.simulation.simulator import MotorCommand, Simulator
 
@@ -217,8 +253,12 @@ def steady_drive(config: Config, F: float, T: float, phases: int) -> SteadyDrive
     grid = np.arange(0.0, end + 1e-9, 0.5)
     edges = block_edges(ramp_end, end, 2.0 * math.pi / w)
     xs, es, vs, cuts, ps = [], [], [], [], []
-    for k in range(phases):
-        sim = Simulator(cfg.replace(**{"motor.theta_M0": 2.0 * math.pi * k / phases}))
+    runs = [(sd, k) for sd in (terrain_seeds or (None,)) for k in range(phases)]
+    for sd, k in runs:
+        over: dict[str, Any] = {"motor.theta_M0": 2.0 * math.pi * k / phases}
+        if sd is not None:
+            over["terrain.seed"] = sd
+        sim = Simulator(cfg.replace(**over))
         sim.reset()
         x0 = sim.state.x
         sim.step(end, MotorCommand(F_Md=F, T_Md=T))
@@ -265,7 +305,8 @@ def steady_drives(s: Surrogate, *, cache: bool = True) -> dict[tuple[int, int], 
     for i, F in enumerate(s.grid.forces):
         for j, T in enumerate(s.grid.torques):
             if s.kind(i, j) == "crawl":
-                out[(i, j)] = steady_drive(s.config, F, T, s.grid.phases)
+                out[(i, j)] = steady_drive(s.config, F, T, s.grid.phases,
+                                           s.grid.terrain_seeds)
     if cache:
         from bimodal.errors import OutputError
         from bimodal.util.outputs import write_text
@@ -292,6 +333,8 @@ def build_map(config: Config, grid: SurrogateGrid, *, executor: str = "process",
     cfg = planning_config(config)
     axes = {"force": list(grid.forces), "torque": list(grid.torques),
             "command.t_brake": list(grid.brake_times)}
+    if grid.terrain_seeds:
+        axes["terrain.seed"] = list(grid.terrain_seeds)
     kw = dict(max_workers=max_workers, progress=progress, phases=grid.phases, hop_tail=-1.0,
               duration=cell_duration_fixed(cfg, grid))
     if checkpoint is None:
@@ -324,9 +367,18 @@ def from_map(config: Config, grid: SurrogateGrid, ds: Any, key: str, source: str
     """The surrogate arrays from a segment map."""
     from bimodal.sweep import decode
 
-    disp = ds["displacement"].values            # (F, T, tb, member)
-    theta = ds["theta_end"].values
-    energy = ds["energy_J"].values
+    cells = ("force", "torque", "command.t_brake")
+
+    def members(da: Any) -> np.ndarray:
+        # (F, T, tb, member); a terrain class's map: its realizations are members too
+        if "terrain.seed" in da.dims:
+            v = da.transpose(*cells, "terrain.seed", "member").values
+            return v.reshape(v.shape[:3] + (-1,))
+        return da.transpose(*cells, "member").values
+
+    disp = members(ds["displacement"])
+    theta = members(ds["theta_end"])
+    energy = members(ds["energy_J"])
     failed = ~np.isfinite(disp)
     tipped = failed | tipped_over(np.nan_to_num(theta, nan=np.pi))
     n_members = tipped.shape[-1]
@@ -335,7 +387,7 @@ def from_map(config: Config, grid: SurrogateGrid, ds: Any, key: str, source: str
     # tip-over does not show the risk is small, so every cell of a (F_Md, T_Md) pair that
     # hops at some t_brake gets Laplace's rule of succession (n_tipped + 1) / (n + 2);
     # pairs that never hop keep the observed fraction
-    hops = np.isin(np.asarray(decode(ds["mode"]).values, dtype=object),
+    hops = np.isin(np.asarray(members(decode(ds["mode"])), dtype=object),
                    ["rotational-hopping", "ballistic"])
     hop_cell = np.broadcast_to(hops.any(axis=(-1, -2))[..., None], p_tip.shape)
     p_tip = np.where(hop_cell, (tipped.sum(axis=-1) + 1.0) / (n_members + 2.0), p_tip)
@@ -346,7 +398,10 @@ def from_map(config: Config, grid: SurrogateGrid, ds: Any, key: str, source: str
         dev = np.where(ok, disp - d_mean[..., None], 0.0)
         d_sd = np.where(n > 1, np.sqrt((dev * dev).sum(-1) / np.maximum(n - 1, 1)), np.nan)
     e_mean = np.nanmean(np.where(np.isfinite(energy), energy, np.nan), axis=-1)
-    modes = np.asarray(decode(ds["mode_majority"]).values)
+    mm = decode(ds["mode_majority"])
+    if "terrain.seed" in mm.dims:   # the class's majority: the first realization's
+        mm = mm.isel({"terrain.seed": 0})
+    modes = np.asarray(mm.transpose(*cells).values)
     return Surrogate(config, grid, d_mean, np.nan_to_num(d_sd, nan=0.0), e_mean, p_tip,
                      modes, key, source, members=np.where(ok, disp, np.nan))
 

@@ -1,0 +1,67 @@
+"""Planning on rough ground: one map per terrain class, built on realizations no trip uses.
+
+The trip on 2 mm RMS ground within 5 % (docs/planning.md, Limits) is measured by
+benchmarks/plan_rough.py over several terrain seeds; the test here that runs it is slow.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from bimodal import ConfigError, hopping_preset
+from bimodal.planning import SurrogateGrid
+from bimodal.planning import surrogate as sg
+
+ROUGH = {"terrain.kind": "rough", "terrain.rms": 0.002, "terrain.correlation_length": 0.01}
+
+
+def test_a_rough_ground_plans_with_its_class_map():
+    a = hopping_preset().replace(**ROUGH, **{"terrain.seed": 0})
+    b = hopping_preset().replace(**ROUGH, **{"terrain.seed": 7})
+    ca, ga = sg.class_map_inputs(a)
+    cb, gb = sg.class_map_inputs(b)
+    # every seed of a class shares one map, built on seeds no trip of 0..99 uses
+    assert sg.map_key(ca, ga) == sg.map_key(cb, gb)
+    assert ga.terrain_seeds == sg.CLASS_SEEDS and ca.terrain.seed == sg.CLASS_SEEDS[0]
+    assert ga.phases * len(ga.terrain_seeds) == sg.PHASES
+    # another class (RMS) has another map
+    c = hopping_preset().replace(**{**ROUGH, "terrain.rms": 0.001})
+    assert sg.map_key(*sg.class_map_inputs(c)) != sg.map_key(ca, ga)
+    # flat ground and a grid naming its own seeds are left alone (the flat map's key too)
+    flat = hopping_preset()
+    assert sg.class_map_inputs(flat) == (flat, sg.SurrogateGrid())
+    own = SurrogateGrid(terrain_seeds=(3,))
+    assert sg.class_map_inputs(a, own) == (a, own)
+    assert "terrain_seeds" not in sg.SurrogateGrid().to_json()
+
+
+@pytest.mark.parametrize("seeds", [(1, 1), (-1,), (True,), (2, 1)])
+def test_bad_terrain_seeds_are_refused(seeds):
+    with pytest.raises(ConfigError, match="terrain_seeds"):
+        SurrogateGrid(terrain_seeds=seeds)
+
+
+def test_the_class_map_counts_each_realization_as_members():
+    cfg = hopping_preset().replace(**ROUGH, **{"terrain.seed": 0})
+    grid = SurrogateGrid(forces=(0.25,), torques=(0.003,), brake_times=(0.5,), phases=2,
+                         terrain_seeds=(100, 101))
+    ds = sg.build_map(cfg, grid, executor="serial")
+    s = sg.from_map(cfg, grid, ds, "k", "test")
+    assert s.members.shape == (1, 1, 1, 4)
+    # seed-major: the first two members are seed 100's phases
+    d = ds["displacement"].transpose("force", "torque", "command.t_brake", "terrain.seed",
+                                     "member").values
+    assert np.allclose(s.members[0, 0, 0], d[0, 0, 0].ravel())
+    assert s.d_mean[0, 0, 0] == pytest.approx(float(np.mean(d)))
+    # two realizations differ (the ground under the rods is not the same)
+    assert not np.allclose(d[0, 0, 0, 0], d[0, 0, 0, 1])
+
+
+@pytest.mark.slow
+def test_the_rough_trip_arrives_within_5_percent():
+    from bimodal.planning import plan
+
+    cfg = hopping_preset().replace(**ROUGH, **{"terrain.seed": 0})
+    res = plan(cfg, 1.0, minimize="time", max_workers=2)
+    assert abs(res.error_m) <= 0.05, res.to_dict()

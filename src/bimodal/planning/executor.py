@@ -22,9 +22,9 @@ if TYPE_CHECKING:
     import pandas as pd
     from matplotlib.figure import Figure
 
+    from bimodal.model.params import Config
     from bimodal.planning.forecast import ArrivalForecast
     from bimodal.planning.planner import Action, Policy
-    from bimodal.model.params import Config
     from bimodal.planning.surrogate import Surrogate
     from bimodal.simulation.result import SimulationResult
 

@@ -373,7 +373,7 @@ def from_map(config: Config, grid: SurrogateGrid, ds: Any, key: str, source: str
         # (F, T, tb, member); a terrain class's map: its realizations are members too
         if "terrain.seed" in da.dims:
             v = da.transpose(*cells, "terrain.seed", "member").values
-            return v.reshape(v.shape[:3] + (-1,))
+            return v.reshape((*v.shape[:3], -1))
         return da.transpose(*cells, "member").values
 
     disp = members(ds["displacement"])

@@ -157,9 +157,17 @@ def obstacles_ahead(config: Config, x_from: float, x_to: float) -> list[tuple[fl
 
 
 def ground_class(config: Config) -> Config:
-    """The config the crawl map is built on: the ground with its obstacles removed."""
+    """The config the crawl map is built on: the ground with its obstacles removed.
+
+    A step's or a profile's class is flat ground, with the terrain section's other keys
+    (unused on flat ground) at their defaults: every such course shares the flat map of
+    the same robot (one cache key, not one per step height)."""
     if config.terrain.kind in ("step", "profile"):
-        return config.replace(**{"terrain.kind": "flat"})
+        from dataclasses import fields
+
+        default = Config().terrain
+        return config.replace(**{f"terrain.{f.name}": getattr(default, f.name)
+                                 for f in fields(default)})
     return config
 
 

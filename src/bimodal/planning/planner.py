@@ -5,16 +5,18 @@ action is a segment (F_Md, T_Md, t_brake) of the surrogate, t_brake on a finer g
 than the map's (linear interpolation between its points; beyond the longest one only
 where the drive's steady window was measured: the map's last cell plus the measured
 long drive, the ramp as it ran and the steady speed after it). Its outcome is Gaussian with
-the surrogate's mean and spread, and with probability p_tip the robot ends tipped over
-(a failure). The value function
+the surrogate's mean and spread, or for a segment predicted to move less than
+:data:`~bimodal.planning.tail.SHORT`, the predicted mean times the ratio nodes the map's
+ensembles give (planning/tail.py, ``tail="ensemble"``); with probability p_tip the robot
+ends tipped over (a failure). The value function
 
     V(r) = 0                                   for |r| <= tolerance (arrived)
     V(r) = FAIL + |r| FAIL                     for r < -tolerance (overshot: it cannot back up)
     V(r) = min_a  c(a) + p_tip FAIL + (1 - p_tip) E[V(r - d_a)]     otherwise
 
 is found by value iteration on a grid of r (``STEP``), the expectation by 3-point
-Gauss-Hermite quadrature. c(a) is the segment's duration (``minimize="time"``) or its
-energy (``"energy"``). In closed loop the executor corrects the surrogate with what the
+Gauss-Hermite quadrature (or over the tail model's nodes). c(a) is the segment's duration
+(``minimize="time"``) or its energy (``"energy"``). In closed loop the executor corrects the surrogate with what the
 executed segments did (per force and torque: the mean ratio of measured to predicted
 displacement, and the spread of that ratio) and solves again. This is the MDP of
 stochastic hopping planners (Hockman and Pavone) on one dimension, with the crawl's

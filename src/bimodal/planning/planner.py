@@ -18,9 +18,9 @@ is found by value iteration on a grid of r (``STEP``), the expectation by 3-poin
 Gauss-Hermite quadrature (or over the tail model's nodes). c(a) is the segment's duration
 (``minimize="time"``) or its energy (``"energy"``). In closed loop the executor corrects
 the surrogate with what the executed segments did (per force and torque: the mean ratio
-of measured to predicted displacement, and the spread of that ratio) and solves again. This is the MDP of
-stochastic hopping planners (Hockman and Pavone) on one dimension, with the crawl's
-precision and the hop's landing spread in one action set.
+of measured to predicted displacement, and the spread of that ratio) and solves again.
+This is the MDP of stochastic hopping planners (Hockman and Pavone) on one dimension,
+with the crawl's precision and the hop's landing spread in one action set.
 """
 
 from __future__ import annotations

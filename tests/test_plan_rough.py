@@ -24,7 +24,7 @@ def test_a_rough_ground_plans_with_its_class_map():
     # every seed of a class shares one map, built on seeds no trip of 0..99 uses
     assert sg.map_key(ca, ga) == sg.map_key(cb, gb)
     assert ga.terrain_seeds == sg.CLASS_SEEDS and ca.terrain.seed == sg.CLASS_SEEDS[0]
-    assert ga.phases * len(ga.terrain_seeds) == sg.PHASES
+    assert ga.phases == sg.CLASS_PHASES and ga.torques == sg.CLASS_TORQUES
     # another class (RMS) has another map
     c = hopping_preset().replace(**{**ROUGH, "terrain.rms": 0.001})
     assert sg.map_key(*sg.class_map_inputs(c)) != sg.map_key(ca, ga)

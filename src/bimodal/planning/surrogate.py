@@ -45,11 +45,17 @@ STEADY_WINDOW = 24.0
 """Seconds of drive after the motor ramp in the steady-drive runs (the window MSER cuts)."""
 STEADY_MIN = 8.0
 """Least length of the steady window (s) for a steady speed to be used beyond the map."""
-CLASS_SEEDS = (100, 101)
+CLASS_SEEDS = (100, 101, 102, 103, 104, 105)
 """Terrain realizations of a rough ground's class map (:func:`class_map_inputs`): not the
-seeds a trip is measured on (0, 1, ...), so every trip runs on ground the map never saw."""
+seeds a trip is measured on (0, 1, ...), so every trip runs on ground the map never saw.
+Six: on 2 mm RMS ground a crawl from rest stalls at the first bump on some realizations
+and runs free on others (measured with two, 100 and 101: both stalled within 15-25 mm at
+every force, where the trips' own grounds let a 16 s drive run 600 mm)."""
 CLASS_PHASES = 2
 """Initial eccentric phases per realization in a class map (members = seeds x phases)."""
+CLASS_TORQUES = TORQUES[:2]
+"""T_Md of a class map: the crawling ramps (on 2 mm RMS ground the 20 mN m pulses tipped
+the robot over in half of the map's runs and in 2 of 3 trips that used them)."""
 @dataclass(frozen=True)
 class SurrogateGrid:
     """The axes of the planning map."""
@@ -94,16 +100,18 @@ def class_map_inputs(config: Config, grid: SurrogateGrid | None = None
 
     Rough ground is a terrain *class* (kind, RMS, correlation length): a segment's outcome
     depends on where on the ground it starts, so its map is built over the realizations
-    :data:`CLASS_SEEDS` with :data:`CLASS_PHASES` phases each (the same four members per
-    cell as the default map), the config's own ``terrain.seed`` replaced by the first of
-    them: every seed of one class shares the map, and no trip's ground is in it. Other
-    grounds (and a grid that names its own seeds) are returned as they are."""
+    :data:`CLASS_SEEDS` with :data:`CLASS_PHASES` phases each (12 members per cell), on
+    the crawling torques :data:`CLASS_TORQUES` of the grid, the config's own
+    ``terrain.seed`` replaced by the first realization: every seed of one class shares
+    the map, and no trip's ground is in it. Other grounds (and a grid that names its own
+    seeds) are returned as they are."""
     from dataclasses import replace
 
     grid = grid or SurrogateGrid()
     if config.terrain.kind != "rough" or grid.terrain_seeds:
         return config, grid
-    g = replace(grid, phases=CLASS_PHASES, terrain_seeds=CLASS_SEEDS)
+    torques = tuple(T for T in grid.torques if T in CLASS_TORQUES) or grid.torques
+    g = replace(grid, phases=CLASS_PHASES, terrain_seeds=CLASS_SEEDS, torques=torques)
     return config.replace(**{"terrain.seed": CLASS_SEEDS[0]}), g
 
 
@@ -385,12 +393,18 @@ def from_map(config: Config, grid: SurrogateGrid, ds: Any, key: str, source: str
     p_tip = tipped.mean(axis=-1)
     # a rotational hop lands in a chaotic attitude: with a handful of members, seeing no
     # tip-over does not show the risk is small, so every cell of a (F_Md, T_Md) pair that
-    # hops at some t_brake gets Laplace's rule of succession (n_tipped + 1) / (n + 2);
-    # pairs that never hop keep the observed fraction
+    # hops at some t_brake gets a rule of succession: (n_tipped + 2 p_pair) / (n + 2), the
+    # prior p_pair being Laplace's rule over all the pair's cells, (N_tipped + 1) / (N + 2)
+    # (a pair that tipped in none of its 24 runs is not given the 1/6 of one cell's four
+    # phases: on rough ground every pair "hops" over the bumps at long drives); pairs that
+    # never hop keep the observed fraction
     hops = np.isin(np.asarray(members(decode(ds["mode"])), dtype=object),
                    ["rotational-hopping", "ballistic"])
     hop_cell = np.broadcast_to(hops.any(axis=(-1, -2))[..., None], p_tip.shape)
-    p_tip = np.where(hop_cell, (tipped.sum(axis=-1) + 1.0) / (n_members + 2.0), p_tip)
+    n_pair = tipped.shape[-1] * tipped.shape[-2]
+    p_pair = (tipped.sum(axis=(-1, -2)) + 1.0) / (n_pair + 2.0)
+    p_tip = np.where(hop_cell, (tipped.sum(axis=-1) + 2.0 * p_pair[..., None])
+                     / (n_members + 2.0), p_tip)
     ok = ~tipped
     with np.errstate(invalid="ignore", divide="ignore"):
         n = ok.sum(axis=-1)

@@ -54,7 +54,8 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=10, help="seeds of a target given as D")
     ap.add_argument("--first-seed", type=int, default=0)
     ap.add_argument("--tail", choices=TAILS, default="ensemble")
-    ap.add_argument("--objectives", nargs="+", default=["time", "energy"])
+    ap.add_argument("--objectives", nargs="*", default=["time", "energy"],
+                    help="planner objectives (none: only the naive policies)")
     ap.add_argument("--naive", action="store_true", help="also the naive policies")
     ap.add_argument("--workers", type=int, default=1, help="processes building the map")
     args = ap.parse_args()
@@ -99,7 +100,7 @@ def main() -> None:
     extra = (f" --first-seed {args.first_seed}" if args.first_seed else "") + \
         (f" --tail {args.tail}" if args.tail != "ensemble" else "") + \
         (" --naive" if args.naive else "") + \
-        (f" --objectives {' '.join(args.objectives)}"
+        (f" --objectives{''.join(' ' + o for o in args.objectives)}"
          if args.objectives != ["time", "energy"] else "")
     print(f"<!-- measured: benchmarks/bench_plan.py --targets {tg}{extra}, core sha256"
           f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")

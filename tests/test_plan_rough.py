@@ -65,3 +65,28 @@ def test_the_rough_trip_arrives_within_5_percent():
     cfg = hopping_preset().replace(**ROUGH, **{"terrain.seed": 0})
     res = plan(cfg, 1.0, minimize="time", max_workers=2)
     assert abs(res.error_m) <= 0.05, res.to_dict()
+
+
+@pytest.mark.parametrize("terrain", [
+    {"terrain.kind": "rough", "terrain.rms": 0.002, "terrain.correlation_length": 0.01},
+    {"terrain.kind": "step", "terrain.step_height": 0.01, "terrain.step_x": 0.08},
+])
+def test_the_simulator_runs_on_the_ground_profile(terrain):
+    # Simulator.reset dropped the ground's profile knots (CoreInputs.prof): on rough ground
+    # and on a step the rod tips ran on flat ground (tip_y 0) while simulate() ran on the
+    # profile, so the planner's trips and probes did not see the ground its map was built on
+    import bimodal
+    from bimodal.planning.surrogate import planning_config
+    from bimodal.simulation.simulator import MotorCommand, Simulator
+
+    cfg = planning_config(hopping_preset().replace(**terrain)).replace(
+        **{"command.F_Md": 1.0, "command.T_Md": 0.003, "command.t_brake": "none",
+           "sim.duration": 1.5})
+    ref = bimodal.simulate(cfg).data
+    sim = Simulator(cfg)
+    sim.reset()
+    sim.step(1.5, MotorCommand(F_Md=1.0, T_Md=0.003))
+    got = sim.result().data
+    assert np.array_equal(got["tip_y"].values[0], ref["tip_y"].values[0])
+    assert float(got["x"].values[-1]) == float(ref["x"].values[-1])
+    assert float(got["y"].values[-1]) == float(ref["y"].values[-1])

@@ -301,7 +301,7 @@ def steady_drive(config: Config, F: float, T: float, phases: int,
 def steady_drives(s: Surrogate, *, cache: bool = True) -> dict[tuple[int, int], SteadyDrive]:
     """The steady drive of every crawling (F_Md, T_Md) pair of ``s`` (hops have none),
     cached beside the map (``plan-steady-<key>.json``)."""
-    path = cache_dir() / f"plan-steady-{s.key}.json"
+    path = cache_dir() / f"plan-steady-{s.key}-2.json"  # -2: the Simulator on the ground profile
     if cache and path.exists():
         try:
             raw = json.loads(path.read_text())

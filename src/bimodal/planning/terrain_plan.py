@@ -307,7 +307,7 @@ def analyse_obstacle(s: Surrogate, x: float, height: float, minimize: str,
     from bimodal import __version__
 
     parts: list[Any] = [s.key, round(height, 6), PROBE_PHASES, PROBE_GAP, HOP_COMMANDS,
-                        HOP_GAPS, CLEAR_MARGIN, __version__, "probe-1"]
+                        HOP_GAPS, CLEAR_MARGIN, __version__, "probe-2"]
     if landing:
         from bimodal.planning.landing import LandingControl
 

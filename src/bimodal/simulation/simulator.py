@@ -197,7 +197,7 @@ class Simulator:
         p[L.P_STOPHOP] = -1.0
         p[L.P_STOPLAND] = -1.0
         p[L.P_CHUNK] = 1.0
-        self._inp = CoreInputs(p, inp.rods, inp.corners)
+        self._inp = CoreInputs(p, inp.rods, inp.corners, inp.prof)  # the ground profile too
         if state is None:
             q, rs, cs = initial_state(cfg, inp)
         else:

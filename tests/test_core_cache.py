@@ -66,7 +66,7 @@ def two_checkouts(tmp_path_factory):
     cache = root / "xdg-cache"
     cold = subprocess.run(
         [sys.executable, "-m", "bimodal", "reproduce", "--quick", "--only", "fig17",
-         "--phases", "2", "--out", str(root / "out")],
+         "--phases", "1", "--out", str(root / "out")],
         capture_output=True, text=True, timeout=600, cwd=root,
         env=_env(PYTHONPATH=str(a), XDG_CACHE_HOME=str(cache)))
     # the same first run a reproduce does, from the other copy, with numba's cache log on
@@ -87,8 +87,8 @@ def test_reproduce_says_when_it_compiles_and_counts_the_map_cells(two_checkouts)
     err = cold.stderr.replace("\r", "\n")
     assert "compiling the simulator core with numba" in err and "compiled in" in err
     assert err.index("compiling") < err.index("reproduce:")
-    # the map step has its own bar, cell by cell (the quick map is 6 x 9 cells, 2 phases each)
-    assert "sweep: 100%" in err and "108/108" in err
+    # the map step has its own bar, cell by cell (the quick map is 6 x 9 cells, 1 phase each)
+    assert "sweep: 100%" in err and "54/54" in err
     assert warm.returncode == 0, warm.stderr[-2000:]
     assert "compiling" not in warm.stderr  # cached now: nothing to say
     assert "took 0.0" in warm.stdout

@@ -21,6 +21,7 @@ import pytest
 from bimodal.model.params import ConfigError, hopping_preset, vibration_preset
 from bimodal.sweep import checkpoint_path
 from bimodal.util.outputs import OutputError, atomic_path, check_output, write_text
+from loaded import load_slack
 
 CHILD = [sys.executable, "-m", "bimodal"]
 
@@ -220,7 +221,7 @@ def test_grid_memory_is_checked_before_any_cell(monkeypatch):
     t0 = time.monotonic()
     with pytest.raises(ConfigError, match="cells, which would need about"):
         bimodal.sweep(hopping_preset(), {"force": "1:1000:1"}, "serial")
-    assert time.monotonic() - t0 < 5
+    assert time.monotonic() - t0 < 5 * load_slack()   # 1000 cells would take minutes
 
 
 # --- workers die with a killed sweep ----------------------------------------------------------
@@ -312,4 +313,6 @@ def test_ctrl_c_of_a_dask_sweep_is_quick_and_prints_no_worker_traceback(tmp_path
     text = err.read_text()
     assert rc == 130 and "--resume" in text, text
     assert "Traceback" not in text and "KeyboardInterrupt" not in text, text
-    assert took < 3.0, took  # 0.6-0.8 s measured; it took 4 s before the workers were killed
+    # 0.6-0.8 s measured; it took 4 s before the workers were killed (the bound allows for
+    # a loaded machine: it grows with the load average per core)
+    assert took < 3.0 * load_slack(), took

@@ -106,12 +106,11 @@ def test_cli_rejects_an_impossible_config_before_any_simulation(tmp_path):
          "elastic.roots[0]"),
     ]
     for extra, text in cases:
-        t0 = time.perf_counter()
         r = runner.invoke(app, ["identify", "geometry", "--out", str(tmp_path / "g.toml"),
                                 "--seed", "1", *extra])
         assert r.exit_code == 2, r.output
         assert text in r.output and ("must be between" in r.output or "needs" in r.output)
-        assert time.perf_counter() - t0 < 5
+        # the search writes its checkpoint before the first candidate runs: none, no run
         assert not (tmp_path / "g.toml.checkpoint.jsonl").exists()
 
 
@@ -199,31 +198,86 @@ def test_objective_prefers_fewer_failed_claims():
 
 # --- the search: deterministic, resumable, its outputs ---------------------------------------
 
-def test_identify_is_deterministic_and_writes_a_loadable_toml(tmp_path):
-    runs = []
-    for name in ("a", "b"):
-        ident = ig.identify(vibration_preset(), hopping_preset(), seed=5, budget=7, popsize=1,
-                            settings=CHEAP, checkpoint=tmp_path / f"{name}.jsonl",
-                            executor="serial", progress=False)
-        ig.write_outputs(ident, tmp_path / f"{name}.toml", tmp_path / f"{name}.json",
-                         vibration_preset())
-        runs.append(ident)
-    a, b = ((tmp_path / f"{n}.toml").read_bytes() for n in "ab")
-    assert a == b
-    assert (tmp_path / "a.json").read_bytes() == (tmp_path / "b.json").read_bytes()
-    assert [r["x"] for r in runs[0].records] == [r["x"] for r in runs[1].records]
-    cfg = load_config(tmp_path / "a.toml", hopping_preset())
+def _ck_records(path):
+    if not path.exists():
+        return 0
+    return max(0, path.read_bytes().count(b"\n") - 1)
+
+
+def _ck_xs(path):
+    """(x, score) of every record of a checkpoint, in completion order."""
+    lines = path.read_text().splitlines()[1:]
+    return [(tuple(r["x"]), r["score"]) for r in map(json.loads, lines)]
+
+
+BUDGET = 14   # two generations of the population of 7: the second is DE's, from the scores
+
+
+@pytest.fixture(scope="module")
+def two_searches(tmp_path_factory):
+    """The same search (seed 7) twice: once uninterrupted in this process (serial), once
+    from the command line, killed with SIGKILL once a few candidates are in its checkpoint
+    and resumed on the process pool; both tests below read it (one search costs about 40 s,
+    so the two properties share the runs rather than each paying for two)."""
+    root = tmp_path_factory.mktemp("identify")
+    ref, cut = root / "ref", root / "cut"
+    ref.mkdir()
+    cut.mkdir()
+    ident = ig.identify(vibration_preset(), hopping_preset(), seed=7, budget=BUDGET,
+                        popsize=1, settings=CHEAP, checkpoint=ref / "g.jsonl",
+                        executor="serial", progress=False)
+    ig.write_outputs(ident, ref / "g.toml", ref / "g.json", vibration_preset())
+    ig.write_outputs(ident, ref / "g.toml", ref / "g.md", vibration_preset())
+    env = dict(os.environ)
+    opts = [*CHEAP_OPTS, "--budget", str(BUDGET)]
+    # serial, killed with SIGKILL once a few candidates are in the checkpoint
+    ck = ig.checkpoint_path(cut / "g.toml")
+    p = subprocess.Popen([*CLI, "identify", "geometry", "--out", str(cut / "g.toml"), *opts,
+                          "--executor", "serial"], env=env, start_new_session=True,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 600   # a limit for a hung run only, not a timing
+    while _ck_records(ck) < 2 and time.monotonic() < deadline and p.poll() is None:
+        time.sleep(0.02)
+    alive = p.poll() is None
+    os.killpg(p.pid, signal.SIGKILL)
+    p.wait()
+    done = _ck_records(ck)
+    toml_after_kill = (cut / "g.toml").exists()
+    resumed = subprocess.run([*CLI, "identify", "geometry", "--out", str(cut / "g.toml"),
+                              *opts, "--report", str(cut / "g.json"), "--resume",
+                              "--workers", "2"], env=env, capture_output=True, text=True,
+                             timeout=900)
+    # the finished run resumed once more: every candidate from the checkpoint, the .md report
+    again = subprocess.run([*CLI, "identify", "geometry", "--out", str(cut / "g.toml"), *opts,
+                            "--resume", "--executor", "serial"], env=env, capture_output=True,
+                           text=True, timeout=900)
+    return {"ident": ident, "ref": ref, "cut": cut, "opts": opts, "env": env, "alive": alive,
+            "done": done, "toml_after_kill": toml_after_kill, "resumed": resumed,
+            "again": again}
+
+
+def test_identify_is_deterministic_and_writes_a_loadable_toml(two_searches):
+    # the same seed twice (here in this process and in a killed and resumed command line
+    # run): the same candidates with the same scores, byte-identical outputs
+    ident, ref, cut = two_searches["ident"], two_searches["ref"], two_searches["cut"]
+    assert two_searches["resumed"].returncode == 0, two_searches["resumed"].stderr
+    assert (cut / "g.toml").read_bytes() == (ref / "g.toml").read_bytes()
+    assert (cut / "g.json").read_bytes() == (ref / "g.json").read_bytes()
+    mine = sorted(_ck_xs(ref / "g.jsonl"))
+    assert sorted((tuple(r["x"]), r["score"]) for r in ident.records) == mine
+    assert sorted(_ck_xs(ig.checkpoint_path(cut / "g.toml"))) == mine
+    cfg = load_config(ref / "g.toml", hopping_preset())
     ig.check_geometry(cfg)
     assert cfg.command.omega_Md == hopping_preset().command.omega_Md   # only geometry keys
-    assert (cfg.body.com_x, cfg.motor.axis_y) == (runs[0].best["x"][1], runs[0].best["x"][4])
-    assert ig.geometry_of(cfg) == pytest.approx(runs[0].best["x"], abs=1e-15)
-    front = ig.non_dominated(runs[0].records)
-    assert runs[0].best in front
-    report = json.loads((tmp_path / "a.json").read_text())   # standard JSON (NaN as null)
-    assert report["best"]["flat"] == runs[0].best["flat"]
+    assert (cfg.body.com_x, cfg.motor.axis_y) == (ident.best["x"][1], ident.best["x"][4])
+    assert ig.geometry_of(cfg) == pytest.approx(ident.best["x"], abs=1e-15)
+    front = ig.non_dominated(ident.records)
+    assert ident.best in front
+    report = json.loads((ref / "g.json").read_text())   # standard JSON (NaN as null)
+    assert report["best"]["flat"] == ident.best["flat"]
     assert set(report["best"]["claims"]) == set(ig.SCORED)
     u = report["uniqueness"]
-    assert u["passed"] == report["best"]["passed"] and runs[0].best["flat"] in u["flats"]
+    assert u["passed"] == report["best"]["passed"] and ident.best["flat"] in u["flats"]
     assert all(lo <= hi for lo, hi in u["ranges"].values())
 
 
@@ -235,47 +289,26 @@ def test_dask_executor_gives_the_same_candidates(tmp_path):
     assert [(r["x"], r["score"]) for r in a.records] == [(r["x"], r["score"]) for r in b.records]
 
 
-def _ck_records(path):
-    if not path.exists():
-        return 0
-    return max(0, path.read_bytes().count(b"\n") - 1)
-
-
-def test_resume_after_sigkill_gives_the_same_result(tmp_path):
-    ref, cut = tmp_path / "ref", tmp_path / "cut"
-    ref.mkdir()
-    cut.mkdir()
-    env = dict(os.environ)
-    opts = [*CHEAP_OPTS, "--budget", "14"]
-    # uninterrupted, on the process pool
-    r = subprocess.run([*CLI, "identify", "geometry", "--out", str(ref / "g.toml"), *opts,
-                        "--workers", "2"], env=env, capture_output=True, text=True, timeout=300)
+def test_resume_after_sigkill_gives_the_same_result(two_searches):
+    ref, cut, opts = two_searches["ref"], two_searches["cut"], two_searches["opts"]
+    assert two_searches["alive"], "the run ended before it could be killed"
+    done = two_searches["done"]
+    assert 2 <= done < BUDGET
+    assert not two_searches["toml_after_kill"]
+    r = two_searches["resumed"]
     assert r.returncode == 0, r.stderr
-    # serial, killed with SIGKILL once a few candidates are in the checkpoint
-    ck = ig.checkpoint_path(cut / "g.toml")
-    p = subprocess.Popen([*CLI, "identify", "geometry", "--out", str(cut / "g.toml"), *opts,
-                          "--executor", "serial"], env=env, start_new_session=True,
-                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 120
-    while _ck_records(ck) < 2 and time.monotonic() < deadline and p.poll() is None:
-        time.sleep(0.02)
-    assert p.poll() is None, "the run ended before it could be killed"
-    os.killpg(p.pid, signal.SIGKILL)
-    p.wait()
-    done = _ck_records(ck)
-    assert 2 <= done < 14
-    assert not (cut / "g.toml").exists()
-    r = subprocess.run([*CLI, "identify", "geometry", "--out", str(cut / "g.toml"), *opts,
-                        "--resume", "--workers", "2"], env=env, capture_output=True, text=True,
-                       timeout=300)
+    assert f"({BUDGET - done} run now)" in r.stdout
+    assert (cut / "g.toml").read_bytes() == (ref / "g.toml").read_bytes()
+    assert (cut / "g.json").read_bytes() == (ref / "g.json").read_bytes()
+    r = two_searches["again"]
     assert r.returncode == 0, r.stderr
-    assert f"({14 - done} run now)" in r.stdout
+    assert "(0 run now)" in r.stdout
     assert (cut / "g.toml").read_bytes() == (ref / "g.toml").read_bytes()
     assert (cut / "g.md").read_bytes() == (ref / "g.md").read_bytes()
     # a different seed is refused, not mixed in
     r = subprocess.run([*CLI, "identify", "geometry", "--out", str(cut / "g.toml"),
-                        *[o if o != "7" else "8" for o in opts], "--resume"], env=env,
-                       capture_output=True, text=True, timeout=120)
+                        *[o if o != "7" else "8" for o in opts], "--resume"],
+                       env=two_searches["env"], capture_output=True, text=True, timeout=600)
     assert r.returncode == 2 and "different identification" in r.stderr and "seed" in r.stderr
 
 

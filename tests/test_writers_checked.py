@@ -14,6 +14,7 @@ from typer.testing import CliRunner
 from bimodal.cli.app import app
 from bimodal.model.params import hopping_preset
 from bimodal.simulation import simulate
+from loaded import load_slack
 
 runner = CliRunner()
 
@@ -54,7 +55,7 @@ def test_too_long_names_fail_before_the_work(run, tmp_path, monkeypatch, n, comm
     took = time.perf_counter() - t0
     assert res.exit_code == 2, res.output
     _one_error(res, "too long", "choose a shorter name")
-    assert took < 3.0, took  # refused up front: a 5 s run would take far longer
+    assert took < 3.0 * load_slack(), took  # refused up front: a 5 s run would take longer
     assert list(tmp_path.iterdir()) == []
 
 

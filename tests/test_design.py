@@ -106,15 +106,23 @@ def test_bad_arguments_before_any_work(tmp_path):
 
 # --- a tiny search ------------------------------------------------------------------------
 
-def test_tiny_search_writes_its_outputs_and_resumes_to_the_same_designs(tmp_path):
+@pytest.fixture(scope="module")
+def tiny_a(tmp_path_factory):
+    """The tiny search (4 designs, seed 3) run once, uninterrupted: the reference both
+    tests that stop and resume the same search compare with."""
+    out = tmp_path_factory.mktemp("tiny") / "a"
+    return bimodal.design(gravity=G, budget=4, seed=3, out=out, design=TINY,
+                          executor="serial"), out
+
+
+def test_tiny_search_writes_its_outputs_and_resumes_to_the_same_designs(tmp_path, tiny_a):
     import optuna
     import xarray as xr
 
     from bimodal.design.search import STUDY, _distributions, _sampler, _storage
     from bimodal.model.config_io import load_config
 
-    a = bimodal.design(gravity=G, budget=4, seed=3, out=tmp_path / "a", design=TINY,
-                       executor="serial")
+    a, a_dir = tiny_a
     assert len(a.trials) == 4 and a.new_trials == 4 and not a.interrupted
     assert [r["design"] for r in a.trials] == [0, 1, 2, 3]
     assert a.pareto, "no feasible design on the front"
@@ -122,14 +130,14 @@ def test_tiny_search_writes_its_outputs_and_resumes_to_the_same_designs(tmp_path
         assert r["feasible"] and r["hop_mode"] == "rotational-hopping"
         assert r["vibration_mode"] in ("crawling", "micro-hopping", "wheelie")
         assert r["hop_distance"] > 0
-    with xr.open_dataset(tmp_path / "a" / "pareto.nc", engine="h5netcdf") as ds:
+    with xr.open_dataset(a_dir / "pareto.nc", engine="h5netcdf") as ds:
         assert ds.sizes["design"] == len(a.pareto)
         assert ds["hop_distance"].attrs["units"] == "m"
         assert list(ds["design"].values) == [r["design"] for r in a.pareto]
-    lines = (tmp_path / "a" / "pareto.csv").read_text().splitlines()
+    lines = (a_dir / "pareto.csv").read_text().splitlines()
     assert lines[0].startswith("design,m_e,r_e,") and len(lines) == len(a.pareto) + 1
     first = a.pareto[0]
-    cfg = load_config(tmp_path / "a" / "designs" / f"design_{first['design']:03d}_hop.toml")
+    cfg = load_config(a_dir / "designs" / f"design_{first['design']:03d}_hop.toml")
     assert cfg.motor.m_e == first["m_e"] and cfg.environment.gravity == G
     assert cfg.sim.stop_after_landing == 2.0
 
@@ -151,13 +159,13 @@ def test_tiny_search_writes_its_outputs_and_resumes_to_the_same_designs(tmp_path
                        resume=True, executor="serial")
     assert b.new_trials == 2 and b.trials == a.trials
     for name in ("trials.csv", "pareto.csv", "pareto.nc"):
-        assert filecmp.cmp(tmp_path / "a" / name, tmp_path / "b" / name, shallow=False), name
+        assert filecmp.cmp(a_dir / name, tmp_path / "b" / name, shallow=False), name
     # the report too, but for the folder its rerun command names
     assert (tmp_path / "b" / "report.html").read_text() == (
-        tmp_path / "a" / "report.html").read_text().replace(str(tmp_path / "a"),
+        a_dir / "report.html").read_text().replace(str(a_dir),
                                                              str(tmp_path / "b"))
     assert sorted(p.name for p in (tmp_path / "b" / "designs").iterdir()) == sorted(
-        p.name for p in (tmp_path / "a" / "designs").iterdir())
+        p.name for p in (a_dir / "designs").iterdir())
     # a resume with another seed is another search
     with pytest.raises(ConfigError, match="another target, design file, objectives or seed"):
         bimodal.design(gravity=G, budget=5, seed=4, out=tmp_path / "b", design=TINY,
@@ -475,7 +483,8 @@ def test_the_search_recovers_a_known_front(tmp_path, monkeypatch):
 
 
 def test_ctrl_c_during_a_design_stops_it_at_once_and_the_resume_asks_the_same(tmp_path,
-                                                                           monkeypatch):
+                                                                           monkeypatch,
+                                                                           tiny_a):
     # issue 22, class 2: the first Ctrl-C used to let the running design finish (25 s at a
     # load of 10); now it interrupts the evaluation, which --resume redoes under the same k
     import os
@@ -502,6 +511,5 @@ def test_ctrl_c_during_a_design_stops_it_at_once_and_the_resume_asks_the_same(tm
     monkeypatch.setattr(search, "evaluate", real)
     b = bimodal.design(gravity=G, budget=4, seed=3, out=tmp_path / "b", design=TINY,
                        resume=True, executor="serial")
-    a = bimodal.design(gravity=G, budget=4, seed=3, out=tmp_path / "a", design=TINY,
-                       executor="serial")
+    a, _ = tiny_a   # the same search uninterrupted
     assert b.new_trials == 2 and b.trials == a.trials

@@ -66,8 +66,10 @@ class CoreInputs:
     p: np.ndarray
     rods: np.ndarray
     corners: np.ndarray
-    prof: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros((2, 3)))
-    """Ground profile knots (:mod:`bimodal.model.terrain`); unused on flat ground and slopes."""
+    prof: np.ndarray
+    """Ground profile knots (:mod:`bimodal.model.terrain`); unused on flat ground and slopes.
+    No default: a copy of the inputs that left it out ran the rod tips on flat ground over a
+    profile (the Simulator did, issue 24); change a copy with ``dataclasses.replace``."""
 
 
 def pack(config: Config) -> CoreInputs:

@@ -23,6 +23,7 @@ its caller says so.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import numbers
 from dataclasses import dataclass, field
@@ -35,7 +36,6 @@ from bimodal.model.params import Config, ConfigError, require_config
 from bimodal.simulation.chunked import run
 from bimodal.simulation.engine import (
     _STATUS_TEXT,
-    CoreInputs,
     SimulationDiverged,
     accuracy_warnings,
     initial_state,
@@ -197,7 +197,7 @@ class Simulator:
         p[L.P_STOPHOP] = -1.0
         p[L.P_STOPLAND] = -1.0
         p[L.P_CHUNK] = 1.0
-        self._inp = CoreInputs(p, inp.rods, inp.corners, inp.prof)  # the ground profile too
+        self._inp = dataclasses.replace(inp, p=p)   # every other input as packed
         if state is None:
             q, rs, cs = initial_state(cfg, inp)
         else:

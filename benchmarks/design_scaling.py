@@ -58,7 +58,17 @@ def main() -> None:
                 if (Path(tmp) / "serial").exists() else None
             rows.append((ex, res, total, load, same))
     base = next((r[1]["wall"] for r in rows if r[0] == "serial"), None)
+    from bimodal.core import source_digest
+    from bimodal.model.params import presets_digest
+
     print(f"{a.body}, budget {a.budget}, seed {a.seed}, {a.workers} workers")
+    argv = "".join(f" --{k} {v}" for k, v, d in (("body", a.body, "ryugu"),
+                                                  ("budget", a.budget, 12), ("seed", a.seed, 0),
+                                                  ("executors", a.executors,
+                                                   "serial,process,dask"),
+                                                  ("workers", a.workers, 2)) if v != d)
+    print(f"<!-- measured: benchmarks/design_scaling.py{argv}, core sha256"
+          f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
     print("| executor | designs | wall (s) | process incl. start (s) | summed design time (s) |"
           " speed-up | load before | outputs as serial |")
     print("|---|---|---|---|---|---|---|---|")

@@ -351,6 +351,10 @@ def test_the_both_modes_band_is_what_its_four_edges_give():
         m = bimodal.simulate(hop.replace(**{"command.T_Md": hop.command.T_Md * f})).metrics()
         ok.append(m.mode == "rotational-hopping" and m.hop.get("landing_time") is not None)
     assert ok == [True, True, False, True], ev.details["margin_modes"]
+    # a design over the envelope's unbalance is not simulated, yet has every constraint
+    heavy = evaluate(spec, {**params, "m_e": 0.599, "r_e": 0.0138})   # 8.3e-3 kg m
+    assert heavy.constraints["unbalance"] > 0 and heavy.constraints["mode_margin"] == 1.0
+    assert set(heavy.constraints) == set(spec.constraints)
     assert ev.constraints["mode_margin"] == 0.25
     assert ev.constraints["vibration_mode"] == ev.constraints["hop_mode"] == 0.0
     assert not ev.feasible   # the commands' modes hold, the band's do not

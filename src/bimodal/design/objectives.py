@@ -94,6 +94,8 @@ def evaluate(spec: DesignSpec, params: dict[str, float]) -> Evaluation:
     details: dict[str, Any] = {"unbalance": unb, "F_Md_vibration": vib.F_Md,
                                "F_Md_hop": hop.F_Md}
     cons = {"unbalance": unb / MAX_UNBALANCE - 1.0, "vibration_mode": 1.0, "hop_mode": 1.0}
+    if spec.margin > 0:   # every constraint of the search, also for a design not simulated
+        cons["mode_margin"] = 1.0
     values = {k: WORST[k] for k in spec.objectives}
     if cons["unbalance"] > 0:
         details["note"] = "over the envelope's unbalance: not simulated"

@@ -16,7 +16,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -517,20 +516,9 @@ def load_design(path: str | Path | None, *, gravity: float, body: str | None = N
     if path is None:
         return parse_design({}, gravity=gravity, body=body, objectives=objectives,
                             robustness=robustness, terrain=terrain, margin=margin)
-    from bimodal.model.config_io import MAX_CONFIG_BYTES, loads_toml
-    from bimodal.util.outputs import check_input
+    from bimodal.model.config_io import read_toml_file
 
-    p = Path(path)
-    where = f"--design {str(p)!r}"
-    check_input(p, "--design", where=where, max_bytes=MAX_CONFIG_BYTES, error=ConfigError,
-                hint="give a design TOML file")
-    try:
-        data = loads_toml(p.read_text(encoding="utf-8"), where)
-    except FileNotFoundError:
-        raise ConfigError(f"{where}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{where} cannot be read: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{where} is not valid TOML: {exc}") from None
+    where = f"--design {str(Path(path))!r}"
+    data = read_toml_file(path, "--design", "give a design TOML file")
     return parse_design(data, gravity=gravity, body=body, objectives=objectives, where=where,
                         robustness=robustness, terrain=terrain, margin=margin)

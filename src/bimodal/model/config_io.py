@@ -38,6 +38,25 @@ def loads_toml(text: str, what: str = "config") -> dict[str, Any]:
     return data
 
 
+def read_toml_file(path: str | Path, flag: str, hint: str) -> dict[str, Any]:
+    """The tables of a user's TOML file given as ``flag`` (``--design``, ``--terrain``):
+    checked as every reader checks a file (not a FIFO, at most :data:`MAX_CONFIG_BYTES`),
+    each failure a one-line :class:`ConfigError` naming ``flag`` and the file, ending with
+    ``hint`` where it helps."""
+    p = Path(path)
+    where = f"{flag} {str(p)!r}"
+    check_input(p, flag, where=where, max_bytes=MAX_CONFIG_BYTES, error=ConfigError,
+                hint=hint)
+    try:
+        return loads_toml(p.read_text(encoding="utf-8"), where)
+    except FileNotFoundError:
+        raise ConfigError(f"{where} does not exist: {hint}") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"{where} cannot be read as text: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{where} is not valid TOML: {exc}") from None
+
+
 def _depth(v: Any) -> int:
     """Nesting depth of parsed TOML (iterative: as deep as the parser allowed)."""
     best, todo = 0, [(v, 0)]

@@ -5,7 +5,6 @@ its obstacles removed). :mod:`.terrain_plan` plans over them."""
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -19,22 +18,10 @@ MIN_RISE = 2.0e-3
 def load_terrain(path: str | Path, base: Config) -> Config:
     """``base`` with the ``[terrain]`` table of the TOML file ``path`` (nothing else may be
     in it). One-line :class:`ConfigError` naming the file and the field."""
-    from bimodal.model.config_io import MAX_CONFIG_BYTES, loads_toml
-    from bimodal.util.outputs import check_input
+    from bimodal.model.config_io import read_toml_file
 
-    p = Path(path)
-    name = f"--terrain {str(p)!r}"
-    check_input(p, "--terrain", where=name, max_bytes=MAX_CONFIG_BYTES, error=ConfigError,
-                hint="give a TOML file with a [terrain] table")
-    try:
-        data = loads_toml(p.read_text(encoding="utf-8"), name)
-    except FileNotFoundError:
-        raise ConfigError(f"{name} does not exist: give a TOML file with a [terrain] table")\
-            from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(f"{name} cannot be read as text: {exc}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{name} is not valid TOML: {exc}") from None
+    name = f"--terrain {str(Path(path))!r}"
+    data = read_toml_file(path, "--terrain", "give a TOML file with a [terrain] table")
     if data and not any(isinstance(v, dict) for v in data.values()):
         raise ConfigError(f"{name} has no [terrain] table: put its keys under [terrain]"
                           " (e.g. kind = \"step\")")

@@ -45,7 +45,7 @@ import math
 
 from numba import njit
 
-from .ground import VERTEX_VREG, body_extent, corner_depth, vertex_depth
+from .ground import VERTEX_VREG, corner_depth, peak_knots, vertex_depth
 from .layout import (
     C_FX,
     C_ON,
@@ -80,7 +80,6 @@ from .layout import (
     P_MUED,
     P_TDX,
     P_TKIND,
-    P_TTOP,
     P_TVX,
     P_TVY,
     P_TX0,
@@ -346,24 +345,20 @@ def dashpot_losses(p, corners, q, vx0, vy0, w0, cs, cpre, dt, prof):
         ldamp += ed * dt
         lfric += ef * dt
     elif p[P_TKIND] == TERRAIN_GRID:
-        xmin, xmax, ymin = body_extent(x, y, c, s, corners)
-        if ymin <= p[P_TTOP]:
-            x0 = p[P_TX0]
-            dx = p[P_TDX]
-            n = prof.shape[0]
-            k0 = max(0, int(math.floor((xmin - x0) / dx)))
-            k1 = min(n - 1, int(math.ceil((xmax - x0) / dx)))
-            for k in range(k0, k1 + 1):
-                # the knots :func:`.ground.peak_contacts` visits
-                if prof[k, 2] == 0.0:
-                    continue
-                py_ = prof[k, 0]
-                if py_ < ymin:
-                    continue
-                ed, ef = _edge_losses(x0 + k * dx, py_, x, y, c, s, vx0, vy0, w0, vx1, vy1,
-                                      w1, corners, p)
-                ldamp += ed * dt
-                lfric += ef * dt
+        # the knots :func:`.ground.peak_contacts` visits
+        k0, k1, ymin = peak_knots(x, y, c, s, corners, p, prof.shape[0])
+        x0 = p[P_TX0]
+        dx = p[P_TDX]
+        for k in range(k0, k1 + 1):
+            if prof[k, 2] == 0.0:
+                continue
+            py_ = prof[k, 0]
+            if py_ < ymin:
+                continue
+            ed, ef = _edge_losses(x0 + k * dx, py_, x, y, c, s, vx0, vy0, w0, vx1, vy1,
+                                  w1, corners, p)
+            ldamp += ed * dt
+            lfric += ef * dt
     return ldamp, lfric
 
 

@@ -286,27 +286,38 @@ def body_extent(x, y, c, s, corners):
 
 
 @njit(cache=True, error_model="numpy")
-def peak_contacts(x, y, c, s, vx, vy, w, corners, p, prof):
+def peak_knots(x, y, c, s, corners, p, n):
+    """The knots k0 ... k1 of a grid profile (n knots) under the body's x-range at the pose
+    (x, y, cos, sin), and the lowest corner's height y_min: the knots whose peaks
+    (``prof[:, 2]``) :func:`peak_contacts` tests; none (k0 > k1) when the body is above the
+    profile's highest point."""
+    xmin, xmax, ymin = body_extent(x, y, c, s, corners)
+    if ymin > p[P_TTOP]:
+        return 0, -1, ymin
+    x0 = p[P_TX0]
+    dx = p[P_TDX]
+    k0 = max(0, int(math.floor((xmin - x0) / dx)))
+    k1 = min(n - 1, int(math.ceil((xmax - x0) / dx)))
+    return k0, k1, ymin
+
+
+@njit(cache=True, error_model="numpy")
+def peak_contacts(x, y, c, s, vx, vy, w, corners, p, prof, k0, k1, ymin):
     """The body's edges against the peaks of a grid profile (docs/terrain.md).
 
     Each knot flagged in ``prof[:, 2]`` (a local maximum of the ground) inside the body's
-    square pushes on it as :func:`vertex_force` does. Only knots under the body's x-range
-    are visited, and none when the body is above the profile's highest point. Returns
-    (F_x, F_y, torque about the CoM, spring energy, number of peaks touching).
+    square pushes on it as :func:`vertex_force` does. Only the knots k0 ... k1 under the
+    body's x-range are visited (:func:`peak_knots`, with y_min its lowest corner), none when
+    the body is above the profile's highest point. Returns (F_x, F_y, torque about the CoM,
+    spring energy, number of peaks touching).
     """
-    xmin, xmax, ymin = body_extent(x, y, c, s, corners)
     fx = 0.0
     fy = 0.0
     tq = 0.0
     e = 0.0
     count = 0.0
-    if ymin > p[P_TTOP]:
-        return fx, fy, tq, e, count
     x0 = p[P_TX0]
     dx = p[P_TDX]
-    n = prof.shape[0]
-    k0 = max(0, int(math.floor((xmin - x0) / dx)))
-    k1 = min(n - 1, int(math.ceil((xmax - x0) / dx)))
     for k in range(k0, k1 + 1):
         if prof[k, 2] == 0.0:
             continue

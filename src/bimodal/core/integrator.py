@@ -33,6 +33,7 @@ from .ground import (
     corner_force_on,
     no_contact,
     peak_contacts,
+    peak_knots,
     vertex_depth,
     vertex_force,
 )
@@ -151,7 +152,7 @@ from .rod import natural_tip, root_position
 from .rotor_load import loaded_rotor_torque
 from .terrain import ground_coordinates, height, surface
 from .tip_contact import update_tip
-from .tip_terrain import update_tip_on
+from .tip_terrain import slope_tilt, update_tip_on
 from .wrench import moment
 
 
@@ -201,8 +202,9 @@ def _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, treact, prof):
             e += 0.5 * p[P_KY] * depth * depth
             out[k, O_NEDGE] = 1.0
     elif p[P_TKIND] == TERRAIN_GRID:
+        k0, k1, ymin = peak_knots(x, y, c, s, corners, p, prof.shape[0])
         _fx, _fy, _tq, pe, npk = peak_contacts(x, y, c, s, q[Q_VX], q[Q_VY], q[Q_W], corners, p,
-                                               prof)
+                                               prof, k0, k1, ymin)
         e += pe
         out[k, O_NEDGE] = npk
     for i in range(rp.shape[0]):
@@ -253,12 +255,13 @@ def body_forces(p, rp, corners, q, rs, cs, dt, prof):
     c = math.cos(th)
     s = math.sin(th)
     flat = p[P_TKIND] == TERRAIN_FLAT
+    tilt = 0.0 if flat else slope_tilt(p)
     for i in range(rp.shape[0]):
         if flat:
             gx, gy, ok = update_tip(x, y, th, c, s, rp[i], rs[i], dt)   # the paper's y = 0
             py = 0.0
         else:
-            gx, gy, py, ok = update_tip_on(x, y, th, c, s, rp[i], rs[i], dt, p, prof)
+            gx, gy, py, ok = update_tip_on(x, y, th, c, s, rp[i], rs[i], dt, p, prof, tilt)
         if not ok:
             return fx, fy, tq, ST_ROD
         if rs[i, S_MODE] != 0.0:
@@ -298,11 +301,15 @@ def body_forces(p, rp, corners, q, rs, cs, dt, prof):
         fy += efy
         tq += moment(efx, efy, vx_ - x, vy_ - y)
     elif p[P_TKIND] == TERRAIN_GRID:
-        # the body's edges against the ground's peaks (rough, measured profiles)
-        efx, efy, etq, _e, _n = peak_contacts(x, y, c, s, vx, vy, w, corners, p, prof)
-        fx += efx
-        fy += efy
-        tq += etq
+        # the body's edges against the ground's peaks (rough, measured profiles); none to
+        # visit (the body above the profile's highest point) needs no call
+        k0, k1, ymin = peak_knots(x, y, c, s, corners, p, prof.shape[0])
+        if k0 <= k1:
+            efx, efy, etq, _e, _n = peak_contacts(x, y, c, s, vx, vy, w, corners, p, prof, k0,
+                                                  k1, ymin)
+            fx += efx
+            fy += efy
+            tq += etq
     return fx, fy, tq, ST_OK
 
 

@@ -24,6 +24,7 @@ from .layout import (
     CONTACT_STICK,
     FRIC_COULOMB,
     P_TKIND,
+    P_TTAN,
     R_C0,
     R_FRIC,
     R_H0,
@@ -63,6 +64,26 @@ def tip_on_ground(px, rootx, rooty, th, rp, b, phi1p, bp, dt, pg, prof):
     Returns (F, N, G_x, G_y, b, phi_1, U, psi_2, ok, py): the ground-on-tip force G
     (world) and its components along the local tangent (F, friction) and normal
     (N); psi_2 is measured from the local ground line, py is the tip's height.
+    :func:`tip_at` with the ground evaluated here.
+    """
+    h, dh, _d2h = surface(px, pg, prof)
+    return tip_at(px, h, dh, slope_tilt(pg), rootx, rooty, th, rp, b, phi1p, bp, dt)
+
+
+@njit(cache=True, error_model="numpy")
+def slope_tilt(pg):
+    """atan(h') of a uniform slope, the angle its frame turns the rod by; NaN on any other
+    ground (:func:`tip_at` then evaluates the rod in the world frame)."""
+    if pg[P_TKIND] == TERRAIN_SLOPE:
+        return math.atan(pg[P_TTAN])
+    return math.nan
+
+
+@njit(cache=True, error_model="numpy")
+def tip_at(px, h, dh, tilt, rootx, rooty, th, rp, b, phi1p, bp, dt):
+    """:func:`tip_on_ground` on ground of height h and slope h' at px, ``tilt`` from
+    :func:`slope_tilt` (the callers evaluate the ground once and pass it on: no array of the
+    profile crosses this call).
 
     On a uniform slope the rod is evaluated in the slope's frame (the body's attitude
     less the slope angle): its own tests then see the ground under it as on flat ground.
@@ -75,14 +96,13 @@ def tip_on_ground(px, rootx, rooty, th, rp, b, phi1p, bp, dt, pg, prof):
     so there the floor is measured vertically from the tip. On flat ground (h = h' = 0)
     both are the flat rod, and F = G_x, N = G_y exactly.
     """
-    h, dh, _d2h = surface(px, pg, prof)
     c = 1.0 / math.sqrt(1.0 + dh * dh)
     sn = dh * c
     dx = rootx - px
     dy = rooty - h
-    if pg[P_TKIND] == TERRAIN_SLOPE:
+    if tilt == tilt:   # a uniform slope (not NaN)
         f, n, b, phi1, u, psi2, ok = tip_force(0.0, dx * c + dy * sn, dy * c - dx * sn,
-                                               th - math.atan(dh), rp, b, phi1p, bp, dt)
+                                               th - tilt, rp, b, phi1p, bp, dt)
         gx = f * c - n * sn
         gy = f * sn + n * c
         return f, n, gx, gy, b, phi1, u, psi2, ok, h
@@ -95,26 +115,29 @@ def tip_on_ground(px, rootx, rooty, th, rp, b, phi1p, bp, dt, pg, prof):
 
 
 @njit(cache=True, error_model="numpy")
-def _slip_balance_on(p, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt, pg, prof):
-    """s F + mu' max(N, 0) at tip x = p, and the rod's shape there (Eq. 17 as a root)."""
-    ft, n, gx, gy, b, phi1, u, psi2, ok, _h = tip_on_ground(p, rootx, rooty, th, rp, b, phi1p,
-                                                           bp, dt, pg, prof)
+def _slip_balance_on(p, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt, pg, prof, tilt):
+    """s F + mu' max(N, 0) at tip x = p, the rod's shape there and the tip's height
+    (Eq. 17 as a root)."""
+    h, dh, _d2h = surface(p, pg, prof)
+    ft, n, gx, gy, b, phi1, u, psi2, ok, _h = tip_at(p, h, dh, tilt, rootx, rooty, th, rp, b,
+                                                    phi1p, bp, dt)
     m = apparent_mu(mu, psi2, s, rp) if mu > 0.0 else 0.0
     f = s * ft + m * (n if n > 0.0 else 0.0)
-    return f, ft, n, gx, gy, b, phi1, u, ok
+    return f, ft, n, gx, gy, b, phi1, u, ok, h
 
 
 @njit(cache=True, error_model="numpy")
 def slip_tip_on(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
-             ft, n, gx, gy, b0, phi1, u, psi2, pg, prof):
+                ft, n, gx, gy, b0, phi1, u, psi2, py0, dh0, pg, prof, tilt):
     """Move the tip from x = p0 along the ground in direction s until the elastic force
     balances friction.
 
-    Returns (p, moved, F, N, G_x, G_y, b, phi_1, U, ok, slope). ``moved`` is False when
+    Returns (p, moved, F, N, G_x, G_y, b, phi_1, U, ok, slope, p_y). ``moved`` is False when
     the balance already holds at p0 (the slip has ended). ``guess`` is a first step
     length (m, in x), e.g. the last step's slip, and ``slope`` the last solve's df/dd
     (N/m, <= 0 if unknown); (ft ... psi2) is the rod's state at p0 (:func:`tip_on_ground`),
-    which the caller has already computed.
+    (py0, dh0) the ground's height and slope there, which the caller has already computed;
+    p_y is the ground's height at the returned p.
 
     The slip ends at the first balance in direction s, as on flat ground
     (:func:`.tip_contact.slip_tip`): a result whose incremental potential is above the
@@ -125,25 +148,24 @@ def slip_tip_on(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
     m0 = apparent_mu(mu, psi2, s, rp) if mu > 0.0 else 0.0
     f0 = s * ft + m0 * (n if n > 0.0 else 0.0)
     if f0 >= 0.0:
-        return p0, False, ft, n, gx, gy, b0, phi1, u, True, slope
+        return p0, False, ft, n, gx, gy, b0, phi1, u, True, slope, py0
     r = _slip_search_on(p0, f0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
-                        ft, n, gx, gy, b0, phi1, u, pg, prof)
+                        ft, n, gx, gy, b0, phi1, u, py0, dh0, pg, prof, tilt)
     if r[1] and r[9] and (incremental_potential(r[8], r[7], r[6], phi1p, bp, rp, dt)
                           > incremental_potential(u, phi1, b0, phi1p, bp, rp, dt)):
         r = _slip_search_on(p0, f0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, 0.0, 0.0,
-                            ft, n, gx, gy, b0, phi1, u, pg, prof)
+                            ft, n, gx, gy, b0, phi1, u, py0, dh0, pg, prof, tilt)
     return r
 
 
 @njit(cache=True, error_model="numpy")
 def _slip_search_on(p0, f0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
-                    ft, n, gx, gy, b0, phi1, u, pg, prof):
+                    ft, n, gx, gy, b0, phi1, u, py0, dh0, pg, prof, tilt):
     """The bracket and regula falsi of :func:`slip_tip_on`, from p0 where the balance is
     f0 < 0."""
     ok = True
     # the position tolerance is along the ground, as on flat ground, not along x: so a
     # uniform slope stops its iterations where tilted gravity does (1 on level ground)
-    _h, dh0, _d2h = surface(p0, pg, prof)
     tol = SLIP_TOL / math.sqrt(1.0 + dh0 * dh0)
     h0 = rp[R_H0]
     lo = p0
@@ -159,15 +181,15 @@ def _slip_search_on(p0, f0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, s
     found = False
     for it in range(60):
         hi = lo + s * step
-        fhi, ft, n, gx, gy, bhi, phi1, u, ok = _slip_balance_on(hi, s, mu, rootx, rooty, th, rp,
-                                                             blo, phi1p, bp, dt, pg, prof)
+        fhi, ft, n, gx, gy, bhi, phi1, u, ok, py = _slip_balance_on(
+            hi, s, mu, rootx, rooty, th, rp, blo, phi1p, bp, dt, pg, prof, tilt)
         if not ok:
-            return p0, False, ft, n, gx, gy, b0, phi1, u, False, slope
+            return p0, False, ft, n, gx, gy, b0, phi1, u, False, slope, py0
         sec = (fhi - f0) / abs(hi - p0)
         # done when the force is balanced, or when the secant says the root is closer than
         # the position tolerance (the usual case: the prediction from the last step is good)
         if abs(fhi) < FORCE_TOL or (sec > 0.0 and abs(fhi) < sec * tol):
-            return hi, True, ft, n, gx, gy, bhi, phi1, u, True, sec
+            return hi, True, ft, n, gx, gy, bhi, phi1, u, True, sec, py
         if fhi >= 0.0:
             found = True
             break
@@ -179,15 +201,16 @@ def _slip_search_on(p0, f0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, s
         if step > 4.0 * h0:
             break
     if not found:
-        return p0, False, ft, n, gx, gy, b0, phi1, u, False, slope
+        return p0, False, ft, n, gx, gy, b0, phi1, u, False, slope, py0
     # Illinois regula falsi between lo (f < 0) and hi (f >= 0)
     side = 0
     p = hi
     bm = bhi
+    py = py0
     for _ in range(100):
         p = (lo * fhi - hi * flo) / (fhi - flo)
-        f, ft, n, gx, gy, bm, phi1, u, ok = _slip_balance_on(p, s, mu, rootx, rooty, th, rp, blo,
-                                                          phi1p, bp, dt, pg, prof)
+        f, ft, n, gx, gy, bm, phi1, u, ok, py = _slip_balance_on(
+            p, s, mu, rootx, rooty, th, rp, blo, phi1p, bp, dt, pg, prof, tilt)
         if abs(f) < FORCE_TOL or abs(f) < (fhi - flo) / abs(hi - lo) * tol:
             break
         if f < 0.0:
@@ -206,7 +229,7 @@ def _slip_search_on(p0, f0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, s
         if abs(hi - lo) < tol:
             break
     new_slope = (fhi - flo) / abs(hi - lo) if hi != lo else slope
-    return p, True, ft, n, gx, gy, bm, phi1, u, ok, new_slope
+    return p, True, ft, n, gx, gy, bm, phi1, u, ok, new_slope, py
 
 
 @njit(cache=True, error_model="numpy")
@@ -221,10 +244,11 @@ def _shapeless(st, phi0, rootx, rooty, pg, prof):
 
 
 @njit(cache=True, error_model="numpy")
-def update_tip_on(x, y, th, c, s, rp, st, dt, pg, prof):
+def update_tip_on(x, y, th, c, s, rp, st, dt, pg, prof, tilt):
     """Advance one rod's contact state at the body pose (x, y, th); return (G_x, G_y, p_y, ok).
 
-    (c, s) are cos and sin of th, computed once per step by the caller. ``st`` is
+    (c, s) are cos and sin of th and ``tilt`` is :func:`slope_tilt`, computed once per step
+    by the caller. ``st`` is
     the rod's state row (layout S_*), updated in place. The ground is the profile of
     ``pg`` (the global parameters) and ``prof`` (:mod:`.terrain`): the tip stays on it,
     the stick-slip tests use the components along its local normal and tangent and
@@ -271,17 +295,19 @@ def update_tip_on(x, y, th, c, s, rp, st, dt, pg, prof):
     dp0 = st[S_DP]
     slope = st[S_SLOPE]
     new_mode = mode
-    ft, n, gx, gy, b1, phi1, u, psi2, ok, py0 = tip_on_ground(px, rootx, rooty, th, rp, b, phi1p,
-                                                             bp, dt, pg, prof)
+    py0, dh0, _d2h = surface(px, pg, prof)
+    ft, n, gx, gy, b1, phi1, u, psi2, ok, _h = tip_at(px, py0, dh0, tilt, rootx, rooty, th, rp, b,
+                                                     phi1p, bp, dt)
+    py = py0
     if not ok:
         return _shapeless(st, phi0, rootx, rooty, pg, prof)
 
     if n <= 0.0:
         # no friction capacity: the tip slides freely toward lower energy, or leaves
         s = -1.0 if ft > 0.0 else 1.0
-        p, moved, ft, n, gx, gy, b1, phi1, u, ok, slope = slip_tip_on(
+        p, moved, ft, n, gx, gy, b1, phi1, u, ok, slope, py = slip_tip_on(
             px, s, 0.0, rootx, rooty, th, rp, phi1p, bp, dt, dp0, slope, ft, n, gx, gy, b1, phi1,
-            u, psi2, pg, prof)
+            u, psi2, py0, dh0, pg, prof, tilt)
         if n <= 0.0 and ny - height(nx, pg, prof) > 0.0:
             g0x, g0y, ok0 = _leave_ground(st, phi0)
             return g0x, g0y, 0.0, ok0
@@ -296,18 +322,18 @@ def update_tip_on(x, y, th, c, s, rp, st, dt, pg, prof):
         else:
             s = 0.0
         if s != 0.0:
-            p, moved, ft, n, gx, gy, b1, phi1, u, ok, slope = slip_tip_on(
+            p, moved, ft, n, gx, gy, b1, phi1, u, ok, slope, py = slip_tip_on(
                 px, s, rp[R_MUD], rootx, rooty, th, rp, phi1p, bp, dt, dp0, slope, ft, n, gx, gy,
-                b1, phi1, u, psi2, pg, prof)
+                b1, phi1, u, psi2, py0, dh0, pg, prof, tilt)
             px = p
             new_mode = CONTACT_SLIP_FWD if s > 0 else CONTACT_SLIP_BWD
             st[S_SLIPS] += 1.0
     else:
         # cases iii, iv: keep slipping while the elastic force overcomes kinetic friction
         s = 1.0 if mode == CONTACT_SLIP_FWD else -1.0
-        p, moved, ft, n, gx, gy, b1, phi1, u, ok, slope = slip_tip_on(
+        p, moved, ft, n, gx, gy, b1, phi1, u, ok, slope, py = slip_tip_on(
             px, s, rp[R_MUD], rootx, rooty, th, rp, phi1p, bp, dt, dp0, slope, ft, n, gx, gy, b1,
-            phi1, u, psi2, pg, prof)
+            phi1, u, psi2, py0, dh0, pg, prof, tilt)
         px = p
         if not moved:
             new_mode = CONTACT_STICK
@@ -321,13 +347,12 @@ def update_tip_on(x, y, th, c, s, rp, st, dt, pg, prof):
 
     if px == px_old:
         py = py0                          # stuck: the tip's height is known
-    else:
-        py = height(px, pg, prof)
-        if touched:
-            # touch-down and slip in one step: |F| times the distance slid along the ground
-            # (the rod took no work from the body before). Every other slip is booked by
-            # energy.contact_losses, from the rod's work-energy balance.
-            st[S_WFRIC] += abs(ft * math.hypot(px - px_old, py - height(px_old, pg, prof)))
+    elif touched:
+        # touch-down and slip in one step: |F| times the distance slid along the ground
+        # (the rod took no work from the body before). Every other slip is booked by
+        # energy.contact_losses, from the rod's work-energy balance. (py is the ground's
+        # height at px, from the slip's last evaluation; py0 at px_old.)
+        st[S_WFRIC] += abs(ft * math.hypot(px - px_old, py - py0))
     if px != px_old:
         st[S_DP] = abs(px - px_old)
         st[S_SLOPE] = slope

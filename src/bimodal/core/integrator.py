@@ -286,8 +286,11 @@ def body_forces(p, rp, corners, q, rs, cs, dt, prof):
             gfx, gfy = no_contact(cs[j])
         else:
             h, dh, d2h = surface(x + ox, p, prof)
-            gfx, gfy = corner_force_on(x + ox, y + oy, vx - w * oy, vy + w * ox, p, cs[j], h, dh,
-                                       d2h, dt)
+            if y + oy - h >= 0.0:
+                gfx, gfy = no_contact(cs[j])   # above the ground: corner_force_on's first test
+            else:
+                gfx, gfy = corner_force_on(x + ox, y + oy, vx - w * oy, vy + w * ox, p, cs[j], h,
+                                           dh, d2h, dt)
         # Eqs. 20-22
         fx += gfx
         fy += gfy

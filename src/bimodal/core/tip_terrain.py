@@ -79,7 +79,7 @@ def slope_tilt(pg):
     return math.nan
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def tip_at(px, h, dh, tilt, rootx, rooty, th, rp, b, phi1p, bp, dt):
     """:func:`tip_on_ground` on ground of height h and slope h' at px, ``tilt`` from
     :func:`slope_tilt` (the callers evaluate the ground once and pass it on: no array of the

@@ -36,7 +36,7 @@ from .layout import (
 )
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def surface(x, p, prof):
     """Ground height h(x), slope h'(x) and curvature term h''(x) at x (m, -, 1/m)."""
     kind = p[P_TKIND]
@@ -74,7 +74,7 @@ def surface(x, p, prof):
     return h, dh, d2h
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def height(x, p, prof):
     """Ground height h(x) (m)."""
     h, _dh, _d2h = surface(x, p, prof)

@@ -243,7 +243,7 @@ def _shapeless(st, phi0, rootx, rooty, pg, prof):
     return 0.0, 0.0, 0.0, False
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def update_tip_on(x, y, th, c, s, rp, st, dt, pg, prof, tilt):
     """Advance one rod's contact state at the body pose (x, y, th); return (G_x, G_y, p_y, ok).
 

@@ -106,10 +106,10 @@ def test_a_second_checkout_loads_the_compiled_core_and_compiles_nothing(two_chec
     assert [p.name for p in folder.iterdir()] == ["core"]
 
 
-CALL_IDEAL_SPEED = ("import warnings; warnings.simplefilter('always');"
-                    " import numpy as np; from bimodal.core import layout as L;"
-                    " from bimodal.core.motor import ideal_speed;"
-                    " p = np.zeros(L.NP); print('speed', ideal_speed(0.0, p))")
+# a kernel of its own (not inlined: core/jit.py), so the map's run cached it
+CALL_KERNEL = ("import warnings; warnings.simplefilter('always');"
+               " from bimodal.core.motor import centrifugal_force;"
+               " print('force', centrifugal_force(0.0, 0.0, 0.0, 0.0))")
 
 
 @pytest.mark.parametrize("damage", ["truncated data", "junk index"])
@@ -118,18 +118,18 @@ def test_a_damaged_cache_file_is_rebuilt_with_one_warning(two_checkouts, damage)
     _, _, cache = two_checkouts
     (folder,) = (cache / "bimodal").iterdir()
     core = folder / "core"
-    (nbi,) = core.glob("motor.ideal_speed-*.nbi")
+    (nbi,) = core.glob("motor.centrifugal_force-*.nbi")
     if damage == "junk index":
         nbi.write_bytes(b"junk\n")
     else:
-        for nbc in core.glob("motor.ideal_speed-*.nbc"):
+        for nbc in core.glob("motor.centrifugal_force-*.nbc"):
             nbc.write_bytes(nbc.read_bytes()[:20])
     env = _env(PYTHONPATH=str(SRC), XDG_CACHE_HOME=str(cache))
-    first = subprocess.run([sys.executable, "-c", CALL_IDEAL_SPEED], capture_output=True,
+    first = subprocess.run([sys.executable, "-c", CALL_KERNEL], capture_output=True,
                            text=True, timeout=600, env=env)
     assert first.returncode == 0, first.stderr[-2000:]
-    assert "speed 0.0" in first.stdout
+    assert "force (0.0, 0.0)" in first.stdout
     assert first.stderr.count("had a damaged file: it is rebuilt") == 1, first.stderr[-2000:]
-    again = subprocess.run([sys.executable, "-c", CALL_IDEAL_SPEED], capture_output=True,
+    again = subprocess.run([sys.executable, "-c", CALL_KERNEL], capture_output=True,
                            text=True, timeout=600, env=env)
     assert again.returncode == 0 and "damaged" not in again.stderr, again.stderr[-2000:]

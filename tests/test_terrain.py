@@ -280,6 +280,35 @@ def test_rough_profile_has_its_rms_and_is_set_by_the_seed():
     assert float(np.sqrt(np.mean(a ** 2))) == pytest.approx(2e-3, rel=1e-3)
 
 
+@pytest.mark.parametrize("kind", ["rough", "plateau"])
+def test_no_point_of_the_ground_is_above_its_top(kind, tmp_path):
+    """P_TTOP, above which a corner needs no contact test, bounds the cubic between the
+    knots too: next to a peak it rises above the highest knot (here 1.125 x a plateau's
+    height, at rough peaks a few um), where a corner skipped by the highest knot would
+    pass through the ground unseen."""
+    if kind == "rough":
+        terrains = [Config().replace(**{"terrain.kind": "rough", "terrain.rms": 1e-3,
+                                        "terrain.correlation_length": 0.01,
+                                        "terrain.seed": seed}).terrain for seed in range(3)]
+    else:
+        csv = tmp_path / "plateau.csv"
+        csv.write_text("x,y\n" + "".join(f"{0.01 * k:.2f},{1e-3 if k in (3, 4) else 0.0}\n"
+                                         for k in range(9)))
+        terrains = [Config().replace(**{"terrain.kind": "profile",
+                                        "terrain.file": str(csv)}).terrain]
+    for t in terrains:
+        td = build_terrain(t)
+        p = np.zeros(L.NP)
+        for i, v in td.params.items():
+            p[i] = v
+        xs = p[L.P_TX0] + np.linspace(0.0, (td.prof.shape[0] - 1) * p[L.P_TDX], 100_001)
+        hs = np.array([surface(x, p, td.prof)[0] for x in xs])
+        assert hs.max() > td.prof[:, 0].max()      # the cubic's crest is above the knots
+        assert hs.max() <= p[L.P_TTOP]
+    if kind == "plateau":
+        assert hs.max() == pytest.approx(1.125e-3, rel=1e-6)
+
+
 def test_ground_is_C1_and_the_measurements_follow_it():
     p, prof = _curved()
     xs = np.linspace(-0.1, 0.1, 2001)

@@ -28,8 +28,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from .jit import inline_kernel, kernel
 from .layout import (
     INERTIAL_EQ4,
     P_AXX,
@@ -51,13 +50,13 @@ from .layout import (
 from .motor import centrifugal_force
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def weight_gravity_torque(s, g, g_x, ux, uy):
     """Moment about (x, y) of gravity on the eccentric weight's offset s u (N m, sign: minus)."""
     return s * (g * ux + g_x * uy)
 
 
-@njit(cache=True, error_model="numpy")
+@inline_kernel
 def accelerations(p, q, fx, fy, tq, tm):
     """Body accelerations and the eccentric weight's force on the body.
 
@@ -105,7 +104,7 @@ def accelerations(p, q, fx, fy, tq, tm):
     return x_dd, y_dd, th_dd, fex, fey
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def kinetic_energy(p, q):
     """Kinetic energy of body, rotor and eccentric weight (J); the body's alone under Eq. 4."""
     m = p[P_M]
@@ -133,7 +132,7 @@ def kinetic_energy(p, q):
             + s * om * (-vx * uy + vy * ux + w * cw))
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def gravity_potential(p, q, x, y):
     """Gravitational energy M g y - M g_x x at the true CoM (J)."""
     m = p[P_M]

@@ -43,9 +43,8 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from .ground import VERTEX_VREG, corner_depth, peak_knots, vertex_depth
+from .jit import inline_kernel, kernel
 from .layout import (
     C_FX,
     C_ON,
@@ -129,7 +128,7 @@ PC_U = 2
 NPC = 3
 
 
-@njit(cache=True, error_model="numpy")
+@inline_kernel
 def drive_torque(p, q, ax, ay, alpha, tm):
     """Q_M (N m): the torque the motor must exert on the rotor (see module docstring).
 
@@ -156,7 +155,7 @@ def drive_torque(p, q, ax, ay, alpha, tm):
                    + p[P_G] * ux + p[P_GX] * uy))
 
 
-@njit(cache=True, error_model="numpy")
+@inline_kernel
 def save_contacts(rs, cs, pre, cpre):
     """Keep what :func:`contact_losses` compares against, before the contacts are updated."""
     for i in range(rs.shape[0]):
@@ -171,7 +170,7 @@ def save_contacts(rs, cs, pre, cpre):
         cpre[j, PC_U] = cs[j, C_U]
 
 
-@njit(cache=True, error_model="numpy")
+@inline_kernel
 def contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt, prof):
     """Energy let go in this step's contact update, at the current pose (J, J).
 
@@ -247,7 +246,7 @@ def contact_losses(p, rp, corners, q, rs, cs, pre, cpre, dt, prof):
     return lrod, lslide
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _pos(e):
     """A step's loss term, never a gain: a term that comes out negative (a discretization
     error, e.g. a velocity that reverses within the step) is not booked and so shows in
@@ -255,7 +254,7 @@ def _pos(e):
     return e if e > 0.0 else 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def slide_loss(u0, u1, du, f, p):
     """Loss (J) of a corner whose anchor slid this step under the kinetic force f, the
     spring's stretch going from u0 to u1 at this pose, du of u0 put in by the body's motion
@@ -278,7 +277,7 @@ def slide_loss(u0, u1, du, f, p):
     return -f * sl + _pos(0.5 * p[P_KX] * (sl * sl - du * du))
 
 
-@njit(cache=True, error_model="numpy")
+@inline_kernel
 def dashpot_losses(p, corners, q, vx0, vy0, w0, cs, cpre, dt, prof):
     """Work of the contacts' dashpots over the step just integrated (J, J).
 
@@ -362,7 +361,7 @@ def dashpot_losses(p, corners, q, vx0, vy0, w0, cs, cpre, dt, prof):
     return ldamp, lfric
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _edge_losses(vx_, vy_, x, y, c, s, vx0, vy0, w0, vx1, vy1, w1, corners, p):
     """Power (W) of an edge's dashpot and friction at the terrain corner (vx_, vy_) over the
     step, as :func:`.ground.vertex_force` applied them at the old velocity (vx0, vy0, w0):
@@ -392,7 +391,7 @@ def _edge_losses(vx_, vy_, x, y, c, s, vx0, vy0, w0, vx1, vy1, w1, corners, p):
     return _pos(p[P_DY] * un0 * 0.5 * (un0 + un1)), _pos(p[P_MUED] * fn * r * 0.5 * (vt0 + vt1))
 
 
-@njit(cache=True, error_model="numpy")
+@inline_kernel
 def record_energy(out, k, q, rs):
     """Write the cumulative energy terms into output row k."""
     out[k, O_EMOTOR] = q[Q_EMOTOR]

@@ -28,8 +28,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from .jit import inline_kernel, kernel
 from .layout import (
     C_FX,
     C_FY,
@@ -52,7 +51,7 @@ from .layout import (
 )
 
 
-@njit(cache=True, error_model="numpy")
+@inline_kernel
 def no_contact(cs, pressed=0.0):
     """No force on the corner: it is above the ground, or (``pressed`` = 1) below it with
     the dashpot pulling harder than the spring pushes (F_gy <= 0)."""
@@ -65,13 +64,13 @@ def no_contact(cs, pressed=0.0):
     return 0.0, 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def corner_normal_force(ye, vye, p):
     """Spring-dashpot normal force of the ground on a corner at depth ye < 0 (Eq. 23)."""
     return -p[P_KY] * ye - p[P_DY] * vye
 
 
-@njit(cache=True, error_model="numpy")
+@inline_kernel
 def corner_force(xe, ye, vxe, vye, p, cs, dt):
     """Ground force (F_gx, F_gy) on a corner at (xe, ye) moving at (vxe, vye); updates cs."""
     if ye >= 0.0:
@@ -93,7 +92,7 @@ def corner_force(xe, ye, vxe, vye, p, cs, dt):
     return fx, fy
 
 
-@njit(cache=True, error_model="numpy")
+@inline_kernel
 def slider_force(u, v, fn, p, cs, dt):
     """Eq. 24's tangential force on a corner whose spring is stretched by u = x_e - x_c and
     which moves at v along the ground, under the normal force fn > 0: (F, s), the force and
@@ -141,7 +140,7 @@ def slider_force(u, v, fn, p, cs, dt):
     return f, (f - trial) / (kx + p[P_DX] / dt)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def corner_depth(xe, ye, h, dh, d2h):
     """Signed normal gap of a corner to the local ground and its frame (docs/terrain.md).
 
@@ -156,7 +155,7 @@ def corner_depth(xe, ye, h, dh, d2h):
     return gap * c, c, -dh * c, c, gap * (-dh * d2h * c * c * c)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def corner_force_on(xe, ye, vxe, vye, p, cs, h, dh, d2h, dt):
     """Eqs. 23-24 on the local ground line: (F_x, F_y) in the world frame; updates cs.
 
@@ -194,7 +193,7 @@ def corner_force_on(xe, ye, vxe, vye, p, cs, h, dh, d2h, dt):
     return ft * ny + fn * nx + fs * gcurv, fn * ny - ft * nx
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def corner_energy(xe, ye, xc, p, h, dh, d2h):
     """Energy of a touching corner's springs, 1/2 k_y g^2 + 1/2 k_x u_t^2 (J)."""
     gn, c, nx, _ny, _gc = corner_depth(xe, ye, h, dh, d2h)
@@ -205,7 +204,7 @@ def corner_energy(xe, ye, xc, p, h, dh, d2h):
 VERTEX_VREG = 1e-5  # sliding speed (m/s) below which the edge's Coulomb friction is linear
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def vertex_depth(vx_, vy_, x, y, c, s, corners):
     """How deep the terrain's corner point (vx_, vy_) is inside the body (docs/terrain.md).
 
@@ -242,7 +241,7 @@ def vertex_depth(vx_, vy_, x, y, c, s, corners):
     return -best, nwx, nwy, -nwy, nwx
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def vertex_force(vx_, vy_, x, y, c, s, vx, vy, w, corners, p):
     """Force (F_x, F_y) on the body where a body edge presses on the terrain's corner.
 
@@ -270,7 +269,7 @@ def vertex_force(vx_, vy_, x, y, c, s, vx, vy, w, corners, p):
     return -fn * nx + ft * tx, -fn * ny + ft * ty, depth
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def body_extent(x, y, c, s, corners):
     """(x_min, x_max, y_min) of the body's corners at the pose (x, y, cos, sin)."""
     xmin = 1e300
@@ -285,7 +284,7 @@ def body_extent(x, y, c, s, corners):
     return xmin, xmax, ymin
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def peak_knots(x, y, c, s, corners, p, n):
     """The knots k0 ... k1 of a grid profile (n knots) under the body's x-range at the pose
     (x, y, cos, sin), and the lowest corner's height y_min: the knots whose peaks
@@ -301,7 +300,7 @@ def peak_knots(x, y, c, s, corners, p, n):
     return k0, k1, ymin
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def peak_contacts(x, y, c, s, vx, vy, w, corners, p, prof, k0, k1, ymin):
     """The body's edges against the peaks of a grid profile (docs/terrain.md).
 

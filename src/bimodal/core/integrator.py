@@ -37,6 +37,7 @@ from .ground import (
     vertex_depth,
     vertex_force,
 )
+from .jit import inline_kernel, kernel
 from .layout import (
     C_FX,
     C_FY,
@@ -156,7 +157,7 @@ from .tip_terrain import slope_tilt, update_tip_on
 from .wrench import moment
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, treact, prof):
     x = q[Q_X]
     y = q[Q_Y]
@@ -235,7 +236,7 @@ def _record(out, k, p, rp, corners, q, rs, cs, fmx, fmy, treact, prof):
     out[k, O_HN] = gd
 
 
-@njit(cache=True, error_model="numpy")
+@inline_kernel
 def body_forces(p, rp, corners, q, rs, cs, dt, prof):
     """Contact forces on the body at the current pose: (F_x, F_y, torque about the CoM, status).
 
@@ -316,7 +317,7 @@ def body_forces(p, rp, corners, q, rs, cs, dt, prof):
     return fx, fy, tq, ST_OK
 
 
-@njit(cache=True, error_model="numpy")
+@inline_kernel
 def _touching(rs, cs, q):
     """Whether a corner or a rod tip touches the ground; a touching corner marks the strike
     (``Q_STRUCK``) that the hop and landing stops wait for."""
@@ -331,7 +332,7 @@ def _touching(rs, cs, q):
     return touching
 
 
-@njit(cache=True, error_model="numpy")
+@inline_kernel
 def _hop_finished(p, rs, cs, q, t):
     """Track strike and lift-off; True once the body has flown ``P_STOPHOP`` seconds."""
     touching = _touching(rs, cs, q)
@@ -350,7 +351,7 @@ MIN_LAND_FLIGHT = 0.2
 for a few steps during the strike has not hopped."""
 
 
-@njit(cache=True, error_model="numpy")
+@inline_kernel
 def _landing_finished(p, rs, cs, q, t):
     """Track a hop's landing; True once ``P_STOPLAND`` seconds have passed since it.
 
@@ -372,7 +373,7 @@ def _landing_finished(p, rs, cs, q, t):
     return False
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy")  # the one kernel that allocates (jit.py)
 def run(p, rp, corners, prof, q, rs, cs, n_steps, stride, out):
     """Integrate ``n_steps`` steps from the state (q, rs, cs), recording every ``stride``-th.
 
@@ -381,12 +382,18 @@ def run(p, rp, corners, prof, q, rs, cs, n_steps, stride, out):
     ground and on a uniform slope). Returns (rows written, status, step at which
     the run stopped).
     """
+    pre = np.empty((rp.shape[0], NPR))
+    cpre = np.empty((corners.shape[0], NPC))
+    return _run(p, rp, corners, prof, q, rs, cs, n_steps, stride, out, pre, cpre)
+
+
+@kernel
+def _run(p, rp, corners, prof, q, rs, cs, n_steps, stride, out, pre, cpre):
+    """:func:`run`'s step loop; ``pre``/``cpre`` hold the contacts' state before each update."""
     dt = p[P_DT]
     # the global step count makes t = step * dt the same however the run is cut
     s0 = int(q[Q_STEP])
     flat = p[P_TKIND] == TERRAIN_FLAT
-    pre = np.empty((rp.shape[0], NPR))
-    cpre = np.empty((corners.shape[0], NPC))
     k = 0
     for n in range(n_steps + 1):
         if n == n_steps and p[P_CHUNK] != 0.0:

@@ -12,8 +12,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from .jit import inline_kernel, kernel
 from .layout import (
     MOTOR_IDEAL,
     P_CTRL_DT,
@@ -36,7 +35,7 @@ from .layout import (
 )
 
 
-@njit(cache=True, error_model="numpy")
+@inline_kernel
 def ideal_speed(t, p):
     """Motor speed of the Fig. 1(b) profile at time t (rad/s)."""
     t0 = p[P_TSTART]
@@ -61,7 +60,7 @@ def ideal_speed(t, p):
     return w
 
 
-@njit(cache=True, error_model="numpy")
+@inline_kernel
 def motor_step(t, wm, p, q, dt):
     """Advance the rotor speed over [t, t + dt]; return (new speed, rotor torque T_M).
 
@@ -97,7 +96,7 @@ def motor_step(t, wm, p, q, dt):
     return w1, torque
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def centrifugal_force(wm, thm, th, p_mere):
     """Eq. 4: F_M = m_e r_e omega_M^2 along theta_M + theta."""
     f = p_mere * wm * wm

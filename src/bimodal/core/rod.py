@@ -24,8 +24,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from .jit import kernel
 from .layout import (
     FRIC_APPARENT,
     FRIC_COULOMB,
@@ -46,7 +45,7 @@ BIG = 1.0e300     # "infinite" friction coefficient of a wedged tip
 TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def wrap_deformation(phi0, phi):
     """Eq. 9's chord angle phi, shifted by a multiple of 2 pi so that phi0 - phi is in [-pi, pi).
 
@@ -60,7 +59,7 @@ def wrap_deformation(phi0, phi):
     return phi + TWO_PI * math.floor((a + math.pi) / TWO_PI)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def root_position(x, y, th, rx, ry):
     """Root of a rod in the world frame (m): CoM plus the rotated attachment vector r_i."""
     c = math.cos(th)
@@ -68,14 +67,14 @@ def root_position(x, y, th, rx, ry):
     return x + rx * c - ry * s, y + rx * s + ry * c
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def natural_tip(x, y, th, rx, ry, h0, phi0):
     """Tip of the undeformed rod (m); its y is Eq. 15."""
     rootx, rooty = root_position(x, y, th, rx, ry)
     return rootx - h0 * math.cos(phi0 + th), rooty - h0 * math.sin(phi0 + th)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def knee_potential(b, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp):
     """Incremental potential of the rod in the knee half-angle b (J)."""
     cb = math.cos(b)
@@ -84,7 +83,7 @@ def knee_potential(b, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp):
     return u + 0.5 * c1 * (phi + b - phi1p) ** 2 + 2.0 * c2 * (b - bp) ** 2
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def knee_gradient(b, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp):
     """First and second derivative of :func:`knee_potential` in b."""
     cb = math.cos(b)
@@ -98,7 +97,7 @@ def knee_gradient(b, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp):
     return g, gp
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def solve_knee(b0, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp):
     """Local minimum of the rod potential in b, by damped Newton from b0.
 
@@ -152,7 +151,7 @@ def solve_knee(b0, h, a, phi, h0, k1, k2, ka, c1, c2, phi1p, bp):
     return b, False
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def tip_force(px, rootx, rooty, th, rp, b0, phi1p, bp, dt):
     """Rod with its tip held at (px, 0): ground-on-tip force and shape.
 
@@ -202,7 +201,7 @@ def tip_force(px, rootx, rooty, th, rp, b0, phi1p, bp, dt):
     return gx, gy, b, phi1, u, psi2, ok
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def apparent_mu(mu, psi2, direction, rp):
     """Friction coefficient for a tip slipping (or about to slip) in ``direction`` (+1 = +X).
 

@@ -17,14 +17,13 @@ iteration, and the electrical power less the copper loss is the drive power.
 
 from __future__ import annotations
 
-from numba import njit
-
 from .eccentric import accelerations
 from .energy import drive_torque
+from .jit import kernel
 from .layout import P_JM
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def loaded_rotor_torque(p, q, fx, fy, tq, motor_torque):
     """T_M = J_M omega_M' of the loaded rotor driven by ``motor_torque`` = K_T I (N m).
 

@@ -12,17 +12,16 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
 from .eccentric import weight_gravity_torque
 from .ground import corner_depth, corner_normal_force
+from .jit import kernel
 from .layout import INERTIAL_EQ4, P_INERTIAL, P_M, P_MERE, R_RX, R_RY
 from .rod import root_position, tip_force
 from .terrain import height, surface
 from .wrench import moment
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def rest_wrench(p, rp, corners, x, y, th, thm, g, g_x, tip_rod, tip_px, b_guess, b_out, prof):
     """Net force and moment about the CoM on the body at rest at (x, y, th).
 

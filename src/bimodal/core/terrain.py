@@ -22,8 +22,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from .jit import inline_kernel, kernel
 from .layout import (
     P_TCOS,
     P_TDX,
@@ -36,7 +35,7 @@ from .layout import (
 )
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline_kernel
 def surface(x, p, prof):
     """Ground height h(x), slope h'(x) and curvature term h''(x) at x (m, -, 1/m)."""
     kind = p[P_TKIND]
@@ -74,21 +73,21 @@ def surface(x, p, prof):
     return h, dh, d2h
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline_kernel
 def height(x, p, prof):
     """Ground height h(x) (m)."""
     h, _dh, _d2h = surface(x, p, prof)
     return h
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def frame(dh):
     """(c, n_x, n_y) of the local frame for slope h': c = n_y = 1 / sqrt(1 + h'^2)."""
     c = 1.0 / math.sqrt(1.0 + dh * dh)
     return c, -dh * c, c
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def arc_length(x, p, prof):
     """Arc length of the profile from x = 0 to x (m, negative for x < 0).
 
@@ -115,7 +114,7 @@ def arc_length(x, p, prof):
     return x + (prof[k, 1] + t * (prof[k + 1, 1] - prof[k, 1]))
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def ground_coordinates(x, y, p, prof):
     """(s, d) of a point: arc length s to its foot point on the profile and its height d
     above the ground along the normal there (m). Flat: (x, y); slope: the exact rotation."""
@@ -143,7 +142,7 @@ def ground_coordinates(x, y, p, prof):
     return arc_length(xf, p, prof), (x - xf) * nx + (y - h) * ny
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def slope_angle(p):
     """alpha of a uniform slope (rad); 0 otherwise."""
     if p[P_TKIND] == TERRAIN_SLOPE:
@@ -151,14 +150,14 @@ def slope_angle(p):
     return 0.0
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def ground_coordinates_many(xs, ys, p, prof, s_out, d_out):
     """:func:`ground_coordinates` of many points, into s_out and d_out."""
     for k in range(xs.shape[0]):
         s_out[k], d_out[k] = ground_coordinates(xs[k], ys[k], p, prof)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def slopes_many(xs, p, prof, out):
     """Slope h'(x) of many points, into out."""
     for k in range(xs.shape[0]):

@@ -18,8 +18,7 @@ marching in micro-steps Delta p: the same fixed point, independent of Delta p.
 
 from __future__ import annotations
 
-from numba import njit
-
+from .jit import kernel
 from .layout import (
     CONTACT_AIR,
     CONTACT_SLIP_BWD,
@@ -58,7 +57,7 @@ SLIP_TOL = 1e-9    # tip position tolerance of the slip balance (m): 2e-8 N on a
 FORCE_TOL = 1e-10  # force tolerance of the slip balance (N)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _slip_balance(p, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt):
     """s G_x + mu' max(N, 0) at tip x = p, and the rod's shape there (Eq. 17 as a root)."""
     gx, gy, b, phi1, u, psi2, ok = tip_force(p, rootx, rooty, th, rp, b, phi1p, bp, dt)
@@ -68,7 +67,7 @@ def _slip_balance(p, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt):
     return f, gx, gy, b, phi1, u, ok
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def incremental_potential(u, phi1, b, phi1p, bp, rp, dt):
     """The rod's incremental potential (J): U plus the implicit dampers' 1/2 (d_j / dt)
     (Delta phi_j)^2, phi_2 = 2 b. Its gradient in the tip position is the ground-on-tip
@@ -78,7 +77,7 @@ def incremental_potential(u, phi1, b, phi1p, bp, rp, dt):
             + 2.0 * rp[R_D2] / dt * (b - bp) ** 2)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def slip_tip(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
              gx, gy, b0, phi1, u, psi2):
     """Move the tip from p0 in direction s until the elastic force balances friction.
@@ -110,7 +109,7 @@ def slip_tip(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
     return r
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _slip_search(p0, f0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
                  gx, gy, b0, phi1, u):
     """The bracket and regula falsi of :func:`slip_tip`, from p0 where the balance is f0 < 0."""
@@ -179,7 +178,7 @@ def _slip_search(p0, f0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slop
     return p, True, gx, gy, bm, phi1, u, ok, new_slope
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _leave_ground(st, phi0):
     """Put a rod in the air: undeformed, no force."""
     st[S_MODE] = CONTACT_AIR
@@ -193,7 +192,7 @@ def _leave_ground(st, phi0):
     return 0.0, 0.0, True
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def update_tip(x, y, th, c, s, rp, st, dt):
     """Advance one rod's contact state at the body pose (x, y, th); return (G_x, G_y, ok).
 

@@ -15,8 +15,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from .jit import inline_kernel, kernel
 from .layout import (
     CONTACT_AIR,
     CONTACT_SLIP_BWD,
@@ -57,7 +56,7 @@ from .terrain import height, surface
 from .tip_contact import FORCE_TOL, SLIP_TOL, _leave_ground, incremental_potential
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def tip_on_ground(px, rootx, rooty, th, rp, b, phi1p, bp, dt, pg, prof):
     """The rod with its tip held on the ground at x = px (docs/terrain.md).
 
@@ -70,7 +69,7 @@ def tip_on_ground(px, rootx, rooty, th, rp, b, phi1p, bp, dt, pg, prof):
     return tip_at(px, h, dh, slope_tilt(pg), rootx, rooty, th, rp, b, phi1p, bp, dt)
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def slope_tilt(pg):
     """atan(h') of a uniform slope, the angle its frame turns the rod by; NaN on any other
     ground (:func:`tip_at` then evaluates the rod in the world frame)."""
@@ -79,7 +78,7 @@ def slope_tilt(pg):
     return math.nan
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline_kernel
 def tip_at(px, h, dh, tilt, rootx, rooty, th, rp, b, phi1p, bp, dt):
     """:func:`tip_on_ground` on ground of height h and slope h' at px, ``tilt`` from
     :func:`slope_tilt` (the callers evaluate the ground once and pass it on: no array of the
@@ -114,7 +113,7 @@ def tip_at(px, h, dh, tilt, rootx, rooty, th, rp, b, phi1p, bp, dt):
     return f, n, gx, gy, b, phi1, u, psi2, ok, h
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _slip_balance_on(p, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt, pg, prof, tilt):
     """s F + mu' max(N, 0) at tip x = p, the rod's shape there and the tip's height
     (Eq. 17 as a root)."""
@@ -126,7 +125,7 @@ def _slip_balance_on(p, s, mu, rootx, rooty, th, rp, b, phi1p, bp, dt, pg, prof,
     return f, ft, n, gx, gy, b, phi1, u, ok, h
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def slip_tip_on(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
                 ft, n, gx, gy, b0, phi1, u, psi2, py0, dh0, pg, prof, tilt):
     """Move the tip from x = p0 along the ground in direction s until the elastic force
@@ -158,7 +157,7 @@ def slip_tip_on(p0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
     return r
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _slip_search_on(p0, f0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, slope,
                     ft, n, gx, gy, b0, phi1, u, py0, dh0, pg, prof, tilt):
     """The bracket and regula falsi of :func:`slip_tip_on`, from p0 where the balance is
@@ -232,7 +231,7 @@ def _slip_search_on(p0, f0, s, mu, rootx, rooty, th, rp, phi1p, bp, dt, guess, s
     return p, True, ft, n, gx, gy, bm, phi1, u, ok, new_slope, py
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def _shapeless(st, phi0, rootx, rooty, pg, prof):
     """No rod shape fits the tip's place. With the root under the ground there (the body
     sank between two bumps its edges do not see, docs/terrain.md) the rod lets go, which
@@ -243,7 +242,7 @@ def _shapeless(st, phi0, rootx, rooty, pg, prof):
     return 0.0, 0.0, 0.0, False
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@inline_kernel
 def update_tip_on(x, y, th, c, s, rp, st, dt, pg, prof, tilt):
     """Advance one rod's contact state at the body pose (x, y, th); return (G_x, G_y, p_y, ok).
 

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-from numba import njit
+from .jit import kernel
 
 
-@njit(cache=True, error_model="numpy")
+@kernel
 def moment(fx, fy, dx, dy):
     """Moment about the CoM of the force (fx, fy) applied at offset (dx, dy) from it (N m)."""
     return fy * dx - fx * dy

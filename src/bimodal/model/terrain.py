@@ -149,6 +149,24 @@ def _excess_arc(p: np.ndarray, x0: float, dx: float, h: np.ndarray) -> np.ndarra
     return prof[:, 1]
 
 
+def ground_top(h: np.ndarray) -> float:
+    """A bound on the height of the ground through the knots h (m): what the core takes as
+    the profile's highest point (``P_TTOP``: a corner above it needs no contact test).
+
+    The Catmull-Rom cubic can rise above its knots next to a peak (the Hermite basis of
+    a tangent reaches 4/27), so the bound is each segment's higher knot plus 4/27 of its two
+    tangents, not the highest knot: with the highest knot a corner could pass through the
+    cubic's crest between two knots unseen. Tangents as :func:`bimodal.core.terrain.surface`
+    takes them (one-sided at the ends).
+    """
+    m = np.empty_like(h)
+    m[1:-1] = 0.5 * (h[2:] - h[:-2])
+    m[0] = h[1] - h[0]
+    m[-1] = h[-1] - h[-2]
+    top = np.maximum(h[:-1], h[1:]) + 4.0 / 27.0 * (np.abs(m[:-1]) + np.abs(m[1:]))
+    return float(top.max())
+
+
 def build_terrain(t: Terrain) -> TerrainData:
     """The core's terrain data for ``t`` (see the module docstring)."""
     params = {i: 0.0 for i in range(L.P_TKIND, L.P_TVY + 1)}
@@ -195,12 +213,12 @@ def build_terrain(t: Terrain) -> TerrainData:
         h = np.interp(x0 + dx * np.arange(n), xa, ya)
         params[L.P_TKIND] = float(L.TERRAIN_GRID)
     # two level knots at each end: the cubic's end tangent is 0 and the ground continues
-    # level beyond the grid (C1), so no point of the ground is above the highest knot
+    # level beyond the grid (C1)
     h = np.concatenate([[h[0], h[0]], h, [h[-1], h[-1]]])
     x0 -= 2.0 * dx
     params[L.P_TX0] = float(x0)
     params[L.P_TDX] = float(dx)
-    params[L.P_TTOP] = float(h.max())
+    params[L.P_TTOP] = ground_top(h)
     p = np.zeros(L.NP)
     for i, v in params.items():
         p[i] = v

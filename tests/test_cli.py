@@ -1,4 +1,5 @@
-"""The command line, run as a user runs it (a real subprocess)."""
+"""The command line, run as a user runs it (a real subprocess; the table of bad inputs also
+through the console script's main() in-process, tests/inprocess.py)."""
 
 import json
 import subprocess
@@ -7,6 +8,7 @@ import sys
 import pytest
 
 from bimodal.simulation.result import load_result
+from inprocess import run_main
 
 
 def bimodal(*args, check=True):
@@ -68,7 +70,7 @@ def test_config_file_and_csv(tmp_path):
     assert r.config.body.M == 4.0 and r.time[-1] == pytest.approx(0.3)
 
 
-@pytest.mark.parametrize("args,words", [
+BAD_INPUT = [
     (["--set", "body.M=-2"], ["body.M", "-2", ">= 0.001"]),
     (["--set", "sim.dt=0"], ["sim.dt"]),
     (["--set", "elastic.phi0=2"], ["elastic.phi0", "1.5708"]),
@@ -77,15 +79,29 @@ def test_config_file_and_csv(tmp_path):
     (["--preset", "flying"], ["preset", "flying"]),
     (["--motor", "steam"], ["motor.model", "steam"]),
     (["--out", "x.txt"], ["--out", ".nc or .csv"]),
-])
-def test_bad_input_exits_2_with_one_line(args, words):
-    p = bimodal("simulate", *args, check=False)
-    assert p.returncode == 2
-    assert "Traceback" not in p.stderr
-    msg = p.stderr.strip()
-    assert len(msg.splitlines()) == 1
+]
+
+
+def _one_line_naming(status, stdout, stderr, words):
+    assert status == 2
+    assert "Traceback" not in stderr + stdout
+    msg = stderr.strip()
+    assert len(msg.splitlines()) == 1, msg
     for w in words:
         assert w in msg
+
+
+def test_bad_input_exits_2_with_one_line_from_a_real_process():
+    args, words = BAD_INPUT[0]
+    p = bimodal("simulate", *args, check=False)
+    _one_line_naming(p.returncode, p.stdout, p.stderr, words)
+
+
+@pytest.mark.parametrize("args,words", BAD_INPUT)
+def test_bad_input_exits_2_with_one_line(args, words):
+    # the console script's main() in this process: the same status and stderr as the
+    # process above (a subprocess per row cost a second each, issue 21)
+    _one_line_naming(*run_main(["simulate", *args]), words)
 
 
 def test_animate_command(tmp_path):

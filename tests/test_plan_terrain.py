@@ -16,6 +16,7 @@ import pytest
 from bimodal import ConfigError, hopping_preset
 from bimodal.planning import SurrogateGrid, load_or_build
 from bimodal.planning import terrain_plan as tp
+from inprocess import run_main
 
 TINY = SurrogateGrid(forces=(0.25, 1.0), torques=(0.003,), brake_times=(0.5, 1.0, 2.0),
                      phases=2)
@@ -216,10 +217,21 @@ def test_cli_plans_over_a_terrain_file(tmp_path):
     (["--map-grid", "{\"forces\": [1], \"speed\": 2}"], "--map-grid has 'speed'"),
     (["--map-grid", "{\"phases\": 1}"], "phases = 1"),
 ])
-def test_cli_bad_input_is_one_line(tmp_path, args, match):
-    r = _cli(["--distance", "0.5", *args], tmp_path, timeout=120)
+def test_cli_bad_input_is_one_line(tmp_path, monkeypatch, args, match):
+    # the console script's main() in-process (tests/inprocess.py; a subprocess per row cost
+    # a second each, issue 21); the first row runs again as a real process below
+    monkeypatch.setenv("BIMODAL_CACHE_DIR", str(tmp_path))
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run_main(["plan", "--distance", "0.5", *args])
+    assert code == 2, (out, err)
+    assert match in err + out
+    assert "Traceback" not in err
+
+
+def test_cli_bad_input_is_one_line_from_a_real_process(tmp_path):
+    r = _cli(["--distance", "0.5", "--terrain", "missing.toml"], tmp_path, timeout=120)
     assert r.returncode == 2, (r.stdout, r.stderr)
-    assert match in r.stderr + r.stdout
+    assert "--terrain 'missing.toml' does not exist" in r.stderr + r.stdout
     assert "Traceback" not in r.stderr
 
 

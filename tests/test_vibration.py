@@ -19,22 +19,31 @@ def phase(k, n=8):
     return {"motor.theta_M0": 2 * np.pi * k / n}
 
 
-def test_crawling_from_every_initial_eccentric_phase():
+@pytest.fixture(scope="module")
+def crawl_runs():
+    """The 8 phases at 0.092 N, 1e-3 G (20 s runs), each run once: its metrics over the
+    steady window and over a window opened at a fixed 2 s settle (the tests below read the
+    same runs; each used to simulate its own copy)."""
+    out = []
+    for k in range(8):
+        r = simulate(vibration_preset(0.092).replace(**{"environment.gravity": 1e-3,
+                                                        "sim.duration": 20.0, **phase(k)}))
+        out.append((r.metrics(), r.metrics(settle_time=2.0)))
+    return out
+
+
+def test_crawling_from_every_initial_eccentric_phase(crawl_runs):
     # at 0.092 N, 1e-3 G every phase settles into crawling (docs/model.md, "Identified
     # geometry"). On the edition-1 robot some phases lifted the rear rod for a few seconds
     # after the ramp, which a window opened at a fixed 2 s settle took for micro-hopping; on
     # the presets' robot (edition 2) no phase does: both windows see crawling
-    runs = [metrics(0.092, 1e-3, **phase(k)) for k in range(8)]
-    assert {m.mode for m in runs} == {"crawling"}
-    fixed = [simulate(vibration_preset(0.092).replace(**{
-        "environment.gravity": 1e-3, "sim.duration": 20.0, **phase(k)})).metrics(
-        settle_time=2.0).mode for k in range(8)]
-    assert set(fixed) == {"crawling"}
+    assert {m.mode for m, _ in crawl_runs} == {"crawling"}
+    assert {fixed.mode for _, fixed in crawl_runs} == {"crawling"}
 
 
 @pytest.mark.parametrize("k", [2, 4])
-def test_crawling_metrics_converge_when_dt_is_halved(k):
-    a = metrics(0.092, 1e-3, **phase(k))
+def test_crawling_metrics_converge_when_dt_is_halved(crawl_runs, k):
+    a = crawl_runs[k][0]
     b = metrics(0.092, 1e-3, **{"sim.dt": 5e-5, **phase(k)})
     assert a.mode == b.mode == "crawling"
     # under the printed model the velocity moves by -1.0 % at dt / 2 and -0.7 % more at dt / 4
@@ -44,8 +53,8 @@ def test_crawling_metrics_converge_when_dt_is_halved(k):
     assert b.stick_slip_hz[0] == pytest.approx(a.stick_slip_hz[0], rel=0.01)
 
 
-def test_crawling_rods_stick_and_slip_with_the_motor():
-    m = metrics(0.092, 1e-3, **phase(2))
+def test_crawling_rods_stick_and_slip_with_the_motor(crawl_runs):
+    m = crawl_runs[2][0]
     assert m.mode == "crawling"
     assert min(m.contact_fraction) == 1.0
     assert m.stick_slip_hz == pytest.approx([2.0, 2.0], rel=0.05)   # the 2 Hz motor

@@ -9,7 +9,6 @@ import os
 import re
 import select
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -274,20 +273,8 @@ def test_sigkill_of_a_dask_sweep_leaves_no_worker_alive_after_5_s(tmp_path):
 
 # --- Dask -----------------------------------------------------------------------------------
 
-def port_open(port: int) -> bool:
-    with socket.socket() as s:
-        return s.connect_ex(("127.0.0.1", port)) == 0
-
-
-def test_dask_local_cluster_serves_no_dashboard(tmp_path):
-    import bimodal.sweep
-
-    if port_open(8787):
-        pytest.skip("something else listens on 8787")
-    seen = []
-    bimodal.sweep(hopping_preset().replace(**{"sim.dt": 2e-4}), {"force": "2"}, "dask",
-                  max_workers=1, cap=0.1, on_record=lambda r: seen.append(port_open(8787)))
-    assert seen == [False]
+# that Dask's LocalCluster serves no dashboard is checked while it runs the cells of
+# tests/test_sweep_run.py::test_executors_give_bit_identical_maps[dask]
 
 
 @pytest.mark.slow

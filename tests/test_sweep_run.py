@@ -2,6 +2,7 @@
 
 import json
 import math
+import socket
 
 import numpy as np
 import pytest
@@ -36,6 +37,11 @@ def base():
 @pytest.fixture(scope="module")
 def reference(base):
     return sweep(base, TINY, "serial", cap=CAP)
+
+
+def port_open(port: int) -> bool:
+    with socket.socket() as s:
+        return s.connect_ex(("127.0.0.1", port)) == 0
 
 
 def assert_same_map(a, b):
@@ -78,8 +84,19 @@ def test_module_is_callable_as_the_sweep_function(base, reference):
 
 @pytest.mark.parametrize("executor", ["process", "dask"])
 def test_executors_give_bit_identical_maps(base, reference, executor):
-    ds = sweep(base, TINY, executor, max_workers=2, cap=CAP)
+    # and Dask's LocalCluster serves no dashboard while the cells run: port 8787 is closed at
+    # every record (a test of its own in test_faults.py before, which paid for a second
+    # cluster, issue 21)
+    busy = executor == "dask" and port_open(8787)
+    seen = []
+    ds = sweep(base, TINY, executor, max_workers=2, cap=CAP,
+               on_record=lambda r: seen.append(port_open(8787)))
     assert_same_map(ds, reference)
+    if executor == "dask":
+        if busy:
+            pytest.skip("the map is the same; something else listens on 8787, so the"
+                        " dashboard is not checked")
+        assert seen == [False] * 4
 
 
 def test_existing_dask_scheduler_on_loopback(base, reference):

@@ -9,6 +9,7 @@ import pytest
 from bimodal.model.params import ConfigError, hopping_preset
 from bimodal.simulation.ensemble import phases_over_a_turn
 from bimodal.sweep import load_map, sweep
+from inprocess import run_main
 
 GRID = {"force": "4,8", "torque": "0.0015,0.03"}
 
@@ -70,6 +71,7 @@ def test_cli_sweep_phases_and_probability_map(tmp_path):
                         "rotational-hopping"], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
     assert png.stat().st_size > 5000
-    p = subprocess.run([*run, "plot", "map", str(out), "--out", str(png), "--probability",
-                        "nope"], capture_output=True, text=True, timeout=300)
-    assert p.returncode == 2 and "nope" in p.stderr and "Traceback" not in p.stderr
+    # a bad value: the message, from the console script's main() in this process (issue 21)
+    code, _, err = run_main(["plot", "map", str(out), "--out", str(png), "--probability",
+                             "nope"])
+    assert code == 2 and "nope" in err and "Traceback" not in err

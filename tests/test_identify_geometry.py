@@ -20,6 +20,7 @@ from bimodal.model.config_io import load_config
 from bimodal.model.params import ConfigError, hopping_preset, vibration_preset
 from bimodal.model.vocabulary import VIBRATION_MODES
 from bimodal.simulation.ensemble import simulate_ensemble
+from inprocess import run_main
 
 runner = CliRunner()
 CLI = [sys.executable, "-c", "from bimodal.cli.app import main; main()"]
@@ -248,9 +249,10 @@ def two_searches(tmp_path_factory):
                               "--workers", "2"], env=env, capture_output=True, text=True,
                              timeout=900)
     # the finished run resumed once more: every candidate from the checkpoint, the .md report
-    again = subprocess.run([*CLI, "identify", "geometry", "--out", str(cut / "g.toml"), *opts,
-                            "--resume", "--executor", "serial"], env=env, capture_output=True,
-                           text=True, timeout=900)
+    # (the console script's main() in this process: nothing left to run, so nothing about
+    # the process to test; a subprocess cost about 2 s, issue 21)
+    again = run_main(["identify", "geometry", "--out", str(cut / "g.toml"), *opts, "--resume",
+                      "--executor", "serial"])
     return {"ident": ident, "ref": ref, "cut": cut, "opts": opts, "env": env, "alive": alive,
             "done": done, "toml_after_kill": toml_after_kill, "resumed": resumed,
             "again": again}
@@ -300,16 +302,15 @@ def test_resume_after_sigkill_gives_the_same_result(two_searches):
     assert f"({BUDGET - done} run now)" in r.stdout
     assert (cut / "g.toml").read_bytes() == (ref / "g.toml").read_bytes()
     assert (cut / "g.json").read_bytes() == (ref / "g.json").read_bytes()
-    r = two_searches["again"]
-    assert r.returncode == 0, r.stderr
-    assert "(0 run now)" in r.stdout
+    code, out, err = two_searches["again"]
+    assert code == 0, err
+    assert "(0 run now)" in out
     assert (cut / "g.toml").read_bytes() == (ref / "g.toml").read_bytes()
     assert (cut / "g.md").read_bytes() == (ref / "g.md").read_bytes()
-    # a different seed is refused, not mixed in
-    r = subprocess.run([*CLI, "identify", "geometry", "--out", str(cut / "g.toml"),
-                        *[o if o != "7" else "8" for o in opts], "--resume"],
-                       env=two_searches["env"], capture_output=True, text=True, timeout=600)
-    assert r.returncode == 2 and "different identification" in r.stderr and "seed" in r.stderr
+    # a different seed is refused, not mixed in (in-process: the message is the point)
+    code, _, err = run_main(["identify", "geometry", "--out", str(cut / "g.toml"),
+                             *[o if o != "7" else "8" for o in opts], "--resume"])
+    assert code == 2 and "different identification" in err and "seed" in err
 
 
 def test_checkpoint_fingerprint_follows_the_physics_not_the_config_text():

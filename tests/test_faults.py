@@ -86,13 +86,20 @@ def test_full_disk_gives_one_line_removes_the_temporary_and_still_prints_metrics
         assert list(d.iterdir()) == []
 
 
-@pytest.mark.parametrize("suffix", [".mp4", ".gif"])
-def test_full_disk_while_animating_or_saving_a_map_leaves_nothing(tmp_path, suffix):
+@pytest.fixture(scope="module")
+def hop_8s():
+    """An 8 s hop run, sampled every 10 ms: what both animations below encode (run once)."""
     from bimodal.simulation import simulate
+
+    return simulate(hopping_preset().replace(**{"sim.duration": 8.0, "sim.output_dt": 0.01}))
+
+
+@pytest.mark.parametrize("suffix", [".mp4", ".gif"])
+def test_full_disk_while_animating_or_saving_a_map_leaves_nothing(tmp_path, suffix, hop_8s):
     from bimodal.sweep import DurationPolicy, Grid, build_dataset, save_map
     from bimodal.views.animation import animate
 
-    r = simulate(hopping_preset().replace(**{"sim.duration": 8.0, "sim.output_dt": 0.01}))
+    r = hop_8s
     with tmpfs(tmp_path / "full") as d:
         # ffmpeg can stop at a full disk and exit 0: the truncated video must not stay
         with pytest.raises(OutputError, match="No space left on device"):

@@ -9,7 +9,6 @@ import os
 import re
 import select
 import signal
-import socket
 import subprocess
 import sys
 import time
@@ -87,13 +86,20 @@ def test_full_disk_gives_one_line_removes_the_temporary_and_still_prints_metrics
         assert list(d.iterdir()) == []
 
 
-@pytest.mark.parametrize("suffix", [".mp4", ".gif"])
-def test_full_disk_while_animating_or_saving_a_map_leaves_nothing(tmp_path, suffix):
+@pytest.fixture(scope="module")
+def hop_8s():
+    """An 8 s hop run, sampled every 10 ms: what both animations below encode (run once)."""
     from bimodal.simulation import simulate
+
+    return simulate(hopping_preset().replace(**{"sim.duration": 8.0, "sim.output_dt": 0.01}))
+
+
+@pytest.mark.parametrize("suffix", [".mp4", ".gif"])
+def test_full_disk_while_animating_or_saving_a_map_leaves_nothing(tmp_path, suffix, hop_8s):
     from bimodal.sweep import DurationPolicy, Grid, build_dataset, save_map
     from bimodal.views.animation import animate
 
-    r = simulate(hopping_preset().replace(**{"sim.duration": 8.0, "sim.output_dt": 0.01}))
+    r = hop_8s
     with tmpfs(tmp_path / "full") as d:
         # ffmpeg can stop at a full disk and exit 0: the truncated video must not stay
         with pytest.raises(OutputError, match="No space left on device"):
@@ -274,20 +280,8 @@ def test_sigkill_of_a_dask_sweep_leaves_no_worker_alive_after_5_s(tmp_path):
 
 # --- Dask -----------------------------------------------------------------------------------
 
-def port_open(port: int) -> bool:
-    with socket.socket() as s:
-        return s.connect_ex(("127.0.0.1", port)) == 0
-
-
-def test_dask_local_cluster_serves_no_dashboard(tmp_path):
-    import bimodal.sweep
-
-    if port_open(8787):
-        pytest.skip("something else listens on 8787")
-    seen = []
-    bimodal.sweep(hopping_preset().replace(**{"sim.dt": 2e-4}), {"force": "2"}, "dask",
-                  max_workers=1, cap=0.1, on_record=lambda r: seen.append(port_open(8787)))
-    assert seen == [False]
+# that Dask's LocalCluster serves no dashboard is checked while it runs the cells of
+# tests/test_sweep_run.py::test_executors_give_bit_identical_maps[dask]
 
 
 @pytest.mark.slow

@@ -98,6 +98,21 @@ def test_replanning_uses_the_measured_state(tiny):
         assert s.remaining_m == pytest.approx(0.05 - done, abs=1e-12)
 
 
+def test_a_trip_that_does_not_stall_is_unchanged(tiny, monkeypatch):
+    from bimodal.planning import stall
+
+    def no_probe(*a, **k):
+        raise AssertionError("no stall here: nothing to probe")
+
+    monkeypatch.setattr(stall, "probe_stall_hops", no_probe)
+    for seed in (0, 1):
+        pol = Policy(tiny, 0.05, "time", 2e-3)
+        on = run_closed_loop(pol, 0.05, seed=seed, with_forecast=False)
+        off = run_closed_loop(pol, 0.05, seed=seed, with_forecast=False, stall_hops=False)
+        assert on.segments == off.segments and on.stalls == [] and on.status == off.status
+        assert on.reached_m == off.reached_m and on.energy_J == off.energy_J
+
+
 def test_naive_policies_run(tiny):
     c = naive_crawl(tiny, 0.03, 2e-3)
     h = naive_hop(tiny, 0.03, 2e-3)

@@ -69,6 +69,9 @@ class PlanResult:
     forecast: ArrivalForecast | None = None
     """The predicted arrival distribution of the plan the trip started with
     (planning/forecast.py); None for the naive policies."""
+    stalls: list[dict[str, Any]] = field(default_factory=list, repr=False)
+    """Each stall of the executed crawls (planning/stall.py): where, the hops probed from
+    the state reached and the one taken (None: none qualified)."""
 
     @property
     def error_m(self) -> float:
@@ -140,7 +143,8 @@ def _finish(name: str, minimize: str, distance: float, tol: float, sim: Simulato
 
 def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
                     max_segments: int = 40, learn: bool = True,
-                    with_forecast: bool = True, config: Config | None = None) -> PlanResult:
+                    with_forecast: bool = True, config: Config | None = None,
+                    stall_hops: bool = True) -> PlanResult:
     """Execute ``policy`` from rest toward ``distance`` m, re-planning after every segment.
 
     With ``learn`` the policy is solved again after each segment with the surrogate
@@ -149,9 +153,20 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
     plan it starts with (:func:`~.forecast.forecast`). ``config``: the robot and ground
     the trip runs on (default the surrogate's; a terrain class's map is built on other
     realizations of the ground than the trip's, surrogate.class_map_inputs).
+    With ``stall_hops``, when the executed crawls stall (:class:`~.stall.StallWatch`)
+    the hops of :data:`~.stall.STALL_HOPS` are probed from the state reached and the best
+    that fits is taken (:mod:`.stall`); then the crawl goes on, re-planned from where the
+    hop left the robot.
     """
     from bimodal.planning.forecast import forecast
     from bimodal.planning.planner import Policy
+    from bimodal.planning.stall import (
+        STALL_FRACTION,
+        StallWatch,
+        choose_stall_hop,
+        probe_stall_hops,
+        run_hop,
+    )
 
     fc = forecast(policy, distance, max_segments=max_segments) if with_forecast else None
 
@@ -161,9 +176,28 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
     x0 = sim.state.x
     segs: list[SegmentRecord] = []
     ratios: dict[tuple[int, int], list[float]] = {}
+    stalls: list[dict[str, Any]] = []
+    watch = StallWatch()
     status = ""
     e_prev = 0.0
-    for k in range(max_segments):
+
+    def solve(ratios: dict[tuple[int, int], list[float]], last: Action) -> Policy:
+        corr = {}
+        for key, v in ratios.items():
+            m = float(np.mean(v))
+            sd = float(np.std(v, ddof=1)) if len(v) > 1 else abs(m - 1.0)
+            # the extra spread is the ratio's, at this family's typical displacement
+            corr[key] = (m, sd * last.d_mean if key == last.key else
+                         policy.corrections.get(key, (m, 0.0))[1])
+        return Policy(s, policy.distance, policy.minimize, policy.tolerance, corr,
+                      tail=policy.tail)
+
+    while True:
+        k = len(segs)
+        if k >= max_segments:
+            status = ("max-segments" if abs(distance - (sim.state.x - x0)) > policy.tolerance
+                      else "")
+            break
         r = distance - (sim.state.x - x0)
         a, _ = policy.best(r)
         if a is None:
@@ -183,20 +217,40 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
             break
         if learn and a.d_mean > 1e-4:
             ratios.setdefault(a.key, []).append(adv / a.d_mean)
-            corr = {}
-            for key, v in ratios.items():
-                m = float(np.mean(v))
-                sd = float(np.std(v, ddof=1)) if len(v) > 1 else abs(m - 1.0)
-                # the extra spread is the ratio's, at this family's typical displacement
-                corr[key] = (m, sd * a.d_mean if key == a.key else
-                             policy.corrections.get(key, (m, 0.0))[1])
-            policy = Policy(s, policy.distance, policy.minimize, policy.tolerance, corr,
-                            tail=policy.tail)
-    else:
-        status = "max-segments" if abs(distance - (sim.state.x - x0)) > policy.tolerance else ""
+            policy = solve(ratios, a)
+        # every segment of the map counts (on rough ground the mode classifier calls most
+        # long drives hopping), against the map's own prediction (the corrections learn
+        # the stall itself)
+        if not (stall_hops and watch.observe(a.d_mean, adv)):
+            continue
+        room = distance - (sim.state.x - x0)
+        probes = probe_stall_hops(sim, s.grid.settle)
+        h = choose_stall_hop(probes, room, policy.minimize)
+        stalls.append({"segment": k, "x_m": float(sim.state.x - x0), "room_m": float(room),
+                       "probes": [asdict(p) for p in probes],
+                       "hop": None if h is None else asdict(h)})
+        if h is None or len(segs) >= max_segments:
+            continue
+        t0, x_before = sim.t, sim.state.x
+        run_hop(sim, h.F_Md, h.T_Md, h.landing, s.grid.settle)
+        e_now = _energy(sim.result())
+        segs.append(SegmentRecord(len(segs), "hop", h.F_Md, h.T_Md, h.t_brake, t0, sim.t - t0,
+                                  h.advance_m, h.advance_sd_m, float(sim.state.x - x_before),
+                                  float(distance - (sim.state.x - x0)),
+                                  float(e_now - e_prev)))
+        e_prev = e_now
+        if tipped_over(sim.state.theta):
+            status = "tipped"
+            break
+        if learn:
+            # what the crawls did against the bump left behind is not the ground ahead
+            ratios = {key: kept for key, v in ratios.items()
+                      if (kept := [q for q in v if q >= STALL_FRACTION])}
+            policy = solve(ratios, a)
     res = _finish("planned", policy.minimize, distance, policy.tolerance, sim, x0, segs,
                   status, s.source)
     res.forecast = fc
+    res.stalls = stalls
     return res
 
 

@@ -1,0 +1,160 @@
+"""Hopping out of a stall on open ground (issue 24): the state reached, taken as an obstacle.
+
+The crawl maps hold what a segment does from rest on ground of a class, not at the bump
+the robot has actually run into. When the executed crawls **stall** (:class:`StallWatch`:
+:data:`STALL_SEGMENTS` crawl segments in a row, each predicted to move at least
+:data:`STALL_MIN_PRED`, that moved less than :data:`STALL_FRACTION` of their prediction),
+the planner takes the robot's position on the known ground as an obstacle and probes the
+hops of :data:`STALL_HOPS` from the **state actually reached** (the body, rods and
+corners as they are, on the trip's own ground), from :data:`STALL_PHASES` rotor angles
+(2 pi k / STALL_PHASES, as the obstacle probes of :mod:`.terrain_plan` vary the initial
+eccentric phase; the executed hop starts from the rotor angle the robot has, which is in
+general none of them). A probe succeeds when the robot ends upright with its CoM at least
+:data:`STALL_MIN_ADVANCE` ahead. The hop taken (:func:`choose_stall_hop`) is, among those
+whose mean advance plus two standard deviations stops short of the goal (the robot
+cannot back up) and that succeed in at least :data:`STALL_MIN_SUCCESS` of the probes, the
+one of highest success, then the cheapest per metre advanced (duration or energy, the
+plan's objective: on open ground a hop is part of the way, not a fixed obstacle). With
+no such hop the robot crawls on and the rule waits for the next stall.
+
+Deterministic: the probes are simulations from a copied state, they change nothing of the
+trip's run.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from bimodal.core import layout as L
+from bimodal.simulation.simulator import SimState, Simulator
+
+STALL_FRACTION = 0.25
+"""An executed crawl that moved less than this fraction of its predicted mean stalled."""
+STALL_SEGMENTS = 2
+"""Stalled crawl segments in a row that make the planner probe a hop."""
+STALL_MIN_PRED = 0.01
+"""Only crawls predicted to move at least this far (m) count: the planner's last pulses
+before a target are a few mm, and their misses are no stall."""
+STALL_PHASES = 4
+"""Rotor angles each stall hop is probed from (2 pi k / STALL_PHASES)."""
+STALL_MIN_ADVANCE = 0.03
+"""A probed hop succeeds when it ends upright this far (m, CoM) ahead of the stall."""
+STALL_MIN_SUCCESS = 0.5
+"""A hop is taken only if it succeeded in at least this fraction of its probes: one that
+tips the robot over more often than not is worse than crawling on."""
+STALL_HOPS = ((10.0, 0.132, True), (14.31, 0.132, True), (10.0, 0.08, True),
+              (14.31, 0.08, True), (4.0, 0.132, True), (6.0, 0.132, True),
+              (4.0, 0.132, False), (6.0, 0.132, False))
+"""(F_Md N, T_Md N m, landing controller) of the hops probed at a stall: the obstacle
+hops of :data:`.terrain_plan.HOP_COMMANDS` with the controller, two smaller controlled
+hops (about 0.3 m on flat ground) and the same two uncontrolled (ramp then brake, about
+0.09 m and upright in 8 of 8 phases on flat ground, docs/planning.md "Landing upright"),
+so that a stall near the goal has a hop that fits."""
+
+
+@dataclass(frozen=True)
+class StallHop:
+    """A hop command probed from a stall and what the probes saw of it."""
+
+    F_Md: float
+    T_Md: float
+    t_brake: float
+    landing: bool
+    p_success: float
+    advance_m: float
+    advance_sd_m: float
+    energy_J: float
+    duration_s: float
+
+    def cost_per_m(self, minimize: str) -> float:
+        """Duration (s) or energy (J) per metre of mean advance."""
+        c = self.duration_s if minimize == "time" else self.energy_J
+        return c / self.advance_m if self.advance_m > 0 else math.inf
+
+
+class StallWatch:
+    """Counts the executed crawl segments that stalled in a row (:data:`STALL_FRACTION`,
+    :data:`STALL_MIN_PRED`); :meth:`observe` says when :data:`STALL_SEGMENTS` have."""
+
+    def __init__(self) -> None:
+        self.run = 0
+
+    def observe(self, predicted: float, moved: float) -> bool:
+        """Count one executed crawl; True when the last ``STALL_SEGMENTS`` all stalled (the
+        count then starts again)."""
+        if predicted >= STALL_MIN_PRED and moved < STALL_FRACTION * predicted:
+            self.run += 1
+        elif predicted >= STALL_MIN_PRED:
+            self.run = 0
+        if self.run >= STALL_SEGMENTS:
+            self.run = 0
+            return True
+        return False
+
+
+def _at_phase(state: SimState, phase: float) -> SimState:
+    q = np.array(state.q)
+    q[L.Q_THM] = phase
+    return SimState(q, state.rods, state.corners, state.motor)
+
+
+def full_ramp_time(config, F: float, T: float) -> float:
+    """t_brake of a full ramp to the speed of F at T (s)."""
+    from bimodal.planning.surrogate import omega_of
+
+    return config.motor.J_M * omega_of(config, F) / T
+
+
+def run_hop(sim: Simulator, F: float, T: float, landing: bool, settle: float) -> None:
+    """One hop from rest: a full ramp, then the landing controller (``landing``) or the
+    brake."""
+    from bimodal.planning.executor import _segment
+    from bimodal.planning.landing import controlled_hop
+
+    tb = full_ramp_time(sim.config, F, T)
+    if landing:
+        controlled_hop(sim, F, T, tb, settle)
+    else:
+        _segment(sim, F, T, tb, settle)
+
+
+def probe_stall_hops(sim: Simulator, settle: float, phases: int = STALL_PHASES,
+                     hops: tuple[tuple[float, float, bool], ...] = STALL_HOPS
+                     ) -> list[StallHop]:
+    """Every hop of ``hops`` from ``sim``'s current state (its rotor set to each of
+    ``phases`` angles), on ``sim``'s own ground. ``sim`` itself is not stepped."""
+    from bimodal.planning.executor import _energy
+    from bimodal.planning.surrogate import tipped_over
+
+    state = sim.state
+    out = []
+    for F, T, landing in hops:
+        adv, en, du, good = [], [], [], 0
+        for k in range(phases):
+            p = Simulator(sim.config)
+            p.reset(state=_at_phase(state, 2.0 * math.pi * k / phases))
+            run_hop(p, F, T, landing, settle)
+            a = p.state.x - state.x
+            adv.append(a)
+            en.append(_energy(p.result()))
+            du.append(p.t - state.t)
+            good += (not tipped_over(p.state.theta)) and a >= STALL_MIN_ADVANCE
+        out.append(StallHop(F, T, full_ramp_time(sim.config, F, T), landing, good / phases,
+                            float(np.mean(adv)),
+                            float(np.std(adv, ddof=1)) if phases > 1 else 0.0,
+                            float(np.mean(en)), float(np.mean(du))))
+    return out
+
+
+def choose_stall_hop(hops: list[StallHop], room: float, minimize: str) -> StallHop | None:
+    """The hop to take from a stall with ``room`` m left to the goal: success at least
+    :data:`STALL_MIN_SUCCESS`, advance + 2 sd <= room; the highest success, then the
+    cheapest per metre. None when no hop qualifies."""
+    ok = [h for h in hops if h.p_success >= STALL_MIN_SUCCESS
+          and h.advance_m + 2.0 * h.advance_sd_m <= room]
+    if not ok:
+        return None
+    return min(ok, key=lambda h: (-h.p_success, h.cost_per_m(minimize)))

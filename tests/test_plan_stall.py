@@ -1,0 +1,129 @@
+"""Hopping out of a stall (planning/stall.py): the rule, the probes from the state reached,
+the choice, and that a trip with no stall is the trip it was.
+
+Fast: a synthetic map that predicts ten times what the robot crawls makes a crafted stall
+on flat ground; the probes there are one small uncontrolled hop. The rough-ground trip
+within 5 % (docs/planning.md) is benchmarks/plan_rough.py; its test is slow
+(tests/test_plan_rough.py).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from bimodal import hopping_preset
+from bimodal.planning import Policy, SurrogateGrid, run_closed_loop
+from bimodal.planning import stall as st
+from bimodal.planning.surrogate import Surrogate, planning_config
+from bimodal.simulation.simulator import MotorCommand, Simulator
+
+SMALL_HOP = ((4.0, 0.132, False),)
+GRID = SurrogateGrid(forces=(1.0,), torques=(0.003,), brake_times=(0.5, 1.0, 2.0), phases=4)
+
+
+def overpredicting_map() -> Surrogate:
+    """1 N, 3 mN m pulses predicted 100-400 mm (the robot crawls a few tens of mm)."""
+    m = np.array([[0.10, 0.11, 0.09, 0.10], [0.20, 0.22, 0.18, 0.20],
+                  [0.40, 0.42, 0.38, 0.40]]).reshape(1, 1, 3, 4)
+    shape = (1, 1, 3)
+    return Surrogate(hopping_preset(), GRID, m.mean(-1), m.std(-1, ddof=1),
+                     np.full(shape, 0.01), np.zeros(shape),
+                     np.full(shape, "crawling", dtype=object), "overpredicting",
+                     "synthetic", members=m)
+
+
+def hop(p: float, adv: float, sd: float = 0.01, dur: float = 20.0, en: float = 1.0,
+        F: float = 4.0) -> st.StallHop:
+    return st.StallHop(F, 0.132, 1.0, False, p, adv, sd, en, dur)
+
+
+def test_the_stall_rule_counts_only_real_misses_in_a_row():
+    w = st.StallWatch()
+    pred = 0.05
+    low = 0.2 * pred      # below STALL_FRACTION of the prediction
+    assert not w.observe(pred, low)
+    assert w.observe(pred, low)                   # two in a row
+    assert not w.observe(pred, low)               # counting starts again
+    assert not w.observe(pred, 0.5 * pred)        # a crawl that moved breaks the run
+    assert not w.observe(pred, low)
+    # a last short pulse (predicted below STALL_MIN_PRED) neither counts nor breaks the run
+    assert not w.observe(0.5 * st.STALL_MIN_PRED, 0.0)
+    assert w.observe(pred, low)
+    assert not w.observe(pred, st.STALL_FRACTION * pred)   # exactly at the fraction: moved
+
+
+def test_the_choice_is_success_then_cost_per_metre_within_the_room():
+    a = hop(1.0, 0.30, dur=60.0)      # 200 s/m
+    b = hop(1.0, 0.60, dur=64.0)      # 107 s/m: the cheapest per metre
+    c = hop(0.75, 0.60, dur=10.0)     # cheaper but less sure
+    d = hop(0.25, 0.10, dur=5.0)      # tips more often than not: never
+    assert st.choose_stall_hop([a, b, c, d], 1.0, "time") == b
+    # b no longer fits before the goal (advance + 2 sd > room): a
+    assert st.choose_stall_hop([a, b, c, d], 0.61, "time") == a
+    assert st.choose_stall_hop([d], 1.0, "time") is None
+    assert st.choose_stall_hop([a, b], 0.2, "time") is None
+    # energy: per joule per metre
+    e = hop(1.0, 0.60, en=10.0)
+    f = hop(1.0, 0.30, en=2.0)
+    assert st.choose_stall_hop([e, f], 1.0, "energy") == f
+
+
+def test_probes_start_from_the_state_reached_and_leave_the_trip_alone():
+    cfg = planning_config(hopping_preset())
+    sim = Simulator(cfg)
+    sim.reset(seed=3)
+    sim.step(2.0, MotorCommand(F_Md=1.0, T_Md=0.003))
+    sim.step(8.0, MotorCommand(brake=True, T_Md=0.003))
+    before = sim.state
+    probes = st.probe_stall_hops(sim, 3.0, phases=2, hops=SMALL_HOP)
+    after = sim.state
+    assert np.array_equal(before.q, after.q) and np.array_equal(before.rods, after.rods)
+    assert probes == st.probe_stall_hops(sim, 3.0, phases=2, hops=SMALL_HOP)   # determinism
+    (h,) = probes
+    assert h.p_success in (0.0, 0.5, 1.0) and h.duration_s > h.t_brake
+    # the probe is the hop run from that state with the rotor at 0 and pi: its advance
+    # is the mean of two runs continued from the trip's own position and time
+    advs = []
+    for k in range(2):
+        p = Simulator(cfg)
+        p.reset(state=st._at_phase(before, math.pi * k))
+        assert p.t == before.t and p.state.x == before.x
+        st.run_hop(p, 4.0, 0.132, False, 3.0)
+        advs.append(p.state.x - before.x)
+    assert h.advance_m == pytest.approx(float(np.mean(advs)), rel=1e-12)
+    assert h.advance_m > st.STALL_MIN_ADVANCE   # this hop moves the robot on flat ground
+
+
+def _crafted(monkeypatch, calls):
+    real = st.probe_stall_hops
+
+    def spy(sim, settle, **kw):
+        calls.append((sim.t, sim.state.x))
+        return real(sim, settle, phases=2, hops=SMALL_HOP)
+
+    monkeypatch.setattr(st, "probe_stall_hops", spy)
+    return run_closed_loop(Policy(overpredicting_map(), 1.0, "time", 2e-3), 1.0, seed=0,
+                           max_segments=3, with_forecast=False)
+
+
+def test_a_crafted_stall_makes_the_planner_probe_and_hop(monkeypatch):
+    calls: list = []
+    res = _crafted(monkeypatch, calls)
+    assert len(res.segments) == 3 and len(calls) == 1, (res.to_pandas(), res.stalls)
+    # the two crawls before it moved less than a quarter of the map's prediction
+    crawls = res.segments[:2]
+    assert all(g.kind != "hop" and g.advanced_m < st.STALL_FRACTION * 0.1 for g in crawls)
+    (rec,) = res.stalls
+    assert rec["segment"] == 1 and rec["hop"] is not None
+    # probed from the state the second crawl left: its end time and position
+    t_end = crawls[1].t_start + crawls[1].duration
+    assert calls[0][0] == pytest.approx(t_end, abs=1e-9)
+    assert rec["x_m"] == pytest.approx(crawls[0].advanced_m + crawls[1].advanced_m, abs=1e-12)
+    hop3 = res.segments[2]
+    assert hop3.kind == "hop" and hop3.F_Md == 4.0 and hop3.predicted_m == rec["hop"]["advance_m"]
+    # the same trip again is the same trip, bit for bit
+    again = _crafted(monkeypatch, [])
+    assert again.segments == res.segments and again.reached_m == res.reached_m

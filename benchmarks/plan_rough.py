@@ -1,13 +1,15 @@
 """The rough-ground trip of docs/planning.md (issue 24): 1 m, time-minimal, several grounds.
 
 Run: python benchmarks/plan_rough.py [--terrain-seeds 0 1 2] [--rms 0.002]
-     [--correlation-length 0.01] [--distance 1.0] [--workers 1]
+     [--correlation-length 0.01] [--distance 1.0] [--workers 1] [--no-stall-hops]
 
 The hopping preset at 1.25e-3 G on rough ground (``terrain.kind = "rough"``, the RMS
 and correlation length given), one trip per terrain seed (``terrain.seed``; the
 executed run's initial eccentric phase is seed 0), planned with the map of the terrain
 class (surrogate.class_map_inputs: built once on the realizations CLASS_SEEDS, which no
-trip here runs on) and executed in closed loop (planning/executor.py), tolerance 2 mm.
+trip here runs on) and executed in closed loop (planning/executor.py), tolerance 2 mm,
+hopping out of stalls (planning/stall.py; ``--no-stall-hops``: the planner before it).
+Success: within 5 % of the distance and not tipped over.
 This is ``bimodal plan --distance 1.0 --minimize time --set terrain.kind=rough --set
 terrain.rms=0.002 --set terrain.correlation_length=0.01 --set terrain.seed=K``.
 Prints one line per trip (and its segments) on stderr, then a markdown table whose first
@@ -34,6 +36,8 @@ def main() -> None:
     ap.add_argument("--correlation-length", type=float, default=0.01)
     ap.add_argument("--distance", type=float, default=1.0)
     ap.add_argument("--workers", type=int, default=1, help="processes building the map")
+    ap.add_argument("--no-stall-hops", action="store_true",
+                    help="never hop out of a stall (the planner before planning/stall.py)")
     args = ap.parse_args()
     t0 = time.perf_counter()
     base = hopping_preset().replace(**{"terrain.kind": "rough", "terrain.rms": args.rms,
@@ -46,15 +50,28 @@ def main() -> None:
         cfg = base.replace(**{"terrain.seed": k})
         t = time.perf_counter()
         res = run_closed_loop(Policy(s, args.distance, "time", 2e-3), args.distance, seed=0,
-                              config=cfg)
+                              config=cfg, stall_hops=not args.no_stall_hops)
         fc = res.forecast
         print(f"terrain seed {k}: error {res.error_m * 1e3:+.1f} mm, {res.status},"
               f" {res.time_s:.0f} s, {res.energy_J:.3f} J, {len(res.segments)} segments"
               f" [{time.perf_counter() - t:.0f} s wall]", file=sys.stderr, flush=True)
+        stalls = {st["segment"]: st for st in res.stalls}
         for g in res.segments:
-            print(f"    F {g.F_Md:g} N, T {g.T_Md * 1e3:g} mN m, drive {g.t_brake:.2f} s:"
-                  f" predicted {g.predicted_m * 1e3:.1f} +- {g.predicted_sd_m * 1e3:.1f} mm,"
-                  f" moved {g.advanced_m * 1e3:.1f} mm", file=sys.stderr, flush=True)
+            print(f"    {g.kind} F {g.F_Md:g} N, T {g.T_Md * 1e3:g} mN m, drive {g.t_brake:.2f}"
+                  f" s: predicted {g.predicted_m * 1e3:.1f} +- {g.predicted_sd_m * 1e3:.1f} mm,"
+                  f" moved {g.advanced_m * 1e3:.1f} mm, {g.duration:.0f} s, {g.energy_J:.3f} J",
+                  file=sys.stderr, flush=True)
+            st = stalls.get(g.index)
+            if st is not None:
+                h = st["hop"]
+                print(f"    stall at {st['x_m'] * 1e3:.0f} mm ({st['room_m'] * 1e3:.0f} mm left):"
+                      + " ".join(f" [{p['F_Md']:g} N {p['T_Md'] * 1e3:g} mN m"
+                                 f" {'ctl' if p['landing'] else 'unc'}: {p['p_success']:.2f},"
+                                 f" {p['advance_m'] * 1e3:.0f} +- {p['advance_sd_m'] * 1e3:.0f}"
+                                 " mm]" for p in st["probes"])
+                      + (" -> none fits" if h is None else
+                         f" -> {h['F_Md']:g} N {h['T_Md'] * 1e3:g} mN m"),
+                      file=sys.stderr, flush=True)
         worst = max((abs(g.advanced_m - g.predicted_m) / max(g.predicted_sd_m, 1e-9), g)
                     for g in res.segments) if res.segments else (0.0, None)
         rows.append((k, res, fc, worst))
@@ -63,20 +80,23 @@ def main() -> None:
                                                     ("correlation-length",
                                                      args.correlation_length, 0.01),
                                                     ("distance", args.distance, 1.0))
-                    if v != d)
+                    if v != d) + (" --no-stall-hops" if args.no_stall_hops else "")
     print(f"<!-- measured: benchmarks/plan_rough.py --terrain-seeds {seeds}{extra}, core sha256"
           f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
-    print("| terrain seed | status | error (mm) | error (%) | time (s) | energy (J) | segments"
-          " | largest miss of a segment (mm, in its spreads) | forecast P(within 2 mm)"
-          " | forecast 90 % interval (mm) |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+    print("| terrain seed | status | error (mm) | error (%) | within 5 % | time (s) | energy (J)"
+          " | segments | hops | stalls | largest miss of a segment (mm, in its spreads)"
+          " | forecast P(within 2 mm) | forecast 90 % interval (mm) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for k, res, fc, (z, g) in rows:
         miss = (f"{(g.advanced_m - g.predicted_m) * 1e3:+.1f} ({z:.1f})" if g is not None
                 else "-")
         lo, hi = fc.interval()
+        ok = abs(res.error_m) <= 0.05 * args.distance and res.status != "tipped"
+        hops = sum(st["taken"] for st in res.stalls)
         print(f"| {k} | {res.status} | {res.error_m * 1e3:+.1f} |"
-              f" {100 * res.error_m / args.distance:+.2f} | {res.time_s:.0f} |"
-              f" {res.energy_J:.3f} | {len(res.segments)} | {miss} | {fc.p_reached:.2f} |"
+              f" {100 * res.error_m / args.distance:+.2f} | {'yes' if ok else 'no'} |"
+              f" {res.time_s:.0f} | {res.energy_J:.3f} | {len(res.segments)} | {hops} |"
+              f" {len(res.stalls)} | {miss} | {fc.p_reached:.2f} |"
               f" [{lo * 1e3:+.1f}, {hi * 1e3:+.1f}] |")
     print(f"\nwall time {time.perf_counter() - t0:.0f} s")
 

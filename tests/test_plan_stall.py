@@ -71,6 +71,26 @@ def test_the_choice_is_success_then_cost_per_metre_within_the_room():
     assert st.choose_stall_hop([e, f], 1.0, "energy") == f
 
 
+def test_the_spread_and_success_are_pooled_over_the_trips_stalls():
+    here = st.StallHop(10.0, 0.08, 0.4, True, 1.0, 0.12, 0.05, 10.0, 40.0,
+                       (0.06, 0.10, 0.14, 0.18), (True,) * 4)
+    assert st.choose_stall_hop([here], 0.7, "time") == here
+    # the same command ran on for a metre at an earlier stall: its pooled spread does not
+    # fit 0.7 m any more
+    wide = st.StallHop(10.0, 0.08, 0.4, True, 0.5, 0.8, 0.9, 30.0, 60.0,
+                       (0.1, 0.2, 0.9, 2.0), (True, True, False, False))
+    assert st.choose_stall_hop([here], 0.7, "time", [[wide]]) is None
+    assert st.choose_stall_hop([here], 10.0, "time", [[wide]]) == here
+    # another command's history does not count
+    other = st.StallHop(4.0, 0.132, 0.2, False, 0.0, 0.0, 0.0, 1.0, 20.0,
+                        (0.0,) * 4, (False,) * 4)
+    assert st.choose_stall_hop([here], 0.7, "time", [[other]]) == here
+    # a command that mostly failed before is not trusted on one good stall
+    failed = st.StallHop(10.0, 0.08, 0.4, True, 0.0, 0.12, 0.05, 10.0, 40.0,
+                         (0.06, 0.10, 0.14, 0.18), (False,) * 4)
+    assert st.choose_stall_hop([here], 10.0, "time", [[failed], [failed]]) is None
+
+
 def test_probes_start_from_the_state_reached_and_leave_the_trip_alone():
     cfg = planning_config(hopping_preset())
     sim = Simulator(cfg)
@@ -94,6 +114,7 @@ def test_probes_start_from_the_state_reached_and_leave_the_trip_alone():
         st.run_hop(p, 4.0, 0.132, False, 3.0)
         advs.append(p.state.x - before.x)
     assert h.advance_m == pytest.approx(float(np.mean(advs)), rel=1e-12)
+    assert h.advances == pytest.approx(advs, rel=1e-12) and len(h.successes) == 2
     assert h.advance_m > st.STALL_MIN_ADVANCE   # this hop moves the robot on flat ground
 
 
@@ -117,7 +138,7 @@ def test_a_crafted_stall_makes_the_planner_probe_and_hop(monkeypatch):
     crawls = res.segments[:2]
     assert all(g.kind != "hop" and g.advanced_m < st.STALL_FRACTION * 0.1 for g in crawls)
     (rec,) = res.stalls
-    assert rec["segment"] == 1 and rec["hop"] is not None
+    assert rec["segment"] == 1 and rec["hop"] is not None and rec["taken"]
     # probed from the state the second crawl left: its end time and position
     t_end = crawls[1].t_start + crawls[1].duration
     assert calls[0][0] == pytest.approx(t_end, abs=1e-9)

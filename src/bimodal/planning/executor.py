@@ -70,8 +70,10 @@ class PlanResult:
     """The predicted arrival distribution of the plan the trip started with
     (planning/forecast.py); None for the naive policies."""
     stalls: list[dict[str, Any]] = field(default_factory=list, repr=False)
-    """Each stall of the executed crawls (planning/stall.py): where, the hops probed from
-    the state reached and the one taken (None: none qualified)."""
+    """Each stall of the executed crawls (planning/stall.py): the segment that made it,
+    where (x_m from the start, room_m to the target), the hops probed from the state
+    reached, the one chosen (None: none qualified) and whether it was run (``taken``:
+    not when the trip was out of segments)."""
 
     @property
     def error_m(self) -> float:
@@ -177,6 +179,7 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
     segs: list[SegmentRecord] = []
     ratios: dict[tuple[int, int], list[float]] = {}
     stalls: list[dict[str, Any]] = []
+    earlier: list = []      # the probes of the earlier stalls (stall.choose_stall_hop)
     watch = StallWatch()
     status = ""
     e_prev = 0.0
@@ -225,13 +228,15 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
             continue
         room = distance - (sim.state.x - x0)
         probes = probe_stall_hops(sim, s.grid.settle)
-        h = choose_stall_hop(probes, room, policy.minimize)
+        h = choose_stall_hop(probes, room, policy.minimize, earlier)
+        earlier.append(probes)
         stalls.append({"segment": k, "x_m": float(sim.state.x - x0), "room_m": float(room),
                        "probes": [asdict(p) for p in probes],
-                       "hop": None if h is None else asdict(h)})
+                       "hop": None if h is None else asdict(h), "taken": False})
         if h is None or len(segs) >= max_segments:
             continue
         t0, x_before = sim.t, sim.state.x
+        stalls[-1]["taken"] = True
         run_hop(sim, h.F_Md, h.T_Md, h.landing, s.grid.settle)
         e_now = _energy(sim.result())
         segs.append(SegmentRecord(len(segs), "hop", h.F_Md, h.T_Md, h.t_brake, t0, sim.t - t0,

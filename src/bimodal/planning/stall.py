@@ -12,7 +12,8 @@ eccentric phase; the executed hop starts from the rotor angle the robot has, whi
 general none of them). A probe succeeds when the robot ends upright with its CoM at least
 :data:`STALL_MIN_ADVANCE` ahead. The hop taken (:func:`choose_stall_hop`) is, among those
 whose mean advance plus two standard deviations stops short of the goal (the robot
-cannot back up) and that succeed in at least :data:`STALL_MIN_SUCCESS` of the probes, the
+cannot back up) and that succeed in at least :data:`STALL_MIN_SUCCESS` of the probes (the
+spread and the success also pooled over the probes of the trip's earlier stalls), the
 one of highest success, then the cheapest per metre advanced (duration or energy, the
 plan's objective: on open ground a hop is part of the way, not a fixed obstacle). With
 no such hop the robot crawls on and the rule waits for the next stall.
@@ -47,12 +48,14 @@ STALL_MIN_SUCCESS = 0.5
 tips the robot over more often than not is worse than crawling on."""
 STALL_HOPS = ((10.0, 0.132, True), (14.31, 0.132, True), (10.0, 0.08, True),
               (14.31, 0.08, True), (4.0, 0.132, True), (6.0, 0.132, True),
-              (4.0, 0.132, False), (6.0, 0.132, False))
+              (2.0, 0.132, False), (4.0, 0.132, False), (6.0, 0.132, False),
+              (8.0, 0.132, False))
 """(F_Md N, T_Md N m, landing controller) of the hops probed at a stall: the obstacle
 hops of :data:`.terrain_plan.HOP_COMMANDS` with the controller, two smaller controlled
-hops (about 0.3 m on flat ground) and the same two uncontrolled (ramp then brake, about
-0.09 m and upright in 8 of 8 phases on flat ground, docs/planning.md "Landing upright"),
-so that a stall near the goal has a hop that fits."""
+hops (about 0.3 m on flat ground) and four small uncontrolled ones at 132 mN m (ramp then
+brake; 4 and 6 N advance about 0.09 m and end upright in 8 of 8 phases on flat ground,
+docs/planning.md "Landing upright"; the hop scan found 1-8 N hops upright, 3-15 cm), so
+that a stall near the goal has a hop that fits."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +71,15 @@ class StallHop:
     advance_sd_m: float
     energy_J: float
     duration_s: float
+    advances: tuple[float, ...] = ()
+    """Each probe's advance (m)."""
+    successes: tuple[bool, ...] = ()
+    """Each probe's success (upright and :data:`STALL_MIN_ADVANCE` ahead)."""
+
+    @property
+    def command(self) -> tuple[float, float, bool]:
+        """(F_Md, T_Md, landing)."""
+        return (self.F_Md, self.T_Md, self.landing)
 
     def cost_per_m(self, minimize: str) -> float:
         """Duration (s) or energy (J) per metre of mean advance."""
@@ -132,7 +144,7 @@ def probe_stall_hops(sim: Simulator, settle: float, phases: int = STALL_PHASES,
     state = sim.state
     out = []
     for F, T, landing in hops:
-        adv, en, du, good = [], [], [], 0
+        adv, en, du, ok = [], [], [], []
         for k in range(phases):
             p = Simulator(sim.config)
             p.reset(state=_at_phase(state, 2.0 * math.pi * k / phases))
@@ -141,20 +153,39 @@ def probe_stall_hops(sim: Simulator, settle: float, phases: int = STALL_PHASES,
             adv.append(a)
             en.append(_energy(p.result()))
             du.append(p.t - state.t)
-            good += (not tipped_over(p.state.theta)) and a >= STALL_MIN_ADVANCE
-        out.append(StallHop(F, T, full_ramp_time(sim.config, F, T), landing, good / phases,
+            ok.append(bool((not tipped_over(p.state.theta)) and a >= STALL_MIN_ADVANCE))
+        out.append(StallHop(F, T, full_ramp_time(sim.config, F, T), landing, sum(ok) / phases,
                             float(np.mean(adv)),
                             float(np.std(adv, ddof=1)) if phases > 1 else 0.0,
-                            float(np.mean(en)), float(np.mean(du))))
+                            float(np.mean(en)), float(np.mean(du)),
+                            tuple(float(a) for a in adv), tuple(ok)))
     return out
 
 
-def choose_stall_hop(hops: list[StallHop], room: float, minimize: str) -> StallHop | None:
-    """The hop to take from a stall with ``room`` m left to the goal: success at least
-    :data:`STALL_MIN_SUCCESS`, advance + 2 sd <= room; the highest success, then the
-    cheapest per metre. None when no hop qualifies."""
-    ok = [h for h in hops if h.p_success >= STALL_MIN_SUCCESS
-          and h.advance_m + 2.0 * h.advance_sd_m <= room]
+def choose_stall_hop(hops: list[StallHop], room: float, minimize: str,
+                     earlier: list[list[StallHop]] | tuple = ()) -> StallHop | None:
+    """The hop to take from a stall with ``room`` m left to the goal, or None.
+
+    ``earlier``: the probes of the trip's earlier stalls. Each command's probes at every
+    stall so far are pooled: four rotor angles at one stall undersample a hop whose
+    landing on rough ground can run on for a metre (docs/planning.md). A hop qualifies
+    when its success here and pooled are both at least :data:`STALL_MIN_SUCCESS` and its
+    mean advance here plus two standard deviations (the larger of here and pooled) stops
+    short of ``room``; of those, the highest success here, then the cheapest per metre."""
+    pool: dict[tuple[float, float, bool], tuple[list[float], list[bool]]] = {}
+    for probes in [*earlier, hops]:
+        for h in probes:
+            a, o = pool.setdefault(h.command, ([], []))
+            a.extend(h.advances)
+            o.extend(h.successes)
+    ok = []
+    for h in hops:
+        a, o = pool[h.command]
+        sd = max(h.advance_sd_m, float(np.std(a, ddof=1)) if len(a) > 1 else 0.0)
+        p_pool = float(np.mean(o)) if o else h.p_success
+        if (h.p_success >= STALL_MIN_SUCCESS and p_pool >= STALL_MIN_SUCCESS
+                and h.advance_m + 2.0 * sd <= room):
+            ok.append(h)
     if not ok:
         return None
     return min(ok, key=lambda h: (-h.p_success, h.cost_per_m(minimize)))

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from bimodal.core import layout as L
+from bimodal.model.params import Config
 from bimodal.simulation.simulator import SimState, Simulator
 
 STALL_FRACTION = 0.25
@@ -113,7 +114,7 @@ def _at_phase(state: SimState, phase: float) -> SimState:
     return SimState(q, state.rods, state.corners, state.motor)
 
 
-def full_ramp_time(config, F: float, T: float) -> float:
+def full_ramp_time(config: Config, F: float, T: float) -> float:
     """t_brake of a full ramp to the speed of F at T (s)."""
     from bimodal.planning.surrogate import omega_of
 

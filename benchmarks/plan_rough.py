@@ -70,7 +70,8 @@ def main() -> None:
                                  f" {p['advance_m'] * 1e3:.0f} +- {p['advance_sd_m'] * 1e3:.0f}"
                                  " mm]" for p in st["probes"])
                       + (" -> none fits" if h is None else
-                         f" -> {h['F_Md']:g} N {h['T_Md'] * 1e3:g} mN m"),
+                         f" -> {h['F_Md']:g} N {h['T_Md'] * 1e3:g} mN m"
+                         f" {'ctl' if h['landing'] else 'unc'}"),
                       file=sys.stderr, flush=True)
         worst = max((abs(g.advanced_m - g.predicted_m) / max(g.predicted_sd_m, 1e-9), g)
                     for g in res.segments) if res.segments else (0.0, None)

@@ -1,14 +1,15 @@
 """The rough-ground trip of docs/planning.md (issue 24): 1 m, time-minimal, several grounds.
 
 Run: python benchmarks/plan_rough.py [--terrain-seeds 0 1 2] [--rms 0.002]
-     [--correlation-length 0.01] [--distance 1.0] [--workers 1] [--no-stall-hops]
+     [--correlation-length 0.01] [--distance 1.0] [--workers 1] [--stall-hops]
 
 The hopping preset at 1.25e-3 G on rough ground (``terrain.kind = "rough"``, the RMS
 and correlation length given), one trip per terrain seed (``terrain.seed``; the
 executed run's initial eccentric phase is seed 0), planned with the map of the terrain
 class (surrogate.class_map_inputs: built once on the realizations CLASS_SEEDS, which no
 trip here runs on) and executed in closed loop (planning/executor.py), tolerance 2 mm,
-hopping out of stalls (planning/stall.py; ``--no-stall-hops``: the planner before it).
+with ``--stall-hops`` hopping out of stalls (planning/stall.py; off by default, as in
+``run_closed_loop``).
 Success: within 5 % of the distance and not tipped over.
 This is ``bimodal plan --distance 1.0 --minimize time --set terrain.kind=rough --set
 terrain.rms=0.002 --set terrain.correlation_length=0.01 --set terrain.seed=K``.
@@ -36,8 +37,8 @@ def main() -> None:
     ap.add_argument("--correlation-length", type=float, default=0.01)
     ap.add_argument("--distance", type=float, default=1.0)
     ap.add_argument("--workers", type=int, default=1, help="processes building the map")
-    ap.add_argument("--no-stall-hops", action="store_true",
-                    help="never hop out of a stall (the planner before planning/stall.py)")
+    ap.add_argument("--stall-hops", action="store_true",
+                    help="hop out of a stall (planning/stall.py; off by default)")
     args = ap.parse_args()
     t0 = time.perf_counter()
     base = hopping_preset().replace(**{"terrain.kind": "rough", "terrain.rms": args.rms,
@@ -50,7 +51,7 @@ def main() -> None:
         cfg = base.replace(**{"terrain.seed": k})
         t = time.perf_counter()
         res = run_closed_loop(Policy(s, args.distance, "time", 2e-3), args.distance, seed=0,
-                              config=cfg, stall_hops=not args.no_stall_hops)
+                              config=cfg, stall_hops=args.stall_hops)
         fc = res.forecast
         print(f"terrain seed {k}: error {res.error_m * 1e3:+.1f} mm, {res.status},"
               f" {res.time_s:.0f} s, {res.energy_J:.3f} J, {len(res.segments)} segments"
@@ -81,7 +82,7 @@ def main() -> None:
                                                     ("correlation-length",
                                                      args.correlation_length, 0.01),
                                                     ("distance", args.distance, 1.0))
-                    if v != d) + (" --no-stall-hops" if args.no_stall_hops else "")
+                    if v != d) + (" --stall-hops" if args.stall_hops else "")
     print(f"<!-- measured: benchmarks/plan_rough.py --terrain-seeds {seeds}{extra}, core sha256"
           f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
     print("| terrain seed | status | error (mm) | error (%) | within 5 % | time (s) | energy (J)"

@@ -127,7 +127,7 @@ def _crafted(monkeypatch, calls):
 
     monkeypatch.setattr(st, "probe_stall_hops", spy)
     return run_closed_loop(Policy(overpredicting_map(), 1.0, "time", 2e-3), 1.0, seed=0,
-                           max_segments=3, with_forecast=False)
+                           max_segments=3, with_forecast=False, stall_hops=True)
 
 
 def test_a_crafted_stall_makes_the_planner_probe_and_hop(monkeypatch):

@@ -146,7 +146,7 @@ def _finish(name: str, minimize: str, distance: float, tol: float, sim: Simulato
 def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
                     max_segments: int = 40, learn: bool = True,
                     with_forecast: bool = True, config: Config | None = None,
-                    stall_hops: bool = True) -> PlanResult:
+                    stall_hops: bool = False) -> PlanResult:
     """Execute ``policy`` from rest toward ``distance`` m, re-planning after every segment.
 
     With ``learn`` the policy is solved again after each segment with the surrogate
@@ -155,7 +155,8 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
     plan it starts with (:func:`~.forecast.forecast`). ``config``: the robot and ground
     the trip runs on (default the surrogate's; a terrain class's map is built on other
     realizations of the ground than the trip's, surrogate.class_map_inputs).
-    With ``stall_hops``, when the executed crawls stall (:class:`~.stall.StallWatch`)
+    With ``stall_hops`` (off by default: on held-out rough ground it did worse than
+    stalling, docs/planning.md), when the executed crawls stall (:class:`~.stall.StallWatch`)
     the hops of :data:`~.stall.STALL_HOPS` are probed from the state reached and the best
     that fits is taken (:mod:`.stall`); then the crawl goes on, re-planned from where the
     hop left the robot.

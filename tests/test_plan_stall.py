@@ -148,3 +148,28 @@ def test_a_crafted_stall_makes_the_planner_probe_and_hop(monkeypatch):
     # the same trip again is the same trip, bit for bit
     again = _crafted(monkeypatch, [])
     assert again.segments == res.segments and again.reached_m == res.reached_m
+
+
+@pytest.mark.parametrize("flag", [[], ["--stall-hops"]])
+def test_the_command_line_takes_stall_hops_off_by_default(flag, monkeypatch, tmp_path):
+    # `bimodal plan --stall-hops` reaches run_closed_loop; without it the rule is off (the
+    # default of docs/planning.md, Stalls). The map and the trip are stand-ins: this is the
+    # command's plumbing, the trip's own tests are above
+    import typer
+
+    import bimodal.cli.plan as cli_plan
+    import bimodal.planning as planning
+    from inprocess import run_main
+
+    seen = {}
+
+    def fake_trip(policy, distance, **kw):
+        seen.update(kw)
+        raise typer.Exit(0)
+
+    monkeypatch.setenv("BIMODAL_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(cli_plan, "_load_map", lambda *a, **k: overpredicting_map())
+    monkeypatch.setattr(planning, "run_closed_loop", fake_trip)
+    code, out, err = run_main(["plan", "--distance", "0.5", "--json", *flag])
+    assert code == 0, (out, err)
+    assert seen["stall_hops"] is bool(flag)

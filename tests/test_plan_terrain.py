@@ -216,6 +216,7 @@ def test_cli_plans_over_a_terrain_file(tmp_path):
     (["--policy", "fly"], "policy = 'fly' is not known"),
     (["--map-grid", "{\"forces\": [1], \"speed\": 2}"], "--map-grid has 'speed'"),
     (["--map-grid", "{\"phases\": 1}"], "phases = 1"),
+    (["--stall-hops", "--policy", "crawl-only"], "--stall-hops is not taken with --terrain"),
 ])
 def test_cli_bad_input_is_one_line(tmp_path, monkeypatch, args, match):
     # the console script's main() in-process (tests/inprocess.py; a subprocess per row cost

@@ -31,7 +31,7 @@ def plan(config: Config, distance: float, *, minimize: str = "time", tolerance: 
          seed: int | None = 0, grid: SurrogateGrid | None = None,
          surrogate: Surrogate | None = None, max_segments: int = 40,
          executor: str = "process", max_workers: int | None = None,
-         progress: bool = False) -> PlanResult:
+         progress: bool = False, stall_hops: bool = False) -> PlanResult:
     """Plan and execute a trip of ``distance`` m along +X on ``config``'s robot and ground.
 
     Parameters
@@ -54,6 +54,9 @@ def plan(config: Config, distance: float, *, minimize: str = "time", tolerance: 
         Stop after this many segments.
     executor, max_workers, progress
         How the map is built, if it has to be (:func:`bimodal.sweep.sweep`).
+    stall_hops : bool
+        Hop out of a stall of the executed crawls (:mod:`bimodal.planning.stall`; off by
+        default: on held-out rough ground it did worse than stalling, docs/planning.md).
 
     Returns
     -------
@@ -75,4 +78,4 @@ def plan(config: Config, distance: float, *, minimize: str = "time", tolerance: 
                                   progress=progress)
     policy = Policy(surrogate, distance, minimize, tolerance)
     return run_closed_loop(policy, distance, seed=seed, max_segments=max_segments,
-                           config=config)
+                           config=config, stall_hops=stall_hops)

@@ -14,11 +14,9 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
-import io
 import math
 import random
 import signal
-import sys
 import warnings
 
 import numpy as np
@@ -26,6 +24,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+import inprocess
 from bimodal.errors import BimodalError
 from bimodal.model.params import Config, config_keys, hopping_preset, vibration_preset
 
@@ -153,21 +152,10 @@ def cli_text(value) -> str:
 
 
 def run_main(args: list[str]) -> tuple[int, str, str]:
-    """The console script's ``main()`` in-process: (status, stdout, stderr)."""
-    from bimodal.cli import main
-
-    out, err = io.StringIO(), io.StringIO()
-    argv = sys.argv
-    sys.argv = ["bimodal", *args]
-    try:
-        with alarm(), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            main()
-        code = 0
-    except SystemExit as exc:
-        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
-    finally:
-        sys.argv = argv
-    return code, out.getvalue(), err.getvalue()
+    """The console script's ``main()`` in-process (tests/inprocess.py, which also puts back
+    the stop-signal handlers), under the hang alarm: (status, stdout, stderr)."""
+    with alarm():
+        return inprocess.run_main(args)
 
 
 def cli_args(preset: str, sets: list[tuple[str, object]]) -> list[str]:

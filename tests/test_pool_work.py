@@ -50,15 +50,16 @@ def test_pool_workers_inherit_the_core_loaded_in_the_fork_server(tmp_path):
 def test_the_kernel_work_of_pool_workers_is_counted_in_the_sweep_process():
     cfg = hopping_preset().replace(**{"environment.gravity": 1.25e-3, "sim.dt": 2e-4})
     grid = {"force": [2.0, 10.0], "torque": [0.0, 0.015]}
-    start = kernel_work.totals()
     warm_up()
     before = kernel_work.totals()
+    warm_up()   # once per process
+    assert kernel_work.totals() == before
     serial = sweep(cfg, grid, "serial", cap=4.0)
     mid = kernel_work.totals()
     pooled = sweep(cfg, grid, "process", max_workers=2, cap=4.0)
     after = kernel_work.totals()
-    # the same runs, the same steps, whether they ran here or in the workers (a serial sweep
-    # also warms the core up, which no cell counts; a worker's warm-up is not sent back)
+    # the same runs, the same steps, whether they ran here or in the workers (a worker's
+    # warm-up, in the fork server, is not sent back)
     assert (after - mid).steps > 0
-    assert (mid - before).steps - (after - mid).steps == (before - start).steps
+    assert (mid - before).steps == (after - mid).steps
     assert serial["mode"].values.tolist() == pooled["mode"].values.tolist()

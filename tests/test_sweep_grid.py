@@ -94,3 +94,25 @@ def test_duration_covers_ramp_settle_and_window_up_to_the_cap():
     assert cell_duration(slow, DurationPolicy(fixed=2.0)) == (2.0, False)
     with pytest.raises(ConfigError):
         DurationPolicy(cap=0.0)
+
+
+def test_a_cell_sets_its_values_together_and_check_cells_returns_what_it_built():
+    from bimodal.sweep.grid import check_cells
+
+    base = hopping_preset()   # mu_es 0.7, mu_ed 0.3: a cell lowers both, valid only together
+    pairs = [("ground.mu_es", 0.2), ("ground.mu_ed", 0.1), ("command.F_Md", 4.0)]
+    cfg = apply_assignments(base, pairs)
+    assert (cfg.ground.mu_es, cfg.ground.mu_ed) == (0.2, 0.1)
+    assert cfg == base.replace(**{"ground.mu_es": 0.2, "ground.mu_ed": 0.1}).with_force(4.0)
+    # one axis alone over the other's bound is still refused, naming the axis and value
+    with pytest.raises(ConfigError, match="ground.mu_ed"):
+        apply_assignments(base, [("ground.mu_ed", 0.9)])
+    # a terrain axis on flat ground switches the kind; an explicit kind axis wins
+    assert apply_assignments(base, [("terrain.rms", 1e-3)]).terrain.kind == "rough"
+    assert apply_assignments(base, [("terrain.kind", "slope"),
+                                    ("terrain.rms", 1e-3)]).terrain.kind == "slope"
+    g = Grid.from_mapping({"ground.mu_es": [0.5, 0.7], "ground.mu_ed": [0.1, 0.2]})
+    built = check_cells(base, g)
+    assert sorted(built) == list(range(4))
+    assert all(built[g.flat(i)] == apply_assignments(base, g.assignments(i))
+               for i in g.indices())

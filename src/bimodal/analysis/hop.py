@@ -74,7 +74,18 @@ def tilt_deg(result: SimulationResult) -> np.ndarray:
 def attitude_deg(result: SimulationResult) -> np.ndarray:
     """The pose's attitude from the rest attitude on the local ground, degrees, in
     [-180, 180): :func:`tilt_deg` modulo a turn (a body turned by 360 deg is upright)."""
-    return np.degrees(wrap_angle(np.radians(tilt_deg(result))))
+    return pose_of(tilt_deg(result))
+
+
+def pose_of(tilt: np.ndarray) -> np.ndarray:
+    """:func:`attitude_deg` from an already computed :func:`tilt_deg` (degrees)."""
+    return np.degrees(wrap_angle(np.radians(tilt)))
+
+
+def _pose_at(tilt: np.ndarray, i: int) -> float:
+    # one sample of pose_of(tilt), by the same array arithmetic (the analysis reads the
+    # pose at a few lift-offs; the whole run's np.remainder costs more than the rest)
+    return float(pose_of(tilt[i:i + 1])[0])
 
 
 def _ground_angles(result: SimulationResult) -> np.ndarray:
@@ -103,7 +114,10 @@ def tipped_over(theta: Any) -> Any:
 
 def airborne(result: SimulationResult) -> np.ndarray:
     """Per sample: True when no corner, no body edge and no rod tip touches the ground."""
-    air = (series(result, "corner_contacts") == 0) & (series(result, "contact") == AIR).all(axis=1)
+    air = series(result, "corner_contacts") == 0
+    contact = series(result, "contact")
+    for i in range(contact.shape[1]):   # column by column: 5x faster than .all(axis=1)
+        air &= contact[:, i] == AIR
     if "edge_contacts" in result.data:
         air &= series(result, "edge_contacts") == 0
     return air
@@ -129,13 +143,18 @@ def ballistic_limit(result: SimulationResult) -> float:
     return max(BALLISTIC_FLIGHT, BALLISTIC_PERIODS * period if math.isfinite(period) else 0.0)
 
 
-def long_flight(result: SimulationResult, before: int | None = None
-                ) -> tuple[float, float, bool] | None:
+Spans = list[tuple[int, int | None]]
+"""Airborne spans of a run, as :func:`flights` gives them."""
+
+
+def long_flight(result: SimulationResult, before: int | None = None, *,
+                spans: Spans | None = None) -> tuple[float, float, bool] | None:
     """The first flight longer than :func:`ballistic_limit` starting before sample
-    ``before``: (lift-off time, duration so far, landed), or None."""
+    ``before``: (lift-off time, duration so far, landed), or None. ``spans``: the run's
+    :func:`flights`, if already computed."""
     t = result.time
     limit = ballistic_limit(result)
-    for s, e in flights(result):
+    for s, e in flights(result) if spans is None else spans:
         if before is not None and s >= before:
             break
         span = float(t[e] - t[s]) if e is not None else float(t[-1] - t[s])
@@ -152,41 +171,52 @@ def detect_hop(result: SimulationResult) -> dict[str, float] | None:
     was already flying ballistically before the lift-off has not hopped (see
     :data:`BALLISTIC_FLIGHT`). Of a corner hop and a rod hop the earlier lift-off counts.
     """
-    hops = [h for h in (_corner_hop(result), _rod_hop(result)) if h is not None]
+    return hop_of(result, flights(result), tilt_deg(result))
+
+
+def hop_of(result: SimulationResult, spans: Spans, tilt: np.ndarray
+           ) -> dict[str, float] | None:
+    """:func:`detect_hop` from the run's :func:`flights` and :func:`tilt_deg`, already
+    computed (the analysis of a run reads each once)."""
+    hops = [h for h in (_corner_hop(result, spans, tilt), _rod_hop(result, spans, tilt))
+            if h is not None]
     return min(hops, key=lambda h: h["time"]) if hops else None
 
 
-def _corner_hop(result: SimulationResult) -> dict[str, float] | None:
+def _corner_hop(result: SimulationResult, spans: Spans, tilt: np.ndarray
+                ) -> dict[str, float] | None:
     """The first lift-off with an upward velocity after the first edge strike."""
     struck = np.flatnonzero(series(result, "corner_contacts") > 0)
     if struck.size == 0:
         return None
     i_c = int(struck[0])
-    if long_flight(result, before=i_c) is not None:
+    if long_flight(result, before=i_c, spans=spans) is not None:
         return None
-    for i_h, i_land in flights(result):
+    for i_h, i_land in spans:
         if i_h <= i_c:
             continue
-        hop = _hop_from(result, i_c, i_h, i_land)
+        hop = _hop_from(result, i_c, i_h, i_land, tilt)
         if hop is not None and hop["vy"] > 0.0:
             return hop
     return None
 
 
-def _rod_hop(result: SimulationResult) -> dict[str, float] | None:
+def _rod_hop(result: SimulationResult, spans: Spans, tilt: np.ndarray
+             ) -> dict[str, float] | None:
     """The first lift-off with an upward velocity, before any edge strike, with the body
     turned beyond :data:`HOP_TILT_DEG`."""
     struck = np.flatnonzero(series(result, "corner_contacts") > 0)
     first_strike = int(struck[0]) if struck.size else None
-    tilt = attitude_deg(result)   # the pose at lift-off: modulo a turn
-    for i_h, i_land in flights(result):
+    # the pose at each lift-off: modulo a turn
+    lift_pose = pose_of(tilt[np.array([i for i, _ in spans], dtype=np.int64)])
+    for k, (i_h, i_land) in enumerate(spans):
         if first_strike is not None and i_h > first_strike:
             return None   # a corner took over: that is a corner hop's business
-        if i_h == 0 or abs(tilt[i_h]) <= HOP_TILT_DEG:
+        if i_h == 0 or abs(lift_pose[k]) <= HOP_TILT_DEG:
             continue
-        if long_flight(result, before=i_h) is not None:
+        if long_flight(result, before=i_h, spans=spans) is not None:
             return None
-        hop = _hop_from(result, None, i_h, i_land)
+        hop = _hop_from(result, None, i_h, i_land, tilt)
         if hop is not None and hop["vy"] > 0.0:
             return hop
     return None
@@ -201,9 +231,9 @@ def _ground_series(result: SimulationResult) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _hop_from(result: SimulationResult, i_c: int | None, i_h: int,
-              i_land: int | None) -> dict[str, float] | None:
+              i_land: int | None, tilt: np.ndarray) -> dict[str, float] | None:
     """Hop metrics for the edge strike at sample i_c (None: a hop from a rod) and the
-    lift-off at i_h."""
+    lift-off at i_h (``tilt``: the run's :func:`tilt_deg`)."""
     cfg = result.config
     t = result.time
     t0 = cfg.command.t_start
@@ -258,7 +288,7 @@ def _hop_from(result: SimulationResult, i_c: int | None, i_h: int,
         "landing_time": float(t[i_land] - t0) if i_land is not None else None,
         "landing_x": float(series(result, "x")[i_land]) if i_land is not None else None,
         "from_corner": 1.0 if i_c is not None else 0.0,
-        "launch_tilt_deg": float(attitude_deg(result)[i_h]),
+        "launch_tilt_deg": _pose_at(tilt, i_h),
         "landing_theta": land_th if i_land is not None else None,
         "end_theta": end_th if i_land is not None else None,
         "tipped": bool(abs(end_th) > TIP_ANGLE) if i_land is not None else None,

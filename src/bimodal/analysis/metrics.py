@@ -194,7 +194,10 @@ def stick_slip_frequency(result: SimulationResult, window: Window,
     stuck, always sliding, or only chattering at the sampling rate). The spectrum, unlike a
     count of phases, is not thrown off by a cycle that sticks twice or not at all.
     """
-    contact, dt, min_len = _window_contact(result, window, min_periods)
+    return _stick_slip(*_window_contact(result, window, min_periods))
+
+
+def _stick_slip(contact: np.ndarray, dt: float, min_len: int) -> list[float]:
     return [dominant_stick_frequency(contact[:, i], dt, min_len)
             for i in range(contact.shape[1])]
 
@@ -216,6 +219,10 @@ def stick_rate(result: SimulationResult, window: Window,
     ``min_periods`` motor periods long that end in a slip. At most the motor frequency when
     the rod sticks once per cycle; lower when it sticks in only some cycles."""
     contact, _dt, min_len = _window_contact(result, window, min_periods)
+    return _stick_rate(contact, min_len, window)
+
+
+def _stick_rate(contact: np.ndarray, min_len: int, window: Window) -> list[float]:
     return [stick_phases(contact[:, i], min_len) / window.length for i in range(contact.shape[1])]
 
 
@@ -334,12 +341,12 @@ def _analyse_complete(result: SimulationResult, settle_time: float | None = None
     see it land); ``extra["lifted_rod"]`` names the rod a wheelie holds up.
     """
     from .hop import (
-        attitude_deg,
         ballistic_limit,
-        detect_hop,
         flights,
         hop_distance,
+        hop_of,
         long_flight,
+        pose_of,
         tilt_deg,
     )
 
@@ -347,7 +354,10 @@ def _analyse_complete(result: SimulationResult, settle_time: float | None = None
     v = mean_velocity(result, w)
     vg = ground_velocity(result, w)
     cf = contact_fractions(result, w)
-    hop = detect_hop(result)
+    # the flights and the attitude, read by several of the tests below, computed once
+    spans = flights(result)
+    tilt = tilt_deg(result)
+    hop = hop_of(result, spans, tilt)
     notes = []
     extra: dict[str, Any] = {}
     if hop is not None:
@@ -356,7 +366,7 @@ def _analyse_complete(result: SimulationResult, settle_time: float | None = None
             notes.append(f"the run ended before the hop landed (lift-off at {hop['time']:.4g} s,"
                          f" apex {'reached' if hop['apex_reached'] else 'not yet reached'}):"
                          " run longer (sim.duration) to see the landing")
-    elif (flight := long_flight(result)) is not None:
+    elif (flight := long_flight(result, spans=spans)) is not None:
         mode = Mode.BALLISTIC.value
         start, span, landed = flight
         notes.append(f"the robot left the surface at {start:.4g} s and flew {span:.4g} s"
@@ -364,7 +374,6 @@ def _analyse_complete(result: SimulationResult, settle_time: float | None = None
                         ", still in flight when the run ended: run longer (sim.duration) to"
                         " see it land"))
     else:
-        tilt = tilt_deg(result)
         turned = float(np.abs(tilt).max()) if tilt.size else 0.0
         if turned > TUMBLE_DEG:
             mode = Mode.TUMBLING.value
@@ -373,8 +382,8 @@ def _analyse_complete(result: SimulationResult, settle_time: float | None = None
         else:
             t = result.time
             m = (t >= w.start) & (t <= w.end)
-            pose = attitude_deg(result)   # a pose: modulo a turn
-            band = float(np.abs(pose[m]).max()) if m.any() else 0.0
+            # the pose (modulo a turn) over the window
+            band = float(np.abs(pose_of(tilt[m])).max()) if m.any() else 0.0
             # along the ground (= x on flat ground)
             front = front_rod(result.config, vg)
             mode = vibration_mode(vg, cf, air_fraction, band, front=front)
@@ -387,7 +396,7 @@ def _analyse_complete(result: SimulationResult, settle_time: float | None = None
                 notes.append(f"the motor did not turn in the window, yet the robot moved at"
                              f" {vg * 1e3:.3g} mm/s: that is not locomotion (it is not at"
                              f" rest on its rods: it slides or topples)")
-        unfinished = next(((s, e) for s, e in flights(result) if e is None), None)
+        unfinished = next(((s, e) for s, e in spans if e is None), None)
         t = result.time
         if unfinished is not None and t[unfinished[0]] <= w.start:
             # airborne over the whole window: the window saw no gait, and the flight has not
@@ -401,9 +410,10 @@ def _analyse_complete(result: SimulationResult, settle_time: float | None = None
     from .energy import energy_budget
 
     budget = energy_budget(result)
+    contact, dt, min_len = _window_contact(result, w, MIN_STICK_PERIODS)
     return Metrics(mode=mode, velocity_x=v, max_tip_height=max_tip_height(result, w),
-                   contact_fraction=cf, stick_slip_hz=stick_slip_frequency(result, w),
-                   window=w, hop=hop, stick_rate_hz=stick_rate(result, w),
+                   contact_fraction=cf, stick_slip_hz=_stick_slip(contact, dt, min_len),
+                   window=w, hop=hop, stick_rate_hz=_stick_rate(contact, min_len, w),
                    extra={**extra, "notes": notes} if notes else extra, energy_J=budget.energy_J,
                    cost_of_transport=budget.cost_of_transport,
                    cost_of_transport_mgd=budget.cost_of_transport_mgd, velocity_ground=vg,

@@ -104,9 +104,9 @@ class SteadyStop:
         out = out[i0:int(np.searchsorted(t, b, side="right")) + 1]
         t = out[:, L.O_T]
         n_rods = (out.shape[1] - L.NO_BASE) // L.NOR
-        x = out[:, L.O_X]
-        v1 = (np.interp(m, t, x) - np.interp(a, t, x)) / (m - a)
-        v2 = (np.interp(b, t, x) - np.interp(m, t, x)) / (b - m)
+        xa, xm, xb = np.interp((a, m, b), t, out[:, L.O_X]).tolist()
+        v1 = (xm - xa) / (m - a)
+        v2 = (xb - xm) / (b - m)
         k = max(1.0, (self.until - end) / self.half) / MARGIN
         if k * abs(v2 - v1) > self.atol_velocity + self.rtol * max(abs(v1), abs(v2)):
             return False
@@ -118,8 +118,11 @@ class SteadyStop:
         span = (t >= a) & (t < b)
         slots = round(2.0 * self.half / self.period)
         hit = np.floor((t[span & touch] - a) / self.period).astype(np.int64)
-        if np.unique(np.clip(hit, 0, slots - 1)).size < slots:
-            return False
+        if slots > 0:
+            seen = np.zeros(slots, dtype=bool)
+            seen[np.clip(hit, 0, slots - 1)] = True
+            if not seen.all():
+                return False
         for i in range(n_rods):
             col = L.NO_BASE + i * L.NOR
             air = out[:, col + L.OR_AIRT]

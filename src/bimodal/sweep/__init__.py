@@ -51,7 +51,7 @@ from .checkpoint import (
     read_checkpoint,
 )
 from .dataset import build_dataset, load_map, mode_names, save_map
-from .executors import EXECUTORS, iter_records
+from .executors import EXECUTORS, iter_records, prestart
 from .grid import SHORT_NAMES, Axis, Grid, apply_assignments, check_cells
 from .members import majority_view, reduce_members, with_phase_axis
 
@@ -160,11 +160,15 @@ def sweep_fingerprint(config: Config, grid: Mapping[str, Any] | Grid,
                        g.shape, input_digests(config, g.to_json()))["fingerprint"]
 
 
-def _estimate(task: CellTask) -> float:
+def _cell_config(task: CellTask, built: Mapping[int, Config]) -> Config | None:
+    """The cell's config as :func:`check_cells` built it (or built now); None if refused."""
+    cfg = built.get(task.flat)
+    if cfg is not None:
+        return cfg
     try:
-        return cell_duration(apply_assignments(task.base, task.assignments), task.policy)[0]
+        return apply_assignments(task.base, task.assignments)
     except Exception:  # the runner will record the error; it costs nothing to run
-        return 0.0
+        return None
 
 
 def _groups(cells: list[CellTask]) -> list[CellGroup]:
@@ -177,15 +181,18 @@ def _groups(cells: list[CellTask]) -> list[CellGroup]:
     return [CellGroup(ts[0].flat, tuple(ts)) for ts in by_rest.values()]
 
 
-def _group_estimate(group: CellGroup) -> float:
+def _group_estimate(group: CellGroup, built: Mapping[int, Config]) -> float:
     """Simulated time of a group (s): the longest ramp once, and what follows each ramp."""
     ramps, rest = [0.0], 0.0
     for t in group.cells:
-        d = _estimate(t)
+        cfg = _cell_config(t, built)
+        if cfg is None:
+            continue
         try:
-            ramp = min(d, apply_assignments(t.base, t.assignments).ramp_time)
+            d = cell_duration(cfg, t.policy)[0]
+            ramp = min(d, cfg.ramp_time)
         except Exception:
-            ramp = 0.0
+            continue
         ramps.append(ramp)
         rest += d - ramp
     return max(ramps) + rest
@@ -278,10 +285,11 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
     if phases is not None:
         grid = with_phase_axis(grid, phases)
     g = Grid.from_mapping(grid)
-    check_cells(config, g)
     policy = DurationPolicy(cap=cap, window_min=window_min, window_periods=window_periods,
                             fixed=duration, hop_tail=hop_tail, steady_stop=steady_stop)
     check_grid_memory(g.n_cells)
+    prestart(executor)   # the pool's fork server loads the core while the cells are checked
+    built = check_cells(config, g)
     inputs = input_digests(config, g.to_json())
     header = make_header(g.to_json(), to_toml(config), policy.to_json(), __version__, g.shape,
                          inputs)
@@ -302,7 +310,8 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
                 cells.append(CellTask(flat, config, g.assignments(idx), policy))
         tasks = _groups(cells)
         # longest first, so the last cells to finish are short ones (better load balance)
-        est = {t.flat: _group_estimate(t) for t in tasks}
+        est = {t.flat: _group_estimate(t, built) for t in tasks}
+        del built
         tasks.sort(key=lambda t: (-est[t.flat], t.flat))
         bad = {"diverged": 0, "error": 0}
         for r in records.values():

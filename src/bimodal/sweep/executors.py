@@ -47,17 +47,40 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+_warm = [False]
+
+
 def warm_up() -> None:
     """Import the model and load its compiled core (numba cache) with a 10 ms run, so a
-    worker's first cell does not carry that cost in its ``wall_time``."""
+    worker's first cell does not carry that cost in its ``wall_time``. Once per process: a
+    worker forked from the warm fork server (:mod:`.worker_preload`) inherits it."""
+    if _warm[0]:
+        return
+    _warm[0] = True
     try:
         from bimodal.analysis.metrics import analyse
         from bimodal.model.params import hopping_preset
         from bimodal.simulation.engine import simulate
 
-        analyse(simulate(hopping_preset().replace(**{"sim.duration": 0.01})))
+        # from the arrays, as cells are analysed: a Dataset would import dask.array (xarray
+        # probes for it; 0.2 CPU-s) in a process that never builds one
+        analyse(simulate(hopping_preset().replace(**{"sim.duration": 0.01}), arrays=True))
     except Exception:  # the cells themselves will report any real problem
         pass
+
+
+def prestart(executor: Any) -> None:
+    """Start the process pool's fork server now (it imports the model and loads the core,
+    about a CPU second), so that it gets ready while this process prepares the cells; a
+    no-op for other executors or where there is no fork server."""
+    if executor != "process" or "forkserver" not in multiprocessing.get_all_start_methods():
+        return
+    from multiprocessing import forkserver
+
+    mark_sweep_process()   # before the fork server starts: it dies with this process
+    _mp_context()   # sets the preload list
+    with _main_not_rerun(), contextlib.suppress(Exception):   # the pool would start it anyway
+        forkserver.ensure_running()
 
 
 def _worker_init() -> None:

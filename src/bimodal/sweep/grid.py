@@ -334,20 +334,24 @@ def apply_assignments(base: Config, assignments: Sequence[tuple[str, Any]]) -> C
     """The config of one cell: ``base`` with each value set, the force last.
 
     The force goes last because :meth:`~bimodal.model.params.Config.with_force` reads the
-    eccentric mass or motor speed, which another axis may change.
+    eccentric mass or motor speed, which another axis may change. The other values are set
+    in one :meth:`~bimodal.model.params.Config.replace` (one validation of the result, not
+    one per axis: a map builds each cell's config several times).
     """
-    cfg = base
+    changes: dict[str, Any] = {}
+    kind = base.terrain.kind
     force = None
     for key, value in assignments:
         if key == "command.F_Md":
             force = value
-        else:
-            if key in TERRAIN_AXIS_KIND and cfg.terrain.kind == "flat":
-                cfg = cfg.replace(**{"terrain.kind": TERRAIN_AXIS_KIND[key]})
-            cfg = cfg.replace(**{key: value})
-    if force is not None:
-        cfg = cfg.with_force(force)
-    return cfg
+            continue
+        if key == "terrain.kind":
+            kind = value
+        elif key in TERRAIN_AXIS_KIND and kind == "flat":
+            kind = changes["terrain.kind"] = TERRAIN_AXIS_KIND[key]
+        changes[key] = value
+    cfg = base.replace(**changes) if changes else base
+    return cfg.with_force(force) if force is not None else cfg
 
 
 CHECK_ALL_CELLS = 20000
@@ -355,7 +359,7 @@ CHECK_ALL_CELLS = 20000
 of a combination); beyond it each axis value is checked on its own."""
 
 
-def check_cells(base: Config, grid: Grid) -> None:
+def check_cells(base: Config, grid: Grid) -> dict[int, Config]:
     """Refuse a grid whose value makes a config the schema rejects, before any cell runs.
 
     A value out of its field's bounds (``--grid body.M=-1,1``) or not one of its choices
@@ -363,6 +367,9 @@ def check_cells(base: Config, grid: Grid) -> None:
     value is applied alone first (the message names the axis and the value); then, for grids
     up to :data:`CHECK_ALL_CELLS` cells, every combination (cross-field checks, such as a
     brake time before the start).
+
+    Returns the configs it built, by cell number (empty when it checked axis values only),
+    so the caller need not build them again.
     """
     for axis in grid.axes:
         for value in axis.values:
@@ -371,13 +378,15 @@ def check_cells(base: Config, grid: Grid) -> None:
             except ConfigError as exc:
                 raise ConfigError(f"grid axis {axis.name}: the value {value!r} is refused:"
                                   f" {exc}") from None
+    built: dict[int, Config] = {}
     if len(grid.axes) < 2 or grid.n_cells > CHECK_ALL_CELLS:
-        return
+        return built
     for idx in grid.indices():
         pairs = grid.assignments(idx)
         try:
-            apply_assignments(base, pairs)
+            built[grid.flat(idx)] = apply_assignments(base, pairs)
         except ConfigError as exc:
             cell = ", ".join(f"{k} = {v!r}" for k, v in pairs)
             raise ConfigError(f"grid cell ({cell}) is refused: {exc}") from None
+    return built
 

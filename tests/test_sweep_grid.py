@@ -105,7 +105,7 @@ def test_a_cell_sets_its_values_together_and_check_cells_returns_what_it_built()
     assert (cfg.ground.mu_es, cfg.ground.mu_ed) == (0.2, 0.1)
     assert cfg == base.replace(**{"ground.mu_es": 0.2, "ground.mu_ed": 0.1}).with_force(4.0)
     # one axis alone over the other's bound is still refused, naming the axis and value
-    with pytest.raises(ConfigError, match="ground.mu_ed"):
+    with pytest.raises(ConfigError, match=r"ground\.mu_ed"):
         apply_assignments(base, [("ground.mu_ed", 0.9)])
     # a terrain axis on flat ground switches the kind; an explicit kind axis wins
     assert apply_assignments(base, [("terrain.rms", 1e-3)]).terrain.kind == "rough"

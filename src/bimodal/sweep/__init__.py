@@ -288,7 +288,8 @@ def sweep(config: Config, grid: Mapping[str, str | Sequence[Any]] | Grid,
     policy = DurationPolicy(cap=cap, window_min=window_min, window_periods=window_periods,
                             fixed=duration, hop_tail=hop_tail, steady_stop=steady_stop)
     check_grid_memory(g.n_cells)
-    prestart(executor)   # the pool's fork server loads the core while the cells are checked
+    # the pool's fork server loads the core while the cells are checked
+    prestart(executor if scheduler is None else "dask")
     built = check_cells(config, g)
     inputs = input_digests(config, g.to_json())
     header = make_header(g.to_json(), to_toml(config), policy.to_json(), __version__, g.shape,

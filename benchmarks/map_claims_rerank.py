@@ -9,8 +9,10 @@ search's log (fewest failed claims, then the lowest score) are scored again on t
 the 14 ensemble claims as the search scores them (:func:`bimodal.lab.geometry_claims.evaluate`)
 and the nine map claims on what ``bimodal reproduce`` runs (the 21 x 21 Fig. 17(b) grid and
 the experiment's 25 conditions, 8 phases each). Does any candidate of the search pass the
-region-edge claims, and at what price in the other claims? Prints a markdown table whose
-first line is the marker a doc carries. About 110 CPU-s per candidate.
+region-edge claims, and at what price in the other claims? Prints two markdown tables, each
+first line the marker a doc carries: the candidates, and each map claim's verdicts on the
+proxy against the full map over them (is the proxy valid where the search ranked?). About
+60 CPU-s per candidate.
 """
 
 from __future__ import annotations
@@ -82,6 +84,20 @@ def main(argv: list[str]) -> int:
         print(f"| #{r['flat']} | {r['x'][0] * 1e3:.1f} | {n - gc.n_failed(r)} of {n} |"
               f" {passed_full} of {n} | " + " | ".join(cells) + " | "
               + (", ".join(vib_fail) or "none") + " |")
+    # the proxy's verdicts (re-scored here) against the full map's, claim by claim: is the
+    # proxy valid over the candidates the search ranked best?
+    print(f"\n<!-- measured: benchmarks/map_claims_rerank.py --top {a.top}, core sha256"
+          f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    print("| map claim | pass on the proxy | pass on the full map |"
+          " same verdict |")
+    print("|---|---|---|---|")
+    for k in map_keys:
+        proxy = [bool(r["claims"][k]["holds"]) for r, _c in rows]
+        on_full = [bool(c[k]["holds"]) for _r, c in rows]
+        same = sum(x == y for x, y in zip(proxy, on_full, strict=True))
+        print(f"| {k} | {sum(proxy)} of {len(rows)} | {sum(on_full)} of {len(rows)} |"
+              f" {'**' if same < len(rows) else ''}{same} of {len(rows)}"
+              f"{'**' if same < len(rows) else ''} |")
     both = [r["flat"] for r, c in rows if all(c[k]["holds"] for k in EDGE)]
     print(f"\n{len(rows)} candidates in {wall:.0f} s wall (2 workers for the ensemble claims,"
           " the process pool for the maps); passing both region-edge claims on the full map: "

@@ -126,6 +126,47 @@ def rough_heights(t: Terrain) -> tuple[float, float, np.ndarray]:
     return t.x_min, dx, h
 
 
+def rough_with_step(t: Terrain, step_height: float, step_x: float,
+                    step_width: float = 1.0e-3) -> tuple[np.ndarray, np.ndarray]:
+    """Points (x, y) (m) of the rough ground ``t`` with a step added: a profile to write as
+    a ``terrain.file`` CSV (the kinds are one per config; docs/planning.md, "The course on
+    rough ground").
+
+    ``t`` is a ``rough`` terrain (its RMS, correlation length, seed and extent). The
+    points are on a grid of ``step_width`` / 8 (the step kind's knots) from ``t.x_min`` to
+    ``t.x_max``: the rough ground's height as the core evaluates it (its C1 cubic) plus
+    the step kind's ramp H (3 u^2 - 2 u^3) across ``step_width``, centred at ``step_x``
+    (so beyond the face the ground is the same texture, H higher).
+    """
+    if t.kind != "rough":
+        raise ConfigError(f"terrain.kind = {t.kind!r} is not allowed here: the ground under"
+                          " the step must be kind = 'rough'")
+    for name, v, lo, hi in (("step_height", step_height, -0.5, 0.5),
+                            ("step_x", step_x, t.x_min, t.x_max),
+                            ("step_width", step_width, 1.0e-4, 0.05)):
+        if not (math.isfinite(v) and lo <= v <= hi):
+            raise ConfigError(f"{name} = {v!r} is out of range: must be {lo:g} to {hi:g} (m)")
+    dx = step_width / STEP_KNOTS_PER_WIDTH
+    n = int(math.floor((t.x_max - t.x_min) / dx + 1e-9)) + 1
+    if n > MAX_KNOTS:
+        raise ConfigError(f"step_width = {step_width!r} is out of range: the profile from"
+                          f" terrain.x_min to terrain.x_max would need {n} points, more than"
+                          f" {MAX_KNOTS}")
+    xs = t.x_min + dx * np.arange(n)
+    u = np.clip((xs - (step_x - 0.5 * step_width)) / step_width, 0.0, 1.0)
+    ys = heights(t, xs) + step_height * (3.0 * u * u - 2.0 * u ** 3)
+    return xs, ys
+
+
+def write_profile_csv(path: str | Path, x: np.ndarray, y: np.ndarray) -> Path:
+    """Write points as a ``terrain.file`` CSV (a header line, then x,y in m, exact
+    round-trip digits), atomically."""
+    from bimodal.util.outputs import write_text
+
+    rows = "".join(f"{float(a)!r},{float(b)!r}\n" for a, b in zip(x, y, strict=True))
+    return write_text(path, "x,y\n" + rows)
+
+
 def _excess_arc(p: np.ndarray, x0: float, dx: float, h: np.ndarray) -> np.ndarray:
     """Excess arc length E_k = S(x_k) - x_k of the core's cubic, with S(0) = 0."""
     from bimodal.core.terrain import arc_length, surface

@@ -47,13 +47,17 @@ def _rise_points(t: Terrain, x0: float, x1: float, width: float) -> list[tuple[f
     while k < xs.size - n:
         rise = float(np.median(h[k:k + n]) - np.median(h[k - n:k]))
         if abs(rise) > MIN_RISE:
-            # the face: the steepest point within the window ahead
-            j = k - n // 2 + int(np.argmax(np.abs(np.diff(h[k - n // 2:k + n // 2]))))
+            # the face: the steepest point from half a width behind k to the end of the
+            # window ahead (the rise is in the window ahead; on a textured profile the
+            # medians part by MIN_RISE up to a width before the face)
+            lo = k - n // 2
+            j = lo + int(np.argmax(np.abs(np.diff(h[lo:k + n]))))
             rise = float(np.median(h[j:j + n]) - np.median(h[j - n:j]))
-            out.append((float(xs[j]), rise))
-            k = j + n
-        else:
-            k += 1
+            if abs(rise) > MIN_RISE:
+                out.append((float(xs[j]), rise))
+                k = j + n
+                continue
+        k += 1
     return out
 
 

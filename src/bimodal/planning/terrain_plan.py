@@ -83,6 +83,11 @@ HOP_GAPS = (0.02, 0.05)
 """Take-off gaps tried: the front face's distance to the step's face (m)."""
 TAKEOFF_TOL = 5.0e-3
 """How close to the take-off point the crawl stops (m)."""
+PROBE_HEIGHT_STEP = 1.0e-3
+"""An obstacle's measured rise is probed as a step of that rise rounded away from zero to
+a multiple of this (m): on a textured profile the rise (the medians either side) varies
+with the texture (9.3-10.6 mm for a 10 mm step on 1 mm RMS ground), the higher step is the
+conservative side for a hop's clearance, and one probe set serves the faces of a class."""
 CLEAR_MARGIN = 5.0e-3
 """A rod tip this far past the face is on the other side (m)."""
 MODES = ("planned", "crawl-only", "hop-only", "scripted")
@@ -129,6 +134,7 @@ class Obstacle:
     crawl_cleared: dict[str, float]   # per force, the fraction of phases that cleared
     hop: HopChoice | None             # the best hop (None: none probed, as where passable)
     hops_tried: tuple[HopChoice, ...] = ()
+    rise: float = math.nan            # the rise measured on the ground (height: as probed)
 
     @property
     def passable(self) -> bool:
@@ -138,6 +144,8 @@ class Obstacle:
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["passable"] = self.passable
+        if math.isnan(self.rise):
+            d["rise"] = None
         return d
 
 
@@ -218,12 +226,22 @@ def _best_hop(hops: list[HopChoice], minimize: str) -> HopChoice | None:
                                     h.duration_s if minimize == "time" else h.energy_J))
 
 
+def probe_height(height: float) -> float:
+    """The step height an obstacle of ``height`` is probed as (:data:`PROBE_HEIGHT_STEP`;
+    a multiple of it is kept as it is)."""
+    q = PROBE_HEIGHT_STEP
+    up = math.copysign(math.ceil(abs(height) / q - 1e-6) * q, height)
+    return height if abs(up - height) < 1e-9 else up
+
+
 def analyse_obstacle(s: Surrogate, x: float, height: float, minimize: str,
                      cache: bool = True, landing: bool = True) -> Obstacle:
-    """Probe one obstacle (cached beside the crawl map, by its height and whether the hops
-    are controlled)."""
+    """Probe one obstacle (cached beside the crawl map, by its probe height
+    (:func:`probe_height`) and whether the hops are controlled). The probes run on a step
+    on flat ground (a textured class's texture is not in them)."""
     from bimodal import __version__
 
+    rise, height = height, probe_height(height)
     parts: list[Any] = [s.key, round(height, 6), PROBE_PHASES, PROBE_GAP, HOP_COMMANDS,
                         HOP_GAPS, CLEAR_MARGIN, __version__, "probe-2"]
     if landing:
@@ -258,7 +276,7 @@ def analyse_obstacle(s: Surrogate, x: float, height: float, minimize: str,
     hops = [HopChoice(**h) for h in raw["hops"]]
     forces = tuple(float(f) for f, c in raw["cleared"].items() if c >= 1.0)
     return Obstacle(x, height, forces, dict(raw["cleared"]), _best_hop(hops, minimize),
-                    tuple(hops))
+                    tuple(hops), rise)
 
 
 # --- the course ---------------------------------------------------------------------

@@ -2,9 +2,10 @@
 
 The ground ahead is cut into **stretches** at its **obstacles** (a rise of more than
 :data:`MIN_RISE` over a body width: a step's face, or a step-like rise of a profile).
-For every obstacle the planner measures, on the obstacle alone (a step of its height on
-the stretch's ground class), two things by simulation, from :data:`PROBE_PHASES`
-initial eccentric phases:
+For every obstacle the planner measures, on the obstacle alone (a step of its height,
+rounded up to :data:`PROBE_HEIGHT_STEP`, on flat ground: a textured class's texture is not
+in the probes), two things by simulation, from :data:`PROBE_PHASES` initial eccentric
+phases:
 
 - **does crawling pass?** For each force of the crawl map, a drive at the map's gentlest
   ramp torque from rest, :data:`PROBE_GAP` in front of the face, until both rod tips are
@@ -28,8 +29,10 @@ clearing, and the crawl maps corrected by what the executed crawl segments did (
 :func:`.executor.run_closed_loop`).
 
 The crawl map is built on the ground with its obstacles removed (for ``step``: flat; a
-``profile`` too, so its texture is not in the map; flat, slope and rough ground are their
-own class), cached like every planning map. The probes are cached beside it.
+``profile`` too, so its texture is not in the map, unless the caller gives the map, as
+``benchmarks/plan_course.py --rough-rms`` gives a rough step course its rough class map;
+flat, slope and rough ground are their own class), cached like every planning map. The
+probes are cached beside it.
 """
 
 from __future__ import annotations
@@ -514,19 +517,29 @@ def _scripted(course: Course, sim: Simulator, goal: float, record, hop, tol: flo
     F, T = g.forces[-1], g.torques[min(1, len(g.torques) - 1)]
     i, j = len(g.forces) - 1, min(1, len(g.torques) - 1)
     sd = (s.steady or {}).get((i, j))
-    v = sd.v if sd is not None else 0.05
     front = _front(sim.config)
     check = 0.25
-
-    coast = 0.5 * v * stop_time(sim.config, F, T, 1e3)   # braking from full speed
+    t_stop = stop_time(sim.config, F, T, 1e3)   # braking from full speed
 
     def drive_until(stop_x: float) -> None:
-        # brake when the coast will about reach stop_x
+        # brake when the coast (half the speed times the stop time) will about reach
+        # stop_x; the speed is the map's steady speed, or where the map has none (a pair
+        # the map calls hopping, as on rough ground) the speed measured over the last 2 s
         t0, xb = sim.t, sim.state.x
         sim.step(check, MotorCommand(F_Md=F, T_Md=T))
-        while (sim.state.x < stop_x - coast and sim.t - t0 < 600
+        past = [(sim.t, sim.state.x)]
+
+        def coast() -> float:
+            if sd is not None:
+                return 0.5 * sd.v * t_stop
+            tb, xb2 = next(((t, x) for t, x in past if t >= sim.t - 2.0 - 1e-9), past[0])
+            return 0.5 * max(sim.state.x - xb2, 0.0) / max(sim.t - tb, check) * t_stop \
+                if sim.t - t0 >= 2.0 else 0.0
+
+        while (sim.state.x < stop_x - coast() and sim.t - t0 < 600
                and not tipped_over(sim.state.theta)):
             sim.step(check)
+            past.append((sim.t, sim.state.x))
         tb = sim.t - t0
         sim.step(stop_time(sim.config, F, T, tb) + g.settle, MotorCommand(brake=True, T_Md=T))
         _settle(sim)
@@ -540,7 +553,7 @@ def _scripted(course: Course, sim: Simulator, goal: float, record, hop, tol: flo
         hop(14.31, 0.132)
         if tipped_over(sim.state.theta):
             return "tipped"
-    if sim.state.x < goal - coast - tol:
+    if sim.state.x < goal - (0.5 * sd.v * t_stop if sd is not None else 0.0) - tol:
         drive_until(goal)
     return "tipped" if tipped_over(sim.state.theta) else ""
 

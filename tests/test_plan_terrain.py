@@ -160,6 +160,22 @@ def test_baselines_run(tiny):
     assert [s.kind for s in hop.segments] == ["hop"]
 
 
+def test_scripted_brakes_on_its_measured_speed_where_the_map_has_none(tiny):
+    # the rough class map has no steady speed for the scripted pair (it calls it hopping):
+    # the rule brakes on the speed of its last 2 s (a 0.05 m/s guess braked at once and the
+    # trip hopped from the start)
+    from dataclasses import replace
+
+    cfg = _step()
+    course = _course(replace(tiny, steady={}), cfg, 0.25, passable=False)
+    res = tp.run_course(course, mode="scripted", tolerance=5e-3)
+    first = res.segments[0]
+    assert first.kind == "crawl" and first.t_brake > 2.0 and first.advanced_m > 0.01
+    assert res.segments[1].kind == "hop"
+    # (it brakes late on so short an approach: 67 mm for the 24 mm to the stop point, the
+    # speed of the last 2 s lagging the ramp; the rough course's approaches are 0.2 m)
+
+
 @pytest.mark.parametrize("kwargs, match", [
     ({"distance": 0.0}, r"distance = 0.0 is out of range: must be > 0 and <= 100 m"),
     ({"distance": 1.0, "mode": "fly"}, r"policy = 'fly' is not known: choose one of planned"),

@@ -2,9 +2,10 @@
 
 The ground ahead is cut into **stretches** at its **obstacles** (a rise of more than
 :data:`MIN_RISE` over a body width: a step's face, or a step-like rise of a profile).
-For every obstacle the planner measures, on the obstacle alone (a step of its height on
-the stretch's ground class), two things by simulation, from :data:`PROBE_PHASES`
-initial eccentric phases:
+For every obstacle the planner measures, on the obstacle alone (a step of its height,
+rounded up to :data:`PROBE_HEIGHT_STEP`, on flat ground: a textured class's texture is not
+in the probes), two things by simulation, from :data:`PROBE_PHASES` initial eccentric
+phases:
 
 - **does crawling pass?** For each force of the crawl map, a drive at the map's gentlest
   ramp torque from rest, :data:`PROBE_GAP` in front of the face, until both rod tips are
@@ -28,8 +29,10 @@ clearing, and the crawl maps corrected by what the executed crawl segments did (
 :func:`.executor.run_closed_loop`).
 
 The crawl map is built on the ground with its obstacles removed (for ``step``: flat; a
-``profile`` too, so its texture is not in the map; flat, slope and rough ground are their
-own class), cached like every planning map. The probes are cached beside it.
+``profile`` too, so its texture is not in the map, unless the caller gives the map, as
+``benchmarks/plan_course.py --rough-rms`` gives a rough step course its rough class map;
+flat, slope and rough ground are their own class), cached like every planning map. The
+probes are cached beside it.
 """
 
 from __future__ import annotations
@@ -83,6 +86,11 @@ HOP_GAPS = (0.02, 0.05)
 """Take-off gaps tried: the front face's distance to the step's face (m)."""
 TAKEOFF_TOL = 5.0e-3
 """How close to the take-off point the crawl stops (m)."""
+PROBE_HEIGHT_STEP = 1.0e-3
+"""An obstacle's measured rise is probed as a step of that rise rounded away from zero to
+a multiple of this (m): on a textured profile the rise (the medians either side) varies
+with the texture (9.3-10.6 mm for a 10 mm step on 1 mm RMS ground), the higher step is the
+conservative side for a hop's clearance, and one probe set serves the faces of a class."""
 CLEAR_MARGIN = 5.0e-3
 """A rod tip this far past the face is on the other side (m)."""
 MODES = ("planned", "crawl-only", "hop-only", "scripted")
@@ -129,6 +137,7 @@ class Obstacle:
     crawl_cleared: dict[str, float]   # per force, the fraction of phases that cleared
     hop: HopChoice | None             # the best hop (None: none probed, as where passable)
     hops_tried: tuple[HopChoice, ...] = ()
+    rise: float = math.nan            # the rise measured on the ground (height: as probed)
 
     @property
     def passable(self) -> bool:
@@ -138,6 +147,8 @@ class Obstacle:
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["passable"] = self.passable
+        if math.isnan(self.rise):
+            d["rise"] = None
         return d
 
 
@@ -218,12 +229,22 @@ def _best_hop(hops: list[HopChoice], minimize: str) -> HopChoice | None:
                                     h.duration_s if minimize == "time" else h.energy_J))
 
 
+def probe_height(height: float) -> float:
+    """The step height an obstacle of ``height`` is probed as (:data:`PROBE_HEIGHT_STEP`;
+    a multiple of it is kept as it is)."""
+    q = PROBE_HEIGHT_STEP
+    up = math.copysign(math.ceil(abs(height) / q - 1e-6) * q, height)
+    return height if abs(up - height) < 1e-9 else up
+
+
 def analyse_obstacle(s: Surrogate, x: float, height: float, minimize: str,
                      cache: bool = True, landing: bool = True) -> Obstacle:
-    """Probe one obstacle (cached beside the crawl map, by its height and whether the hops
-    are controlled)."""
+    """Probe one obstacle (cached beside the crawl map, by its probe height
+    (:func:`probe_height`) and whether the hops are controlled). The probes run on a step
+    on flat ground (a textured class's texture is not in them)."""
     from bimodal import __version__
 
+    rise, height = height, probe_height(height)
     parts: list[Any] = [s.key, round(height, 6), PROBE_PHASES, PROBE_GAP, HOP_COMMANDS,
                         HOP_GAPS, CLEAR_MARGIN, __version__, "probe-2"]
     if landing:
@@ -258,7 +279,7 @@ def analyse_obstacle(s: Surrogate, x: float, height: float, minimize: str,
     hops = [HopChoice(**h) for h in raw["hops"]]
     forces = tuple(float(f) for f, c in raw["cleared"].items() if c >= 1.0)
     return Obstacle(x, height, forces, dict(raw["cleared"]), _best_hop(hops, minimize),
-                    tuple(hops))
+                    tuple(hops), rise)
 
 
 # --- the course ---------------------------------------------------------------------
@@ -496,19 +517,29 @@ def _scripted(course: Course, sim: Simulator, goal: float, record, hop, tol: flo
     F, T = g.forces[-1], g.torques[min(1, len(g.torques) - 1)]
     i, j = len(g.forces) - 1, min(1, len(g.torques) - 1)
     sd = (s.steady or {}).get((i, j))
-    v = sd.v if sd is not None else 0.05
     front = _front(sim.config)
     check = 0.25
-
-    coast = 0.5 * v * stop_time(sim.config, F, T, 1e3)   # braking from full speed
+    t_stop = stop_time(sim.config, F, T, 1e3)   # braking from full speed
 
     def drive_until(stop_x: float) -> None:
-        # brake when the coast will about reach stop_x
+        # brake when the coast (half the speed times the stop time) will about reach
+        # stop_x; the speed is the map's steady speed, or where the map has none (a pair
+        # the map calls hopping, as on rough ground) the speed measured over the last 2 s
         t0, xb = sim.t, sim.state.x
         sim.step(check, MotorCommand(F_Md=F, T_Md=T))
-        while (sim.state.x < stop_x - coast and sim.t - t0 < 600
+        past = [(sim.t, sim.state.x)]
+
+        def coast() -> float:
+            if sd is not None:
+                return 0.5 * sd.v * t_stop
+            tb, xb2 = next(((t, x) for t, x in past if t >= sim.t - 2.0 - 1e-9), past[0])
+            return 0.5 * max(sim.state.x - xb2, 0.0) / max(sim.t - tb, check) * t_stop \
+                if sim.t - t0 >= 2.0 else 0.0
+
+        while (sim.state.x < stop_x - coast() and sim.t - t0 < 600
                and not tipped_over(sim.state.theta)):
             sim.step(check)
+            past.append((sim.t, sim.state.x))
         tb = sim.t - t0
         sim.step(stop_time(sim.config, F, T, tb) + g.settle, MotorCommand(brake=True, T_Md=T))
         _settle(sim)
@@ -522,7 +553,7 @@ def _scripted(course: Course, sim: Simulator, goal: float, record, hop, tol: flo
         hop(14.31, 0.132)
         if tipped_over(sim.state.theta):
             return "tipped"
-    if sim.state.x < goal - coast - tol:
+    if sim.state.x < goal - (0.5 * sd.v * t_stop if sd is not None else 0.0) - tol:
         drive_until(goal)
     return "tipped" if tipped_over(sim.state.theta) else ""
 

@@ -157,3 +157,81 @@ def test_a_hop_that_tips_lands_upright_with_the_controller():
         assert sim.state.omega_M == 0.0
         finals.append(sim.state.q.copy())
     assert np.array_equal(finals[0], finals[1])
+
+
+def _rough(seed=0, rms=0.002):
+    return planning_config(hopping_preset().replace(**{
+        "terrain.kind": "rough", "terrain.rms": rms, "terrain.correlation_length": 0.01,
+        "terrain.seed": seed}))
+
+
+def test_the_landing_controls_parameters_are_checked_in_one_line():
+    from bimodal.model.params import ConfigError
+
+    for kw, field in (({"ground_window": -0.1}, "ground_window"),
+                      ({"ground_window": math.nan}, "ground_window"),
+                      ({"respin": "no"}, "respin"), ({"aim_landing": 1}, "aim_landing"),
+                      ({"ground_T": 0.0}, "ground_T")):
+        with pytest.raises(ConfigError, match=f"LandingControl.{field} = "):
+            LandingControl(**kw)
+
+
+def test_the_ground_line_over_the_body_is_smoother_than_the_tangent_on_rough_ground():
+    # 2 mm RMS, 10 mm correlation length: the tangent's angle varies by tenths of a radian
+    # along the ground, the line over the body's width by hundredths; on flat ground and
+    # with no window both are the tangent of landing._ground
+    from bimodal.model.terrain import heights
+    from bimodal.planning.landing import _ground, _ground_line
+
+    cfg = _rough()
+    xs = np.linspace(0.0, 1.0, 101)
+    tangent = np.array([_ground(cfg, x)[1] for x in xs])
+    line = np.array([_ground_line(cfg, x, 0.15)[1] for x in xs])
+    assert tangent.std() > 0.1 and line.std() < 0.03
+    assert [_ground_line(cfg, x, 0.0) for x in xs[:5]] == [_ground(cfg, x) for x in xs[:5]]
+    u = np.linspace(0.5 - 0.075, 0.5 + 0.075, 21)
+    slope, h0 = np.polyfit(u - 0.5, heights(cfg.terrain, u), 1)
+    assert _ground_line(cfg, 0.5, 0.15) == pytest.approx((h0, math.atan(slope)), abs=1e-12)
+    flat = planning_config(hopping_preset())
+    assert _ground_line(flat, 0.3, 0.15) == (0.0, 0.0)
+
+
+def test_on_rough_ground_the_body_width_line_lands_upright_where_the_tangent_tips():
+    # measured (benchmarks/landing_brake.py, 2 mm RMS seed 0, phase 0, 10 N / 132 mN m):
+    # aimed at the tangent the hop tips over (theta +1.97) and draws 36 J, the rotor
+    # chasing the bumps passing under the CoM; aimed at the line over 0.15 m it ends
+    # upright with 6 J
+    from bimodal.planning.stall import full_ramp_time
+
+    cfg = _rough().replace(**{"motor.theta_M0": 0.0})
+    tb = full_ramp_time(cfg, 10.0, 0.132)
+    out = {}
+    for w in (0.0, 0.15):
+        sim = Simulator(cfg)
+        sim.reset()
+        controlled_hop(sim, 10.0, 0.132, tb, 3.0, LandingControl(ground_window=w))
+        e = sim.result()["energy_drawn"].values
+        out[w] = (tipped_over(sim.state.theta), float(e[-1] - e[0]))
+    assert out[0.0][0] and not out[0.15][0]
+    assert out[0.15][1] < 0.5 * out[0.0][1]
+
+
+def test_without_respin_a_bounce_never_speeds_the_rotor_up():
+    # 2 mm RMS seed 0, phase 0, 10 N / 132 mN m: with respin (the default) the bounces'
+    # commands speed the rotor up again (by up to 5 rad/s between commands); without it
+    # every command after the first touch-down is below the one before
+    from bimodal.planning.stall import full_ramp_time
+
+    cfg = _rough().replace(**{"motor.theta_M0": 0.0})
+    tb = full_ramp_time(cfg, 10.0, 0.132)
+    steps = {}
+    for respin in (True, False):
+        sim = Simulator(cfg)
+        sim.reset()
+        rec = controlled_hop(sim, 10.0, 0.132, tb, 3.0,
+                             LandingControl(respin=respin, ground_window=0.15))
+        assert rec.lifted and rec.flights > 1 and rec.t_stopped > rec.t_touchdown
+        after = [w for t, w in rec.commands if t > rec.t_touchdown]
+        assert len(after) > 5
+        steps[respin] = float(np.diff(after).max())
+    assert steps[True] > 1.0 and steps[False] < 0.0

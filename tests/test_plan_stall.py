@@ -173,3 +173,13 @@ def test_the_command_line_takes_stall_hops_off_by_default(flag, monkeypatch, tmp
     code, out, err = run_main(["plan", "--distance", "0.5", "--json", *flag])
     assert code == 0, (out, err)
     assert seen["stall_hops"] is bool(flag)
+
+
+def test_a_stall_hop_lands_on_the_ground_line_over_the_body_and_brakes_firmer():
+    from bimodal.planning.landing import LandingControl
+
+    cfg = hopping_preset()
+    ctl = st.stall_landing(cfg)
+    assert ctl.ground_window == cfg.body.width == 0.15
+    assert ctl.ground_T == st.STALL_GROUND_T == 3.0e-3 > LandingControl().ground_T
+    assert ctl.respin and not ctl.aim_landing

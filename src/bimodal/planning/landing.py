@@ -55,7 +55,7 @@ from bimodal.model.params import Config, ConfigError
 from bimodal.simulation.simulator import MotorCommand, SimState, Simulator
 
 __all__ = ["LandingControl", "LandingRecord", "angular_momentum_G", "controlled_hop",
-           "flight_command", "rate_for_rotor_speed", "rate_per_rotor_speed",
+           "flight_command", "landing_ground", "rate_for_rotor_speed", "rate_per_rotor_speed",
            "rotor_speed_for_rate", "time_to_touchdown"]
 
 
@@ -127,7 +127,16 @@ class LandingControl:
     within ``deadband`` (rad/s) of the one in force is not commanded: the body's attitude
     wobbles with the eccentric weight's turn (about 5e-4 rad on the preset), and following
     it re-spins the rotor every period (measured on the preset's hop: +-0.15 rad/s of
-    command at the weight's period, 1.4 J of positive work in one flight).
+    command at the weight's period, 1.4 J of positive work in one flight). ``ground_T``
+    (N m): the brake on the ground. ``respin``: in a flight after the first touch-down (a
+    bounce) the rotor may be sped up again to hold the attitude (True) or only held or
+    slowed (False: the command is capped at the rotor's present speed).
+    ``ground_window`` (m): upright is taken on the least-squares line of the ground over
+    this width (0: the ground's tangent at one point; on 2 mm RMS rough ground with a 10 mm
+    correlation length the tangent's angle has an RMS of 0.26 rad, the line over the body's
+    0.15 m width 0.015 rad). ``aim_landing``: the ground is taken under the CoM's predicted
+    touch-down point (x + x' t_go, the time left to touch-down from the present height),
+    not under its present x.
     """
 
     period: float = 0.02
@@ -135,16 +144,27 @@ class LandingControl:
     tau_min: float = 0.25
     tau_max: float = 2.0
     ground_T: float = 1.5e-3
+    respin: bool = True
+    ground_window: float = 0.0
+    aim_landing: bool = False
     T_max: float | None = None
     omega_max: float | None = None
     rest_height: float | None = None
 
     def __post_init__(self) -> None:
+        if not (isinstance(self.ground_window, int | float)
+                and math.isfinite(self.ground_window) and 0.0 <= self.ground_window <= 1.0):
+            raise ConfigError(f"LandingControl.ground_window = {self.ground_window!r} is not"
+                              " allowed: expected 0 <= ground_window <= 1 m")
         for name in ("period", "deadband", "tau_min", "tau_max", "ground_T"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise ConfigError(f"LandingControl.{name} = {v!r} is not allowed: expected a"
                                   " positive number")
+        for name in ("respin", "aim_landing"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(f"LandingControl.{name} = {getattr(self, name)!r} is not"
+                                  " allowed: expected True or False")
         if self.tau_min > self.tau_max:
             raise ConfigError(f"LandingControl.tau_min = {self.tau_min!r} is above tau_max ="
                               f" {self.tau_max!r}")
@@ -153,7 +173,7 @@ class LandingControl:
 @dataclass
 class LandingRecord:
     """What a controlled hop did: lift-off and first touch-down (time, attitude, rate and
-    rotor speed), and the final attitude."""
+    rotor speed), and when the rotor stopped on the ground (``t_stopped``)."""
 
     lifted: bool = False
     t_liftoff: float = math.nan
@@ -162,6 +182,7 @@ class LandingRecord:
     omega_M_liftoff: float = math.nan
     L_G_liftoff: float = math.nan
     t_touchdown: float = math.nan
+    t_stopped: float = math.nan
     theta_touchdown: float = math.nan
     rate_touchdown: float = math.nan
     omega_M_touchdown: float = math.nan
@@ -183,11 +204,20 @@ def _ground(config: Config, x: float) -> tuple[float, float]:
     return float(heights(t, np.array([x]))[0]), float(ground_angle(t, x))
 
 
-def time_to_touchdown(config: Config, state: SimState, rest_height: float) -> float:
-    """Seconds until the CoM, falling ballistically, is ``rest_height`` above the ground
-    under its present x (0 when it already is below)."""
+def _ground_line(config: Config, x: float, window: float) -> tuple[float, float]:
+    """(height, angle) at x of the least-squares line of the ground over ``window`` m
+    centred on x (the tangent at x when ``window`` is 0)."""
+    if window <= 0.0 or config.terrain.kind == "flat":
+        return _ground(config, x)
+    from bimodal.model.terrain import heights
+
+    u = np.linspace(x - 0.5 * window, x + 0.5 * window, 21)
+    slope, h0 = np.polyfit(u - x, heights(config.terrain, u), 1)
+    return float(h0), math.atan(float(slope))
+
+
+def _fall_time(config: Config, state: SimState, h: float, rest_height: float) -> float:
     g = config.environment.g
-    h, _ = _ground(config, state.x)
     dy = state.y - (h + rest_height)
     vy = state.velocity[1]
     if g <= 0.0:
@@ -196,11 +226,35 @@ def time_to_touchdown(config: Config, state: SimState, rest_height: float) -> fl
     return max((vy + math.sqrt(disc)) / g, 0.0) if disc > 0 else 0.0
 
 
+def time_to_touchdown(config: Config, state: SimState, rest_height: float) -> float:
+    """Seconds until the CoM, falling ballistically, is ``rest_height`` above the ground
+    under its present x (0 when it already is below)."""
+    h, _ = _ground(config, state.x)
+    return _fall_time(config, state, h, rest_height)
+
+
+def landing_ground(config: Config, state: SimState, ctl: LandingControl,
+                   rest_height: float) -> tuple[float, float, float]:
+    """(time to touch-down s, ground height m, ground angle rad) the controller aims at:
+    under the present x or the predicted touch-down point (``ctl.aim_landing``, two
+    fixed-point passes), on the ground's line over ``ctl.ground_window``."""
+    x = state.x
+    h, a = _ground_line(config, x, ctl.ground_window)
+    t = _fall_time(config, state, h, rest_height)
+    if ctl.aim_landing:
+        for _ in range(2):
+            if not math.isfinite(t):
+                break
+            h, a = _ground_line(config, state.x + state.velocity[0] * t, ctl.ground_window)
+            t = _fall_time(config, state, h, rest_height)
+    return t, h, a
+
+
 def flight_command(config: Config, state: SimState, ctl: LandingControl, omega_max: float,
                    T_max: float, rest_height: float) -> MotorCommand:
     """The motor command for one control period in flight (module docstring)."""
     L_G = angular_momentum_G(config, state)
-    _, up = _ground(config, state.x)
+    t_go, _, up = landing_ground(config, state, ctl, rest_height)
     e = wrap(state.theta - up)
     # the body rates the rotor's speeds [0, omega_max] allow: turn the other way round to
     # the next upright when the nearest one needs a rate of a sign it cannot have
@@ -210,8 +264,7 @@ def flight_command(config: Config, state: SimState, ctl: LandingControl, omega_m
         e += 2.0 * math.pi
     elif e > FLIP_ANGLE and w_lo > -RATE_EPS:
         e -= 2.0 * math.pi
-    tau = min(max(0.25 * time_to_touchdown(config, state, rest_height), ctl.tau_min),
-              ctl.tau_max)
+    tau = min(max(0.25 * t_go, ctl.tau_min), ctl.tau_max)
     w_cmd = rotor_speed_for_rate(config, L_G, -e / tau)
     w_cmd = min(max(w_cmd, 0.0), omega_max)
     if w_cmd <= 0.0:
@@ -238,7 +291,7 @@ def controlled_hop(sim: Simulator, F: float, T: float, t_brake: float, settle: f
     if ctl.rest_height is not None:
         rest_h = ctl.rest_height
     else:
-        h0, _ = _ground(cfg, sim.state.x)
+        h0, _ = _ground_line(cfg, sim.state.x, ctl.ground_window)
         rest_h = sim.state.y - h0
     rec = LandingRecord()
     t0 = sim.t
@@ -261,7 +314,10 @@ def controlled_hop(sim: Simulator, F: float, T: float, t_brake: float, settle: f
     held = math.nan     # the speed commanded in flight and still in force
     while sim.t < t0 + max_time:
         if air:
-            cmd = flight_command(cfg, st, ctl, omega_max, T_max, rest_h)
+            cap = omega_max
+            if not ctl.respin and not math.isnan(rec.t_touchdown):
+                cap = min(omega_max, max(st.omega_M, 0.0))
+            cmd = flight_command(cfg, st, ctl, cap, T_max, rest_h)
             w = cmd.speed(cfg)
             if abs(w - held) < ctl.deadband:
                 cmd = None
@@ -280,6 +336,7 @@ def controlled_hop(sim: Simulator, F: float, T: float, t_brake: float, settle: f
             rec.flights += 1
         air = now
         if not air and st.omega_M <= 0.0:
+            rec.t_stopped = st.t
             break
     sim.step(settle, ground_cmd)
     _settle(sim)

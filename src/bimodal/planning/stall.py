@@ -31,6 +31,7 @@ import numpy as np
 
 from bimodal.core import layout as L
 from bimodal.model.params import Config
+from bimodal.planning.landing import LandingControl
 from bimodal.simulation.simulator import SimState, Simulator
 
 STALL_FRACTION = 0.25
@@ -47,6 +48,11 @@ STALL_MIN_ADVANCE = 0.03
 STALL_MIN_SUCCESS = 0.5
 """A hop is taken only if it succeeded in at least this fraction of its probes: one that
 tips the robot over more often than not is worse than crawling on."""
+STALL_GROUND_T = 3.0e-3
+"""The brake on the ground after a controlled stall hop (N m; the landing controller's
+default is 1.5e-3): on 2 mm RMS rough ground it stops the rotor sooner (touch-down to
+rotor stopped 12-29 s, mean per command, against 20-38 s) with the same upright count
+(benchmarks/landing_brake.py)."""
 STALL_HOPS = ((10.0, 0.132, True), (14.31, 0.132, True), (10.0, 0.08, True),
               (14.31, 0.08, True), (4.0, 0.132, True), (6.0, 0.132, True),
               (2.0, 0.132, False), (4.0, 0.132, False), (6.0, 0.132, False),
@@ -121,15 +127,22 @@ def full_ramp_time(config: Config, F: float, T: float) -> float:
     return config.motor.J_M * omega_of(config, F) / T
 
 
+def stall_landing(config: Config) -> LandingControl:
+    """The landing controller of a stall hop: upright on the ground's line over the body's
+    width (:attr:`.LandingControl.ground_window`), braked at :data:`STALL_GROUND_T` once
+    down (docs/planning.md, "The landing on rough ground")."""
+    return LandingControl(ground_window=config.body.width, ground_T=STALL_GROUND_T)
+
+
 def run_hop(sim: Simulator, F: float, T: float, landing: bool, settle: float) -> None:
-    """One hop from rest: a full ramp, then the landing controller (``landing``) or the
-    brake."""
+    """One hop from rest: a full ramp, then the landing controller (``landing``,
+    :func:`stall_landing`) or the brake."""
     from bimodal.planning.executor import _segment
     from bimodal.planning.landing import controlled_hop
 
     tb = full_ramp_time(sim.config, F, T)
     if landing:
-        controlled_hop(sim, F, T, tb, settle)
+        controlled_hop(sim, F, T, tb, settle, stall_landing(sim.config))
     else:
         _segment(sim, F, T, tb, settle)
 

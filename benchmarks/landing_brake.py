@@ -3,7 +3,7 @@ upright", "The brake after the landing").
 
 Run: python benchmarks/landing_brake.py [--ground flat|rough] [--rms 0.002]
      [--terrain-seeds 0 1] [--phases 4] [--brakes 1.5 3 5 8] [--no-respin]
-     [--window 0.15] [--aim-landing]
+     [--window 0.15] [--aim-landing] [--ground-stats]
      [--commands 10:0.132 14.31:0.132 ...]
 
 The hopping preset's robot at 1.25e-3 G, each hop command (F_Md N : T_Md N m, a full ramp)
@@ -18,6 +18,8 @@ Upright: |theta| <= 0.6 rad modulo a turn at the end, at rest. Columns: upright,
 CoM's advance (mean ± sd over phases and grounds), the time from the first touch-down
 until the rotor stopped on the ground, the hop's duration and energy drawn (means), the
 flights per hop (first flight and bounces).
+``--ground-stats`` prints only the RMS and the largest angle of the ground's tangent and of
+its line over the window (the body's width when none is given), over x = 0-1.5 m.
 Prints a markdown table whose first line is the measured marker of tests/test_doc_tables.py,
 per-run lines on stderr.
 """
@@ -53,6 +55,9 @@ def main() -> None:
                     help="LandingControl.ground_window (m; 0: the tangent at a point)")
     ap.add_argument("--aim-landing", action="store_true",
                     help="LandingControl.aim_landing: the ground under the touch-down point")
+    ap.add_argument("--ground-stats", action="store_true",
+                    help="only print the RMS and largest angle of the ground's tangent and of"
+                         " its line over --window (or the body width), 0-1.5 m, per seed")
     ap.add_argument("--commands", nargs="+",
                     default=["4:0.132", "6:0.132", "10:0.08", "10:0.132", "14.31:0.08",
                              "14.31:0.132"])
@@ -86,6 +91,19 @@ def main() -> None:
                         "terrain.correlation_length": 0.01, "terrain.seed": k})))
                    for k in args.terrain_seeds]
     respin = not args.no_respin
+    if args.ground_stats:
+        from bimodal.planning.landing import _ground, _ground_line
+
+        xs = np.linspace(0.0, 1.5, 601)
+        for gname, cfg in grounds:
+            w = args.window or cfg.body.width
+            tan = np.array([_ground(cfg, x)[1] for x in xs])
+            line = np.array([_ground_line(cfg, x, w)[1] for x in xs])
+            print(f"{gname}: ground angle over x = 0-1.5 m (601 points): tangent RMS"
+                  f" {np.sqrt(np.mean(tan ** 2)):.3f} rad, largest {np.abs(tan).max():.3f};"
+                  f" line over {w:g} m RMS {np.sqrt(np.mean(line ** 2)):.3f} rad, largest"
+                  f" {np.abs(line).max():.3f}")
+        return
     rows = []
     for F, T in commands:
         for b in args.brakes:

@@ -26,7 +26,9 @@ a flight (no corner and no rod tip on the ground) it measures the attitude theta
 w, the rotor speed omega_M and the height, computes L_G by (L), the time left to touch-down
 (the CoM falling ballistically to its rest height above the ground under it) and asks for
 a body rate that brings the attitude to upright on the local ground (theta = ground angle
-+ 2 pi k, the nearest k) with a time constant of a quarter of the time left (clipped to
++ 2 pi k, the nearest k; the ground's tangent under the CoM, or with ``ground_window`` the
+least-squares line of the ground over that width, which on rough ground is what the body
+stands on) with a time constant of a quarter of the time left (clipped to
 ``tau_min``-``tau_max``)::
 
     w_des = -wrap(theta - theta_up) / tau,

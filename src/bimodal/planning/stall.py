@@ -55,14 +55,17 @@ rotor stopped 12-29 s, mean per command, against 20-38 s) with the same upright 
 (benchmarks/landing_brake.py)."""
 STALL_HOPS = ((10.0, 0.132, True), (14.31, 0.132, True), (10.0, 0.08, True),
               (14.31, 0.08, True), (4.0, 0.132, True), (6.0, 0.132, True),
+              (1.0, 0.132, True), (2.0, 0.132, True),
               (2.0, 0.132, False), (4.0, 0.132, False), (6.0, 0.132, False),
               (8.0, 0.132, False))
 """(F_Md N, T_Md N m, landing controller) of the hops probed at a stall: the obstacle
-hops of :data:`.terrain_plan.HOP_COMMANDS` with the controller, two smaller controlled
-hops (about 0.3 m on flat ground) and four small uncontrolled ones at 132 mN m (ramp then
-brake; 4 and 6 N advance about 0.09 m and end upright in 8 of 8 phases on flat ground,
-docs/planning.md "Landing upright"; the hop scan found 1-8 N hops upright, 3-15 cm), so
-that a stall near the goal has a hop that fits."""
+hops of :data:`.terrain_plan.HOP_COMMANDS` with the controller, four smaller controlled
+hops (4 and 6 N: about 0.3 m on flat ground; 1 and 2 N: 0.07-0.16 +- 0.08 m on 2 mm RMS
+rough ground, upright in 13-14 of 16, added after the trip on terrain seed 2 stalled 335 mm
+short with no hop small enough, docs/planning.md) and four small uncontrolled ones at 132
+mN m (ramp then brake; 4 and 6 N advance about 0.09 m and end upright in 8 of 8 phases on
+flat ground, docs/planning.md "Landing upright"; the hop scan found 1-8 N hops upright,
+3-15 cm), so that a stall near the goal has a hop that fits."""
 
 
 @dataclass(frozen=True)

@@ -60,8 +60,9 @@ def test_the_class_map_counts_each_realization_as_members():
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="documented gap (docs/planning.md, 'Limits'): on 2 mm RMS"
-                   " rough ground the crawls stall (seed 0: -806 mm of 1 m) and no hop out of a"
-                   " stall lands reliably (planning/stall.py: 0 of 6 seeds)")
+                   " rough ground the crawls stall (seed 0: -806 mm of 1 m); the stall hops"
+                   " (planning/stall.py, off by default) arrive on 6 of 9 seeds, 1 of 3 held"
+                   " out")
 def test_the_rough_trip_arrives_within_5_percent():
     from bimodal.planning import plan
 

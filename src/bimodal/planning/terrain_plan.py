@@ -40,6 +40,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+from collections import deque
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
@@ -527,12 +528,14 @@ def _scripted(course: Course, sim: Simulator, goal: float, record, hop, tol: flo
         # the map calls hopping, as on rough ground) the speed measured over the last 2 s
         t0, xb = sim.t, sim.state.x
         sim.step(check, MotorCommand(F_Md=F, T_Md=T))
-        past = [(sim.t, sim.state.x)]
+        past = deque([(sim.t, sim.state.x)])   # the samples of the last 2 s
 
         def coast() -> float:
             if sd is not None:
                 return 0.5 * sd.v * t_stop
-            tb, xb2 = next(((t, x) for t, x in past if t >= sim.t - 2.0 - 1e-9), past[0])
+            while len(past) > 1 and past[0][0] < sim.t - 2.0 - 1e-9:
+                past.popleft()
+            tb, xb2 = past[0]
             return 0.5 * max(sim.state.x - xb2, 0.0) / max(sim.t - tb, check) * t_stop \
                 if sim.t - t0 >= 2.0 else 0.0
 

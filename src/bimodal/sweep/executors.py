@@ -47,16 +47,17 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-_warm = [False]
+_warm = False
 
 
 def warm_up() -> None:
     """Import the model and load its compiled core (numba cache) with a 10 ms run, so a
     worker's first cell does not carry that cost in its ``wall_time``. Once per process: a
     worker forked from the warm fork server (:mod:`.worker_preload`) inherits it."""
-    if _warm[0]:
+    global _warm
+    if _warm:
         return
-    _warm[0] = True
+    _warm = True
     try:
         from bimodal.analysis.metrics import analyse
         from bimodal.model.params import hopping_preset

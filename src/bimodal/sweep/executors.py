@@ -198,6 +198,7 @@ def _iter_process(tasks: Sequence[Any], max_workers: int | None,
             for f in futures:
                 f.cancel()
             procs = list(getattr(ex, "_processes", {}).values())
+            manager = getattr(ex, "_executor_manager_thread", None)
             for p in procs:
                 with contextlib.suppress(Exception):
                     p.terminate()
@@ -205,6 +206,11 @@ def _iter_process(tasks: Sequence[Any], max_workers: int | None,
             for p in procs:
                 with contextlib.suppress(Exception):
                     p.join(timeout=5)
+            # the pool's manager thread closes its wake-up pipe as it sees the workers
+            # gone; left running, it races the interpreter's exit hook, which writes to
+            # that pipe (Python 3.11: "Bad file descriptor" printed at exit after Ctrl-C)
+            if manager is not None:
+                manager.join(timeout=5)
 
 
 def _iter_dask_client(client: Any, tasks: Sequence[Any], fn: Callable = run_cell,

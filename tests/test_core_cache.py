@@ -37,15 +37,6 @@ def _env(**extra: str) -> dict[str, str]:
     return env
 
 
-def test_warm_core_cache_is_found_without_numba_cache_dir(tmp_path):
-    # run from an empty folder, so a check that walks "." finds nothing there
-    proc = subprocess.run([sys.executable, "-c", SCRIPT], cwd=tmp_path, capture_output=True,
-                          text=True, env=_env(PYTHONPATH=str(SRC)), timeout=600)
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    assert proc.stdout.strip() == "0.0"
-    assert "compiling" not in proc.stderr, proc.stderr
-
-
 def test_cache_dir_follows_numba_cache_dir(tmp_path, monkeypatch):
     from bimodal.apps.reproduce import core_cache_dir
 
@@ -133,3 +124,14 @@ def test_a_damaged_cache_file_is_rebuilt_with_one_warning(two_checkouts, damage)
     again = subprocess.run([sys.executable, "-c", CALL_KERNEL], capture_output=True,
                            text=True, timeout=600, env=env)
     assert again.returncode == 0 and "damaged" not in again.stderr, again.stderr[-2000:]
+
+
+# last in the file: on a machine whose cache is cold, the other worker fills the user's cache
+# while this file compiles into its own (tests/conftest.py, LONGEST_FIRST)
+def test_warm_core_cache_is_found_without_numba_cache_dir(tmp_path):
+    # run from an empty folder, so a check that walks "." finds nothing there
+    proc = subprocess.run([sys.executable, "-c", SCRIPT], cwd=tmp_path, capture_output=True,
+                          text=True, env=_env(PYTHONPATH=str(SRC)), timeout=600)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    assert proc.stdout.strip() == "0.0"
+    assert "compiling" not in proc.stderr, proc.stderr

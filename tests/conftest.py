@@ -41,7 +41,7 @@ def chromium():
 # last. SPLIT are long tests that share nothing with their file: each is its own group.
 
 PROCESSES = ("test_ctrl_c", "test_faults", "test_pool_work", "test_sweep_cli",
-             "test_sweep_run")
+             "test_sweep_run", "test_terrain_study")
 """Files of signals, timed stops and process pools: one group, one worker at a time."""
 
 SPLIT = {

@@ -26,12 +26,13 @@ Every number is over the members (phases evenly spread over a turn, as in
 from __future__ import annotations
 
 import argparse
+import contextlib
 import itertools
 import json
 import math
-import multiprocessing
+import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -188,6 +189,8 @@ def plot(summary: dict[str, Any], out_dir: Path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from bimodal.util.outputs import save_figure
+
     rows = summary["rows"]
     paths = []
 
@@ -222,7 +225,7 @@ def plot(summary: dict[str, Any], out_dir: Path) -> list[Path]:
         fig.suptitle(f"ensemble mean +- std over initial phases, 1.25e-3 G ({study})")
         fig.tight_layout()
         p = out_dir / f"terrain_{study}.png"
-        fig.savefig(p, dpi=110)
+        save_figure(fig, p, dpi=110)
         plt.close(fig)
         paths.append(p)
     if not any(r["study"] == "step" for r in rows):
@@ -239,7 +242,7 @@ def plot(summary: dict[str, Any], out_dir: Path) -> list[Path]:
     ax.legend()
     fig.tight_layout()
     p = out_dir / "terrain_step.png"
-    fig.savefig(p, dpi=110)
+    save_figure(fig, p, dpi=110)
     plt.close(fig)
     paths.append(p)
     return paths
@@ -264,29 +267,93 @@ def _mode_bars(ax: Any, rows: list[dict[str, Any]], scale: float, xlabel: str) -
     ax.legend(fontsize=7, loc="lower left")
 
 
-def run_study(out_dir: str | Path, phases: int = 4, workers: int = 2, quick: bool = False,
-              only: tuple[str, ...] = ("slope", "rough", "step"),
-              correlation_length: float = 0.01) -> dict[str, Any]:
-    """Run every member (a process pool of ``workers``), write the JSON and the figures.
+STUDIES = ("slope", "rough", "step")
+MAX_PHASES = 1024
+MAX_WORKERS = 256
 
-    ``only`` picks studies; ``correlation_length`` (m) is that of the rough grounds."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    tasks = [(study, mode, value, changes, phases, i)
-             for study, cases in _cases(quick, correlation_length).items() if study in only
-             for mode, value, changes in cases for i in range(phases)]
+
+def check_study(out_dir: str | Path, phases: int, workers: int, only: tuple[str, ...],
+                correlation_length: float) -> Path:
+    """Refuse bad arguments before any work, each with a one-line
+    :class:`~bimodal.errors.ConfigError` naming the value and what is allowed; returns the
+    output folder (checked writable, not created)."""
+    from bimodal.errors import ConfigError
+    from bimodal.model.params import Config
+    from bimodal.util.outputs import check_output
+
+    for name, v, hi in (("phases", phases, MAX_PHASES), ("workers", workers, MAX_WORKERS)):
+        if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= hi:
+            raise ConfigError(f"--{name} = {v!r}: must be a whole number from 1 to {hi}")
+    bad = [o for o in only if o not in STUDIES]
+    if bad or not only:
+        raise ConfigError(f"--only = {','.join(only)!r}: choose one or more of"
+                          f" {', '.join(STUDIES)} (comma-separated)")
+    try:   # the terrain's own bounds and cross-checks (knots over the ground's length)
+        Config().replace(**{"terrain.kind": "rough",
+                            "terrain.correlation_length": correlation_length})
+    except ConfigError as exc:
+        raise ConfigError(f"--correlation-length: {exc}") from None
+    return check_output(out_dir, "OUT_DIR", directory=True)
+
+
+@dataclass(frozen=True)
+class _MemberTask:
+    """One member as a task of :func:`bimodal.sweep.executors.iter_records`."""
+
+    flat: int
+    member: tuple[str, str, float, dict[str, Any], int, int]
+
+
+def _run_task(task: _MemberTask) -> dict[str, Any]:
+    return {"flat": task.flat, **run_member(task.member)}
+
+
+def run_study(out_dir: str | Path, phases: int = 4, workers: int = 2, quick: bool = False,
+              only: tuple[str, ...] = STUDIES,
+              correlation_length: float = 0.01, progress: bool = False) -> dict[str, Any]:
+    """Run every member (the sweep's process pool of ``workers``; serial for 1), write the
+    JSON and the figures.
+
+    ``only`` picks studies; ``correlation_length`` (m) is that of the rough grounds. Bad
+    arguments raise :class:`~bimodal.errors.ConfigError` before any run. On Ctrl-C the
+    running members are stopped and the finished ones are written to
+    ``terrain_study.json`` with ``"interrupted": true`` (no statistics, no figures), then
+    ``KeyboardInterrupt`` is raised again. ``progress``: a bar of the members on stderr."""
+    from tqdm.auto import tqdm
+
+    from bimodal.sweep.executors import iter_records
+    from bimodal.util.outputs import write_text
+
+    out = check_study(out_dir, phases, workers, tuple(only), correlation_length)
+    tasks = [_MemberTask(k, t) for k, t in enumerate(
+        (study, mode, value, changes, phases, i)
+        for study, cases in _cases(quick, correlation_length).items() if study in only
+        for mode, value, changes in cases for i in range(phases))]
     t0 = time.perf_counter()
-    if workers > 1:
-        ctx = multiprocessing.get_context("forkserver")
-        with ProcessPoolExecutor(workers, mp_context=ctx) as pool:
-            records = list(pool.map(run_member, tasks, chunksize=1))
-    else:
-        records = [run_member(t) for t in tasks]
+    done: dict[int, dict[str, Any]] = {}
+    gen = iter_records(tasks, "process" if workers > 1 else "serial", max_workers=workers,
+                       fn=_run_task)
+    bar = tqdm(total=len(tasks), disable=not progress, unit="member", desc="terrain_study",
+               dynamic_ncols=True)
+    try:
+        with contextlib.closing(gen), bar:
+            for rec in gen:
+                done[rec.pop("flat")] = rec
+                bar.update(1)
+    except KeyboardInterrupt:
+        out.mkdir(exist_ok=True)
+        write_text(out / "terrain_study.json", json.dumps(
+            {"interrupted": True, "phases": phases, "members": len(tasks),
+             "finished": len(done), "correlation_length": correlation_length,
+             "records": [done[k] for k in sorted(done)]}, indent=1, default=str))
+        raise
+    records = [done[k] for k in sorted(done)]   # the order of the tasks, whatever finished first
     summary = summarise(records)
     summary.update({"phases": phases, "members": len(records),
                     "correlation_length": correlation_length,
                     "wall_s": time.perf_counter() - t0, "records": records})
-    (out / "terrain_study.json").write_text(json.dumps(summary, indent=1, default=str))
+    out.mkdir(exist_ok=True)
+    write_text(out / "terrain_study.json", json.dumps(summary, indent=1, default=str))
     plot(summary, out)
     return summary
 
@@ -300,9 +367,21 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--only", default="slope,rough,step", help="studies, comma-separated")
     ap.add_argument("--correlation-length", type=float, default=0.01,
                     help="correlation length of the rough grounds (m)")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     a = ap.parse_args(argv)
-    s = run_study(a.out_dir, a.phases, a.workers, a.quick, tuple(a.only.split(",")),
-                  a.correlation_length)
+    from bimodal.errors import BimodalError
+
+    try:
+        s = run_study(a.out_dir, a.phases, a.workers, a.quick,
+                      tuple(o for o in a.only.split(",") if o), a.correlation_length,
+                      progress=not a.no_progress)
+    except BimodalError as exc:
+        print(f"terrain_study: {exc}", file=sys.stderr)
+        sys.exit(2)
+    except KeyboardInterrupt:
+        print(f"terrain_study: interrupted; the finished members are in"
+              f" {str(Path(a.out_dir) / 'terrain_study.json')!r}", file=sys.stderr)
+        sys.exit(130)
     for row in s["rows"]:
         v, d = row["velocity_ground"], row["hop_distance"]
         extra = f" cleared {row['cleared_fraction']:.2f}" if "cleared_fraction" in row else ""
@@ -314,4 +393,8 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    # run from the module under its own name, not __main__: the pool's workers unpickle
+    # its member tasks by that name (they do not import the main script: sweep/executors.py)
+    from bimodal.apps.terrain_study import main as _main
+
+    _main()

@@ -348,6 +348,9 @@ def vibration_below(view: Any, torque: float = VIBRATION_TORQUE) -> MapMeasure:
     force = view[fdim].values
     low = mode.sel({tdim: tq[tq <= torque + 1e-12], fdim: force[force > 0]})
     vib = np.isin(low.values.astype(str), list(VIBRATION_MODES))
+    if not vib.size:   # no cell of the map is there (NaN, as numpy's mean, without its warning)
+        return MapMeasure(float("nan"), f"no cell with F_Md > 0 and T_Md <= {torque * 1e3:g}"
+                          " mN m", {"cells": 0})
     return MapMeasure(float(vib.mean()), f"{vib.sum()} of {vib.size} cells",
                       {"cells": int(vib.size)})
 

@@ -33,6 +33,7 @@ def geometry_cmd(
     hop_duration: Annotated[float, typer.Option(help="simulated time of a hopping run in s")] = 1.5,
     map_grid: Annotated[str, typer.Option(help="the map proxy's grid, FORCES;TORQUES as sweep --grid writes them (N; N m)")] = ";".join(PROXY_GRID),
     map_phases: Annotated[int, typer.Option(help="initial phases per cell of the map proxy and of the experiment's 25 conditions")] = 4,
+    map_claims: Annotated[str, typer.Option(help="score the map claims on the proxy (default) or on the full 21 x 21 map and the 25 conditions at --phases, as bimodal reproduce (full: about 4 times the CPU)")] = "proxy",
     progress: Annotated[bool, typer.Option(help="progress bar on stderr")] = True,
 ) -> None:
     """Identify the unpublished numbers (rod roots, CoM, motor axis, the corner's k_x/k_y and
@@ -64,7 +65,7 @@ def geometry_cmd(
                               " '0:10:2;0,0.0015,0.03'")
         settings = ig.Settings(phases=phases, vib_duration=vib_duration,
                                hop_duration=hop_duration, map_grid=parts,  # type: ignore[arg-type]
-                               map_phases=map_phases)
+                               map_phases=map_phases, map_claims=map_claims)
         vib = build_config("vibration", config, set_ or [])
         hop = build_config("hopping", config, set_ or [])
         settings.validate(vib)
@@ -78,7 +79,7 @@ def geometry_cmd(
         fail(str(exc))
     ck = ig.checkpoint_path(out)
     typer.echo(f"identify geometry: population {ig.population_size(popsize)}, budget {budget},"
-               f" {phases} phases, executor {('dask ' + scheduler) if scheduler else executor},"
+               f" {phases} phases, map claims on the {map_claims} map, executor {('dask ' + scheduler) if scheduler else executor},"
                f" checkpoint {ck}", err=True)
     old = signal.signal(signal.SIGTERM, stopping.handler)
     t0 = _time.perf_counter()

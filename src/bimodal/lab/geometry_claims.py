@@ -10,6 +10,12 @@ runs, each over ``phases`` initial eccentric phases:
   9 torques) with ``map_phases`` phases per cell, run as ``bimodal sweep`` runs a cell;
 - the experiment's 25 conditions (Fig. 17(a), Sec. 5.1) with ``map_phases`` phases.
 
+With ``Settings(map_claims="full")`` the map claims are measured on what ``bimodal
+reproduce`` runs instead: the full 21 x 21 Fig. 17(b) grid (:data:`FULL_GRID`) and the 25
+conditions, both at ``phases`` phases; the proxy is not run (its cells and phases are a
+subset of the full map's runs), and its claims are read off that subset for the record
+(``proxy_claims``), bit for bit those a proxy run gives.
+
 Every claim of :data:`~bimodal.analysis.paper.CLAIMS` but ``damping_eq25`` (no geometry in
 it) is measured from those as ``bimodal reproduce`` measures it, on ensemble means; the map
 claims by the functions reproduce itself calls (:mod:`bimodal.analysis.map_claims`). The
@@ -47,6 +53,20 @@ NOT_SCORED = {"damping_eq25": "does not depend on the geometry (Eq. 25 from R_ey
 PROXY_GRID = ("0:10:2", "0,0.0015,0.003,0.0045,0.006,0.012,0.018,0.024,0.03")
 """The map proxy's F_Md (N) and T_Md (N m): the grid of ``bimodal reproduce --quick``."""
 
+FULL_GRID = ("0:10:0.5", "0:0.03:0.0015")
+"""The full Fig. 17(b) map's F_Md (N) and T_Md (N m): the grid of ``bimodal reproduce``."""
+
+MAP_CLAIMS_MODES = ("proxy", "full")
+"""Where the map claims are measured: the proxy (``map_grid``, ``map_phases``; the 25
+conditions at ``map_phases``) or the full map (:data:`FULL_GRID` and the 25 conditions, at
+``phases``), as ``bimodal reproduce`` measures them."""
+
+
+def measured_on(settings: Settings) -> dict[str, str]:
+    """Claims measured on a cheaper map than ``bimodal reproduce`` runs, and on which (none
+    with ``map_claims = "full"``)."""
+    return dict(PROXY) if settings.map_claims == "proxy" else {}
+
 
 @dataclass(frozen=True)
 class Settings:
@@ -66,6 +86,10 @@ class Settings:
         F_Md (N) and T_Md (N m) of the map proxy, as ``bimodal sweep --grid`` writes them.
     map_phases : int
         Initial phases per cell of the map proxy and of the 25 experiment conditions.
+    map_claims : {"proxy", "full"}
+        Where the map claims are measured (:data:`MAP_CLAIMS_MODES`). ``"full"`` ignores
+        ``map_grid`` and ``map_phases`` for the score (they still name the proxy read off the
+        full map for the record).
     """
 
     phases: int = 8
@@ -76,6 +100,7 @@ class Settings:
     torques: tuple[float, ...] = (0.0526, 0.0789, 0.105, 0.132)
     map_grid: tuple[str, str] = PROXY_GRID
     map_phases: int = 4
+    map_claims: str = "proxy"
 
     def validate(self, vib_base: Config) -> None:
         """Raise :class:`ConfigError` for settings no candidate could be scored with."""
@@ -93,6 +118,9 @@ class Settings:
         if not 0.5 <= self.hop_duration <= 60:
             raise ConfigError(f"hop_duration = {self.hop_duration!r} is out of range: must be"
                               " between 0.5 and 60 s (the corner strikes at about 0.28 s)")
+        if self.map_claims not in MAP_CLAIMS_MODES:
+            raise ConfigError(f"map_claims = {self.map_claims!r} is not allowed: expected"
+                              f" {' or '.join(MAP_CLAIMS_MODES)}")
         if 0.219 not in self.forces or 1.0e-3 not in self.gravities:
             raise ConfigError("settings must keep F_Md = 0.219 N and g = 1e-3 G (the claims)")
         try:
@@ -104,7 +132,12 @@ class Settings:
                               " least 2 forces x 2 torques")
 
     def to_json(self) -> dict[str, Any]:
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+        """The settings, JSON-ready; ``map_claims`` only when it is not the proxy, so the
+        checkpoints of the proxy's searches (edition 2) keep their fingerprint."""
+        d = {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+        if d["map_claims"] == "proxy":
+            del d["map_claims"]
+        return d
 
 
 @dataclass(frozen=True)
@@ -145,17 +178,53 @@ def _ensemble(cfg: Config, phases: int) -> tuple[Any, str]:
 
 
 def run_maps(hop_base: Config, settings: Settings) -> tuple[Any, Any]:
-    """The map proxy and the experiment's 25 conditions, as ensemble maps (serial: a
-    candidate runs in one worker)."""
-    from bimodal.analysis.map_claims import EXPERIMENT_FORCES, EXPERIMENT_TORQUES
-    from bimodal.sweep import sweep
+    """The map the map claims are measured on and the experiment's 25 conditions, as
+    ensemble maps (serial: a candidate runs in one worker): the proxy at ``map_phases``, or
+    with ``map_claims = "full"`` the full map and the 25 conditions at ``phases``."""
+    maps = _run_maps(hop_base, settings)
+    return maps[0], maps[1]
 
-    kw = {"executor": "serial", "progress": False, "phases": settings.map_phases}
-    proxy = sweep(hop_base, {"force": settings.map_grid[0], "torque": settings.map_grid[1]},
-                  **kw)
-    exp = sweep(hop_base, {"force": list(EXPERIMENT_FORCES),
-                           "torque": list(EXPERIMENT_TORQUES)}, **kw)
-    return proxy, exp
+
+def _run_maps(hop_base: Config, settings: Settings) -> tuple[Any, Any, Any, Any]:
+    """(map, experiment, proxy map or None, proxy experiment or None): in full mode the
+    proxy's maps are the subset of the full maps' runs (when its grid and phases are one)."""
+    from bimodal.analysis.map_claims import EXPERIMENT_FORCES, EXPERIMENT_TORQUES
+    from bimodal.sweep import reduce_members, sweep, with_phase_axis
+
+    exp_grid = {"force": list(EXPERIMENT_FORCES), "torque": list(EXPERIMENT_TORQUES)}
+    proxy_grid = {"force": settings.map_grid[0], "torque": settings.map_grid[1]}
+    if settings.map_claims == "proxy":
+        kw = {"executor": "serial", "progress": False, "phases": settings.map_phases}
+        return sweep(hop_base, proxy_grid, **kw), sweep(hop_base, exp_grid, **kw), None, None
+    # the members unreduced (sweep(phases=) is this sweep, then reduce_members)
+    full_grid = {"force": FULL_GRID[0], "torque": FULL_GRID[1]}
+    runs = [sweep(hop_base, with_phase_axis(g, settings.phases), executor="serial",
+                  progress=False) for g in (full_grid, exp_grid)]
+    maps = [reduce_members(r) for r in runs]
+    subs = [_subset(runs[0], proxy_grid, settings.phases, settings.map_phases),
+            _subset(runs[1], exp_grid, settings.phases, settings.map_phases)]
+    return maps[0], maps[1], subs[0], subs[1]
+
+
+def _subset(runs: Any, grid: dict[str, Any], phases: int, sub_phases: int) -> Any:
+    """The ensemble map of ``grid`` at ``sub_phases`` phases from the unreduced runs of a
+    larger map at ``phases`` (its cells and phases a subset of those runs), or None when it
+    is not one. The phases 2 pi k / n are bit for bit 2 pi (k s) / (n s)."""
+    from bimodal.sweep import Grid, reduce_members
+    from bimodal.sweep.members import PHASE_KEY
+
+    if phases % sub_phases:
+        return None
+    pdim = next(d for d in runs.dims if runs[d].attrs.get("key") == PHASE_KEY)
+    sel = {}
+    for axis in Grid.from_mapping(grid).axes:
+        dim = next(d for d in runs.dims if runs[d].attrs.get("key") == axis.key)
+        have = {float(v): i for i, v in enumerate(runs[dim].values)}
+        if any(float(v) not in have for v in axis.values):
+            return None
+        sel[dim] = [have[float(v)] for v in axis.values]
+    sel[pdim] = list(range(0, phases, phases // sub_phases))
+    return reduce_members(runs.isel(sel))
 
 
 def evaluate(task: CandidateTask) -> dict[str, Any]:
@@ -165,7 +234,7 @@ def evaluate(task: CandidateTask) -> dict[str, Any]:
     values (its claims fail) and its message in ``errors``. Any other error gives status
     ``error`` and the worst score.
     """
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     rec: dict[str, Any] = {"flat": task.flat, "x": [float(v) for v in task.x]}
     try:
         s = task.settings
@@ -184,13 +253,19 @@ def evaluate(task: CandidateTask) -> dict[str, Any]:
             if err:
                 errors.append(err)
         claims = claims_from_ensembles(vib, hop, s)
-        claims.update(claims_from_maps(*run_maps(hop_base, s)))
+        c1 = time.process_time()
+        the_map, exp, proxy, proxy_exp = _run_maps(hop_base, s)
+        rec["cpu_maps"] = time.process_time() - c1
+        claims.update(claims_from_maps(the_map, exp))
         rec.update({"status": "ok", "errors": errors, "claims": claims,
                     "score": objective(claims)})
+        if proxy is not None and proxy_exp is not None:   # full: what the proxy said
+            rec["proxy_claims"] = claims_from_maps(proxy, proxy_exp)
     except Exception as exc:  # a failing candidate must not stop the search
         rec.update({"status": "error", "errors": [f"{type(exc).__name__}: {exc}"],
                     "claims": {}, "score": float(len(SCORED) + 1)})
     rec["wall_time"] = time.perf_counter() - t0
+    rec["cpu_time"] = time.process_time() - c0   # this worker's CPU: the cost on a shared host
     return rec
 
 

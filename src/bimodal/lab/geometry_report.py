@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from bimodal.lab.geometry_claims import NOT_SCORED, PROXY, SCORED, n_failed
+from bimodal.lab.geometry_claims import NOT_SCORED, SCORED, measured_on, n_failed
 from bimodal.lab.geometry_space import KEYS, NAMES, UNITS, describe, population_size, roots_at
 
 if TYPE_CHECKING:
@@ -133,7 +133,7 @@ def report_data(ident: Identification) -> dict[str, Any]:
                  "scored": len(SCORED), "claims": ident.best["claims"],
                  "errors": ident.best.get("errors", [])},
         "not_scored": NOT_SCORED,
-        "proxy": PROXY,
+        "proxy": measured_on(ident.settings),
         "uniqueness": uniqueness(ident.records, ident.best),
         "best_per_claim": {k: {"flat": r["flat"], "score": r["score"],
                                "distance": r["claims"].get(k, {}).get("distance"),
@@ -170,7 +170,10 @@ def report_markdown(ident: Identification) -> str:
     if b["errors"]:
         lines += ["", "Errors: " + "; ".join(b["errors"])]
     u = d["uniqueness"]
-    lines += ["", "Measured on a proxy: " + "; ".join(f"`{k}` ({v})" for k, v in PROXY.items()),
+    on = measured_on(ident.settings)
+    lines += ["", ("Measured on a proxy: " + "; ".join(f"`{k}` ({v})" for k, v in on.items()))
+              if on else "Map claims measured on the full map and the 25 conditions at"
+              f" {ident.settings.phases} phases, as `bimodal reproduce` measures them.",
               "", "## Is the answer unique?", "",
               f"{u['candidates']} of {u['of']} candidates pass {u['passed']} scored claims,"
               f" as many as the best (#{', #'.join(map(str, u['flats'][:12]))}"

@@ -32,6 +32,8 @@ from typing import Any
 
 from bimodal.errors import CheckpointError
 from bimodal.lab.geometry_claims import (  # noqa: F401 - the public face of the search
+    FULL_GRID,
+    MAP_CLAIMS_MODES,
     NOT_SCORED,
     PROXY,
     SCORED,
@@ -42,6 +44,7 @@ from bimodal.lab.geometry_claims import (  # noqa: F401 - the public face of the
     claims_from_ensembles,
     claims_from_maps,
     evaluate,
+    measured_on,
     n_failed,
     objective,
     run_maps,

@@ -117,7 +117,7 @@ def run(path: Path, todo: list[dict], workers: int) -> None:
                 rec = fut.result()
                 rec["mode"] = futures[fut]
                 write_durable_line(fh, rec)
-                print(f"{mode} #{rec['flat']}: cpu {rec['cpu_time']:.1f} s (maps"
+                print(f"{rec['mode']} #{rec['flat']}: cpu {rec['cpu_time']:.1f} s (maps"
                       f" {rec.get('cpu_maps', float('nan')):.1f} s), wall"
                       f" {rec['wall_time']:.1f} s", flush=True)
 
@@ -180,6 +180,12 @@ def report(path: Path, can: list[dict], todo: list[dict], best: int) -> None:
                           f" ensemble claims {'identical' if ens_same else 'DIFFER'};"
                           f" CPU {fr['cpu_time']:.0f} s full (maps {fr['cpu_maps']:.0f} s)"
                           f" against {pr['cpu_time']:.0f} s proxy (maps {pr['cpu_maps']:.0f} s)")
+    # the log's 23 verdicts (search's core, proxy) against today's core's (the proxy read off
+    # the full map): the bound assumes the core's changes since flipped none
+    logged = {r["flat"]: r for r in can}
+    kept = sum(all(bool(logged[r["flat"]]["claims"][k]["holds"])
+                   == bool((r["proxy_claims"] if k in map_keys else r["claims"])[k]["holds"])
+                   for k in gc.SCORED) for r in rows)
     cpu = sorted(r["cpu_time"] for r in rows)
     maps = sorted(r["cpu_maps"] for r in rows)
     counts = sorted((n - gc.n_failed(r) for r in rows), reverse=True)
@@ -190,6 +196,8 @@ def report(path: Path, can: list[dict], todo: list[dict], best: int) -> None:
               f": they pass {', '.join(map(str, counts))} of {n}, at most {most}"
               if rows else "") + ".")
     if rows:
+        print(f"The log's 23 verdicts (the proxy, the search's core) given again by today's"
+              f" core (the proxy read off the full map): {kept} of {len(rows)} candidates.")
         print(f"CPU per candidate, full mode: {cpu[0]:.0f}-{cpu[-1]:.0f} s (median"
               f" {cpu[len(cpu) // 2]:.0f}), of it the maps {maps[0]:.0f}-{maps[-1]:.0f} s.")
     for line in checks:

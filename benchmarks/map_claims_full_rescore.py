@@ -4,6 +4,8 @@ more on the full map").
 
     python benchmarks/map_claims_full_rescore.py --run FILE.jsonl [--workers 2] [--print]
 
+The run of docs/identification.md is docs/identification/edition2_full_map.jsonl (committed).
+
 The bound. On the 24 candidates ``map_claims_rerank.py --top 24`` scored on the full map,
 every disagreement of the proxy with the full map was optimistic (the proxy passes, the full
 map fails): this script reads that run's validity table from docs/identification.md and
@@ -138,8 +140,12 @@ def report(path: Path, can: list[dict], todo: list[dict], best: int) -> None:
     proxy = {r["flat"]: r for r in recs if r["mode"] == "proxy" and r["status"] == "ok"}
     map_keys = [k for k in gc.SCORED if k in mc.MAP_CLAIMS or k in mc.EXPERIMENT_CLAIMS]
     n = len(gc.SCORED)
-    mark = (f"<!-- measured: benchmarks/map_claims_full_rescore.py --print, core sha256"
-            f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    try:
+        shown = path.resolve().relative_to(ROOT)
+    except ValueError:
+        shown = path
+    mark = (f"<!-- measured: benchmarks/map_claims_full_rescore.py --run {shown} --print, core"
+            f" sha256 {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
     print(mark)
     print("| candidate | roots s (mm) | passed in the log | passed, full map |"
           " " + " | ".join(k.replace("map_", "").replace("exp_", "exp ") for k in map_keys)

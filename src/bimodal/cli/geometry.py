@@ -33,7 +33,7 @@ def geometry_cmd(
     hop_duration: Annotated[float, typer.Option(help="simulated time of a hopping run in s")] = 1.5,
     map_grid: Annotated[str, typer.Option(help="the map proxy's grid, FORCES;TORQUES as sweep --grid writes them (N; N m)")] = ";".join(PROXY_GRID),
     map_phases: Annotated[int, typer.Option(help="initial phases per cell of the map proxy and of the experiment's 25 conditions")] = 4,
-    map_claims: Annotated[str, typer.Option(help="score the map claims on the proxy (default) or on the full 21 x 21 map and the 25 conditions at --phases, as bimodal reproduce (full: about 4 times the CPU)")] = "proxy",
+    map_claims: Annotated[str, typer.Option(help="score the map claims on the proxy (default) or on the full 21 x 21 map and the 25 conditions at --phases, as bimodal reproduce (full: about 3 times the CPU of a candidate)")] = "proxy",
     progress: Annotated[bool, typer.Option(help="progress bar on stderr")] = True,
 ) -> None:
     """Identify the unpublished numbers (rod roots, CoM, motor axis, the corner's k_x/k_y and
@@ -79,8 +79,8 @@ def geometry_cmd(
         fail(str(exc))
     ck = ig.checkpoint_path(out)
     typer.echo(f"identify geometry: population {ig.population_size(popsize)}, budget {budget},"
-               f" {phases} phases, map claims on the {map_claims} map, executor {('dask ' + scheduler) if scheduler else executor},"
-               f" checkpoint {ck}", err=True)
+               f" {phases} phases, map claims on the {map_claims} map, executor"
+               f" {('dask ' + scheduler) if scheduler else executor}, checkpoint {ck}", err=True)
     old = signal.signal(signal.SIGTERM, stopping.handler)
     t0 = _time.perf_counter()
     try:

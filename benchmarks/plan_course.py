@@ -2,6 +2,7 @@
 
 Run: python benchmarks/plan_course.py [--seeds 20] [--heights 0.03 0.01] [--workers 1]
      [--max-wall S] [--no-landing-control] [--rough-rms 0.001 [--rough-correlation-length 0.01]]
+     [--hop-landing auto|tangent|body-width] [--no-stall-hops]
 
 The hopping preset at 1.25e-3 G on flat ground with a step of each height whose face is
 0.3 m ahead of the start's CoM, goal 0.6 m beyond the face (0.9 m from the start).
@@ -9,7 +10,10 @@ For each height and seed (the executed run's initial eccentric phase) it runs th
 terrain-aware planner (time-minimal) and its three baselines (bimodal.planning.
 terrain_plan.MODES): crawl-only, hop-only, scripted. The planner's hops land with the
 landing controller (planning/landing.py; ``--no-landing-control``: without it, the ramp and
-the brake as the baselines' hops). Success: within 5 % of the distance
+the brake as the baselines' hops), upright on the ground's tangent under the CoM on flat
+ground and on its line over the body's width on rough ground (``--hop-landing``, default
+``auto``: terrain_plan.HOP_LANDINGS); its crawls hop out of a stall (planning/stall.py's
+rule; ``--no-stall-hops``: a stalled trip ends, as before). Success: within 5 % of the distance
 (45 mm) and not tipped over. Prints a markdown table (its first line the measured
 marker of tests/test_doc_tables.py), then the wall time.
 
@@ -24,7 +28,8 @@ CLASS_SEEDS, which no trip runs on). The trip seed is also the executed run's ph
 
 Where the planner's analysis finds no obstacle that crawling cannot pass with every
 force of the crawl map, its plan is the crawl-only MDP with the same map and nothing
-removed, so its trips are those of crawl-only; they are not run twice (the table says so).
+removed, so its trips are those of crawl-only (without stall hops, ``--no-stall-hops``);
+they are not run twice (the table says so).
 """
 
 from __future__ import annotations
@@ -88,6 +93,12 @@ def main() -> None:
                          " the trip's seed (0: flat ground)")
     ap.add_argument("--rough-correlation-length", type=float, default=None,
                     help=f"its correlation length (m; default {ROUGH_L:g}, the rough kind's)")
+    ap.add_argument("--hop-landing", default="auto",
+                    choices=("auto", "tangent", "body-width"),
+                    help="where the planner's controlled hops land upright (auto: on the"
+                         " body-width line on rough ground, the tangent elsewhere)")
+    ap.add_argument("--no-stall-hops", action="store_true",
+                    help="the planner's crawls do not hop out of a stall (a stalled trip ends)")
     args = ap.parse_args()
     _check(args)
 
@@ -103,6 +114,7 @@ def main() -> None:
     from bimodal.planning.terrain_plan import MODES, analyse_course, ground_class, run_course
 
     landing = not args.no_landing_control
+    stall_hops = not args.no_stall_hops
     heights = list(args.heights)
     rms = args.rough_rms
     ell = ROUGH_L if args.rough_correlation_length is None else args.rough_correlation_length
@@ -141,9 +153,10 @@ def main() -> None:
         crawl-only's (every obstacle passable with every force of the map)."""
         cfg = course_config(H, seed)
         s = crawl_map(cfg)
-        course = analyse_course(cfg, DISTANCE, s, "time", landing=landing)
-        same = all(o.passable and len(o.crawl_forces) == len(s.grid.forces)
-                   for o in course.obstacles)
+        course = analyse_course(cfg, DISTANCE, s, "time", landing=landing,
+                                hop_landing=args.hop_landing)
+        same = not stall_hops and all(o.passable and len(o.crawl_forces) == len(s.grid.forces)
+                                      for o in course.obstacles)
         analyses[H].append((seed, course, same))
         return course, same
 
@@ -189,7 +202,8 @@ def main() -> None:
             for mode in MODES:
                 if mode == "planned" and same:
                     continue
-                r = run_course(course, mode=mode, minimize="time", tolerance=2e-3, seed=seed)
+                r = run_course(course, mode=mode, minimize="time", tolerance=2e-3, seed=seed,
+                               stall_hops=stall_hops)
                 tipped = r.status == "tipped" or tipped_over(r.result.data["theta"].values[-1])
                 ok = (not tipped) and abs(r.reached_m - DISTANCE) <= 0.05 * DISTANCE
                 done[(H, mode)].append((ok, tipped, r))
@@ -202,6 +216,8 @@ def main() -> None:
                       + "".join(f"; hop {g.F_Md:g} N {g.T_Md * 1e3:g} mN m from CoM"
                                 f" {(x0 - g.remaining_m - g.advanced_m - face) * 1e3:+.0f} mm"
                                 f" of the face, {g.advanced_m * 1e3:.0f} mm" for g in hops)
+                      + (f"; {len(r.stalls)} stalls, {sum(st['taken'] for st in r.stalls)}"
+                         " hopped out" if r.stalls else "")
                       + f" [{time.perf_counter() - t_start:.0f} s]", file=sys.stderr, flush=True)
             if same:
                 done[(H, "planned")] = done[(H, "crawl-only")]
@@ -209,6 +225,10 @@ def main() -> None:
     rows = [(H, m, done[(H, m)]) for H in heights for m in MODES]
     hs = " ".join(f"{h:g}" for h in heights)
     flag = "" if landing else " --no-landing-control"
+    if args.hop_landing != "auto":
+        flag += f" --hop-landing {args.hop_landing}"
+    if not stall_hops:
+        flag += " --no-stall-hops"
     if rms:
         flag += f" --rough-rms {rms:g}"
         if args.rough_correlation_length is not None:

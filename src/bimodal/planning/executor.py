@@ -164,13 +164,7 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
     """
     from bimodal.planning.forecast import forecast
     from bimodal.planning.planner import Policy
-    from bimodal.planning.stall import (
-        STALL_FRACTION,
-        StallWatch,
-        choose_stall_hop,
-        probe_stall_hops,
-        run_hop,
-    )
+    from bimodal.planning.stall import StallHopper, forget_stalled
 
     fc = forecast(policy, distance, max_segments=max_segments) if with_forecast else None
 
@@ -180,9 +174,7 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
     x0 = sim.state.x
     segs: list[SegmentRecord] = []
     ratios: dict[tuple[int, int], list[float]] = {}
-    stalls: list[dict[str, Any]] = []
-    earlier: list = []      # the probes of the earlier stalls (stall.choose_stall_hop)
-    watch = StallWatch()
+    hopper = StallHopper(policy.minimize)
     status = ""
     e_prev = 0.0
 
@@ -226,20 +218,14 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
         # every segment of the map counts (on rough ground the mode classifier calls most
         # long drives hopping), against the map's own prediction (the corrections learn
         # the stall itself)
-        if not (stall_hops and watch.observe(a.d_mean, adv)):
+        if not (stall_hops and hopper.observe(a.d_mean, adv)):
             continue
         room = distance - (sim.state.x - x0)
-        probes = probe_stall_hops(sim, s.grid.settle)
-        h = choose_stall_hop(probes, room, policy.minimize, earlier)
-        earlier.append(probes)
-        stalls.append({"segment": k, "x_m": float(sim.state.x - x0), "room_m": float(room),
-                       "probes": [asdict(p) for p in probes],
-                       "hop": None if h is None else asdict(h), "taken": False})
+        h = hopper.choose(sim, s.grid.settle, room, k, sim.state.x - x0)
         if h is None or len(segs) >= max_segments:
             continue
         t0, x_before = sim.t, sim.state.x
-        stalls[-1]["taken"] = True
-        run_hop(sim, h.F_Md, h.T_Md, h.landing, s.grid.settle)
+        hopper.hop(sim, h, s.grid.settle)
         e_now = _energy(sim.result())
         segs.append(SegmentRecord(len(segs), "hop", h.F_Md, h.T_Md, h.t_brake, t0, sim.t - t0,
                                   h.advance_m, h.advance_sd_m, float(sim.state.x - x_before),
@@ -250,14 +236,12 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
             status = "tipped"
             break
         if learn:
-            # what the crawls did against the bump left behind is not the ground ahead
-            ratios = {key: kept for key, v in ratios.items()
-                      if (kept := [q for q in v if q >= STALL_FRACTION])}
+            ratios = forget_stalled(ratios)
             policy = solve(ratios, a)
     res = _finish("planned", policy.minimize, distance, policy.tolerance, sim, x0, segs,
                   status, s.source)
     res.forecast = fc
-    res.stalls = stalls
+    res.stalls = hopper.stalls
     return res
 
 

@@ -18,6 +18,11 @@ one of highest success, then the cheapest per metre advanced (duration or energy
 plan's objective: on open ground a hop is part of the way, not a fixed obstacle). With
 no such hop the robot crawls on and the rule waits for the next stall.
 
+The rule of a trip (the watch, the probes of its stalls so far, each stall's record) is
+:class:`StallHopper`, which both trips that hop out of stalls use: the 1-D closed loop
+(:func:`.executor.run_closed_loop` ``stall_hops``) and the course
+(:func:`.terrain_plan.run_course` ``stall_hops``).
+
 Deterministic: the probes are simulations from a copied state, they change nothing of the
 trip's run.
 """
@@ -25,7 +30,8 @@ trip's run.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from typing import Any
 
 import numpy as np
 
@@ -160,10 +166,10 @@ def probe_stall_hops(sim: Simulator, settle: float, phases: int = STALL_PHASES,
 
     state = sim.state
     out = []
+    p = Simulator(sim.config)   # one for every probe: a reset keeps the packed ground
     for F, T, landing in hops:
         adv, en, du, ok = [], [], [], []
         for k in range(phases):
-            p = Simulator(sim.config)
             p.reset(state=_at_phase(state, 2.0 * math.pi * k / phases))
             run_hop(p, F, T, landing, settle)
             a = p.state.x - state.x
@@ -206,3 +212,46 @@ def choose_stall_hop(hops: list[StallHop], room: float, minimize: str,
     if not ok:
         return None
     return min(ok, key=lambda h: (-h.p_success, h.cost_per_m(minimize)))
+
+
+def forget_stalled(ratios: dict[tuple[int, int], list[float]]
+                   ) -> dict[tuple[int, int], list[float]]:
+    """The learned moved / predicted ratios of a trip without its stalled crawls' (below
+    :data:`STALL_FRACTION`): after a stall hop what the crawls did against the bump left
+    behind is not the ground ahead. Families left with no ratio are dropped."""
+    return {key: kept for key, v in ratios.items()
+            if (kept := [q for q in v if q >= STALL_FRACTION])}
+
+
+class StallHopper:
+    """The stall rule of one trip: :class:`StallWatch` on its executed crawls, the probes of
+    its stalls so far (pooled by :func:`choose_stall_hop`) and a record of each stall
+    (``stalls``: the segment that made it, where (``x_m`` from the start, ``room_m`` to
+    the target), the probes, the hop chosen (None: none qualified) and whether it ran)."""
+
+    def __init__(self, minimize: str) -> None:
+        self.minimize = minimize
+        self.watch = StallWatch()
+        self.earlier: list[list[StallHop]] = []
+        self.stalls: list[dict[str, Any]] = []
+
+    def observe(self, predicted: float, moved: float) -> bool:
+        """Count one executed crawl (:meth:`StallWatch.observe`): True at a stall."""
+        return self.watch.observe(predicted, moved)
+
+    def choose(self, sim: Simulator, settle: float, room: float, segment: int,
+               x_m: float) -> StallHop | None:
+        """Probe the hops from ``sim``'s state (:func:`probe_stall_hops`) and choose one
+        with ``room`` m left (:func:`choose_stall_hop`); the stall is recorded."""
+        probes = probe_stall_hops(sim, settle)
+        h = choose_stall_hop(probes, room, self.minimize, self.earlier)
+        self.earlier.append(probes)
+        self.stalls.append({"segment": segment, "x_m": float(x_m), "room_m": float(room),
+                            "probes": [asdict(p) for p in probes],
+                            "hop": None if h is None else asdict(h), "taken": False})
+        return h
+
+    def hop(self, sim: Simulator, h: StallHop, settle: float) -> None:
+        """Run the hop chosen at the last stall (:func:`run_hop`)."""
+        self.stalls[-1]["taken"] = True
+        run_hop(sim, h.F_Md, h.T_Md, h.landing, settle)

@@ -61,8 +61,9 @@ from bimodal.planning.ground_ahead import (  # noqa: F401 (re-exported: the CLI,
     load_terrain,
     obstacles_ahead,
 )
-from bimodal.planning.landing import controlled_hop
+from bimodal.planning.landing import LandingControl, controlled_hop
 from bimodal.planning.planner import Policy, check_inputs
+from bimodal.planning.stall import StallHopper, stall_landing
 from bimodal.planning.surrogate import (
     Surrogate,
     cache_dir,
@@ -96,6 +97,14 @@ CLEAR_MARGIN = 5.0e-3
 """A rod tip this far past the face is on the other side (m)."""
 MODES = ("planned", "crawl-only", "hop-only", "scripted")
 """The policies :func:`run_course` runs: the planner and its three baselines."""
+HOP_LANDINGS = ("auto", "tangent", "body-width")
+"""Where the course's controlled hops (probes and executed) hold the body upright
+(:func:`hop_landing_control`): ``tangent``, the ground's tangent under the CoM with the
+controller's defaults (:class:`.landing.LandingControl`); ``body-width``, the ground's
+least-squares line over the body's width, braked at 3 mN m once down (the stall hops'
+landing, :func:`.stall.stall_landing`, docs/planning.md "The landing on rough ground");
+``auto`` (default), body-width where the ground is rough (the course's terrain kind or its
+crawl map's), the tangent elsewhere (a step on flat ground: as before)."""
 
 
 def _front(config: Config) -> float:
@@ -186,20 +195,22 @@ def full_ramp(config: Config, F: float, T: float) -> float:
 
 
 def hop_segment(sim: Simulator, F: float, T: float, t_brake: float, settle: float,
-                landing: bool = True) -> None:
+                landing: bool = True, ctl: LandingControl | None = None) -> None:
     """One hop segment from rest: with ``landing`` the controlled hop of
-    :func:`.landing.controlled_hop`, else the ramp and the brake (:func:`.executor._segment`)."""
+    :func:`.landing.controlled_hop` (controller ``ctl``, None: its defaults), else the ramp
+    and the brake (:func:`.executor._segment`)."""
     if landing:
-        controlled_hop(sim, F, T, t_brake, settle)
+        controlled_hop(sim, F, T, t_brake, settle, ctl)
     else:
         _segment(sim, F, T, t_brake, settle)
 
 
 def probe_hops(base: Config, height: float, settle: float, phases: int = PROBE_PHASES,
                commands: tuple[tuple[float, float], ...] = HOP_COMMANDS,
-               gaps: tuple[float, ...] = HOP_GAPS, landing: bool = True) -> list[HopChoice]:
+               gaps: tuple[float, ...] = HOP_GAPS, landing: bool = True,
+               ctl: LandingControl | None = None) -> list[HopChoice]:
     """Every hop command from every take-off gap against a step of ``height`` (with the
-    landing controller unless ``landing`` is False)."""
+    landing controller ``ctl`` (None: its defaults) unless ``landing`` is False)."""
     out = []
     for F, T in commands:
         tb = full_ramp(base, F, T)
@@ -211,7 +222,7 @@ def probe_hops(base: Config, height: float, settle: float, phases: int = PROBE_P
                 sim = Simulator(cfg.replace(**{"motor.theta_M0": 2.0 * math.pi * k / phases}))
                 sim.reset()
                 x0 = sim.state.x
-                hop_segment(sim, F, T, tb, settle, landing)
+                hop_segment(sim, F, T, tb, settle, landing, ctl)
                 adv.append(sim.state.x - x0)
                 en.append(_energy(sim.result()))
                 du.append(sim.t)
@@ -239,19 +250,19 @@ def probe_height(height: float) -> float:
 
 
 def analyse_obstacle(s: Surrogate, x: float, height: float, minimize: str,
-                     cache: bool = True, landing: bool = True) -> Obstacle:
+                     cache: bool = True, landing: bool = True,
+                     ctl: LandingControl | None = None) -> Obstacle:
     """Probe one obstacle (cached beside the crawl map, by its probe height
-    (:func:`probe_height`) and whether the hops are controlled). The probes run on a step
-    on flat ground (a textured class's texture is not in them)."""
+    (:func:`probe_height`), whether the hops are controlled and by which controller,
+    ``ctl``, None: its defaults). The probes run on a step on flat ground (a textured
+    class's texture is not in them)."""
     from bimodal import __version__
 
     rise, height = height, probe_height(height)
     parts: list[Any] = [s.key, round(height, 6), PROBE_PHASES, PROBE_GAP, HOP_COMMANDS,
                         HOP_GAPS, CLEAR_MARGIN, __version__, "probe-2"]
     if landing:
-        from bimodal.planning.landing import LandingControl
-
-        parts.append(["landing-1", asdict(LandingControl())])
+        parts.append(["landing-1", asdict(ctl or LandingControl())])
     key = hashlib.sha256(json.dumps(parts).encode()).hexdigest()[:16]
     path = cache_dir() / f"plan-probe-{key}.json"
     raw = None
@@ -270,7 +281,8 @@ def analyse_obstacle(s: Surrogate, x: float, height: float, minimize: str,
                                             speed=sd.v if sd is not None else None)
         # hops are probed only where crawling cannot pass (the plan crawls elsewhere)
         passable = any(c >= 1.0 for c in cleared.values())
-        hops = [] if passable else probe_hops(base, height, s.grid.settle, landing=landing)
+        hops = [] if passable else probe_hops(base, height, s.grid.settle, landing=landing,
+                                              ctl=ctl)
         raw = {"cleared": cleared, "hops": [asdict(h) for h in hops]}
         if cache:
             from bimodal.util.outputs import write_text
@@ -306,10 +318,35 @@ class Course:
     surrogate: Surrogate
     obstacles: list[Obstacle]
     landing: bool = True   # the planner's hops are controlled (planning/landing.py)
+    hop_landing: str = "tangent"   # their landing: "tangent" or "body-width" (HOP_LANDINGS)
+
+    @property
+    def landing_control(self) -> LandingControl | None:
+        """The controller of the planner's hops (None: :class:`.landing.LandingControl`'s
+        defaults, the tangent)."""
+        return stall_landing(self.config) if self.hop_landing == "body-width" else None
 
     def to_dict(self) -> dict[str, Any]:
         return {"distance_m": self.distance, "x0_m": self.x0, "landing_control": self.landing,
+                "hop_landing": self.hop_landing,
                 "obstacles": [o.to_dict() for o in self.obstacles]}
+
+
+def check_hop_landing(name: str) -> None:
+    """One-line error for a landing name not in :data:`HOP_LANDINGS`."""
+    if not isinstance(name, str) or name not in HOP_LANDINGS:
+        raise ConfigError(f"hop_landing = {name!r} is not known: choose one of"
+                          f" {', '.join(HOP_LANDINGS)}")
+
+
+def resolve_hop_landing(config: Config, surrogate: Surrogate, name: str = "auto") -> str:
+    """``name`` of :data:`HOP_LANDINGS` with ``auto`` resolved: ``body-width`` where the
+    course's ground or its crawl map's is of the rough kind, else ``tangent``."""
+    check_hop_landing(name)
+    if name != "auto":
+        return name
+    rough = "rough" in (config.terrain.kind, surrogate.config.terrain.kind)
+    return "body-width" if rough else "tangent"
 
 
 def start_x(config: Config) -> float:
@@ -319,15 +356,19 @@ def start_x(config: Config) -> float:
 
 
 def analyse_course(config: Config, distance: float, surrogate: Surrogate,
-                   minimize: str = "time", cache: bool = True, landing: bool = True) -> Course:
+                   minimize: str = "time", cache: bool = True, landing: bool = True,
+                   hop_landing: str = "auto") -> Course:
     """The obstacles between the start and the goal, each probed (:func:`analyse_obstacle`;
-    the hops with the landing controller unless ``landing`` is False)."""
+    the hops with the landing controller unless ``landing`` is False, upright where
+    ``hop_landing`` says, :data:`HOP_LANDINGS`)."""
+    where = resolve_hop_landing(config, surrogate, hop_landing)
     x0 = start_x(config)
-    obs = [analyse_obstacle(surrogate, x, h, minimize, cache, landing)
+    course = Course(config, distance, x0, surrogate, [], landing, where)
+    obs = [analyse_obstacle(surrogate, x, h, minimize, cache, landing, course.landing_control)
            for x, h in obstacles_ahead(config, x0, x0 + distance + 0.5 * config.body.width)]
     front = _front(planning_config(config))
-    obs = [_short_of_goal(o, x0 + distance, front, minimize) for o in obs]
-    return Course(config, distance, x0, surrogate, obs, landing)
+    course.obstacles = [_short_of_goal(o, x0 + distance, front, minimize) for o in obs]
+    return course
 
 
 def _short_of_goal(o: Obstacle, goal: float, front: float, minimize: str) -> Obstacle:
@@ -379,17 +420,38 @@ class _Crawler:
                               self.corr.get(key, (m, 0.0))[1])
         self.cache.clear()   # the corrections change every policy: solve again when asked
 
+    def forget_stalled(self) -> None:
+        """After a stall hop: the ratios of the stalled crawls dropped
+        (:func:`.stall.forget_stalled`), the corrections made again from those left."""
+        if not self.learn:
+            return
+        from bimodal.planning.stall import forget_stalled
+
+        self.ratios = forget_stalled(self.ratios)
+        corr = {}
+        for key, v in self.ratios.items():
+            m = float(np.mean(v))
+            corr[key] = (m, self.corr.get(key, (m, 0.0))[1])
+        self.corr = corr
+        self.cache.clear()
+
 
 def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
                tolerance: float = 2e-3, seed: int | None = 0, max_segments: int = 60,
-               learn: bool = True) -> PlanResult:
+               learn: bool = True, stall_hops: bool = True) -> PlanResult:
     """Drive the robot over ``course`` to its goal with one of :data:`MODES`.
 
     - ``planned``: crawl where crawling passes, hop over each impassable obstacle with
       its best probed hop from its take-off gap (with the landing controller when
       ``course.landing``, as probed), re-planning after every segment from
       the measured position (a hop that fell short is tried again from where it left the
-      robot; a crawl is re-solved for the distance left to the take-off point or goal);
+      robot; a crawl is re-solved for the distance left to the take-off point or goal;
+      with ``stall_hops`` (default) the planner's crawls hop out of a stall
+      (:class:`.stall.StallHopper`, the rule of the 1-D closed loop's ``stall_hops``: the
+      hops of :data:`.stall.STALL_HOPS` probed from the state reached on the course's own
+      ground, step included, the best whose mean advance + 2 sd stops short of the goal;
+      none: the crawl goes on), the crawl then re-planned from where the hop left it;
+      each stall is in the result's ``stalls``);
     - ``crawl-only``: the crawl MDP (no hop segments) straight to the goal, obstacles or
       not;
     - ``hop-only``: the hopping preset's hop (14.31 N, 132 mN m, full ramp) again and
@@ -400,6 +462,8 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
       the hopping preset's hop, crawl again and brake the same way before the goal.
     """
     check_course_inputs(course.distance, minimize, tolerance, mode)
+    if not isinstance(stall_hops, bool):
+        raise ConfigError(f"stall_hops = {stall_hops!r} is not allowed: expected True or False")
     cfg = planning_config(course.config)
     s = course.surrogate
     sim = Simulator(cfg)
@@ -426,7 +490,8 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
             landing: bool = False) -> None:
         t0, xb = sim.t, sim.state.x
         tb = full_ramp(cfg, F, T)
-        hop_segment(sim, F, T, tb, s.grid.settle, landing)
+        hop_segment(sim, F, T, tb, s.grid.settle, landing,
+                    course.landing_control if landing else None)
         record("hop", F, T, tb, t0, xb, pred, sd)
 
     if mode == "scripted":
@@ -434,7 +499,30 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
         return _finish(mode, minimize, course.distance, tolerance, sim, x0, segs, status,
                        s.source)
 
-    for _ in range(max_segments):
+    hopper = StallHopper(minimize) if stall_hops and mode == "planned" else None
+
+    def crawl(pol: Policy, a) -> bool:
+        """One crawl segment, and a stall hop after it if it made a stall; True when the
+        trip ends stalled (:func:`_crawl`)."""
+        if _crawl(sim, pol, a, record, crawler, s):
+            return True
+        if hopper is None or not hopper.observe(a.d_mean, segs[-1].advanced_m):
+            return False
+        h = hopper.choose(sim, s.grid.settle, goal - sim.state.x, len(segs) - 1,
+                          sim.state.x - x0)
+        if h is None or len(segs) >= max_segments:
+            return False
+        t0, xb = sim.t, sim.state.x
+        hopper.hop(sim, h, s.grid.settle)
+        record("hop", h.F_Md, h.T_Md, h.t_brake, t0, xb, h.advance_m, h.advance_sd_m)
+        crawler.stalls = 0
+        crawler.forget_stalled()
+        return False
+
+    while True:
+        if len(segs) >= max_segments:
+            status = "max-segments"
+            break
         x = sim.state.x
         if tipped_over(sim.state.theta):
             status = "tipped"
@@ -455,7 +543,7 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
                 pol = crawler.policy(forces, True, target - x, tol)
                 a, _ = pol.best(target - x)
                 if a is not None:
-                    if _crawl(sim, pol, a, record, crawler, s):
+                    if crawl(pol, a):
                         status = "stalled"
                         break
                     continue
@@ -474,14 +562,15 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
         a, _ = pol.best(r)
         if a is None:
             break
-        if _crawl(sim, pol, a, record, crawler, s):
+        if crawl(pol, a):
             status = "stalled"
             break
-    else:
-        status = "max-segments"
     if status == "" and tipped_over(sim.state.theta):
         status = "tipped"
-    return _finish(mode, minimize, course.distance, tolerance, sim, x0, segs, status, s.source)
+    res = _finish(mode, minimize, course.distance, tolerance, sim, x0, segs, status, s.source)
+    if hopper is not None:
+        res.stalls = hopper.stalls
+    return res
 
 
 def _forces_before(ahead: list[Obstacle], block: Obstacle | None) -> tuple[float, ...] | None:
@@ -496,7 +585,9 @@ def _forces_before(ahead: list[Obstacle], block: Obstacle | None) -> tuple[float
 
 STALL_SEGMENTS = 3
 """Crawl segments in a row that moved less than :data:`STALL_FRACTION` of their prediction
-end a trip as ``stalled``."""
+(the corrected one) end a trip as ``stalled``: the end of a trip that is stuck, not the
+stall rule that hops out (:class:`.stall.StallHopper`, whose own count of two stalls in a
+row (of the map's prediction) comes first; a stall hop starts this count again)."""
 STALL_FRACTION = 0.1
 
 
@@ -564,9 +655,11 @@ def _scripted(course: Course, sim: Simulator, goal: float, record, hop, tol: flo
 def plan_course(config: Config, distance: float, *, minimize: str = "time",
                 tolerance: float = 2e-3, seed: int | None = 0, mode: str = "planned",
                 surrogate: Surrogate | None = None, max_workers: int | None = None,
-                progress: bool = False, landing: bool = True) -> tuple[Course, PlanResult]:
+                progress: bool = False, landing: bool = True, hop_landing: str = "auto",
+                stall_hops: bool = True) -> tuple[Course, PlanResult]:
     """Analyse the ground ahead (:func:`analyse_course`) and drive over it (:func:`run_course`);
-    ``landing`` False plans with uncontrolled hops (the ramp, then the brake).
+    ``landing`` False plans with uncontrolled hops (the ramp, then the brake);
+    ``hop_landing`` (:data:`HOP_LANDINGS`) and ``stall_hops`` as there.
 
     The crawl map is the one of the ground class (:func:`ground_class`), loaded from the
     cache or built. Raises :class:`ConfigError` for bad input before any map is built.
@@ -574,8 +667,12 @@ def plan_course(config: Config, distance: float, *, minimize: str = "time",
     from bimodal.planning.surrogate import load_or_build
 
     check_course_inputs(distance, minimize, tolerance, mode)
+    check_hop_landing(hop_landing)
+    if not isinstance(stall_hops, bool):
+        raise ConfigError(f"stall_hops = {stall_hops!r} is not allowed: expected True or False")
     s = surrogate or load_or_build(ground_class(config), max_workers=max_workers,
                                    progress=progress)
-    course = analyse_course(config, distance, s, minimize, landing=landing)
+    course = analyse_course(config, distance, s, minimize, landing=landing,
+                            hop_landing=hop_landing)
     return course, run_course(course, mode=mode, minimize=minimize, tolerance=tolerance,
-                              seed=seed)
+                              seed=seed, stall_hops=stall_hops)

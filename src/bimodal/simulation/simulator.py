@@ -36,6 +36,7 @@ from bimodal.model.params import Config, ConfigError, require_config
 from bimodal.simulation.chunked import run
 from bimodal.simulation.engine import (
     _STATUS_TEXT,
+    CoreInputs,
     SimulationDiverged,
     accuracy_warnings,
     initial_state,
@@ -174,6 +175,7 @@ class Simulator:
         self.warnings = accuracy_warnings(config)
         self._dt = config.sim.dt
         self._stride = max(1, round(config.sim.output_dt / self._dt))
+        self._packed: tuple[Config, CoreInputs] | None = None
         self.reset()
 
     # --- life cycle -------------------------------------------------------------
@@ -184,6 +186,8 @@ class Simulator:
         (the phase ensembles of the sweeps); None keeps ``motor.theta_M0``; with a
         ``state`` the seed is not used. The same seed gives the same run bit for bit. The
         recorded history is cleared: ``result()`` then starts at the restored state.
+        The core's inputs packed for a config are kept for the next reset under the same
+        config (a profile's file is read once per Simulator and config).
         """
         cfg = self.config
         if seed is not None and state is None:
@@ -192,7 +196,14 @@ class Simulator:
             phase = float(np.random.default_rng(int(seed)).uniform(0.0, 2.0 * math.pi))
             cfg = cfg.replace(**{"motor.theta_M0": phase})
         self._cfg = cfg
-        inp = pack(cfg)
+        if self._packed is None or self._packed[0] != cfg:
+            # packing a profile ground builds its terrain tables (about 1 s for the 24001
+            # knots of a course profile): a reset to a state under the same config (the
+            # stall probes, planning/stall.py) reuses them; the kernel gets copies
+            self._packed = (cfg, pack(cfg))
+        inp = self._packed[1]
+        inp = dataclasses.replace(inp, p=inp.p.copy(), rods=inp.rods.copy(),
+                                  corners=inp.corners.copy(), prof=inp.prof.copy())
         p = inp.p.copy()
         p[L.P_STOPHOP] = -1.0
         p[L.P_STOPLAND] = -1.0

@@ -40,7 +40,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from collections import deque
 from dataclasses import asdict, dataclass, replace
 from typing import Any
 
@@ -53,7 +52,6 @@ from bimodal.planning.executor import (
     _energy,
     _finish,
     _segment,
-    _settle,
 )
 from bimodal.planning.ground_ahead import (  # noqa: F401 (re-exported: the CLI, tests)
     MIN_RISE,
@@ -69,7 +67,6 @@ from bimodal.planning.surrogate import (
     cache_dir,
     omega_of,
     planning_config,
-    stop_time,
     tipped_over,
 )
 from bimodal.simulation.simulator import MotorCommand, Simulator
@@ -495,7 +492,9 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
         record("hop", F, T, tb, t0, xb, pred, sd)
 
     if mode == "scripted":
-        status = _scripted(course, sim, goal, record, hop, tolerance)
+        from bimodal.planning.course_scripted import scripted
+
+        status = scripted(course, sim, goal, record, hop, tolerance)
         return _finish(mode, minimize, course.distance, tolerance, sim, x0, segs, status,
                        s.source)
 
@@ -601,55 +600,6 @@ def _crawl(sim: Simulator, pol: Policy, a, record, crawler: _Crawler, s: Surroga
     crawler.observe(a, moved)
     crawler.stalls = crawler.stalls + 1 if moved < STALL_FRACTION * max(pred, 1e-4) else 0
     return crawler.stalls >= STALL_SEGMENTS
-
-
-def _scripted(course: Course, sim: Simulator, goal: float, record, hop, tol: float) -> str:
-    s = course.surrogate
-    g = s.grid
-    F, T = g.forces[-1], g.torques[min(1, len(g.torques) - 1)]
-    i, j = len(g.forces) - 1, min(1, len(g.torques) - 1)
-    sd = (s.steady or {}).get((i, j))
-    front = _front(sim.config)
-    check = 0.25
-    t_stop = stop_time(sim.config, F, T, 1e3)   # braking from full speed
-
-    def drive_until(stop_x: float) -> None:
-        # brake when the coast (half the speed times the stop time) will about reach
-        # stop_x; the speed is the map's steady speed, or where the map has none (a pair
-        # the map calls hopping, as on rough ground) the speed measured over the last 2 s
-        t0, xb = sim.t, sim.state.x
-        sim.step(check, MotorCommand(F_Md=F, T_Md=T))
-        past = deque([(sim.t, sim.state.x)])   # the samples of the last 2 s
-
-        def coast() -> float:
-            if sd is not None:
-                return 0.5 * sd.v * t_stop
-            while len(past) > 1 and past[0][0] < sim.t - 2.0 - 1e-9:
-                past.popleft()
-            tb, xb2 = past[0]
-            return 0.5 * max(sim.state.x - xb2, 0.0) / max(sim.t - tb, check) * t_stop \
-                if sim.t - t0 >= 2.0 else 0.0
-
-        while (sim.state.x < stop_x - coast() and sim.t - t0 < 600
-               and not tipped_over(sim.state.theta)):
-            sim.step(check)
-            past.append((sim.t, sim.state.x))
-        tb = sim.t - t0
-        sim.step(stop_time(sim.config, F, T, tb) + g.settle, MotorCommand(brake=True, T_Md=T))
-        _settle(sim)
-        record("crawl", F, T, tb, t0, xb, math.nan, math.nan)
-
-    for o in course.obstacles:
-        if sim.state.x + front < o.x - 0.02:
-            drive_until(o.x - front - 0.02)
-        if tipped_over(sim.state.theta):
-            return "tipped"
-        hop(14.31, 0.132)
-        if tipped_over(sim.state.theta):
-            return "tipped"
-    if sim.state.x < goal - (0.5 * sd.v * t_stop if sd is not None else 0.0) - tol:
-        drive_until(goal)
-    return "tipped" if tipped_over(sim.state.theta) else ""
 
 
 def plan_course(config: Config, distance: float, *, minimize: str = "time",

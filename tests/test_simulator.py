@@ -70,6 +70,39 @@ def test_restored_state_reproduces_the_run():
         np.testing.assert_array_equal(tail[name].values, again[name].values, err_msg=name)
 
 
+def test_a_reset_to_a_state_reuses_the_packed_ground(monkeypatch, tmp_path):
+    # a profile's terrain tables are packed once per Simulator and config (the stall probes
+    # reset one Simulator to a state again and again); its runs are a fresh Simulator's
+    import bimodal.simulation.simulator as simulator_module
+    from bimodal.model.terrain import write_profile_csv
+
+    x = np.linspace(-1.0, 2.0, 3001)
+    write_profile_csv(tmp_path / "g.csv", x, 0.002 * np.sin(40.0 * x))
+    cfg = hopping_preset().with_force(6.0).replace(**{
+        "terrain.kind": "profile", "terrain.file": str(tmp_path / "g.csv"),
+        "command.T_Md": 0.132})
+    packs = []
+    real = simulator_module.pack
+    monkeypatch.setattr(simulator_module, "pack", lambda c: packs.append(1) or real(c))
+    sim = Simulator(cfg)
+    sim.step(1.0)
+    snap = sim.state.copy()
+    runs = []
+    for _ in range(2):
+        sim.reset(state=snap)
+        sim.step(2.0)
+        runs.append(sim.result())
+    assert len(packs) == 1
+    fresh = Simulator(cfg)
+    fresh.reset(state=snap)
+    fresh.step(2.0)
+    assert len(packs) == 2
+    for r in runs:
+        _assert_identical(fresh.result(), r)
+    sim.reset(seed=3)   # another phase: another config, packed again
+    assert len(packs) == 3
+
+
 def test_snapshot_is_a_copy():
     sim = Simulator(vibration_preset())
     snap = sim.state

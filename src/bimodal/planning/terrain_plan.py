@@ -501,16 +501,18 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
     hopper = StallHopper(minimize) if stall_hops and mode == "planned" else None
 
     def crawl(pol: Policy, a) -> bool:
-        """One crawl segment, and a stall hop after it if it made a stall; True when the
-        trip ends stalled (:func:`_crawl`)."""
-        if _crawl(sim, pol, a, record, crawler, s):
-            return True
-        if hopper is None or not hopper.observe(a.d_mean, segs[-1].advanced_m):
+        """One crawl segment, and a stall hop after it if it made a stall (the stall rule's,
+        or the trip's end rule of :func:`_crawl`: a trip ends stalled only where no stall
+        hop qualifies); True when the trip ends stalled."""
+        stuck = _crawl(sim, pol, a, record, crawler, s)
+        if hopper is None:
+            return stuck
+        if not (hopper.observe(a.d_mean, segs[-1].advanced_m) or stuck):
             return False
         h = hopper.choose(sim, s.grid.settle, goal - sim.state.x, len(segs) - 1,
                           sim.state.x - x0)
         if h is None or len(segs) >= max_segments:
-            return False
+            return stuck
         t0, xb = sim.t, sim.state.x
         hopper.hop(sim, h, s.grid.settle)
         record("hop", h.F_Md, h.T_Md, h.t_brake, t0, xb, h.advance_m, h.advance_sd_m)
@@ -584,9 +586,10 @@ def _forces_before(ahead: list[Obstacle], block: Obstacle | None) -> tuple[float
 
 STALL_SEGMENTS = 3
 """Crawl segments in a row that moved less than :data:`STALL_FRACTION` of their prediction
-(the corrected one) end a trip as ``stalled``: the end of a trip that is stuck, not the
-stall rule that hops out (:class:`.stall.StallHopper`, whose own count of two stalls in a
-row (of the map's prediction) comes first; a stall hop starts this count again)."""
+(the corrected one) end a trip as ``stalled``; with :func:`run_course`'s ``stall_hops``
+only where the stall hops probed then (:class:`.stall.StallHopper`) have none that
+qualifies (its own count, two stalls in a row of the map's prediction, usually comes
+first; a stall hop starts this count again)."""
 STALL_FRACTION = 0.1
 
 

@@ -1,7 +1,8 @@
 """The course benchmark of docs/planning.md (issue 24): a step ahead, a goal beyond it.
 
-Run: python benchmarks/plan_course.py [--seeds 20] [--heights 0.03 0.01] [--workers 1]
-     [--max-wall S] [--no-landing-control] [--rough-rms 0.001 [--rough-correlation-length 0.01]]
+Run: python benchmarks/plan_course.py [--seeds 20] [--first-seed 0] [--heights 0.03 0.01]
+     [--workers 1] [--max-wall S] [--no-landing-control]
+     [--rough-rms 0.001 [--rough-correlation-length 0.01]]
      [--hop-landing auto|tangent|body-width] [--no-stall-hops]
 
 The hopping preset at 1.25e-3 G on flat ground with a step of each height whose face is
@@ -63,6 +64,8 @@ def _check(args: argparse.Namespace) -> None:
 
     if args.seeds < 1:
         bad("--seeds", args.seeds, ">= 1")
+    if args.first_seed < 0:
+        bad("--first-seed", args.first_seed, ">= 0")
     for H in args.heights:
         if not (math.isfinite(H) and 0.0 < abs(H) <= 0.5):
             bad("--heights", H, "nonzero, -0.5 to 0.5 (m)")
@@ -80,6 +83,8 @@ def _check(args: argparse.Namespace) -> None:
 def main() -> None:
     ap = _Parser()
     ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--first-seed", type=int, default=0,
+                    help="the seeds run are first-seed .. first-seed + seeds - 1")
     ap.add_argument("--heights", type=float, nargs="+", default=[0.03, 0.01],
                     help="step heights (m), space-separated")
     ap.add_argument("--workers", type=int, default=1, help="processes building the map")
@@ -186,7 +191,7 @@ def main() -> None:
                   file=sys.stderr, flush=True)
     done: dict = {(H, m): [] for H in heights for m in MODES}
     seeds = 0
-    for seed in range(args.seeds):
+    for seed in range(args.first_seed, args.first_seed + args.seeds):
         if args.max_wall and time.perf_counter() - t_start > args.max_wall:
             break
         for H in heights:
@@ -233,7 +238,8 @@ def main() -> None:
         flag += f" --rough-rms {rms:g}"
         if args.rough_correlation_length is not None:
             flag += f" --rough-correlation-length {ell:g}"
-    print(f"<!-- measured: benchmarks/plan_course.py --seeds {seeds} --heights {hs}{flag},"
+    first = f" --first-seed {args.first_seed}" if args.first_seed else ""
+    print(f"<!-- measured: benchmarks/plan_course.py --seeds {seeds}{first} --heights {hs}{flag},"
           f" core sha256 {source_digest()[:12]}, presets sha256"
           f" {presets_digest()[:12]} -->")
     print("| step | policy | success | tipped | error (mm), median [min, max] | time (s),"

@@ -98,6 +98,7 @@ def test_bad_composition_is_one_line(kwargs, match):
      "--rough-correlation-length = 0.0 is out of range"),
     (["--rough-correlation-length", "0.01"], "needs --rough-rms > 0"),
     (["--hop-landing", "body"], "--hop-landing: invalid choice: 'body'"),
+    (["--first-seed", "-1"], "--first-seed = -1 is out of range: must be >= 0"),
 ])
 def test_plan_course_refuses_bad_options_in_one_line(args, match):
     p = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "plan_course.py"), *args],

@@ -1,7 +1,9 @@
 """The course benchmark of docs/planning.md (issue 24): a step ahead, a goal beyond it.
 
-Run: python benchmarks/plan_course.py [--seeds 20] [--heights 0.03 0.01] [--workers 1]
-     [--max-wall S] [--no-landing-control] [--rough-rms 0.001 [--rough-correlation-length 0.01]]
+Run: python benchmarks/plan_course.py [--seeds 20] [--first-seed 0] [--heights 0.03 0.01]
+     [--workers 1] [--max-wall S] [--no-landing-control]
+     [--rough-rms 0.001 [--rough-correlation-length 0.01]]
+     [--hop-landing auto|tangent|body-width] [--no-stall-hops]
 
 The hopping preset at 1.25e-3 G on flat ground with a step of each height whose face is
 0.3 m ahead of the start's CoM, goal 0.6 m beyond the face (0.9 m from the start).
@@ -9,7 +11,10 @@ For each height and seed (the executed run's initial eccentric phase) it runs th
 terrain-aware planner (time-minimal) and its three baselines (bimodal.planning.
 terrain_plan.MODES): crawl-only, hop-only, scripted. The planner's hops land with the
 landing controller (planning/landing.py; ``--no-landing-control``: without it, the ramp and
-the brake as the baselines' hops). Success: within 5 % of the distance
+the brake as the baselines' hops), upright on the ground's tangent under the CoM on flat
+ground and on its line over the body's width on rough ground (``--hop-landing``, default
+``auto``: terrain_plan.HOP_LANDINGS); its crawls hop out of a stall (planning/stall.py's
+rule; ``--no-stall-hops``: a stalled trip ends, as before). Success: within 5 % of the distance
 (45 mm) and not tipped over. Prints a markdown table (its first line the measured
 marker of tests/test_doc_tables.py), then the wall time.
 
@@ -24,7 +29,8 @@ CLASS_SEEDS, which no trip runs on). The trip seed is also the executed run's ph
 
 Where the planner's analysis finds no obstacle that crawling cannot pass with every
 force of the crawl map, its plan is the crawl-only MDP with the same map and nothing
-removed, so its trips are those of crawl-only; they are not run twice (the table says so).
+removed, so its trips are those of crawl-only (without stall hops, ``--no-stall-hops``);
+they are not run twice (the table says so).
 """
 
 from __future__ import annotations
@@ -58,6 +64,8 @@ def _check(args: argparse.Namespace) -> None:
 
     if args.seeds < 1:
         bad("--seeds", args.seeds, ">= 1")
+    if args.first_seed < 0:
+        bad("--first-seed", args.first_seed, ">= 0")
     for H in args.heights:
         if not (math.isfinite(H) and 0.0 < abs(H) <= 0.5):
             bad("--heights", H, "nonzero, -0.5 to 0.5 (m)")
@@ -75,6 +83,8 @@ def _check(args: argparse.Namespace) -> None:
 def main() -> None:
     ap = _Parser()
     ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--first-seed", type=int, default=0,
+                    help="the seeds run are first-seed .. first-seed + seeds - 1")
     ap.add_argument("--heights", type=float, nargs="+", default=[0.03, 0.01],
                     help="step heights (m), space-separated")
     ap.add_argument("--workers", type=int, default=1, help="processes building the map")
@@ -88,6 +98,12 @@ def main() -> None:
                          " the trip's seed (0: flat ground)")
     ap.add_argument("--rough-correlation-length", type=float, default=None,
                     help=f"its correlation length (m; default {ROUGH_L:g}, the rough kind's)")
+    ap.add_argument("--hop-landing", default="auto",
+                    choices=("auto", "tangent", "body-width"),
+                    help="where the planner's controlled hops land upright (auto: on the"
+                         " body-width line on rough ground, the tangent elsewhere)")
+    ap.add_argument("--no-stall-hops", action="store_true",
+                    help="the planner's crawls do not hop out of a stall (a stalled trip ends)")
     args = ap.parse_args()
     _check(args)
 
@@ -103,6 +119,7 @@ def main() -> None:
     from bimodal.planning.terrain_plan import MODES, analyse_course, ground_class, run_course
 
     landing = not args.no_landing_control
+    stall_hops = not args.no_stall_hops
     heights = list(args.heights)
     rms = args.rough_rms
     ell = ROUGH_L if args.rough_correlation_length is None else args.rough_correlation_length
@@ -141,9 +158,10 @@ def main() -> None:
         crawl-only's (every obstacle passable with every force of the map)."""
         cfg = course_config(H, seed)
         s = crawl_map(cfg)
-        course = analyse_course(cfg, DISTANCE, s, "time", landing=landing)
-        same = all(o.passable and len(o.crawl_forces) == len(s.grid.forces)
-                   for o in course.obstacles)
+        course = analyse_course(cfg, DISTANCE, s, "time", landing=landing,
+                                hop_landing=args.hop_landing)
+        same = not stall_hops and all(o.passable and len(o.crawl_forces) == len(s.grid.forces)
+                                      for o in course.obstacles)
         analyses[H].append((seed, course, same))
         return course, same
 
@@ -173,7 +191,7 @@ def main() -> None:
                   file=sys.stderr, flush=True)
     done: dict = {(H, m): [] for H in heights for m in MODES}
     seeds = 0
-    for seed in range(args.seeds):
+    for seed in range(args.first_seed, args.first_seed + args.seeds):
         if args.max_wall and time.perf_counter() - t_start > args.max_wall:
             break
         for H in heights:
@@ -189,7 +207,8 @@ def main() -> None:
             for mode in MODES:
                 if mode == "planned" and same:
                     continue
-                r = run_course(course, mode=mode, minimize="time", tolerance=2e-3, seed=seed)
+                r = run_course(course, mode=mode, minimize="time", tolerance=2e-3, seed=seed,
+                               stall_hops=stall_hops)
                 tipped = r.status == "tipped" or tipped_over(r.result.data["theta"].values[-1])
                 ok = (not tipped) and abs(r.reached_m - DISTANCE) <= 0.05 * DISTANCE
                 done[(H, mode)].append((ok, tipped, r))
@@ -202,6 +221,8 @@ def main() -> None:
                       + "".join(f"; hop {g.F_Md:g} N {g.T_Md * 1e3:g} mN m from CoM"
                                 f" {(x0 - g.remaining_m - g.advanced_m - face) * 1e3:+.0f} mm"
                                 f" of the face, {g.advanced_m * 1e3:.0f} mm" for g in hops)
+                      + (f"; {len(r.stalls)} stalls, {sum(st['taken'] for st in r.stalls)}"
+                         " hopped out" if r.stalls else "")
                       + f" [{time.perf_counter() - t_start:.0f} s]", file=sys.stderr, flush=True)
             if same:
                 done[(H, "planned")] = done[(H, "crawl-only")]
@@ -209,11 +230,16 @@ def main() -> None:
     rows = [(H, m, done[(H, m)]) for H in heights for m in MODES]
     hs = " ".join(f"{h:g}" for h in heights)
     flag = "" if landing else " --no-landing-control"
+    if args.hop_landing != "auto":
+        flag += f" --hop-landing {args.hop_landing}"
+    if not stall_hops:
+        flag += " --no-stall-hops"
     if rms:
         flag += f" --rough-rms {rms:g}"
         if args.rough_correlation_length is not None:
             flag += f" --rough-correlation-length {ell:g}"
-    print(f"<!-- measured: benchmarks/plan_course.py --seeds {seeds} --heights {hs}{flag},"
+    first = f" --first-seed {args.first_seed}" if args.first_seed else ""
+    print(f"<!-- measured: benchmarks/plan_course.py --seeds {seeds}{first} --heights {hs}{flag},"
           f" core sha256 {source_digest()[:12]}, presets sha256"
           f" {presets_digest()[:12]} -->")
     print("| step | policy | success | tipped | error (mm), median [min, max] | time (s),"

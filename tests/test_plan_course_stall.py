@@ -17,7 +17,7 @@ from bimodal import ConfigError, hopping_preset
 from bimodal.planning import stall as st
 from bimodal.planning import terrain_plan as tp
 from bimodal.planning.landing import LandingControl
-from test_plan_stall import SMALL_HOP, overpredicting_map
+from test_plan_stall import overpredicting_map, spy_stall_probes
 
 
 def _flat_course(distance: float = 1.0) -> tp.Course:
@@ -84,19 +84,9 @@ def test_the_probes_and_the_executed_hop_use_the_course_controller(monkeypatch, 
     assert ran == [body, None]
 
 
-def _spy(monkeypatch, calls):
-    real = st.probe_stall_hops
-
-    def spy(sim, settle, **kw):
-        calls.append((sim.t, sim.state.x))
-        return real(sim, settle, phases=2, hops=SMALL_HOP)
-
-    monkeypatch.setattr(st, "probe_stall_hops", spy)
-
-
 def test_a_stalled_course_crawl_hops_out(monkeypatch):
     calls: list = []
-    _spy(monkeypatch, calls)
+    spy_stall_probes(monkeypatch, calls)
     res = tp.run_course(_flat_course(), mode="planned", seed=0, max_segments=3)
     kinds = [g.kind for g in res.segments]
     assert kinds[2] == "hop" and kinds[:2].count("hop") == 0, res.to_pandas()
@@ -113,7 +103,7 @@ def test_a_stalled_course_crawl_hops_out(monkeypatch):
 
 def test_without_stall_hops_or_in_crawl_only_a_stall_is_not_hopped_out_of(monkeypatch):
     calls: list = []
-    _spy(monkeypatch, calls)
+    spy_stall_probes(monkeypatch, calls)
     off = tp.run_course(_flat_course(), mode="planned", seed=0, stall_hops=False,
                         max_segments=4)
     crawl = tp.run_course(_flat_course(), mode="crawl-only", seed=0, max_segments=4)

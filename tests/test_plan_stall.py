@@ -118,7 +118,9 @@ def test_probes_start_from_the_state_reached_and_leave_the_trip_alone():
     assert h.advance_m > st.STALL_MIN_ADVANCE   # this hop moves the robot on flat ground
 
 
-def _crafted(monkeypatch, calls):
+def spy_stall_probes(monkeypatch, calls):
+    """Stall probes cut to SMALL_HOP at 2 phases, each call's (t, x) appended to ``calls``
+    (also used by test_plan_course_stall)."""
     real = st.probe_stall_hops
 
     def spy(sim, settle, **kw):
@@ -126,6 +128,10 @@ def _crafted(monkeypatch, calls):
         return real(sim, settle, phases=2, hops=SMALL_HOP)
 
     monkeypatch.setattr(st, "probe_stall_hops", spy)
+
+
+def _crafted(monkeypatch, calls):
+    spy_stall_probes(monkeypatch, calls)
     return run_closed_loop(Policy(overpredicting_map(), 1.0, "time", 2e-3), 1.0, seed=0,
                            max_segments=3, with_forecast=False, stall_hops=True)
 

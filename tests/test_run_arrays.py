@@ -80,3 +80,41 @@ def test_the_kernel_work_of_a_run_is_counted():
     work = kernel_work.totals() - before
     assert work.steps == round(0.5 / cfg.sim.dt)
     assert work.seconds >= 0.0
+
+
+def test_the_cli_prints_the_same_metrics_without_the_dataset(tmp_path):
+    # with nothing to save, `simulate` analyses the core's arrays; with --out, the full result
+    from inprocess import run_main
+
+    args = ["simulate", "--json", "--duration", "1.5", "--torque", "0.004"]
+    code_a, light, err_a = run_main(args)
+    code_b, full, err_b = run_main([*args, "--out", str(tmp_path / "run.nc")])
+    assert (code_a, code_b) == (0, 0), err_a + err_b
+    assert (tmp_path / "run.nc").is_file()
+    assert light == full
+
+
+SIMULATE_PROBE = """
+import sys
+from bimodal.cli import main
+sys.argv = ["bimodal", "simulate", "--json", "--duration", "0.2"]
+try:
+    main()
+except SystemExit as exc:
+    assert not exc.code, exc.code
+print(sorted(m for m in ("xarray", "pandas", "dask", "matplotlib") if m in sys.modules))
+"""
+
+
+def test_simulate_json_imports_no_xarray_pandas_or_dask():
+    # half of a short `simulate`'s CPU was importing them and xarray's first Dataset (issue 21)
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1] / "src")}
+    proc = subprocess.run([sys.executable, "-c", SIMULATE_PROBE], capture_output=True,
+                          text=True, env=env, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert proc.stdout.splitlines()[-1] == "[]"

@@ -107,7 +107,9 @@ def simulate(
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", AccuracyWarning)   # printed above
-            result = run_sim(cfg, interruptible=True, progress=bar.update)
+            # nothing to save: the analysis reads the core's arrays (no xarray Dataset)
+            result = run_sim(cfg, interruptible=True, progress=bar.update,
+                             arrays=out is None and animate_to is None)
     except BimodalError as exc:
         bar.close()
         fail_error(exc)

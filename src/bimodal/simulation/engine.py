@@ -407,10 +407,10 @@ def simulate(config: Config, *, interruptible: bool = False,
     its steady state has converged; the result then carries that analysis window in its
     ``steady_window`` attribute. Not with ``interruptible``.
 
-    With ``arrays`` (sweeps, which analyse a run once and keep only its record) a finished
-    run is returned as :class:`~.run_arrays.RunArrays`, the same series without the
-    Dataset, which the analysis reads alike (a diverged one still carries a full result).
-    Not with ``interruptible``.
+    With ``arrays`` (sweeps, and the CLI when it saves nothing: they analyse a run once) a
+    finished run is returned as :class:`~.run_arrays.RunArrays`, the same series without the
+    Dataset, which the analysis reads alike (a diverged or interrupted one still carries a
+    full result).
 
     Raises :class:`SimulationDiverged` (with the partial result) if the state
     becomes impossible; warns (:class:`AccuracyWarning`) when ``sim.dt`` is above
@@ -439,7 +439,9 @@ def simulate(config: Config, *, interruptible: bool = False,
     # then returned as interrupted (at its end), for the caller to save
     with stopping.holding() as came:
         if signum is None:
-            result = finish_run(config, out, rows, status, step)
+            result = finish_run(config, out, rows, status, step, arrays=arrays)
+            if came and isinstance(result, RunArrays):
+                result = result.to_result()    # returned as interrupted: a result to save
         else:
             result = SimulationResult.from_core(config, out[:rows], status=int(status))
     if signum is None:

@@ -14,8 +14,6 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import pandas as pd
-import xarray as xr
 
 from bimodal import __version__
 from bimodal.core import layout as L
@@ -24,6 +22,8 @@ from bimodal.model.params import Config
 from bimodal.model.vocabulary import CONTACT_FLAGS, UNKNOWN_CONTACT, Contact
 
 if TYPE_CHECKING:
+    import pandas as pd
+    import xarray as xr
     from matplotlib.figure import Figure
 
     from bimodal.analysis.metrics import Metrics
@@ -127,6 +127,8 @@ class SimulationResult:
 
     def to_dataframe(self) -> pd.DataFrame:
         """Wide table indexed by time; rod variables become ``name_i`` columns."""
+        import pandas as pd
+
         cols: dict[str, np.ndarray] = {}
         for name, da in self.data.data_vars.items():
             if da.dims == ("time",):
@@ -239,6 +241,8 @@ def _open_netcdf(p: Path) -> xr.Dataset:
         magic = fh.read(8)
     if magic != b"\x89HDF\r\n\x1a\n":
         raise InputFileError(f"file {str(p)!r} is not a netCDF-4 file (no HDF5 signature)")
+    import xarray as xr
+
     with xr.open_dataset(p, engine="h5netcdf") as ds:
         return ds.load()
 
@@ -345,6 +349,8 @@ def _load_csv(p: Path) -> SimulationResult:
                           " '# config:' header lines)")
     config = from_toml("\n".join(cfg_lines))
     _check_rows(text, p)
+    import pandas as pd
+
     df = pd.read_csv(io.StringIO(text), comment="#", index_col="time")
     ds = _dataset_from_frame(df, config, status, message)
     ds.attrs["source"] = source
@@ -405,6 +411,8 @@ def run_dataset(config: Config, time: np.ndarray, body: dict[str, np.ndarray],
             a["flag_meanings"] = " ".join((["unknown"] if unknown_contact else [])
                                           + list(CONTACT_NAMES))
         variables[name] = (("time", "rod"), arr, a)
+    import xarray as xr
+
     ds = xr.Dataset(variables, coords={"time": ("time", time, {"units": "s"}),
                                        "rod": np.arange(n_rods)})
     ds.attrs.update({"config": to_toml(config), "bimodal_version": __version__,

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -25,6 +25,9 @@ from bimodal.core import layout as L
 from bimodal.model.params import Config
 
 from .result import BODY_VARS, ROD_VARS, SimulationResult, run_dataset
+
+if TYPE_CHECKING:
+    from bimodal.analysis.metrics import Metrics
 
 
 @dataclass(frozen=True)
@@ -113,6 +116,13 @@ class RunArrays:
     @property
     def n_rods(self) -> int:
         return int(self.data.variables["rod"].values.size)
+
+    def metrics(self, **kwargs: Any) -> Metrics:
+        """Analysis of this run (:func:`bimodal.analysis.metrics.analyse`), the same numbers
+        as :meth:`SimulationResult.metrics` of the full result."""
+        from bimodal.analysis.metrics import analyse
+
+        return analyse(self, **kwargs)
 
     def to_result(self) -> SimulationResult:
         """The full :class:`SimulationResult` of these arrays (the same numbers)."""

@@ -126,6 +126,7 @@ TABLE = [
     (["reproduce", "--out", "/nonexistent/sub"], ["--out", "does not exist"]),
     (["testbed", "--gravity", "moon-ish"], ["gravity", "moon-ish"]),
     (["testbed", "--angle", "1e400"], ["angle"]),
+    (["testbed", "--angle", "100"], ["--angle = 100 deg", "0 and 90 deg"]),   # not in rad
     (["identify", "damping", "--restitution", "2"], ["restitution", "2"]),
     (["identify", "friction", "--slide", "{d}"], ["is a folder"]),
     (["identify", "restitution", "{d}/missing.csv"], ["missing.csv", "does not exist"]),

@@ -77,6 +77,9 @@ def testbed(
             typer.echo("(give --gravity G or a body name, or --angle DEG)")
             return
         if angle is not None:
+            if not (math.isfinite(angle) and 0.0 <= angle <= 90.0):
+                raise ConfigError(f"--angle = {angle:g} deg is out of range: must be between"
+                                  " 0 and 90 deg")
             g_angle = tb.gravity_for_inclination(math.radians(angle))
         target = gravity if gravity is not None else g_angle
         s = tb.plate_setting(target, tolerance, gravity_x, plate)

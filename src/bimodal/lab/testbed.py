@@ -78,7 +78,8 @@ def gravity_for_inclination(angle: float) -> float:
     """
     if isinstance(angle, bool) or not isinstance(angle, numbers.Real) \
             or not math.isfinite(angle) or not 0.0 <= angle <= math.pi / 2:
-        raise ConfigError(f"angle = {angle!r} rad is out of range: must be between 0 and 90 deg")
+        raise ConfigError(f"angle = {angle!r} rad is out of range: must be between 0 and"
+                          " pi/2 rad (90 deg)")
     return math.sin(angle)
 
 

@@ -120,6 +120,15 @@ def test_read_only_folder_is_refused_up_front(tmp_path):
         assert p.returncode == 2
         assert "cannot write in the folder" in p.stderr and "Read-only" in p.stderr
         assert "--resume" not in p.stderr
+        # the identification writes its checkpoint from the first candidate on: refused first
+        # (it was an internal error, FileNotFoundError, after the search had started)
+        from inprocess import run_main
+
+        code, _, err = run_main(["identify", "geometry", "--seed", "1", "--budget", "21",
+                                 "--out", str(d / "g.toml")])
+        assert code == 2 and "internal error" not in err, err
+        assert err.count("error:") == 1 and "--out" in err and "cannot write" in err, err
+        assert list(d.iterdir()) == []
 
 
 # --- Ctrl-C in a long run ------------------------------------------------------------------

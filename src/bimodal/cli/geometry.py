@@ -50,15 +50,12 @@ def geometry_cmd(
     from bimodal.util import stopping
 
     try:
-        if out.suffix != ".toml":
-            raise ConfigError(f"--out {str(out)!r}: the suffix must be .toml")
+        from bimodal.util.outputs import check_output
+
+        # writable folders before the search: its checkpoint is written from the first record
+        check_output(out, "--out", (".toml",))
         report = report if report is not None else out.with_suffix(".md")
-        if report.suffix not in (".md", ".json"):
-            raise ConfigError(f"--report {str(report)!r}: the suffix must be .md or .json")
-        for p, name in ((out, "--out"), (report, "--report")):
-            if not p.parent.is_dir():
-                raise ConfigError(f"{name} {str(p)!r}: the folder {str(p.parent)!r} does not"
-                                  " exist")
+        check_output(report, "--report", (".md", ".json"))
         parts = tuple(p.strip() for p in map_grid.split(";"))
         if len(parts) != 2 or not all(parts):
             raise ConfigError(f"--map-grid {map_grid!r}: must be FORCES;TORQUES, e.g."

@@ -112,6 +112,27 @@ def test_snapshot_is_a_copy():
         snap.q[0] = 1.0  # read-only
 
 
+def test_a_state_of_another_robot_or_not_finite_is_refused_by_reset():
+    # a 2-rod snapshot in a 3-rod simulator read the core's rows out of range: it "diverged"
+    import dataclasses
+
+    cfg = vibration_preset()
+    snap = Simulator(cfg).state
+    r = cfg.elastic.roots
+    three = Simulator(cfg.replace(**{"elastic.roots": [list(r[0]), list(r[1]), [0.0, -0.075]]}))
+    with pytest.raises(ConfigError, match=r"rods has shape \(2, 21\).*2 rods; this config has 3"):
+        three.reset(state=snap)
+    with pytest.raises(ConfigError, match=r"state = str .*SimState"):
+        three.reset(state="x")
+    sim = Simulator(cfg)
+    for name in ("q", "rods", "corners", "motor"):
+        bad = np.array(getattr(snap, name))
+        bad.flat[0] = np.nan
+        with pytest.raises(ConfigError, match=rf"state\.{name} holds a NaN"):
+            sim.reset(state=dataclasses.replace(snap, **{name: bad}))
+    assert np.array_equal(sim.reset(state=snap).q, snap.q)
+
+
 @pytest.mark.parametrize("model", ["ideal", "pid"])
 def test_commands_change_the_speed(model):
     cfg = hopping_preset().with_force(4.0).replace(**{"command.T_Md": 0.005,

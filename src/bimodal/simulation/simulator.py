@@ -93,6 +93,26 @@ def _frozen(a: np.ndarray) -> np.ndarray:
     return a
 
 
+def _check_state(state: object, n_rods: int, n_corners: int) -> None:
+    """ConfigError unless ``state`` is a finite :class:`SimState` of a robot with these rods
+    and corners (a snapshot of another robot read the core's arrays out of their rows)."""
+    if not isinstance(state, SimState):
+        raise ConfigError(f"state = {type(state).__name__} is not allowed: expected a"
+                          " SimState (Simulator.state or Simulator.reset's return)")
+    want = {"q": (L.NQ,), "rods": (n_rods, L.NRS), "corners": (n_corners, L.NCS),
+            "motor": (6,)}
+    for name, shape in want.items():
+        arr = np.asarray(getattr(state, name))
+        if arr.shape != shape:
+            what = (f" (a snapshot of a robot with {arr.shape[0]} rods; this config has"
+                    f" {n_rods})" if name == "rods" and arr.ndim == 2 else "")
+            raise ConfigError(f"state.{name} has shape {arr.shape}: this config needs"
+                              f" {shape}{what}")
+        if not np.isfinite(arr).all():
+            raise ConfigError(f"state.{name} holds a NaN or infinite value: a state must be"
+                              " finite")
+
+
 @dataclass(frozen=True)
 class SimState:
     """A snapshot of a stepped run: everything the next step depends on (read-only copies).
@@ -212,6 +232,7 @@ class Simulator:
         if state is None:
             q, rs, cs = initial_state(cfg, inp)
         else:
+            _check_state(state, inp.rods.shape[0], inp.corners.shape[0])
             q, rs, cs = (np.array(state.q), np.array(state.rods), np.array(state.corners))
             p[list(_MOTOR_SLOTS)] = state.motor[:4]
         self._q, self._rs, self._cs = q, rs, cs

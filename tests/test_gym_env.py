@@ -166,6 +166,15 @@ def test_deterministic_under_a_seed():
     assert not np.array_equal(a_obs, c_obs)  # another seed, another initial phase
 
 
+def test_reset_options_are_refused_not_ignored():
+    # options={"gravity": ...} changed nothing and said nothing; {} is what vector envs pass
+    env = BimodalEnv(target=0.1)
+    env.reset(seed=1, options={})
+    env.reset(seed=1, options=None)
+    with pytest.raises(ConfigError, match=r"options = .*gravity.*no reset options"):
+        env.reset(seed=1, options={"gravity": 1e-3})
+
+
 def test_progress_reward_is_the_distance_gained():
     env = BimodalEnv(target=0.5, decision_interval=1.0, action_units="physical")
     obs0, _ = env.reset(seed=0)

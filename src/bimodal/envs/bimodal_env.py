@@ -191,6 +191,10 @@ class BimodalEnv(gym.Env):
     # --- the Gymnasium API -------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[np.ndarray, dict[str, Any]]:
+        if options:   # None or {} (vector envs pass {}); anything else would be ignored
+            raise ConfigError(f"options = {options!r} is not allowed: this environment takes"
+                              " no reset options; configure it in gym.make(..., config=...,"
+                              " target=..., ...)")
         super().reset(seed=seed)
         phase_seed = int(self.np_random.integers(0, 2**31 - 1))
         self._sim.reset(seed=phase_seed)

@@ -387,3 +387,33 @@ def test_a_measurement_with_unseen_positions_says_so_and_passes_its_check(chromi
     assert rep["status"] == "pass", failed or rep
     cam = next(c for c in rep["checks"] if c["name"] == "camera keeps the robot on the canvas")
     assert "not seen" in cam["detail"], cam
+
+
+def _payload(page_path: Path) -> dict:
+    text = page_path.read_text()
+    return json.loads(re.search(r'<script id="payload" type="application/json">(.*?)</script>',
+                                text, re.S).group(1))
+
+
+def test_a_run_or_map_in_memory_gives_the_page_of_its_file(run_file, map_file, tmp_path):
+    # write_view(result, "run.html") is what a script reaches for: it needed a file first
+    import bimodal
+    from bimodal import ConfigError
+
+    r = load_result(run_file)
+    (tmp_path / "a").mkdir()
+    from_file = _payload(write_view(run_file, tmp_path / "a" / "run.html"))
+    assert _payload(bimodal.write_view(r, tmp_path / "run.html")) == from_file
+    m = load_map(map_file)
+    a, b = _payload(write_view(map_file, tmp_path / "m1.html")), _payload(
+        write_view(m, tmp_path / "m2.html"))
+    assert a.pop("source") == "map.nc" and "source" not in b   # no file to rerun a cell of
+    assert a == b
+    with pytest.raises(ConfigError, match="out is needed"):
+        write_view(r)
+    with pytest.raises(TypeError, match="not NoneType"):
+        write_view(None, tmp_path / "x.html")
+    with pytest.raises(TypeError, match="save_map: ds must be a sweep map"):
+        save_map(None, tmp_path / "x.nc")
+    with pytest.raises(ConfigError, match="single run's Dataset, not a sweep map"):
+        bimodal.plot_map(r.data)

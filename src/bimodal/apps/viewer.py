@@ -20,6 +20,7 @@ import base64
 import html
 import json
 import math
+import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -226,11 +227,18 @@ def page(payload: dict[str, Any], title: str) -> str:
             f"<script>{js}</script>\n</body></html>\n")
 
 
-def write_view(path: str | Path, out: str | Path | None = None) -> Path:
+def write_view(path: str | Path | Any, out: str | Path | None = None) -> Path:
     """Write the viewer page of a saved run (``.nc``/``.csv``) or sweep map (``.nc``/
-    ``.zarr``); ``out`` defaults to the input with the suffix ``.html``."""
+    ``.zarr``); ``out`` defaults to the input with the suffix ``.html``.
+
+    ``path`` may also be a run in memory (a :class:`~bimodal.SimulationResult`, what
+    :func:`bimodal.simulate` returns) or a sweep map (the Dataset of :func:`bimodal.sweep`),
+    with ``out`` given: the same page as of its saved file.
+    """
     from bimodal.errors import InputFileError
 
+    if not isinstance(path, str | os.PathLike):
+        return _write_view_of(path, out)
     p = Path(path)
     check_input(p, "the viewed file", where=f"{str(p)!r}", hint="give a saved run or map")
     if not p.exists():
@@ -261,6 +269,33 @@ def write_view(path: str | Path, out: str | Path | None = None) -> Path:
         payload["name"] = p.stem  # names the PNG of a frame
         title = f"bimodal run viewer: {p.name}"
     write_text(dest, page(payload, title))  # atomic: no partial page on a full disk
+    return dest
+
+
+def _write_view_of(obj: Any, out: str | Path | None) -> Path:
+    """:func:`write_view` of a run or a map in memory."""
+    import xarray as xr
+
+    from bimodal.model.params import ConfigError
+    from bimodal.simulation.result import SimulationResult
+    from bimodal.simulation.run_arrays import RunArrays
+    from bimodal.util.outputs import check_output, write_text
+
+    is_map = isinstance(obj, xr.Dataset) and "grid" in obj.attrs and "time" not in obj.dims
+    if not (is_map or isinstance(obj, SimulationResult | RunArrays)):
+        raise TypeError(f"write_view: path must be a saved run or map (a file name), a"
+                        f" SimulationResult or a sweep map Dataset, not {type(obj).__name__}")
+    if out is None:
+        raise ConfigError("write_view: out is needed for a run or map in memory (it has no"
+                          " file name to take the page's from), e.g. out='run.html'")
+    dest = check_output(Path(out), "out", (".html",))
+    if is_map:
+        payload, title = map_payload(obj), f"bimodal map viewer: {dest.stem}"
+    else:
+        result = obj.to_result() if isinstance(obj, RunArrays) else obj
+        payload, title = run_payload(result), f"bimodal run viewer: {dest.stem}"
+        payload["name"] = dest.stem
+    write_text(dest, page(payload, title))
     return dest
 
 

@@ -147,6 +147,9 @@ def save_map(ds: xr.Dataset, path: str | Path) -> Path:
     """
     from bimodal.util.outputs import atomic_path, write_bytes
 
+    if not isinstance(ds, xr.Dataset):
+        raise TypeError(f"save_map: ds must be a sweep map (an xarray.Dataset from"
+                        f" bimodal.sweep or bimodal.load_map), not {type(ds).__name__}")
     p = Path(path)
     if p.suffix == ".nc":
         # built in memory, then written by Python: HDF5 crashes on a full disk

@@ -241,6 +241,9 @@ def plot_map(ds: xr.Dataset, out: str | Path | None = None, *, x: str | None = N
     if not isinstance(ds, xr.Dataset):
         raise TypeError(f"plot_map: ds must be a sweep map (an xarray.Dataset from"
                         f" bimodal.sweep or bimodal.load_map), not {type(ds).__name__}")
+    if "time" in ds.dims and "grid" not in ds.attrs:
+        raise ConfigError("plot_map: ds is a single run's Dataset, not a sweep map: plot a"
+                          " run with result.plot() (bimodal plot run)")
     if var not in ds.data_vars:
         raise ConfigError(f"variable {var!r} is not in the map: choose one of"
                           f" {', '.join(v for v in ds.data_vars if 'rod' not in ds[v].dims)}")

@@ -85,3 +85,19 @@ def test_simulate_perturb_without_seed_exits_2():
                            "--phases", "2", "--perturb", "body.com_x=1e-3"],
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 2 and "--seed" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_plot_shows_each_members_metric_at_its_phase(tmp_path):
+    ens = bimodal.simulate_ensemble(hop_config(), phases=4)
+    fig = ens.plot(["velocity_x", "hop.angle_deg", "contact_fraction"], out=tmp_path / "e.png")
+    assert (tmp_path / "e.png").stat().st_size > 0
+    v, angle, contact = fig.axes
+    assert np.array_equal(v.lines[0].get_xdata(), [0.0, 90.0, 180.0, 270.0])
+    assert np.allclose(v.lines[0].get_ydata(), [m.velocity_x * 1e3 for m in ens.metrics])
+    assert np.allclose(angle.lines[0].get_ydata(), [m.hop["angle_deg"] for m in ens.metrics])
+    # one series per rod
+    assert len([ln for ln in contact.lines if ln.get_marker() == "o"]) == 2
+    with pytest.raises(ConfigError, match="'nosuch' is not known: choose from velocity_x"):
+        ens.plot("velocity_x,nosuch")
+    with pytest.raises(ConfigError, match="suffix"):
+        ens.plot(out=tmp_path / "e.txt")

@@ -110,3 +110,20 @@ def test_plan_figure():
     # the commands are drawn, held over their segments
     force = many.axes[3].lines[-1]
     assert list(force.get_ydata()[:3]) == [8.0, 0.25, 2.0]
+
+
+def test_plot_ensemble_figures(vib):
+    # EnsembleResult.plot: each metric against the initial phase, laid out like the others
+    import bimodal
+
+    ens = bimodal.simulate_ensemble(vib.replace(**{"sim.duration": 3.0}), phases=4)
+    hop = bimodal.simulate_ensemble(
+        hopping_preset(0.132).replace(**{"sim.duration": 1.0, "sim.stop_after_hop": 0.1}),
+        phases=3)
+    _assert_laid_out({"default": ens.plot(), "hop": hop.plot("hop.angle_deg,hop.velocity")})
+
+
+def test_a_string_of_variables_is_one_name_or_a_list(run):
+    # run.plot("theta") drew t, h, e, t, a and failed on 't'
+    assert len(run.plot("theta").axes) == 1
+    assert len(run.plot("x,theta").axes) == 2

@@ -23,12 +23,16 @@ import numbers
 from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from bimodal.analysis.metrics import Metrics
 from bimodal.model.params import Config, ConfigError, require_config
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
 
 SCALAR_METRICS = ("velocity_x", "max_tip_height", "velocity_ground")
 """Metrics with one value per run."""
@@ -152,6 +156,18 @@ class EnsembleResult:
     @property
     def n(self) -> int:
         return len(self.members)
+
+    @property
+    def metric_names(self) -> tuple[str, ...]:
+        """The metrics of each member, by name: the run's, then its hop's as ``hop.KEY``."""
+        return SCALAR_METRICS + ROD_METRICS + tuple(f"hop.{k}" for k in HOP_METRICS)
+
+    def plot(self, *args: Any, **kwargs: Any) -> Figure:
+        """Each metric against the members' initial phase, mean +- sd
+        (:func:`bimodal.views.plotting_ensemble.plot_ensemble`; lazy matplotlib)."""
+        from bimodal.views.plotting_ensemble import plot_ensemble
+
+        return plot_ensemble(self, *args, **kwargs)
 
     def mode_fraction(self) -> dict[str, float]:
         """Fraction of members in each mode, most frequent first (ties by name)."""

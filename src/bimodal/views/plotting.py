@@ -40,7 +40,8 @@ def plot_result(result: SimulationResult, variables: Sequence[str] = ("x", "y", 
     """
     from bimodal.model.params import ConfigError
 
-    variables = list(variables)
+    # a string is one name or a comma-separated list ("theta" is not t, h, e, t, a)
+    variables = variables.split(",") if isinstance(variables, str) else list(variables)
     known = [str(v) for v in result.data.data_vars]
     bad = [v for v in variables if v not in known]
     if bad or not variables:

@@ -121,6 +121,21 @@ def tiny_a(tmp_path_factory):
                           executor="serial"), out
 
 
+def test_the_result_plots_the_reports_figures(tmp_path, tiny_a):
+    # DesignResult.plot(): the front and the variable grid the report embeds
+    a, _ = tiny_a
+    fig = a.plot(out=tmp_path / "front.png")
+    assert (tmp_path / "front.png").stat().st_size > 0
+    n = len(a.spec.objectives)
+    assert len(fig.axes) == (n * (n - 1) // 2 if n > 1 else 1)
+    grid = a.plot("variables")
+    assert len(grid.axes) == n * len(a.spec.variables)
+    with pytest.raises(ConfigError, match="kind = 'pareto' is not known"):
+        a.plot("pareto")
+    with pytest.raises(ConfigError, match="suffix"):
+        a.plot(out=tmp_path / "front.txt")
+
+
 def test_tiny_search_writes_its_outputs_and_resumes_to_the_same_designs(tmp_path, tiny_a):
     import optuna
     import xarray as xr

@@ -31,6 +31,23 @@ class DesignResult:
     interrupted: bool
     new_trials: int
 
+    def plot(self, kind: str = "front", out: str | Path | None = None, dpi: int = 130) -> Any:
+        """The report's figure: ``front`` (every pair of objectives, the Pareto front marked)
+        or ``variables`` (each objective against each variable); saved to ``out`` if given.
+        Returns the matplotlib Figure."""
+        from .report import plot_design
+
+        if out is not None:
+            from bimodal.util.outputs import FIGURE_SUFFIXES, check_output
+
+            check_output(out, "out", FIGURE_SUFFIXES)
+        fig = plot_design(self.trials, self.pareto, self.spec, kind)
+        if out is not None:
+            from bimodal.util.outputs import save_figure
+
+            save_figure(fig, out, dpi=dpi)
+        return fig
+
     def to_pandas(self, which: str = "pareto"):
         """``pareto`` or ``trials`` as a DataFrame indexed by design."""
         import pandas as pd

@@ -68,6 +68,33 @@ def _table(head: list[str], rows: list[list[Any]]) -> str:
     return f"<table><tr>{th}</tr>{body}</table>"
 
 
+def drawable(rows: list[dict[str, Any]], spec: DesignSpec) -> list[dict[str, Any]]:
+    """The designs as drawn: a cost of a design not simulated (or that did not land) is a
+    placeholder (the worst value), drawn as NaN, i.e. not at all."""
+    return [{**r, **{o: math.nan for o in spec.objectives
+                     if OBJECTIVES[o][0] == "minimize" and r.get(o) == WORST[o]}}
+            for r in rows]
+
+
+def plot_design(rows: list[dict[str, Any]], front: list[dict[str, Any]], spec: DesignSpec,
+                kind: str = "front") -> Any:
+    """The report's figure ``kind``: ``front`` (every pair of objectives, the Pareto front
+    marked) or ``variables`` (each objective against each variable)."""
+    from bimodal.errors import ConfigError
+    from bimodal.views.plotting_design import plot_front, plot_objectives_vs_variables
+
+    if kind not in ("front", "variables"):
+        raise ConfigError(f"kind = {kind!r} is not known: choose front or variables")
+    units = {o: OBJECTIVES[o][1] for o in spec.objectives}
+    units.update({v.name: v.unit for v in spec.variables})
+    ids = {r["design"] for r in front}
+    drawn = drawable(rows, spec)
+    if kind == "front":
+        return plot_front(drawn, ids, spec.objectives, units)
+    return plot_objectives_vs_variables(drawn, ids, spec.objectives,
+                                        [v.name for v in spec.variables], units)
+
+
 def report_html(rows: list[dict[str, Any]], front: list[dict[str, Any]], spec: DesignSpec,
                 seed: int, command: str, maps: dict[int, Any] | None = None) -> str:
     """The page's HTML for the completed designs ``rows`` and their front; ``maps``: design
@@ -100,10 +127,7 @@ def report_html(rows: list[dict[str, Any]], front: list[dict[str, Any]], spec: D
             f"{html.escape(k)} sd {v:g}" for k, v in sorted(spec.perturb.items()))
             + f"; {spec.draws} draws, seed {spec.draw_seed}.</p>")
     if rows:
-        # a cost of a design not simulated (or that did not land) is a placeholder: not drawn
-        drawn = [{**r, **{o: math.nan for o in spec.objectives
-                          if OBJECTIVES[o][0] == "minimize" and r.get(o) == WORST[o]}}
-                 for r in rows]
+        drawn = drawable(rows, spec)
         front_png = _png(plot_front(drawn, ids, spec.objectives, units))
         grid_png = _png(plot_objectives_vs_variables(drawn, ids, spec.objectives, names, units))
         parts += ["<h2>The Pareto front</h2>",

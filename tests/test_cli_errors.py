@@ -130,6 +130,9 @@ TABLE = [
     (["identify", "damping", "--restitution", "2"], ["restitution", "2"]),
     (["identify", "friction", "--slide", "{d}"], ["is a folder"]),
     (["identify", "restitution", "{d}/missing.csv"], ["missing.csv", "does not exist"]),
+    (["identify", "restitution", "{d}/good.csv", "--contact-height", "nan"],
+     ["contact_height = nan", "finite"]),
+    (["identify", "restitution", "{d}/good.csv", "--fit-above", "-1"], ["fit_above = -1.0"]),
     (["identify", "fit", "--key", "ground.zz", "--lo", "0", "--hi", "1", "--target", "1"],
      ["ground.zz"]),
 ]

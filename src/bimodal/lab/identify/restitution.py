@@ -214,6 +214,11 @@ def restitution_from_bounce(time: np.ndarray, height: np.ndarray, contact_height
     -------
     Bounce
     """
+    for name, v in (("contact_height", contact_height), ("fit_above", fit_above)):
+        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v) \
+                or (name == "fit_above" and v < 0):
+            raise IdentificationError(f"{name} = {v!r} is out of range: must be a finite"
+                                      f" number{' >= 0' if name == 'fit_above' else ''} (m)")
     t, y = paired(time, height, 2 * min_samples, "a bounce needs time and height of the same"
                   f" length and at least {2 * min_samples} samples")
     if not (np.isfinite(t).all() and np.isfinite(y).all()):

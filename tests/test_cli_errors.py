@@ -127,6 +127,7 @@ TABLE = [
     (["testbed", "--gravity", "moon-ish"], ["gravity", "moon-ish"]),
     (["testbed", "--angle", "1e400"], ["angle"]),
     (["testbed", "--angle", "100"], ["--angle = 100 deg", "0 and 90 deg"]),   # not in rad
+    (["testbed", "--gravity", "0.01", "--plate", "inf"], ["plate_length = inf", "<= 100"]),
     (["identify", "damping", "--restitution", "2"], ["restitution", "2"]),
     (["identify", "friction", "--slide", "{d}"], ["is a folder"]),
     (["identify", "restitution", "{d}/missing.csv"], ["missing.csv", "does not exist"]),

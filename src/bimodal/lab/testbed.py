@@ -166,8 +166,9 @@ def plate_setting(gravity: str | float, tolerance: float = TOLERANCE,
     PlateSetting
     """
     g = parse_gravity(gravity)
-    if not plate_length > 0.0:
-        raise ConfigError(f"plate_length = {plate_length!r} is out of range: must be > 0 (m)")
+    if not (math.isfinite(plate_length) and 0.0 < plate_length <= 100.0):
+        raise ConfigError(f"plate_length = {plate_length!r} is out of range: must be > 0 and"
+                          " <= 100 (m)")
     angle = inclination_for_gravity(g)   # the target's own check first: it names the value given
     lo, hi = angle_tolerance(g, tolerance)
     if gravity_x is None:

@@ -189,21 +189,29 @@ def _run_maps(hop_base: Config, settings: Settings) -> tuple[Any, Any, Any, Any]
     """(map, experiment, proxy map or None, proxy experiment or None): in full mode the
     proxy's maps are the subset of the full maps' runs (when its grid and phases are one)."""
     from bimodal.analysis.map_claims import EXPERIMENT_FORCES, EXPERIMENT_TORQUES
-    from bimodal.sweep import reduce_members, sweep, with_phase_axis
+    from bimodal.sweep import reduce_members, sweep
 
     exp_grid = {"force": list(EXPERIMENT_FORCES), "torque": list(EXPERIMENT_TORQUES)}
     proxy_grid = {"force": settings.map_grid[0], "torque": settings.map_grid[1]}
     if settings.map_claims == "proxy":
         kw = {"executor": "serial", "progress": False, "phases": settings.map_phases}
         return sweep(hop_base, proxy_grid, **kw), sweep(hop_base, exp_grid, **kw), None, None
-    # the members unreduced (sweep(phases=) is this sweep, then reduce_members)
     full_grid = {"force": FULL_GRID[0], "torque": FULL_GRID[1]}
-    runs = [sweep(hop_base, with_phase_axis(g, settings.phases), executor="serial",
-                  progress=False) for g in (full_grid, exp_grid)]
+    runs = [map_runs(hop_base, g, settings.phases) for g in (full_grid, exp_grid)]
     maps = [reduce_members(r) for r in runs]
     subs = [_subset(runs[0], proxy_grid, settings.phases, settings.map_phases),
             _subset(runs[1], exp_grid, settings.phases, settings.map_phases)]
     return maps[0], maps[1], subs[0], subs[1]
+
+
+def map_runs(hop_base: Config, grid: dict[str, Any], phases: int) -> Any:
+    """The unreduced runs of a map in full mode: every cell of ``grid`` from ``phases``
+    initial phases, serially, as ``sweep(phases=)`` runs them before ``reduce_members``.
+    A part of the full map (some of its forces and torques) gives each of its runs bit for
+    bit (:mod:`bimodal.lab.interior_witness` relies on it)."""
+    from bimodal.sweep import sweep, with_phase_axis
+
+    return sweep(hop_base, with_phase_axis(grid, phases), executor="serial", progress=False)
 
 
 def _subset(runs: Any, grid: dict[str, Any], phases: int, sub_phases: int) -> Any:

@@ -1,0 +1,337 @@
+"""Can ``map_interior_agreement`` pass anywhere in edition 2's search box? An exact verdict
+for each of its 252 candidates from a few cells of the full map (docs/identification.md,
+"Interior agreement at every candidate of edition 2").
+
+    python benchmarks/interior_agreement_scan.py --run FILE.jsonl [--limit N] [--print]
+    python benchmarks/interior_agreement_scan.py --validate 127,44,213 --run FILE.jsonl
+
+The run of docs/identification.md is docs/identification/interior_scan.jsonl (committed).
+
+The claim fails when one cell of the full 21 x 21 map (8 phases) is interior (its in-grid
+neighbours on its majority mode) with an agreement below 0.75: a *witness*, which needs that
+cell and its neighbours only (:mod:`bimodal.lab.interior_witness`). For each candidate of the
+search's log (its geometry in today's hopping preset, as ``--map-claims full`` runs it) the
+cells are tried in a priority order: first the cells listed as failing in the "detail"
+strings of the 20 candidates of docs/identification/edition2_full_map.jsonl, most often
+failing first; then the other cells at 1-5 N and 7.5-30 mN m (where those lie), highest
+torque first; then the rest of the map a torque row at a time. The first witness ends the
+candidate (verdict ``fail``, exact); with none in the whole map the claim is measured on the
+completed map by ``interior_agreement`` itself. Candidates whose proxy verdict in the log
+passes the claim come first (by their count of passed claims in the log, most first), then
+the others. Each record is appended durably to ``--run`` (a rerun skips the candidates done;
+stop it any time). One process: run it under ``nice``.
+
+``--validate`` runs, for each candidate named, the full map as the full mode does
+(:func:`bimodal.lab.geometry_claims.map_runs`) and the scan keeping its runs, and checks that
+every run the scan made is the full map's bit for bit (all fields but ``wall_time``) and that
+the witness is one of the full map's interior cells below 0.75; the records go to the
+``--run`` file's ``.validation.jsonl`` sibling. ``--print`` prints the marked tables.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import re
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+LOG = ROOT / "docs/identification/geometry.toml.checkpoint.jsonl"
+KNOWN = ROOT / "docs/identification/edition2_full_map.jsonl"
+KEY = "map_interior_agreement"
+PHASES = 8
+CELL = re.compile(r"\(([\d.]+) N, ([\d.]+) mN m\) ([\w-]+) ([\d.]+)")
+
+
+def read_jsonl(path: Path) -> list[dict]:
+    if not path.exists():
+        return []
+    out = []
+    for line in path.read_text().splitlines()[1:]:
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError:   # a torn last line
+            break
+    return out
+
+
+def targets() -> list[tuple[int, int]]:
+    """The priority order of the cells (module docstring)."""
+    from bimodal.lab.interior_witness import full_axes
+
+    force, torque = full_axes()
+    fi = {round(f, 6): i for i, f in enumerate(force)}
+    tj = {round(t * 1e3, 6): j for j, t in enumerate(torque)}
+    count: collections.Counter = collections.Counter()
+    for r in read_jsonl(KNOWN):
+        if r.get("mode") == "full" and r.get("status") == "ok":
+            for m in CELL.finditer(r["claims"][KEY]["detail"]):
+                count[(fi[round(float(m[1]), 6)], tj[round(float(m[2]), 6)])] += 1
+    first = sorted(count, key=lambda c: (-count[c], -c[1], c[0]))
+    box = sorted(((i, j) for i, f in enumerate(force) for j, t in enumerate(torque)
+                  if 1.0 <= f <= 5.0 and t >= 0.0075 and (i, j) not in count),
+                 key=lambda c: (-c[1], c[0]))
+    return first + box
+
+
+def candidates() -> list[dict]:
+    """The log's candidates: the proxy passing the claim first, each part by the log's count
+    of passed claims (most first), then score, then number."""
+    from bimodal.lab import geometry_claims as gc
+
+    logged = [r for r in read_jsonl(LOG) if r.get("status") == "ok"]
+    n = len(gc.SCORED)
+
+    def key(r: dict) -> tuple:
+        return (not r["claims"][KEY]["holds"], -(n - gc.n_failed(r)), r["score"], r["flat"])
+
+    return sorted(logged, key=key)
+
+
+def scan_one(rec: dict, order: list[tuple[int, int]], keep: bool = False):
+    """(record, runner) of one candidate's scan."""
+    from bimodal.lab import geometry_claims as gc
+    from bimodal.lab import interior_witness as iw
+    from bimodal.lab.geometry_space import apply_geometry
+    from bimodal.model.params import hopping_preset
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    hop = apply_geometry(hopping_preset(), rec["x"])
+    run = iw.cell_runner(hop, PHASES, keep=keep)
+    res = iw.search((len(run.force), len(run.torque)), order, run,
+                    force=run.force, torque=run.torque)
+    n = len(gc.SCORED)
+    out = {"flat": rec["flat"], "x": rec["x"], "log_passed": n - gc.n_failed(rec),
+           "proxy_holds": bool(rec["claims"][KEY]["holds"]), "verdict": res.verdict,
+           "cells": len(res.order), "runs": run.runs}
+    if res.witness is not None:
+        i, j = res.witness
+        out["witness"] = {"index": [i, j], "F_Md": run.force[i], "T_Md": run.torque[j],
+                          "mode": res.known[res.witness][0],
+                          "agreement": res.known[res.witness][1],
+                          "neighbour_modes": res.neighbour_modes((len(run.force),
+                                                                  len(run.torque))),
+                          "rank": order.index(res.witness) if res.witness in order else None}
+    else:
+        out.update({"value": res.value, "text": res.text})
+    out["cpu_time"] = time.process_time() - c0
+    out["wall_time"] = time.perf_counter() - t0
+    return out, run, res
+
+
+def header() -> dict:
+    from bimodal.core import source_digest
+    from bimodal.model.params import presets_digest
+
+    return {"core": source_digest(), "presets": presets_digest(), "phases": PHASES,
+            "targets": targets()}
+
+
+def open_run(path: Path, head: dict):
+    if path.exists() and path.stat().st_size:
+        old = json.loads(path.read_text().splitlines()[0])
+        if old != json.loads(json.dumps(head)):
+            raise SystemExit(f"{path} was run on another core, presets or cell order: "
+                             f"core {old.get('core', '?')[:12]}")
+    return open(path, "ab")
+
+
+def run_all(path: Path, limit: int | None) -> None:
+    from bimodal.sweep.checkpoint import write_durable_line
+
+    head = header()
+    order = [tuple(c) for c in head["targets"]]
+    done = {r["flat"] for r in read_jsonl(path)}
+    todo = [r for r in candidates() if r["flat"] not in done][:limit]
+    with open_run(path, head) as fh:
+        if fh.tell() == 0:
+            write_durable_line(fh, head)
+        for r in todo:
+            out, _run, _res = scan_one(r, order)
+            write_durable_line(fh, out)
+            w = out.get("witness")
+            print(f"#{out['flat']}: {out['verdict']}"
+                  + (f" at ({w['F_Md']:g} N, {w['T_Md'] * 1e3:g} mN m) {w['mode']}"
+                     f" {w['agreement']:.3f}" if w else f" {out.get('text', '')}")
+                  + f"; {out['cells']} cells, {out['runs']} runs, cpu {out['cpu_time']:.1f} s",
+                  flush=True)
+
+
+def _same_runs(full, part) -> list[str]:
+    """Fields of ``part``'s runs that differ from the same cells' runs of ``full``."""
+    import numpy as np
+
+    sub = full.sel({d: part[d].values for d in part.dims})
+    bad = []
+    for name in part.data_vars:
+        if name == "wall_time":
+            continue
+        a, b = np.asarray(sub[name].values), np.asarray(part[name].values)
+        same = (np.array_equal(a, b, equal_nan=True) if a.dtype.kind == "f"
+                else np.array_equal(a, b))
+        if not same:
+            bad.append(str(name))
+    return bad
+
+
+def validate(path: Path, flats: list[int]) -> None:
+    import numpy as np
+
+    from bimodal.analysis import map_claims as mc
+    from bimodal.lab import geometry_claims as gc
+    from bimodal.lab.geometry_space import apply_geometry
+    from bimodal.model.params import hopping_preset
+    from bimodal.sweep import reduce_members
+    from bimodal.sweep.checkpoint import write_durable_line
+
+    vpath = path.with_suffix(".validation.jsonl")
+    head = header()
+    order = [tuple(c) for c in head["targets"]]
+    done = {r["flat"] for r in read_jsonl(vpath)}
+    by_flat = {r["flat"]: r for r in candidates()}
+    with open_run(vpath, head) as fh:
+        if fh.tell() == 0:
+            write_durable_line(fh, head)
+        for flat in flats:
+            if flat in done:
+                continue
+            rec = by_flat[flat]
+            out, run, res = scan_one(rec, order, keep=True)
+            c0 = time.process_time()
+            hop = apply_geometry(hopping_preset(), rec["x"])
+            full = gc.map_runs(hop, {"force": gc.FULL_GRID[0], "torque": gc.FULL_GRID[1]},
+                               PHASES)
+            cpu_full = time.process_time() - c0
+            bad = sorted({f for part in run.kept for f in _same_runs(full, part)})
+            _f, _t, modes, agree, *_ = mc._grid(reduce_members(full))
+            low = mc.interior(modes) & (agree < mc.AGREEMENT)
+            claim = mc.interior_agreement(reduce_members(full))
+            w = out.get("witness")
+            cells_same = all(
+                (str(modes[i, j]), float(agree[i, j])) == res.known[(i, j)]
+                for i, j in res.known)
+            v = {"flat": flat, "scan": out, "full_cpu_time": cpu_full,
+                 "full_value": claim.value, "full_below": int(low.sum()),
+                 "witness_in_full_failing": bool(w and low[tuple(w["index"])]),
+                 "runs_compared": run.runs, "fields_differing": bad,
+                 "cells_same": cells_same,
+                 "full_failing_cells": [[int(i), int(j)] for i, j in np.argwhere(low)]}
+            write_durable_line(fh, v)
+            print(f"#{flat}: witness {w and w['index']} in the full map's failing cells:"
+                  f" {v['witness_in_full_failing']} ({v['full_below']} of them; full value"
+                  f" {claim.value:.3f}); {run.runs} runs compared, fields differing: {bad};"
+                  f" cells' mode/agreement same: {cells_same}; cpu scan"
+                  f" {out['cpu_time']:.1f} s, full map {cpu_full:.1f} s", flush=True)
+
+
+def report(path: Path) -> None:
+    from bimodal.core import source_digest
+    from bimodal.model.params import presets_digest
+
+    recs = read_jsonl(path)
+    vals = read_jsonl(path.with_suffix(".validation.jsonl"))
+    try:
+        shown = path.resolve().relative_to(ROOT)
+    except ValueError:
+        shown = path
+    mark = (f"<!-- measured: benchmarks/interior_agreement_scan.py --run {shown} --print,"
+            f" core sha256 {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    n = len(recs)
+    fails = [r for r in recs if r["verdict"] == "fail" and "witness" in r]
+    full_fail = [r for r in recs if r["verdict"] == "fail" and "witness" not in r]
+    passes = [r for r in recs if r["verdict"] == "pass"]
+
+    def dist(xs: list[float], fmt: str = "{:.0f}") -> str:
+        if not xs:
+            return "-"
+        xs = sorted(xs)
+        return (f"{fmt.format(xs[0])} / {fmt.format(xs[len(xs) // 2])} /"
+                f" {fmt.format(xs[-1])}")
+
+    print(mark)
+    print("| candidates | scanned | fail with a witness | fail on the completed map |"
+          " pass | runs a candidate (min / median / max) | CPU s a candidate (min / median /"
+          " max) | CPU s in all |")
+    print("|---|---|---|---|---|---|---|---|")
+    for name, part in (("proxy passes the claim", [r for r in recs if r["proxy_holds"]]),
+                       ("proxy fails the claim", [r for r in recs if not r["proxy_holds"]]),
+                       ("all", recs)):
+        print(f"| {name} | {len(part)} | {sum('witness' in r for r in part)} |"
+              f" {sum(r['verdict'] == 'fail' and 'witness' not in r for r in part)} |"
+              f" {sum(r['verdict'] == 'pass' for r in part)} |"
+              f" {dist([r['runs'] for r in part])} |"
+              f" {dist([r['cpu_time'] for r in part], '{:.1f}')} |"
+              f" {sum(r['cpu_time'] for r in part):.0f} |")
+    print(f"\n{mark}")
+    print("| witness's mode | candidates | agreement (least / most) | F_Md (N) | T_Md (mN m) |"
+          " its neighbours' count (edge cells fewer) |")
+    print("|---|---|---|---|---|---|")
+    by_mode: dict[str, list[dict]] = collections.defaultdict(list)
+    for r in fails:
+        by_mode[r["witness"]["mode"]].append(r["witness"])
+    for mode, ws in sorted(by_mode.items(), key=lambda kv: -len(kv[1])):
+        fs = sorted({w["F_Md"] for w in ws})
+        ts = sorted({w["T_Md"] * 1e3 for w in ws})
+        nn = collections.Counter(len(w["neighbour_modes"]) for w in ws)
+        print(f"| {mode} | {len(ws)} | {min(w['agreement'] for w in ws):.3f} /"
+              f" {max(w['agreement'] for w in ws):.3f} | {fs[0]:g}-{fs[-1]:g} |"
+              f" {ts[0]:g}-{ts[-1]:g} | "
+              + ", ".join(f"{k}: {v}" for k, v in sorted(nn.items())) + " |")
+    ranks = [r["witness"]["rank"] for r in fails if r["witness"]["rank"] is not None]
+    top = collections.Counter((w["witness"]["F_Md"], w["witness"]["T_Md"]) for w in fails)
+    print(f"\n{n} of 252 candidates scanned; {len(fails)} fail with a witness,"
+          f" {len(full_fail)} fail on the completed map, {len(passes)} pass.")
+    if ranks:
+        print(f"The witness is the target cell number {dist(ranks)} (least / median / most) of"
+              " the priority order; the most frequent witnesses: " + ", ".join(
+                  f"({f:g} N, {t * 1e3:g} mN m) {k}" for (f, t), k in top.most_common(5))
+              + ".")
+    for r in full_fail + passes:
+        print(f"#{r['flat']}: {r['verdict']} on the completed map: {r['text']}.")
+    if vals:
+        print(f"\n{mark}")
+        print("| candidate | witness | in the full map's interior cells below 0.75 |"
+              " the full map's value | runs compared bit for bit | fields differing |"
+              " CPU s scan / full map |")
+        print("|---|---|---|---|---|---|---|")
+        for v in vals:
+            s = v["scan"]
+            w = s.get("witness")
+            where = (f"({w['F_Md']:g} N, {w['T_Md'] * 1e3:g} mN m) {w['mode']}"
+                     f" {w['agreement']:.3f}" if w else "none")
+            print(f"| #{v['flat']} | {where} | {'yes' if v['witness_in_full_failing'] else 'no'}"
+                  f" (of {v['full_below']}) | {v['full_value']:.3f} | {v['runs_compared']} |"
+                  f" {', '.join(v['fields_differing']) or 'none'} |"
+                  f" {s['cpu_time']:.1f} / {v['full_cpu_time']:.1f} |")
+
+
+def main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--run", type=Path, required=True, help="JSON-lines file of the verdicts")
+    ap.add_argument("--limit", type=int, default=None, help="scan at most this many now")
+    ap.add_argument("--validate", default="", help="candidates to check against full maps")
+    ap.add_argument("--print", action="store_true", help="only print the tables")
+    a = ap.parse_args(argv)
+    if a.limit is not None and a.limit < 0:
+        raise SystemExit(f"--limit = {a.limit} is out of range: must be >= 0")
+    try:
+        flats = [int(v) for v in a.validate.split(",") if v.strip()]
+    except ValueError:
+        raise SystemExit(f"--validate = {a.validate!r}: expected candidate numbers like"
+                         " 127,44") from None
+    if flats:
+        known = {r["flat"] for r in candidates()}
+        if bad := [f for f in flats if f not in known]:
+            raise SystemExit(f"--validate: candidate {bad[0]} is not in the log (0-251)")
+        validate(a.run, flats)
+    elif not a.print:
+        run_all(a.run, a.limit)
+    report(a.run)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

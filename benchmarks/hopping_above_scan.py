@@ -1,0 +1,145 @@
+"""Can ``map_hopping_above_vibration`` pass at edition 2's candidates? An exact verdict for
+each from some columns of the full map (docs/identification.md, "Interior agreement at every
+candidate of edition 2").
+
+    python benchmarks/hopping_above_scan.py --run FILE.jsonl [--limit N] [--print]
+
+The run of docs/identification.md is docs/identification/hopping_scan.jsonl (committed).
+
+The claim asks, at every force F_Md > 0 of the full 21 x 21 map (8 phases), hopping cells,
+vibration cells and every hopping cell's torque above every vibration cell's; each force is
+tested on its own column, so one failing column is a witness of the claim's failure
+(:mod:`bimodal.lab.hopping_witness`). The columns are run one at a time, lowest force first
+(the candidates of docs/identification/edition2_full_map.jsonl lack hopping cells at the
+lowest forces), each cell as the full mode runs it (:func:`bimodal.lab.interior_witness.
+cell_runner`). With no failing column the claim is measured on all the columns F_Md > 0.
+Candidates whose proxy verdict in the log passes the claim first, by their log count of
+passed claims, then the others; each record appended durably to ``--run`` (a rerun skips the
+candidates done). One process: run it under ``nice``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import sys
+import time
+from pathlib import Path
+
+from interior_agreement_scan import LOG, PHASES, ROOT, open_run, read_jsonl
+
+KEY = "map_hopping_above_vibration"
+
+
+def candidates() -> list[dict]:
+    from bimodal.lab import geometry_claims as gc
+
+    logged = [r for r in read_jsonl(LOG) if r.get("status") == "ok"]
+    n = len(gc.SCORED)
+    return sorted(logged, key=lambda r: (not r["claims"][KEY]["holds"],
+                                         -(n - gc.n_failed(r)), r["score"], r["flat"]))
+
+
+def header() -> dict:
+    from bimodal.core import source_digest
+    from bimodal.model.params import presets_digest
+
+    return {"core": source_digest(), "presets": presets_digest(), "phases": PHASES,
+            "claim": KEY, "columns": "increasing force"}
+
+
+def scan_one(rec: dict) -> dict:
+    from bimodal.lab import geometry_claims as gc
+    from bimodal.lab import hopping_witness as hw
+    from bimodal.lab import interior_witness as iw
+    from bimodal.lab.geometry_space import apply_geometry
+    from bimodal.model.params import hopping_preset
+
+    t0, c0 = time.perf_counter(), time.process_time()
+    run = iw.cell_runner(apply_geometry(hopping_preset(), rec["x"]), PHASES)
+    res = hw.search((len(run.force), len(run.torque)), run, run.force, run.torque)
+    n = len(gc.SCORED)
+    out = {"flat": rec["flat"], "x": rec["x"], "log_passed": n - gc.n_failed(rec),
+           "proxy_holds": bool(rec["claims"][KEY]["holds"]), "verdict": res.verdict,
+           "witness_F_Md": None if res.witness is None else run.force[res.witness],
+           "value": res.value, "text": res.text, "columns": len(res.columns),
+           "cells": len(res.known), "runs": run.runs,
+           "cpu_time": time.process_time() - c0, "wall_time": time.perf_counter() - t0}
+    return out
+
+
+def run_all(path: Path, limit: int | None) -> None:
+    from bimodal.sweep.checkpoint import write_durable_line
+
+    head = header()
+    done = {r["flat"] for r in read_jsonl(path)}
+    todo = [r for r in candidates() if r["flat"] not in done][:limit]
+    with open_run(path, head) as fh:
+        if fh.tell() == 0:
+            write_durable_line(fh, head)
+        for r in todo:
+            out = scan_one(r)
+            write_durable_line(fh, out)
+            print(f"#{out['flat']}: {out['verdict']} ({out['text']}); {out['columns']} columns,"
+                  f" {out['runs']} runs, cpu {out['cpu_time']:.1f} s", flush=True)
+
+
+def _reason(text: str) -> str:
+    """Why a column fails, from the claim's text on it."""
+    if "no hopping cell" in text:
+        return "no hopping cell"
+    if "no vibration cell" in text:
+        return "no vibration cell"
+    return "a hopping cell at or below a vibration cell's torque"
+
+
+def report(path: Path) -> None:
+    from bimodal.core import source_digest
+    from bimodal.model.params import presets_digest
+
+    recs = read_jsonl(path)
+    try:
+        shown = path.resolve().relative_to(ROOT)
+    except ValueError:
+        shown = path
+    print(f"<!-- measured: benchmarks/hopping_above_scan.py --run {shown} --print, core sha256"
+          f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    print("| candidates | scanned | fail (a failing column) | pass | failing column's force"
+          " (N): candidates | CPU s a candidate (min / median / max) | CPU s in all |")
+    print("|---|---|---|---|---|---|---|")
+    for name, part in (("proxy passes the claim", [r for r in recs if r["proxy_holds"]]),
+                       ("proxy fails the claim", [r for r in recs if not r["proxy_holds"]]),
+                       ("all", recs)):
+        cpu = sorted(r["cpu_time"] for r in part)
+        at = collections.Counter(r["witness_F_Md"] for r in part if r["verdict"] == "fail")
+        print(f"| {name} | {len(part)} | {sum(r['verdict'] == 'fail' for r in part)} |"
+              f" {sum(r['verdict'] == 'pass' for r in part)} | "
+              + (", ".join(f"{f:g}: {k}" for f, k in sorted(at.items())) or "-") + " | "
+              + (f"{cpu[0]:.1f} / {cpu[len(cpu) // 2]:.1f} / {cpu[-1]:.1f}" if cpu else "-")
+              + f" | {sum(cpu):.0f} |")
+    why = collections.Counter(_reason(r["text"]) for r in recs if r["verdict"] == "fail")
+    print(f"\n{len(recs)} of 252 candidates scanned. Why the failing column fails: "
+          + ", ".join(f"{k} {v}" for k, v in why.most_common()) + ".")
+    for r in recs:
+        if r["verdict"] == "pass":
+            print(f"#{r['flat']} passes: {r['text']} ({r['runs']} runs, cpu"
+                  f" {r['cpu_time']:.0f} s).")
+
+
+def main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--run", type=Path, required=True, help="JSON-lines file of the verdicts")
+    ap.add_argument("--limit", type=int, default=None, help="scan at most this many now")
+    ap.add_argument("--print", action="store_true", help="only print the tables")
+    a = ap.parse_args(argv)
+    if a.limit is not None and a.limit < 0:
+        raise SystemExit(f"--limit = {a.limit} is out of range: must be >= 0")
+    if not a.print:
+        run_all(a.run, a.limit)
+    report(a.run)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
+

@@ -91,8 +91,10 @@ def candidates() -> list[dict]:
     return sorted(logged, key=key)
 
 
-def scan_one(rec: dict, order: list[tuple[int, int]], keep: bool = False):
-    """(record, runner) of one candidate's scan."""
+def scan_one(rec: dict, order: list[tuple[int, int]], keep: bool = False,
+             threshold: float | None = None):
+    """(record, runner, result) of one candidate's scan (``threshold`` 0: no cell can be a
+    witness, so every cell is run and the claim measured on the completed map)."""
     from bimodal.lab import geometry_claims as gc
     from bimodal.lab import interior_witness as iw
     from bimodal.lab.geometry_space import apply_geometry
@@ -102,6 +104,7 @@ def scan_one(rec: dict, order: list[tuple[int, int]], keep: bool = False):
     hop = apply_geometry(hopping_preset(), rec["x"])
     run = iw.cell_runner(hop, PHASES, keep=keep)
     res = iw.search((len(run.force), len(run.torque)), order, run,
+                    iw.AGREEMENT if threshold is None else threshold,
                     force=run.force, torque=run.torque)
     n = len(gc.SCORED)
     out = {"flat": rec["flat"], "x": rec["x"], "log_passed": n - gc.n_failed(rec),
@@ -116,7 +119,8 @@ def scan_one(rec: dict, order: list[tuple[int, int]], keep: bool = False):
                                                                   len(run.torque))),
                           "rank": order.index(res.witness) if res.witness in order else None}
     else:
-        out.update({"value": res.value, "text": res.text})
+        out.update({"value": res.value, "text": res.text, "mode_counts": dict(
+            collections.Counter(m for m, _a in res.known.values()).most_common())})
     out["cpu_time"] = time.process_time() - c0
     out["wall_time"] = time.perf_counter() - t0
     return out, run, res
@@ -177,7 +181,7 @@ def _same_runs(full, part) -> list[str]:
     return bad
 
 
-def validate(path: Path, flats: list[int]) -> None:
+def validate(path: Path, flats: list[int], complete: bool = False) -> None:
     import numpy as np
 
     from bimodal.analysis import map_claims as mc
@@ -190,16 +194,16 @@ def validate(path: Path, flats: list[int]) -> None:
     vpath = path.with_suffix(".validation.jsonl")
     head = header()
     order = [tuple(c) for c in head["targets"]]
-    done = {r["flat"] for r in read_jsonl(vpath)}
+    done = {(r["flat"], r.get("complete", False)) for r in read_jsonl(vpath)}
     by_flat = {r["flat"]: r for r in candidates()}
     with open_run(vpath, head) as fh:
         if fh.tell() == 0:
             write_durable_line(fh, head)
         for flat in flats:
-            if flat in done:
+            if (flat, complete) in done:
                 continue
             rec = by_flat[flat]
-            out, run, res = scan_one(rec, order, keep=True)
+            out, run, res = scan_one(rec, order, keep=True, threshold=0.0 if complete else None)
             c0 = time.process_time()
             hop = apply_geometry(hopping_preset(), rec["x"])
             full = gc.map_runs(hop, {"force": gc.FULL_GRID[0], "torque": gc.FULL_GRID[1]},
@@ -213,14 +217,18 @@ def validate(path: Path, flats: list[int]) -> None:
             cells_same = all(
                 (str(modes[i, j]), float(agree[i, j])) == res.known[(i, j)]
                 for i, j in res.known)
-            v = {"flat": flat, "scan": out, "full_cpu_time": cpu_full,
+            v = {"flat": flat, "complete": complete, "scan": out, "full_cpu_time": cpu_full,
                  "full_value": claim.value, "full_below": int(low.sum()),
                  "witness_in_full_failing": bool(w and low[tuple(w["index"])]),
                  "runs_compared": run.runs, "fields_differing": bad,
                  "cells_same": cells_same,
                  "full_failing_cells": [[int(i), int(j)] for i, j in np.argwhere(low)]}
             write_durable_line(fh, v)
-            print(f"#{flat}: witness {w and w['index']} in the full map's failing cells:"
+            if complete:
+                v["complete_value_same"] = res.value == claim.value
+                v["complete_verdict"] = res.verdict
+            print(f"#{flat}: {'complete map ' + str(res.value) if complete else ''} witness"
+                  f" {w and w['index']} in the full map's failing cells:"
                   f" {v['witness_in_full_failing']} ({v['full_below']} of them; full value"
                   f" {claim.value:.3f}); {run.runs} runs compared, fields differing: {bad};"
                   f" cells' mode/agreement same: {cells_same}; cpu scan"
@@ -289,8 +297,15 @@ def report(path: Path) -> None:
               " the priority order; the most frequent witnesses: " + ", ".join(
                   f"({f:g} N, {t * 1e3:g} mN m) {k}" for (f, t), k in top.most_common(5))
               + ".")
+    if full_fail + passes:
+        print(f"\n{mark}")
+        print("| candidate | passed in the log | verdict on the completed map | the claim's"
+              " text | the map's majority modes (cells) | CPU s |")
+        print("|---|---|---|---|---|---|")
     for r in full_fail + passes:
-        print(f"#{r['flat']}: {r['verdict']} on the completed map: {r['text']}.")
+        counts = ", ".join(f"{m} {k}" for m, k in r.get("mode_counts", {}).items())
+        print(f"| #{r['flat']} | {r['log_passed']} of 23 | {r['verdict']} | {r['text']} |"
+              f" {counts or '-'} | {r['cpu_time']:.1f} |")
     if vals:
         print(f"\n{mark}")
         print("| candidate | witness | in the full map's interior cells below 0.75 |"
@@ -302,10 +317,57 @@ def report(path: Path) -> None:
             w = s.get("witness")
             where = (f"({w['F_Md']:g} N, {w['T_Md'] * 1e3:g} mN m) {w['mode']}"
                      f" {w['agreement']:.3f}" if w else "none")
-            print(f"| #{v['flat']} | {where} | {'yes' if v['witness_in_full_failing'] else 'no'}"
-                  f" (of {v['full_below']}) | {v['full_value']:.3f} | {v['runs_compared']} |"
+            found = (f"{'yes' if v['witness_in_full_failing'] else 'no'} (of {v['full_below']})"
+                     if w else f"- ({v['full_below']})")
+            if v.get("complete"):
+                same = "the same as" if v["complete_value_same"] else "NOT"
+                where = (f"none sought: all {s['cells']} cells run, the claim on them"
+                         f" {s['value']:.3f}, {same} the full map's")
+            print(f"| #{v['flat']} | {where} | {found} | {v['full_value']:.3f} |"
+                  f" {v['runs_compared']} |"
                   f" {', '.join(v['fields_differing']) or 'none'} |"
                   f" {s['cpu_time']:.1f} / {v['full_cpu_time']:.1f} |")
+    full_report(path, mark)
+
+
+def full_score(path: Path) -> None:
+    """Score every candidate of ``path`` that passes on the full map, all 23 claims as
+    ``--map-claims full`` does, into the ``.full.jsonl`` sibling (resumable)."""
+    from bimodal.lab import geometry_claims as gc
+    from bimodal.model.params import hopping_preset, vibration_preset
+    from bimodal.sweep.checkpoint import write_durable_line
+
+    fpath = path.with_suffix(".full.jsonl")
+    head = header() | {"settings": gc.Settings(map_claims="full").to_json()}
+    done = {r["flat"] for r in read_jsonl(fpath)}
+    todo = [r for r in read_jsonl(path) if r["verdict"] == "pass" and r["flat"] not in done]
+    with open_run(fpath, head) as fh:
+        if fh.tell() == 0:
+            write_durable_line(fh, head)
+        for r in todo:
+            rec = gc.evaluate(gc.CandidateTask(r["flat"], tuple(r["x"]), vibration_preset(),
+                                               hopping_preset(), gc.Settings(map_claims="full")))
+            write_durable_line(fh, rec)
+            print(f"#{rec['flat']} full map: {len(gc.SCORED) - gc.n_failed(rec)} of"
+                  f" {len(gc.SCORED)} pass; cpu {rec['cpu_time']:.0f} s", flush=True)
+
+
+def full_report(path: Path, mark: str) -> None:
+    from bimodal.lab import geometry_claims as gc
+
+    recs = [r for r in read_jsonl(path.with_suffix(".full.jsonl")) if r["status"] == "ok"]
+    if not recs:
+        return
+    print(f"\n{mark}")
+    print("| claim | " + " | ".join(f"#{r['flat']}" for r in recs) + " |")
+    print("|---|" + "---|" * len(recs))
+    for k in gc.SCORED:
+        print(f"| {k} | " + " | ".join(
+            f"{r['claims'][k]['value']:.3g} {'pass' if r['claims'][k]['holds'] else '**FAIL**'}"
+            for r in recs) + " |")
+    n = len(gc.SCORED)
+    print("| passed | " + " | ".join(f"{n - gc.n_failed(r)} of {n}" for r in recs) + " |")
+    print("| CPU s | " + " | ".join(f"{r['cpu_time']:.0f}" for r in recs) + " |")
 
 
 def main(argv: list[str]) -> int:
@@ -313,6 +375,10 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--run", type=Path, required=True, help="JSON-lines file of the verdicts")
     ap.add_argument("--limit", type=int, default=None, help="scan at most this many now")
     ap.add_argument("--validate", default="", help="candidates to check against full maps")
+    ap.add_argument("--complete", action="store_true",
+                    help="with --validate: run every cell (no witness) and compare them all")
+    ap.add_argument("--full-score", action="store_true",
+                    help="score the candidates that pass on the full map, all 23 claims")
     ap.add_argument("--print", action="store_true", help="only print the tables")
     a = ap.parse_args(argv)
     if a.limit is not None and a.limit < 0:
@@ -326,7 +392,9 @@ def main(argv: list[str]) -> int:
         known = {r["flat"] for r in candidates()}
         if bad := [f for f in flats if f not in known]:
             raise SystemExit(f"--validate: candidate {bad[0]} is not in the log (0-251)")
-        validate(a.run, flats)
+        validate(a.run, flats, a.complete)
+    elif a.full_score:
+        full_score(a.run)
     elif not a.print:
         run_all(a.run, a.limit)
     report(a.run)

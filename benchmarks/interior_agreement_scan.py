@@ -224,9 +224,6 @@ def validate(path: Path, flats: list[int], complete: bool = False) -> None:
                  "cells_same": cells_same,
                  "full_failing_cells": [[int(i), int(j)] for i, j in np.argwhere(low)]}
             write_durable_line(fh, v)
-            if complete:
-                v["complete_value_same"] = res.value == claim.value
-                v["complete_verdict"] = res.verdict
             print(f"#{flat}: {'complete map ' + str(res.value) if complete else ''} witness"
                   f" {w and w['index']} in the full map's failing cells:"
                   f" {v['witness_in_full_failing']} ({v['full_below']} of them; full value"
@@ -320,7 +317,7 @@ def report(path: Path) -> None:
             found = (f"{'yes' if v['witness_in_full_failing'] else 'no'} (of {v['full_below']})"
                      if w else f"- ({v['full_below']})")
             if v.get("complete"):
-                same = "the same as" if v["complete_value_same"] else "NOT"
+                same = "the same as" if s["value"] == v["full_value"] else "NOT"
                 where = (f"none sought: all {s['cells']} cells run, the claim on them"
                          f" {s['value']:.3f}, {same} the full map's")
             print(f"| #{v['flat']} | {where} | {found} | {v['full_value']:.3f} |"

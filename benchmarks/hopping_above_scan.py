@@ -12,7 +12,9 @@ tested on its own column, so one failing column is a witness of the claim's fail
 (:mod:`bimodal.lab.hopping_witness`). The columns are run one at a time, lowest force first
 (the candidates of docs/identification/edition2_full_map.jsonl lack hopping cells at the
 lowest forces), each cell as the full mode runs it (:func:`bimodal.lab.interior_witness.
-cell_runner`). With no failing column the claim is measured on all the columns F_Md > 0.
+cell_runner`); after the first :data:`ALONE` columns the rest of the map is run a torque row
+at a time (sharing motor ramps) and its columns tested in turn. With no failing column the
+claim is measured on all the columns F_Md > 0.
 Candidates whose proxy verdict in the log passes the claim first, by their log count of
 passed claims, then the others; each record appended durably to ``--run`` (a rerun skips the
 candidates done). One process: run it under ``nice``.
@@ -29,6 +31,9 @@ from pathlib import Path
 from interior_agreement_scan import LOG, PHASES, ROOT, open_run, read_jsonl
 
 KEY = "map_hopping_above_vibration"
+ALONE = 4
+"""Columns run one by one before the rest of the map is run a torque row at a time (the
+0.5-2 N columns, where the candidates run on the full map fail)."""
 
 
 def candidates() -> list[dict]:
@@ -45,7 +50,7 @@ def header() -> dict:
     from bimodal.model.params import presets_digest
 
     return {"core": source_digest(), "presets": presets_digest(), "phases": PHASES,
-            "claim": KEY, "columns": "increasing force"}
+            "claim": KEY, "columns": "increasing force", "alone": ALONE}
 
 
 def scan_one(rec: dict) -> dict:
@@ -57,7 +62,8 @@ def scan_one(rec: dict) -> dict:
 
     t0, c0 = time.perf_counter(), time.process_time()
     run = iw.cell_runner(apply_geometry(hopping_preset(), rec["x"]), PHASES)
-    res = hw.search((len(run.force), len(run.torque)), run, run.force, run.torque)
+    res = hw.search((len(run.force), len(run.torque)), run, run.force, run.torque,
+                    alone=ALONE)
     n = len(gc.SCORED)
     out = {"flat": rec["flat"], "x": rec["x"], "log_passed": n - gc.n_failed(rec),
            "proxy_holds": bool(rec["claims"][KEY]["holds"]), "verdict": res.verdict,
@@ -93,6 +99,38 @@ def _reason(text: str) -> str:
     return "a hopping cell at or below a vibration cell's torque"
 
 
+def full_map_verdicts() -> dict[int, tuple[bool, str | None]]:
+    """The claim on the full map where a run of it is kept: candidate -> (holds, detail or
+    None): edition2_full_map.jsonl, interior_scan.full.jsonl, and the rerank's table in
+    docs/identification.md (values only)."""
+    import re
+
+    from bimodal.analysis.paper import CLAIMS
+
+    out: dict[int, tuple[bool, str | None]] = {}
+    text = (ROOT / "docs/identification.md").read_text()
+    for block in text.split("<!-- measured: benchmarks/map_claims_rerank.py --top 24")[1:2]:
+        rows = block.split("\n\n")[0].splitlines()
+        cols = [c.strip() for c in rows[1].strip("|").split("|")]
+        at = cols.index("hopping_above_vibration")
+        for row in rows[3:]:
+            cells = [c.strip() for c in row.strip("|").split("|")]
+            value = float(re.match(r"[\d.]+", cells[at])[0])
+            out[int(cells[0].lstrip("#"))] = (CLAIMS[KEY].holds(value), None)
+    for name in ("edition2_full_map.jsonl", "interior_scan.full.jsonl"):
+        for r in read_jsonl(ROOT / "docs/identification" / name):
+            if r.get("status") == "ok" and r.get("mode", "full") == "full":
+                c = r["claims"][KEY]
+                out[r["flat"]] = (bool(c["holds"]), c["detail"])
+    return out
+
+
+def _failing_forces(detail: str) -> set[float]:
+    import re
+
+    return {float(f) for f in re.findall(r"([\d.]+) N:", detail)}
+
+
 def report(path: Path) -> None:
     from bimodal.core import source_digest
     from bimodal.model.params import presets_digest
@@ -120,6 +158,15 @@ def report(path: Path) -> None:
     why = collections.Counter(_reason(r["text"]) for r in recs if r["verdict"] == "fail")
     print(f"\n{len(recs)} of 252 candidates scanned. Why the failing column fails: "
           + ", ".join(f"{k} {v}" for k, v in why.most_common()) + ".")
+    known = full_map_verdicts()
+    both = [r for r in recs if r["flat"] in known]
+    same = sum((r["verdict"] == "pass") == known[r["flat"]][0] for r in both)
+    told = [r for r in both if r["verdict"] == "fail" and known[r["flat"]][1]]
+    among = sum(r["witness_F_Md"] in _failing_forces(known[r["flat"]][1]) for r in told)
+    print(f"Against the {len(both)} candidates scanned whose full map was run (the rerank's"
+          " 24, edition2_full_map.jsonl's 20, interior_scan.full.jsonl's 5): the same verdict"
+          f" at {same} of {len(both)}; the failing column one of the forces the full map lists"
+          f" as failing at {among} of the {len(told)} with the full map's detail.")
     for r in recs:
         if r["verdict"] == "pass":
             print(f"#{r['flat']} passes: {r['text']} ({r['runs']} runs, cpu"

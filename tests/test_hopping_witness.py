@@ -35,25 +35,33 @@ def maps(draw):
     zero = draw(st.booleans())             # a first column at F_Md = 0, as the map has
     force = [0.5 * (i + (0 if zero else 1)) for i in range(n)]
     columns = draw(st.permutations(range(n)))[:draw(st.integers(0, n))]
-    return modes, force, columns
+    alone = draw(st.none() | st.integers(0, n))
+    return modes, force, columns, alone
 
 
 @settings(max_examples=300, deadline=None)
 @given(maps())
 def test_the_search_gives_the_claims_verdict(case):
-    modes, force, columns = case
+    modes, force, columns, alone = case
     shape = (len(modes), len(modes[0]))
     torque = [0.0015 * j for j in range(shape[1])]
     truth = mc.hopping_above_vibration(mc.mode_map(modes, force=force, torque=torque))
-    run = hw.table_runner(modes, np.ones(shape).tolist())
-    r = hw.search(shape, run, force, torque, columns)
+    seen = []
+
+    def run(cells):
+        seen.extend(cells)
+        return hw.table_runner(modes, np.ones(shape).tolist())(cells)
+
+    r = hw.search(shape, run, force, torque, columns, alone)
+    assert len(seen) == len(set(seen))    # no cell is run twice
     assert r.verdict == ("pass" if CLAIM.holds(truth.value) else "fail")
     if r.witness is not None:
         assert force[r.witness] > 0
         one = mc.hopping_above_vibration(mc.mode_map([modes[r.witness]],
                                                      force=[force[r.witness]], torque=torque))
         assert one.value == 0.0 and r.text == one.text
-        assert {i for i, _ in r.known} == set(r.columns)
+        if alone is None or len(r.columns) <= alone:   # only the columns tried were run
+            assert {i for i, _ in r.known} == set(r.columns)
     elif np.isfinite(truth.value):
         assert r.value == truth.value and r.text == truth.text
     else:                                  # no force F_Md > 0: nothing to measure

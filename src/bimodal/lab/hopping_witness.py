@@ -51,17 +51,27 @@ def _column_claim(names: list[list[str]], force: Sequence[float], torque: Sequen
 
 
 def search(shape: tuple[int, int], run: Runner, force: Sequence[float],
-           torque: Sequence[float], columns: Sequence[int] | None = None) -> Result:
+           torque: Sequence[float], columns: Sequence[int] | None = None,
+           alone: int | None = None) -> Result:
     """Look for a failing column (module docstring); ``columns``: the force indices in the
-    order to try (default: increasing force), the forces F_Md <= 0 left out."""
+    order to try (default: increasing force), the forces F_Md <= 0 left out. After ``alone``
+    columns run one by one without a witness (default: all), the rest of the columns
+    F_Md > 0 are run at once, a torque row at a time (the forces of a row share their motor
+    ramp), and then tested in the same order."""
     from bimodal.analysis.paper import CLAIMS
+    from bimodal.lab.interior_witness import by_torque
 
     known: dict[Cell, tuple[str, float]] = {}
     order = [i for i in (columns if columns is not None else range(shape[0]))
              if force[i] > 0]
     rest = [i for i in range(shape[0]) if force[i] > 0 and i not in order]
     tried = []
-    for i in [*dict.fromkeys(order), *rest]:
+    for k, i in enumerate([*dict.fromkeys(order), *rest]):
+        if alone is not None and k == alone:
+            left = [(a, j) for a in range(shape[0]) if force[a] > 0
+                    for j in range(shape[1]) if (a, j) not in known]
+            for row in by_torque(left):
+                known.update(run(row))
         todo = [(i, j) for j in range(shape[1]) if (i, j) not in known]
         if todo:
             known.update(run(todo))

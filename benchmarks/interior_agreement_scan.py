@@ -289,6 +289,10 @@ def report(path: Path) -> None:
     top = collections.Counter((w["witness"]["F_Md"], w["witness"]["T_Md"]) for w in fails)
     print(f"\n{n} of 252 candidates scanned; {len(fails)} fail with a witness,"
           f" {len(full_fail)} fail on the completed map, {len(passes)} pass.")
+    if fails:
+        inside = sum(1.5 <= r["witness"]["F_Md"] <= 4.5 and r["witness"]["T_Md"] >= 0.0075
+                     for r in fails)
+        print(f"{inside} of the {len(fails)} witnesses lie at 1.5-4.5 N and 7.5-30 mN m.")
     if ranks:
         print(f"The witness is the target cell number {dist(ranks)} (least / median / most) of"
               " the priority order; the most frequent witnesses: " + ", ".join(

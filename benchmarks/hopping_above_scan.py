@@ -28,7 +28,15 @@ import sys
 import time
 from pathlib import Path
 
-from interior_agreement_scan import LOG, PHASES, ROOT, open_run, read_jsonl
+from interior_agreement_scan import (
+    LOG,
+    PHASES,
+    ROOT,
+    full_report,
+    full_score,
+    open_run,
+    read_jsonl,
+)
 
 KEY = "map_hopping_above_vibration"
 ALONE = 4
@@ -140,8 +148,9 @@ def report(path: Path) -> None:
         shown = path.resolve().relative_to(ROOT)
     except ValueError:
         shown = path
-    print(f"<!-- measured: benchmarks/hopping_above_scan.py --run {shown} --print, core sha256"
-          f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    mark = (f"<!-- measured: benchmarks/hopping_above_scan.py --run {shown} --print, core"
+            f" sha256 {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    print(mark)
     print("| candidates | scanned | fail (a failing column) | pass | failing column's force"
           " (N): candidates | CPU s a candidate (min / median / max) | CPU s in all |")
     print("|---|---|---|---|---|---|---|")
@@ -170,18 +179,25 @@ def report(path: Path) -> None:
     for r in recs:
         if r["verdict"] == "pass":
             print(f"#{r['flat']} passes: {r['text']} ({r['runs']} runs, cpu"
-                  f" {r['cpu_time']:.0f} s).")
+                  f" {r['cpu_time']:.0f} s; {r['log_passed']} of 23 in the log"
+                  + ("; its full map was run before" if r["flat"] in known else "") + ").")
+    full_report(path, mark)
 
 
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--run", type=Path, required=True, help="JSON-lines file of the verdicts")
     ap.add_argument("--limit", type=int, default=None, help="scan at most this many now")
+    ap.add_argument("--full-score", action="store_true",
+                    help="score the candidates that pass (and were not run on the full map"
+                         " before) on the full map, all 23 claims")
     ap.add_argument("--print", action="store_true", help="only print the tables")
     a = ap.parse_args(argv)
     if a.limit is not None and a.limit < 0:
         raise SystemExit(f"--limit = {a.limit} is out of range: must be >= 0")
-    if not a.print:
+    if a.full_score:
+        full_score(a.run, header(), set(full_map_verdicts()))
+    elif not a.print:
         run_all(a.run, a.limit)
     report(a.run)
     return 0

@@ -331,16 +331,18 @@ def report(path: Path) -> None:
     full_report(path, mark)
 
 
-def full_score(path: Path) -> None:
-    """Score every candidate of ``path`` that passes on the full map, all 23 claims as
-    ``--map-claims full`` does, into the ``.full.jsonl`` sibling (resumable)."""
+def full_score(path: Path, head: dict | None = None, skip: set[int] | frozenset = frozenset()
+               ) -> None:
+    """Score every candidate of ``path`` that passes on the full map (but those in ``skip``),
+    all 23 claims as ``--map-claims full`` does, into the ``.full.jsonl`` sibling
+    (resumable; ``head``: the scan's header, default this script's)."""
     from bimodal.lab import geometry_claims as gc
     from bimodal.model.params import hopping_preset, vibration_preset
     from bimodal.sweep.checkpoint import write_durable_line
 
     fpath = path.with_suffix(".full.jsonl")
-    head = header() | {"settings": gc.Settings(map_claims="full").to_json()}
-    done = {r["flat"] for r in read_jsonl(fpath)}
+    head = (head or header()) | {"settings": gc.Settings(map_claims="full").to_json()}
+    done = {r["flat"] for r in read_jsonl(fpath)} | set(skip)
     todo = [r for r in read_jsonl(path) if r["verdict"] == "pass" and r["flat"] not in done]
     with open_run(fpath, head) as fh:
         if fh.tell() == 0:

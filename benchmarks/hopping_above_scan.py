@@ -176,11 +176,17 @@ def report(path: Path) -> None:
           " 24, edition2_full_map.jsonl's 20, interior_scan.full.jsonl's 5): the same verdict"
           f" at {same} of {len(both)}; the failing column one of the forces the full map lists"
           f" as failing at {among} of the {len(told)} with the full map's detail.")
-    for r in recs:
-        if r["verdict"] == "pass":
-            print(f"#{r['flat']} passes: {r['text']} ({r['runs']} runs, cpu"
-                  f" {r['cpu_time']:.0f} s; {r['log_passed']} of 23 in the log"
-                  + ("; its full map was run before" if r["flat"] in known else "") + ").")
+    ok = [r for r in recs if r["verdict"] == "pass"]
+    by_count = collections.defaultdict(list)
+    for r in ok:
+        by_count[r["log_passed"]].append(f"#{r['flat']}" + ("*" if r["flat"] in known else ""))
+    if ok:
+        cpu = sorted(r["cpu_time"] for r in ok)
+        print(f"The {len(ok)} that pass (all 20 columns run, {cpu[0]:.0f}-{cpu[-1]:.0f} CPU-s"
+              " each), by their count of passed claims in the log (* their full map was run"
+              " before): " + "; ".join(f"{k}: {', '.join(v)}"
+                                       for k, v in sorted(by_count.items(), reverse=True))
+              + ".")
     full_report(path, mark)
 
 

@@ -14,6 +14,7 @@ import dataclasses
 import pytest
 
 from bimodal import ConfigError, hopping_preset
+from bimodal.planning import obstacle_probe as op
 from bimodal.planning import stall as st
 from bimodal.planning import terrain_plan as tp
 from bimodal.planning.landing import LandingControl
@@ -61,8 +62,8 @@ def test_the_probes_and_the_executed_hop_use_the_course_controller(monkeypatch, 
         seen.append(ctl)
         return [tp.HopChoice(10.0, 0.08, 0.4, 0.02, 1.0, 0.4, 0.05, 5.0, 50.0)]
 
-    monkeypatch.setattr(tp, "probe_crawl", lambda *a, **k: 0.0)
-    monkeypatch.setattr(tp, "probe_hops", fake_probe_hops)
+    monkeypatch.setattr(op, "probe_crawl", lambda *a, **k: 0.0)
+    monkeypatch.setattr(op, "probe_hops", fake_probe_hops)
     s = overpredicting_map()
     body = st.stall_landing(s.config)
     a = tp.analyse_obstacle(s, 0.3, 0.01, "time", ctl=None)
@@ -74,7 +75,7 @@ def test_the_probes_and_the_executed_hop_use_the_course_controller(monkeypatch, 
     assert seen == [None, body] and len(list(tmp_path.glob("plan-probe-*.json"))) == 2
 
     ran: list = []
-    monkeypatch.setattr(tp, "controlled_hop", lambda sim, F, T, tb, settle, ctl=None:
+    monkeypatch.setattr(op, "controlled_hop", lambda sim, F, T, tb, settle, ctl=None:
                         ran.append(ctl))
     cfg = hopping_preset()
     sim = tp.Simulator(tp.planning_config(cfg))

@@ -15,6 +15,7 @@ import pytest
 
 from bimodal import ConfigError, hopping_preset
 from bimodal.planning import SurrogateGrid, load_or_build
+from bimodal.planning import obstacle_probe as op
 from bimodal.planning import terrain_plan as tp
 from inprocess import run_main
 
@@ -126,9 +127,9 @@ def test_the_planned_hop_lands_with_the_controller_and_the_baselines_without(tin
 
     def spy(sim, F, T, t_brake, settle, ctl=None):
         calls.append((F, T))
-        tp._segment(sim, F, T, t_brake, settle)   # fast stand-in: the hop itself is not tested
+        op._segment(sim, F, T, t_brake, settle)   # fast stand-in: the hop itself is not tested
 
-    monkeypatch.setattr(tp, "controlled_hop", spy)
+    monkeypatch.setattr(op, "controlled_hop", spy)
     course = _course(tiny, _step(), 0.25, passable=False)
     course.landing = landing
     res = tp.run_course(course, mode="planned", tolerance=5e-3, max_segments=6)

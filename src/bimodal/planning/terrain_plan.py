@@ -33,349 +33,75 @@ The crawl map is built on the ground with its obstacles removed (for ``step``: f
 ``benchmarks/plan_course.py --rough-rms`` gives a rough step course its rough class map;
 flat, slope and rough ground are their own class), cached like every planning map. The
 probes are cached beside it.
+
+The parts live in their own modules (re-exported here): the obstacle probes in
+:mod:`.obstacle_probe`, the course (its obstacles, goal, map and hop landing) in
+:mod:`.course`, the crawl MDPs of a trip and its end rule in :mod:`.course_crawl`, the
+scripted baseline in :mod:`.course_scripted`, the stall rule in :mod:`.stall`; this module
+drives a trip (:func:`run_course`, :func:`plan_course`).
 """
 
 from __future__ import annotations
 
-import hashlib
-import json
 import math
-from dataclasses import asdict, dataclass, replace
-from typing import Any
 
 import numpy as np
 
 from bimodal.model.params import Config, ConfigError
-from bimodal.planning.executor import (
-    PlanResult,
-    SegmentRecord,
-    _energy,
-    _finish,
-    _segment,
+from bimodal.planning.course import (  # noqa: F401 (re-exported: the CLI, tests)
+    HOP_LANDINGS,
+    Course,
+    _short_of_goal,
+    analyse_course,
+    check_hop_landing,
+    resolve_hop_landing,
+    start_x,
 )
+from bimodal.planning.course_crawl import (  # noqa: F401 (re-exported)
+    STALL_FRACTION,
+    STALL_SEGMENTS,
+    _crawl,
+    _Crawler,
+    _forces_before,
+    _restrict,
+)
+from bimodal.planning.executor import PlanResult, SegmentRecord, _energy, _finish
 from bimodal.planning.ground_ahead import (  # noqa: F401 (re-exported: the CLI, tests)
     MIN_RISE,
     ground_class,
     load_terrain,
     obstacles_ahead,
 )
-from bimodal.planning.landing import LandingControl, controlled_hop
-from bimodal.planning.planner import Policy, check_inputs
-from bimodal.planning.stall import StallHopper, stall_landing
-from bimodal.planning.surrogate import (
-    Surrogate,
-    cache_dir,
-    omega_of,
-    planning_config,
-    tipped_over,
+from bimodal.planning.obstacle_probe import (  # noqa: F401 (re-exported: the CLI, tests)
+    CLEAR_MARGIN,
+    HOP_COMMANDS,
+    HOP_GAPS,
+    PROBE_GAP,
+    PROBE_HEIGHT_STEP,
+    PROBE_PHASES,
+    HopChoice,
+    Obstacle,
+    _best_hop,
+    _cleared,
+    _front,
+    _probe_step,
+    _tips_x,
+    analyse_obstacle,
+    full_ramp,
+    hop_segment,
+    probe_crawl,
+    probe_height,
+    probe_hops,
 )
-from bimodal.simulation.simulator import MotorCommand, Simulator
+from bimodal.planning.planner import Policy, check_inputs
+from bimodal.planning.stall import StallHopper
+from bimodal.planning.surrogate import Surrogate, planning_config, tipped_over
+from bimodal.simulation.simulator import Simulator
 
-PROBE_PHASES = 4
-"""Initial eccentric phases of every probe."""
-PROBE_GAP = 0.03
-"""Front face to the step's face at the start of a crawl probe (m)."""
-HOP_COMMANDS = ((10.0, 0.132), (14.31, 0.132), (10.0, 0.08), (14.31, 0.08))
-"""(F_Md N, T_Md N m) of the hops tried at an impassable obstacle: a full ramp, then the
-brake (14.31 N and 132 mN m is the hopping preset of Sec. 4.2.1). Chosen from a scan of
-F_Md 1-14.31 N and T_Md 10-200 mN m against 10-30 mm steps (docs/planning.md): smaller
-hops do not get the body over a 20-30 mm step, and every hop that does tips the robot
-over in at least half of its phases."""
-HOP_GAPS = (0.02, 0.05)
-"""Take-off gaps tried: the front face's distance to the step's face (m)."""
 TAKEOFF_TOL = 5.0e-3
 """How close to the take-off point the crawl stops (m)."""
-PROBE_HEIGHT_STEP = 1.0e-3
-"""An obstacle's measured rise is probed as a step of that rise rounded away from zero to
-a multiple of this (m): on a textured profile the rise (the medians either side) varies
-with the texture (9.3-10.6 mm for a 10 mm step on 1 mm RMS ground), the higher step is the
-conservative side for a hop's clearance, and one probe set serves the faces of a class."""
-CLEAR_MARGIN = 5.0e-3
-"""A rod tip this far past the face is on the other side (m)."""
 MODES = ("planned", "crawl-only", "hop-only", "scripted")
 """The policies :func:`run_course` runs: the planner and its three baselines."""
-HOP_LANDINGS = ("auto", "tangent", "body-width")
-"""Where the course's controlled hops (probes and executed) hold the body upright
-(:func:`hop_landing_control`): ``tangent``, the ground's tangent under the CoM with the
-controller's defaults (:class:`.landing.LandingControl`); ``body-width``, the ground's
-least-squares line over the body's width, braked at 3 mN m once down (the stall hops'
-landing, :func:`.stall.stall_landing`, docs/planning.md "The landing on rough ground");
-``auto`` (default), body-width where the ground is rough (the course's terrain kind or its
-crawl map's), the tangent elsewhere (a step on flat ground: as before)."""
-
-
-def _front(config: Config) -> float:
-    """x of the body's front face relative to the CoM at rest (m)."""
-    return 0.5 * config.body.width - config.body.com_x
-
-
-def _tips_x(sim: Simulator) -> np.ndarray:
-    return np.asarray(sim.result(since=max(0.0, sim.t - 1.0)).data["tip_x"].values[-1], dtype=float)
-
-
-def _cleared(sim: Simulator, face: float, width: float) -> bool:
-    return bool(np.min(_tips_x(sim)) > face + 0.5 * width + CLEAR_MARGIN)
-
-
-# --- probes ------------------------------------------------------------------------
-
-@dataclass(frozen=True)
-class HopChoice:
-    """A hop command from a take-off gap and what the probe saw of it."""
-
-    F_Md: float
-    T_Md: float
-    t_brake: float
-    gap: float
-    p_success: float
-    advance_m: float
-    advance_sd_m: float
-    energy_J: float
-    duration_s: float
-
-
-@dataclass(frozen=True)
-class Obstacle:
-    """One obstacle ahead and the decision the probes gave."""
-
-    x: float
-    height: float
-    crawl_forces: tuple[float, ...]   # forces that cleared it from every phase
-    crawl_cleared: dict[str, float]   # per force, the fraction of phases that cleared
-    hop: HopChoice | None             # the best hop (None: none probed, as where passable)
-    hops_tried: tuple[HopChoice, ...] = ()
-    rise: float = math.nan            # the rise measured on the ground (height: as probed)
-
-    @property
-    def passable(self) -> bool:
-        """Crawling clears it (some force from every probed phase)."""
-        return bool(self.crawl_forces)
-
-    def to_dict(self) -> dict[str, Any]:
-        d = asdict(self)
-        d["passable"] = self.passable
-        if math.isnan(self.rise):
-            d["rise"] = None
-        return d
-
-
-def _probe_step(base: Config, height: float, face: float) -> Config:
-    return planning_config(base).replace(**{"terrain.kind": "step", "terrain.step_height": height,
-                                            "terrain.step_x": face, "terrain.step_width": 1e-3})
-
-
-def probe_crawl(base: Config, height: float, F: float, T: float, phases: int = PROBE_PHASES,
-                speed: float | None = None) -> float:
-    """Fraction of ``phases`` drives at (F, T) that get both rod tips past a step of
-    ``height`` from :data:`PROBE_GAP` in front of it, upright."""
-    face = _front(base) + PROBE_GAP
-    cfg = _probe_step(base, height, face)
-    ramp = cfg.motor.J_M * omega_of(cfg, F) / T
-    v = speed if speed and speed > 0 else 5e-3
-    t_max = min(ramp + 2.0 * (PROBE_GAP + base.body.width + 0.05) / v, 240.0)
-    ok = 0
-    for k in range(phases):
-        sim = Simulator(cfg.replace(**{"motor.theta_M0": 2.0 * math.pi * k / phases}))
-        sim.reset()
-        sim.step(0.5, MotorCommand(F_Md=F, T_Md=T))
-        while sim.t < t_max and not tipped_over(sim.state.theta):
-            sim.step(2.0)
-            if _cleared(sim, face, cfg.terrain.step_width):
-                break
-        ok += (not tipped_over(sim.state.theta)) and _cleared(sim, face, cfg.terrain.step_width)
-    return ok / phases
-
-
-def full_ramp(config: Config, F: float, T: float) -> float:
-    """t_brake of a full ramp to the speed of F at T (s)."""
-    return config.motor.J_M * omega_of(config, F) / T
-
-
-def hop_segment(sim: Simulator, F: float, T: float, t_brake: float, settle: float,
-                landing: bool = True, ctl: LandingControl | None = None) -> None:
-    """One hop segment from rest: with ``landing`` the controlled hop of
-    :func:`.landing.controlled_hop` (controller ``ctl``, None: its defaults), else the ramp
-    and the brake (:func:`.executor._segment`)."""
-    if landing:
-        controlled_hop(sim, F, T, t_brake, settle, ctl)
-    else:
-        _segment(sim, F, T, t_brake, settle)
-
-
-def probe_hops(base: Config, height: float, settle: float, phases: int = PROBE_PHASES,
-               commands: tuple[tuple[float, float], ...] = HOP_COMMANDS,
-               gaps: tuple[float, ...] = HOP_GAPS, landing: bool = True,
-               ctl: LandingControl | None = None) -> list[HopChoice]:
-    """Every hop command from every take-off gap against a step of ``height`` (with the
-    landing controller ``ctl`` (None: its defaults) unless ``landing`` is False)."""
-    out = []
-    for F, T in commands:
-        tb = full_ramp(base, F, T)
-        for gap in gaps:
-            face = _front(base) + gap
-            cfg = _probe_step(base, height, face)
-            adv, en, du, good = [], [], [], 0
-            for k in range(phases):
-                sim = Simulator(cfg.replace(**{"motor.theta_M0": 2.0 * math.pi * k / phases}))
-                sim.reset()
-                x0 = sim.state.x
-                hop_segment(sim, F, T, tb, settle, landing, ctl)
-                adv.append(sim.state.x - x0)
-                en.append(_energy(sim.result()))
-                du.append(sim.t)
-                good += (not tipped_over(sim.state.theta)) and _cleared(
-                    sim, face, cfg.terrain.step_width)
-            out.append(HopChoice(F, T, tb, gap, good / phases, float(np.mean(adv)),
-                                 float(np.std(adv, ddof=1)), float(np.mean(en)),
-                                 float(np.mean(du))))
-    return out
-
-
-def _best_hop(hops: list[HopChoice], minimize: str) -> HopChoice | None:
-    if not hops:
-        return None
-    return min(hops, key=lambda h: (-h.p_success,
-                                    h.duration_s if minimize == "time" else h.energy_J))
-
-
-def probe_height(height: float) -> float:
-    """The step height an obstacle of ``height`` is probed as (:data:`PROBE_HEIGHT_STEP`;
-    a multiple of it is kept as it is)."""
-    q = PROBE_HEIGHT_STEP
-    up = math.copysign(math.ceil(abs(height) / q - 1e-6) * q, height)
-    return height if abs(up - height) < 1e-9 else up
-
-
-def analyse_obstacle(s: Surrogate, x: float, height: float, minimize: str,
-                     cache: bool = True, landing: bool = True,
-                     ctl: LandingControl | None = None) -> Obstacle:
-    """Probe one obstacle (cached beside the crawl map, by its probe height
-    (:func:`probe_height`), whether the hops are controlled and by which controller,
-    ``ctl``, None: its defaults). The probes run on a step on flat ground (a textured
-    class's texture is not in them)."""
-    from bimodal import __version__
-
-    rise, height = height, probe_height(height)
-    parts: list[Any] = [s.key, round(height, 6), PROBE_PHASES, PROBE_GAP, HOP_COMMANDS,
-                        HOP_GAPS, CLEAR_MARGIN, __version__, "probe-2"]
-    if landing:
-        parts.append(["landing-1", asdict(ctl or LandingControl())])
-    key = hashlib.sha256(json.dumps(parts).encode()).hexdigest()[:16]
-    path = cache_dir() / f"plan-probe-{key}.json"
-    raw = None
-    if cache and path.exists():
-        try:
-            raw = json.loads(path.read_text())
-        except (ValueError, RecursionError):
-            raw = None
-    if raw is None:
-        base = s.config
-        cleared = {}
-        T = s.grid.torques[0]
-        for i, F in enumerate(s.grid.forces):
-            sd = (s.steady or {}).get((i, 0))
-            cleared[f"{F:g}"] = probe_crawl(base, height, F, T,
-                                            speed=sd.v if sd is not None else None)
-        # hops are probed only where crawling cannot pass (the plan crawls elsewhere)
-        passable = any(c >= 1.0 for c in cleared.values())
-        hops = [] if passable else probe_hops(base, height, s.grid.settle, landing=landing,
-                                              ctl=ctl)
-        raw = {"cleared": cleared, "hops": [asdict(h) for h in hops]}
-        if cache:
-            from bimodal.util.outputs import write_text
-
-            path.parent.mkdir(parents=True, exist_ok=True)
-            write_text(path, json.dumps(raw))
-    hops = [HopChoice(**h) for h in raw["hops"]]
-    forces = tuple(float(f) for f, c in raw["cleared"].items() if c >= 1.0)
-    return Obstacle(x, height, forces, dict(raw["cleared"]), _best_hop(hops, minimize),
-                    tuple(hops), rise)
-
-
-# --- the course ---------------------------------------------------------------------
-
-def _restrict(s: Surrogate, forces: tuple[float, ...] | None, crawl_only: bool) -> Surrogate:
-    """``s`` with the cells of other forces (and, with ``crawl_only``, its hops) taken out."""
-    d = s.d_mean.copy()
-    for i, F in enumerate(s.grid.forces):
-        for j in range(len(s.grid.torques)):
-            if (forces is not None and not any(math.isclose(F, f) for f in forces)) or \
-                    (crawl_only and s.kind(i, j) == "hop"):
-                d[i, j, :] = np.nan
-    return replace(s, d_mean=d)
-
-
-@dataclass
-class Course:
-    """The ground ahead of a trip: its obstacles (world x), the goal and the crawl map."""
-
-    config: Config
-    distance: float
-    x0: float
-    surrogate: Surrogate
-    obstacles: list[Obstacle]
-    landing: bool = True   # the planner's hops are controlled (planning/landing.py)
-    hop_landing: str = "tangent"   # their landing: "tangent" or "body-width" (HOP_LANDINGS)
-
-    @property
-    def landing_control(self) -> LandingControl | None:
-        """The controller of the planner's hops (None: :class:`.landing.LandingControl`'s
-        defaults, the tangent)."""
-        return stall_landing(self.config) if self.hop_landing == "body-width" else None
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"distance_m": self.distance, "x0_m": self.x0, "landing_control": self.landing,
-                "hop_landing": self.hop_landing,
-                "obstacles": [o.to_dict() for o in self.obstacles]}
-
-
-def check_hop_landing(name: str) -> None:
-    """One-line error for a landing name not in :data:`HOP_LANDINGS`."""
-    if not isinstance(name, str) or name not in HOP_LANDINGS:
-        raise ConfigError(f"hop_landing = {name!r} is not known: choose one of"
-                          f" {', '.join(HOP_LANDINGS)}")
-
-
-def resolve_hop_landing(config: Config, surrogate: Surrogate, name: str = "auto") -> str:
-    """``name`` of :data:`HOP_LANDINGS` with ``auto`` resolved: ``body-width`` where the
-    course's ground or its crawl map's is of the rough kind, else ``tangent``."""
-    check_hop_landing(name)
-    if name != "auto":
-        return name
-    rough = "rough" in (config.terrain.kind, surrogate.config.terrain.kind)
-    return "body-width" if rough else "tangent"
-
-
-def start_x(config: Config) -> float:
-    """The CoM's x at the static start of ``config``'s ground (m)."""
-    sim = Simulator(planning_config(config))
-    return float(sim.reset(seed=0).x)
-
-
-def analyse_course(config: Config, distance: float, surrogate: Surrogate,
-                   minimize: str = "time", cache: bool = True, landing: bool = True,
-                   hop_landing: str = "auto") -> Course:
-    """The obstacles between the start and the goal, each probed (:func:`analyse_obstacle`;
-    the hops with the landing controller unless ``landing`` is False, upright where
-    ``hop_landing`` says, :data:`HOP_LANDINGS`)."""
-    where = resolve_hop_landing(config, surrogate, hop_landing)
-    x0 = start_x(config)
-    course = Course(config, distance, x0, surrogate, [], landing, where)
-    obs = [analyse_obstacle(surrogate, x, h, minimize, cache, landing, course.landing_control)
-           for x, h in obstacles_ahead(config, x0, x0 + distance + 0.5 * config.body.width)]
-    front = _front(planning_config(config))
-    course.obstacles = [_short_of_goal(o, x0 + distance, front, minimize) for o in obs]
-    return course
-
-
-def _short_of_goal(o: Obstacle, goal: float, front: float, minimize: str) -> Obstacle:
-    """``o`` with its best hop chosen among those that stop short of the goal: take-off
-    point + advance + 2 sd <= goal (the robot cannot back up); all of them if none does."""
-    fits = [h for h in o.hops_tried
-            if o.x - front - h.gap + h.advance_m + 2.0 * h.advance_sd_m <= goal]
-    if not fits or o.hop is None:
-        return o
-    return replace(o, hop=_best_hop(fits, minimize))
 
 
 def check_course_inputs(distance: float, minimize: str, tolerance: float, mode: str) -> None:
@@ -383,54 +109,6 @@ def check_course_inputs(distance: float, minimize: str, tolerance: float, mode: 
     check_inputs(distance, minimize, tolerance)
     if mode not in MODES:
         raise ConfigError(f"policy = {mode!r} is not known: choose one of {', '.join(MODES)}")
-
-
-class _Crawler:
-    """Crawl MDPs per stretch target, solved once per target and corrected after each
-    executed crawl segment (the closed-loop learning of :func:`.executor.run_closed_loop`)."""
-
-    def __init__(self, s: Surrogate, minimize: str, learn: bool = True):
-        self.s, self.minimize, self.learn = s, minimize, learn
-        self.ratios: dict[tuple[int, int], list[float]] = {}
-        self.corr: dict[tuple[int, int], tuple[float, float]] = {}
-        self.cache: dict[tuple, Policy] = {}
-        self.stalls = 0
-
-    def policy(self, forces: tuple[float, ...] | None, crawl_only: bool, reach: float,
-               tol: float) -> Policy:
-        key = (forces, crawl_only, tol)
-        pol = self.cache.get(key)
-        if pol is None or pol.distance < reach:
-            s = _restrict(self.s, forces, crawl_only)
-            pol = Policy(s, max(reach, 2 * tol + 1e-3), self.minimize, tol, self.corr)
-            self.cache[key] = pol
-        return pol
-
-    def observe(self, a, moved: float) -> None:
-        if not self.learn or a.d_mean <= 1e-4:
-            return
-        self.ratios.setdefault(a.key, []).append(moved / a.d_mean)
-        for key, v in self.ratios.items():
-            m = float(np.mean(v))
-            sd = float(np.std(v, ddof=1)) if len(v) > 1 else abs(m - 1.0)
-            self.corr[key] = (m, sd * a.d_mean if key == a.key else
-                              self.corr.get(key, (m, 0.0))[1])
-        self.cache.clear()   # the corrections change every policy: solve again when asked
-
-    def forget_stalled(self) -> None:
-        """After a stall hop: the ratios of the stalled crawls dropped
-        (:func:`.stall.forget_stalled`), the corrections made again from those left."""
-        if not self.learn:
-            return
-        from bimodal.planning.stall import forget_stalled
-
-        self.ratios = forget_stalled(self.ratios)
-        corr = {}
-        for key, v in self.ratios.items():
-            m = float(np.mean(v))
-            corr[key] = (m, self.corr.get(key, (m, 0.0))[1])
-        self.corr = corr
-        self.cache.clear()
 
 
 def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
@@ -572,37 +250,6 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
     if hopper is not None:
         res.stalls = hopper.stalls
     return res
-
-
-def _forces_before(ahead: list[Obstacle], block: Obstacle | None) -> tuple[float, ...] | None:
-    """The crawl forces that clear every passable obstacle before ``block`` (None: any)."""
-    forces: set[float] | None = None
-    for o in ahead:
-        if o is block:
-            break
-        forces = set(o.crawl_forces) if forces is None else forces & set(o.crawl_forces)
-    return None if forces is None else tuple(sorted(forces))
-
-
-STALL_SEGMENTS = 3
-"""Crawl segments in a row that moved less than :data:`STALL_FRACTION` of their prediction
-(the corrected one) end a trip as ``stalled``; with :func:`run_course`'s ``stall_hops``
-only where the stall hops probed then (:class:`.stall.StallHopper`) have none that
-qualifies (its own count, two stalls in a row of the map's prediction, usually comes
-first; a stall hop starts this count again)."""
-STALL_FRACTION = 0.1
-
-
-def _crawl(sim: Simulator, pol: Policy, a, record, crawler: _Crawler, s: Surrogate) -> bool:
-    """Run one crawl segment; True when the last few crawls all stalled."""
-    pred, sd = pol.predicted(a)
-    t0, xb = sim.t, sim.state.x
-    _segment(sim, a.F_Md, a.T_Md, a.t_brake, s.grid.settle)
-    record(a.kind, a.F_Md, a.T_Md, a.t_brake, t0, xb, pred, sd)
-    moved = sim.state.x - xb
-    crawler.observe(a, moved)
-    crawler.stalls = crawler.stalls + 1 if moved < STALL_FRACTION * max(pred, 1e-4) else 0
-    return crawler.stalls >= STALL_SEGMENTS
 
 
 def plan_course(config: Config, distance: float, *, minimize: str = "time",

@@ -3,7 +3,8 @@
 Run: python benchmarks/plan_course.py [--seeds 20] [--first-seed 0] [--heights 0.03 0.01]
      [--workers 1] [--max-wall S] [--no-landing-control]
      [--rough-rms 0.001 [--rough-correlation-length 0.01]]
-     [--hop-landing auto|tangent|body-width] [--no-stall-hops]
+     [--hop-landing auto|tangent|body-width] [--no-stall-hops] [--no-reprobe]
+     [--no-micro-hops] [--no-class-prior]
 
 The hopping preset at 1.25e-3 G on flat ground with a step of each height whose face is
 0.3 m ahead of the start's CoM, goal 0.6 m beyond the face (0.9 m from the start).
@@ -14,8 +15,13 @@ landing controller (planning/landing.py; ``--no-landing-control``: without it, t
 the brake as the baselines' hops), upright on the ground's tangent under the CoM on flat
 ground and on its line over the body's width on rough ground (``--hop-landing``, default
 ``auto``: terrain_plan.HOP_LANDINGS); its crawls hop out of a stall (planning/stall.py's
-rule; ``--no-stall-hops``: a stalled trip ends, as before). Success: within 5 % of the distance
-(45 mm) and not tipped over. Prints a markdown table (its first line the measured
+rule; ``--no-stall-hops``: a stalled trip ends, as before), and where no stall hop fits
+the map's micro-hopping drives join its crawls (``--no-micro-hops``: not); it probes the
+obstacle's hops again from the state reached where that is not a probed take-off gap or the
+ground is rough (planning/course_hops.py; ``--no-reprobe``: not); on rough ground its stall
+hops' spread is pooled with their probes from rest on the class grounds
+(stall.class_hop_probes; ``--no-class-prior``: not). Success: within 5 % of
+the distance (45 mm) and not tipped over. Prints a markdown table (its first line the measured
 marker of tests/test_doc_tables.py), then the wall time.
 
 With ``--rough-rms R`` the step stands on rough ground instead (docs/planning.md, "The
@@ -104,6 +110,15 @@ def main() -> None:
                          " body-width line on rough ground, the tangent elsewhere)")
     ap.add_argument("--no-stall-hops", action="store_true",
                     help="the planner's crawls do not hop out of a stall (a stalled trip ends)")
+    ap.add_argument("--no-reprobe", action="store_true",
+                    help="the planner takes the obstacle's flat-step probed hop from wherever it"
+                         " is (not probed again from the state reached)")
+    ap.add_argument("--no-class-prior", action="store_true",
+                    help="on rough ground the stall hops' spread is not pooled with their probes"
+                         " from rest on the crawl map's class grounds")
+    ap.add_argument("--no-micro-hops", action="store_true",
+                    help="after a stall no stall hop fits, the planner's crawls keep to the"
+                         " map's crawling drives (not its micro-hopping ones)")
     args = ap.parse_args()
     _check(args)
 
@@ -208,7 +223,9 @@ def main() -> None:
                 if mode == "planned" and same:
                     continue
                 r = run_course(course, mode=mode, minimize="time", tolerance=2e-3, seed=seed,
-                               stall_hops=stall_hops)
+                               stall_hops=stall_hops, reprobe=not args.no_reprobe,
+                               micro_hops=not args.no_micro_hops,
+                               class_prior=not args.no_class_prior)
                 tipped = r.status == "tipped" or tipped_over(r.result.data["theta"].values[-1])
                 ok = (not tipped) and abs(r.reached_m - DISTANCE) <= 0.05 * DISTANCE
                 done[(H, mode)].append((ok, tipped, r))
@@ -223,6 +240,8 @@ def main() -> None:
                                 f" of the face, {g.advanced_m * 1e3:.0f} mm" for g in hops)
                       + (f"; {len(r.stalls)} stalls, {sum(st['taken'] for st in r.stalls)}"
                          " hopped out" if r.stalls else "")
+                      + (f"; obstacle hop probed again {len(r.reprobes)}x" if r.reprobes
+                         else "")
                       + f" [{time.perf_counter() - t_start:.0f} s]", file=sys.stderr, flush=True)
             if same:
                 done[(H, "planned")] = done[(H, "crawl-only")]
@@ -234,6 +253,12 @@ def main() -> None:
         flag += f" --hop-landing {args.hop_landing}"
     if not stall_hops:
         flag += " --no-stall-hops"
+    if args.no_reprobe:
+        flag += " --no-reprobe"
+    if args.no_micro_hops:
+        flag += " --no-micro-hops"
+    if args.no_class_prior:
+        flag += " --no-class-prior"
     if rms:
         flag += f" --rough-rms {rms:g}"
         if args.rough_correlation_length is not None:

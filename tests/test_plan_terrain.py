@@ -132,7 +132,8 @@ def test_the_planned_hop_lands_with_the_controller_and_the_baselines_without(tin
     monkeypatch.setattr(op, "controlled_hop", spy)
     course = _course(tiny, _step(), 0.25, passable=False)
     course.landing = landing
-    res = tp.run_course(course, mode="planned", tolerance=5e-3, max_segments=6)
+    # reprobe off: its probes (tests/test_plan_course_hops.py) would call the spy too
+    res = tp.run_course(course, mode="planned", tolerance=5e-3, max_segments=6, reprobe=False)
     hops = [(s.F_Md, s.T_Md) for s in res.segments if s.kind == "hop"]
     assert hops and calls == (hops if landing else [])
     calls.clear()

@@ -38,6 +38,11 @@ class Course:
     hop_landing: str = "tangent"   # their landing: "tangent" or "body-width" (HOP_LANDINGS)
 
     @property
+    def textured(self) -> bool:
+        """The course's ground or its crawl map's is of the rough kind."""
+        return textured(self.config, self.surrogate)
+
+    @property
     def landing_control(self) -> LandingControl | None:
         """The controller of the planner's hops (None: :class:`.landing.LandingControl`'s
         defaults, the tangent)."""
@@ -62,8 +67,12 @@ def resolve_hop_landing(config: Config, surrogate: Surrogate, name: str = "auto"
     check_hop_landing(name)
     if name != "auto":
         return name
-    rough = "rough" in (config.terrain.kind, surrogate.config.terrain.kind)
-    return "body-width" if rough else "tangent"
+    return "body-width" if textured(config, surrogate) else "tangent"
+
+
+def textured(config: Config, surrogate: Surrogate) -> bool:
+    """``config``'s ground or the crawl map's is of the rough kind."""
+    return "rough" in (config.terrain.kind, surrogate.config.terrain.kind)
 
 
 def start_x(config: Config) -> float:

@@ -37,6 +37,9 @@ class _Crawler:
         self.corr: dict[tuple[int, int], tuple[float, float]] = {}
         self.cache: dict[tuple, Policy] = {}
         self.stalls = 0
+        self.micro_hops = False
+        """The map's micro-hopping drives are in the crawl MDPs (after a stall that no
+        stall hop fits: :func:`.terrain_plan.run_course` ``micro_hops``)."""
 
     def policy(self, forces: tuple[float, ...] | None, crawl_only: bool, reach: float,
                tol: float) -> Policy:

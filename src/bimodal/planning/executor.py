@@ -74,6 +74,10 @@ class PlanResult:
     where (x_m from the start, room_m to the target), the hops probed from the state
     reached, the one chosen (None: none qualified) and whether it was run (``taken``:
     not when the trip was out of segments)."""
+    reprobes: list[dict[str, Any]] = field(default_factory=list, repr=False)
+    """A course trip's obstacle hops probed again from the state reached
+    (planning/course_hops.py): the segment before which, where (x_m, face_m from the
+    start), the probes and the hop chosen (None: none cleared the face in a probe)."""
 
     @property
     def error_m(self) -> float:

@@ -30,6 +30,7 @@ trip's run.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -185,6 +186,52 @@ def probe_stall_hops(sim: Simulator, settle: float, phases: int = STALL_PHASES,
     return out
 
 
+CLASS_GROUNDS = 2
+"""Realizations of a textured crawl map's class (the first of its ``CLASS_SEEDS``) on which
+:func:`class_hop_probes` probes the stall hops from rest."""
+
+
+def class_hop_probes(surrogate: Any, settle: float, cache: bool = True,
+                     hops: tuple[tuple[float, float, bool], ...] = STALL_HOPS,
+                     phases: int = STALL_PHASES, grounds: int = CLASS_GROUNDS
+                     ) -> list[StallHop]:
+    """The hops of ``hops`` probed from rest (:func:`probe_stall_hops`) on the first
+    ``grounds`` realizations of the crawl map's terrain class (``surrogate``'s config,
+    ``terrain.seed`` = :data:`.surrogate.CLASS_SEEDS` k; grounds the trips never run on),
+    one :class:`StallHop` per command and ground: a prior of the hop's spread on that class
+    of ground for :func:`choose_stall_hop`'s pool (four rotor angles from one stall state
+    undersample a landing that runs on: docs/planning.md). Cached beside the map."""
+    import hashlib
+    import json
+
+    from bimodal import __version__
+    from bimodal.planning.surrogate import CLASS_SEEDS, cache_dir, planning_config
+
+    parts = [surrogate.key, [list(h) for h in hops], phases, grounds, settle, STALL_GROUND_T,
+             STALL_MIN_ADVANCE, __version__, "class-hops-1"]
+    key = hashlib.sha256(json.dumps(parts).encode()).hexdigest()[:16]
+    path = cache_dir() / f"plan-class-hops-{key}.json"
+    if cache and path.exists():
+        try:
+            raw = json.loads(path.read_text())
+            return [StallHop(**{**h, "advances": tuple(h["advances"]),
+                                "successes": tuple(h["successes"])}) for h in raw]
+        except (ValueError, RecursionError, TypeError, KeyError):
+            pass
+    out: list[StallHop] = []
+    for k in range(grounds):
+        cfg = planning_config(surrogate.config).replace(**{"terrain.seed": CLASS_SEEDS[k]})
+        sim = Simulator(cfg)
+        sim.reset(seed=0)
+        out += probe_stall_hops(sim, settle, phases, hops)
+    if cache:
+        from bimodal.util.outputs import write_text
+
+        path.parent.mkdir(parents=True, exist_ok=True)
+        write_text(path, json.dumps([asdict(h) for h in out]))
+    return out
+
+
 def choose_stall_hop(hops: list[StallHop], room: float, minimize: str,
                      earlier: list[list[StallHop]] | tuple = ()) -> StallHop | None:
     """The hop to take from a stall with ``room`` m left to the goal, or None.
@@ -229,11 +276,15 @@ class StallHopper:
     (``stalls``: the segment that made it, where (``x_m`` from the start, ``room_m`` to
     the target), the probes, the hop chosen (None: none qualified) and whether it ran)."""
 
-    def __init__(self, minimize: str) -> None:
+    def __init__(self, minimize: str,
+                 prior: Callable[[], list[StallHop]] | None = None) -> None:
         self.minimize = minimize
         self.watch = StallWatch()
         self.earlier: list[list[StallHop]] = []
         self.stalls: list[dict[str, Any]] = []
+        self._prior = prior
+        """Called at the first stall: probes pooled with every stall's (the course's
+        textured grounds: :func:`class_hop_probes`); None: none."""
 
     def observe(self, predicted: float, moved: float) -> bool:
         """Count one executed crawl (:meth:`StallWatch.observe`): True at a stall."""
@@ -243,6 +294,9 @@ class StallHopper:
                x_m: float) -> StallHop | None:
         """Probe the hops from ``sim``'s state (:func:`probe_stall_hops`) and choose one
         with ``room`` m left (:func:`choose_stall_hop`); the stall is recorded."""
+        if self._prior is not None:
+            self.earlier.append(self._prior())
+            self._prior = None
         probes = probe_stall_hops(sim, settle)
         h = choose_stall_hop(probes, room, self.minimize, self.earlier)
         self.earlier.append(probes)

@@ -44,6 +44,8 @@ drives a trip (:func:`run_course`, :func:`plan_course`).
 from __future__ import annotations
 
 import math
+from dataclasses import asdict
+from typing import Any
 
 import numpy as np
 
@@ -65,6 +67,7 @@ from bimodal.planning.course_crawl import (  # noqa: F401 (re-exported)
     _forces_before,
     _restrict,
 )
+from bimodal.planning.course_hops import HopHere, choose_obstacle_hop, probe_hops_here
 from bimodal.planning.executor import PlanResult, SegmentRecord, _energy, _finish
 from bimodal.planning.ground_ahead import (  # noqa: F401 (re-exported: the CLI, tests)
     MIN_RISE,
@@ -94,7 +97,7 @@ from bimodal.planning.obstacle_probe import (  # noqa: F401 (re-exported: the CL
     probe_hops,
 )
 from bimodal.planning.planner import Policy, check_inputs
-from bimodal.planning.stall import StallHopper
+from bimodal.planning.stall import StallHopper, class_hop_probes
 from bimodal.planning.surrogate import Surrogate, planning_config, tipped_over
 from bimodal.simulation.simulator import Simulator
 
@@ -113,7 +116,8 @@ def check_course_inputs(distance: float, minimize: str, tolerance: float, mode: 
 
 def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
                tolerance: float = 2e-3, seed: int | None = 0, max_segments: int = 60,
-               learn: bool = True, stall_hops: bool = True) -> PlanResult:
+               learn: bool = True, stall_hops: bool = True, reprobe: bool = True,
+               micro_hops: bool = True, class_prior: bool = True) -> PlanResult:
     """Drive the robot over ``course`` to its goal with one of :data:`MODES`.
 
     - ``planned``: crawl where crawling passes, hop over each impassable obstacle with
@@ -125,8 +129,16 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
       (:class:`.stall.StallHopper`, the rule of the 1-D closed loop's ``stall_hops``: the
       hops of :data:`.stall.STALL_HOPS` probed from the state reached on the course's own
       ground, step included, the best whose mean advance + 2 sd stops short of the goal;
-      none: the crawl goes on), the crawl then re-planned from where the hop left it;
-      each stall is in the result's ``stalls``);
+      none: the crawl goes on, and with ``micro_hops`` (default) the map's micro-hopping
+      drives (its cells of kind ``hop``, with their tip risk) join the crawl MDPs for the
+      rest of the trip), the crawl then re-planned from where the hop left it;
+      each stall is in the result's ``stalls``); with ``reprobe`` (default) the
+      obstacle's hop is probed again from the state reached where that is past the
+      take-off point or the ground is textured (:mod:`.course_hops`: the hop commands on
+      the trip's own ground, the most successful whose mean + 2 sd stops short of the
+      goal, else the shortest such tail), each in the result's ``reprobes``; with
+      ``class_prior`` (default) on textured ground the stall hops' spread is pooled with
+      their probes from rest on the map's class grounds (:func:`.stall.class_hop_probes`);
     - ``crawl-only``: the crawl MDP (no hop segments) straight to the goal, obstacles or
       not;
     - ``hop-only``: the hopping preset's hop (14.31 N, 132 mN m, full ramp) again and
@@ -137,8 +149,10 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
       the hopping preset's hop, crawl again and brake the same way before the goal.
     """
     check_course_inputs(course.distance, minimize, tolerance, mode)
-    if not isinstance(stall_hops, bool):
-        raise ConfigError(f"stall_hops = {stall_hops!r} is not allowed: expected True or False")
+    for name, v in (("stall_hops", stall_hops), ("reprobe", reprobe),
+                    ("micro_hops", micro_hops), ("class_prior", class_prior)):
+        if not isinstance(v, bool):
+            raise ConfigError(f"{name} = {v!r} is not allowed: expected True or False")
     cfg = planning_config(course.config)
     s = course.surrogate
     sim = Simulator(cfg)
@@ -176,7 +190,11 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
         return _finish(mode, minimize, course.distance, tolerance, sim, x0, segs, status,
                        s.source)
 
-    hopper = StallHopper(minimize) if stall_hops and mode == "planned" else None
+    prior = None
+    if course.textured and class_prior:
+        def prior() -> list:
+            return class_hop_probes(s, s.grid.settle)
+    hopper = StallHopper(minimize, prior) if stall_hops and mode == "planned" else None
 
     def crawl(pol: Policy, a) -> bool:
         """One crawl segment, and a stall hop after it if it made a stall (the stall rule's,
@@ -189,6 +207,12 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
             return False
         h = hopper.choose(sim, s.grid.settle, goal - sim.state.x, len(segs) - 1,
                           sim.state.x - x0)
+        if h is None and micro_hops and not crawler.micro_hops:
+            # no stall hop fits: the map's micro-hopping drives join the crawl MDPs,
+            # the end rule's count starts again
+            crawler.micro_hops = True
+            crawler.stalls = 0
+            return False
         if h is None or len(segs) >= max_segments:
             return stuck
         t0, xb = sim.t, sim.state.x
@@ -197,6 +221,22 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
         crawler.stalls = 0
         crawler.forget_stalled()
         return False
+
+    reprobes: list[dict[str, Any]] = []
+
+    def probe_again(block: Obstacle) -> HopHere | None:
+        """The obstacle's hops probed again from the state reached (:mod:`.course_hops`),
+        the choice among them pooled with the trip's earlier probes; recorded."""
+        probes = probe_hops_here(sim, block.x, width, s.grid.settle, True,
+                                 course.landing_control)
+        earlier = [((p.F_Md, p.T_Md), p.advances) for r in reprobes for p in r["probes"]]
+        if hopper is not None and course.hop_landing == "body-width":
+            earlier += [((p.F_Md, p.T_Md), p.advances) for ps in hopper.earlier for p in ps
+                        if p.landing]
+        h = choose_obstacle_hop(probes, goal - sim.state.x, minimize, earlier)
+        reprobes.append({"segment": len(segs), "x_m": float(sim.state.x - x0),
+                         "face_m": float(block.x - x0), "probes": probes, "hop": h})
+        return h
 
     while True:
         if len(segs) >= max_segments:
@@ -219,7 +259,7 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
             tol = min(TAKEOFF_TOL, 0.5 * block.hop.gap)
             if x < target - tol:
                 forces = _forces_before(ahead, block)
-                pol = crawler.policy(forces, True, target - x, tol)
+                pol = crawler.policy(forces, not crawler.micro_hops, target - x, tol)
                 a, _ = pol.best(target - x)
                 if a is not None:
                     if crawl(pol, a):
@@ -227,6 +267,8 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
                         break
                     continue
             h = block.hop
+            if reprobe and course.landing and (x > target + tol or course.textured):
+                h = probe_again(block) or h
             hop(h.F_Md, h.T_Md, h.advance_m, h.advance_sd_m, course.landing)
             continue
         if block is not None:
@@ -237,7 +279,8 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
         r = goal - x
         if r <= tolerance:
             break
-        pol = crawler.policy(forces, True, r, tolerance)
+        pol = crawler.policy(forces, mode == "crawl-only" or not crawler.micro_hops, r,
+                              tolerance)
         a, _ = pol.best(r)
         if a is None:
             break
@@ -249,6 +292,8 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
     res = _finish(mode, minimize, course.distance, tolerance, sim, x0, segs, status, s.source)
     if hopper is not None:
         res.stalls = hopper.stalls
+    res.reprobes = [{**r, "probes": [asdict(p) for p in r["probes"]],
+                     "hop": None if r["hop"] is None else asdict(r["hop"])} for r in reprobes]
     return res
 
 

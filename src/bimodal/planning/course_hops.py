@@ -1,0 +1,124 @@
+"""The obstacle's hop probed again from where the robot is (issue 24, the course trip of
+:func:`.terrain_plan.run_course`).
+
+The obstacle probes of :mod:`.obstacle_probe` run on a step on flat ground from the
+take-off gaps of :data:`.obstacle_probe.HOP_GAPS`. Two things of a trip are not what they
+measured:
+
+- **the robot is not at a probed take-off gap**: a stall hop, or a hop that fell short,
+  left it closer to the face than either gap or across it (the front face over the step);
+  the flat probes say nothing of a hop from there (issue 24's session 8: seed 14 tipped
+  over on the obstacle's hop taken with the front face already over the step);
+- **the ground is textured** (the course's or its crawl map's terrain kind is rough): a hop
+  lands on the texture, and the rotor, which lands spinning, shakes the robot on until the
+  brake has stopped it, so that the hops ran 779-902 mm where the flat probes measured
+  392-407 mm (the trips past the goal of session 8).
+
+In both cases the planner probes the hops of :data:`.obstacle_probe.HOP_COMMANDS` again
+from the **state reached** (body, rods, corners, as they are) on the trip's own ground
+(step and texture included), from :data:`REPROBE_PHASES` rotor angles, with the landing
+controller of the course (:func:`probe_hops_here`), and takes (:func:`choose_obstacle_hop`)
+the most successful (both rod tips past the face and upright) whose mean advance plus two
+standard deviations (the larger of here and pooled over the trip's earlier probes of the
+same command and controller, the stall probes included) stops short of the goal; where
+none fits, the most successful with the shortest such upper tail (the robot must get over
+the obstacle; a hop short of the goal can be crawled on from, one past it cannot be undone).
+
+Deterministic: the probes are simulations from a copied state, they change nothing of the
+trip's run.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+
+import numpy as np
+
+from bimodal.planning.executor import _energy
+from bimodal.planning.landing import LandingControl
+from bimodal.planning.obstacle_probe import HOP_COMMANDS, _cleared, full_ramp, hop_segment
+from bimodal.planning.stall import _at_phase
+from bimodal.planning.surrogate import tipped_over
+from bimodal.simulation.simulator import Simulator
+
+REPROBE_PHASES = 4
+"""Rotor angles each hop is probed from again (2 pi k / REPROBE_PHASES)."""
+
+
+@dataclass(frozen=True)
+class HopHere:
+    """A hop command probed from the state reached in front of (or across) an obstacle."""
+
+    F_Md: float
+    T_Md: float
+    t_brake: float
+    p_success: float
+    advance_m: float
+    advance_sd_m: float
+    energy_J: float
+    duration_s: float
+    advances: tuple[float, ...] = ()
+    successes: tuple[bool, ...] = ()
+
+    def upper(self, sd: float | None = None) -> float:
+        """Mean advance + 2 sd (``sd``: this spread, None: the probes' own) (m)."""
+        return self.advance_m + 2.0 * (self.advance_sd_m if sd is None else sd)
+
+
+def probe_hops_here(sim: Simulator, face: float, width: float, settle: float,
+                    landing: bool = True, ctl: LandingControl | None = None,
+                    commands: tuple[tuple[float, float], ...] = HOP_COMMANDS,
+                    phases: int = REPROBE_PHASES) -> list[HopHere]:
+    """Every hop of ``commands`` (a full ramp; with ``landing`` the controller ``ctl``)
+    from ``sim``'s current state (its rotor set to each of ``phases`` angles) on ``sim``'s
+    own ground; success: upright with both rod tips past the face at ``face`` (step width
+    ``width``). ``sim`` itself is not stepped."""
+    state = sim.state
+    p = Simulator(sim.config)   # one for every probe: a reset keeps the packed ground
+    out = []
+    for F, T in commands:
+        tb = full_ramp(sim.config, F, T)
+        adv, en, du, ok = [], [], [], []
+        for k in range(phases):
+            p.reset(state=_at_phase(state, 2.0 * math.pi * k / phases))
+            hop_segment(p, F, T, tb, settle, landing, ctl)
+            adv.append(float(p.state.x - state.x))
+            en.append(_energy(p.result()))
+            du.append(float(p.t - state.t))
+            ok.append(bool((not tipped_over(p.state.theta)) and _cleared(p, face, width)))
+        out.append(HopHere(F, T, tb, sum(ok) / phases, float(np.mean(adv)),
+                           float(np.std(adv, ddof=1)) if phases > 1 else 0.0,
+                           float(np.mean(en)), float(np.mean(du)), tuple(adv), tuple(ok)))
+    return out
+
+
+def pooled_sd(command: tuple[float, float], here: float,
+              earlier: Iterable[tuple[tuple[float, float], tuple[float, ...]]]) -> float:
+    """The larger of ``here`` and the spread of every earlier probe's advance of
+    ``command`` ((F_Md, T_Md), the same controller) in the trip, together (m)."""
+    a = [x for c, advances in earlier if c == command for x in advances]
+    return max(here, float(np.std(a, ddof=1)) if len(a) > 1 else 0.0)
+
+
+def choose_obstacle_hop(hops: list[HopHere], room: float, minimize: str,
+                        earlier: Iterable[tuple[tuple[float, float], tuple[float, ...]]] = ()
+                        ) -> HopHere | None:
+    """The hop to take over the obstacle with ``room`` m left to the goal (None: none of
+    ``hops`` cleared it in any probe).
+
+    Of the most successful hops (``p_success``), those whose mean advance + 2 sd
+    (:func:`pooled_sd` over ``earlier``: (command, advances) of the trip's earlier probes)
+    stops short of ``room``, the cheapest (duration or energy, ``minimize``); where none
+    does, the one of shortest upper tail."""
+    best = max((h.p_success for h in hops), default=0.0)
+    if best <= 0.0:
+        return None
+    earlier = list(earlier)
+    top = [h for h in hops if h.p_success == best]
+    tails = {id(h): h.upper(pooled_sd((h.F_Md, h.T_Md), h.advance_sd_m, earlier)) for h in top}
+    fits = [h for h in top if tails[id(h)] <= room]
+    if fits:
+        return min(fits, key=lambda h: h.duration_s if minimize == "time" else h.energy_J)
+    return min(top, key=lambda h: tails[id(h)])

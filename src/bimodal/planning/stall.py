@@ -283,20 +283,25 @@ class StallHopper:
         self.earlier: list[list[StallHop]] = []
         self.stalls: list[dict[str, Any]] = []
         self._prior = prior
-        """Called at the first stall: probes pooled with every stall's (the course's
-        textured grounds: :func:`class_hop_probes`); None: none."""
+        """Called at the first stall or the first use of the pool (:meth:`load_prior`):
+        probes pooled with every stall's (the course's textured grounds:
+        :func:`class_hop_probes`); None: none."""
 
     def observe(self, predicted: float, moved: float) -> bool:
         """Count one executed crawl (:meth:`StallWatch.observe`): True at a stall."""
         return self.watch.observe(predicted, moved)
 
+    def load_prior(self) -> None:
+        """Put the prior's probes (once) first among the earlier stalls' (the pool)."""
+        if self._prior is not None:
+            self.earlier.insert(0, self._prior())
+            self._prior = None
+
     def choose(self, sim: Simulator, settle: float, room: float, segment: int,
                x_m: float) -> StallHop | None:
         """Probe the hops from ``sim``'s state (:func:`probe_stall_hops`) and choose one
         with ``room`` m left (:func:`choose_stall_hop`); the stall is recorded."""
-        if self._prior is not None:
-            self.earlier.append(self._prior())
-            self._prior = None
+        self.load_prior()
         probes = probe_stall_hops(sim, settle)
         h = choose_stall_hop(probes, room, self.minimize, self.earlier)
         self.earlier.append(probes)

@@ -231,6 +231,7 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
                                  course.landing_control)
         earlier = [((p.F_Md, p.T_Md), p.advances) for r in reprobes for p in r["probes"]]
         if hopper is not None and course.hop_landing == "body-width":
+            hopper.load_prior()
             earlier += [((p.F_Md, p.T_Md), p.advances) for ps in hopper.earlier for p in ps
                         if p.landing]
         h = choose_obstacle_hop(probes, goal - sim.state.x, minimize, earlier)

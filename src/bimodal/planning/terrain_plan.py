@@ -37,6 +37,7 @@ probes are cached beside it.
 The parts live in their own modules (re-exported here): the obstacle probes in
 :mod:`.obstacle_probe`, the course (its obstacles, goal, map and hop landing) in
 :mod:`.course`, the crawl MDPs of a trip and its end rule in :mod:`.course_crawl`, the
+obstacle's hop probed again from the state reached in :mod:`.course_hops`, the
 scripted baseline in :mod:`.course_scripted`, the stall rule in :mod:`.stall`; this module
 drives a trip (:func:`run_course`, :func:`plan_course`).
 """

@@ -106,8 +106,11 @@ def test_at_the_take_off_point_on_flat_ground_the_flat_probe_is_taken(tiny_step,
     course = _hop_course(cfg, rough, x0 + tp._front(tp.planning_config(cfg)) + 0.02)
     course.hop_landing = "body-width"
     assert course.textured and course.landing_control is not None
+    priors: list = []
+    monkeypatch.setattr(tp, "class_hop_probes", lambda s, settle: priors.append(s) or [])
     res = tp.run_course(course, mode="planned", max_segments=1)
     assert len(asked) == 1 and asked[0][2] == course.landing_control
+    assert priors == [rough]   # the class prior is loaded for the re-probe's pool
     assert [g.F_Md for g in res.segments] == [1.0]
     # none of the probes cleared the face: the flat probe's hop, as before
     asked.clear()

@@ -47,15 +47,9 @@ CELL = re.compile(r"\(([\d.]+) N, ([\d.]+) mN m\) ([\w-]+) ([\d.]+)")
 
 
 def read_jsonl(path: Path) -> list[dict]:
-    if not path.exists():
-        return []
-    out = []
-    for line in path.read_text().splitlines()[1:]:
-        try:
-            out.append(json.loads(line))
-        except json.JSONDecodeError:   # a torn last line
-            break
-    return out
+    from bimodal.sweep.checkpoint import read_durable_lines
+
+    return read_durable_lines(path)
 
 
 def targets() -> list[tuple[int, int]]:

@@ -78,15 +78,9 @@ def candidates(best: int) -> tuple[list[dict], list[dict]]:
 
 
 def read_run(path: Path) -> list[dict]:
-    if not path.exists():
-        return []
-    out = []
-    for line in path.read_text().splitlines()[1:]:
-        try:
-            out.append(json.loads(line))
-        except json.JSONDecodeError:   # a torn last line
-            break
-    return out
+    from bimodal.sweep.checkpoint import read_durable_lines
+
+    return read_durable_lines(path)
 
 
 def run(path: Path, todo: list[dict], workers: int) -> None:

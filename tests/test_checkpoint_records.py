@@ -119,3 +119,18 @@ def test_a_cell_recorded_twice_with_other_data_is_refused(finished, tmp_path):
     assert res.exit_code == 2, res.output
     assert "line 3: cell 0 is recorded a second time with other data" in res.output
     assert not (tmp_path / "m.nc").exists() and ck.read_text() == text
+
+
+def test_durable_lines_read_back_without_a_torn_last_line(tmp_path):
+    # the benchmarks' resumable JSON-lines files (identification scans): header, records, and
+    # what a kill mid-write leaves
+    from bimodal.sweep.checkpoint import read_durable_lines, write_durable_line
+
+    p = tmp_path / "run.jsonl"
+    assert read_durable_lines(p) == []
+    with open(p, "ab") as fh:
+        for obj in ({"header": 1}, {"flat": 0, "x": float("nan")}, {"flat": 1}):
+            write_durable_line(fh, obj)
+        fh.write(b'{"flat": 2, "x"')
+    got = read_durable_lines(p)
+    assert [r["flat"] for r in got] == [0, 1] and got[0]["x"] != got[0]["x"]   # NaN kept

@@ -61,6 +61,21 @@ def release_and_close(fh: Any) -> None:
     return None
 
 
+def read_durable_lines(path: str | Path) -> list[dict[str, Any]]:
+    """The records of a JSON-lines file of :func:`write_durable_line` after its header line
+    (none if the file does not exist); a torn last line (killed mid-write) is dropped."""
+    p = Path(path)
+    if not p.exists():
+        return []
+    out = []
+    for line in p.read_text().splitlines()[1:]:
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError:   # a torn last line
+            break
+    return out
+
+
 def write_durable_line(fh: Any, obj: dict[str, Any]) -> None:
     """Append ``obj`` as one JSON line to the binary file ``fh``: one write of the whole line,
     then flush and fsync, so a record counts only once it is durable."""

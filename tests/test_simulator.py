@@ -159,3 +159,18 @@ def test_bad_commands_name_the_field():
         MotorCommand(T_Md=0.01)
     with pytest.raises(ConfigError, match="duration"):
         Simulator(vibration_preset()).step(math.nan)
+    # brake="no" is a truthy string: it braked
+    with pytest.raises(ConfigError, match=r"MotorCommand\.brake = 'no'.*True or False"):
+        MotorCommand(F_Md=2.0, brake="no")
+    with pytest.raises(TypeError, match="command must be a MotorCommand"):
+        Simulator(vibration_preset()).step(0.01, "F_Md=2")
+
+
+def test_a_command_may_be_a_dict_of_its_fields():
+    cfg = hopping_preset()
+    a, b = Simulator(cfg), Simulator(cfg)
+    a.step(0.3, MotorCommand(F_Md=2.0, T_Md=0.003))
+    b.step(0.3, {"F_Md": 2.0, "T_Md": 0.003})
+    assert np.array_equal(a.state.q, b.state.q)
+    with pytest.raises(ConfigError, match=r"MotorCommand\.F_Md = -1"):
+        b.step(0.1, {"F_Md": -1})

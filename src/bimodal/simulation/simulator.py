@@ -26,7 +26,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -62,6 +64,10 @@ class MotorCommand:
     brake: bool = False
 
     def __post_init__(self) -> None:
+        if not isinstance(self.brake, bool | np.bool_):
+            # brake="no" is truthy: it would brake
+            raise ConfigError(f"MotorCommand.brake = {self.brake!r} is not allowed: expected"
+                              " True or False")
         for name in ("omega_Md", "F_Md", "T_Md"):
             v = getattr(self, name)
             if v is None:
@@ -255,9 +261,11 @@ class Simulator:
         return float(self._q[L.Q_T])
 
     # --- stepping -----------------------------------------------------------------
-    def step(self, duration: float, command: MotorCommand | None = None) -> SimState:
+    def step(self, duration: float, command: MotorCommand | Mapping[str, Any] | None = None
+             ) -> SimState:
         """Advance by ``duration`` seconds (rounded to whole steps), under ``command``
-        from now on (None: keep the current one). Returns the new state.
+        from now on (a :class:`MotorCommand` or a dict of its fields; None: keep the current
+        one). Returns the new state.
 
         Raises :class:`~bimodal.simulation.engine.SimulationDiverged` (with the result so far)
         if the state becomes impossible.
@@ -272,6 +280,11 @@ class Simulator:
             raise SimulationError("the run has diverged: reset() before stepping again")
         n = round(duration / self._dt)
         self._check_history(n, duration)
+        if isinstance(command, Mapping):   # {"F_Md": 2.0, "T_Md": 0.003}
+            command = MotorCommand(**command)
+        if command is not None and not isinstance(command, MotorCommand):
+            raise TypeError(f"step: command must be a MotorCommand (or a dict of its fields),"
+                            f" not {type(command).__name__}")
         if command is not None:
             self._apply(command)
         while n > 0:

@@ -32,6 +32,7 @@ from interior_agreement_scan import (
     LOG,
     PHASES,
     ROOT,
+    doc_marker,
     full_report,
     full_score,
     open_run,
@@ -140,16 +141,9 @@ def _failing_forces(detail: str) -> set[float]:
 
 
 def report(path: Path) -> None:
-    from bimodal.core import source_digest
-    from bimodal.model.params import presets_digest
 
     recs = read_jsonl(path)
-    try:
-        shown = path.resolve().relative_to(ROOT)
-    except ValueError:
-        shown = path
-    mark = (f"<!-- measured: benchmarks/hopping_above_scan.py --run {shown} --print, core"
-            f" sha256 {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    mark = doc_marker("hopping_above_scan.py", path)
     print(mark)
     print("| candidates | scanned | fail (a failing column) | pass | failing column's force"
           " (N): candidates | CPU s a candidate (min / median / max) | CPU s in all |")

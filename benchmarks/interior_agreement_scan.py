@@ -46,6 +46,19 @@ PHASES = 8
 CELL = re.compile(r"\(([\d.]+) N, ([\d.]+) mN m\) ([\w-]+) ([\d.]+)")
 
 
+def doc_marker(script: str, path: Path) -> str:
+    """The docs' marker of a table this script's ``--run PATH --print`` printed."""
+    from bimodal.core import source_digest
+    from bimodal.model.params import presets_digest
+
+    try:
+        shown = path.resolve().relative_to(ROOT)
+    except ValueError:
+        shown = path
+    return (f"<!-- measured: benchmarks/{script} --run {shown} --print, core sha256"
+            f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+
+
 def read_jsonl(path: Path) -> list[dict]:
     from bimodal.sweep.checkpoint import read_durable_lines
 
@@ -227,17 +240,10 @@ def validate(path: Path, flats: list[int], complete: bool = False) -> None:
 
 
 def report(path: Path) -> None:
-    from bimodal.core import source_digest
-    from bimodal.model.params import presets_digest
 
     recs = read_jsonl(path)
     vals = read_jsonl(path.with_suffix(".validation.jsonl"))
-    try:
-        shown = path.resolve().relative_to(ROOT)
-    except ValueError:
-        shown = path
-    mark = (f"<!-- measured: benchmarks/interior_agreement_scan.py --run {shown} --print,"
-            f" core sha256 {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    mark = doc_marker("interior_agreement_scan.py", path)
     n = len(recs)
     fails = [r for r in recs if r["verdict"] == "fail" and "witness" in r]
     full_fail = [r for r in recs if r["verdict"] == "fail" and "witness" not in r]

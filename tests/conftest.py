@@ -52,16 +52,17 @@ SPLIT = {
 }
 """Long independent tests, each its own group (no module fixture to share)."""
 
-LONGEST_FIRST = ("vibration-16-phases-7.5e-4", "test_core_cache", "test_identify_geometry",
+LONGEST_FIRST = ("vibration-16-phases-7.5e-4", "test_identify_geometry",
                  "vibration-16-phases-1e-3", "test_paper_claims", "processes",
-                 "test_docs_snippets", "test_design", "test_cli",
+                 "test_docs_snippets", "test_design", "test_cli", "test_core_cache",
                  "test_viewer", "test_cli_errors", "test_examples", "test_plan_terrain")
 """Groups that take longest (CPU seconds of a measured run, most first); the others follow
-in the order of the collection. The first two start together, one on each worker, and on a
-machine whose numba cache is cold each compiles the core once: the first into the user's
-cache (every later test loads it), test_core_cache into a cache of its own, as it must. Two
-tests that both compiled into the user's cache (the two 16-phase tests first, as before)
-cost the cold suite 34 s of a core each for the same files."""
+in the order of the collection. The first two start together, one on each worker; on a
+machine whose numba cache is cold both compile the core into the user's cache at once (the
+same files; numba writes each atomically), and every later test loads it. test_core_cache
+no longer compiles a copy of its own in the default run: it seeds its cache from the
+user's without the integrator's entry point (45 CPU-s less; the full compilation into an
+empty cache is its slow test)."""
 
 
 def _group(item) -> str:

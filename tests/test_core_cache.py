@@ -44,22 +44,58 @@ def test_cache_dir_follows_numba_cache_dir(tmp_path, monkeypatch):
     assert core_cache_dir() == tmp_path
 
 
+def _reproduce(src: Path, cache: Path, root: Path) -> subprocess.CompletedProcess:
+    """``reproduce`` of one map cell per force and torque, from the package copy ``src``,
+    with ``cache`` as the user's cache folder (XDG_CACHE_HOME)."""
+    return subprocess.run(
+        [sys.executable, "-m", "bimodal", "reproduce", "--quick", "--only", "fig17",
+         "--phases", "1", "--out", str(root / "out")],
+        capture_output=True, text=True, timeout=600, cwd=root,
+        env=_env(PYTHONPATH=str(src), XDG_CACHE_HOME=str(cache)))
+
+
+def _assert_compiled_then_mapped(cold: subprocess.CompletedProcess) -> None:
+    assert cold.returncode == 0, cold.stderr[-2000:]
+    err = cold.stderr.replace("\r", "\n")
+    assert "compiling the simulator core with numba" in err and "compiled in" in err
+    assert err.index("compiling") < err.index("reproduce:")
+    # the map step has its own bar, cell by cell (the quick map is 6 x 9 cells, 1 phase each)
+    assert "sweep: 100%" in err and "54/54" in err
+
+
+def _seed_all_but_the_entry_point(cache: Path) -> None:
+    """Put the user's compiled core into ``cache`` without the integrator's entry point
+    (``integrator.run``, whose index is what ``compile_core`` looks for): reproduce then
+    finds the cache cold, says so and compiles what is missing (about 3 s), where a cache
+    empty of every kernel costs a full compilation (about 45 CPU-s, a tenth of the suite;
+    the slow test below). The user's cache is the one the rest of the suite loads, filled
+    by the first kernel call on a fresh machine."""
+    # the user's setting (no NUMBA_CACHE_DIR), whatever this process was started with
+    found = subprocess.run(
+        [sys.executable, "-c", "from bimodal.apps.reproduce import compile_core, core_cache_dir;"
+         " compile_core(); print(core_cache_dir())"],
+        capture_output=True, text=True, timeout=600, env=_env(PYTHONPATH=str(SRC)))
+    assert found.returncode == 0, found.stderr[-2000:]
+    user = Path(found.stdout.strip()) / "core"
+    assert any(user.glob("integrator.run-*.nbi")), user
+    shutil.copytree(user, cache / "bimodal" / user.parent.name / "core",
+                    ignore=shutil.ignore_patterns("integrator.run-*"))
+
+
 @pytest.fixture(scope="module")
 def two_checkouts(tmp_path_factory):
-    """A cold cache filled by ``reproduce`` from one copy of the package, then used from a
-    second copy at another path (as a fresh clone would): the one compilation of this
-    module (about 20 s)."""
+    """A cache made cold by its missing entry point, filled by ``reproduce`` from one copy
+    of the package, then used from a second copy at another path (as a fresh clone would):
+    every kernel of the cache was compiled at a third path (the suite's checkout), so the
+    second copy loading them all is the property a second clone relies on."""
     root = tmp_path_factory.mktemp("checkouts")
     ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
     a, b = root / "first" / "src", root / "second-clone" / "deeper" / "src"
     for dst in (a, b):
         shutil.copytree(BIMODAL, dst / "bimodal", ignore=ignore)
     cache = root / "xdg-cache"
-    cold = subprocess.run(
-        [sys.executable, "-m", "bimodal", "reproduce", "--quick", "--only", "fig17",
-         "--phases", "1", "--out", str(root / "out")],
-        capture_output=True, text=True, timeout=600, cwd=root,
-        env=_env(PYTHONPATH=str(a), XDG_CACHE_HOME=str(cache)))
+    _seed_all_but_the_entry_point(cache)
+    cold = _reproduce(a, cache, root)
     # the same first run a reproduce does, from the other copy, with numba's cache log on
     warm = subprocess.run(
         [sys.executable, "-c", "from bimodal.apps.reproduce import compile_core;"
@@ -72,14 +108,22 @@ def two_checkouts(tmp_path_factory):
     return cold, warm, cache
 
 
+@pytest.mark.slow
+def test_reproduce_compiles_the_whole_core_into_an_empty_cache(tmp_path):
+    # the first run on a fresh machine: no folder, no kernel (a full compilation)
+    src = tmp_path / "src"
+    shutil.copytree(BIMODAL, src / "bimodal",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    cache = tmp_path / "xdg-cache"
+    cold = _reproduce(src, cache, tmp_path)
+    _assert_compiled_then_mapped(cold)
+    (folder,) = (cache / "bimodal").iterdir()
+    assert any((folder / "core").glob("integrator._run-*.nbi"))
+
+
 def test_reproduce_says_when_it_compiles_and_counts_the_map_cells(two_checkouts):
     cold, warm, _ = two_checkouts
-    assert cold.returncode == 0, cold.stderr[-2000:]
-    err = cold.stderr.replace("\r", "\n")
-    assert "compiling the simulator core with numba" in err and "compiled in" in err
-    assert err.index("compiling") < err.index("reproduce:")
-    # the map step has its own bar, cell by cell (the quick map is 6 x 9 cells, 1 phase each)
-    assert "sweep: 100%" in err and "54/54" in err
+    _assert_compiled_then_mapped(cold)
     assert warm.returncode == 0, warm.stderr[-2000:]
     assert "compiling" not in warm.stderr  # cached now: nothing to say
     assert "took 0.0" in warm.stdout

@@ -266,7 +266,7 @@ def test_a_sweep_where_every_cell_failed_exits_1_with_the_reason(tmp_path):
 
 def test_unreachable_scheduler_fails_fast_and_leaves_no_checkpoint(tmp_path):
     out = tmp_path / "m.nc"
-    env = {**os.environ, "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "2s"}
+    env = {**os.environ, "DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT": "0.5s"}
     args = [*CHILD, "sweep", "--grid", "force=2", "--scheduler", "tcp://127.0.0.1:9",
                     "--no-progress", "--out", str(out)]
     for _ in range(2):  # the second run is not blocked by a leftover checkpoint

@@ -207,4 +207,11 @@ def _plan_course(cfg, grid, distance: float, minimize: str, tolerance: float, se
     typer.echo(f"reached         {res.reached_m:.4f} m (error {res.error_m * 1e3:+.2f} mm): {res.status}")
     typer.echo(f"time            {res.time_s:.1f} s")
     typer.echo(f"energy          {res.energy_J:.4g} J")
+    fc = res.forecast
+    if fc is not None:
+        lo, hi = fc.interval()
+        typer.echo(f"forecast        P(within {fc.band_m * 1e3:.0f} mm, 5 %) {fc.p_within_band:.2f},"
+                   f" within the tolerance {fc.p_reached:.2f}, tip-over {fc.p_tipped:.2f};"
+                   f" arrival error 90 % in [{lo * 1e3:+.1f}, {hi * 1e3:+.1f}] mm (the plan's"
+                   " crawls and probed hops, before the trip)")
     _echo_trip(res, payload.get("baselines", []), s.source, out, torque_width=6)

@@ -55,16 +55,28 @@ def forecast(policy: Policy, remaining: float | None = None, *, samples: int = S
              seed: int = 0, max_segments: int = 40) -> ArrivalForecast:
     """The arrival distribution of ``policy`` from ``remaining`` m to go (default: its
     whole distance), from ``samples`` Monte Carlo trips of its segment models."""
+    rng = np.random.default_rng(seed)
+    r0 = policy.distance if remaining is None else float(remaining)
+    r, t, e, tipped = sample_trips(policy, np.full(samples, r0), rng, max_segments)
+    return summarize(samples, -r, t, e, tipped, policy.tolerance)
+
+
+def sample_trips(policy: Policy, remaining: np.ndarray, rng: np.random.Generator,
+                 max_segments: int = 40) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                  np.ndarray]:
+    """Monte Carlo trips of ``policy``, one from each distance of ``remaining`` (m): the
+    distance left at the end (negative: overshot), the time (s), the energy (J) and whether
+    the trip tipped over, one per sample (the draws of ``rng``, in the order :func:`forecast`
+    has always made them)."""
     from bimodal.planning.planner import FAIL
 
-    rng = np.random.default_rng(seed)
     grid = policy.r
     q = policy._expect(policy.V, grid)            # (actions, grid)
     best = np.argmin(q, axis=0)
     worth = q[best, np.arange(len(grid))] < FAIL
     tol = policy.tolerance
-    r0 = policy.distance if remaining is None else float(remaining)
-    r = np.full(samples, r0)
+    r = np.array(remaining, dtype=float)
+    samples = len(r)
     t = np.zeros(samples)
     e = np.zeros(samples)
     live = np.ones(samples, bool)
@@ -92,14 +104,22 @@ def forecast(policy: Policy, remaining: float | None = None, *, samples: int = S
         e[idx] += en[a]
         tipped[idx[tip]] = True
         live[idx[tip]] = False
-    err = -r
+    return r, t, e, tipped
+
+
+def quantiles(x: np.ndarray) -> tuple[float, ...]:
+    """The :data:`QUANTILES` of ``x`` (NaN for none)."""
+    if not len(x):
+        return (float("nan"),) * len(QUANTILES)
+    return tuple(float(v) for v in np.quantile(x, QUANTILES))
+
+
+def summarize(samples: int, err: np.ndarray, t: np.ndarray, e: np.ndarray,
+              tipped: np.ndarray, tol: float) -> ArrivalForecast:
+    """The forecast of sampled trips: arrival errors ``err`` (m, reached - target), times,
+    energies and whether each tipped over; reached = within ``tol`` and upright."""
     ok = ~tipped
-    qs = QUANTILES
-
-    def quant(x: np.ndarray) -> tuple[float, ...]:
-        return tuple(float(v) for v in np.quantile(x, qs)) if len(x) else (float("nan"),) * len(qs)
-
-    reached = ok & (np.abs(r) <= tol)
-    return ArrivalForecast(samples, float(reached.mean()), float((ok & (r < -tol)).mean()),
-                           float((ok & (r > tol)).mean()), float(tipped.mean()), qs,
-                           quant(err[ok]), quant(t), quant(e))
+    reached = ok & (np.abs(err) <= tol)
+    return ArrivalForecast(samples, float(reached.mean()), float((ok & (err > tol)).mean()),
+                           float((ok & (err < -tol)).mean()), float(tipped.mean()), QUANTILES,
+                           quantiles(err[ok]), quantiles(t), quantiles(e))

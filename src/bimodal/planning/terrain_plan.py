@@ -118,7 +118,8 @@ def check_course_inputs(distance: float, minimize: str, tolerance: float, mode: 
 def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
                tolerance: float = 2e-3, seed: int | None = 0, max_segments: int = 60,
                learn: bool = True, stall_hops: bool = True, reprobe: bool = True,
-               micro_hops: bool = True, class_prior: bool = True) -> PlanResult:
+               micro_hops: bool = True, class_prior: bool = True,
+               with_forecast: bool = True) -> PlanResult:
     """Drive the robot over ``course`` to its goal with one of :data:`MODES`.
 
     - ``planned``: crawl where crawling passes, hop over each impassable obstacle with
@@ -140,6 +141,9 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
       goal, else the shortest such tail), each in the result's ``reprobes``; with
       ``class_prior`` (default) on textured ground the stall hops' spread is pooled with
       their probes from rest on the map's class grounds (:func:`.stall.class_hop_probes`);
+      with ``with_forecast`` (default) the result carries the predicted arrival of the
+      plan it starts with (:func:`.course_forecast.forecast_course`: the crawls, the
+      obstacles' probed hops; not the stall hops or re-probes a trip may make);
     - ``crawl-only``: the crawl MDP (no hop segments) straight to the goal, obstacles or
       not;
     - ``hop-only``: the hopping preset's hop (14.31 N, 132 mN m, full ramp) again and
@@ -151,7 +155,8 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
     """
     check_course_inputs(course.distance, minimize, tolerance, mode)
     for name, v in (("stall_hops", stall_hops), ("reprobe", reprobe),
-                    ("micro_hops", micro_hops), ("class_prior", class_prior)):
+                    ("micro_hops", micro_hops), ("class_prior", class_prior),
+                    ("with_forecast", with_forecast)):
         if not isinstance(v, bool):
             raise ConfigError(f"{name} = {v!r} is not allowed: expected True or False")
     cfg = planning_config(course.config)
@@ -163,6 +168,11 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
     width = cfg.terrain.step_width
     front = _front(cfg)
     crawler = _Crawler(s, minimize, learn)
+    fc = None
+    if with_forecast and mode == "planned":
+        from bimodal.planning.course_forecast import forecast_course
+
+        fc = forecast_course(course, minimize, x0, front, tolerance, max_segments=max_segments)
     segs: list[SegmentRecord] = []
     status = ""
     e_prev = 0.0
@@ -292,6 +302,7 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
     if status == "" and tipped_over(sim.state.theta):
         status = "tipped"
     res = _finish(mode, minimize, course.distance, tolerance, sim, x0, segs, status, s.source)
+    res.forecast = fc
     if hopper is not None:
         res.stalls = hopper.stalls
     res.reprobes = [{**r, "probes": [asdict(p) for p in r["probes"]],

@@ -98,3 +98,24 @@ def test_a_course_forecast_is_an_arrival_forecast_with_its_band(tiny):
     fc = _forecast(_course(tiny))
     assert fc.interval() == (fc.error_m[0], fc.error_m[-1])
     assert replace(fc, band_m=1.0).band_m == 1.0   # frozen, replaceable like its base
+
+
+# --- a ground that may block the way is planned as a course -----------------------------
+
+def test_the_1d_planner_refuses_a_ground_with_obstacles(tiny):
+    # it does not look ahead: on a step it crawled into the face (-534 mm of 0.9 m)
+    from bimodal.planning import plan
+
+    for kind in ("step", "profile"):
+        cfg = hopping_preset().replace(**{"terrain.kind": kind})
+        with pytest.raises(ConfigError, match=rf"terrain.kind = '{kind}'.*plan_course"):
+            plan(cfg, 0.9, surrogate=tiny)
+
+
+def test_the_cli_takes_a_set_step_to_the_course_planner():
+    from inprocess import run_main
+
+    code, _out, err = run_main(["plan", "--distance", "0.9", "--set", "terrain.kind=step",
+                               "--stall-hops"])
+    assert code == 2 and "--stall-hops is not taken" in err and "step or profile" in err
+    assert len(err.strip().splitlines()) == 1

@@ -52,11 +52,17 @@ def plan(
             check_output(out.with_suffix(".png"), "--out (figure)", (".png",))
         cfg = config_from_options(preset, config, set_, gravity=gravity)
         grid = _grid(map_grid)
-        if stall_hops and (terrain is not None or policy != "planned"):
-            raise ConfigError("--stall-hops is not taken with --terrain or a --policy: the"
-                              " terrain planner hops at the obstacles it finds ahead, not out"
-                              " of stalls (docs/planning.md, Stalls)")
-        if terrain is not None or policy != "planned":
+        from bimodal.planning.course import COURSE_KINDS
+
+        # a ground that may block the way is a course, however it was given (--terrain,
+        # --config, --set): the 1-D planner would drive blind into its step
+        course = terrain is not None or policy != "planned" or cfg.terrain.kind in COURSE_KINDS
+        if stall_hops and course:
+            raise ConfigError("--stall-hops is not taken with --terrain, a --policy or a"
+                              f" ground of kind {' or '.join(COURSE_KINDS)}: the terrain"
+                              " planner hops at the obstacles it finds ahead and out of its"
+                              " own stalls (docs/planning.md, Stalls)")
+        if course:
             from bimodal.planning.terrain_plan import check_course_inputs, load_terrain
 
             check_course_inputs(distance, minimize, tolerance, policy)
@@ -64,7 +70,7 @@ def plan(
                 cfg = load_terrain(terrain, cfg)
     except ConfigError as exc:
         fail(str(exc))
-    if terrain is not None or policy != "planned":
+    if course:
         _plan_course(cfg, grid, distance, minimize, tolerance, seed, policy, compare, out,
                      as_json, rebuild, workers)
         return

@@ -12,7 +12,7 @@ re-planning after each segment; the naive policies for comparison).
 
 from __future__ import annotations
 
-from bimodal.model.params import Config
+from bimodal.model.params import Config, ConfigError
 from bimodal.planning.executor import (
     PlanResult,
     SegmentRecord,
@@ -67,11 +67,19 @@ def plan(config: Config, distance: float, *, minimize: str = "time", tolerance: 
     Raises
     ------
     bimodal.params.ConfigError
-        For a bad distance, objective or tolerance, before any map is built.
+        For a bad distance, objective or tolerance, or a ground of
+        :data:`.course.COURSE_KINDS` (plan it with :func:`plan_course`), before any map
+        is built.
     """
+    from bimodal.planning.course import COURSE_KINDS
     from bimodal.planning.surrogate import class_map_inputs
 
     check_inputs(distance, minimize, tolerance)  # before the map is built
+    if config.terrain.kind in COURSE_KINDS:
+        raise ConfigError(f"terrain.kind = {config.terrain.kind!r} is not planned here: the 1-D"
+                          " planner does not look at the ground ahead, where a step or a"
+                          " profile may block the way; use bimodal.planning.plan_course"
+                          " (bimodal plan takes such a ground there)")
     if surrogate is None:
         mcfg, mgrid = class_map_inputs(config, grid)
         surrogate = load_or_build(mcfg, mgrid, executor=executor, max_workers=max_workers,

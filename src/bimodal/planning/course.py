@@ -15,6 +15,11 @@ from bimodal.planning.stall import stall_landing
 from bimodal.planning.surrogate import Surrogate, planning_config
 from bimodal.simulation.simulator import Simulator
 
+COURSE_KINDS = ("step", "profile")
+"""Terrain kinds whose ground ahead may block the way: planned as a course (obstacles found
+and probed, :func:`.terrain_plan.plan_course`); :func:`bimodal.planning.plan` (the 1-D
+planner, blind to them) refuses them and ``bimodal plan`` takes them to the course."""
+
 HOP_LANDINGS = ("auto", "tangent", "body-width")
 """Where the course's controlled hops (probes and executed) hold the body upright
 (:func:`hop_landing_control`): ``tangent``, the ground's tangent under the CoM with the

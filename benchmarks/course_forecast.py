@@ -2,7 +2,7 @@
 predicted arrival of a course").
 
 Run: python benchmarks/course_forecast.py [--seeds 20] [--heights 0.03 0.01]
-     [--rough-rms 0.001] [--workers 1]
+     [--rough-rms 0.001] [--no-learn] [--workers 1]
 
 The course of benchmarks/plan_course.py (the hopping preset at 1.25e-3 G, a step whose
 face is 0.3 m ahead, goal 0.9 m, time-minimal, tolerance 2 mm), the planner only: before
@@ -10,9 +10,10 @@ each trip the arrival forecast of the plan it starts with
 (planning/course_forecast.py, 4,000 samples), then the trip (seed = the executed run's
 initial eccentric phase). On flat ground every seed has the same course and forecast; on
 rough ground (``--rough-rms``: the ground of terrain seed = trip seed with the step on
-it, the class map of that RMS) each seed its own. Success: within 5 % of the distance
-and upright. Prints one line per trip on stderr, then a markdown table whose first line
-is the measured marker of tests/test_doc_tables.py.
+it, the class map of that RMS) each seed its own. ``--no-learn``: the trips without the
+corrections learnt from their executed crawls (run_course's ``learn``). Success: within
+5 % of the distance and upright. Prints one line per trip on stderr, then a markdown table
+whose first line is the measured marker of tests/test_doc_tables.py.
 """
 
 from __future__ import annotations
@@ -45,6 +46,8 @@ def main() -> None:
     ap.add_argument("--heights", type=float, nargs="+", default=[0.03, 0.01])
     ap.add_argument("--rough-rms", type=float, default=0.0,
                     help="the step on rough ground of this RMS (m; 0: flat ground)")
+    ap.add_argument("--no-learn", action="store_true",
+                    help="trips without the corrections learnt from their executed crawls")
     ap.add_argument("--workers", type=int, default=1, help="processes building a map")
     args = ap.parse_args()
     if not 1 <= args.seeds <= 1000:
@@ -82,27 +85,30 @@ def main() -> None:
         out = []
         for seed in range(args.seeds):
             course = flat_course or course_of(H, seed)
-            r = run_course(course, mode="planned", minimize="time", tolerance=2e-3, seed=seed)
+            r = run_course(course, mode="planned", minimize="time", tolerance=2e-3, seed=seed,
+                           learn=not args.no_learn)
             fc = r.forecast
             tipped = r.status == "tipped" or tipped_over(r.result.data["theta"].values[-1])
             lo, hi = fc.interval()
             err = r.reached_m - DISTANCE
             out.append((fc, err, tipped, not tipped and abs(err) <= band,
-                        not tipped and abs(err) <= 2e-3, lo <= err <= hi and not tipped))
+                        not tipped and abs(err) <= 2e-3, lo <= err <= hi and not tipped,
+                        r.time_s, r.energy_J, len(r.segments)))
             print(f"{H * 1e3:g} mm seed {seed}: error {err * 1e3:+.1f} mm, {r.status},"
                   f" forecast P(within 5 %) {fc.p_within_band:.3f}, P(tipped) {fc.p_tipped:.3f},"
                   f" 90 % [{lo * 1e3:+.1f}, {hi * 1e3:+.1f}] mm [{time.perf_counter() - t0:.0f} s]",
                   file=sys.stderr, flush=True)
         rows.append((H, out))
-    ground = f" --rough-rms {rms:g}" if rms else ""
+    ground = (f" --rough-rms {rms:g}" if rms else "") + (" --no-learn" if args.no_learn else "")
     hs = " ".join(f"{h:g}" for h in args.heights)
     print(f"<!-- measured: benchmarks/course_forecast.py --seeds {args.seeds} --heights {hs}"
           f"{ground}, core sha256 {source_digest()[:12]}, presets sha256"
           f" {presets_digest()[:12]} -->")
     print("| step | trips | forecast P(within 5 %), mean | within 5 % | forecast P(within 2 mm),"
           " mean | within 2 mm | forecast P(tipped), mean | tipped | forecast 90 % interval"
-          " (mm), median of the trips' | error in its 90 % interval |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          " (mm), median of the trips' | error in its 90 % interval | time (s), mean ± sd |"
+          " energy (J), mean ± sd | segments, mean |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     on = f" on {rms * 1e3:g} mm RMS" if rms else ""
     for H, out in rows:
         n = len(out)
@@ -113,7 +119,11 @@ def main() -> None:
               f" {sum(o[3] for o in out)}/{n} | {np.mean([f.p_reached for f in fcs]):.3f} |"
               f" {sum(o[4] for o in out)}/{n} | {np.mean([f.p_tipped for f in fcs]):.3f} |"
               f" {sum(o[2] for o in out)}/{n} | [{lo:+.1f}, {hi:+.1f}] |"
-              f" {sum(o[5] for o in out)}/{n} |")
+              f" {sum(o[5] for o in out)}/{n} | {np.mean([o[6] for o in out]):.0f} ±"
+              f" {np.std([o[6] for o in out], ddof=1) if n > 1 else 0.0:.0f} |"
+              f" {np.mean([o[7] for o in out]):.2f} ±"
+              f" {np.std([o[7] for o in out], ddof=1) if n > 1 else 0.0:.2f} |"
+              f" {np.mean([o[8] for o in out]):.1f} |")
     print(f"\n{time.perf_counter() - t0:.0f} s of wall time", file=sys.stderr)
 
 

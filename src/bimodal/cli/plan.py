@@ -52,11 +52,17 @@ def plan(
             check_output(out.with_suffix(".png"), "--out (figure)", (".png",))
         cfg = config_from_options(preset, config, set_, gravity=gravity)
         grid = _grid(map_grid)
-        if stall_hops and (terrain is not None or policy != "planned"):
-            raise ConfigError("--stall-hops is not taken with --terrain or a --policy: the"
-                              " terrain planner hops at the obstacles it finds ahead, not out"
-                              " of stalls (docs/planning.md, Stalls)")
-        if terrain is not None or policy != "planned":
+        from bimodal.planning.course import COURSE_KINDS
+
+        # a ground that may block the way is a course, however it was given (--terrain,
+        # --config, --set): the 1-D planner would drive blind into its step
+        course = terrain is not None or policy != "planned" or cfg.terrain.kind in COURSE_KINDS
+        if stall_hops and course:
+            raise ConfigError("--stall-hops is not taken with --terrain, a --policy or a"
+                              f" ground of kind {' or '.join(COURSE_KINDS)}: the terrain"
+                              " planner hops at the obstacles it finds ahead and out of its"
+                              " own stalls (docs/planning.md, Stalls)")
+        if course:
             from bimodal.planning.terrain_plan import check_course_inputs, load_terrain
 
             check_course_inputs(distance, minimize, tolerance, policy)
@@ -64,7 +70,7 @@ def plan(
                 cfg = load_terrain(terrain, cfg)
     except ConfigError as exc:
         fail(str(exc))
-    if terrain is not None or policy != "planned":
+    if course:
         _plan_course(cfg, grid, distance, minimize, tolerance, seed, policy, compare, out,
                      as_json, rebuild, workers)
         return
@@ -207,4 +213,11 @@ def _plan_course(cfg, grid, distance: float, minimize: str, tolerance: float, se
     typer.echo(f"reached         {res.reached_m:.4f} m (error {res.error_m * 1e3:+.2f} mm): {res.status}")
     typer.echo(f"time            {res.time_s:.1f} s")
     typer.echo(f"energy          {res.energy_J:.4g} J")
+    fc = res.forecast
+    if fc is not None:
+        lo, hi = fc.interval()
+        typer.echo(f"forecast        P(within {fc.band_m * 1e3:.0f} mm, 5 %) {fc.p_within_band:.2f},"
+                   f" within the tolerance {fc.p_reached:.2f}, tip-over {fc.p_tipped:.2f};"
+                   f" arrival error 90 % in [{lo * 1e3:+.1f}, {hi * 1e3:+.1f}] mm (the plan's"
+                   " crawls and probed hops, before the trip)")
     _echo_trip(res, payload.get("baselines", []), s.source, out, torque_width=6)

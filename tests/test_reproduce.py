@@ -157,3 +157,31 @@ def test_fig17a_is_drawn_alone_and_beside_a_map():
     assert texts.count("C") == 2 and texts.count("M") == 4 and texts.count("0.75") == 25
     full = grid.isel(force=[0, 4], torque=[0, 4])
     assert len(plot_experiment_grid(grid, full).axes) == 3
+
+
+@pytest.mark.parametrize("item", ["command.F_Md=1", "command.T_Md=0.05", "environment.gravity=2e-3",
+                                  "sim.duration=3", "motor.theta_M0=1", "motor.model=pid"])
+def test_a_condition_the_figures_set_is_refused(tmp_path, item):
+    # it was overwritten in some figures and changed others under their printed conditions
+    # (--set command.F_Md=1 ran every vibration figure at 1 N labelled 0.219 N)
+    from bimodal.model.params import ConfigError
+
+    key = item.split("=")[0]
+    with pytest.raises(ConfigError, match=rf"--set {item}: {key} is a condition the figures"):
+        reproduce(tmp_path / "x", only=["eq25"], overrides=[item])
+    # a file that changes one (a config dump of the other preset) says which key it is
+    (tmp_path / "c.toml").write_text(f"[{key.split('.')[0]}]\n{item.split('.')[1]}\n"
+                                     .replace("=pid", '="pid"'))
+    with pytest.raises(ConfigError, match=r"--config sets \S+ = .*the preset's is"):
+        reproduce(tmp_path / "x", only=["eq25"], config=tmp_path / "c.toml")
+    assert not (tmp_path / "x").exists()
+
+
+def test_the_robot_and_ground_stay_the_users(tmp_path):
+    from bimodal.apps.reproduce import check_figure_keys
+    from bimodal.model.params import hopping_preset, vibration_preset
+
+    over = {"elastic.friction": "coulomb", "elastic.rod": "extensible", "sim.dt": 5e-5,
+            "ground.k_x": 5000.0, "terrain.kind": "slope", "terrain.slope_deg": 3.0}
+    check_figure_keys(vibration_preset().replace(**over), hopping_preset().replace(**over),
+                      "--set")

@@ -11,11 +11,49 @@ import json
 import time
 from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from .steps import STEPS, Context
 
+if TYPE_CHECKING:
+    from bimodal.model.params import Config
+
 __all__ = ["STEPS", "reproduce"]
+
+
+FIGURE_KEYS = ("command.*", "environment.gravity", "sim.duration", "motor.theta_M0",
+               "motor.model")
+"""What the figures set for themselves, their conditions (the commands, gravities and
+durations of each figure, the ensembles' initial phases, Fig. 15's motor models): a
+``--config`` or ``--set`` that changed one would be overwritten in some figures and change
+others under their printed conditions, so it is refused. The robot, its rods, the ground,
+the terrain and the step are the user's to change."""
+
+
+def check_figure_keys(vib: Config, hop: Config, where: str, named: str | None = None) -> None:
+    """Raise :class:`ConfigError` when ``vib`` or ``hop`` (the presets with the user's
+    config over them) differ from the presets in a key of :data:`FIGURE_KEYS`, or at once
+    when ``named`` (a key the user gave) is one."""
+    from dataclasses import fields
+
+    from bimodal.model.params import ConfigError, hopping_preset, vibration_preset
+
+    if named is not None:
+        raise ConfigError(f"{where}: {named} is a condition the figures set for themselves"
+                          f" ({', '.join(FIGURE_KEYS)}): reproduce changes the robot and the"
+                          " ground only; run other conditions with bimodal simulate or sweep")
+
+    keys = [f"command.{f.name}" for f in fields(vib.command)] + list(FIGURE_KEYS[1:])
+    for got, ref in ((vib, vibration_preset()), (hop, hopping_preset())):
+        for key in keys:
+            section, name = key.split(".")
+            a, b = getattr(getattr(got, section), name), getattr(getattr(ref, section), name)
+            if a != b and not (a != a and b != b):   # NaN is NaN
+                raise ConfigError(
+                    f"{where} sets {key} = {a!r} (the preset's is {b!r}), a condition the"
+                    f" figures set for themselves ({', '.join(FIGURE_KEYS)}): reproduce"
+                    " changes the robot and the ground only; run other conditions with"
+                    " bimodal simulate or sweep")
 
 
 def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
@@ -73,6 +111,11 @@ def reproduce(out: str | Path = "reproduce-out", quick: bool = False,
                   config_file=None if config is None else Path(config),
                   overrides=tuple(overrides))
     vib, hop = ctx.vibration(), ctx.hopping()   # a bad file or value fails here, before work
+    for item in overrides:   # the key as the user wrote it (F_Md is stored as omega_Md)
+        key = item.partition("=")[0].strip()
+        if key.startswith("command.") or key in FIGURE_KEYS[1:]:
+            check_figure_keys(vib, hop, f"--set {item}", key)
+    check_figure_keys(vib, hop, "--config" if config is not None else "--set")
     with made_folder(out):
         t0 = time.perf_counter()
         if progress:

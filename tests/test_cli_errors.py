@@ -136,6 +136,27 @@ TABLE = [
     (["identify", "restitution", "{d}/good.csv", "--fit-above", "-1"], ["fit_above = -1.0"]),
     (["identify", "fit", "--key", "ground.zz", "--lo", "0", "--hi", "1", "--target", "1"],
      ["ground.zz"]),
+    # a short option and a --set of its field: the option won silently
+    (["simulate", "--gravity", "1e-3", "--set", "environment.gravity=2e-3"],
+     ["--gravity 1e-3", "environment.gravity=2e-3", "give one"]),
+    (["simulate", "--preset", "vibration", "--force", "0.2", "--set", "command.F_Md=0.5"],
+     ["--force 0.2", "command.F_Md"]),
+    (["simulate", "--preset", "vibration", "--force", "0.2", "--set", "motor.m_e=0.5"],
+     ["--force 0.2", "motor.m_e"]),
+    (["simulate", "--preset", "hopping", "--force", "2", "--set", "command.omega_Md=100"],
+     ["--force 2", "command.omega_Md"]),
+    (["simulate", "--torque", "0.01", "--set", "command.T_Md=0.02"], ["command.T_Md"]),
+    (["sweep", "--duration", "1", "--set", "sim.duration=2", "--grid", "force=1",
+      "--out", "{d}/m.nc"], ["sim.duration"]),
+    (["plan", "--distance", "0.1", "--gravity", "ryugu", "--set", "environment.gravity=1e-3"],
+     ["environment.gravity"]),
+    # a --set of a key the command sets itself: it was silently overwritten
+    (["sweep", "--grid", "force=1,2", "--set", "command.F_Md=5", "--out", "{d}/m.nc"],
+     ["--set command.F_Md=5", "--grid"]),
+    (["sweep", "--grid", "torque=0.01,0.02", "--torque", "0.01", "--out", "{d}/m.nc"],
+     ["--torque 0.01", "command.T_Md"]),
+    (["plan", "--distance", "0.1", "--set", "command.T_Md=0.01"], ["command.T_Md", "segment"]),
+    (["plan", "--distance", "0.1", "--set", "sim.duration=3"], ["sim.duration"]),
 ]
 
 

@@ -64,6 +64,39 @@ def fail_error(exc: BaseException) -> NoReturn:
 _clean = plain_json  # the package's one JSON cleaner (util/outputs.py)
 
 
+def refuse_owned(set_: list[str] | None, owned: tuple[str, ...], command: str,
+                 why: str) -> None:
+    """Refuse a ``--set`` of a key ``command`` sets itself (``owned``: dotted keys, or
+    ``section.*``), in one line saying ``why``: it was silently overwritten."""
+    from bimodal.model.params import ConfigError
+
+    for item in set_ or []:
+        key = item.partition("=")[0].strip()
+        if key in owned or f"{key.partition('.')[0]}.*" in owned:
+            raise ConfigError(f"--set {item}: {command} sets {key} itself ({why})")
+
+
+def _refuse_twice(cfg, set_: list[str], **options: object) -> None:
+    """A short option and a ``--set`` of the field it sets are two answers to one question
+    (the option used to win silently): refused in one line. ``--force`` sets command.F_Md
+    through motor.m_e or command.omega_Md (``command.force_via``): a ``--set`` of the one it
+    writes is a conflict, of the other the base it is computed from."""
+    from bimodal.model.params import ConfigError
+
+    named = {item.partition("=")[0].strip(): item for item in set_}
+    via = "motor.m_e" if cfg.command.force_via == "m_e" else "command.omega_Md"
+    keys = {"gravity": ("environment.gravity",), "torque": ("command.T_Md",),
+            "force": ("command.F_Md", via), "duration": ("sim.duration",), "dt": ("sim.dt",),
+            "motor": ("motor.model",)}
+    for name, value in options.items():
+        if value is None:
+            continue
+        for key in keys[name]:
+            if key in named:
+                raise ConfigError(f"--{name} {value} and --set {named[key]} both set {key}:"
+                                  " give one of them")
+
+
 def config_from_options(preset: str | None, config: Path | None, set_: list[str] | None, *,
                         gravity: str | None = None, torque: float | None = None,
                         force: float | None = None, duration: float | None = None,
@@ -74,6 +107,8 @@ def config_from_options(preset: str | None, config: Path | None, set_: list[str]
     from bimodal.model.gravity import parse_gravity
 
     cfg = build_config(preset, config, set_ or [])
+    _refuse_twice(cfg, set_ or [], gravity=gravity, torque=torque, force=force,
+                  duration=duration, dt=dt, motor=motor)
     if gravity is not None:
         cfg = cfg.replace(**{"environment.gravity": parse_gravity(gravity)})
     if torque is not None:

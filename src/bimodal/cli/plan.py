@@ -9,8 +9,12 @@ from typing import Annotated
 
 import typer
 
-from bimodal.cli.app import _clean, app, config_from_options, fail
+from bimodal.cli.app import _clean, app, config_from_options, fail, refuse_owned
 from bimodal.model.params import ConfigError
+
+PLAN_OWNED = ("command.*", "sim.duration", "sim.stop_after_hop", "sim.stop_after_landing")
+"""Keys the planner sets for every segment (planning.surrogate.planning_config, the
+segments' commands): a --set of one is refused."""
 
 
 @app.command(rich_help_panel="Beyond the paper")
@@ -50,6 +54,8 @@ def plan(
         if out is not None:
             check_output(out, "--out", (".json",))
             check_output(out.with_suffix(".png"), "--out (figure)", (".png",))
+        refuse_owned(set_, PLAN_OWNED, "bimodal plan",
+                     "each segment's command and duration are the plan's")
         cfg = config_from_options(preset, config, set_, gravity=gravity)
         grid = _grid(map_grid)
         from bimodal.planning.course import COURSE_KINDS

@@ -17,7 +17,7 @@ from bimodal.errors import BimodalError
 from bimodal.model.params import ConfigError
 from bimodal.util import stopping
 
-from .app import app, config_from_options, fail, fail_error
+from .app import app, config_from_options, fail, fail_error, refuse_owned
 
 
 def _plot_group() -> typer.Typer:
@@ -91,6 +91,17 @@ def sweep(
         from bimodal.sweep import DurationPolicy, Grid
 
         g_axes = Grid.from_options(grid)
+        axis_keys = tuple(a.key for a in g_axes.axes)
+        refuse_owned(set_, (*axis_keys, "sim.duration"), "bimodal sweep",
+                     "the --grid axes, and each cell's duration: --duration fixes it,"
+                     " --cap bounds it")
+        for opt, value, key in (("--torque", torque, "command.T_Md"),
+                                ("--force", force, "command.F_Md"),
+                                ("--gravity", gravity, "environment.gravity"),
+                                ("--dt", dt, "sim.dt"), ("--motor", motor, "motor.model")):
+            if value is not None and key in axis_keys:
+                raise ConfigError(f"{opt} {value} and a --grid axis both set {key}: give one"
+                                  " of them")
         g = g_axes
         if phases is not None:
             from bimodal.sweep import with_phase_axis

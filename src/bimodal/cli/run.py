@@ -16,7 +16,7 @@ from bimodal.errors import BimodalError
 from bimodal.model.params import ConfigError
 from bimodal.model.vocabulary import ROD_QUANTITIES, RUN_QUANTITIES
 
-from .app import _clean, app, config_from_options, fail, fail_error
+from .app import _clean, app, config_from_options, fail, fail_error, refuse_owned
 
 
 @app.command(rich_help_panel="Run the model")
@@ -64,6 +64,9 @@ def simulate(
         _rerun_cell(from_map, cell, out, as_json)
         return
     try:
+        if phases is not None:
+            refuse_owned(set_, ("motor.theta_M0",), f"--phases {phases}",
+                         "each member's initial phase, 2 pi k / N")
         # the config first: the files it reads are inputs no output may replace
         cfg = config_from_options(preset, config, set_, gravity=gravity, torque=torque,
                                   force=force, duration=duration, dt=dt, motor=motor)

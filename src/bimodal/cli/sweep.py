@@ -92,6 +92,9 @@ def sweep(
 
         g_axes = Grid.from_options(grid)
         axis_keys = tuple(a.key for a in g_axes.axes)
+        if phases is not None:
+            refuse_owned(set_, ("motor.theta_M0",), f"--phases {phases}",
+                         "each member's initial phase, 2 pi k / N")
         refuse_owned(set_, (*axis_keys, "sim.duration"), "bimodal sweep",
                      "the --grid axes, and each cell's duration: --duration fixes it,"
                      " --cap bounds it")

@@ -1,14 +1,16 @@
 """The flat-ground planner table of docs/planning.md: targets, objectives, seeds, forecasts.
 
 Run: python benchmarks/bench_plan.py [--targets 1.0:5 0.05:10] [--first-seed 0]
-     [--tail ensemble|gauss] [--naive] [--workers 1]
+     [--tail ensemble|gauss] [--naive] [--no-learn] [--workers 1]
 
 Builds (or loads from the cache) the default planning map of the hopping preset at
 1.25e-3 G, then runs the planner in closed loop (time- and energy-minimal, tolerance
 2 mm) toward each target from the seeds first-seed ... first-seed + N - 1 (the executed
 run's initial eccentric phase; a target written D:N runs N seeds, a bare D the
 ``--seeds`` default). ``--tail`` picks the outcome model (planning/planner.py TAILS:
-``gauss``, the planner before issue 24's tail model). ``--naive`` adds the naive
+``gauss``, the planner before issue 24's tail model). ``--no-learn``: the closed loop
+without the corrections learnt from its executed segments (``run_closed_loop``'s
+``learn``). ``--naive`` adds the naive
 policies (always crawl at 8 N with the 1.5 and the 3 mN m ramp; always hop at 20 mN m).
 Prints one line per run on stderr, then a markdown table whose first line is the
 measured marker of tests/test_doc_tables.py. The forecast columns: the mean over the
@@ -57,6 +59,8 @@ def main() -> None:
     ap.add_argument("--objectives", nargs="*", default=["time", "energy"],
                     help="planner objectives (none: only the naive policies)")
     ap.add_argument("--naive", action="store_true", help="also the naive policies")
+    ap.add_argument("--no-learn", action="store_true",
+                    help="the closed loop without the corrections learnt from its segments")
     ap.add_argument("--workers", type=int, default=1, help="processes building the map")
     args = ap.parse_args()
     targets = _targets(args.targets, args.seeds)
@@ -72,7 +76,7 @@ def main() -> None:
             for obj in args.objectives:
                 t = time.perf_counter()
                 res = run_closed_loop(Policy(s, dist, obj, 2e-3, tail=args.tail), dist,
-                                      seed=seed)
+                                      seed=seed, learn=not args.no_learn)
                 runs.setdefault(f"planned, {obj}-minimal", []).append(res)
                 fc = res.forecast
                 print(f"{dist:g} m {obj} seed {seed}: error {res.error_m * 1e3:+.2f} mm,"
@@ -100,6 +104,7 @@ def main() -> None:
     extra = (f" --first-seed {args.first_seed}" if args.first_seed else "") + \
         (f" --tail {args.tail}" if args.tail != "ensemble" else "") + \
         (" --naive" if args.naive else "") + \
+        (" --no-learn" if args.no_learn else "") + \
         (f" --objectives{''.join(' ' + o for o in args.objectives)}"
          if args.objectives != ["time", "energy"] else "")
     print(f"<!-- measured: benchmarks/bench_plan.py --targets {tg}{extra}, core sha256"

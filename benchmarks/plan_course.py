@@ -4,7 +4,7 @@ Run: python benchmarks/plan_course.py [--seeds 20] [--first-seed 0] [--heights 0
      [--workers 1] [--max-wall S] [--no-landing-control]
      [--rough-rms 0.001 [--rough-correlation-length 0.01]]
      [--hop-landing auto|tangent|body-width] [--no-stall-hops] [--no-reprobe]
-     [--no-micro-hops] [--no-class-prior]
+     [--no-micro-hops] [--no-class-prior] [--hop-choice band|two-sd]
 
 The hopping preset at 1.25e-3 G on flat ground with a step of each height whose face is
 0.3 m ahead of the start's CoM, goal 0.6 m beyond the face (0.9 m from the start).
@@ -20,7 +20,9 @@ the map's micro-hopping drives join its crawls (``--no-micro-hops``: not); it pr
 obstacle's hops again from the state reached where that is not a probed take-off gap or the
 ground is rough (planning/course_hops.py; ``--no-reprobe``: not); on rough ground its stall
 hops' spread is pooled with their probes from rest on the class grounds
-(stall.class_hop_probes; ``--no-class-prior``: not). Success: within 5 % of
+(stall.class_hop_probes; ``--no-class-prior``: not); the stall hops and the re-probed
+obstacle hop are chosen by ``--hop-choice`` (planning/hop_choice.py: weighed against the 5 %
+band, or mean + 2 sd short of the goal; default its DEFAULT_HOP_CHOICE). Success: within 5 % of
 the distance (45 mm) and not tipped over. Prints a markdown table (its first line the measured
 marker of tests/test_doc_tables.py), then the wall time.
 
@@ -119,6 +121,9 @@ def main() -> None:
     ap.add_argument("--no-micro-hops", action="store_true",
                     help="after a stall no stall hop fits, the planner's crawls keep to the"
                          " map's crawling drives (not its micro-hopping ones)")
+    ap.add_argument("--hop-choice", choices=("band", "two-sd"), default=None,
+                    help="how the stall hops and the re-probed obstacle hop are chosen"
+                         " (planning/hop_choice.py; default its DEFAULT_HOP_CHOICE)")
     args = ap.parse_args()
     _check(args)
 
@@ -130,10 +135,12 @@ def main() -> None:
     from bimodal.model.params import Terrain, presets_digest
     from bimodal.model.terrain import rough_with_step, write_profile_csv
     from bimodal.planning import load_or_build
+    from bimodal.planning.hop_choice import DEFAULT_HOP_CHOICE
     from bimodal.planning.surrogate import class_map_inputs, tipped_over
     from bimodal.planning.terrain_plan import MODES, analyse_course, ground_class, run_course
 
     landing = not args.no_landing_control
+    choice = DEFAULT_HOP_CHOICE if args.hop_choice is None else args.hop_choice
     stall_hops = not args.no_stall_hops
     heights = list(args.heights)
     rms = args.rough_rms
@@ -225,7 +232,7 @@ def main() -> None:
                 r = run_course(course, mode=mode, minimize="time", tolerance=2e-3, seed=seed,
                                stall_hops=stall_hops, reprobe=not args.no_reprobe,
                                micro_hops=not args.no_micro_hops,
-                               class_prior=not args.no_class_prior)
+                               class_prior=not args.no_class_prior, hop_choice=choice)
                 tipped = r.status == "tipped" or tipped_over(r.result.data["theta"].values[-1])
                 ok = (not tipped) and abs(r.reached_m - DISTANCE) <= 0.05 * DISTANCE
                 done[(H, mode)].append((ok, tipped, r))
@@ -259,6 +266,8 @@ def main() -> None:
         flag += " --no-micro-hops"
     if args.no_class_prior:
         flag += " --no-class-prior"
+    if choice != DEFAULT_HOP_CHOICE:
+        flag += f" --hop-choice {choice}"
     if rms:
         flag += f" --rough-rms {rms:g}"
         if args.rough_correlation_length is not None:

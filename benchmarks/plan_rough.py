@@ -2,6 +2,7 @@
 
 Run: python benchmarks/plan_rough.py [--terrain-seeds 0 1 2] [--rms 0.002]
      [--correlation-length 0.01] [--distance 1.0] [--workers 1] [--stall-hops]
+     [--hop-choice band|two-sd]
 
 The hopping preset at 1.25e-3 G on rough ground (``terrain.kind = "rough"``, the RMS
 and correlation length given), one trip per terrain seed (``terrain.seed``; the
@@ -9,7 +10,8 @@ executed run's initial eccentric phase is seed 0), planned with the map of the t
 class (surrogate.class_map_inputs: built once on the realizations CLASS_SEEDS, which no
 trip here runs on) and executed in closed loop (planning/executor.py), tolerance 2 mm,
 with ``--stall-hops`` hopping out of stalls (planning/stall.py; off by default, as in
-``run_closed_loop``).
+``run_closed_loop``), the hop chosen by ``--hop-choice`` (planning/hop_choice.py; default
+its DEFAULT_HOP_CHOICE, the marker names another).
 Success: within 5 % of the distance and not tipped over.
 This is ``bimodal plan --distance 1.0 --minimize time --set terrain.kind=rough --set
 terrain.rms=0.002 --set terrain.correlation_length=0.01 --set terrain.seed=K``.
@@ -29,6 +31,7 @@ def main() -> None:
     from bimodal.core import source_digest
     from bimodal.model.params import presets_digest
     from bimodal.planning import Policy, load_or_build, run_closed_loop
+    from bimodal.planning.hop_choice import DEFAULT_HOP_CHOICE, HOP_CHOICES
     from bimodal.planning.surrogate import class_map_inputs
 
     ap = argparse.ArgumentParser()
@@ -39,6 +42,8 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=1, help="processes building the map")
     ap.add_argument("--stall-hops", action="store_true",
                     help="hop out of a stall (planning/stall.py; off by default)")
+    ap.add_argument("--hop-choice", choices=HOP_CHOICES, default=DEFAULT_HOP_CHOICE,
+                    help="how a stall hop is chosen (planning/hop_choice.py)")
     args = ap.parse_args()
     t0 = time.perf_counter()
     base = hopping_preset().replace(**{"terrain.kind": "rough", "terrain.rms": args.rms,
@@ -51,7 +56,8 @@ def main() -> None:
         cfg = base.replace(**{"terrain.seed": k})
         t = time.perf_counter()
         res = run_closed_loop(Policy(s, args.distance, "time", 2e-3), args.distance, seed=0,
-                              config=cfg, stall_hops=args.stall_hops)
+                              config=cfg, stall_hops=args.stall_hops,
+                              hop_choice=args.hop_choice)
         fc = res.forecast
         print(f"terrain seed {k}: error {res.error_m * 1e3:+.1f} mm, {res.status},"
               f" {res.time_s:.0f} s, {res.energy_J:.3f} J, {len(res.segments)} segments"
@@ -82,7 +88,8 @@ def main() -> None:
                                                     ("correlation-length",
                                                      args.correlation_length, 0.01),
                                                     ("distance", args.distance, 1.0))
-                    if v != d) + (" --stall-hops" if args.stall_hops else "")
+                    if v != d) + (" --stall-hops" if args.stall_hops else "") + (
+        f" --hop-choice {args.hop_choice}" if args.hop_choice != DEFAULT_HOP_CHOICE else "")
     print(f"<!-- measured: benchmarks/plan_rough.py --terrain-seeds {seeds}{extra}, core sha256"
           f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
     print("| terrain seed | status | error (mm) | error (%) | within 5 % | time (s) | energy (J)"

@@ -31,6 +31,7 @@ def plan(
     terrain: Annotated[Path | None, typer.Option(metavar="FILE", help="TOML file with a [terrain] table: plan over that ground, crawling where crawling passes and hopping over what it cannot (docs/planning.md, Terrain)")] = None,
     policy: Annotated[str, typer.Option(help="with --terrain: planned, or a baseline: crawl-only, hop-only, scripted")] = "planned",
     stall_hops: Annotated[bool, typer.Option("--stall-hops", help="hop out of a stall of the executed crawls (docs/planning.md, Stalls; off by default: on held-out rough ground it did worse than stalling); not with --terrain")] = False,
+    hop_choice: Annotated[str | None, typer.Option(help="with --stall-hops: how the hop is chosen, band (weighed against the 5 % band) or two-sd (mean + 2 sd short of the target); default: bimodal.planning.hop_choice.DEFAULT_HOP_CHOICE")] = None,
     map_grid: Annotated[str | None, typer.Option(metavar="JSON", help='axes of the planning map, e.g. \'{"forces": [0.25, 1], "torques": [0.003], "brake_times": [0.5, 1, 2], "phases": 2}\' (default: the full map of docs/planning.md)')] = None,
 ) -> None:
     """Plan a trip of --distance metres and execute it in closed loop on the simulator.
@@ -52,6 +53,10 @@ def plan(
             check_output(out.with_suffix(".png"), "--out (figure)", (".png",))
         cfg = config_from_options(preset, config, set_, gravity=gravity)
         grid = _grid(map_grid)
+        if hop_choice is not None:
+            from bimodal.planning.hop_choice import check_hop_choice
+
+            check_hop_choice(hop_choice)
         if stall_hops and (terrain is not None or policy != "planned"):
             raise ConfigError("--stall-hops is not taken with --terrain or a --policy: the"
                               " terrain planner hops at the obstacles it finds ahead, not out"
@@ -83,7 +88,7 @@ def plan(
     from bimodal.planning import run_closed_loop
 
     res = run_closed_loop(Policy(s, distance, minimize, tolerance), distance, seed=seed,
-                          config=cfg, stall_hops=stall_hops)
+                          config=cfg, stall_hops=stall_hops, hop_choice=hop_choice)
     payload = res.to_dict()
     if compare:
         payload["naive"] = [summary_row(naive_crawl(s, distance, tolerance, seed=seed, config=cfg)),

@@ -31,7 +31,8 @@ def plan(config: Config, distance: float, *, minimize: str = "time", tolerance: 
          seed: int | None = 0, grid: SurrogateGrid | None = None,
          surrogate: Surrogate | None = None, max_segments: int = 40,
          executor: str = "process", max_workers: int | None = None,
-         progress: bool = False, stall_hops: bool = False) -> PlanResult:
+         progress: bool = False, stall_hops: bool = False,
+         hop_choice: str | None = None) -> PlanResult:
     """Plan and execute a trip of ``distance`` m along +X on ``config``'s robot and ground.
 
     Parameters
@@ -57,6 +58,10 @@ def plan(config: Config, distance: float, *, minimize: str = "time", tolerance: 
     stall_hops : bool
         Hop out of a stall of the executed crawls (:mod:`bimodal.planning.stall`; off by
         default: on held-out rough ground it did worse than stalling, docs/planning.md).
+    hop_choice : {"band", "two-sd"} or None
+        How the stall hop is chosen (:mod:`bimodal.planning.hop_choice`; None: its
+        ``DEFAULT_HOP_CHOICE``): weighed against the 5 % band, or mean + 2 sd short of
+        the target.
 
     Returns
     -------
@@ -69,13 +74,16 @@ def plan(config: Config, distance: float, *, minimize: str = "time", tolerance: 
     bimodal.params.ConfigError
         For a bad distance, objective or tolerance, before any map is built.
     """
+    from bimodal.planning.hop_choice import check_hop_choice
     from bimodal.planning.surrogate import class_map_inputs
 
     check_inputs(distance, minimize, tolerance)  # before the map is built
+    if hop_choice is not None:
+        check_hop_choice(hop_choice)
     if surrogate is None:
         mcfg, mgrid = class_map_inputs(config, grid)
         surrogate = load_or_build(mcfg, mgrid, executor=executor, max_workers=max_workers,
                                   progress=progress)
     policy = Policy(surrogate, distance, minimize, tolerance)
     return run_closed_loop(policy, distance, seed=seed, max_segments=max_segments,
-                           config=config, stall_hops=stall_hops)
+                           config=config, stall_hops=stall_hops, hop_choice=hop_choice)

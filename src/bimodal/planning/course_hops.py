@@ -23,6 +23,8 @@ standard deviations (the larger of here and pooled over the trip's earlier probe
 same command and controller, the stall probes included) stops short of the goal; where
 none fits, the most successful with the shortest such upper tail (the robot must get over
 the obstacle; a hop short of the goal can be crawled on from, one past it cannot be undone).
+With the choice ``"band"`` (:mod:`.hop_choice`) the pooled probes are weighed against the
+trip's success band instead (:func:`choose_obstacle_hop`).
 
 Deterministic: the probes are simulations from a copied state, they change nothing of the
 trip's run.
@@ -37,6 +39,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from bimodal.planning.executor import _energy
+from bimodal.planning.hop_choice import (
+    BAND_ARRIVAL,
+    BAND_MAX_OVER,
+    DEFAULT_HOP_CHOICE,
+    check_hop_choice,
+    landing_odds,
+)
 from bimodal.planning.landing import LandingControl
 from bimodal.planning.obstacle_probe import HOP_COMMANDS, _cleared, full_ramp, hop_segment
 from bimodal.planning.stall import _at_phase
@@ -103,22 +112,51 @@ def pooled_sd(command: tuple[float, float], here: float,
 
 
 def choose_obstacle_hop(hops: list[HopHere], room: float, minimize: str,
-                        earlier: Iterable[tuple[tuple[float, float], tuple[float, ...]]] = ()
+                        earlier: Iterable[tuple[tuple[float, float], tuple[float, ...]]] = (),
+                        choice: str = DEFAULT_HOP_CHOICE, band: float = 0.0
                         ) -> HopHere | None:
     """The hop to take over the obstacle with ``room`` m left to the goal (None: none of
     ``hops`` cleared it in any probe).
 
-    Of the most successful hops (``p_success``), those whose mean advance + 2 sd
-    (:func:`pooled_sd` over ``earlier``: (command, advances) of the trip's earlier probes)
-    stops short of ``room``, the cheapest (duration or energy, ``minimize``); where none
-    does, the one of shortest upper tail."""
+    Of the most successful hops (``p_success``), with ``choice``
+    (:data:`.hop_choice.HOP_CHOICES`):
+
+    - ``"two-sd"``: those whose mean advance + 2 sd (:func:`pooled_sd` over ``earlier``:
+      (command, advances) of the trip's earlier probes) stops short of ``room``, the
+      cheapest (duration or energy, ``minimize``); where none does, the one of shortest
+      upper tail;
+    - ``"band"`` (``band``: the trip's success band, m): those whose chance of landing
+      past ``room + band`` (:func:`.hop_choice.landing_odds`, the probes here pooled with
+      ``earlier``'s of the command) is at most :data:`.hop_choice.BAND_MAX_OVER`: the
+      arrivals (success x P(in the band) >= :data:`.hop_choice.BAND_ARRIVAL`) most likely
+      first, else the cheapest; where none fits, the one least likely past the band (the
+      robot must get over the obstacle)."""
+    check_hop_choice(choice)
     best = max((h.p_success for h in hops), default=0.0)
     if best <= 0.0:
         return None
     earlier = list(earlier)
     top = [h for h in hops if h.p_success == best]
-    tails = {id(h): h.upper(pooled_sd((h.F_Md, h.T_Md), h.advance_sd_m, earlier)) for h in top}
-    fits = [h for h in top if tails[id(h)] <= room]
-    if fits:
-        return min(fits, key=lambda h: h.duration_s if minimize == "time" else h.energy_J)
-    return min(top, key=lambda h: tails[id(h)])
+
+    def cost(h: HopHere) -> float:
+        return h.duration_s if minimize == "time" else h.energy_J
+
+    if choice == "two-sd":
+        tails = {id(h): h.upper(pooled_sd((h.F_Md, h.T_Md), h.advance_sd_m, earlier))
+                 for h in top}
+        fits = [h for h in top if tails[id(h)] <= room]
+        if fits:
+            return min(fits, key=cost)
+        return min(top, key=lambda h: tails[id(h)])
+    odds = {}
+    for h in top:
+        pool = [x for c, adv in earlier if c == (h.F_Md, h.T_Md) for x in adv]
+        here = h.advances or (h.advance_m,)
+        odds[id(h)] = landing_odds(here, [*pool, *here], room, band, h.advance_sd_m)
+    fits = [h for h in top if odds[id(h)][0] <= BAND_MAX_OVER]
+    if not fits:
+        return min(top, key=lambda h: (odds[id(h)][0], cost(h)))
+    arrivals = [h for h in fits if h.p_success * odds[id(h)][1] >= BAND_ARRIVAL]
+    if arrivals:
+        return min(arrivals, key=lambda h: (-h.p_success * odds[id(h)][1], cost(h)))
+    return min(fits, key=cost)

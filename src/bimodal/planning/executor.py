@@ -150,7 +150,8 @@ def _finish(name: str, minimize: str, distance: float, tol: float, sim: Simulato
 def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
                     max_segments: int = 40, learn: bool = True,
                     with_forecast: bool = True, config: Config | None = None,
-                    stall_hops: bool = False) -> PlanResult:
+                    stall_hops: bool = False, hop_choice: str | None = None,
+                    band: float | None = None) -> PlanResult:
     """Execute ``policy`` from rest toward ``distance`` m, re-planning after every segment.
 
     With ``learn`` the policy is solved again after each segment with the surrogate
@@ -164,12 +165,18 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
     when the executed crawls stall (:class:`~.stall.StallWatch`) the hops of
     :data:`~.stall.STALL_HOPS` are probed from the state reached and the best that fits is
     taken (:mod:`.stall`); then the crawl goes on, re-planned from where the
-    hop left the robot.
+    hop left the robot. ``hop_choice`` (:data:`~.hop_choice.HOP_CHOICES`, None: the
+    default :data:`~.hop_choice.DEFAULT_HOP_CHOICE`) is how that hop is chosen, ``band``
+    the trip's success band it is weighed against with ``"band"`` (m; None: 5 % of
+    ``distance``, :func:`~.hop_choice.resolve_band`).
     """
     from bimodal.planning.forecast import forecast
+    from bimodal.planning.hop_choice import DEFAULT_HOP_CHOICE, check_hop_choice, resolve_band
     from bimodal.planning.planner import Policy
     from bimodal.planning.stall import StallHopper, forget_stalled
 
+    choice = check_hop_choice(DEFAULT_HOP_CHOICE if hop_choice is None else hop_choice)
+    band_m = resolve_band(band, distance, policy.tolerance)
     fc = forecast(policy, distance, max_segments=max_segments) if with_forecast else None
 
     s = policy.surrogate
@@ -178,7 +185,7 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
     x0 = sim.state.x
     segs: list[SegmentRecord] = []
     ratios: dict[tuple[int, int], list[float]] = {}
-    hopper = StallHopper(policy.minimize)
+    hopper = StallHopper(policy.minimize, choice=choice, band=band_m)
     status = ""
     e_prev = 0.0
 

@@ -38,6 +38,13 @@ import numpy as np
 
 from bimodal.core import layout as L
 from bimodal.model.params import Config
+from bimodal.planning.hop_choice import (
+    BAND_ARRIVAL,
+    BAND_MAX_OVER,
+    DEFAULT_HOP_CHOICE,
+    check_hop_choice,
+    landing_odds,
+)
 from bimodal.planning.landing import LandingControl
 from bimodal.simulation.simulator import SimState, Simulator
 
@@ -233,31 +240,55 @@ def class_hop_probes(surrogate: Any, settle: float, cache: bool = True,
 
 
 def choose_stall_hop(hops: list[StallHop], room: float, minimize: str,
-                     earlier: list[list[StallHop]] | tuple = ()) -> StallHop | None:
+                     earlier: list[list[StallHop]] | tuple = (), choice: str = DEFAULT_HOP_CHOICE,
+                     band: float = 0.0) -> StallHop | None:
     """The hop to take from a stall with ``room`` m left to the goal, or None.
 
-    ``earlier``: the probes of the trip's earlier stalls. Each command's probes at every
-    stall so far are pooled: four rotor angles at one stall undersample a hop whose
-    landing on rough ground can run on for a metre (docs/planning.md). A hop qualifies
-    when its success here and pooled are both at least :data:`STALL_MIN_SUCCESS` and its
-    mean advance here plus two standard deviations (the larger of here and pooled) stops
-    short of ``room``; of those, the highest success here, then the cheapest per metre."""
+    ``earlier``: the probes of the trip's earlier stalls (and the class prior's). Each
+    command's probes at every stall so far are pooled: four rotor angles at one stall
+    undersample a hop whose landing on rough ground can run on for a metre
+    (docs/planning.md). A hop qualifies when its success here and pooled are both at least
+    :data:`STALL_MIN_SUCCESS` and, with ``choice`` (:data:`.hop_choice.HOP_CHOICES`):
+
+    - ``"two-sd"``: its mean advance here plus two standard deviations (the larger of here
+      and pooled) stops short of ``room``; of those, the highest success here, then the
+      cheapest per metre;
+    - ``"band"`` (``band``: the trip's success band, m): none where the robot is already
+      within the band (``room <= band``: any hop can only leave it); else its estimated
+      chance of landing past ``room + band`` (:func:`.hop_choice.landing_odds`) is at most
+      :data:`.hop_choice.BAND_MAX_OVER`; of those, the arrivals (pooled success x P(in the
+      band) >= :data:`.hop_choice.BAND_ARRIVAL`), most likely first, then the cheapest
+      per metre; with none, the order of ``"two-sd"``."""
+    check_hop_choice(choice)
     pool: dict[tuple[float, float, bool], tuple[list[float], list[bool]]] = {}
     for probes in [*earlier, hops]:
         for h in probes:
             a, o = pool.setdefault(h.command, ([], []))
             a.extend(h.advances)
             o.extend(h.successes)
-    ok = []
+    if choice == "band" and room <= band:
+        return None
+    ok, arrive = [], {}
     for h in hops:
         a, o = pool[h.command]
-        sd = max(h.advance_sd_m, float(np.std(a, ddof=1)) if len(a) > 1 else 0.0)
         p_pool = float(np.mean(o)) if o else h.p_success
-        if (h.p_success >= STALL_MIN_SUCCESS and p_pool >= STALL_MIN_SUCCESS
-                and h.advance_m + 2.0 * sd <= room):
+        if not (h.p_success >= STALL_MIN_SUCCESS and p_pool >= STALL_MIN_SUCCESS):
+            continue
+        if choice == "two-sd":
+            sd = max(h.advance_sd_m, float(np.std(a, ddof=1)) if len(a) > 1 else 0.0)
+            if h.advance_m + 2.0 * sd <= room:
+                ok.append(h)
+            continue
+        p_over, p_in = landing_odds(h.advances or (h.advance_m,), a, room, band,
+                                     h.advance_sd_m)
+        if p_over <= BAND_MAX_OVER:
             ok.append(h)
+            arrive[id(h)] = min(h.p_success, p_pool) * p_in
     if not ok:
         return None
+    arrivals = [h for h in ok if arrive.get(id(h), 0.0) >= BAND_ARRIVAL]
+    if arrivals:
+        return min(arrivals, key=lambda h: (-arrive[id(h)], h.cost_per_m(minimize)))
     return min(ok, key=lambda h: (-h.p_success, h.cost_per_m(minimize)))
 
 
@@ -277,8 +308,13 @@ class StallHopper:
     the target), the probes, the hop chosen (None: none qualified) and whether it ran)."""
 
     def __init__(self, minimize: str,
-                 prior: Callable[[], list[StallHop]] | None = None) -> None:
+                 prior: Callable[[], list[StallHop]] | None = None,
+                 choice: str = DEFAULT_HOP_CHOICE, band: float = 0.0) -> None:
         self.minimize = minimize
+        self.choice = check_hop_choice(choice)
+        """How the hop is chosen (:data:`.hop_choice.HOP_CHOICES`)."""
+        self.band = band
+        """The trip's success band (m), for ``choice`` ``"band"``."""
         self.watch = StallWatch()
         self.earlier: list[list[StallHop]] = []
         self.stalls: list[dict[str, Any]] = []
@@ -303,7 +339,7 @@ class StallHopper:
         with ``room`` m left (:func:`choose_stall_hop`); the stall is recorded."""
         self.load_prior()
         probes = probe_stall_hops(sim, settle)
-        h = choose_stall_hop(probes, room, self.minimize, self.earlier)
+        h = choose_stall_hop(probes, room, self.minimize, self.earlier, self.choice, self.band)
         self.earlier.append(probes)
         self.stalls.append({"segment": segment, "x_m": float(x_m), "room_m": float(room),
                             "probes": [asdict(p) for p in probes],

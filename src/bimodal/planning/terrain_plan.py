@@ -76,6 +76,7 @@ from bimodal.planning.ground_ahead import (  # noqa: F401 (re-exported: the CLI,
     load_terrain,
     obstacles_ahead,
 )
+from bimodal.planning.hop_choice import DEFAULT_HOP_CHOICE, check_hop_choice, resolve_band
 from bimodal.planning.obstacle_probe import (  # noqa: F401 (re-exported: the CLI, tests)
     CLEAR_MARGIN,
     HOP_COMMANDS,
@@ -118,7 +119,8 @@ def check_course_inputs(distance: float, minimize: str, tolerance: float, mode: 
 def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
                tolerance: float = 2e-3, seed: int | None = 0, max_segments: int = 60,
                learn: bool = True, stall_hops: bool = True, reprobe: bool = True,
-               micro_hops: bool = True, class_prior: bool = True) -> PlanResult:
+               micro_hops: bool = True, class_prior: bool = True,
+               hop_choice: str | None = None, band: float | None = None) -> PlanResult:
     """Drive the robot over ``course`` to its goal with one of :data:`MODES`.
 
     - ``planned``: crawl where crawling passes, hop over each impassable obstacle with
@@ -140,6 +142,9 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
       goal, else the shortest such tail), each in the result's ``reprobes``; with
       ``class_prior`` (default) on textured ground the stall hops' spread is pooled with
       their probes from rest on the map's class grounds (:func:`.stall.class_hop_probes`);
+      ``hop_choice`` (:data:`.hop_choice.HOP_CHOICES`, None: the default) is how the stall
+      hops and the re-probed obstacle hop are chosen, ``band`` the trip's success band
+      they are weighed against with ``"band"`` (m; None: 5 % of the distance);
     - ``crawl-only``: the crawl MDP (no hop segments) straight to the goal, obstacles or
       not;
     - ``hop-only``: the hopping preset's hop (14.31 N, 132 mN m, full ramp) again and
@@ -154,6 +159,8 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
                     ("micro_hops", micro_hops), ("class_prior", class_prior)):
         if not isinstance(v, bool):
             raise ConfigError(f"{name} = {v!r} is not allowed: expected True or False")
+    choice = check_hop_choice(DEFAULT_HOP_CHOICE if hop_choice is None else hop_choice)
+    band_m = resolve_band(band, course.distance, tolerance)
     cfg = planning_config(course.config)
     s = course.surrogate
     sim = Simulator(cfg)
@@ -195,7 +202,8 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
     if course.textured and class_prior:
         def prior() -> list:
             return class_hop_probes(s, s.grid.settle)
-    hopper = StallHopper(minimize, prior) if stall_hops and mode == "planned" else None
+    hopper = (StallHopper(minimize, prior, choice, band_m) if stall_hops and mode == "planned"
+              else None)
 
     def crawl(pol: Policy, a) -> bool:
         """One crawl segment, and a stall hop after it if it made a stall (the stall rule's,
@@ -235,7 +243,7 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
             hopper.load_prior()
             earlier += [((p.F_Md, p.T_Md), p.advances) for ps in hopper.earlier for p in ps
                         if p.landing]
-        h = choose_obstacle_hop(probes, goal - sim.state.x, minimize, earlier)
+        h = choose_obstacle_hop(probes, goal - sim.state.x, minimize, earlier, choice, band_m)
         reprobes.append({"segment": len(segs), "x_m": float(sim.state.x - x0),
                          "face_m": float(block.x - x0), "probes": probes, "hop": h})
         return h
@@ -303,10 +311,11 @@ def plan_course(config: Config, distance: float, *, minimize: str = "time",
                 tolerance: float = 2e-3, seed: int | None = 0, mode: str = "planned",
                 surrogate: Surrogate | None = None, max_workers: int | None = None,
                 progress: bool = False, landing: bool = True, hop_landing: str = "auto",
-                stall_hops: bool = True) -> tuple[Course, PlanResult]:
+                stall_hops: bool = True, hop_choice: str | None = None
+                ) -> tuple[Course, PlanResult]:
     """Analyse the ground ahead (:func:`analyse_course`) and drive over it (:func:`run_course`);
     ``landing`` False plans with uncontrolled hops (the ramp, then the brake);
-    ``hop_landing`` (:data:`HOP_LANDINGS`) and ``stall_hops`` as there.
+    ``hop_landing`` (:data:`HOP_LANDINGS`), ``stall_hops`` and ``hop_choice`` as there.
 
     The crawl map is the one of the ground class (:func:`ground_class`), loaded from the
     cache or built. Raises :class:`ConfigError` for bad input before any map is built.
@@ -317,9 +326,11 @@ def plan_course(config: Config, distance: float, *, minimize: str = "time",
     check_hop_landing(hop_landing)
     if not isinstance(stall_hops, bool):
         raise ConfigError(f"stall_hops = {stall_hops!r} is not allowed: expected True or False")
+    if hop_choice is not None:
+        check_hop_choice(hop_choice)
     s = surrogate or load_or_build(ground_class(config), max_workers=max_workers,
                                    progress=progress)
     course = analyse_course(config, distance, s, minimize, landing=landing,
                             hop_landing=hop_landing)
     return course, run_course(course, mode=mode, minimize=minimize, tolerance=tolerance,
-                              seed=seed, stall_hops=stall_hops)
+                              seed=seed, stall_hops=stall_hops, hop_choice=hop_choice)

@@ -2,7 +2,7 @@
 predicted arrival of a course").
 
 Run: python benchmarks/course_forecast.py [--seeds 20] [--heights 0.03 0.01]
-     [--rough-rms 0.001] [--no-learn] [--workers 1]
+     [--rough-rms 0.001] [--no-learn] [--hop-choice band|two-sd] [--workers 1]
 
 The course of benchmarks/plan_course.py (the hopping preset at 1.25e-3 G, a step whose
 face is 0.3 m ahead, goal 0.9 m, time-minimal, tolerance 2 mm), the planner only: before
@@ -11,7 +11,9 @@ each trip the arrival forecast of the plan it starts with
 initial eccentric phase). On flat ground every seed has the same course and forecast; on
 rough ground (``--rough-rms``: the ground of terrain seed = trip seed with the step on
 it, the class map of that RMS) each seed its own. ``--no-learn``: the trips without the
-corrections learnt from their executed crawls (run_course's ``learn``). Success: within
+corrections learnt from their executed crawls (run_course's ``learn``); ``--hop-choice``
+the stall hops' and re-probes' choice (planning/hop_choice.py; default its default).
+Success: within
 5 % of the distance and upright. Prints one line per trip on stderr, then a markdown table
 whose first line is the measured marker of tests/test_doc_tables.py.
 """
@@ -48,10 +50,16 @@ def main() -> None:
                     help="the step on rough ground of this RMS (m; 0: flat ground)")
     ap.add_argument("--no-learn", action="store_true",
                     help="trips without the corrections learnt from their executed crawls")
+    ap.add_argument("--hop-choice", default=None,
+                    help="how stall hops and re-probed hops are chosen (default: the default)")
     ap.add_argument("--workers", type=int, default=1, help="processes building a map")
     args = ap.parse_args()
     if not 1 <= args.seeds <= 1000:
         ap.error(f"--seeds = {args.seeds} is out of range: must be from 1 to 1000")
+    if args.hop_choice is not None:
+        from bimodal.planning.hop_choice import check_hop_choice
+
+        check_hop_choice(args.hop_choice)
     if not 0.0 <= args.rough_rms <= 0.01:
         ap.error(f"--rough-rms = {args.rough_rms} is out of range: must be from 0 to 0.01 m")
     t0 = time.perf_counter()
@@ -86,7 +94,7 @@ def main() -> None:
         for seed in range(args.seeds):
             course = flat_course or course_of(H, seed)
             r = run_course(course, mode="planned", minimize="time", tolerance=2e-3, seed=seed,
-                           learn=not args.no_learn)
+                           learn=not args.no_learn, hop_choice=args.hop_choice)
             fc = r.forecast
             tipped = r.status == "tipped" or tipped_over(r.result.data["theta"].values[-1])
             lo, hi = fc.interval()
@@ -99,7 +107,8 @@ def main() -> None:
                   f" 90 % [{lo * 1e3:+.1f}, {hi * 1e3:+.1f}] mm [{time.perf_counter() - t0:.0f} s]",
                   file=sys.stderr, flush=True)
         rows.append((H, out))
-    ground = (f" --rough-rms {rms:g}" if rms else "") + (" --no-learn" if args.no_learn else "")
+    ground = (f" --rough-rms {rms:g}" if rms else "") + (" --no-learn" if args.no_learn else "") + (
+        f" --hop-choice {args.hop_choice}" if args.hop_choice else "")
     hs = " ".join(f"{h:g}" for h in args.heights)
     print(f"<!-- measured: benchmarks/course_forecast.py --seeds {args.seeds} --heights {hs}"
           f"{ground}, core sha256 {source_digest()[:12]}, presets sha256"

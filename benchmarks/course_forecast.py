@@ -13,9 +13,8 @@ rough ground (``--rough-rms``: the ground of terrain seed = trip seed with the s
 it, the class map of that RMS) each seed its own. ``--no-learn``: the trips without the
 corrections learnt from their executed crawls (run_course's ``learn``); ``--hop-choice``
 the stall hops' and re-probes' choice (planning/hop_choice.py; default its default).
-Success: within
-5 % of the distance and upright. Prints one line per trip on stderr, then a markdown table
-whose first line is the measured marker of tests/test_doc_tables.py.
+Success: within 5 % of the distance and upright. Prints one line per trip on stderr, then
+a markdown table whose first line is the measured marker of tests/test_doc_tables.py.
 """
 
 from __future__ import annotations

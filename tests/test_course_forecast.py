@@ -110,6 +110,12 @@ def test_the_1d_planner_refuses_a_ground_with_obstacles(tiny):
         cfg = hopping_preset().replace(**{"terrain.kind": kind})
         with pytest.raises(ConfigError, match=rf"terrain.kind = '{kind}'.*plan_course"):
             plan(cfg, 0.9, surrogate=tiny)
+    # the closed loop under it too (config= the trip's ground)
+    from bimodal.planning import Policy, run_closed_loop
+
+    step = hopping_preset().replace(**{"terrain.kind": "step"})
+    with pytest.raises(ConfigError, match=r"terrain.kind = 'step'.*plan_course"):
+        run_closed_loop(Policy(tiny, 0.1, "time", 2e-3), 0.1, config=step)
 
 
 def test_the_cli_takes_a_set_step_to_the_course_planner():

@@ -170,6 +170,8 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
     the trip's success band it is weighed against with ``"band"`` (m; None: 5 % of
     ``distance``, :func:`~.hop_choice.resolve_band`).
     """
+    from bimodal.model.params import ConfigError
+    from bimodal.planning.course import COURSE_KINDS
     from bimodal.planning.forecast import forecast
     from bimodal.planning.hop_choice import DEFAULT_HOP_CHOICE, check_hop_choice, resolve_band
     from bimodal.planning.planner import Policy
@@ -177,10 +179,15 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
 
     choice = check_hop_choice(DEFAULT_HOP_CHOICE if hop_choice is None else hop_choice)
     band_m = resolve_band(band, distance, policy.tolerance)
+    s = policy.surrogate
+    ground = config if config is not None else s.config
+    if ground.terrain.kind in COURSE_KINDS:
+        raise ConfigError(f"terrain.kind = {ground.terrain.kind!r} is not planned here: the"
+                          " closed loop does not look at the ground ahead, where a step or a"
+                          " profile may block the way; use bimodal.planning.plan_course")
     fc = forecast(policy, distance, max_segments=max_segments) if with_forecast else None
 
-    s = policy.surrogate
-    sim = Simulator(planning_config(config if config is not None else s.config))
+    sim = Simulator(planning_config(ground))
     sim.reset(seed=seed)
     x0 = sim.state.x
     segs: list[SegmentRecord] = []

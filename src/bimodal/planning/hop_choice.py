@@ -64,9 +64,12 @@ def check_hop_choice(choice: object) -> str:
 
 
 def resolve_band(band: float | None, distance: float, tolerance: float) -> float:
-    """The trip's success band (m): ``band``, or :data:`BAND_FRACTION` of ``distance`` when
-    None; a one-line :class:`ConfigError` unless tolerance <= band <= distance."""
-    b = BAND_FRACTION * abs(distance) if band is None else band
+    """The trip's success band (m): ``band``, or :data:`BAND_FRACTION` of ``distance`` (at
+    least the tolerance: a short trip's band is its tolerance) when None; a one-line
+    :class:`ConfigError` unless tolerance <= band <= distance."""
+    if band is None:
+        return float(max(BAND_FRACTION * abs(distance), tolerance))
+    b = band
     if (isinstance(b, bool) or not isinstance(b, (int, float)) or not math.isfinite(b)
             or not tolerance <= b <= abs(distance)):
         raise ConfigError(f"band = {band!r} is out of range: must be between the tolerance"

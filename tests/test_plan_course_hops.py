@@ -31,25 +31,25 @@ def test_the_hop_is_the_most_successful_that_stops_short_of_the_goal():
     quick = here(14.31, 1.0, 0.5, 0.1, dur=40.0)     # 0.7 m > 0.6 m of room
     slow = here(10.0, 1.0, 0.3, 0.1, dur=60.0)       # 0.5 m
     unsure = here(4.0, 0.5, 0.1, 0.01, dur=10.0)     # fits, quicker, less sure
-    assert ch.choose_obstacle_hop([quick, slow, unsure], 0.6, "time") == slow
-    assert ch.choose_obstacle_hop([quick, slow, unsure], 0.8, "time") == quick
+    assert ch.choose_obstacle_hop([quick, slow, unsure], 0.6, "time", choice="two-sd") == slow
+    assert ch.choose_obstacle_hop([quick, slow, unsure], 0.8, "time", choice="two-sd") == quick
     # none fits: the shortest upper tail of the most successful
-    assert ch.choose_obstacle_hop([quick, slow, unsure], 0.2, "time") == slow
+    assert ch.choose_obstacle_hop([quick, slow, unsure], 0.2, "time", choice="two-sd") == slow
     # none cleared in a probe: none
-    assert ch.choose_obstacle_hop([here(10.0, 0.0, 0.3, 0.1)], 1.0, "time") is None
-    assert ch.choose_obstacle_hop([], 1.0, "time") is None
+    assert ch.choose_obstacle_hop([here(10.0, 0.0, 0.3, 0.1)], 1.0, "time", choice="two-sd") is None
+    assert ch.choose_obstacle_hop([], 1.0, "time", choice="two-sd") is None
 
 
 def test_the_spread_is_pooled_with_the_trips_earlier_probes_of_the_command():
     slow = here(10.0, 1.0, 0.3, 0.05, dur=60.0)      # 0.4 m here
     quick = here(14.31, 1.0, 0.3, 0.05, dur=40.0)    # 0.4 m here
-    assert ch.choose_obstacle_hop([slow, quick], 0.5, "time") == quick
+    assert ch.choose_obstacle_hop([slow, quick], 0.5, "time", choice="two-sd") == quick
     # earlier probes of 14.31 N ran 0.2-1.0 m: its pooled tail no longer fits
     earlier = [((14.31, 0.08), (0.2, 1.0, 0.4, 0.9)), ((10.0, 0.132), (0.1, 2.0))]
     sd = float(np.std([0.2, 1.0, 0.4, 0.9], ddof=1))
     assert ch.pooled_sd((14.31, 0.08), 0.05, earlier) == pytest.approx(sd)
     assert ch.pooled_sd((10.0, 0.08), 0.05, earlier) == 0.05   # other commands not pooled
-    assert ch.choose_obstacle_hop([slow, quick], 0.5, "time", earlier) == slow
+    assert ch.choose_obstacle_hop([slow, quick], 0.5, "time", earlier, choice="two-sd") == slow
 
 
 def _hop_course(cfg, s, x_face: float, distance: float = 0.6) -> tp.Course:
@@ -185,9 +185,9 @@ def test_the_class_prior_is_probed_once_at_the_first_stall_and_pooled(monkeypatc
         calls.append(1)
         return [h((0.2, 1.0, 0.4, 0.9))]
 
-    without = st.StallHopper("time")
+    without = st.StallHopper("time", choice="two-sd")
     assert without.choose(None, 1.0, 0.7, 0, 0.1).F_Md == 14.31
-    hopper = st.StallHopper("time", prior)
+    hopper = st.StallHopper("time", prior, "two-sd")
     got = hopper.choose(None, 1.0, 0.7, 0, 0.1)
     assert got.F_Md == 2.0 and calls == [1]
     hopper.choose(None, 1.0, 0.7, 1, 0.1)

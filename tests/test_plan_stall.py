@@ -60,35 +60,35 @@ def test_the_choice_is_success_then_cost_per_metre_within_the_room():
     b = hop(1.0, 0.60, dur=64.0)      # 107 s/m: the cheapest per metre
     c = hop(0.75, 0.60, dur=10.0)     # cheaper but less sure
     d = hop(0.25, 0.10, dur=5.0)      # tips more often than not: never
-    assert st.choose_stall_hop([a, b, c, d], 1.0, "time") == b
+    assert st.choose_stall_hop([a, b, c, d], 1.0, "time", choice="two-sd") == b
     # b no longer fits before the goal (advance + 2 sd > room): a
-    assert st.choose_stall_hop([a, b, c, d], 0.61, "time") == a
-    assert st.choose_stall_hop([d], 1.0, "time") is None
-    assert st.choose_stall_hop([a, b], 0.2, "time") is None
+    assert st.choose_stall_hop([a, b, c, d], 0.61, "time", choice="two-sd") == a
+    assert st.choose_stall_hop([d], 1.0, "time", choice="two-sd") is None
+    assert st.choose_stall_hop([a, b], 0.2, "time", choice="two-sd") is None
     # energy: per joule per metre
     e = hop(1.0, 0.60, en=10.0)
     f = hop(1.0, 0.30, en=2.0)
-    assert st.choose_stall_hop([e, f], 1.0, "energy") == f
+    assert st.choose_stall_hop([e, f], 1.0, "energy", choice="two-sd") == f
 
 
 def test_the_spread_and_success_are_pooled_over_the_trips_stalls():
     here = st.StallHop(10.0, 0.08, 0.4, True, 1.0, 0.12, 0.05, 10.0, 40.0,
                        (0.06, 0.10, 0.14, 0.18), (True,) * 4)
-    assert st.choose_stall_hop([here], 0.7, "time") == here
+    assert st.choose_stall_hop([here], 0.7, "time", choice="two-sd") == here
     # the same command ran on for a metre at an earlier stall: its pooled spread does not
     # fit 0.7 m any more
     wide = st.StallHop(10.0, 0.08, 0.4, True, 0.5, 0.8, 0.9, 30.0, 60.0,
                        (0.1, 0.2, 0.9, 2.0), (True, True, False, False))
-    assert st.choose_stall_hop([here], 0.7, "time", [[wide]]) is None
-    assert st.choose_stall_hop([here], 10.0, "time", [[wide]]) == here
+    assert st.choose_stall_hop([here], 0.7, "time", [[wide]], choice="two-sd") is None
+    assert st.choose_stall_hop([here], 10.0, "time", [[wide]], choice="two-sd") == here
     # another command's history does not count
     other = st.StallHop(4.0, 0.132, 0.2, False, 0.0, 0.0, 0.0, 1.0, 20.0,
                         (0.0,) * 4, (False,) * 4)
-    assert st.choose_stall_hop([here], 0.7, "time", [[other]]) == here
+    assert st.choose_stall_hop([here], 0.7, "time", [[other]], choice="two-sd") == here
     # a command that mostly failed before is not trusted on one good stall
     failed = st.StallHop(10.0, 0.08, 0.4, True, 0.0, 0.12, 0.05, 10.0, 40.0,
                          (0.06, 0.10, 0.14, 0.18), (False,) * 4)
-    assert st.choose_stall_hop([here], 10.0, "time", [[failed], [failed]]) is None
+    assert st.choose_stall_hop([here], 10.0, "time", [[failed], [failed]], choice="two-sd") is None
 
 
 def test_probes_start_from_the_state_reached_and_leave_the_trip_alone():

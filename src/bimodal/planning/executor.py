@@ -168,7 +168,7 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
     hop left the robot. ``hop_choice`` (:data:`~.hop_choice.HOP_CHOICES`, None: the
     default :data:`~.hop_choice.DEFAULT_HOP_CHOICE`) is how that hop is chosen, ``band``
     the trip's success band it is weighed against with ``"band"`` (m; None: 5 % of
-    ``distance``, :func:`~.hop_choice.resolve_band`).
+    ``distance``, at least the tolerance, :func:`~.hop_choice.resolve_band`).
     """
     from bimodal.planning.forecast import forecast
     from bimodal.planning.hop_choice import DEFAULT_HOP_CHOICE, check_hop_choice, resolve_band

@@ -64,9 +64,10 @@ def check_hop_choice(choice: object) -> str:
 
 
 def resolve_band(band: float | None, distance: float, tolerance: float) -> float:
-    """The trip's success band (m): ``band``, or :data:`BAND_FRACTION` of ``distance`` when
-    None; a one-line :class:`ConfigError` unless tolerance <= band <= distance."""
-    b = BAND_FRACTION * abs(distance) if band is None else band
+    """The trip's success band (m): ``band``, or when None :data:`BAND_FRACTION` of
+    ``distance`` but not less than ``tolerance`` (a short trip's 5 % can be under it); a
+    one-line :class:`ConfigError` unless tolerance <= band <= distance."""
+    b = max(BAND_FRACTION * abs(distance), tolerance) if band is None else band
     if (isinstance(b, bool) or not isinstance(b, (int, float)) or not math.isfinite(b)
             or not tolerance <= b <= abs(distance)):
         raise ConfigError(f"band = {band!r} is out of range: must be between the tolerance"

@@ -144,7 +144,8 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
       their probes from rest on the map's class grounds (:func:`.stall.class_hop_probes`);
       ``hop_choice`` (:data:`.hop_choice.HOP_CHOICES`, None: the default) is how the stall
       hops and the re-probed obstacle hop are chosen, ``band`` the trip's success band
-      they are weighed against with ``"band"`` (m; None: 5 % of the distance);
+      they are weighed against with ``"band"`` (m; None: 5 % of the distance, at least
+      ``tolerance``);
     - ``crawl-only``: the crawl MDP (no hop segments) straight to the goal, obstacles or
       not;
     - ``hop-only``: the hopping preset's hop (14.31 N, 132 mN m, full ramp) again and

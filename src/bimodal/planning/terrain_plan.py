@@ -145,7 +145,8 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
       their probes from rest on the map's class grounds (:func:`.stall.class_hop_probes`);
       ``hop_choice`` (:data:`.hop_choice.HOP_CHOICES`, None: the default) is how the stall
       hops and the re-probed obstacle hop are chosen, ``band`` the trip's success band
-      they are weighed against with ``"band"`` (m; None: 5 % of the distance);
+      they are weighed against with ``"band"`` (m; None: 5 % of the distance, at least
+      ``tolerance``);
       with ``with_forecast`` (default) the result carries the predicted arrival of the
       plan it starts with (:func:`.course_forecast.forecast_course`: the crawls, the
       obstacles' probed hops; not the stall hops or re-probes a trip may make);

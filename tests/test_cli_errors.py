@@ -157,6 +157,7 @@ TABLE = [
      ["--torque 0.01", "command.T_Md"]),
     (["plan", "--distance", "0.1", "--set", "command.T_Md=0.01"], ["command.T_Md", "segment"]),
     (["plan", "--distance", "0.1", "--set", "sim.duration=3"], ["sim.duration"]),
+    (["plan", "--distance", "0.1", "--hop-choice", "band"], ["--hop-choice band", "--stall-hops"]),
     (["sweep", "--grid", "force=1", "--phases", "4", "--set", "motor.theta_M0=1",
       "--out", "{d}/m.nc"], ["--phases 4", "motor.theta_M0"]),
     (["simulate", "--phases", "4", "--set", "motor.theta_M0=1"], ["--phases 4", "theta_M0"]),

@@ -35,7 +35,7 @@ def plan(
     terrain: Annotated[Path | None, typer.Option(metavar="FILE", help="TOML file with a [terrain] table: plan over that ground, crawling where crawling passes and hopping over what it cannot (docs/planning.md, Terrain)")] = None,
     policy: Annotated[str, typer.Option(help="with --terrain: planned, or a baseline: crawl-only, hop-only, scripted")] = "planned",
     stall_hops: Annotated[bool, typer.Option("--stall-hops", help="hop out of a stall of the executed crawls (docs/planning.md, Stalls; off by default: on held-out rough ground it did worse than stalling); not with --terrain")] = False,
-    hop_choice: Annotated[str | None, typer.Option(help="with --stall-hops: how the hop is chosen, band (weighed against the 5 % band) or two-sd (mean + 2 sd short of the target); default: bimodal.planning.hop_choice.DEFAULT_HOP_CHOICE")] = None,
+    hop_choice: Annotated[str | None, typer.Option(help="with --stall-hops or --terrain: how a stall hop (and the course's re-probed obstacle hop) is chosen, band (weighed against the 5 % band) or two-sd (mean + 2 sd short of the target); default: bimodal.planning.hop_choice.DEFAULT_HOP_CHOICE")] = None,
     map_grid: Annotated[str | None, typer.Option(metavar="JSON", help='axes of the planning map, e.g. \'{"forces": [0.25, 1], "torques": [0.003], "brake_times": [0.5, 1, 2], "phases": 2}\' (default: the full map of docs/planning.md)')] = None,
 ) -> None:
     """Plan a trip of --distance metres and execute it in closed loop on the simulator.
@@ -73,6 +73,10 @@ def plan(
                               f" ground of kind {' or '.join(COURSE_KINDS)}: the terrain"
                               " planner hops at the obstacles it finds ahead and out of its"
                               " own stalls (docs/planning.md, Stalls)")
+        if hop_choice is not None and not (stall_hops or course):
+            raise ConfigError(f"--hop-choice {hop_choice} chooses the stall hops: give"
+                              " --stall-hops with it (the course planner, --terrain, always"
+                              " hops out of its stalls)")
         if course:
             from bimodal.planning.terrain_plan import check_course_inputs, load_terrain
 
@@ -83,7 +87,7 @@ def plan(
         fail(str(exc))
     if course:
         _plan_course(cfg, grid, distance, minimize, tolerance, seed, policy, compare, out,
-                     as_json, rebuild, workers)
+                     as_json, rebuild, workers, hop_choice)
         return
 
     from bimodal.planning import naive_crawl, naive_hop
@@ -189,7 +193,7 @@ def _grid(text: str | None):
 
 def _plan_course(cfg, grid, distance: float, minimize: str, tolerance: float, seed: int, policy: str,
                  compare: bool, out: Path | None, as_json: bool, rebuild: bool,
-                 workers: int | None) -> None:
+                 workers: int | None, hop_choice: str | None = None) -> None:
     """``bimodal plan --terrain``: analyse the ground ahead, then drive over it."""
     from bimodal.planning.executor import summary_row
     from bimodal.planning.surrogate import cache_dir, map_key
@@ -202,7 +206,8 @@ def _plan_course(cfg, grid, distance: float, minimize: str, tolerance: float, se
                    " about 2 min on 2 cores)...", err=True)
     s = _load_map(base, grid, rebuild, workers, as_json)
     course = analyse_course(cfg, distance, s, minimize)
-    res = run_course(course, mode=policy, minimize=minimize, tolerance=tolerance, seed=seed)
+    res = run_course(course, mode=policy, minimize=minimize, tolerance=tolerance, seed=seed,
+                     hop_choice=hop_choice)
     payload = res.to_dict()
     payload["course"] = course.to_dict()
     if compare:

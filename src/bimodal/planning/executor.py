@@ -150,7 +150,8 @@ def _finish(name: str, minimize: str, distance: float, tol: float, sim: Simulato
 def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
                     max_segments: int = 40, learn: bool = True,
                     with_forecast: bool = True, config: Config | None = None,
-                    stall_hops: bool = False) -> PlanResult:
+                    stall_hops: bool = False, hop_choice: str | None = None,
+                    band: float | None = None) -> PlanResult:
     """Execute ``policy`` from rest toward ``distance`` m, re-planning after every segment.
 
     With ``learn`` the policy is solved again after each segment with the surrogate
@@ -164,21 +165,34 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
     when the executed crawls stall (:class:`~.stall.StallWatch`) the hops of
     :data:`~.stall.STALL_HOPS` are probed from the state reached and the best that fits is
     taken (:mod:`.stall`); then the crawl goes on, re-planned from where the
-    hop left the robot.
+    hop left the robot. ``hop_choice`` (:data:`~.hop_choice.HOP_CHOICES`, None: the
+    default :data:`~.hop_choice.DEFAULT_HOP_CHOICE`) is how that hop is chosen, ``band``
+    the trip's success band it is weighed against with ``"band"`` (m; None: 5 % of
+    ``distance``, at least the tolerance, :func:`~.hop_choice.resolve_band`).
     """
+    from bimodal.model.params import ConfigError
+    from bimodal.planning.course import COURSE_KINDS
     from bimodal.planning.forecast import forecast
+    from bimodal.planning.hop_choice import DEFAULT_HOP_CHOICE, check_hop_choice, resolve_band
     from bimodal.planning.planner import Policy
     from bimodal.planning.stall import StallHopper, forget_stalled
 
+    choice = check_hop_choice(DEFAULT_HOP_CHOICE if hop_choice is None else hop_choice)
+    band_m = resolve_band(band, distance, policy.tolerance)
+    s = policy.surrogate
+    ground = config if config is not None else s.config
+    if ground.terrain.kind in COURSE_KINDS:
+        raise ConfigError(f"terrain.kind = {ground.terrain.kind!r} is not planned here: the"
+                          " closed loop does not look at the ground ahead, where a step or a"
+                          " profile may block the way; use bimodal.planning.plan_course")
     fc = forecast(policy, distance, max_segments=max_segments) if with_forecast else None
 
-    s = policy.surrogate
-    sim = Simulator(planning_config(config if config is not None else s.config))
+    sim = Simulator(planning_config(ground))
     sim.reset(seed=seed)
     x0 = sim.state.x
     segs: list[SegmentRecord] = []
     ratios: dict[tuple[int, int], list[float]] = {}
-    hopper = StallHopper(policy.minimize)
+    hopper = StallHopper(policy.minimize, choice=choice, band=band_m)
     status = ""
     e_prev = 0.0
 

@@ -3,7 +3,6 @@ plan's crawls and probed hops sampled before the trip. A tiny crawl map (as in
 tests/test_plan_terrain.py) and obstacles whose probe results are given."""
 
 import os
-from dataclasses import replace
 
 import pytest
 
@@ -94,10 +93,15 @@ def test_a_hop_that_lands_past_the_goal_overshoots(tiny):
     assert wide.interval()[1] > narrow.interval()[1]
 
 
-def test_a_course_forecast_is_an_arrival_forecast_with_its_band(tiny):
-    fc = _forecast(_course(tiny))
-    assert fc.interval() == (fc.error_m[0], fc.error_m[-1])
-    assert replace(fc, band_m=1.0).band_m == 1.0   # frozen, replaceable like its base
+def test_every_sample_ends_one_way(tiny):
+    # reached, past, short or failed: the four add up, a blocked sample counts as short
+    # and the band's arrivals contain the tolerance's
+    for course in (_course(tiny), _course(tiny, p_success=0.5, sd=0.2), _course(tiny, hop=False),
+                   _course(tiny, advance=0.5, sd=0.0)):
+        fc = _forecast(course)
+        assert fc.p_reached + fc.p_overshot + fc.p_short + fc.p_tipped == pytest.approx(1.0)
+        assert fc.p_blocked <= fc.p_short
+        assert fc.p_reached <= fc.p_within_band <= 1.0 - fc.p_tipped
 
 
 # --- a ground that may block the way is planned as a course -----------------------------

@@ -179,27 +179,15 @@ def test_the_entry_points_refuse_a_bad_choice_before_any_work(monkeypatch, tmp_p
 
 
 def test_the_command_line_passes_the_choice_and_refuses_a_bad_one(monkeypatch, tmp_path):
-    import typer
+    from test_plan_stall import plan_with_a_stand_in_trip
 
-    import bimodal.cli.plan as cli_plan
-    import bimodal.planning as planning
-    from inprocess import run_main
-    from test_plan_stall import overpredicting_map
-
-    seen = {}
-
-    def fake_trip(policy, distance, **kw):
-        seen.update(kw)
-        raise typer.Exit(0)
-
-    monkeypatch.setenv("BIMODAL_CACHE_DIR", str(tmp_path))
-    monkeypatch.setattr(cli_plan, "_load_map", lambda *a, **k: overpredicting_map())
-    monkeypatch.setattr(planning, "run_closed_loop", fake_trip)
-    code, out, err = run_main(["plan", "--distance", "0.5", "--json", "--stall-hops",
-                               "--hop-choice", "band"])
+    code, out, err, seen = plan_with_a_stand_in_trip(
+        monkeypatch, tmp_path, ["plan", "--distance", "0.5", "--json", "--stall-hops",
+                                "--hop-choice", "band"])
     assert code == 0, (out, err)
     assert seen["hop_choice"] == "band" and seen["stall_hops"] is True
-    code, out, err = run_main(["plan", "--distance", "0.5", "--hop-choice", "gauss"])
+    code, out, err, _ = plan_with_a_stand_in_trip(
+        monkeypatch, tmp_path, ["plan", "--distance", "0.5", "--hop-choice", "gauss"])
     assert code != 0
     assert "hop_choice = 'gauss' is not known: choose one of band, two-sd" in err
     assert len(err.strip().splitlines()) == 1

@@ -161,13 +161,23 @@ def test_the_command_line_takes_stall_hops_off_by_default(flag, monkeypatch, tmp
     # `bimodal plan --stall-hops` reaches run_closed_loop; without it the rule is off (the
     # default of docs/planning.md, Stalls). The map and the trip are stand-ins: this is the
     # command's plumbing, the trip's own tests are above
+    code, out, err, seen = plan_with_a_stand_in_trip(
+        monkeypatch, tmp_path, ["plan", "--distance", "0.5", "--json", *flag])
+    assert code == 0, (out, err)
+    assert seen["stall_hops"] is bool(flag)
+
+
+def plan_with_a_stand_in_trip(monkeypatch, tmp_path, args: list[str]):
+    """``bimodal ARGS`` in this process with the planning map and the closed-loop trip
+    replaced (the command's plumbing only): (status, stdout, stderr, the keyword
+    arguments the trip was called with)."""
     import typer
 
     import bimodal.cli.plan as cli_plan
     import bimodal.planning as planning
     from inprocess import run_main
 
-    seen = {}
+    seen: dict = {}
 
     def fake_trip(policy, distance, **kw):
         seen.update(kw)
@@ -176,9 +186,7 @@ def test_the_command_line_takes_stall_hops_off_by_default(flag, monkeypatch, tmp
     monkeypatch.setenv("BIMODAL_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(cli_plan, "_load_map", lambda *a, **k: overpredicting_map())
     monkeypatch.setattr(planning, "run_closed_loop", fake_trip)
-    code, out, err = run_main(["plan", "--distance", "0.5", "--json", *flag])
-    assert code == 0, (out, err)
-    assert seen["stall_hops"] is bool(flag)
+    return (*run_main(args), seen)
 
 
 def test_a_stall_hop_lands_on_the_ground_line_over_the_body_and_brakes_firmer():

@@ -2,7 +2,7 @@
 predicted arrival of a course").
 
 Run: python benchmarks/course_forecast.py [--seeds 20] [--heights 0.03 0.01]
-     [--rough-rms 0.001] [--no-learn] [--hop-choice band|two-sd] [--workers 1]
+     [--rough-rms 0.001] [--no-learn] [--hop-choice band|band-escape|two-sd] [--workers 1]
 
 The course of benchmarks/plan_course.py (the hopping preset at 1.25e-3 G, a step whose
 face is 0.3 m ahead, goal 0.9 m, time-minimal, tolerance 2 mm), the planner only: before

@@ -4,7 +4,7 @@ Run: python benchmarks/plan_course.py [--seeds 20] [--first-seed 0] [--heights 0
      [--workers 1] [--max-wall S] [--no-landing-control]
      [--rough-rms 0.001 [--rough-correlation-length 0.01]]
      [--hop-landing auto|tangent|body-width] [--no-stall-hops] [--no-reprobe]
-     [--no-micro-hops] [--no-class-prior] [--hop-choice band|two-sd]
+     [--no-micro-hops] [--no-class-prior] [--hop-choice band|band-escape|two-sd]
 
 The hopping preset at 1.25e-3 G on flat ground with a step of each height whose face is
 0.3 m ahead of the start's CoM, goal 0.6 m beyond the face (0.9 m from the start).
@@ -121,7 +121,9 @@ def main() -> None:
     ap.add_argument("--no-micro-hops", action="store_true",
                     help="after a stall no stall hop fits, the planner's crawls keep to the"
                          " map's crawling drives (not its micro-hopping ones)")
-    ap.add_argument("--hop-choice", choices=("band", "two-sd"), default=None,
+    from bimodal.planning.hop_choice import HOP_CHOICES
+
+    ap.add_argument("--hop-choice", choices=HOP_CHOICES, default=None,
                     help="how the stall hops and the re-probed obstacle hop are chosen"
                          " (planning/hop_choice.py; default its DEFAULT_HOP_CHOICE)")
     args = ap.parse_args()

@@ -2,7 +2,7 @@
 
 Run: python benchmarks/plan_rough.py [--terrain-seeds 0 1 2] [--rms 0.002]
      [--correlation-length 0.01] [--distance 1.0] [--workers 1] [--stall-hops]
-     [--hop-choice band|two-sd]
+     [--hop-choice band|band-escape|two-sd]
 
 The hopping preset at 1.25e-3 G on rough ground (``terrain.kind = "rough"``, the RMS
 and correlation length given), one trip per terrain seed (``terrain.seed``; the
@@ -76,6 +76,8 @@ def main() -> None:
                                  f" {'ctl' if p['landing'] else 'unc'}: {p['p_success']:.2f},"
                                  f" {p['advance_m'] * 1e3:.0f} +- {p['advance_sd_m'] * 1e3:.0f}"
                                  " mm]" for p in st["probes"])
+                      + ("" if st["probes"] else " (inside the band: not probed)")
+                      + (" stuck:" if st.get("escape") else "")
                       + (" -> none fits" if h is None else
                          f" -> {h['F_Md']:g} N {h['T_Md'] * 1e3:g} mN m"
                          f" {'ctl' if h['landing'] else 'unc'}"),

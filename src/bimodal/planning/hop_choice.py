@@ -14,7 +14,13 @@ by more crawls or hops. Two choices of :data:`HOP_CHOICES`, used by the stall ho
   ones', the class prior's) :func:`landing_odds` estimates ``p_over`` = P(advance > room +
   band) and ``p_in`` = P(|advance - room| <= band); a hop fits when ``p_over`` is at most
   :data:`BAND_MAX_OVER`, and one that arrives (success x ``p_in`` >= :data:`BAND_ARRIVAL`)
-  is preferred over one that only advances.
+  is preferred over one that only advances;
+- ``"band-escape"`` (session 11): ``"band"``, and a way out of a place the crawls cannot
+  leave. When :data:`ESCAPE_STALLS` stalls in a row lie outside the band, within one band
+  of each other, and none took a hop, crawling on has shown it does not get there: the
+  hop most likely to end neither tipped nor past the band (success x (1 - ``p_over``),
+  :func:`escape_odds`) is taken if that chance is at least :data:`BAND_ARRIVAL`. A stall
+  inside the band is not probed at all (no hop is taken there under ``"band"`` either).
 
 The estimate (:func:`landing_odds`): the pooled advances are shifted to this state's mean
 (the location is this state's, the spread and the tail shape the pool's); the fraction
@@ -34,7 +40,7 @@ import numpy as np
 
 from bimodal.model.params import ConfigError
 
-HOP_CHOICES = ("band", "two-sd")
+HOP_CHOICES = ("band", "band-escape", "two-sd")
 """How a probed hop is chosen (module docstring)."""
 DEFAULT_HOP_CHOICE = "two-sd"
 """The default of ``hop_choice`` in run_closed_loop, run_course, plan(), plan_course()."""
@@ -53,6 +59,12 @@ BAND_ARRIVAL = 0.5
 """``"band"``: a hop whose success times ``p_in`` reaches this is an arrival, preferred
 (highest first) over the hops that only advance: more likely to end the trip in the band
 than not."""
+ESCAPE_STALLS = 3
+"""``"band-escape"``: stalls in a row outside the band, within one band of each other and
+without a hop, after which crawling on is taken to have failed (the trips that stayed stuck
+stalled 3-10 times at one place: docs/planning.md). Chosen before any run, not tuned."""
+BAND_CHOICES = ("band", "band-escape")
+"""The choices that weigh a hop against the band (:func:`landing_odds`)."""
 
 
 def check_hop_choice(choice: object) -> str:
@@ -114,3 +126,10 @@ def landing_odds(here: Sequence[float], pool: Sequence[float], room: float, band
     p_over = max(g_over, (k_over + 2.0 * g_over) / (n + 2.0))
     p_in = min(g_in, (k_in + 2.0 * g_in) / (n + 2.0))
     return p_over, p_in
+
+
+def escape_odds(p_success: float, p_over: float) -> float:
+    """``"band-escape"``'s chance that a hop out of a stuck place neither tips (or stays)
+    nor lands past the band: ``p_success`` x (1 - ``p_over``). A hop that lands short of
+    the band leaves the trip to crawl or hop on, so it counts as a way out."""
+    return p_success * (1.0 - p_over)

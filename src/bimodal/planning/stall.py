@@ -18,7 +18,8 @@ one of highest success, then the cheapest per metre advanced (duration or energy
 plan's objective: on open ground a hop is part of the way, not a fixed obstacle). With
 no such hop the robot crawls on and the rule waits for the next stall. That is the choice
 ``"two-sd"`` (the default); ``"band"`` weighs the pooled probes against the trip's success
-band instead (:mod:`.hop_choice`, docs/planning.md).
+band instead, ``"band-escape"`` that and a way out of a place the crawls cannot leave
+(:mod:`.hop_choice`, docs/planning.md).
 
 The rule of a trip (the watch, the probes of its stalls so far, each stall's record) is
 :class:`StallHopper`, which both trips that hop out of stalls use: the 1-D closed loop
@@ -42,9 +43,12 @@ from bimodal.core import layout as L
 from bimodal.model.params import Config
 from bimodal.planning.hop_choice import (
     BAND_ARRIVAL,
+    BAND_CHOICES,
     BAND_MAX_OVER,
     DEFAULT_HOP_CHOICE,
+    ESCAPE_STALLS,
     check_hop_choice,
+    escape_odds,
     landing_odds,
 )
 from bimodal.planning.landing import LandingControl
@@ -260,15 +264,12 @@ def choose_stall_hop(hops: list[StallHop], room: float, minimize: str,
       chance of landing past ``room + band`` (:func:`.hop_choice.landing_odds`) is at most
       :data:`.hop_choice.BAND_MAX_OVER`; of those, the arrivals (pooled success x P(in the
       band) >= :data:`.hop_choice.BAND_ARRIVAL`), most likely first, then the cheapest
-      per metre; with none, the order of ``"two-sd"``."""
+      per metre; with none, the order of ``"two-sd"``;
+    - ``"band-escape"``: as ``"band"`` (its escape is :func:`choose_escape_hop`,
+      which :class:`StallHopper` calls when the trip is stuck)."""
     check_hop_choice(choice)
-    pool: dict[tuple[float, float, bool], tuple[list[float], list[bool]]] = {}
-    for probes in [*earlier, hops]:
-        for h in probes:
-            a, o = pool.setdefault(h.command, ([], []))
-            a.extend(h.advances)
-            o.extend(h.successes)
-    if choice == "band" and room <= band:
+    pool = _pool(hops, earlier)
+    if choice in BAND_CHOICES and room <= band:
         return None
     ok, arrive = [], {}
     for h in hops:
@@ -292,6 +293,41 @@ def choose_stall_hop(hops: list[StallHop], room: float, minimize: str,
     if arrivals:
         return min(arrivals, key=lambda h: (-arrive[id(h)], h.cost_per_m(minimize)))
     return min(ok, key=lambda h: (-h.p_success, h.cost_per_m(minimize)))
+
+
+def _pool(hops: list[StallHop], earlier: list[list[StallHop]] | tuple
+          ) -> dict[tuple[float, float, bool], tuple[list[float], list[bool]]]:
+    pool: dict[tuple[float, float, bool], tuple[list[float], list[bool]]] = {}
+    for probes in [*earlier, hops]:
+        for h in probes:
+            a, o = pool.setdefault(h.command, ([], []))
+            a.extend(h.advances)
+            o.extend(h.successes)
+    return pool
+
+
+def choose_escape_hop(hops: list[StallHop], room: float, minimize: str,
+                      earlier: list[list[StallHop]] | tuple = (), band: float = 0.0
+                      ) -> StallHop | None:
+    """``"band-escape"``'s hop out of a place the crawls cannot leave, ``room`` m short
+    (outside the band ``band``): of the hops whose success here and pooled (with
+    ``earlier``'s probes) are both at least :data:`STALL_MIN_SUCCESS`, the one of highest
+    :func:`.hop_choice.escape_odds` (the smaller success x (1 - P(past room + band))), then
+    the cheapest per metre, if that chance is at least :data:`.hop_choice.BAND_ARRIVAL`;
+    else None (crawl on)."""
+    pool = _pool(hops, earlier)
+    best: tuple[float, float] | None = None
+    out = None
+    for h in hops:
+        a, o = pool[h.command]
+        p_pool = float(np.mean(o)) if o else h.p_success
+        if not (h.p_success >= STALL_MIN_SUCCESS and p_pool >= STALL_MIN_SUCCESS):
+            continue
+        p_over, _ = landing_odds(h.advances or (h.advance_m,), a, room, band, h.advance_sd_m)
+        key = (-escape_odds(min(h.p_success, p_pool), p_over), h.cost_per_m(minimize))
+        if -key[0] >= BAND_ARRIVAL and (best is None or key < best):
+            best, out = key, h
+    return out
 
 
 def forget_stalled(ratios: dict[tuple[int, int], list[float]]
@@ -340,13 +376,34 @@ class StallHopper:
         """Probe the hops from ``sim``'s state (:func:`probe_stall_hops`) and choose one
         with ``room`` m left (:func:`choose_stall_hop`); the stall is recorded."""
         self.load_prior()
+        record = {"segment": segment, "x_m": float(x_m), "room_m": float(room), "probes": [],
+                  "hop": None, "taken": False}
+        if self.choice == "band-escape" and room <= self.band:
+            self.stalls.append(record)   # inside the band: no hop is taken, none probed
+            return None
         probes = probe_stall_hops(sim, settle)
         h = choose_stall_hop(probes, room, self.minimize, self.earlier, self.choice, self.band)
+        escape = h is None and self.stuck(x_m, room)
+        if escape:
+            h = choose_escape_hop(probes, room, self.minimize, self.earlier, self.band)
         self.earlier.append(probes)
-        self.stalls.append({"segment": segment, "x_m": float(x_m), "room_m": float(room),
-                            "probes": [asdict(p) for p in probes],
-                            "hop": None if h is None else asdict(h), "taken": False})
+        self.stalls.append({**record, "probes": [asdict(p) for p in probes],
+                            "hop": None if h is None else asdict(h),
+                            **({"escape": True} if escape else {})})
         return h
+
+    def stuck(self, x_m: float, room: float) -> bool:
+        """``"band-escape"``: this stall (at ``x_m``, ``room`` m left) and the
+        :data:`.hop_choice.ESCAPE_STALLS` - 1 before it all outside the band, within one
+        band of each other, none of the earlier ones with a hop."""
+        if self.choice != "band-escape" or room <= self.band:
+            return False
+        last = self.stalls[-(ESCAPE_STALLS - 1):]
+        if len(last) < ESCAPE_STALLS - 1:
+            return False
+        xs = [x_m, *(st["x_m"] for st in last)]
+        return (all(st["hop"] is None and st["room_m"] > self.band for st in last)
+                and max(xs) - min(xs) <= self.band)
 
     def hop(self, sim: Simulator, h: StallHop, settle: float) -> None:
         """Run the hop chosen at the last stall (:func:`run_hop`)."""

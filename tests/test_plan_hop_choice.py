@@ -112,6 +112,57 @@ def test_band_prefers_an_arrival_over_a_cheaper_hop_that_only_advances():
                                band=0.05) == advance
 
 
+def _stall_series(monkeypatch, choice, stalls, probes):
+    """A StallHopper of ``choice`` (1 m trip, 50 mm band) at stalls (x_m, room_m), its probes
+    ``probes`` (counting the calls): the hops it chose."""
+    calls = []
+    monkeypatch.setattr(st, "probe_stall_hops", lambda sim, settle: calls.append(1) or probes)
+    hopper = st.StallHopper("time", choice=choice, band=0.05)
+    got = [hopper.choose(None, 2.0, room, k, x) for k, (x, room) in enumerate(stalls)]
+    return got, hopper, len(calls)
+
+
+def test_band_escape_hops_out_of_a_place_stalled_three_times(monkeypatch):
+    # terrain seed 0's trip under "band": stuck 62-65 mm short ten times; the 1 N hop probes
+    # about 95 +- 36 mm there, so P(past 63 + 50 mm) is about 0.3 > 0.1 and no hop fits
+    one = stall_hop(1.0, (0.06, 0.09, 0.14, 0.095))
+    p_over, _ = hc.landing_odds(one.advances, one.advances * 3, 0.063, 0.05)
+    assert hc.BAND_MAX_OVER < p_over < 1 - hc.BAND_ARRIVAL
+    stuck = [(0.937, 0.063), (0.935, 0.065), (0.937, 0.063), (0.938, 0.062)]
+    got, hopper, n = _stall_series(monkeypatch, "band", stuck, [one])
+    assert got == [None] * 4 and n == 4
+    got, hopper, n = _stall_series(monkeypatch, "band-escape", stuck, [one])
+    assert got == [None, None, one, None] and n == 4
+    assert [s.get("escape", False) for s in hopper.stalls] == [False, False, True, False]
+    # the streak starts again after the hop: the fourth stall is the first of a new one
+    assert hopper.stuck(0.938, 0.062) is False
+    # stalls a band or more apart are progress, not a place the crawls cannot leave
+    def stuck_after(earlier):
+        h = st.StallHopper("time", choice="band-escape", band=0.05)
+        h.stalls = [{"x_m": x, "room_m": 1.0 - x, "hop": None} for x in earlier]
+        return h.stuck(0.937, 0.063)
+
+    assert stuck_after([0.93, 0.935]) and not stuck_after([0.88, 0.935])
+    assert not stuck_after([0.935])                 # two stalls are not yet three
+    assert not stuck_after([0.96, 0.935])           # one inside the band
+    # a hop more likely to tip or to run past the band than not is still refused
+    wild = stall_hop(1.0, (0.06, 0.09, 0.14, 0.095), ok=(True, True, False, False))
+    assert hc.escape_odds(0.5, p_over) < hc.BAND_ARRIVAL
+    got, _, _ = _stall_series(monkeypatch, "band-escape", stuck[:3], [wild])
+    assert got == [None] * 3
+
+
+def test_band_escape_does_not_probe_inside_the_band(monkeypatch):
+    one = stall_hop(1.0, (0.06, 0.09, 0.14, 0.095))
+    got, hopper, n = _stall_series(monkeypatch, "band-escape", [(0.96, 0.04), (0.99, 0.01)],
+                                   [one])
+    assert got == [None, None] and n == 0
+    assert [s["probes"] for s in hopper.stalls] == [[], []]
+    # "band" probes there (and takes no hop): the tables measured with it stay as they are
+    got, _, n = _stall_series(monkeypatch, "band", [(0.96, 0.04)], [one])
+    assert got == [None] and n == 1
+
+
 def test_the_obstacle_hop_under_band():
     # 0.4 m left: 10 N lands in the band, 14.31 N (quicker) only advances; both cleared
     arrive = obstacle_hop(10.0, (0.38, 0.40, 0.42, 0.40), dur=60.0)
@@ -138,7 +189,7 @@ def test_the_obstacle_hop_under_band():
 
 @pytest.mark.parametrize("call, match", [
     (lambda: hc.check_hop_choice("gauss"),
-     r"hop_choice = 'gauss' is not known: choose one of band, two-sd"),
+     r"hop_choice = 'gauss' is not known: choose one of band, band-escape, two-sd"),
     (lambda: hc.resolve_band(0.5, 0.2, 0.002),
      r"band = 0.5 is out of range: must be between the tolerance \(0.002 m\) and the"
      r" distance \(0.2 m\)"),
@@ -189,5 +240,5 @@ def test_the_command_line_passes_the_choice_and_refuses_a_bad_one(monkeypatch, t
     code, out, err, _ = plan_with_a_stand_in_trip(
         monkeypatch, tmp_path, ["plan", "--distance", "0.5", "--hop-choice", "gauss"])
     assert code != 0
-    assert "hop_choice = 'gauss' is not known: choose one of band, two-sd" in err
+    assert "hop_choice = 'gauss' is not known: choose one of band, band-escape, two-sd" in err
     assert len(err.strip().splitlines()) == 1

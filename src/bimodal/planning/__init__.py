@@ -58,10 +58,10 @@ def plan(config: Config, distance: float, *, minimize: str = "time", tolerance: 
     stall_hops : bool
         Hop out of a stall of the executed crawls (:mod:`bimodal.planning.stall`; off by
         default: on held-out rough ground it did worse than stalling, docs/planning.md).
-    hop_choice : {"band", "two-sd"} or None
+    hop_choice : {"band", "band-escape", "two-sd"} or None
         How the stall hop is chosen (:mod:`bimodal.planning.hop_choice`; None: its
-        ``DEFAULT_HOP_CHOICE``): weighed against the 5 % band, or mean + 2 sd short of
-        the target.
+        ``DEFAULT_HOP_CHOICE``): weighed against the 5 % band (with ``"band-escape"``
+        also a hop out of a place stalled three times), or mean + 2 sd short of the target.
 
     Returns
     -------

@@ -30,6 +30,21 @@ def chromium():
     return browser
 
 
+@pytest.fixture(scope="session")
+def zygote():
+    """A warm interpreter that forks one process per command (tests/zygote.py): the docs'
+    snippets and the examples without 1.6 CPU-s of imports and core loading each."""
+    import os
+    from pathlib import Path
+
+    from zygote import Zygote
+
+    src = str(Path(__file__).resolve().parents[1] / "src")
+    z = Zygote({**os.environ, "PYTHONPATH": src, "MPLBACKEND": "Agg"})
+    yield z
+    z.close()
+
+
 # --- how `pytest -n 2` shares the suite between the two workers -----------------------------
 # pyproject.toml runs pytest-xdist with --dist loadgroup --no-loadscope-reorder: a group goes
 # to one worker whole, and the groups are handed out in the order of the collection. Each

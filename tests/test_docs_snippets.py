@@ -1,7 +1,7 @@
 """Every ```python block and every ``bimodal ...`` line of a shell block in README.md and
 docs/*.md runs as written, so a documented line cannot rot (issue 23).
 
-- A ```python block runs unchanged in a fresh interpreter in an empty temporary folder.
+- A ```python block runs unchanged as a script in an empty temporary folder.
 - In a ```bash, ```sh or ```console block, each line that starts with ``bimodal `` (after
   an optional ``$ `` prompt; ``\\`` continues a line, ``#`` starts a comment) runs as
   ``python -m bimodal ...``, one after another in one empty folder, so a line may use a file
@@ -12,15 +12,16 @@ docs/*.md runs as written, so a documented line cannot rot (issue 23).
   the rest of their block; in the quick test, a later line that reads a file such a line writes (its
   ``--out``) is left out too.
 - A block preceded by ``<!-- snippet: skip (reason) -->`` is not run.
+- Each script and command runs in a process of its own forked from a warm interpreter
+  (tests/zygote.py: the package, numba and the core already loaded), with PYTHONPATH at
+  this checkout's src and MPLBACKEND=Agg, as a fresh ``python`` with that environment runs
+  it.
 """
 
 from __future__ import annotations
 
-import os
 import re
 import shlex
-import subprocess
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -106,10 +107,8 @@ def quick(args: list[str]) -> list[str]:
     return args
 
 
-def run(args: list[str], cwd: Path, timeout: float = 600) -> None:
-    env = {**os.environ, "PYTHONPATH": SRC, "MPLBACKEND": "Agg"}
-    proc = subprocess.run([sys.executable, "-m", *args], cwd=cwd, env=env, capture_output=True,
-                          text=True, timeout=timeout)
+def run(zygote, args: list[str], cwd: Path, timeout: float = 600) -> None:
+    proc = zygote.run(args, cwd, module="bimodal", timeout=timeout)
     assert proc.returncode == 0, f"{shlex.join(args)}: {proc.stderr[-3000:]}"
 
 
@@ -130,31 +129,30 @@ def test_the_docs_have_snippets():
 
 
 @pytest.mark.parametrize("block", [_python_param(b) for b in PYTHON])
-def test_python_snippet_runs(block: Block, tmp_path: Path):
+def test_python_snippet_runs(block: Block, tmp_path: Path, zygote):
     script = tmp_path / "snippet.py"
     script.write_text(block.text)
-    env = {**os.environ, "PYTHONPATH": SRC, "MPLBACKEND": "Agg"}
-    proc = subprocess.run([sys.executable, str(script)], cwd=tmp_path, env=env,
-                          capture_output=True, text=True, timeout=900)
+    proc = zygote.run([str(script)], tmp_path, timeout=900)
     assert proc.returncode == 0, f"{block.id}:\n{block.text}\n{proc.stderr[-3000:]}"
 
 
 @pytest.mark.parametrize("block", [pytest.param(b, id=b.id) for b in SHELLS
                                    if any(not heavy(a) for a in commands(b))])
-def test_shell_snippet_runs(block: Block, tmp_path: Path):
+def test_shell_snippet_runs(block: Block, tmp_path: Path, zygote):
     left_out: set[str] = set()  # files the heavy lines would have written
     for args in commands(block):
         if heavy(args) or left_out & set(args):
             if "--out" in args:
                 left_out.add(args[args.index("--out") + 1])
             continue  # test_shell_snippet_with_heavy_commands_runs
-        run(["bimodal", *quick(args)[1:]], tmp_path)
+        run(zygote, ["bimodal", *quick(args)[1:]], tmp_path)
 
 
 @pytest.mark.slow  # heavy() gives each command's reason
 @pytest.mark.parametrize("block", [pytest.param(b, id=b.id) for b in SHELLS
                                    if any(heavy(a) for a in commands(b))])
-def test_shell_snippet_with_heavy_commands_runs(block: Block, tmp_path: Path):
+def test_shell_snippet_with_heavy_commands_runs(block: Block, tmp_path: Path, zygote):
     # the whole block, the heavy lines as written
     for args in commands(block):
-        run(["bimodal", *(args if heavy(args) else quick(args))[1:]], tmp_path, timeout=1800)
+        run(zygote, ["bimodal", *(args if heavy(args) else quick(args))[1:]], tmp_path,
+            timeout=1800)

@@ -1,4 +1,5 @@
-"""Each script in examples/ runs as a newcomer would run it."""
+"""Each script in examples/ runs as a newcomer would run it (``python SCRIPT FOLDER``, in a
+process forked from a warm interpreter, tests/zygote.py; the last test starts a fresh one)."""
 
 import subprocess
 import sys
@@ -14,13 +15,16 @@ def test_there_are_examples():
 
 
 @pytest.mark.parametrize("script", EXAMPLES, ids=lambda p: p.stem)
-def test_example_runs(script, tmp_path):
-    proc = subprocess.run([sys.executable, str(script), str(tmp_path)], capture_output=True,
-                          text=True, timeout=600)
+def test_example_runs(script, tmp_path, zygote):
+    out, cwd = tmp_path / "out", tmp_path / "cwd"
+    out.mkdir()
+    cwd.mkdir()
+    proc = zygote.run([str(script), str(out)], cwd, timeout=600)
     assert proc.returncode == 0, proc.stderr[-3000:]
     assert proc.stdout.strip()
-    written = [p for p in tmp_path.iterdir() if p.stat().st_size > 0]
+    written = [p for p in out.iterdir() if p.stat().st_size > 0]
     assert written
+    assert not list(cwd.iterdir())   # into the folder it was given only
 
 
 def test_examples_write_into_a_folder_they_name_not_the_current_one(tmp_path):

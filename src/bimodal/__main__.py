@@ -1,5 +1,5 @@
 """``python -m bimodal``: the command line."""
 
-from bimodal.cli import main
+from bimodal.cli import console
 
-main()
+console()

@@ -11,10 +11,10 @@ try:
     from . import examples, experiment  # noqa: F401  (the lab)
     from . import design, plan  # noqa: F401  (beyond the paper)
     from . import config, help  # noqa: F401  (configuration)
-    from .app import app, exit_code, fail, fail_error, main
+    from .app import app, console, exit_code, fail, fail_error, main
 except KeyboardInterrupt:  # Ctrl-C while the command line starts: no traceback
     from bimodal.util.startup import interrupted
 
     interrupted()
 
-__all__ = ["app", "exit_code", "fail", "fail_error", "main"]
+__all__ = ["app", "console", "exit_code", "fail", "fail_error", "main"]

@@ -126,6 +126,25 @@ def config_from_options(preset: str | None, config: Path | None, set_: list[str]
     return cfg
 
 
+def console() -> None:
+    """The ``bimodal`` console script and ``python -m bimodal``: :func:`main`, then the
+    interpreter's usual exit, without its last collection of object cycles.
+
+    Once numba has loaded the core a process holds about 130,000 objects, and the
+    shutdown's garbage collections over them took 0.4 s of a 1.3 s ``simulate --json``
+    (issue 21). :func:`gc.freeze` takes them out of the collector: every thread is still
+    joined, every atexit handler run and every object freed by its reference count (a file
+    closed, a stream flushed); only cycles are left to the process's end. Called in a
+    process of its own only: :func:`main` is what a program calls in its own process.
+    """
+    import gc
+
+    try:
+        main()
+    finally:
+        gc.freeze()
+
+
 def main() -> None:
     """Entry point of the ``bimodal`` console script.
 

@@ -26,6 +26,8 @@ import math
 import sys
 import time
 
+from measured import marker
+
 
 def _targets(items: list[str], default: int) -> list[tuple[float, int]]:
     out = []
@@ -45,8 +47,6 @@ def main() -> None:
     import numpy as np
 
     from bimodal import hopping_preset
-    from bimodal.core import source_digest
-    from bimodal.model.params import presets_digest
     from bimodal.planning import Policy, load_or_build, naive_crawl, naive_hop, run_closed_loop
     from bimodal.planning.planner import TAILS
 
@@ -107,8 +107,7 @@ def main() -> None:
         (" --no-learn" if args.no_learn else "") + \
         (f" --objectives{''.join(' ' + o for o in args.objectives)}"
          if args.objectives != ["time", "energy"] else "")
-    print(f"<!-- measured: benchmarks/bench_plan.py --targets {tg}{extra}, core sha256"
-          f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    print(marker(f"bench_plan.py --targets {tg}{extra}"))
     print("| target | policy | seeds | within 2 mm | within 5 % | error (mm), median [min, max]"
           " | time (s), mean ± sd | energy (J), mean ± sd | segments | forecast P(within 2 mm)"
           " | in forecast's 90 % interval |")

@@ -51,6 +51,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+from measured import marker
+
 CORES = 2
 """Cores the limit is computed for (issue 21's machine)."""
 
@@ -389,14 +391,11 @@ def main() -> None:
         return
     reaper = _subreaper()
     import bimodal
-    from bimodal.core import source_digest
-    from bimodal.model.params import presets_digest
 
     print(f"bimodal from {Path(bimodal.__file__).resolve().parent}, cores {os.cpu_count()},"
           f" subreaper {reaper}")
     args = "" if a.rows == ",".join(ROWS) else f" --rows {a.rows}"
-    print(f"<!-- measured: benchmarks/bench_speed.py{args}, core sha256 {source_digest()[:12]},"
-          f" presets sha256 {presets_digest()[:12]} -->")
+    print(marker(f"bench_speed.py{args}"))
     print(HEADER, flush=True)
     results = {}
     for name in a.rows.split(","):

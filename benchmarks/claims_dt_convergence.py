@@ -19,14 +19,14 @@ import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 
+from measured import marker
+
 STEPS = (1e-4, 5e-5, 2.5e-5)
 
 
 def main(argv: list[str]) -> int:
-    from bimodal.core import source_digest
     from bimodal.lab import geometry_claims as gc
     from bimodal.lab import geometry_space as gs
-    from bimodal.model.params import presets_digest
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("geometry", nargs="?")
@@ -45,8 +45,7 @@ def main(argv: list[str]) -> int:
         print("failed:", [r["errors"] for r in recs], file=sys.stderr)
         return 1
     src = f" {a.geometry}" if a.geometry else ""
-    print(f"<!-- measured: benchmarks/claims_dt_convergence.py{src}, core sha256"
-          f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    print(marker(f"claims_dt_convergence.py{src}"))
     print("| claim | dt 1e-4 | 5e-5 | 2.5e-5 | halving 1: % / band scale | halving 2:"
           " % / band scale | verdicts |")
     print("|---|---|---|---|---|---|---|")

@@ -17,13 +17,14 @@ import json
 import sys
 from pathlib import Path
 
+from measured import marker
+
 
 def _short(text: str, n: int) -> str:
     return text if len(text) <= n else text[: n - 3].rsplit(" ", 1)[0] + " ..."
 
 
 def main(argv: list[str]) -> int:
-    from bimodal.core import source_digest
 
     labels = ["coulomb, extensible (k_a 1.5e4)", "apparent-capped, inextensible (default)"]
     if "--labels" in argv:
@@ -33,10 +34,8 @@ def main(argv: list[str]) -> int:
         print(__doc__)
         return 2
     runs = [json.loads((Path(a) / "claims.json").read_text()) for a in argv]
-    from bimodal.model.params import presets_digest
 
-    print(f"<!-- measured: benchmarks/claims_table.py BEFORE AFTER, core sha256"
-          f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    print(marker("claims_table.py BEFORE AFTER"))
     print(f"| claim | paper | {labels[0]} | {labels[1]} |")
     print("|---|---|---|---|")
     for a, b in zip(*runs, strict=True):

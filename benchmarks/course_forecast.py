@@ -24,6 +24,7 @@ import sys
 import time
 
 import numpy as np
+from measured import marker
 
 DISTANCE = 0.9
 STEP_X = 0.3
@@ -35,8 +36,7 @@ def main() -> None:
     from pathlib import Path
 
     from bimodal import hopping_preset
-    from bimodal.core import source_digest
-    from bimodal.model.params import Terrain, presets_digest
+    from bimodal.model.params import Terrain
     from bimodal.model.terrain import rough_with_step, write_profile_csv
     from bimodal.planning import load_or_build
     from bimodal.planning.surrogate import class_map_inputs, tipped_over
@@ -109,9 +109,7 @@ def main() -> None:
     ground = (f" --rough-rms {rms:g}" if rms else "") + (" --no-learn" if args.no_learn else "") + (
         f" --hop-choice {args.hop_choice}" if args.hop_choice else "")
     hs = " ".join(f"{h:g}" for h in args.heights)
-    print(f"<!-- measured: benchmarks/course_forecast.py --seeds {args.seeds} --heights {hs}"
-          f"{ground}, core sha256 {source_digest()[:12]}, presets sha256"
-          f" {presets_digest()[:12]} -->")
+    print(marker(f"course_forecast.py --seeds {args.seeds} --heights {hs}{ground}"))
     print("| step | trips | forecast P(within 5 %), mean | within 5 % | forecast P(within 2 mm),"
           " mean | within 2 mm | forecast P(tipped), mean | tipped | forecast 90 % interval"
           " (mm), median of the trips' | error in its 90 % interval | time (s), mean ± sd |"

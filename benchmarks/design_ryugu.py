@@ -20,14 +20,7 @@ import tempfile
 import time
 from pathlib import Path
 
-
-def marker(argv: str) -> str:
-    """The line a doc carries above a table this script printed (tests/test_doc_tables.py)."""
-    from bimodal.core import source_digest
-    from bimodal.model.params import presets_digest
-
-    return (f"<!-- measured: benchmarks/design_ryugu.py{argv},"
-            f" core sha256 {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+from measured import marker
 
 
 def main() -> None:
@@ -77,7 +70,7 @@ def main() -> None:
                   f" {r['hop_mode']}, F_Md {r['F_Md_vibration'] * 1e3:.3g} mN"
                   + (f", band {r.get('margin_modes')}" if band else ""))
     print()
-    print(marker(argv))
+    print(marker(f"design_ryugu.py{argv}"))
     print("| design | m_e (kg) | r_e (mm) | k1 (N m/rad) | k2 (N m/rad) | h0 (mm) | phi0 (deg) |"
           " omega_vib (Hz) | F_Md vib (mN) | vibration | speed (mm/s) | hop | hop distance"
           " (m) |" + "".join(f" {o} |" for o in extra)
@@ -97,7 +90,7 @@ def main() -> None:
     v, h = bimodal.vibration_preset(), bimodal.hopping_preset()
     rods = {"k1": v.elastic.k1, "k2": v.elastic.k2, "h0": v.elastic.h0,
             "phi0": v.elastic.phi0, "omega_vib": v.command.omega_Md}
-    print(marker(argv))
+    print(marker(f"design_ryugu.py{argv}"))
     print("| weight | m_e r_e (kg m) | F_Md vib | vibration run | hop | hop distance |"
           + (" band |" if band else ""))
     print("|---|---|---|---|---|---|" + "---|" * len(band))

@@ -19,6 +19,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from measured import marker
+
 CHILD = """
 import json, sys, time
 import bimodal
@@ -58,8 +60,6 @@ def main() -> None:
                 if (Path(tmp) / "serial").exists() else None
             rows.append((ex, res, total, load, same))
     base = next((r[1]["wall"] for r in rows if r[0] == "serial"), None)
-    from bimodal.core import source_digest
-    from bimodal.model.params import presets_digest
 
     print(f"{a.body}, budget {a.budget}, seed {a.seed}, {a.workers} workers")
     argv = "".join(f" --{k} {v}" for k, v, d in (("body", a.body, "ryugu"),
@@ -67,8 +67,7 @@ def main() -> None:
                                                   ("executors", a.executors,
                                                    "serial,process,dask"),
                                                   ("workers", a.workers, 2)) if v != d)
-    print(f"<!-- measured: benchmarks/design_scaling.py{argv}, core sha256"
-          f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    print(marker(f"design_scaling.py{argv}"))
     print("| executor | designs | wall (s) | process incl. start (s) | summed design time (s) |"
           " speed-up | load before | outputs as serial |")
     print("|---|---|---|---|---|---|---|---|")

@@ -26,17 +26,11 @@ import re
 import time
 from pathlib import Path
 
+from measured import marker
+
 DROPS = (1e-3, 1e-2, 1e-1)
 DTS = (1e-4, 5e-5, 2.5e-5)
 
-
-def marker(argv: str = "") -> str:
-    """The line a doc carries above a table this script printed (tests/test_doc_tables.py)."""
-    from bimodal.core import source_digest
-    from bimodal.model.params import presets_digest
-
-    return (f"<!-- measured: benchmarks/energy_residuals.py{argv},"
-            f" core sha256 {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
 
 
 def _negative(r):
@@ -88,7 +82,7 @@ def main() -> None:
     argv = (f" --only {args.only}" if args.only else "") + (
         " --dt " + " ".join(f"{d:g}" for d in args.dt) if args.dt else "") + (
         " --before FILE" if args.before else "")
-    print(marker(argv))
+    print(marker(f"energy_residuals.py{argv}"))
     if args.before:
         old = _read_before(args.before)
         print(f"| run | dt (s) | losses | drive work | residual before (core {old}) | residual |"

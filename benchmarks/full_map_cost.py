@@ -21,6 +21,8 @@ import sys
 import time
 from pathlib import Path
 
+from measured import marker
+
 ROOT = Path(__file__).resolve().parents[1]
 LOG = ROOT / "docs/identification/geometry.toml.checkpoint.jsonl"
 OWN = {"wall_time", "T_Md", "ramp_time", "duration", "capped", "flat", "index",
@@ -30,10 +32,9 @@ OWN = {"wall_time", "T_Md", "ramp_time", "duration", "capped", "flat", "index",
 def main(argv: list[str]) -> int:
     import numpy as np
 
-    from bimodal.core import source_digest
     from bimodal.lab import geometry_claims as gc
     from bimodal.lab import geometry_space as gs
-    from bimodal.model.params import hopping_preset, presets_digest
+    from bimodal.model.params import hopping_preset
     from bimodal.model.vocabulary import decode
     from bimodal.sweep import reduce_members, sweep, with_phase_axis
 
@@ -53,8 +54,7 @@ def main(argv: list[str]) -> int:
     modes = decode(runs["mode"]).values.astype(str)
     sim = runs["end_time"].values
     wt = runs["wall_time"].values
-    print(f"<!-- measured: benchmarks/full_map_cost.py --candidate {a.candidate}, core sha256"
-          f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    print(marker(f"full_map_cost.py --candidate {a.candidate}"))
     print("| mode of the run | runs | simulated s | share of the cells' wall time |")
     print("|---|---|---|---|")
     for m in sorted(set(modes.ravel()), key=lambda m: -sim[modes == m].sum()):

@@ -21,6 +21,8 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from measured import marker
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -38,11 +40,10 @@ def _same(a: dict, b: dict) -> bool:
 
 def main(argv: list[str]) -> int:
     from bimodal.analysis.paper import CLAIMS
-    from bimodal.core import source_digest
     from bimodal.lab import geometry_claims as gc
     from bimodal.lab import geometry_space as gs
     from bimodal.model.config_io import apply_overrides, load_config
-    from bimodal.model.params import hopping_preset, presets_digest, vibration_preset
+    from bimodal.model.params import hopping_preset, vibration_preset
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--log", default=str(ROOT / "docs/identification"
@@ -82,8 +83,7 @@ def main(argv: list[str]) -> int:
                         f" {'the same verdicts' if verdicts else '**other verdicts**'}, values"
                         f" within {worst:.2g} (relative)" + ("" if exact or verdicts else
                                                              " **DIFFERS**"))
-    print(f"<!-- measured: benchmarks/identification_table.py, core sha256"
-          f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    print(marker("identification_table.py"))
     print("| claim | paper | " + " | ".join(robots) + " | band |")
     print("|---|---|---|---|---|")
     for key in gc.SCORED:

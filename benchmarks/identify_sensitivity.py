@@ -20,12 +20,12 @@ import sys
 import time
 from concurrent.futures import ProcessPoolExecutor
 
+from measured import marker
+
 
 def main(argv: list[str]) -> int:
-    from bimodal.core import source_digest
     from bimodal.lab import geometry_claims as gc
     from bimodal.lab import geometry_space as gs
-    from bimodal.model.params import presets_digest
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("geometry", nargs="?")
@@ -51,8 +51,7 @@ def main(argv: list[str]) -> int:
         return 1
     base = recs[0]["claims"]
     src = f" {a.geometry}" if a.geometry else ""
-    print(f"<!-- measured: benchmarks/identify_sensitivity.py{src} --step {a.step:g}, core"
-          f" sha256 {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    print(marker(f"identify_sensitivity.py{src} --step {a.step:g}"))
     print("| claim | at the candidate | " + " | ".join(
         f"{n} +-{a.step * (hi - lo) * (1e3 if gs.UNITS[n] == 'mm' else 1):.3g}"
         f"{' mm' if gs.UNITS[n] == 'mm' else ''}" for n, (lo, hi) in zip(gs.NAMES, box,

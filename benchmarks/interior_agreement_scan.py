@@ -38,6 +38,8 @@ import sys
 import time
 from pathlib import Path
 
+from measured import marker
+
 ROOT = Path(__file__).resolve().parents[1]
 LOG = ROOT / "docs/identification/geometry.toml.checkpoint.jsonl"
 KNOWN = ROOT / "docs/identification/edition2_full_map.jsonl"
@@ -48,15 +50,12 @@ CELL = re.compile(r"\(([\d.]+) N, ([\d.]+) mN m\) ([\w-]+) ([\d.]+)")
 
 def doc_marker(script: str, path: Path) -> str:
     """The docs' marker of a table this script's ``--run PATH --print`` printed."""
-    from bimodal.core import source_digest
-    from bimodal.model.params import presets_digest
 
     try:
         shown = path.resolve().relative_to(ROOT)
     except ValueError:
         shown = path
-    return (f"<!-- measured: benchmarks/{script} --run {shown} --print, core sha256"
-            f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    return marker(f"{script} --run {shown} --print")
 
 
 def read_jsonl(path: Path) -> list[dict]:

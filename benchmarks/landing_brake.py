@@ -31,13 +31,13 @@ import math
 import sys
 import time
 
+from measured import marker
+
 
 def main() -> None:
     import numpy as np
 
     from bimodal import hopping_preset
-    from bimodal.core import source_digest
-    from bimodal.model.params import presets_digest
     from bimodal.planning.landing import LandingControl, controlled_hop
     from bimodal.planning.stall import full_ramp_time
     from bimodal.planning.surrogate import planning_config, tipped_over
@@ -138,12 +138,12 @@ def main() -> None:
              f"{args.rms * 1e3:g} mm RMS x {len(grounds)}")
     extra = ("" if args.ground == "flat" else
              f" --rms {args.rms:g} --terrain-seeds {' '.join(map(str, args.terrain_seeds))}")
-    print(f"<!-- measured: benchmarks/landing_brake.py --ground {args.ground}{extra}"
-          f" --phases {args.phases} --brakes {' '.join(f'{b:g}' for b in args.brakes)}"
-          f"{' --no-respin' if not respin else ''}"
-          f"{f' --window {args.window:g}' if args.window else ''}"
-          f"{' --aim-landing' if args.aim_landing else ''} --commands {' '.join(args.commands)},"
-          f" core sha256 {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    print(marker(f"landing_brake.py --ground {args.ground}{extra}"
+                 f" --phases {args.phases} --brakes {' '.join(f'{b:g}' for b in args.brakes)}"
+                 f"{' --no-respin' if not respin else ''}"
+                 f"{f' --window {args.window:g}' if args.window else ''}"
+                 f"{' --aim-landing' if args.aim_landing else ''}"
+                 f" --commands {' '.join(args.commands)}"))
     print("| ground | F_Md (N) | T_Md (mN m) | brake (mN m) | upright | advance (m), mean ± sd"
           " | touch-down to rotor stopped (s), mean [max] | duration (s), mean"
           " | energy drawn (J), mean | flights, mean |")

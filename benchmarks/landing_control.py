@@ -28,6 +28,8 @@ import math
 import sys
 import time
 
+from measured import marker
+
 
 def _x_at(sim, t: float) -> float:
     import numpy as np
@@ -40,8 +42,6 @@ def main() -> None:
     import numpy as np
 
     from bimodal import hopping_preset
-    from bimodal.core import source_digest
-    from bimodal.model.params import presets_digest
     from bimodal.planning.executor import _segment, _settle
     from bimodal.planning.landing import controlled_hop, wrap
     from bimodal.planning.surrogate import planning_config, stop_time, tipped_over
@@ -118,9 +118,8 @@ def main() -> None:
              f"{args.height * 1e3:g} mm step, {args.gap * 1e3:g} mm gap")
     cmds = " ".join(args.commands)
     extra = "" if face is None else f" --height {args.height:g} --gap {args.gap:g}"
-    print(f"<!-- measured: benchmarks/landing_control.py --ground {args.ground}{extra}"
-          f" --phases {args.phases} --commands {cmds}, core sha256 {source_digest()[:12]},"
-          f" presets sha256 {presets_digest()[:12]} -->")
+    print(marker(f"landing_control.py --ground {args.ground}{extra} --phases {args.phases}"
+                 f" --commands {cmds}"))
     print("| ground | F_Md (N) | T_Md (mN m) | hop | upright | upright and over | advance (m),"
           " mean ± sd | duration (s), mean | energy drawn (J), mean |")
     print("|---|---|---|---|---|---|---|---|---|")

@@ -35,6 +35,8 @@ import sys
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
+from measured import marker
+
 ROOT = Path(__file__).resolve().parents[1]
 LOG = ROOT / "docs/identification/geometry.toml.checkpoint.jsonl"
 DOC = ROOT / "docs/identification.md"
@@ -125,9 +127,7 @@ def _same(a: dict, b: dict) -> bool:
 
 def report(path: Path, can: list[dict], todo: list[dict], best: int) -> None:
     from bimodal.analysis import map_claims as mc
-    from bimodal.core import source_digest
     from bimodal.lab import geometry_claims as gc
-    from bimodal.model.params import presets_digest
 
     recs = read_run(path)
     full = {r["flat"]: r for r in recs if r["mode"] == "full" and r["status"] == "ok"}
@@ -138,8 +138,7 @@ def report(path: Path, can: list[dict], todo: list[dict], best: int) -> None:
         shown = path.resolve().relative_to(ROOT)
     except ValueError:
         shown = path
-    mark = (f"<!-- measured: benchmarks/map_claims_full_rescore.py --run {shown} --print, core"
-            f" sha256 {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    mark = marker(f"map_claims_full_rescore.py --run {shown} --print")
     print(mark)
     print("| candidate | roots s (mm) | passed in the log | passed, full map |"
           " " + " | ".join(k.replace("map_", "").replace("exp_", "exp ") for k in map_keys)

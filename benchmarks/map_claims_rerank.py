@@ -24,6 +24,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from measured import marker
+
 ROOT = Path(__file__).resolve().parents[1]
 EDGE = ("map_interior_agreement", "map_hopping_above_vibration")
 
@@ -31,10 +33,9 @@ EDGE = ("map_interior_agreement", "map_hopping_above_vibration")
 def main(argv: list[str]) -> int:
     from bimodal.analysis import map_claims as mc
     from bimodal.analysis.paper import CLAIMS
-    from bimodal.core import source_digest
     from bimodal.lab import geometry_claims as gc
     from bimodal.lab import geometry_space as gs
-    from bimodal.model.params import hopping_preset, presets_digest, vibration_preset
+    from bimodal.model.params import hopping_preset, vibration_preset
     from bimodal.sweep import majority_view, sweep
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -67,8 +68,7 @@ def main(argv: list[str]) -> int:
         rows.append((r, claims))
     wall = time.perf_counter() - t0
     map_keys = [k for k in gc.SCORED if k in mc.MAP_CLAIMS or k in mc.EXPERIMENT_CLAIMS]
-    print(f"<!-- measured: benchmarks/map_claims_rerank.py --top {a.top}, core sha256"
-          f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    print(marker(f"map_claims_rerank.py --top {a.top}"))
     print("| candidate | roots s (mm) | passed on the proxy | passed, map claims on the full map |"
           " " + " | ".join(k.replace("map_", "").replace("exp_", "exp ") for k in map_keys)
           + " | ensemble claims failed |")
@@ -86,8 +86,7 @@ def main(argv: list[str]) -> int:
               + (", ".join(vib_fail) or "none") + " |")
     # the proxy's verdicts (re-scored here) against the full map's, claim by claim: is the
     # proxy valid over the candidates the search ranked best?
-    print(f"\n<!-- measured: benchmarks/map_claims_rerank.py --top {a.top}, core sha256"
-          f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    print("\n" + marker(f"map_claims_rerank.py --top {a.top}"))
     print("| map claim | pass on the proxy | pass on the full map |"
           " same verdict |")
     print("|---|---|---|---|")

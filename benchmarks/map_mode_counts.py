@@ -21,6 +21,7 @@ import json
 import time
 
 import numpy as np
+from measured import marker
 
 from bimodal.model.params import hopping_preset
 from bimodal.sweep import decode, load_map, sweep
@@ -67,13 +68,10 @@ def velocities(ds) -> list[str]:
 
 def table(c: dict[str, dict[str, int]], how: str) -> list[str]:
     """The counts as a markdown table under its measured marker (tests/test_doc_tables.py)."""
-    from bimodal.core import source_digest
-    from bimodal.model.params import presets_digest
     from bimodal.model.vocabulary import Mode
 
     names = [m.value for m in Mode if any(m.value in n for n in c.values())]
-    out = [f"<!-- measured: benchmarks/map_mode_counts.py {how}, core sha256"
-           f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->",
+    out = [marker(f"map_mode_counts.py {how}"),
            "| members | " + " | ".join(names) + " |",
            "|---|" + "---|" * len(names)]
     label = {"map": "whole map",

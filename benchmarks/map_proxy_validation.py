@@ -16,14 +16,15 @@ from __future__ import annotations
 import sys
 import time
 
+from measured import marker
+
 
 def main(argv: list[str]) -> int:
     from bimodal.analysis import map_claims as mc
     from bimodal.analysis.paper import CLAIMS
-    from bimodal.core import source_digest
     from bimodal.lab import geometry_claims as gc
     from bimodal.model.config_io import load_config
-    from bimodal.model.params import hopping_preset, presets_digest
+    from bimodal.model.params import hopping_preset
     from bimodal.sweep import majority_view, sweep
 
     hop = hopping_preset()
@@ -42,8 +43,7 @@ def main(argv: list[str]) -> int:
     measures.update(mc.measure_experiment(exp))
     t_full = time.perf_counter() - t0
     src = f" {argv[0]}" if argv else ""
-    print(f"<!-- measured: benchmarks/map_proxy_validation.py{src}, core sha256"
-          f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    print(marker(f"map_proxy_validation.py{src}"))
     print("| claim | proxy (6 x 9 cells, 4 phases; 25 conditions, 4 phases) | full (21 x 21,"
           " 8 phases; 25 conditions, 8 phases) | same verdict |")
     print("|---|---|---|---|")

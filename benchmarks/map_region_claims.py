@@ -19,9 +19,10 @@ import argparse
 import time
 from pathlib import Path
 
+from measured import marker
+
 from bimodal.analysis import map_claims as mc
 from bimodal.analysis.paper import CLAIMS
-from bimodal.core import source_digest
 from bimodal.model.params import hopping_preset
 from bimodal.sweep import decode, load_map, sweep
 
@@ -75,10 +76,8 @@ def main(argv: list[str] | None = None) -> None:
         m, g = maps(a.map, a.phases, a.workers)
         how = f"--map {a.map} --phases {a.phases}"
     wall = time.perf_counter() - t0
-    from bimodal.model.params import presets_digest
 
-    print(f"<!-- measured: benchmarks/map_region_claims.py {how}, core sha256"
-          f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    print(marker(f"map_region_claims.py {how}"))
     print("\n".join(table(m, g)))
     major = decode(g["mode_majority"]).transpose("torque", "force")
     prob = g["mode_probability"].transpose("torque", "force").values

@@ -22,6 +22,8 @@ import math
 import time
 from concurrent.futures import ProcessPoolExecutor
 
+from measured import marker
+
 STEPS = (1e-4, 5e-5, 2.5e-5)
 
 
@@ -39,8 +41,6 @@ def _height(args: tuple[float, float, float]) -> tuple[float, str]:
 def main() -> None:
     import numpy as np
 
-    from bimodal.core import source_digest
-    from bimodal.model.params import presets_digest
 
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--phases", type=int, default=32)
@@ -56,8 +56,7 @@ def main() -> None:
             rows[dt] = (np.array([h for h, _ in got]), [m for _, m in got])
     wall = time.perf_counter() - t0
     args = f" --phases {a.phases}" + ("" if a.duration == 20.0 else f" --duration {a.duration:g}")
-    print(f"<!-- measured: benchmarks/micro_hop_convergence.py{args}, core sha256"
-          f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    print(marker(f"micro_hop_convergence.py{args}"))
     print("| dt (s) | members | micro-hopping | mean (mm) | sd (mm) | se of the mean (mm) |"
           " within 1-3 mm | change from the coarser step / combined se |")
     print("|---|---|---|---|---|---|---|---|")

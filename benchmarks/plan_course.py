@@ -48,6 +48,8 @@ import math
 import sys
 import time
 
+from measured import marker
+
 DISTANCE = 0.9
 STEP_X = 0.3
 ROUGH_L = 0.01
@@ -133,8 +135,7 @@ def main() -> None:
     from pathlib import Path
 
     from bimodal import hopping_preset
-    from bimodal.core import source_digest
-    from bimodal.model.params import Terrain, presets_digest
+    from bimodal.model.params import Terrain
     from bimodal.model.terrain import rough_with_step, write_profile_csv
     from bimodal.planning import load_or_build
     from bimodal.planning.hop_choice import DEFAULT_HOP_CHOICE
@@ -275,9 +276,7 @@ def main() -> None:
         if args.rough_correlation_length is not None:
             flag += f" --rough-correlation-length {ell:g}"
     first = f" --first-seed {args.first_seed}" if args.first_seed else ""
-    print(f"<!-- measured: benchmarks/plan_course.py --seeds {seeds}{first} --heights {hs}{flag},"
-          f" core sha256 {source_digest()[:12]}, presets sha256"
-          f" {presets_digest()[:12]} -->")
+    print(marker(f"plan_course.py --seeds {seeds}{first} --heights {hs}{flag}"))
     print("| step | policy | success | tipped | error (mm), median [min, max] | time (s),"
           " mean ± sd | energy (J), mean ± sd | hops per trip |")
     print("|---|---|---|---|---|---|---|---|")

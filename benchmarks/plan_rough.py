@@ -25,11 +25,11 @@ import argparse
 import sys
 import time
 
+from measured import marker
+
 
 def main() -> None:
     from bimodal import hopping_preset
-    from bimodal.core import source_digest
-    from bimodal.model.params import presets_digest
     from bimodal.planning import Policy, load_or_build, run_closed_loop
     from bimodal.planning.hop_choice import DEFAULT_HOP_CHOICE, HOP_CHOICES
     from bimodal.planning.surrogate import class_map_inputs
@@ -92,8 +92,7 @@ def main() -> None:
                                                     ("distance", args.distance, 1.0))
                     if v != d) + (" --stall-hops" if args.stall_hops else "") + (
         f" --hop-choice {args.hop_choice}" if args.hop_choice != DEFAULT_HOP_CHOICE else "")
-    print(f"<!-- measured: benchmarks/plan_rough.py --terrain-seeds {seeds}{extra}, core sha256"
-          f" {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
+    print(marker(f"plan_rough.py --terrain-seeds {seeds}{extra}"))
     print("| terrain seed | status | error (mm) | error (%) | within 5 % | time (s) | energy (J)"
           " | segments | hops | stalls | largest miss of a segment (mm, in its spreads)"
           " | forecast P(within 2 mm) | forecast 90 % interval (mm) |")

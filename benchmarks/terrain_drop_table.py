@@ -21,6 +21,7 @@ import argparse
 import time
 
 import numpy as np
+from measured import marker
 
 PREVIOUS = {"body.com_x": 0.00185, "body.com_y": -0.01817, "motor.axis_x": -0.00232,
             "motor.axis_y": -0.04314, "motor.theta_M0": 2.098,
@@ -35,14 +36,6 @@ ROWS = [("flat, 1 cm", {}, 0.01),
                                         "terrain.correlation_length": 1e-2}, 0.1)]
 
 
-def marker(argv: str) -> str:
-    """The line a doc carries above a table this script printed (tests/test_doc_tables.py)."""
-    from bimodal.core import source_digest
-    from bimodal.model.params import presets_digest
-
-    return (f"<!-- measured: benchmarks/terrain_drop_table.py{argv},"
-            f" core sha256 {source_digest()[:12]}, presets sha256 {presets_digest()[:12]} -->")
-
 
 def landing() -> None:
     from bimodal import simulate, vibration_preset
@@ -51,7 +44,7 @@ def landing() -> None:
     base = vibration_preset(0.219).replace(**{"command.omega_Md": 0.0, "sim.duration": 60.0,
                                               "sim.output_dt": 1e-2})
     rest = static_equilibrium(base)["y"]
-    print(marker(" --landing"))
+    print(marker("terrain_drop_table.py --landing"))
     print("| drop (mm) | dt (s) | final CoM height (mm) | rest (mm) | corner touching at the"
           " end | largest energy rise (M g h) |")
     print("|---|---|---|---|---|---|")

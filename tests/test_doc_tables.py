@@ -59,3 +59,21 @@ def test_the_marker_is_followed_by_a_table():
         following = lines.splitlines()[line:line + 3]
         assert any(x.lstrip().startswith("|") for x in following), (
             f"{doc}:{line}: the marker is not right above a table")
+
+
+def test_the_benchmarks_build_their_markers_in_one_place():
+    # benchmarks/measured.py writes the marker this file reads; a script that spelled it
+    # out itself would drift from it unseen
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("measured", ROOT / "benchmarks/measured.py")
+    measured = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(measured)
+    m = MARKER.fullmatch(measured.marker("plan_rough.py --terrain-seeds 0 1"))
+    assert m and m.group(1, 2) == ("benchmarks/plan_rough.py", " --terrain-seeds 0 1")
+    from bimodal.model.params import presets_digest
+
+    assert m.group(3, 4) == (source_digest()[:12], presets_digest()[:12])
+    spelled = [p.name for p in sorted((ROOT / "benchmarks").glob("*.py"))
+               if p.name != "measured.py" and "source_digest()[:12]" in p.read_text()]
+    assert not spelled, f"these build their own marker: {spelled}"

@@ -23,8 +23,8 @@ from test_plan_stall import GRID, overpredicting_map
 
 
 def here(F: float, p: float, adv: float, sd: float, dur: float = 50.0,
-         advances: tuple[float, ...] = ()) -> ch.HopHere:
-    return ch.HopHere(F, 0.08, 1.0, p, adv, sd, 5.0, dur, advances, ())
+         advances: tuple[float, ...] = ()) -> ch.ProbedHop:
+    return ch.ProbedHop(F, 0.08, 1.0, True, p, adv, sd, 5.0, dur, advances, ())
 
 
 def test_the_hop_is_the_most_successful_that_stops_short_of_the_goal():
@@ -59,7 +59,7 @@ def _hop_course(cfg, s, x_face: float, distance: float = 0.6) -> tp.Course:
     return tp.Course(cfg, distance, tp.start_x(cfg), s, [ob])
 
 
-def _stand_ins(monkeypatch, asked: list, choice: ch.HopHere | None):
+def _stand_ins(monkeypatch, asked: list, choice: ch.ProbedHop | None):
     def fake(sim, face, width, settle, landing=True, ctl=None, **kw):
         asked.append((sim.state.x, face, ctl))
         return [] if choice is None else [choice]
@@ -174,7 +174,7 @@ def test_the_class_prior_is_probed_once_at_the_first_stall_and_pooled(monkeypatc
     # prior's probes of the same command on the class grounds ran 0.2-1.0 m
     def h(advances, F=14.31):
         a = np.array(advances)
-        return st.StallHop(F, 0.132, 1.0, True, 1.0, float(a.mean()), float(a.std(ddof=1)),
+        return st.ProbedHop(F, 0.132, 1.0, True, 1.0, float(a.mean()), float(a.std(ddof=1)),
                            5.0, 50.0, tuple(advances), (True,) * len(advances))
 
     here_probes = [h((0.45, 0.5, 0.55, 0.5)), h((0.1, 0.12, 0.11, 0.09), F=2.0)]
@@ -200,7 +200,7 @@ def test_class_hop_probes_run_on_the_class_grounds_and_are_cached(monkeypatch, t
 
     def spy(sim, settle, phases=4, hops=()):
         seen.append((sim.config.terrain.seed, phases, hops))
-        return [st.StallHop(4.0, 0.132, 1.0, True, 1.0, 0.1, 0.01, 1.0, 10.0, (0.1,), (True,))]
+        return [st.ProbedHop(4.0, 0.132, 1.0, True, 1.0, 0.1, 0.01, 1.0, 10.0, (0.1,), (True,))]
 
     monkeypatch.setattr(st, "probe_stall_hops", spy)
     s = overpredicting_map()

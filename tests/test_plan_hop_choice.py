@@ -20,17 +20,17 @@ from bimodal.planning import stall as st
 
 
 def stall_hop(F: float, advances: tuple[float, ...], ok: tuple[bool, ...] | None = None,
-              dur: float = 50.0) -> st.StallHop:
+              dur: float = 50.0) -> st.ProbedHop:
     a = np.array(advances)
     ok = (True,) * len(a) if ok is None else ok
-    return st.StallHop(F, 0.132, 1.0, True, sum(ok) / len(ok), float(a.mean()),
+    return st.ProbedHop(F, 0.132, 1.0, True, sum(ok) / len(ok), float(a.mean()),
                        float(a.std(ddof=1)), 5.0, dur, tuple(advances), ok)
 
 
 def obstacle_hop(F: float, advances: tuple[float, ...], p: float = 1.0,
-                 dur: float = 50.0) -> ch.HopHere:
+                 dur: float = 50.0) -> ch.ProbedHop:
     a = np.array(advances)
-    return ch.HopHere(F, 0.08, 1.0, p, float(a.mean()), float(a.std(ddof=1)), 5.0, dur,
+    return ch.ProbedHop(F, 0.08, 1.0, True, p, float(a.mean()), float(a.std(ddof=1)), 5.0, dur,
                       tuple(advances), ())
 
 

@@ -36,8 +36,8 @@ def overpredicting_map() -> Surrogate:
 
 
 def hop(p: float, adv: float, sd: float = 0.01, dur: float = 20.0, en: float = 1.0,
-        F: float = 4.0) -> st.StallHop:
-    return st.StallHop(F, 0.132, 1.0, False, p, adv, sd, en, dur)
+        F: float = 4.0) -> st.ProbedHop:
+    return st.ProbedHop(F, 0.132, 1.0, False, p, adv, sd, en, dur)
 
 
 def test_the_stall_rule_counts_only_real_misses_in_a_row():
@@ -72,21 +72,21 @@ def test_the_choice_is_success_then_cost_per_metre_within_the_room():
 
 
 def test_the_spread_and_success_are_pooled_over_the_trips_stalls():
-    here = st.StallHop(10.0, 0.08, 0.4, True, 1.0, 0.12, 0.05, 10.0, 40.0,
+    here = st.ProbedHop(10.0, 0.08, 0.4, True, 1.0, 0.12, 0.05, 10.0, 40.0,
                        (0.06, 0.10, 0.14, 0.18), (True,) * 4)
     assert st.choose_stall_hop([here], 0.7, "time", choice="two-sd") == here
     # the same command ran on for a metre at an earlier stall: its pooled spread does not
     # fit 0.7 m any more
-    wide = st.StallHop(10.0, 0.08, 0.4, True, 0.5, 0.8, 0.9, 30.0, 60.0,
+    wide = st.ProbedHop(10.0, 0.08, 0.4, True, 0.5, 0.8, 0.9, 30.0, 60.0,
                        (0.1, 0.2, 0.9, 2.0), (True, True, False, False))
     assert st.choose_stall_hop([here], 0.7, "time", [[wide]], choice="two-sd") is None
     assert st.choose_stall_hop([here], 10.0, "time", [[wide]], choice="two-sd") == here
     # another command's history does not count
-    other = st.StallHop(4.0, 0.132, 0.2, False, 0.0, 0.0, 0.0, 1.0, 20.0,
+    other = st.ProbedHop(4.0, 0.132, 0.2, False, 0.0, 0.0, 0.0, 1.0, 20.0,
                         (0.0,) * 4, (False,) * 4)
     assert st.choose_stall_hop([here], 0.7, "time", [[other]], choice="two-sd") == here
     # a command that mostly failed before is not trusted on one good stall
-    failed = st.StallHop(10.0, 0.08, 0.4, True, 0.0, 0.12, 0.05, 10.0, 40.0,
+    failed = st.ProbedHop(10.0, 0.08, 0.4, True, 0.0, 0.12, 0.05, 10.0, 40.0,
                          (0.06, 0.10, 0.14, 0.18), (False,) * 4)
     assert st.choose_stall_hop([here], 10.0, "time", [[failed], [failed]], choice="two-sd") is None
 

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -48,6 +47,7 @@ from bimodal.planning.hop_choice import (
 )
 from bimodal.planning.landing import LandingControl
 from bimodal.planning.obstacle_probe import HOP_COMMANDS, _cleared, full_ramp, hop_segment
+from bimodal.planning.probed_hop import ProbedHop
 from bimodal.planning.stall import _at_phase
 from bimodal.planning.surrogate import tipped_over
 from bimodal.simulation.simulator import Simulator
@@ -56,30 +56,10 @@ REPROBE_PHASES = 4
 """Rotor angles each hop is probed from again (2 pi k / REPROBE_PHASES)."""
 
 
-@dataclass(frozen=True)
-class HopHere:
-    """A hop command probed from the state reached in front of (or across) an obstacle."""
-
-    F_Md: float
-    T_Md: float
-    t_brake: float
-    p_success: float
-    advance_m: float
-    advance_sd_m: float
-    energy_J: float
-    duration_s: float
-    advances: tuple[float, ...] = ()
-    successes: tuple[bool, ...] = ()
-
-    def upper(self, sd: float | None = None) -> float:
-        """Mean advance + 2 sd (``sd``: this spread, None: the probes' own) (m)."""
-        return self.advance_m + 2.0 * (self.advance_sd_m if sd is None else sd)
-
-
 def probe_hops_here(sim: Simulator, face: float, width: float, settle: float,
                     landing: bool = True, ctl: LandingControl | None = None,
                     commands: tuple[tuple[float, float], ...] = HOP_COMMANDS,
-                    phases: int = REPROBE_PHASES) -> list[HopHere]:
+                    phases: int = REPROBE_PHASES) -> list[ProbedHop]:
     """Every hop of ``commands`` (a full ramp; with ``landing`` the controller ``ctl``)
     from ``sim``'s current state (its rotor set to each of ``phases`` angles) on ``sim``'s
     own ground; success: upright with both rod tips past the face at ``face`` (step width
@@ -97,7 +77,7 @@ def probe_hops_here(sim: Simulator, face: float, width: float, settle: float,
             en.append(_energy(p.result()))
             du.append(float(p.t - state.t))
             ok.append(bool((not tipped_over(p.state.theta)) and _cleared(p, face, width)))
-        out.append(HopHere(F, T, tb, sum(ok) / phases, float(np.mean(adv)),
+        out.append(ProbedHop(F, T, tb, landing, sum(ok) / phases, float(np.mean(adv)),
                            float(np.std(adv, ddof=1)) if phases > 1 else 0.0,
                            float(np.mean(en)), float(np.mean(du)), tuple(adv), tuple(ok)))
     return out
@@ -111,10 +91,10 @@ def pooled_sd(command: tuple[float, float], here: float,
     return max(here, float(np.std(a, ddof=1)) if len(a) > 1 else 0.0)
 
 
-def choose_obstacle_hop(hops: list[HopHere], room: float, minimize: str,
+def choose_obstacle_hop(hops: list[ProbedHop], room: float, minimize: str,
                         earlier: Iterable[tuple[tuple[float, float], tuple[float, ...]]] = (),
                         choice: str = DEFAULT_HOP_CHOICE, band: float = 0.0
-                        ) -> HopHere | None:
+                        ) -> ProbedHop | None:
     """The hop to take over the obstacle with ``room`` m left to the goal (None: none of
     ``hops`` cleared it in any probe).
 
@@ -138,7 +118,7 @@ def choose_obstacle_hop(hops: list[HopHere], room: float, minimize: str,
     earlier = list(earlier)
     top = [h for h in hops if h.p_success == best]
 
-    def cost(h: HopHere) -> float:
+    def cost(h: ProbedHop) -> float:
         return h.duration_s if minimize == "time" else h.energy_J
 
     if choice == "two-sd":

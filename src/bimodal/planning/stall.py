@@ -34,7 +34,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict
 from typing import Any
 
 import numpy as np
@@ -52,6 +52,7 @@ from bimodal.planning.hop_choice import (
     landing_odds,
 )
 from bimodal.planning.landing import LandingControl
+from bimodal.planning.probed_hop import ProbedHop
 from bimodal.simulation.simulator import SimState, Simulator
 
 STALL_FRACTION = 0.25
@@ -86,35 +87,6 @@ short with no hop small enough, docs/planning.md) and four small uncontrolled on
 mN m (ramp then brake; 4 and 6 N advance about 0.09 m and end upright in 8 of 8 phases on
 flat ground, docs/planning.md "Landing upright"; the hop scan found 1-8 N hops upright,
 3-15 cm), so that a stall near the goal has a hop that fits."""
-
-
-@dataclass(frozen=True)
-class StallHop:
-    """A hop command probed from a stall and what the probes saw of it."""
-
-    F_Md: float
-    T_Md: float
-    t_brake: float
-    landing: bool
-    p_success: float
-    advance_m: float
-    advance_sd_m: float
-    energy_J: float
-    duration_s: float
-    advances: tuple[float, ...] = ()
-    """Each probe's advance (m)."""
-    successes: tuple[bool, ...] = ()
-    """Each probe's success (upright and :data:`STALL_MIN_ADVANCE` ahead)."""
-
-    @property
-    def command(self) -> tuple[float, float, bool]:
-        """(F_Md, T_Md, landing)."""
-        return (self.F_Md, self.T_Md, self.landing)
-
-    def cost_per_m(self, minimize: str) -> float:
-        """Duration (s) or energy (J) per metre of mean advance."""
-        c = self.duration_s if minimize == "time" else self.energy_J
-        return c / self.advance_m if self.advance_m > 0 else math.inf
 
 
 class StallWatch:
@@ -172,7 +144,7 @@ def run_hop(sim: Simulator, F: float, T: float, landing: bool, settle: float) ->
 
 def probe_stall_hops(sim: Simulator, settle: float, phases: int = STALL_PHASES,
                      hops: tuple[tuple[float, float, bool], ...] = STALL_HOPS
-                     ) -> list[StallHop]:
+                     ) -> list[ProbedHop]:
     """Every hop of ``hops`` from ``sim``'s current state (its rotor set to each of
     ``phases`` angles), on ``sim``'s own ground. ``sim`` itself is not stepped."""
     from bimodal.planning.executor import _energy
@@ -191,7 +163,7 @@ def probe_stall_hops(sim: Simulator, settle: float, phases: int = STALL_PHASES,
             en.append(_energy(p.result()))
             du.append(p.t - state.t)
             ok.append(bool((not tipped_over(p.state.theta)) and a >= STALL_MIN_ADVANCE))
-        out.append(StallHop(F, T, full_ramp_time(sim.config, F, T), landing, sum(ok) / phases,
+        out.append(ProbedHop(F, T, full_ramp_time(sim.config, F, T), landing, sum(ok) / phases,
                             float(np.mean(adv)),
                             float(np.std(adv, ddof=1)) if phases > 1 else 0.0,
                             float(np.mean(en)), float(np.mean(du)),
@@ -207,11 +179,11 @@ CLASS_GROUNDS = 2
 def class_hop_probes(surrogate: Any, settle: float, cache: bool = True,
                      hops: tuple[tuple[float, float, bool], ...] = STALL_HOPS,
                      phases: int = STALL_PHASES, grounds: int = CLASS_GROUNDS
-                     ) -> list[StallHop]:
+                     ) -> list[ProbedHop]:
     """The hops of ``hops`` probed from rest (:func:`probe_stall_hops`) on the first
     ``grounds`` realizations of the crawl map's terrain class (``surrogate``'s config,
     ``terrain.seed`` = :data:`.surrogate.CLASS_SEEDS` k; grounds the trips never run on),
-    one :class:`StallHop` per command and ground: a prior of the hop's spread on that class
+    one :class:`ProbedHop` per command and ground: a prior of the hop's spread on that class
     of ground for :func:`choose_stall_hop`'s pool (four rotor angles from one stall state
     undersample a landing that runs on: docs/planning.md). Cached beside the map."""
     import hashlib
@@ -227,11 +199,11 @@ def class_hop_probes(surrogate: Any, settle: float, cache: bool = True,
     if cache and path.exists():
         try:
             raw = json.loads(path.read_text())
-            return [StallHop(**{**h, "advances": tuple(h["advances"]),
+            return [ProbedHop(**{**h, "advances": tuple(h["advances"]),
                                 "successes": tuple(h["successes"])}) for h in raw]
         except (ValueError, RecursionError, TypeError, KeyError):
             pass
-    out: list[StallHop] = []
+    out: list[ProbedHop] = []
     for k in range(grounds):
         cfg = planning_config(surrogate.config).replace(**{"terrain.seed": CLASS_SEEDS[k]})
         sim = Simulator(cfg)
@@ -245,9 +217,9 @@ def class_hop_probes(surrogate: Any, settle: float, cache: bool = True,
     return out
 
 
-def choose_stall_hop(hops: list[StallHop], room: float, minimize: str,
-                     earlier: list[list[StallHop]] | tuple = (), choice: str = DEFAULT_HOP_CHOICE,
-                     band: float = 0.0) -> StallHop | None:
+def choose_stall_hop(hops: list[ProbedHop], room: float, minimize: str,
+                     earlier: list[list[ProbedHop]] | tuple = (), choice: str = DEFAULT_HOP_CHOICE,
+                     band: float = 0.0) -> ProbedHop | None:
     """The hop to take from a stall with ``room`` m left to the goal, or None.
 
     ``earlier``: the probes of the trip's earlier stalls (and the class prior's). Each
@@ -295,7 +267,7 @@ def choose_stall_hop(hops: list[StallHop], room: float, minimize: str,
     return min(ok, key=lambda h: (-h.p_success, h.cost_per_m(minimize)))
 
 
-def _pool(hops: list[StallHop], earlier: list[list[StallHop]] | tuple
+def _pool(hops: list[ProbedHop], earlier: list[list[ProbedHop]] | tuple
           ) -> dict[tuple[float, float, bool], tuple[list[float], list[bool]]]:
     pool: dict[tuple[float, float, bool], tuple[list[float], list[bool]]] = {}
     for probes in [*earlier, hops]:
@@ -306,9 +278,9 @@ def _pool(hops: list[StallHop], earlier: list[list[StallHop]] | tuple
     return pool
 
 
-def choose_escape_hop(hops: list[StallHop], room: float, minimize: str,
-                      earlier: list[list[StallHop]] | tuple = (), band: float = 0.0
-                      ) -> StallHop | None:
+def choose_escape_hop(hops: list[ProbedHop], room: float, minimize: str,
+                      earlier: list[list[ProbedHop]] | tuple = (), band: float = 0.0
+                      ) -> ProbedHop | None:
     """``"band-escape"``'s hop out of a place the crawls cannot leave, ``room`` m short
     (outside the band ``band``): of the hops whose success here and pooled (with
     ``earlier``'s probes) are both at least :data:`STALL_MIN_SUCCESS`, the one of highest
@@ -346,7 +318,7 @@ class StallHopper:
     the target), the probes, the hop chosen (None: none qualified) and whether it ran)."""
 
     def __init__(self, minimize: str,
-                 prior: Callable[[], list[StallHop]] | None = None,
+                 prior: Callable[[], list[ProbedHop]] | None = None,
                  choice: str = DEFAULT_HOP_CHOICE, band: float = 0.0) -> None:
         self.minimize = minimize
         self.choice = check_hop_choice(choice)
@@ -354,7 +326,7 @@ class StallHopper:
         self.band = band
         """The trip's success band (m), for ``choice`` ``"band"``."""
         self.watch = StallWatch()
-        self.earlier: list[list[StallHop]] = []
+        self.earlier: list[list[ProbedHop]] = []
         self.stalls: list[dict[str, Any]] = []
         self._prior = prior
         """Called at the first stall or the first use of the pool (:meth:`load_prior`):
@@ -372,7 +344,7 @@ class StallHopper:
             self._prior = None
 
     def choose(self, sim: Simulator, settle: float, room: float, segment: int,
-               x_m: float) -> StallHop | None:
+               x_m: float) -> ProbedHop | None:
         """Probe the hops from ``sim``'s state (:func:`probe_stall_hops`) and choose one
         with ``room`` m left (:func:`choose_stall_hop`); the stall is recorded."""
         self.load_prior()
@@ -405,7 +377,7 @@ class StallHopper:
         return (all(st["hop"] is None and st["room_m"] > self.band for st in last)
                 and max(xs) - min(xs) <= self.band)
 
-    def hop(self, sim: Simulator, h: StallHop, settle: float) -> None:
+    def hop(self, sim: Simulator, h: ProbedHop, settle: float) -> None:
         """Run the hop chosen at the last stall (:func:`run_hop`)."""
         self.stalls[-1]["taken"] = True
         run_hop(sim, h.F_Md, h.T_Md, h.landing, settle)

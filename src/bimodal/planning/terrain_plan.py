@@ -68,7 +68,7 @@ from bimodal.planning.course_crawl import (  # noqa: F401 (re-exported)
     _forces_before,
     _restrict,
 )
-from bimodal.planning.course_hops import HopHere, choose_obstacle_hop, probe_hops_here
+from bimodal.planning.course_hops import choose_obstacle_hop, probe_hops_here
 from bimodal.planning.executor import PlanResult, SegmentRecord, _energy, _finish
 from bimodal.planning.ground_ahead import (  # noqa: F401 (re-exported: the CLI, tests)
     MIN_RISE,
@@ -99,6 +99,7 @@ from bimodal.planning.obstacle_probe import (  # noqa: F401 (re-exported: the CL
     probe_hops,
 )
 from bimodal.planning.planner import Policy, check_inputs
+from bimodal.planning.probed_hop import ProbedHop
 from bimodal.planning.stall import StallHopper, class_hop_probes
 from bimodal.planning.surrogate import Surrogate, planning_config, tipped_over
 from bimodal.simulation.simulator import Simulator
@@ -244,7 +245,7 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
 
     reprobes: list[dict[str, Any]] = []
 
-    def probe_again(block: Obstacle) -> HopHere | None:
+    def probe_again(block: Obstacle) -> ProbedHop | None:
         """The obstacle's hops probed again from the state reached (:mod:`.course_hops`),
         the choice among them pooled with the trip's earlier probes; recorded."""
         probes = probe_hops_here(sim, block.x, width, s.grid.settle, True,

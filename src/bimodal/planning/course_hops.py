@@ -78,8 +78,8 @@ def probe_hops_here(sim: Simulator, face: float, width: float, settle: float,
             du.append(float(p.t - state.t))
             ok.append(bool((not tipped_over(p.state.theta)) and _cleared(p, face, width)))
         out.append(ProbedHop(F, T, tb, landing, sum(ok) / phases, float(np.mean(adv)),
-                           float(np.std(adv, ddof=1)) if phases > 1 else 0.0,
-                           float(np.mean(en)), float(np.mean(du)), tuple(adv), tuple(ok)))
+                             float(np.std(adv, ddof=1)) if phases > 1 else 0.0,
+                             float(np.mean(en)), float(np.mean(du)), tuple(adv), tuple(ok)))
     return out
 
 

@@ -164,10 +164,10 @@ def probe_stall_hops(sim: Simulator, settle: float, phases: int = STALL_PHASES,
             du.append(p.t - state.t)
             ok.append(bool((not tipped_over(p.state.theta)) and a >= STALL_MIN_ADVANCE))
         out.append(ProbedHop(F, T, full_ramp_time(sim.config, F, T), landing, sum(ok) / phases,
-                            float(np.mean(adv)),
-                            float(np.std(adv, ddof=1)) if phases > 1 else 0.0,
-                            float(np.mean(en)), float(np.mean(du)),
-                            tuple(float(a) for a in adv), tuple(ok)))
+                             float(np.mean(adv)),
+                             float(np.std(adv, ddof=1)) if phases > 1 else 0.0,
+                             float(np.mean(en)), float(np.mean(du)),
+                             tuple(float(a) for a in adv), tuple(ok)))
     return out
 
 
@@ -200,7 +200,7 @@ def class_hop_probes(surrogate: Any, settle: float, cache: bool = True,
         try:
             raw = json.loads(path.read_text())
             return [ProbedHop(**{**h, "advances": tuple(h["advances"]),
-                                "successes": tuple(h["successes"])}) for h in raw]
+                                 "successes": tuple(h["successes"])}) for h in raw]
         except (ValueError, RecursionError, TypeError, KeyError):
             pass
     out: list[ProbedHop] = []

@@ -197,3 +197,22 @@ def test_a_stall_hop_lands_on_the_ground_line_over_the_body_and_brakes_firmer():
     assert ctl.ground_window == cfg.body.width == 0.15
     assert ctl.ground_T == st.STALL_GROUND_T == 3.0e-3 > LandingControl().ground_T
     assert ctl.respin and not ctl.aim_landing
+
+
+def test_a_stalled_trip_on_rough_ground_says_how_to_hop_out():
+    from types import SimpleNamespace
+
+    from bimodal.cli.plan import stall_hint
+
+    def trip(status, error_m):
+        return SimpleNamespace(status=status, error_m=error_m, distance_m=1.0)
+
+    # seed 0's trip without the stall hops: 40 segments, 806 mm short
+    note = stall_hint(trip("max-segments", -0.806), "rough", False)
+    assert note and "806 mm short on rough ground" in note and "--stall-hops" in note
+    assert "\n" not in note
+    # none with the stall hops, on flat ground, inside the band, or ended otherwise
+    assert stall_hint(trip("max-segments", -0.806), "rough", True) is None
+    assert stall_hint(trip("max-segments", -0.806), "flat", False) is None
+    assert stall_hint(trip("max-segments", -0.04), "rough", False) is None
+    assert stall_hint(trip("tipped", -0.806), "rough", False) is None

@@ -122,6 +122,24 @@ def plan(
                    f" tip-over {fc.p_tipped:.2f}; arrival error 90 % in [{lo * 1e3:+.2f}, {hi * 1e3:+.2f}] mm"
                    f" (the plan's segment models, before the trip)")
     _echo_trip(res, payload.get("naive", []), s.source, out, torque_width=5)
+    hint = stall_hint(res, cfg.terrain.kind, stall_hops)
+    if hint:
+        typer.echo(hint, err=True)
+
+
+def stall_hint(res, terrain_kind: str, stall_hops: bool) -> str | None:
+    """A note for a 1-D trip that ran out of segments short of its 5 % band on textured
+    ground without the stall hops (the crawls stall at the bumps), else None."""
+    from bimodal.planning.hop_choice import BAND_FRACTION
+
+    if (stall_hops or terrain_kind == "flat" or res.status != "max-segments"
+            or res.error_m >= -BAND_FRACTION * res.distance_m):
+        return None
+    return (f"note: the trip ended {-res.error_m * 1e3:.0f} mm short on {terrain_kind} ground, its"
+            " crawls stalled; --stall-hops hops out of the stalls (within 5 % of 1 m on 2 mm"
+            " RMS rough ground: 6 of 12 grounds with the default --hop-choice, 17 of 20 with"
+            " --hop-choice band or band-escape; docs/planning.md, 'The rough trip with stall"
+            " hops')")
 
 
 def _load_map(cfg, grid, rebuild: bool, workers: int | None, as_json: bool):

@@ -61,7 +61,7 @@ def test_the_class_map_counts_each_realization_as_members():
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason="documented gap (docs/planning.md, 'Limits'): on 2 mm RMS"
                    " rough ground the crawls stall (seed 0: -806 mm of 1 m); the stall hops"
-                   " (planning/stall.py, off by default) arrive on 6 of 12 seeds with the"
+                   " (planning/stall.py, off by default) arrive on 11 of 20 seeds with the"
                    " two-sd choice, 17 of 20 with band or band-escape, neither on seed 0")
 def test_the_rough_trip_arrives_within_5_percent():
     from bimodal.planning import plan

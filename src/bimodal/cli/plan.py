@@ -34,7 +34,7 @@ def plan(
     workers: Annotated[int | None, typer.Option(help="processes for building the planning map (default: usable cores)")] = None,
     terrain: Annotated[Path | None, typer.Option(metavar="FILE", help="TOML file with a [terrain] table: plan over that ground, crawling where crawling passes and hopping over what it cannot (docs/planning.md, Terrain)")] = None,
     policy: Annotated[str, typer.Option(help="with --terrain: planned, or a baseline: crawl-only, hop-only, scripted")] = "planned",
-    stall_hops: Annotated[bool, typer.Option("--stall-hops", help="hop out of a stall of the executed crawls (docs/planning.md, Stalls; off by default: within 5 % of 1 m on 2 mm RMS rough ground on 6 of 12 terrain seeds with two-sd, 17 of 20 with band or band-escape); not with --terrain")] = False,
+    stall_hops: Annotated[bool, typer.Option("--stall-hops", help="hop out of a stall of the executed crawls (docs/planning.md, Stalls; off by default: within 5 % of 1 m on 2 mm RMS rough ground on 11 of 20 terrain seeds with two-sd, 17 of 20 with band or band-escape); not with --terrain")] = False,
     hop_choice: Annotated[str | None, typer.Option(help="with --stall-hops or --terrain: how a stall hop (and the course's re-probed obstacle hop) is chosen, band (weighed against the 5 % band), band-escape (band, and a hop out of a place stalled 3 times) or two-sd (mean + 2 sd short of the target); default: bimodal.planning.hop_choice.DEFAULT_HOP_CHOICE")] = None,
     map_grid: Annotated[str | None, typer.Option(metavar="JSON", help='axes of the planning map, e.g. \'{"forces": [0.25, 1], "torques": [0.003], "brake_times": [0.5, 1, 2], "phases": 2}\' (default: the full map of docs/planning.md)')] = None,
 ) -> None:
@@ -137,7 +137,7 @@ def stall_hint(res, terrain_kind: str, stall_hops: bool) -> str | None:
         return None
     return (f"note: the trip ended {-res.error_m * 1e3:.0f} mm short on {terrain_kind} ground, its"
             " crawls stalled; --stall-hops hops out of the stalls (within 5 % of 1 m on 2 mm"
-            " RMS rough ground: 6 of 12 grounds with the default --hop-choice, 17 of 20 with"
+            " RMS rough ground: 11 of 20 grounds with the default --hop-choice, 17 of 20 with"
             " --hop-choice band or band-escape; docs/planning.md, 'The rough trip with stall"
             " hops')")
 

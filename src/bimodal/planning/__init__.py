@@ -57,8 +57,8 @@ def plan(config: Config, distance: float, *, minimize: str = "time", tolerance: 
         How the map is built, if it has to be (:func:`bimodal.sweep.sweep`).
     stall_hops : bool
         Hop out of a stall of the executed crawls (:mod:`bimodal.planning.stall`; off by
-        default: within 5 % of 1 m on 2 mm RMS rough ground on 6 of 12 terrain seeds with
-        ``"two-sd"``, 17 of 20 with ``"band"`` or ``"band-escape"``, docs/planning.md).
+        default: within 5 % of 1 m on 2 mm RMS rough ground on 11 of 20 terrain seeds
+        with ``"two-sd"``, 17 of 20 with ``"band"`` or ``"band-escape"``, docs/planning.md).
     hop_choice : {"band", "band-escape", "two-sd"} or None
         How the stall hop is chosen (:mod:`bimodal.planning.hop_choice`; None: its
         ``DEFAULT_HOP_CHOICE``): weighed against the 5 % band (with ``"band-escape"``

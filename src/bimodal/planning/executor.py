@@ -161,7 +161,7 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
     the trip runs on (default the surrogate's; a terrain class's map is built on other
     realizations of the ground than the trip's, surrogate.class_map_inputs).
     With ``stall_hops`` (off by default: on 2 mm RMS rough ground it arrives within 5 % on
-    6 of 12 terrain seeds with the default choice, 17 of 20 with ``"band"`` or
+    11 of 20 terrain seeds with the default choice, 17 of 20 with ``"band"`` or
     ``"band-escape"``, docs/planning.md),
     when the executed crawls stall (:class:`~.stall.StallWatch`) the hops of
     :data:`~.stall.STALL_HOPS` are probed from the state reached and the best that fits is

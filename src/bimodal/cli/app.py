@@ -131,11 +131,12 @@ def console() -> None:
     interpreter's usual exit, without its last collection of object cycles.
 
     Once numba has loaded the core a process holds about 130,000 objects, and the
-    shutdown's garbage collections over them took 0.4 s of a 1.3 s ``simulate --json``
-    (issue 21). :func:`gc.freeze` takes them out of the collector: every thread is still
-    joined, every atexit handler run and every object freed by its reference count (a file
-    closed, a stream flushed); only cycles are left to the process's end. Called in a
-    process of its own only: :func:`main` is what a program calls in its own process.
+    shutdown's garbage collections over them were a quarter of a short command
+    (``simulate --json``: 1.43 -> 1.10 s, issue 21). :func:`gc.freeze` takes them out of
+    the collector: every thread is still joined, every atexit handler run and every object
+    freed by its reference count (a file closed, a stream flushed); only cycles are left to
+    the process's end. For a process that ends with the command: a program that runs the
+    command line in its own process calls :func:`main`.
     """
     import gc
 

@@ -3,7 +3,7 @@
 A trip succeeds when it ends within its **band** (5 % of the distance, the benchmarks'
 success rule) of the target and upright. The robot cannot back up: a hop that lands past
 ``room + band`` is a failure nothing later can undo, one that lands short can be followed
-by more crawls or hops. Two choices of :data:`HOP_CHOICES`, used by the stall hops
+by more crawls or hops. Three choices of :data:`HOP_CHOICES`, used by the stall hops
 (:func:`.stall.choose_stall_hop`) and the obstacle's re-probed hop
 (:func:`.course_hops.choose_obstacle_hop`):
 

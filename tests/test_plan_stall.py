@@ -205,7 +205,8 @@ def test_a_stalled_trip_on_rough_ground_says_how_to_hop_out():
     from bimodal.cli.plan import stall_hint
 
     def trip(status, error_m):
-        return SimpleNamespace(status=status, error_m=error_m, distance_m=1.0)
+        return SimpleNamespace(status=status, error_m=error_m, distance_m=1.0,
+                               tolerance_m=2e-3)
 
     # seed 0's trip without the stall hops: 40 segments, 806 mm short
     note = stall_hint(trip("max-segments", -0.806), "rough", False)

@@ -130,10 +130,10 @@ def plan(
 def stall_hint(res, terrain_kind: str, stall_hops: bool) -> str | None:
     """A note for a 1-D trip that ran out of segments short of its 5 % band on textured
     ground without the stall hops (the crawls stall at the bumps), else None."""
-    from bimodal.planning.hop_choice import BAND_FRACTION
+    from bimodal.planning.hop_choice import resolve_band
 
     if (stall_hops or terrain_kind == "flat" or res.status != "max-segments"
-            or res.error_m >= -BAND_FRACTION * res.distance_m):
+            or res.error_m >= -resolve_band(None, res.distance_m, res.tolerance_m)):
         return None
     return (f"note: the trip ended {-res.error_m * 1e3:.0f} mm short on {terrain_kind} ground, its"
             " crawls stalled; --stall-hops hops out of the stalls (within 5 % of 1 m on 2 mm"

@@ -240,15 +240,10 @@ def choose_stall_hop(hops: list[ProbedHop], room: float, minimize: str,
     - ``"band-escape"``: as ``"band"`` (its escape is :func:`choose_escape_hop`,
       which :class:`StallHopper` calls when the trip is stuck)."""
     check_hop_choice(choice)
-    pool = _pool(hops, earlier)
     if choice in BAND_CHOICES and room <= band:
         return None
     ok, arrive = [], {}
-    for h in hops:
-        a, o = pool[h.command]
-        p_pool = float(np.mean(o)) if o else h.p_success
-        if not (h.p_success >= STALL_MIN_SUCCESS and p_pool >= STALL_MIN_SUCCESS):
-            continue
+    for h, a, p_pool in _likely_upright(hops, earlier):
         if choice == "two-sd":
             sd = max(h.advance_sd_m, float(np.std(a, ddof=1)) if len(a) > 1 else 0.0)
             if h.advance_m + 2.0 * sd <= room:
@@ -267,15 +262,24 @@ def choose_stall_hop(hops: list[ProbedHop], room: float, minimize: str,
     return min(ok, key=lambda h: (-h.p_success, h.cost_per_m(minimize)))
 
 
-def _pool(hops: list[ProbedHop], earlier: list[list[ProbedHop]] | tuple
-          ) -> dict[tuple[float, float, bool], tuple[list[float], list[bool]]]:
+def _likely_upright(hops: list[ProbedHop], earlier: list[list[ProbedHop]] | tuple
+                    ) -> list[tuple[ProbedHop, list[float], float]]:
+    """(hop, pooled advances, pooled success) of each of ``hops`` whose success here and
+    pooled with ``earlier``'s probes of its command are both at least
+    :data:`STALL_MIN_SUCCESS` (one that tips more often than not is worse than crawling on)."""
     pool: dict[tuple[float, float, bool], tuple[list[float], list[bool]]] = {}
     for probes in [*earlier, hops]:
         for h in probes:
             a, o = pool.setdefault(h.command, ([], []))
             a.extend(h.advances)
             o.extend(h.successes)
-    return pool
+    out = []
+    for h in hops:
+        a, o = pool[h.command]
+        p_pool = float(np.mean(o)) if o else h.p_success
+        if h.p_success >= STALL_MIN_SUCCESS and p_pool >= STALL_MIN_SUCCESS:
+            out.append((h, a, p_pool))
+    return out
 
 
 def choose_escape_hop(hops: list[ProbedHop], room: float, minimize: str,
@@ -287,19 +291,13 @@ def choose_escape_hop(hops: list[ProbedHop], room: float, minimize: str,
     :func:`.hop_choice.escape_odds` (the smaller success x (1 - P(past room + band))), then
     the cheapest per metre, if that chance is at least :data:`.hop_choice.BAND_ARRIVAL`;
     else None (crawl on)."""
-    pool = _pool(hops, earlier)
-    best: tuple[float, float] | None = None
-    out = None
-    for h in hops:
-        a, o = pool[h.command]
-        p_pool = float(np.mean(o)) if o else h.p_success
-        if not (h.p_success >= STALL_MIN_SUCCESS and p_pool >= STALL_MIN_SUCCESS):
-            continue
+    odds = {}
+    for h, a, p_pool in _likely_upright(hops, earlier):
         p_over, _ = landing_odds(h.advances or (h.advance_m,), a, room, band, h.advance_sd_m)
-        key = (-escape_odds(min(h.p_success, p_pool), p_over), h.cost_per_m(minimize))
-        if -key[0] >= BAND_ARRIVAL and (best is None or key < best):
-            best, out = key, h
-    return out
+        if (chance := escape_odds(min(h.p_success, p_pool), p_over)) >= BAND_ARRIVAL:
+            odds[id(h)] = chance
+    fits = [h for h in hops if id(h) in odds]
+    return min(fits, key=lambda h: (-odds[id(h)], h.cost_per_m(minimize)), default=None)
 
 
 def forget_stalled(ratios: dict[tuple[int, int], list[float]]

@@ -71,10 +71,30 @@ def test_obstacles_of_a_profile(tmp_path):
     assert x == pytest.approx(0.4, abs=6e-3) and rise == pytest.approx(0.02, abs=1e-3)
 
 
-def test_planner_hops_before_an_impassable_step_and_crawls_before_it(tiny):
+@pytest.fixture(scope="module")
+def step_trip(tiny):
+    """The planned trip to 0.25 m over an impassable 10 mm step, run once for the two tests
+    below (each ran its own copy, 8 and 6 segments of the same trip: 18 s), with every
+    distance the planner's policy was asked for recorded."""
+    asked = []
+    best = tp.Policy.best
+
+    def spy(self, r):
+        asked.append(r)
+        return best(self, r)
+
     cfg = _step()
     course = _course(tiny, cfg, 0.25, passable=False)
-    res = tp.run_course(course, mode="planned", tolerance=5e-3, max_segments=8)
+    tp.Policy.best = spy
+    try:
+        res = tp.run_course(course, mode="planned", tolerance=5e-3, max_segments=8)
+    finally:
+        tp.Policy.best = best
+    return cfg, course, res, asked
+
+
+def test_planner_hops_before_an_impassable_step_and_crawls_before_it(step_trip):
+    cfg, course, res, _ = step_trip
     kinds = [s.kind for s in res.segments]
     assert "hop" in kinds, res.to_dict()
     k = kinds.index("hop")
@@ -93,18 +113,9 @@ def test_planner_crawls_where_crawling_passes(tiny):
     assert res.segments and all(s.kind == "crawl" for s in res.segments)
 
 
-def test_replanning_uses_the_reached_state(tiny, monkeypatch):
-    asked = []
-    best = tp.Policy.best
-
-    def spy(self, r):
-        asked.append(r)
-        return best(self, r)
-
-    monkeypatch.setattr(tp.Policy, "best", spy)
-    cfg = _step()
-    course = _course(tiny, cfg, 0.25, passable=False)
-    res = tp.run_course(course, mode="planned", tolerance=5e-3, max_segments=6)
+def test_replanning_uses_the_reached_state(step_trip):
+    cfg, _, res, asked = step_trip
+    assert asked
     target = cfg.terrain.step_x - tp._front(cfg) - 0.02
     goal = res.result.data["x"].values[0] + 0.25
     x = res.result.data["x"].values[0]

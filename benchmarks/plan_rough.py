@@ -1,7 +1,7 @@
 """The rough-ground trip of docs/planning.md (issue 24): 1 m, time-minimal, several grounds.
 
 Run: python benchmarks/plan_rough.py [--terrain-seeds 0 1 2] [--rms 0.002]
-     [--correlation-length 0.01] [--distance 1.0] [--workers 1] [--stall-hops]
+     [--correlation-length 0.01] [--distance 1.0] [--workers 1] [--no-stall-hops]
      [--hop-choice band|band-escape|two-sd]
 
 The hopping preset at 1.25e-3 G on rough ground (``terrain.kind = "rough"``, the RMS
@@ -9,8 +9,8 @@ and correlation length given), one trip per terrain seed (``terrain.seed``; the
 executed run's initial eccentric phase is seed 0), planned with the map of the terrain
 class (surrogate.class_map_inputs: built once on the realizations CLASS_SEEDS, which no
 trip here runs on) and executed in closed loop (planning/executor.py), tolerance 2 mm,
-with ``--stall-hops`` hopping out of stalls (planning/stall.py; off by default, as in
-``run_closed_loop``), the hop chosen by ``--hop-choice`` (planning/hop_choice.py; default
+hopping out of stalls (planning/stall.py; on by default, as in ``run_closed_loop``;
+``--no-stall-hops`` the trip without, the marker names either), the hop chosen by ``--hop-choice`` (planning/hop_choice.py; default
 its DEFAULT_HOP_CHOICE, the marker names another).
 Success: within 5 % of the distance and not tipped over.
 This is ``bimodal plan --distance 1.0 --minimize time --set terrain.kind=rough --set
@@ -40,8 +40,9 @@ def main() -> None:
     ap.add_argument("--correlation-length", type=float, default=0.01)
     ap.add_argument("--distance", type=float, default=1.0)
     ap.add_argument("--workers", type=int, default=1, help="processes building the map")
-    ap.add_argument("--stall-hops", action="store_true",
-                    help="hop out of a stall (planning/stall.py; off by default)")
+    ap.add_argument("--stall-hops", action=argparse.BooleanOptionalAction, default=True,
+                    help="hop out of a stall (planning/stall.py; on by default, as in"
+                         " run_closed_loop)")
     ap.add_argument("--hop-choice", choices=HOP_CHOICES, default=DEFAULT_HOP_CHOICE,
                     help="how a stall hop is chosen (planning/hop_choice.py)")
     args = ap.parse_args()
@@ -90,7 +91,7 @@ def main() -> None:
                                                     ("correlation-length",
                                                      args.correlation_length, 0.01),
                                                     ("distance", args.distance, 1.0))
-                    if v != d) + (" --stall-hops" if args.stall_hops else "") + (
+                    if v != d) + (" --stall-hops" if args.stall_hops else " --no-stall-hops") + (
         f" --hop-choice {args.hop_choice}" if args.hop_choice != DEFAULT_HOP_CHOICE else "")
     print(marker(f"plan_rough.py --terrain-seeds {seeds}{extra}"))
     print("| terrain seed | status | error (mm) | error (%) | within 5 % | time (s) | energy (J)"

@@ -107,8 +107,8 @@ def test_a_trip_that_does_not_stall_is_unchanged(tiny, monkeypatch):
     monkeypatch.setattr(stall, "probe_stall_hops", no_probe)
     for seed in (0, 1):
         pol = Policy(tiny, 0.05, "time", 2e-3)
-        on = run_closed_loop(pol, 0.05, seed=seed, with_forecast=False, stall_hops=True)
-        off = run_closed_loop(pol, 0.05, seed=seed, with_forecast=False)   # the default
+        on = run_closed_loop(pol, 0.05, seed=seed, with_forecast=False)   # the default
+        off = run_closed_loop(pol, 0.05, seed=seed, with_forecast=False, stall_hops=False)
         assert on.segments == off.segments and on.stalls == [] and on.status == off.status
         assert on.reached_m == off.reached_m and on.energy_J == off.energy_J
 

@@ -59,11 +59,11 @@ def test_the_class_map_counts_each_realization_as_members():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="documented gap (docs/planning.md, 'Limits'): on 2 mm RMS"
-                   " rough ground the crawls stall (seed 0: -806 mm of 1 m); the stall hops"
-                   " (planning/stall.py, off by default) arrive on 11 of 20 seeds with the"
-                   " two-sd choice, 17 of 20 with band or band-escape, neither on seed 0")
 def test_the_rough_trip_arrives_within_5_percent():
+    # the trip on terrain seed 0, with the planner's defaults: the stall hops on
+    # (without them the crawls stall, -806 mm of 1 m) and the two-sd choice, which arrives
+    # there (-9.5 mm, docs/planning.md "The rough trip with stall hops"; on 11 of 20
+    # seeds, the band choices on 17 but not on this one)
     from bimodal.planning import plan
 
     cfg = hopping_preset().replace(**ROUGH, **{"terrain.seed": 0})

@@ -156,15 +156,16 @@ def test_a_crafted_stall_makes_the_planner_probe_and_hop(monkeypatch):
     assert again.segments == res.segments and again.reached_m == res.reached_m
 
 
-@pytest.mark.parametrize("flag", [[], ["--stall-hops"]])
-def test_the_command_line_takes_stall_hops_off_by_default(flag, monkeypatch, tmp_path):
-    # `bimodal plan --stall-hops` reaches run_closed_loop; without it the rule is off (the
+@pytest.mark.parametrize("flag, on", [([], True), (["--stall-hops"], True),
+                                      (["--no-stall-hops"], False)])
+def test_the_command_line_takes_stall_hops_on_by_default(flag, on, monkeypatch, tmp_path):
+    # `bimodal plan` reaches run_closed_loop with the rule on unless --no-stall-hops (the
     # default of docs/planning.md, Stalls). The map and the trip are stand-ins: this is the
     # command's plumbing, the trip's own tests are above
     code, out, err, seen = plan_with_a_stand_in_trip(
         monkeypatch, tmp_path, ["plan", "--distance", "0.5", "--json", *flag])
     assert code == 0, (out, err)
-    assert seen["stall_hops"] is bool(flag)
+    assert seen["stall_hops"] is on
 
 
 def plan_with_a_stand_in_trip(monkeypatch, tmp_path, args: list[str]):
@@ -210,7 +211,7 @@ def test_a_stalled_trip_on_rough_ground_says_how_to_hop_out():
 
     # seed 0's trip without the stall hops: 40 segments, 806 mm short
     note = stall_hint(trip("max-segments", -0.806), "rough", False)
-    assert note and "806 mm short on rough ground" in note and "--stall-hops" in note
+    assert note and "806 mm short on rough ground" in note and "--no-stall-hops" in note
     assert "\n" not in note
     # none with the stall hops, on flat ground, inside the band, or ended otherwise
     assert stall_hint(trip("max-segments", -0.806), "rough", True) is None

@@ -34,8 +34,8 @@ def plan(
     workers: Annotated[int | None, typer.Option(help="processes for building the planning map (default: usable cores)")] = None,
     terrain: Annotated[Path | None, typer.Option(metavar="FILE", help="TOML file with a [terrain] table: plan over that ground, crawling where crawling passes and hopping over what it cannot (docs/planning.md, Terrain)")] = None,
     policy: Annotated[str, typer.Option(help="with --terrain: planned, or a baseline: crawl-only, hop-only, scripted")] = "planned",
-    stall_hops: Annotated[bool, typer.Option("--stall-hops", help="hop out of a stall of the executed crawls (docs/planning.md, Stalls; off by default: within 5 % of 1 m on 2 mm RMS rough ground on 11 of 20 terrain seeds with two-sd, 17 of 20 with band or band-escape); not with --terrain")] = False,
-    hop_choice: Annotated[str | None, typer.Option(help="with --stall-hops or --terrain: how a stall hop (and the course's re-probed obstacle hop) is chosen, band (weighed against the 5 % band), band-escape (band, and a hop out of a place stalled 3 times) or two-sd (mean + 2 sd short of the target); default: bimodal.planning.hop_choice.DEFAULT_HOP_CHOICE")] = None,
+    stall_hops: Annotated[bool | None, typer.Option("--stall-hops/--no-stall-hops", help="hop out of a stall of the executed crawls (docs/planning.md, Stalls; on by default: within 5 % of 1 m on 2 mm RMS rough ground on 11 of 20 terrain seeds with two-sd, 17 of 20 with band or band-escape, none of 3 without; the same trips on flat ground); not with --terrain, whose planner always hops out of its stalls", show_default=False)] = None,
+    hop_choice: Annotated[str | None, typer.Option(help="how a stall hop of the 1-D trip or of --terrain's course (and the course's re-probed obstacle hop) is chosen, band (weighed against the 5 % band), band-escape (band, and a hop out of a place stalled 3 times) or two-sd (mean + 2 sd short of the target); default: bimodal.planning.hop_choice.DEFAULT_HOP_CHOICE")] = None,
     map_grid: Annotated[str | None, typer.Option(metavar="JSON", help='axes of the planning map, e.g. \'{"forces": [0.25, 1], "torques": [0.003], "brake_times": [0.5, 1, 2], "phases": 2}\' (default: the full map of docs/planning.md)')] = None,
 ) -> None:
     """Plan a trip of --distance metres and execute it in closed loop on the simulator.
@@ -68,15 +68,16 @@ def plan(
         # a ground that may block the way is a course, however it was given (--terrain,
         # --config, --set): the 1-D planner would drive blind into its step
         course = terrain is not None or policy != "planned" or cfg.terrain.kind in COURSE_KINDS
-        if stall_hops and course:
-            raise ConfigError("--stall-hops is not taken with --terrain, a --policy or a"
+        if stall_hops is not None and course:
+            flag = "--stall-hops" if stall_hops else "--no-stall-hops"
+            raise ConfigError(f"{flag} is not taken with --terrain, a --policy or a"
                               f" ground of kind {' or '.join(COURSE_KINDS)}: the terrain"
                               " planner hops at the obstacles it finds ahead and out of its"
                               " own stalls (docs/planning.md, Stalls)")
-        if hop_choice is not None and not (stall_hops or course):
-            raise ConfigError(f"--hop-choice {hop_choice} chooses the stall hops: give"
-                              " --stall-hops with it (the course planner, --terrain, always"
-                              " hops out of its stalls)")
+        if hop_choice is not None and stall_hops is False:
+            raise ConfigError(f"--hop-choice {hop_choice} chooses the stall hops: it is not"
+                              " taken with --no-stall-hops")
+        stall_hops = stall_hops is not False   # on unless turned off
         if course:
             from bimodal.planning.terrain_plan import check_course_inputs, load_terrain
 
@@ -136,10 +137,10 @@ def stall_hint(res, terrain_kind: str, stall_hops: bool) -> str | None:
             or res.error_m >= -resolve_band(None, res.distance_m, res.tolerance_m)):
         return None
     return (f"note: the trip ended {-res.error_m * 1e3:.0f} mm short on {terrain_kind} ground, its"
-            " crawls stalled; --stall-hops hops out of the stalls (within 5 % of 1 m on 2 mm"
-            " RMS rough ground: 11 of 20 grounds with the default --hop-choice, 17 of 20 with"
-            " --hop-choice band or band-escape; docs/planning.md, 'The rough trip with stall"
-            " hops')")
+            " crawls stalled; without --no-stall-hops it hops out of the stalls (within 5 % of"
+            " 1 m on 2 mm RMS rough ground: 11 of 20 grounds with the default --hop-choice, 17"
+            " of 20 with --hop-choice band or band-escape; docs/planning.md, 'The rough trip"
+            " with stall hops')")
 
 
 def _load_map(cfg, grid, rebuild: bool, workers: int | None, as_json: bool):

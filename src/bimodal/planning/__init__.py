@@ -31,7 +31,7 @@ def plan(config: Config, distance: float, *, minimize: str = "time", tolerance: 
          seed: int | None = 0, grid: SurrogateGrid | None = None,
          surrogate: Surrogate | None = None, max_segments: int = 40,
          executor: str = "process", max_workers: int | None = None,
-         progress: bool = False, stall_hops: bool = False,
+         progress: bool = False, stall_hops: bool = True,
          hop_choice: str | None = None) -> PlanResult:
     """Plan and execute a trip of ``distance`` m along +X on ``config``'s robot and ground.
 
@@ -56,9 +56,10 @@ def plan(config: Config, distance: float, *, minimize: str = "time", tolerance: 
     executor, max_workers, progress
         How the map is built, if it has to be (:func:`bimodal.sweep.sweep`).
     stall_hops : bool
-        Hop out of a stall of the executed crawls (:mod:`bimodal.planning.stall`; off by
+        Hop out of a stall of the executed crawls (:mod:`bimodal.planning.stall`; on by
         default: within 5 % of 1 m on 2 mm RMS rough ground on 11 of 20 terrain seeds
-        with ``"two-sd"``, 17 of 20 with ``"band"`` or ``"band-escape"``, docs/planning.md).
+        with ``"two-sd"``, 17 of 20 with ``"band"`` or ``"band-escape"``, none of 3
+        without; the same trips on flat ground, where no stall fires; docs/planning.md).
     hop_choice : {"band", "band-escape", "two-sd"} or None
         How the stall hop is chosen (:mod:`bimodal.planning.hop_choice`; None: its
         ``DEFAULT_HOP_CHOICE``): weighed against the 5 % band (with ``"band-escape"``

@@ -150,7 +150,7 @@ def _finish(name: str, minimize: str, distance: float, tol: float, sim: Simulato
 def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
                     max_segments: int = 40, learn: bool = True,
                     with_forecast: bool = True, config: Config | None = None,
-                    stall_hops: bool = False, hop_choice: str | None = None,
+                    stall_hops: bool = True, hop_choice: str | None = None,
                     band: float | None = None) -> PlanResult:
     """Execute ``policy`` from rest toward ``distance`` m, re-planning after every segment.
 
@@ -160,9 +160,10 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
     plan it starts with (:func:`~.forecast.forecast`). ``config``: the robot and ground
     the trip runs on (default the surrogate's; a terrain class's map is built on other
     realizations of the ground than the trip's, surrogate.class_map_inputs).
-    With ``stall_hops`` (off by default: on 2 mm RMS rough ground it arrives within 5 % on
-    11 of 20 terrain seeds with the default choice, 17 of 20 with ``"band"`` or
-    ``"band-escape"``, docs/planning.md),
+    With ``stall_hops`` (the default; on 2 mm RMS rough ground the trip arrives within 5 %
+    on 11 of 20 terrain seeds with the default choice, 17 of 20 with ``"band"`` or
+    ``"band-escape"``, and without it on none of the 3 tried, its crawls stalled; on flat
+    ground no stall fires and the trips are the same either way, docs/planning.md),
     when the executed crawls stall (:class:`~.stall.StallWatch`) the hops of
     :data:`~.stall.STALL_HOPS` are probed from the state reached and the best that fits is
     taken (:mod:`.stall`); then the crawl goes on, re-planned from where the

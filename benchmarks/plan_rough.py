@@ -10,8 +10,9 @@ executed run's initial eccentric phase is seed 0), planned with the map of the t
 class (surrogate.class_map_inputs: built once on the realizations CLASS_SEEDS, which no
 trip here runs on) and executed in closed loop (planning/executor.py), tolerance 2 mm,
 hopping out of stalls (planning/stall.py; on by default, as in ``run_closed_loop``;
-``--no-stall-hops`` the trip without, the marker names either), the hop chosen by ``--hop-choice`` (planning/hop_choice.py; default
-its DEFAULT_HOP_CHOICE, the marker names another).
+``--no-stall-hops`` the trip without, the marker names either), the hop chosen by
+``--hop-choice`` (planning/hop_choice.py; default its DEFAULT_HOP_CHOICE, the marker
+names another).
 Success: within 5 % of the distance and not tipped over.
 This is ``bimodal plan --distance 1.0 --minimize time --set terrain.kind=rough --set
 terrain.rms=0.002 --set terrain.correlation_length=0.01 --set terrain.seed=K``.

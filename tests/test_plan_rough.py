@@ -59,15 +59,21 @@ def test_the_class_map_counts_each_realization_as_members():
 
 
 @pytest.mark.slow
-def test_the_rough_trip_arrives_within_5_percent():
-    # the issue's trip on terrain seed 0, with the planner's defaults: the stall hops on
-    # (without them the crawls stall, -806 mm of 1 m) and the two-sd choice, which arrives
-    # there (-9.5 mm, docs/planning.md "The rough trip with stall hops"; on 11 of 20
-    # seeds, the band choices on 17 but not on this one)
+@pytest.mark.parametrize("hop_choice", [
+    pytest.param(None, marks=pytest.mark.xfail(
+        strict=True, reason="documented gap (docs/planning.md, 'Session 13'): the default"
+        " band choice stalls 62.6 mm short on terrain seed 0 (no hop with P(past the band)"
+        " <= 0.1 there); it arrives on 17 of seeds 0-19 and 7 of 8 held out")),
+    "two-sd"])
+def test_the_rough_trip_arrives_within_5_percent(hop_choice):
+    # the issue's trip on terrain seed 0 with the stall hops on (without them the crawls
+    # stall, -806 mm of 1 m): two-sd arrives there (-9.5 mm, docs/planning.md "The rough
+    # trip with stall hops"; on 11 of seeds 0-19 and 4 of 8 held out), the default band
+    # choice does not (on 17 and 7)
     from bimodal.planning import plan
 
     cfg = hopping_preset().replace(**ROUGH, **{"terrain.seed": 0})
-    res = plan(cfg, 1.0, minimize="time", max_workers=2)
+    res = plan(cfg, 1.0, minimize="time", max_workers=2, hop_choice=hop_choice)
     assert abs(res.error_m) <= 0.05, res.to_dict()
 
 

@@ -34,8 +34,8 @@ def plan(
     workers: Annotated[int | None, typer.Option(help="processes for building the planning map (default: usable cores)")] = None,
     terrain: Annotated[Path | None, typer.Option(metavar="FILE", help="TOML file with a [terrain] table: plan over that ground, crawling where crawling passes and hopping over what it cannot (docs/planning.md, Terrain)")] = None,
     policy: Annotated[str, typer.Option(help="with --terrain: planned, or a baseline: crawl-only, hop-only, scripted")] = "planned",
-    stall_hops: Annotated[bool | None, typer.Option("--stall-hops/--no-stall-hops", help="hop out of a stall of the executed crawls (docs/planning.md, Stalls; on by default: within 5 % of 1 m on 2 mm RMS rough ground on 11 of 20 terrain seeds with two-sd, 17 of 20 with band or band-escape, none of 3 without; the same trips on flat ground); not with --terrain, whose planner always hops out of its stalls", show_default=False)] = None,
-    hop_choice: Annotated[str | None, typer.Option(help="how a stall hop of the 1-D trip or of --terrain's course (and the course's re-probed obstacle hop) is chosen, band (weighed against the 5 % band), band-escape (band, and a hop out of a place stalled 3 times) or two-sd (mean + 2 sd short of the target); default: bimodal.planning.hop_choice.DEFAULT_HOP_CHOICE")] = None,
+    stall_hops: Annotated[bool | None, typer.Option("--stall-hops/--no-stall-hops", help="hop out of a stall of the executed crawls (docs/planning.md, Stalls; on by default: within 5 % of 1 m on 2 mm RMS rough ground on 17 of 20 terrain seeds and 7 of 8 held out with band (the default), 11 and 4 with two-sd, none of 3 without; the same trips on flat ground); not with --terrain, whose planner always hops out of its stalls", show_default=False)] = None,
+    hop_choice: Annotated[str | None, typer.Option(help="how a stall hop of the 1-D trip or of --terrain's course (and the course's re-probed obstacle hop) is chosen, band (weighed against the 5 % band), band-escape (band, and a hop out of a place stalled 3 times) or two-sd (mean + 2 sd short of the target); default: band on the 1-D trip, two-sd on a course (bimodal.planning.hop_choice.DEFAULT_HOP_CHOICE and COURSE_HOP_CHOICE)")] = None,
     map_grid: Annotated[str | None, typer.Option(metavar="JSON", help='axes of the planning map, e.g. \'{"forces": [0.25, 1], "torques": [0.003], "brake_times": [0.5, 1, 2], "phases": 2}\' (default: the full map of docs/planning.md)')] = None,
 ) -> None:
     """Plan a trip of --distance metres and execute it in closed loop on the simulator.
@@ -138,9 +138,9 @@ def stall_hint(res, terrain_kind: str, stall_hops: bool) -> str | None:
         return None
     return (f"note: the trip ended {-res.error_m * 1e3:.0f} mm short on {terrain_kind} ground, its"
             " crawls stalled; without --no-stall-hops it hops out of the stalls (within 5 % of"
-            " 1 m on 2 mm RMS rough ground: 11 of 20 grounds with the default --hop-choice, 17"
-            " of 20 with --hop-choice band or band-escape; docs/planning.md, 'The rough trip"
-            " with stall hops')")
+            " 1 m on 2 mm RMS rough ground: 24 of 28 grounds with the default --hop-choice"
+            " band, 15 of 28 with two-sd; docs/planning.md, 'The rough trip with stall"
+            " hops')")
 
 
 def _load_map(cfg, grid, rebuild: bool, workers: int | None, as_json: bool):

@@ -57,13 +57,14 @@ def plan(config: Config, distance: float, *, minimize: str = "time", tolerance: 
         How the map is built, if it has to be (:func:`bimodal.sweep.sweep`).
     stall_hops : bool
         Hop out of a stall of the executed crawls (:mod:`bimodal.planning.stall`; on by
-        default: within 5 % of 1 m on 2 mm RMS rough ground on 11 of 20 terrain seeds
-        with ``"two-sd"``, 17 of 20 with ``"band"`` or ``"band-escape"``, none of 3
+        default: within 5 % of 1 m on 2 mm RMS rough ground on 17 of 20 terrain seeds
+        and 7 of 8 held out with ``"band"``, 11 and 4 with ``"two-sd"``, none of 3
         without; the same trips on flat ground, where no stall fires; docs/planning.md).
     hop_choice : {"band", "band-escape", "two-sd"} or None
         How the stall hop is chosen (:mod:`bimodal.planning.hop_choice`; None: its
-        ``DEFAULT_HOP_CHOICE``): weighed against the 5 % band (with ``"band-escape"``
-        also a hop out of a place stalled three times), or mean + 2 sd short of the target.
+        ``DEFAULT_HOP_CHOICE``, ``"band"``): weighed against the 5 % band (with
+        ``"band-escape"`` also a hop out of a place stalled three times), or mean + 2 sd
+        short of the target.
 
     Returns
     -------

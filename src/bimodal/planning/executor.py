@@ -161,14 +161,14 @@ def run_closed_loop(policy: Policy, distance: float, *, seed: int | None = 0,
     the trip runs on (default the surrogate's; a terrain class's map is built on other
     realizations of the ground than the trip's, surrogate.class_map_inputs).
     With ``stall_hops`` (the default; on 2 mm RMS rough ground the trip arrives within 5 %
-    on 11 of 20 terrain seeds with the default choice, 17 of 20 with ``"band"`` or
-    ``"band-escape"``, and without it on none of the 3 tried, its crawls stalled; on flat
+    on 17 of 20 terrain seeds and 7 of 8 held out with the default choice, ``"band"``,
+    11 and 4 with ``"two-sd"``, and without it on none of the 3 tried, its crawls stalled; on flat
     ground no stall fires and the trips are the same either way, docs/planning.md),
     when the executed crawls stall (:class:`~.stall.StallWatch`) the hops of
     :data:`~.stall.STALL_HOPS` are probed from the state reached and the best that fits is
     taken (:mod:`.stall`); then the crawl goes on, re-planned from where the
     hop left the robot. ``hop_choice`` (:data:`~.hop_choice.HOP_CHOICES`, None: the
-    default :data:`~.hop_choice.DEFAULT_HOP_CHOICE`) is how that hop is chosen, ``band``
+    default :data:`~.hop_choice.DEFAULT_HOP_CHOICE`, ``"band"``) is how that hop is chosen, ``band``
     the trip's success band it is weighed against with ``"band"`` (m; None: 5 % of
     ``distance``, at least the tolerance, :func:`~.hop_choice.resolve_band`).
     """

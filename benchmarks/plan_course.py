@@ -22,7 +22,7 @@ ground is rough (planning/course_hops.py; ``--no-reprobe``: not); on rough groun
 hops' spread is pooled with their probes from rest on the class grounds
 (stall.class_hop_probes; ``--no-class-prior``: not); the stall hops and the re-probed
 obstacle hop are chosen by ``--hop-choice`` (planning/hop_choice.py: weighed against the 5 %
-band, or mean + 2 sd short of the goal; default its COURSE_HOP_CHOICE). Success: within 5 % of
+band, or mean + 2 sd short of the goal; default its DEFAULT_HOP_CHOICE). Success: within 5 % of
 the distance (45 mm) and not tipped over. Prints a markdown table (its first line the measured
 marker of tests/test_doc_tables.py), then the wall time.
 
@@ -127,7 +127,7 @@ def main() -> None:
 
     ap.add_argument("--hop-choice", choices=HOP_CHOICES, default=None,
                     help="how the stall hops and the re-probed obstacle hop are chosen"
-                         " (planning/hop_choice.py; default its COURSE_HOP_CHOICE)")
+                         " (planning/hop_choice.py; default its DEFAULT_HOP_CHOICE)")
     args = ap.parse_args()
     _check(args)
 
@@ -138,12 +138,12 @@ def main() -> None:
     from bimodal.model.params import Terrain
     from bimodal.model.terrain import rough_with_step, write_profile_csv
     from bimodal.planning import load_or_build
-    from bimodal.planning.hop_choice import COURSE_HOP_CHOICE
+    from bimodal.planning.hop_choice import DEFAULT_HOP_CHOICE
     from bimodal.planning.surrogate import class_map_inputs, tipped_over
     from bimodal.planning.terrain_plan import MODES, analyse_course, ground_class, run_course
 
     landing = not args.no_landing_control
-    choice = COURSE_HOP_CHOICE if args.hop_choice is None else args.hop_choice
+    choice = DEFAULT_HOP_CHOICE if args.hop_choice is None else args.hop_choice
     stall_hops = not args.no_stall_hops
     heights = list(args.heights)
     rms = args.rough_rms
@@ -269,7 +269,7 @@ def main() -> None:
         flag += " --no-micro-hops"
     if args.no_class_prior:
         flag += " --no-class-prior"
-    if choice != COURSE_HOP_CHOICE:
+    if choice != DEFAULT_HOP_CHOICE:
         flag += f" --hop-choice {choice}"
     if rms:
         flag += f" --rough-rms {rms:g}"

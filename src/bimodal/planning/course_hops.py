@@ -41,7 +41,7 @@ from bimodal.planning.executor import _energy
 from bimodal.planning.hop_choice import (
     BAND_ARRIVAL,
     BAND_MAX_OVER,
-    COURSE_HOP_CHOICE,
+    DEFAULT_HOP_CHOICE,
     check_hop_choice,
     landing_odds,
 )
@@ -93,7 +93,7 @@ def pooled_sd(command: tuple[float, float], here: float,
 
 def choose_obstacle_hop(hops: list[ProbedHop], room: float, minimize: str,
                         earlier: Iterable[tuple[tuple[float, float], tuple[float, ...]]] = (),
-                        choice: str = COURSE_HOP_CHOICE, band: float = 0.0
+                        choice: str = DEFAULT_HOP_CHOICE, band: float = 0.0
                         ) -> ProbedHop | None:
     """The hop to take over the obstacle with ``room`` m left to the goal (None: none of
     ``hops`` cleared it in any probe).

@@ -43,15 +43,12 @@ from bimodal.model.params import ConfigError
 HOP_CHOICES = ("band", "band-escape", "two-sd")
 """How a probed hop is chosen (module docstring)."""
 DEFAULT_HOP_CHOICE = "band"
-"""The default of ``hop_choice`` on the 1-D trip (run_closed_loop, plan(), ``bimodal plan``
-without a course): within 5 % of 1 m on 2 mm RMS rough ground on 17 of terrain seeds 0-19
-and 7 of the held-out 20-27 against ``"two-sd"``'s 11 and 4, by a rule written down before
-the held-out runs (docs/planning.md, "Session 13"); ``"two-sd"`` until then."""
-COURSE_HOP_CHOICE = "two-sd"
-"""The default of ``hop_choice`` on a course (run_course, plan_course(), ``bimodal plan
---terrain``): on the 10 mm step on 1 mm RMS ground the band choice arrived on 16 of seeds
-0-19 against 13 but tied on the held-out 20-39 (15 and 15), and it was never run over the
-30 mm step there (docs/planning.md, "The course on rough ground")."""
+"""The default of ``hop_choice`` in run_closed_loop, run_course, plan(), plan_course() and
+``bimodal plan`` (``"two-sd"`` until session 13). By two rules written down before their
+runs (docs/planning.md, "Session 13"): on the 1-D trip (1 m on 2 mm RMS rough ground) it
+arrived within 5 % on 7 of 8 held-out terrain seeds against two-sd's 4 (17 and 11 of seeds
+0-19); over the 30 mm step on 1 mm RMS ground on 15 of 20 with none tipped against 12 and 2
+(over 10 mm: 16 against 13, on held-out seeds 15 each)."""
 BAND_FRACTION = 0.05
 """The default success band: this fraction of the trip's distance (the benchmarks' rule)."""
 BAND_MAX_OVER = 0.1

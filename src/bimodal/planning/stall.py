@@ -17,8 +17,8 @@ spread and the success also pooled over the probes of the trip's earlier stalls)
 one of highest success, then the cheapest per metre advanced (duration or energy, the
 plan's objective: on open ground a hop is part of the way, not a fixed obstacle). With
 no such hop the robot crawls on and the rule waits for the next stall. That is the choice
-``"two-sd"`` (the course's default); ``"band"`` (the 1-D trip's) weighs the pooled probes
-against the trip's success band instead, ``"band-escape"`` that and a way out of a place
+``"two-sd"`` (the default until session 13); ``"band"`` (the default) weighs the pooled
+probes against the trip's success band instead, ``"band-escape"`` that and a way out of a place
 the crawls cannot leave (:mod:`.hop_choice`, docs/planning.md).
 
 The rule of a trip (the watch, the probes of its stalls so far, each stall's record) is

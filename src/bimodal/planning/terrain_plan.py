@@ -76,7 +76,7 @@ from bimodal.planning.ground_ahead import (  # noqa: F401 (re-exported: the CLI,
     load_terrain,
     obstacles_ahead,
 )
-from bimodal.planning.hop_choice import COURSE_HOP_CHOICE, check_hop_choice, resolve_band
+from bimodal.planning.hop_choice import DEFAULT_HOP_CHOICE, check_hop_choice, resolve_band
 from bimodal.planning.obstacle_probe import (  # noqa: F401 (re-exported: the CLI, tests)
     CLEAR_MARGIN,
     HOP_COMMANDS,
@@ -144,8 +144,8 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
       goal, else the shortest such tail), each in the result's ``reprobes``; with
       ``class_prior`` (default) on textured ground the stall hops' spread is pooled with
       their probes from rest on the map's class grounds (:func:`.stall.class_hop_probes`);
-      ``hop_choice`` (:data:`.hop_choice.HOP_CHOICES`, None: the course's default
-      :data:`.hop_choice.COURSE_HOP_CHOICE`, ``"two-sd"``) is how the stall
+      ``hop_choice`` (:data:`.hop_choice.HOP_CHOICES`, None: the default
+      :data:`.hop_choice.DEFAULT_HOP_CHOICE`, ``"band"``) is how the stall
       hops and the re-probed obstacle hop are chosen, ``band`` the trip's success band
       they are weighed against with ``"band"`` (m; None: 5 % of the distance, at least
       ``tolerance``);
@@ -167,7 +167,7 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
                     ("with_forecast", with_forecast)):
         if not isinstance(v, bool):
             raise ConfigError(f"{name} = {v!r} is not allowed: expected True or False")
-    choice = check_hop_choice(COURSE_HOP_CHOICE if hop_choice is None else hop_choice)
+    choice = check_hop_choice(DEFAULT_HOP_CHOICE if hop_choice is None else hop_choice)
     band_m = resolve_band(band, course.distance, tolerance)
     cfg = planning_config(course.config)
     s = course.surrogate

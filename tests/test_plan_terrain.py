@@ -267,6 +267,8 @@ def test_cli_bad_input_is_one_line_from_a_real_process(tmp_path):
 
 @pytest.mark.slow
 def test_probes_find_a_passable_and_an_impassable_step(tiny):
-    # crawling at 1 N clears 1 cm; 3 cm it does not (tips or stalls)
-    assert tp.probe_crawl(tiny.config, 0.01, 1.0, 0.003, phases=2) == 1.0
+    # crawling at 1 N clears 8 mm from every phase; 3 cm from none (tips or stalls). 1 cm
+    # lies between on the presets' robot: 3 of 4 phases (measured; the course counts a step
+    # passable only if a force clears it from every phase, docs/planning.md "Terrain")
+    assert tp.probe_crawl(tiny.config, 0.008, 1.0, 0.003, phases=2) == 1.0
     assert tp.probe_crawl(tiny.config, 0.03, 1.0, 0.003, phases=2) == 0.0

@@ -17,14 +17,15 @@ measured:
 In both cases the planner probes the hops of :data:`.obstacle_probe.HOP_COMMANDS` again
 from the **state reached** (body, rods, corners, as they are) on the trip's own ground
 (step and texture included), from :data:`REPROBE_PHASES` rotor angles, with the landing
-controller of the course (:func:`probe_hops_here`), and takes (:func:`choose_obstacle_hop`)
-the most successful (both rod tips past the face and upright) whose mean advance plus two
-standard deviations (the larger of here and pooled over the trip's earlier probes of the
-same command and controller, the stall probes included) stops short of the goal; where
+controller of the course (:func:`probe_hops_here`), and takes (:func:`choose_obstacle_hop`),
+with the choice ``"two-sd"``, the most successful (both rod tips past the face and upright)
+whose mean advance plus two standard deviations (the larger of here and pooled over the
+trip's earlier probes of the same command and controller, the stall probes included) stops
+short of the goal; where
 none fits, the most successful with the shortest such upper tail (the robot must get over
 the obstacle; a hop short of the goal can be crawled on from, one past it cannot be undone).
-With the choice ``"band"`` (:mod:`.hop_choice`) the pooled probes are weighed against the
-trip's success band instead (:func:`choose_obstacle_hop`).
+With the choice ``"band"`` (:mod:`.hop_choice`, the default since session 13) the pooled
+probes are weighed against the trip's success band instead (:func:`choose_obstacle_hop`).
 
 Deterministic: the probes are simulations from a copied state, they change nothing of the
 trip's run.

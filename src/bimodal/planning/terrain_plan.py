@@ -140,8 +140,8 @@ def run_course(course: Course, *, mode: str = "planned", minimize: str = "time",
       each stall is in the result's ``stalls``); with ``reprobe`` (default) the
       obstacle's hop is probed again from the state reached where that is past the
       take-off point or the ground is textured (:mod:`.course_hops`: the hop commands on
-      the trip's own ground, the most successful whose mean + 2 sd stops short of the
-      goal, else the shortest such tail), each in the result's ``reprobes``; with
+      the trip's own ground, one chosen by ``hop_choice``, below), each in the result's
+      ``reprobes``; with
       ``class_prior`` (default) on textured ground the stall hops' spread is pooled with
       their probes from rest on the map's class grounds (:func:`.stall.class_hop_probes`);
       ``hop_choice`` (:data:`.hop_choice.HOP_CHOICES`, None: the default

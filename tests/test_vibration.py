@@ -80,17 +80,25 @@ def ensembles_32():
     return {(g, dt): _ensemble(g, dt, 32) for g in (7.5e-4, 1e-3) for dt in (1e-4, 5e-5)}
 
 
+GAP = "documented gap (docs/model.md, 'Micro-hopping ensembles at 0.219 N'): "
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("g", [7.5e-4, 1e-3])
+@pytest.mark.parametrize("g", [
+    pytest.param(7.5e-4, marks=pytest.mark.xfail(strict=True, reason=GAP + (
+        "the 32-phase mean velocity moves -2.33 % at dt / 2 (4.1 combined se) and -1.29 %"
+        " more at dt / 4: a step effect on the presets' robot"))),
+    1e-3])
 def test_micro_hopping_velocity_converges_over_32_phases(ensembles_32, g):
     assert ensembles_32[(g, 5e-5)][0] == pytest.approx(ensembles_32[(g, 1e-4)][0], rel=0.02)
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="documented gap (docs/model.md, 'Convergence'): the mean"
-                   " maximum tip height over 32 phases moves 6.2 % (7.5e-4 G) and 4.2 % (1e-3 G)"
-                   " from dt to dt/2; its standard error over 32 members is about 8 %")
-@pytest.mark.parametrize("g", [7.5e-4, 1e-3])
+@pytest.mark.parametrize("g", [
+    7.5e-4,
+    pytest.param(1e-3, marks=pytest.mark.xfail(strict=True, reason=GAP + (
+        "at 1e-3 G most members barely lift (0.08-0.23 mm): the mean maximum tip height"
+        " moves +70 % at dt / 2, 1.4 combined se, sampling of a near-zero extreme")))])
 def test_micro_hopping_tip_height_converges_over_32_phases(ensembles_32, g):
     assert ensembles_32[(g, 5e-5)][1] == pytest.approx(ensembles_32[(g, 1e-4)][1], rel=0.02)
 

@@ -123,6 +123,8 @@ def main() -> None:
     a = ap.parse_args()
     if not 1 <= a.runs <= 20:
         raise SystemExit(f"--runs = {a.runs} is out of range: must be from 1 to 20")
+    if a.json and not Path(a.json).resolve().parent.is_dir():
+        raise SystemExit(f"--json = {a.json}: its folder does not exist")
     reaper = _subreaper()
     print(f"root {ROOT}, cores {os.cpu_count()}, subreaper {reaper}")
     args = "".join(f" {x}" for x in (["--runs", str(a.runs)] if a.runs > 1 else [])
